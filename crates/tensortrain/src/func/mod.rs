@@ -1,0 +1,252 @@
+//! The black box: batched evaluation traits and adapters.
+//!
+//! - [`TensorFn`]: what cross approximation sees. A row-major batch of multi-indices
+//!   (`len x d`, `usize`) in, one value per row out.
+//! - [`BatchFn`]: a function of points. A row-major batch of points (`len x d`, `f64`) in,
+//!   values out. Implement it directly to receive whole batches (to vectorize, or to send
+//!   them to a GPU); or wrap a per-point closure in [`PointFn`], which evaluates batches in
+//!   parallel with rayon.
+//! - [`OnGrid`] joins a [`BatchFn`] and a [`Domain`] into a [`TensorFn`].
+//!
+//! Counting, caching and the non-finite check are wrappers around these traits (see
+//! [`Cached`]), never inside the algorithms.
+
+mod cached;
+
+pub use cached::{Cached, EvalStats};
+
+use crate::domain::Domain;
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+
+/// Rows per rayon task when a per-point closure is evaluated in parallel.
+const PAR_CHUNK: usize = 64;
+
+/// A function on the multi-indices of a grid with the given modes, evaluated in batches.
+pub trait TensorFn: Sync {
+    /// Mode sizes `n_0..n_{d-1}`.
+    fn modes(&self) -> &[usize];
+    /// Evaluate `out.len()` multi-indices stored row-major in `idx` (`idx.len() == out.len() * d`).
+    ///
+    /// # Errors
+    /// Whatever the user's function reports.
+    fn eval_idx(&self, idx: &[usize], out: &mut [f64]) -> Result<()>;
+    /// The point behind a multi-index, for error messages (None if not on a domain).
+    fn point_of(&self, _idx: &[usize]) -> Option<Vec<f64>> {
+        None
+    }
+}
+
+/// A function of `d` real variables, evaluated in batches of points.
+pub trait BatchFn: Sync {
+    /// Number of variables.
+    fn ndim(&self) -> usize;
+    /// Evaluate `out.len()` points stored row-major in `x` (`x.len() == out.len() * d`).
+    ///
+    /// # Errors
+    /// Whatever the user's function reports.
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()>;
+}
+
+/// A per-point closure `f(&[f64]) -> f64`, evaluated over batches in parallel.
+pub struct PointFn<F> {
+    ndim: usize,
+    f: F,
+}
+
+impl<F: Fn(&[f64]) -> f64 + Sync> PointFn<F> {
+    /// Wrap `f`, a function of `ndim` variables.
+    pub fn new(ndim: usize, f: F) -> Self {
+        PointFn { ndim, f }
+    }
+}
+
+impl<F: Fn(&[f64]) -> f64 + Sync> BatchFn for PointFn<F> {
+    fn ndim(&self) -> usize {
+        self.ndim
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        let d = self.ndim;
+        check_batch(x.len(), out.len(), d)?;
+        if out.len() <= PAR_CHUNK {
+            for (o, p) in out.iter_mut().zip(x.chunks_exact(d)) {
+                *o = (self.f)(p);
+            }
+        } else {
+            out.par_chunks_mut(PAR_CHUNK)
+                .zip(x.par_chunks(PAR_CHUNK * d))
+                .for_each(|(o, xs)| {
+                    for (v, p) in o.iter_mut().zip(xs.chunks_exact(d)) {
+                        *v = (self.f)(p);
+                    }
+                });
+        }
+        Ok(())
+    }
+}
+
+/// A whole-batch closure `f(points, out) -> Result<()>` (the user parallelizes, if at all).
+pub struct FnBatch<F> {
+    ndim: usize,
+    f: F,
+}
+
+impl<F: Fn(&[f64], &mut [f64]) -> Result<()> + Sync> FnBatch<F> {
+    /// Wrap `f`, a batched function of `ndim` variables.
+    pub fn new(ndim: usize, f: F) -> Self {
+        FnBatch { ndim, f }
+    }
+}
+
+impl<F: Fn(&[f64], &mut [f64]) -> Result<()> + Sync> BatchFn for FnBatch<F> {
+    fn ndim(&self) -> usize {
+        self.ndim
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        check_batch(x.len(), out.len(), self.ndim)?;
+        (self.f)(x, out)
+    }
+}
+
+/// A per-multi-index closure `f(&[usize]) -> f64` on a grid, evaluated in parallel.
+pub struct IdxFn<F> {
+    modes: Vec<usize>,
+    f: F,
+}
+
+impl<F: Fn(&[usize]) -> f64 + Sync> IdxFn<F> {
+    /// Wrap `f` on a grid with the given modes.
+    pub fn new(modes: Vec<usize>, f: F) -> Self {
+        IdxFn { modes, f }
+    }
+}
+
+impl<F: Fn(&[usize]) -> f64 + Sync> TensorFn for IdxFn<F> {
+    fn modes(&self) -> &[usize] {
+        &self.modes
+    }
+    fn eval_idx(&self, idx: &[usize], out: &mut [f64]) -> Result<()> {
+        let d = self.modes.len();
+        check_batch(idx.len(), out.len(), d)?;
+        if out.len() <= PAR_CHUNK {
+            for (o, i) in out.iter_mut().zip(idx.chunks_exact(d)) {
+                *o = (self.f)(i);
+            }
+        } else {
+            out.par_chunks_mut(PAR_CHUNK)
+                .zip(idx.par_chunks(PAR_CHUNK * d))
+                .for_each(|(o, is)| {
+                    for (v, i) in o.iter_mut().zip(is.chunks_exact(d)) {
+                        *v = (self.f)(i);
+                    }
+                });
+        }
+        Ok(())
+    }
+}
+
+/// A [`BatchFn`] sampled on the nodes of a [`Domain`]: a [`TensorFn`].
+pub struct OnGrid<'a, F: ?Sized> {
+    domain: &'a Domain,
+    modes: Vec<usize>,
+    f: &'a F,
+}
+
+impl<'a, F: BatchFn + ?Sized> OnGrid<'a, F> {
+    /// Join `f` and `domain`.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] if `f.ndim() != domain.ndim()`.
+    pub fn new(domain: &'a Domain, f: &'a F) -> Result<Self> {
+        if f.ndim() != domain.ndim() {
+            return Err(Error::shape(format!(
+                "the function takes {} variables but the domain has {} axes",
+                f.ndim(),
+                domain.ndim()
+            )));
+        }
+        Ok(OnGrid {
+            domain,
+            modes: domain.modes(),
+            f,
+        })
+    }
+    /// The domain.
+    pub fn domain(&self) -> &Domain {
+        self.domain
+    }
+}
+
+impl<F: BatchFn + ?Sized> TensorFn for OnGrid<'_, F> {
+    fn modes(&self) -> &[usize] {
+        &self.modes
+    }
+    fn eval_idx(&self, idx: &[usize], out: &mut [f64]) -> Result<()> {
+        let d = self.modes.len();
+        check_batch(idx.len(), out.len(), d)?;
+        let mut x = vec![0.0; idx.len()];
+        for (xs, is) in x.chunks_exact_mut(d).zip(idx.chunks_exact(d)) {
+            self.domain.point_into(is, xs);
+        }
+        self.f.eval_points(&x, out)
+    }
+    fn point_of(&self, idx: &[usize]) -> Option<Vec<f64>> {
+        Some(self.domain.point(idx))
+    }
+}
+
+/// A dense tensor in C order as a [`TensorFn`] (tests and small problems).
+pub struct DenseFn<'a> {
+    modes: Vec<usize>,
+    strides: Vec<usize>,
+    data: &'a [f64],
+}
+
+impl<'a> DenseFn<'a> {
+    /// View `data` (C order) with shape `modes`.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] if the length does not match.
+    pub fn new(modes: Vec<usize>, data: &'a [f64]) -> Result<Self> {
+        let numel = modes.iter().try_fold(1usize, |a, &n| a.checked_mul(n));
+        if numel != Some(data.len()) {
+            return Err(Error::shape(format!(
+                "dense tensor of shape {modes:?} needs {numel:?} entries, got {}",
+                data.len()
+            )));
+        }
+        let mut strides = vec![1; modes.len()];
+        for k in (0..modes.len().saturating_sub(1)).rev() {
+            strides[k] = strides[k + 1] * modes[k + 1];
+        }
+        Ok(DenseFn {
+            modes,
+            strides,
+            data,
+        })
+    }
+}
+
+impl TensorFn for DenseFn<'_> {
+    fn modes(&self) -> &[usize] {
+        &self.modes
+    }
+    fn eval_idx(&self, idx: &[usize], out: &mut [f64]) -> Result<()> {
+        let d = self.modes.len();
+        check_batch(idx.len(), out.len(), d)?;
+        for (o, i) in out.iter_mut().zip(idx.chunks_exact(d)) {
+            *o = self.data[i.iter().zip(&self.strides).map(|(a, b)| a * b).sum::<usize>()];
+        }
+        Ok(())
+    }
+}
+
+fn check_batch(inputs: usize, outputs: usize, d: usize) -> Result<()> {
+    if inputs != outputs * d {
+        return Err(Error::shape(format!(
+            "a batch of {outputs} rows of {d} variables needs {} inputs, got {inputs}",
+            outputs * d
+        )));
+    }
+    Ok(())
+}

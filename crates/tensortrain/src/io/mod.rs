@@ -1,0 +1,1 @@
+//! Model files and `.npz` exchange. OWNED BY THE IO WORK.

@@ -1,0 +1,55 @@
+//! # tensortrain
+//!
+//! Tensor-train (TT) methods for robotics, after Shetty, *Robot Learning using Tensor
+//! Networks* (EPFL 2024), chapter 2: a [`TensorTrain`] type with evaluation and algebra,
+//! orthogonalization and rounding, TT-SVD, continuous domains with interpolation of cores,
+//! cross approximation of black-box functions, and versioned model files.
+//!
+//! ## Tour
+//!
+//! ```
+//! use tensortrain::{TensorTrain, Domain};
+//!
+//! // A rank-1 TT: the outer product of three vectors.
+//! let tt = TensorTrain::rank1(&[vec![1.0, 2.0], vec![3.0, 4.0], vec![5.0, 6.0]]).unwrap();
+//! assert_eq!(tt.eval(&[1, 0, 1]), 2.0 * 3.0 * 6.0);
+//!
+//! // A domain of 3 uniform axes with 11 nodes on [-1, 1].
+//! let dom = Domain::uniform(3, -1.0, 1.0, 11).unwrap();
+//! assert_eq!(dom.point(&[0, 5, 10]), vec![-1.0, 0.0, 1.0]);
+//! ```
+//!
+//! ## Layout of the crate
+//! - [`tt`]: storage, evaluation, algebra, orthogonalization, rounding, TT-SVD.
+//! - [`linalg`]: faer wrappers, truncation rule, maxvol.
+//! - [`domain`]: axes, nodes and weights, interpolation, refinement.
+//! - [`func`]: the batched black-box traits and their adapters.
+//! - [`cross`]: TT-cross approximation.
+//! - [`io`]: model files and `.npz` exchange.
+//! - [`testfns`]: analytic test functions with known structure and optima.
+
+#![warn(missing_docs)]
+
+pub mod cross;
+pub mod domain;
+mod error;
+pub mod func;
+pub mod io;
+pub mod linalg;
+pub mod testfns;
+pub mod tt;
+
+pub use domain::{Axis, Domain, Interp};
+pub use error::{Error, Result};
+pub use tt::{Core, CoreRef, TensorTrain};
+
+#[cfg(test)]
+mod send_sync {
+    fn assert_send_sync<T: Send + Sync>() {}
+    #[test]
+    fn public_types_are_send_sync() {
+        assert_send_sync::<crate::TensorTrain>();
+        assert_send_sync::<crate::Domain>();
+        assert_send_sync::<crate::Error>();
+    }
+}
