@@ -24,3 +24,19 @@ pub struct InterpWeights {
     /// Number of used entries (1 to 4).
     pub len: usize,
 }
+
+use super::Domain;
+use crate::error::Result;
+use crate::tt::TensorTrain;
+
+impl TensorTrain {
+    /// Values at a row-major batch of points of `domain`, interpolating cores along continuous
+    /// axes with `interp` (discrete axes exact).
+    ///
+    /// # Errors
+    /// Shape mismatch between TT and domain, points outside the domain.
+    pub fn eval_points(&self, domain: &Domain, x: &[f64], interp: Interp) -> Result<Vec<f64>> {
+        let _ = (domain, x, interp);
+        todo!("eval_points")
+    }
+}

@@ -24,7 +24,7 @@ mod algebra;
 mod eval;
 mod round;
 
-pub use round::{round_tol_rank, tt_svd, RoundStats};
+pub use round::tt_svd;
 
 use crate::error::{Error, Result};
 use faer::{MatMut, MatRef};

@@ -1,21 +1,25 @@
 //! Orthogonalization, rounding, TT-SVD (thesis 2.7). OWNED BY THE ALGEBRA WORK.
+//! The signatures below are the contract other modules code against.
 
 use super::TensorTrain;
 use crate::error::Result;
 
-/// What a rounding did.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct RoundStats {
-    /// Estimated relative Frobenius error bound of the truncation.
-    pub rel_error_bound: f64,
+impl TensorTrain {
+    /// Round to relative Frobenius accuracy `tol` and at most `max_rank`.
+    ///
+    /// # Errors
+    /// Invalid `tol`, or an SVD failure.
+    pub fn round(&self, tol: f64, max_rank: usize) -> Result<TensorTrain> {
+        let _ = (tol, max_rank);
+        todo!("round")
+    }
 }
 
-/// Round `tt` to relative accuracy `tol` and/or `max_rank`.
-pub fn round_tol_rank(_tt: &TensorTrain, _tol: f64, _max_rank: usize) -> Result<(TensorTrain, RoundStats)> {
-    todo!()
-}
-
-/// TT-SVD of a dense C-order tensor.
-pub fn tt_svd(_data: &[f64], _modes: &[usize], _tol: f64, _max_rank: usize) -> Result<TensorTrain> {
-    todo!()
+/// TT-SVD of a dense C-order tensor with the given modes.
+///
+/// # Errors
+/// Shape mismatch, invalid `tol`, SVD failure.
+pub fn tt_svd(data: &[f64], modes: &[usize], tol: f64, max_rank: usize) -> Result<TensorTrain> {
+    let _ = (data, modes, tol, max_rank);
+    todo!("tt_svd")
 }
