@@ -1,0 +1,214 @@
+"""Compare `tt cross` with teneva.cross (+ teneva.truncate) and tntorch.cross.
+
+Every method approximates the same function on the same uniform grid (n nodes per axis
+including both ends). Accuracy is measured identically for all: the relative error
+||y - y_tt|| / ||y|| on 10^4 random grid multi-indices (seeded), evaluating each method's
+cores with the same numpy code. Wall time includes process start for `tt` (it runs as a
+subprocess and writes an .npz model) and excludes Python import time for the peers.
+Evaluations are counted inside the function wrappers of the peers, and taken from the JSON
+report of `tt`.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+SEED = 20261213
+
+
+def rosenbrock_density(d, scale):
+    def f(x):
+        r = np.zeros(x.shape[0])
+        for i in range(d - 1):
+            r += 100.0 * (x[:, i + 1] - x[:, i] ** 2) ** 2 + (1.0 - x[:, i]) ** 2
+        return np.exp(-r / scale)
+
+    terms = [
+        f"100*(x{i + 1} - x{i}^2)^2 + (1 - x{i})^2" for i in range(d - 1)
+    ]
+    expr = f"exp(-({' + '.join(terms)}) / {scale})"
+    return f, expr
+
+
+def sum_of_sines(d):
+    def f(x):
+        return sum(np.sin((k + 1) * x[:, k]) for k in range(d))
+
+    expr = " + ".join(f"sin({k + 1}*x{k})" for k in range(d))
+    return f, expr
+
+
+def gmm(d, components, sigma, seed):
+    rng = np.random.default_rng(seed)
+    centers = rng.uniform(-0.5, 0.5, size=(components, d))
+    weights = rng.uniform(0.5, 1.0, size=components)
+
+    def f(x):
+        out = np.zeros(x.shape[0])
+        for w, c in zip(weights, centers):
+            out += w * np.exp(-np.sum((x - c) ** 2, axis=1) / (2 * sigma**2))
+        return out
+
+    parts = []
+    for w, c in zip(weights, centers):
+        sq = " + ".join(f"(x{k} - ({c[k]!r}))^2" for k in range(d))
+        parts.append(f"{w!r}*exp(-({sq}) / {2 * sigma**2!r})")
+    return f, " + ".join(parts)
+
+
+def problems(quick):
+    n = 32 if quick else 64
+    return [
+        dict(name="rosenbrock-density-10d", d=10, n=n, lo=-2.0, hi=2.0, tol=1e-4,
+             fn=rosenbrock_density(10, 1000.0)),
+        dict(name="sum-of-sines-10d", d=10, n=n, lo=-np.pi, hi=np.pi, tol=1e-6,
+             fn=sum_of_sines(10)),
+        dict(name="gmm5-30d", d=30, n=n, lo=-1.0, hi=1.0, tol=1e-6,
+             fn=gmm(30, 5, 1.0, 7)),
+    ]
+
+
+def tt_eval(cores, idx):
+    """Evaluate a TT given as (r0, n, r1) numpy cores at integer multi-indices (rows)."""
+    v = np.ones((idx.shape[0], 1))
+    for k, g in enumerate(cores):
+        v = np.einsum("sa,sab->sb", v, g[:, idx[:, k], :].transpose(1, 0, 2))
+    return v[:, 0]
+
+
+def rel_err(y, yh):
+    return float(np.linalg.norm(y - yh) / np.linalg.norm(y))
+
+
+class Counted:
+    def __init__(self, f):
+        self.f = f
+        self.count = 0
+
+    def __call__(self, x):
+        self.count += x.shape[0]
+        return self.f(x)
+
+
+def run_teneva(p, nodes, test_idx, y_test):
+    import teneva
+
+    f = Counted(p["fn"][0])
+    def grid_f(idx):
+        return f(nodes[idx])
+
+    t0 = time.perf_counter()
+    y0 = teneva.rand([p["n"]] * p["d"], 1, seed=SEED)
+    info = {}
+    y = teneva.cross(grid_f, y0, e=p["tol"], nswp=50, dr_max=2, info=info, cache={})
+    y = teneva.truncate(y, p["tol"])
+    secs = time.perf_counter() - t0
+    err = rel_err(y_test, tt_eval(y, test_idx))
+    return dict(method="teneva", seconds=secs, evals=f.count, error=err,
+                max_rank=max(g.shape[2] for g in y))
+
+
+def run_tntorch(p, nodes, test_idx, y_test):
+    import torch
+    import tntorch as tn
+
+    torch.manual_seed(SEED)
+    f = Counted(p["fn"][0])
+
+    def fun(*xs):
+        x = torch.stack(xs, dim=1).numpy()
+        return torch.from_numpy(f(x))
+
+    dom = [torch.tensor(nodes, dtype=torch.float64)] * p["d"]
+    t0 = time.perf_counter()
+    t = tn.cross(function=fun, domain=dom, eps=p["tol"], rmax=100, max_iter=50,
+                 verbose=False, suppress_warnings=True)
+    secs = time.perf_counter() - t0
+    cores = [c.detach().numpy() for c in t.cores]
+    err = rel_err(y_test, tt_eval(cores, test_idx))
+    return dict(method="tntorch", seconds=secs, evals=f.count, error=err,
+                max_rank=max(c.shape[2] for c in cores))
+
+
+def run_tt(p, tt_bin, test_idx, y_test, threads):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "model.npz")
+        cmd = [tt_bin, "cross", "--expr", p["fn"][1], "--dim", str(p["d"]),
+               "--bounds", f"{p['lo']!r}:{p['hi']!r}", "--grid", str(p["n"]),
+               "--tol", str(p["tol"]), "--seed", "0", "--output", out, "--json"]
+        env = dict(os.environ)
+        if threads:
+            env["RAYON_NUM_THREADS"] = str(threads)
+        t0 = time.perf_counter()
+        res = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        secs = time.perf_counter() - t0
+        if res.returncode != 0:
+            raise RuntimeError(f"tt failed: {res.stderr}")
+        rep = json.loads(res.stdout.strip().splitlines()[-1])
+        z = np.load(out)
+        cores = [z[f"core_{k}"] for k in range(p["d"])]
+    err = rel_err(y_test, tt_eval(cores, test_idx))
+    return dict(method="tt", seconds=secs, evals=rep["evals"], error=err,
+                max_rank=rep["max_rank"], internal_seconds=rep["seconds"])
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--tt", required=True)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3, help="best wall time of this many runs")
+    ap.add_argument("--out", default=None, help="write the results as JSON here")
+    args = ap.parse_args()
+    rows = []
+    for p in problems(args.quick):
+        nodes = np.linspace(p["lo"], p["hi"], p["n"])
+        rng = np.random.default_rng(SEED)
+        test_idx = rng.integers(0, p["n"], size=(10_000, p["d"]))
+        y_test = p["fn"][0](nodes[test_idx])
+        results = []
+        for runner in ("tt", "teneva", "tntorch"):
+            best = None
+            for _ in range(args.repeat):
+                try:
+                    if runner == "tt":
+                        r = run_tt(p, args.tt, test_idx, y_test, None)
+                    elif runner == "teneva":
+                        r = run_teneva(p, nodes, test_idx, y_test)
+                    else:
+                        r = run_tntorch(p, nodes, test_idx, y_test)
+                except Exception as e:  # report and go on
+                    r = dict(method=runner, error=float("nan"), seconds=float("nan"),
+                             evals=0, max_rank=0, failed=str(e)[:200])
+                if best is None or r["seconds"] < best["seconds"]:
+                    best = r
+            best["problem"] = p["name"]
+            results.append(best)
+        peers = [r for r in results if r["method"] != "tt" and np.isfinite(r["seconds"])]
+        ours = results[0]
+        fastest = min(peers, key=lambda r: r["seconds"]) if peers else None
+        for r in results:
+            r["speedup_vs_fastest_peer"] = (
+                fastest["seconds"] / ours["seconds"] if (fastest and r is ours) else None)
+            rows.append(r)
+        print(f"\n{p['name']} (d={p['d']}, n={p['n']}, tol={p['tol']})")
+        print(f"{'method':<9}{'seconds':>10}{'evals':>10}{'test err':>11}{'rank':>6}")
+        for r in results:
+            print(f"{r['method']:<9}{r['seconds']:>10.4f}{r['evals']:>10}"
+                  f"{r['error']:>11.2e}{r['max_rank']:>6}")
+        if fastest:
+            print(f"tt vs fastest peer ({fastest['method']}): "
+                  f"{fastest['seconds'] / ours['seconds']:.1f}x faster wall time, "
+                  f"{ours['evals'] / max(fastest['evals'], 1):.2f}x the evaluations")
+    if args.out:
+        with open(args.out, "w") as fh:
+            json.dump(rows, fh, indent=1)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
