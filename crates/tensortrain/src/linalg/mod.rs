@@ -7,7 +7,9 @@
 
 mod maxvol;
 
-pub use maxvol::{maxvol, rect_maxvol, MaxvolParams, DEFAULT_MAXVOL_TOL};
+pub use maxvol::{
+    maxvol, maxvol_coeffs, rect_maxvol, MaxvolParams, DEFAULT_MAXVOL_ITERS, DEFAULT_MAXVOL_TOL,
+};
 
 use crate::error::{Error, Result};
 use faer::{Mat, MatRef};
