@@ -1,12 +1,83 @@
 //! TT-cross approximation of black-box functions (thesis 2.1.2, 2.8).
 //!
-//! OWNED BY THE CROSS WORK. The public API below is the contract the CLI codes against:
-//! keep these names and signatures (fields may be added).
+//! [`cross`] builds a TT of a function known only through evaluations at multi-indices,
+//! with no rank guess: it starts from rank 1 (or [`CrossParams::init_pivots`]) and lets the
+//! ranks grow until a held-out validation error is below [`CrossParams::tolerance`].
+//!
+//! # Algorithm
+//!
+//! The matrix cross of thesis 2.1.2, `P ~ P[:, J] P[I, J]^{-1} P[I, :]` with `P[I, J]` of
+//! (locally) maximal volume, applied to each unfolding of the tensor in turn:
+//!
+//! 1. A seeded random validation set is drawn and evaluated once (see [`validation`]); its
+//!    point of largest `|f|` is the starting pivot unless `init_pivots` are given.
+//! 2. Sweeps alternate left-to-right and right-to-left (one direction = one sweep). Left to
+//!    right, at core `k`, the matrix `M = f(I_k x [n_k], C_k)` is sampled:
+//!    - [`Method::TwoSite`] (DMRG-style): `C_k = [n_{k+1}] x J_{k+2}`, the whole supercore
+//!      `I_k x n_k x n_{k+1} x J_{k+2}`;
+//!    - [`Method::OneSite`] (maxvol cross with rank kick, as tntorch's cross): `C_k =
+//!      J_{k+1}` plus `kick_rank` random suffixes.
+//!
+//!    A thin SVD of `M` truncated at a threshold relative to `||M||_F` reveals the rank `r'`
+//!    (capped at `max_rank`), maxvol on the left factor picks `r'` rows, the new nested
+//!    `I_{k+1} ⊂ I_k x [n_k]`, and the core `G_k = U U[rows]^{-1}` (fibers times inverse
+//!    pivot submatrix, computed through the orthogonal factor; see [`sweep`]). The sweep's last
+//!    core is the fiber `f(I_{d-1} x [n_{d-1}])`, so every sweep leaves a complete TT that
+//!    interpolates `f` on its pivots. Right to left is the mirror image.
+//! 3. After each sweep the TT is checked on the validation set; if not converged, the global
+//!    pivot search (see [`validation`]) looks for multi-indices where the TT is far from `f`
+//!    and adds them to the index sets, so that distant features get sampled.
+//!
+//! Every evaluation goes through [`Cached`], so repeated multi-indices (shared fibers between
+//! sweeps, pivots) are free and counted as cache hits. Memory: the index sets and one sampled
+//! matrix at a time, `O(d n r^2)` (`O(n^2 r^2)` for two-site), plus the cache, which grows
+//! with the evaluations only.
+//!
+//! # Index sets
+//!
+//! `I_k` (`k = 0..=d`) are prefixes `(i_0, .., i_{k-1})` and `J_k` suffixes `(i_k, ..,
+//! i_{d-1})`; `I_0` and `J_d` hold the empty multi-index. Sampled matrices are column-major
+//! with rows `I_k x [n_k]` ordered `a + r_k i` (the left unfolding of core `k`) or `[n_k] x
+//! J_{k+1}` ordered `i + n_k b` (the right unfolding).
+//!
+//! # Stopping
+//!
+//! After each sweep, in order of precedence (see [`stop`]):
+//! - [`StopReason::Converged`]: relative validation error `<= tolerance`;
+//! - [`StopReason::Stalled`]: the TT changed (relative, on the validation set) by less than
+//!   `stall_tolerance` and the global search added no pivot;
+//! - [`StopReason::MaxRank`]: two sweeps in a row at `max_rank` and the error did not halve;
+//! - [`StopReason::MaxSweeps`]: `max_sweeps` sweeps done;
+//! - [`StopReason::Observer`]: the observer returned `Break` after a sweep;
+//! - [`StopReason::MaxEvals`] (at any time): the next batch would exceed `max_evals`; it is
+//!   not sent, and the last complete TT is returned (a zero TT if no sweep finished).
+//!
+//! # Determinism
+//!
+//! All random choices come from one `ChaCha8Rng` seeded with [`CrossParams::seed`]; threads
+//! only evaluate independent points, so results are bit-identical for any thread count.
 
+mod index_sets;
+mod params;
+mod report;
+pub mod stop;
+pub mod sweep;
+pub mod validation;
+
+pub use params::*;
+pub use stop::SweepRecord;
+
+use crate::domain::Domain;
 use crate::error::Result;
-use crate::func::TensorFn;
+use crate::func::{BatchFn, Cached, OnGrid, TensorFn};
+use crate::linalg::MaxvolParams;
 use crate::tt::TensorTrain;
+use rand::SeedableRng;
 use std::ops::ControlFlow;
+use std::time::Instant;
+use stop::{decide, StopRule};
+use sweep::Engine;
+use validation::Validation;
 
 /// Which sweep scheme to run.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -16,25 +87,6 @@ pub enum Method {
     TwoSite,
     /// One-site maxvol cross with rank kick (tntorch-style).
     OneSite,
-}
-
-/// Parameters of [`cross`]; validated before the first evaluation.
-#[derive(Clone, Debug)]
-pub struct CrossParams {
-    /// Target relative error on the held-out validation set.
-    pub tolerance: f64,
-    /// Largest allowed TT rank.
-    pub max_rank: usize,
-    /// Largest number of sweeps.
-    pub max_sweeps: usize,
-    /// Hard budget of distinct function evaluations (`usize::MAX` for none).
-    pub max_evals: usize,
-    /// Sweep scheme.
-    pub method: Method,
-    /// Seed for all random choices.
-    pub seed: u64,
-    /// Optional initial pivots (multi-indices known to matter).
-    pub init_pivots: Vec<Vec<usize>>,
 }
 
 /// Why a cross run stopped.
@@ -59,18 +111,21 @@ pub enum StopReason {
 pub struct CrossReport {
     /// Why it stopped.
     pub stop: StopReason,
-    /// Sweeps done.
+    /// Sweeps done (complete ones).
     pub sweeps: usize,
-    /// Distinct evaluations of the user's function.
+    /// Distinct evaluations of the user's function (always `<= max_evals`).
     pub evals: usize,
     /// Requests served from the cache.
     pub cache_hits: usize,
     /// Final ranks `r_0..r_d`.
     pub ranks: Vec<usize>,
-    /// Relative error on the validation set at the end.
+    /// Relative error of the returned TT on the validation set (NaN if the budget did not
+    /// even allow the validation set).
     pub validation_error: f64,
     /// Wall time.
     pub seconds: f64,
+    /// One record per sweep.
+    pub history: Vec<SweepRecord>,
 }
 
 /// Typed progress events.
@@ -97,15 +152,145 @@ pub trait Observer {
     fn event(&mut self, ev: &CrossEvent<'_>) -> ControlFlow<()>;
 }
 
-/// Approximate `f` in TT format.
+/// Approximate `f` in TT format (see the module docs for the algorithm and stop rules).
 ///
 /// # Errors
-/// Invalid parameters, non-finite function values, or errors from `f`.
+/// [`crate::Error::InvalidParam`] for invalid parameters (checked before any evaluation),
+/// [`crate::Error::NonFinite`] naming the multi-index and point of a NaN or infinite value,
+/// errors reported by `f`, and [`crate::Error::Linalg`] if an SVD fails.
+///
+/// # Examples
+/// ```
+/// use tensortrain::cross::{cross, CrossParams, StopReason};
+/// use tensortrain::func::IdxFn;
+/// let f = IdxFn::new(vec![16; 6], |i: &[usize]| i.iter().map(|&v| 1.0 + v as f64).product());
+/// let (tt, rep) = cross(&f, &CrossParams::default().tolerance(1e-10), None).unwrap();
+/// assert_eq!(rep.stop, StopReason::Converged);
+/// assert_eq!(tt.max_rank(), 1);
+/// ```
 pub fn cross(
     f: &dyn TensorFn,
     params: &CrossParams,
     observer: Option<&mut dyn Observer>,
 ) -> Result<(TensorTrain, CrossReport)> {
-    let _ = (f, params, observer);
-    todo!("cross")
+    let modes = f.modes().to_vec();
+    params.validate(&modes)?;
+    let start = Instant::now();
+    let d = modes.len();
+    let mut e = Engine {
+        f: Cached::with_budget(f, params.max_evals),
+        modes: modes.clone(),
+        sets: index_sets::IndexSets::from_pivots(d, &[]),
+        rng: rand_chacha::ChaCha8Rng::seed_from_u64(params.seed),
+        method: params.method,
+        max_rank: params.max_rank,
+        rank_tol: params.rank_tol(d),
+        kick: params.kick_rank,
+        maxvol: MaxvolParams::default(),
+    };
+    let mut observer = observer;
+    let mut history: Vec<SweepRecord> = Vec::new();
+    let finish = |e: &Engine<'_>, tt: TensorTrain, stop, err, history: Vec<SweepRecord>| {
+        let st = e.f.stats();
+        let rep = CrossReport {
+            stop,
+            sweeps: history.len(),
+            evals: st.evals,
+            cache_hits: st.cache_hits,
+            ranks: tt.ranks().to_vec(),
+            validation_error: err,
+            seconds: start.elapsed().as_secs_f64(),
+            history,
+        };
+        Ok((tt, rep))
+    };
+    let m = params.validation_size.min((params.max_evals / 2).max(1));
+    let Some(val) = Validation::new(&mut e, m)? else {
+        let zero = TensorTrain::constant(&modes, 0.0)?;
+        return finish(&e, zero, StopReason::MaxEvals, f64::NAN, history);
+    };
+    let pivots = if params.init_pivots.is_empty() {
+        vec![val.argmax(d)]
+    } else {
+        params.init_pivots.clone()
+    };
+    e.sets = index_sets::IndexSets::from_pivots(d, &pivots);
+    let rule = StopRule {
+        tolerance: params.tolerance,
+        stall_tolerance: params.stall_tolerance,
+        max_rank: params.max_rank,
+        max_sweeps: params.max_sweeps,
+    };
+    let mut best = TensorTrain::constant(&modes, 0.0)?;
+    let mut best_err = val.fit(&best).error;
+    let mut prev: Option<Vec<f64>> = None;
+    loop {
+        let sweep = history.len() + 1;
+        let built = if sweep % 2 == 1 { e.sweep_lr()? } else { e.sweep_rl()? };
+        let Some(tt) = built else {
+            return finish(&e, best, StopReason::MaxEvals, best_err, history);
+        };
+        debug_assert!(tt.check_invariants().is_ok());
+        let fit = val.fit(&tt);
+        let change = Validation::change(prev.as_deref(), &fit.preds);
+        let mut added = 0;
+        let mut out_of_budget = false;
+        if fit.error > params.tolerance && params.search_starts > 0 && sweep < params.max_sweeps {
+            match val.search(&mut e, &tt, &fit, params.search_starts, params.search_candidates, params.tolerance)? {
+                Some(found) => {
+                    for p in &found {
+                        added += usize::from(e.sets.add_pivot(p));
+                    }
+                }
+                None => out_of_budget = true,
+            }
+        }
+        history.push(SweepRecord {
+            sweep,
+            validation_error: fit.error,
+            change,
+            max_rank: tt.max_rank(),
+            pivots_added: added,
+            evals: e.f.stats().evals,
+            seconds: start.elapsed().as_secs_f64(),
+        });
+        best_err = fit.error;
+        prev = Some(fit.preds);
+        best = tt;
+        if out_of_budget {
+            return finish(&e, best, StopReason::MaxEvals, best_err, history);
+        }
+        if let Some(obs) = observer.as_deref_mut() {
+            let ev = CrossEvent::Sweep {
+                sweep,
+                ranks: best.ranks(),
+                evals: e.f.stats().evals,
+                max_evals: params.max_evals,
+                validation_error: best_err,
+            };
+            if obs.event(&ev).is_break() {
+                return finish(&e, best, StopReason::Observer, best_err, history);
+            }
+        }
+        if let Some(stop) = decide(&history, &rule) {
+            return finish(&e, best, stop, best_err, history);
+        }
+    }
 }
+
+/// [`cross`] of a function of points sampled on the nodes of `domain` (through [`OnGrid`]).
+///
+/// # Errors
+/// As [`cross`], and [`crate::Error::Shape`] if `f.ndim() != domain.ndim()`.
+pub fn cross_on_domain(
+    domain: &Domain,
+    f: &dyn BatchFn,
+    params: &CrossParams,
+    observer: Option<&mut dyn Observer>,
+) -> Result<(TensorTrain, CrossReport)> {
+    let g = OnGrid::new(domain, f)?;
+    cross(&g, params, observer)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,7 +1,17 @@
-//! Counting, caching and finiteness checking around a [`TensorFn`].
-//! OWNED BY THE CROSS WORK: to be implemented.
+//! Counting, caching, budgeting and finiteness checking around a [`TensorFn`].
+//!
+//! [`Cached`] keeps every value it has computed in a hash map keyed by the multi-index
+//! (packed into 1, 2, 4 or 8 bytes per axis, whichever fits the largest mode; hashed with an
+//! Fx-style multiply-rotate hasher). A batch request is split into hits, served from the map,
+//! and the *distinct* new multi-indices, which go to the user's function in one
+//! [`TensorFn::eval_idx`] call. `evals` counts those distinct new indices, `cache_hits` the
+//! requests served from the map (repeats inside one batch included). The memory held grows
+//! with `evals` only.
 
 use super::TensorFn;
+use crate::error::{Error, Result};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 /// Evaluation statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -12,14 +22,207 @@ pub struct EvalStats {
     pub cache_hits: usize,
 }
 
+/// A multiply-rotate hasher in the style of Firefox/rustc's FxHash: a few cycles per word,
+/// fine for keys that are not adversarial (multi-indices chosen by the algorithm).
+#[derive(Clone, Copy, Default)]
+pub(crate) struct FxHasher {
+    hash: u64,
+}
+
+const FX_MUL: u64 = 0x517c_c1b7_2722_0a95;
+
+impl FxHasher {
+    #[inline]
+    fn add(&mut self, w: u64) {
+        self.hash = (self.hash.rotate_left(5) ^ w).wrapping_mul(FX_MUL);
+    }
+}
+
+impl Hasher for FxHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            self.add(u64::from_le_bytes(c.try_into().expect("8-byte chunk")));
+        }
+        let rest = chunks.remainder();
+        if !rest.is_empty() {
+            let mut buf = [0u8; 8];
+            buf[..rest.len()].copy_from_slice(rest);
+            self.add(u64::from_le_bytes(buf));
+        }
+    }
+    #[inline]
+    fn write_usize(&mut self, i: usize) {
+        self.add(i as u64);
+    }
+    #[inline]
+    fn finish(&self) -> u64 {
+        // The multiply leaves the low bits weakest; the table indexes by low bits.
+        self.hash ^ (self.hash >> 29)
+    }
+}
+
+type FxBuild = BuildHasherDefault<FxHasher>;
+
 /// A caching, counting, budgeted wrapper around a [`TensorFn`].
+///
+/// # Examples
+/// ```
+/// use tensortrain::func::{Cached, IdxFn};
+/// let f = IdxFn::new(vec![4, 4], |i: &[usize]| (i[0] + i[1]) as f64);
+/// let mut c = Cached::new(&f);
+/// let mut out = [0.0; 3];
+/// assert!(c.eval(&[1, 2, 1, 2, 3, 3], &mut out).unwrap());
+/// assert_eq!(out, [3.0, 3.0, 6.0]);
+/// assert_eq!((c.stats().evals, c.stats().cache_hits), (2, 1));
+/// ```
 pub struct Cached<'a, F: ?Sized> {
-    _f: &'a F,
+    f: &'a F,
+    ndim: usize,
+    width: usize,
+    map: HashMap<Box<[u8]>, f64, FxBuild>,
+    stats: EvalStats,
+    max_evals: usize,
+    key: Vec<u8>,
 }
 
 impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
-    /// Wrap `f`.
+    /// Wrap `f` with no evaluation budget.
     pub fn new(f: &'a F) -> Self {
-        Cached { _f: f }
+        Self::with_budget(f, usize::MAX)
+    }
+
+    /// Wrap `f`; at most `max_evals` distinct indices will ever be sent to it.
+    pub fn with_budget(f: &'a F, max_evals: usize) -> Self {
+        let nmax = f.modes().iter().copied().max().unwrap_or(1);
+        let width = if nmax <= 1 << 8 {
+            1
+        } else if nmax <= 1 << 16 {
+            2
+        } else if nmax as u64 <= 1 << 32 {
+            4
+        } else {
+            8
+        };
+        Cached {
+            f,
+            ndim: f.modes().len(),
+            width,
+            map: HashMap::default(),
+            stats: EvalStats::default(),
+            max_evals,
+            key: Vec::new(),
+        }
+    }
+
+    /// The wrapped function.
+    pub fn inner(&self) -> &'a F {
+        self.f
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> EvalStats {
+        self.stats
+    }
+
+    /// Distinct evaluations still allowed.
+    pub fn remaining(&self) -> usize {
+        self.max_evals - self.stats.evals
+    }
+
+    /// Number of distinct indices in `idx` (row-major, `len x d`) not yet in the cache.
+    pub fn count_new(&mut self, idx: &[usize]) -> usize {
+        let mut seen: HashMap<Box<[u8]>, (), FxBuild> = HashMap::default();
+        let mut key = std::mem::take(&mut self.key);
+        let mut n = 0;
+        for row in idx.chunks_exact(self.ndim.max(1)) {
+            self.pack(row, &mut key);
+            if !self.map.contains_key(key.as_slice()) && seen.insert(key.clone().into(), ()).is_none() {
+                n += 1;
+            }
+        }
+        self.key = key;
+        n
+    }
+
+    fn pack(&self, row: &[usize], key: &mut Vec<u8>) {
+        key.clear();
+        for &i in row {
+            key.extend_from_slice(&(i as u64).to_le_bytes()[..self.width]);
+        }
+    }
+
+    /// Values at a row-major batch of multi-indices (`idx.len() == out.len() * d`).
+    ///
+    /// Returns `Ok(true)` when `out` is filled. Returns `Ok(false)`, having evaluated and
+    /// counted nothing and leaving `out` unspecified, when the batch's distinct new indices
+    /// would exceed the remaining budget: the caller stops before it.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] on a bad batch; [`Error::NonFinite`] naming the first multi-index
+    /// (and its point) where the function returned NaN or an infinity (none of that batch is
+    /// cached then); whatever the user's function reports.
+    pub fn eval(&mut self, idx: &[usize], out: &mut [f64]) -> Result<bool> {
+        let d = self.ndim;
+        if idx.len() != out.len() * d {
+            return Err(Error::shape(format!(
+                "a batch of {} rows of {d} indices needs {} entries, got {}",
+                out.len(),
+                out.len() * d,
+                idx.len()
+            )));
+        }
+        let mut key = std::mem::take(&mut self.key);
+        // Rows to compute, by first occurrence; `slot[t]` says where row t's value comes from.
+        let mut new_rows: Vec<usize> = Vec::new();
+        let mut pending: HashMap<Box<[u8]>, usize, FxBuild> = HashMap::default();
+        let mut slot: Vec<usize> = vec![usize::MAX; out.len()];
+        let mut hits = 0usize;
+        for (t, row) in idx.chunks_exact(d.max(1)).enumerate().take(out.len()) {
+            self.pack(row, &mut key);
+            if let Some(&v) = self.map.get(key.as_slice()) {
+                out[t] = v;
+                hits += 1;
+            } else if let Some(&p) = pending.get(key.as_slice()) {
+                slot[t] = p;
+                hits += 1;
+            } else {
+                pending.insert(key.clone().into_boxed_slice(), new_rows.len());
+                slot[t] = new_rows.len();
+                new_rows.push(t);
+            }
+        }
+        self.key = key;
+        if new_rows.len() > self.remaining() {
+            return Ok(false);
+        }
+        if !new_rows.is_empty() {
+            let mut batch = Vec::with_capacity(new_rows.len() * d);
+            for &t in &new_rows {
+                batch.extend_from_slice(&idx[t * d..(t + 1) * d]);
+            }
+            let mut vals = vec![0.0; new_rows.len()];
+            self.f.eval_idx(&batch, &mut vals)?;
+            if let Some(p) = vals.iter().position(|v| !v.is_finite()) {
+                let bad = &batch[p * d..(p + 1) * d];
+                return Err(Error::NonFinite {
+                    idx: bad.to_vec(),
+                    x: self.f.point_of(bad),
+                    value: vals[p],
+                });
+            }
+            for (key, p) in pending {
+                self.map.insert(key, vals[p]);
+            }
+            for (o, &s) in out.iter_mut().zip(&slot) {
+                if s != usize::MAX {
+                    *o = vals[s];
+                }
+            }
+        }
+        self.stats.evals += new_rows.len();
+        self.stats.cache_hits += hits;
+        Ok(true)
     }
 }

@@ -1,0 +1,193 @@
+//! Parameters of [`super::cross`], their defaults and their validation.
+
+use super::Method;
+use crate::error::{Error, Result};
+
+/// Default target relative validation error.
+pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+/// Default rank cap.
+pub const DEFAULT_MAX_RANK: usize = 64;
+/// Default cap on sweeps (each sweep is one pass in one direction).
+pub const DEFAULT_MAX_SWEEPS: usize = 40;
+/// Default validation-set size.
+pub const DEFAULT_VALIDATION_SIZE: usize = 256;
+/// Default random extra indices per bond and sweep in the one-site method.
+pub const DEFAULT_KICK_RANK: usize = 2;
+/// Default stall threshold: relative change of the TT between sweeps (on the validation set)
+/// below which further sweeps are deemed useless. Far below any useful tolerance, above the
+/// rounding level of a TT rebuilt from the same pivots.
+pub const DEFAULT_STALL_TOLERANCE: f64 = 1e-11;
+/// Default number of worst points from which the global pivot search starts its local search.
+pub const DEFAULT_SEARCH_STARTS: usize = 2;
+/// Default number of extra random candidates the global pivot search evaluates per sweep.
+pub const DEFAULT_SEARCH_CANDIDATES: usize = 0;
+
+/// Parameters of [`super::cross`]; validated before the first evaluation.
+///
+/// Build with [`Default`] and the chaining setters:
+/// ```
+/// use tensortrain::cross::{CrossParams, Method};
+/// let p = CrossParams::default().tolerance(1e-4).max_rank(20).method(Method::OneSite).seed(7);
+/// assert_eq!(p.max_rank, 20);
+/// ```
+#[derive(Clone, Debug)]
+pub struct CrossParams {
+    /// Target relative error on the held-out validation set (finite, `> 0`).
+    pub tolerance: f64,
+    /// Largest allowed TT rank (`>= 1`).
+    pub max_rank: usize,
+    /// Largest number of sweeps (`>= 1`); a sweep is one pass over the bonds in one direction.
+    pub max_sweeps: usize,
+    /// Hard budget of distinct function evaluations, validation set included (`>= 1`;
+    /// `usize::MAX` for none).
+    pub max_evals: usize,
+    /// Sweep scheme.
+    pub method: Method,
+    /// Seed for all random choices.
+    pub seed: u64,
+    /// Optional initial pivots (multi-indices known to matter), each of length `d` and in range.
+    /// Empty: start from rank 1 at the validation point of largest `|f|`.
+    pub init_pivots: Vec<Vec<usize>>,
+    /// Size of the seeded random validation set (`>= 1`; capped at `max_evals / 2`).
+    pub validation_size: usize,
+    /// Random extra indices per bond and sweep ([`Method::OneSite`] only).
+    pub kick_rank: usize,
+    /// Stall threshold on the relative change between successive TTs (`>= 0`).
+    pub stall_tolerance: f64,
+    /// Relative singular-value threshold for the rank of each sampled unfolding (`>= 0`);
+    /// `None`: `tolerance / sqrt(d - 1)` (the TT-SVD rule).
+    pub rank_tolerance: Option<f64>,
+    /// Global pivot search: worst validation points from which a coordinate-wise local
+    /// search starts after each unconverged sweep (0 disables the search).
+    pub search_starts: usize,
+    /// Global pivot search: extra random candidates evaluated per sweep.
+    pub search_candidates: usize,
+}
+
+impl Default for CrossParams {
+    fn default() -> Self {
+        CrossParams {
+            tolerance: DEFAULT_TOLERANCE,
+            max_rank: DEFAULT_MAX_RANK,
+            max_sweeps: DEFAULT_MAX_SWEEPS,
+            max_evals: usize::MAX,
+            method: Method::default(),
+            seed: 0,
+            init_pivots: Vec::new(),
+            validation_size: DEFAULT_VALIDATION_SIZE,
+            kick_rank: DEFAULT_KICK_RANK,
+            stall_tolerance: DEFAULT_STALL_TOLERANCE,
+            rank_tolerance: None,
+            search_starts: DEFAULT_SEARCH_STARTS,
+            search_candidates: DEFAULT_SEARCH_CANDIDATES,
+        }
+    }
+}
+
+macro_rules! setter {
+    ($(#[$m:meta])* $name:ident: $t:ty) => {
+        $(#[$m])*
+        #[must_use]
+        pub fn $name(mut self, v: $t) -> Self {
+            self.$name = v;
+            self
+        }
+    };
+}
+
+impl CrossParams {
+    setter!(/// Set [`CrossParams::tolerance`].
+        tolerance: f64);
+    setter!(/// Set [`CrossParams::max_rank`].
+        max_rank: usize);
+    setter!(/// Set [`CrossParams::max_sweeps`].
+        max_sweeps: usize);
+    setter!(/// Set [`CrossParams::max_evals`].
+        max_evals: usize);
+    setter!(/// Set [`CrossParams::method`].
+        method: Method);
+    setter!(/// Set [`CrossParams::seed`].
+        seed: u64);
+    setter!(/// Set [`CrossParams::init_pivots`].
+        init_pivots: Vec<Vec<usize>>);
+    setter!(/// Set [`CrossParams::validation_size`].
+        validation_size: usize);
+    setter!(/// Set [`CrossParams::kick_rank`].
+        kick_rank: usize);
+    setter!(/// Set [`CrossParams::stall_tolerance`].
+        stall_tolerance: f64);
+    setter!(/// Set [`CrossParams::rank_tolerance`].
+        rank_tolerance: Option<f64>);
+    setter!(/// Set [`CrossParams::search_starts`].
+        search_starts: usize);
+    setter!(/// Set [`CrossParams::search_candidates`].
+        search_candidates: usize);
+
+    /// Check every parameter against the modes of the function.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] naming the parameter and its allowed range.
+    pub fn validate(&self, modes: &[usize]) -> Result<()> {
+        let d = modes.len();
+        if d == 0 {
+            return Err(Error::shape("cross needs a function of at least one index"));
+        }
+        if let Some(k) = modes.iter().position(|&n| n == 0) {
+            return Err(Error::shape(format!("mode {k} has size 0")));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
+            return Err(Error::param(
+                "tolerance",
+                format!("must be finite and > 0, got {}", self.tolerance),
+            ));
+        }
+        for (name, v) in [
+            ("max_rank", self.max_rank),
+            ("max_sweeps", self.max_sweeps),
+            ("max_evals", self.max_evals),
+            ("validation_size", self.validation_size),
+        ] {
+            if v == 0 {
+                return Err(Error::param(name, "must be >= 1, got 0"));
+            }
+        }
+        if !(self.stall_tolerance >= 0.0 && self.stall_tolerance.is_finite()) {
+            return Err(Error::param(
+                "stall_tolerance",
+                format!("must be finite and >= 0, got {}", self.stall_tolerance),
+            ));
+        }
+        if let Some(t) = self.rank_tolerance {
+            if !(t >= 0.0 && t.is_finite()) {
+                return Err(Error::param(
+                    "rank_tolerance",
+                    format!("must be finite and >= 0, got {t}"),
+                ));
+            }
+        }
+        for (p, piv) in self.init_pivots.iter().enumerate() {
+            if piv.len() != d {
+                return Err(Error::param(
+                    "init_pivots",
+                    format!("pivot {p} has length {}, must have length d = {d}", piv.len()),
+                ));
+            }
+            if let Some(k) = (0..d).find(|&k| piv[k] >= modes[k]) {
+                return Err(Error::param(
+                    "init_pivots",
+                    format!(
+                        "pivot {p} has index {} on axis {k}, allowed 0..{}",
+                        piv[k], modes[k]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The relative singular-value threshold actually used for `d` axes.
+    pub(crate) fn rank_tol(&self, d: usize) -> f64 {
+        self.rank_tolerance
+            .unwrap_or(self.tolerance / ((d.max(2) - 1) as f64).sqrt())
+    }
+}
