@@ -44,8 +44,9 @@
 //!
 //! After each sweep, in order of precedence (see [`stop`]):
 //! - [`StopReason::Converged`]: relative validation error `<= tolerance`;
-//! - [`StopReason::Stalled`]: the TT changed (relative, on the validation set) by less than
-//!   `stall_tolerance` and the global search added no pivot;
+//! - [`StopReason::Stalled`]: the global search added no pivot, and either the TT changed
+//!   (relative, on the validation set) by less than `stall_tolerance`, or the last
+//!   `stall_sweeps` sweeps did not improve the best validation error by 10%;
 //! - [`StopReason::MaxRank`]: two sweeps in a row at `max_rank` and the error did not halve;
 //! - [`StopReason::MaxSweeps`]: `max_sweeps` sweeps done;
 //! - [`StopReason::Observer`]: the observer returned `Break` after a sweep;
@@ -80,12 +81,17 @@ use sweep::Engine;
 use validation::Validation;
 
 /// Which sweep scheme to run.
+///
+/// The default is [`Method::OneSite`], by measurement (`measure_targets` in the tests, n = 32-64
+/// per axis): to equal accuracy it needed 4-19x fewer evaluations than the two-site scheme
+/// (whose supercores cost `n^2 r^2` each) and ran 13-44x faster. Two-site finds ranks in fewer
+/// sweeps and suits small `n`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Method {
     /// Two-site (DMRG-style) cross with SVD truncation of each supercore.
-    #[default]
     TwoSite,
     /// One-site maxvol cross with rank kick (tntorch-style).
+    #[default]
     OneSite,
 }
 
@@ -218,6 +224,7 @@ pub fn cross(
     let rule = StopRule {
         tolerance: params.tolerance,
         stall_tolerance: params.stall_tolerance,
+        stall_sweeps: params.stall_sweeps,
         max_rank: params.max_rank,
         max_sweeps: params.max_sweeps,
     };

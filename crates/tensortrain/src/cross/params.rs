@@ -17,6 +17,9 @@ pub const DEFAULT_KICK_RANK: usize = 2;
 /// below which further sweeps are deemed useless. Far below any useful tolerance, above the
 /// rounding level of a TT rebuilt from the same pivots.
 pub const DEFAULT_STALL_TOLERANCE: f64 = 1e-11;
+/// Default stall window: stop as stalled when the best validation error of the last this
+/// many sweeps is not 10% below the best before them.
+pub const DEFAULT_STALL_SWEEPS: usize = 6;
 /// Default number of worst points from which the global pivot search starts its local search.
 pub const DEFAULT_SEARCH_STARTS: usize = 2;
 /// Default number of extra random candidates the global pivot search evaluates per sweep.
@@ -54,8 +57,13 @@ pub struct CrossParams {
     pub kick_rank: usize,
     /// Stall threshold on the relative change between successive TTs (`>= 0`).
     pub stall_tolerance: f64,
+    /// Stall window in sweeps (`>= 1`): stalled when the last `stall_sweeps` sweeps did not
+    /// improve the best validation error by 10% and the search added no pivot.
+    pub stall_sweeps: usize,
     /// Relative singular-value threshold for the rank of each sampled unfolding (`>= 0`);
-    /// `None`: `tolerance / sqrt(d - 1)` (the TT-SVD rule).
+    /// `None`: `tolerance / (2 (d - 1))`. The TT-SVD rule `tolerance / sqrt(d - 1)` bounds the
+    /// error of the sampled matrices only; measured on the 10-D Rosenbrock density it left
+    /// the ranks one short of the tolerance, a factor `2 sqrt(d - 1)` smaller did not.
     pub rank_tolerance: Option<f64>,
     /// Global pivot search: worst validation points from which a coordinate-wise local
     /// search starts after each unconverged sweep (0 disables the search).
@@ -77,6 +85,7 @@ impl Default for CrossParams {
             validation_size: DEFAULT_VALIDATION_SIZE,
             kick_rank: DEFAULT_KICK_RANK,
             stall_tolerance: DEFAULT_STALL_TOLERANCE,
+            stall_sweeps: DEFAULT_STALL_SWEEPS,
             rank_tolerance: None,
             search_starts: DEFAULT_SEARCH_STARTS,
             search_candidates: DEFAULT_SEARCH_CANDIDATES,
@@ -116,6 +125,8 @@ impl CrossParams {
         kick_rank: usize);
     setter!(/// Set [`CrossParams::stall_tolerance`].
         stall_tolerance: f64);
+    setter!(/// Set [`CrossParams::stall_sweeps`].
+        stall_sweeps: usize);
     setter!(/// Set [`CrossParams::rank_tolerance`].
         rank_tolerance: Option<f64>);
     setter!(/// Set [`CrossParams::search_starts`].
@@ -146,6 +157,7 @@ impl CrossParams {
             ("max_sweeps", self.max_sweeps),
             ("max_evals", self.max_evals),
             ("validation_size", self.validation_size),
+            ("stall_sweeps", self.stall_sweeps),
         ] {
             if v == 0 {
                 return Err(Error::param(name, "must be >= 1, got 0"));
@@ -188,6 +200,6 @@ impl CrossParams {
     /// The relative singular-value threshold actually used for `d` axes.
     pub(crate) fn rank_tol(&self, d: usize) -> f64 {
         self.rank_tolerance
-            .unwrap_or(self.tolerance / ((d.max(2) - 1) as f64).sqrt())
+            .unwrap_or(self.tolerance / (2.0 * (d.max(2) - 1) as f64))
     }
 }

@@ -27,14 +27,16 @@ pub struct SweepRecord {
 pub(crate) struct StopRule {
     pub tolerance: f64,
     pub stall_tolerance: f64,
+    pub stall_sweeps: usize,
     pub max_rank: usize,
     pub max_sweeps: usize,
 }
 
 /// The reason to stop after the last sweep of `history`, if any. In order of precedence:
 /// - `Converged`: validation error `<= tolerance`;
-/// - `Stalled`: the TT changed by less than `stall_tolerance` (relative) and the global
-///   search added no pivot;
+/// - `Stalled`: the global search added no pivot in the last sweep, and either the TT changed
+///   by less than `stall_tolerance` (relative), or the best error of the last
+///   `stall_sweeps` sweeps is not 10% below the best error before them;
 /// - `MaxRank`: the last two sweeps both ran at `max_rank` and the error did not at least
 ///   halve;
 /// - `MaxSweeps`: `max_sweeps` sweeps done.
@@ -43,8 +45,18 @@ pub(crate) fn decide(history: &[SweepRecord], rule: &StopRule) -> Option<StopRea
     if last.validation_error <= rule.tolerance {
         return Some(StopReason::Converged);
     }
-    if last.change < rule.stall_tolerance && last.pivots_added == 0 {
-        return Some(StopReason::Stalled);
+    if last.pivots_added == 0 {
+        if last.change < rule.stall_tolerance {
+            return Some(StopReason::Stalled);
+        }
+        let w = rule.stall_sweeps;
+        if history.len() > w {
+            let (before, recent) = history.split_at(history.len() - w);
+            let best = |h: &[SweepRecord]| h.iter().map(|r| r.validation_error).fold(f64::INFINITY, f64::min);
+            if best(recent) > 0.9 * best(before) {
+                return Some(StopReason::Stalled);
+            }
+        }
     }
     if history.len() >= 2 {
         let prev = &history[history.len() - 2];
@@ -81,6 +93,7 @@ mod tests {
     const RULE: StopRule = StopRule {
         tolerance: 1e-6,
         stall_tolerance: 1e-10,
+        stall_sweeps: 3,
         max_rank: 8,
         max_sweeps: 5,
     };
@@ -97,6 +110,13 @@ mod tests {
         assert_eq!(decide(&[rec(1, 1e-2, 1.0, 8), rec(2, 0.9e-2, 1e-3, 8)], &RULE), Some(StopReason::MaxRank));
         assert_eq!(decide(&[rec(5, 1e-2, 1e-3, 4)], &RULE), Some(StopReason::MaxSweeps));
         assert_eq!(decide(&[rec(1, 1e-2, 1.0, 8), rec(2, 1e-3, 1e-3, 8)], &RULE), None, "still improving");
+    }
+
+    #[test]
+    fn no_progress_window_stalls() {
+        let h: Vec<_> = [1e-2, 5e-3, 4.8e-3, 4.9e-3, 4.7e-3].iter().enumerate().map(|(s, &e)| rec(s + 1, e, 1e-3, 4)).collect();
+        assert_eq!(decide(&h[..4], &RULE), None);
+        assert_eq!(decide(&h, &RULE), Some(StopReason::Stalled));
     }
 
     #[test]
