@@ -44,10 +44,12 @@
 //!
 //! After each sweep, in order of precedence (see [`stop`]):
 //! - [`StopReason::Converged`]: relative validation error `<= tolerance`;
-//! - [`StopReason::Stalled`]: the global search added no pivot, and either the TT changed
-//!   (relative, on the validation set) by less than `stall_tolerance`, or the last
-//!   `stall_sweeps` sweeps did not improve the best validation error by 10%;
-//! - [`StopReason::MaxRank`]: two sweeps in a row at `max_rank` and the error did not halve;
+//! - [`StopReason::Stalled`]: the TT changed (relative, on the validation set) by less than
+//!   `stall_tolerance` and the global search added no pivot;
+//! - [`StopReason::MaxRank`]: two sweeps in a row at `max_rank` and the error is not below
+//!   half the best before;
+//! - [`StopReason::Stalled`] also when the last `stall_sweeps` sweeps did not improve the best
+//!   validation error by 10%;
 //! - [`StopReason::MaxSweeps`]: `max_sweeps` sweeps done;
 //! - [`StopReason::Observer`]: the observer returned `Break` after a sweep;
 //! - [`StopReason::MaxEvals`] (at any time): the next batch would exceed `max_evals`; it is
@@ -233,7 +235,11 @@ pub fn cross(
     let mut prev: Option<Vec<f64>> = None;
     loop {
         let sweep = history.len() + 1;
-        let built = if sweep % 2 == 1 { e.sweep_lr()? } else { e.sweep_rl()? };
+        let built = if sweep % 2 == 1 {
+            e.sweep_lr()?
+        } else {
+            e.sweep_rl()?
+        };
         let Some(tt) = built else {
             return finish(&e, best, StopReason::MaxEvals, best_err, history);
         };
@@ -243,7 +249,14 @@ pub fn cross(
         let mut added = 0;
         let mut out_of_budget = false;
         if fit.error > params.tolerance && params.search_starts > 0 && sweep < params.max_sweeps {
-            match val.search(&mut e, &tt, &fit, params.search_starts, params.search_candidates, params.tolerance)? {
+            match val.search(
+                &mut e,
+                &tt,
+                &fit,
+                params.search_starts,
+                params.search_candidates,
+                params.tolerance,
+            )? {
                 Some(found) => {
                     for p in &found {
                         added += usize::from(e.sets.add_pivot(p));

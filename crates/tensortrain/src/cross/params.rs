@@ -181,7 +181,10 @@ impl CrossParams {
             if piv.len() != d {
                 return Err(Error::param(
                     "init_pivots",
-                    format!("pivot {p} has length {}, must have length d = {d}", piv.len()),
+                    format!(
+                        "pivot {p} has length {}, must have length d = {d}",
+                        piv.len()
+                    ),
                 ));
             }
             if let Some(k) = (0..d).find(|&k| piv[k] >= modes[k]) {

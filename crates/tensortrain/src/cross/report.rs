@@ -21,7 +21,11 @@ impl fmt::Display for CrossReport {
         let rmax = self.ranks.iter().copied().max().unwrap_or(0);
         writeln!(f, "stop:             {}", self.stop)?;
         writeln!(f, "sweeps:           {}", self.sweeps)?;
-        writeln!(f, "evals:            {} (+{} cache hits)", self.evals, self.cache_hits)?;
+        writeln!(
+            f,
+            "evals:            {} (+{} cache hits)",
+            self.evals, self.cache_hits
+        )?;
         writeln!(f, "max rank:         {rmax} (ranks {:?})", self.ranks)?;
         writeln!(f, "validation error: {:.3e}", self.validation_error)?;
         write!(f, "seconds:          {:.3}", self.seconds)

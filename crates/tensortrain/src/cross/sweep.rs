@@ -49,7 +49,9 @@ impl Engine<'_> {
     }
 
     fn random_multi(&mut self, from: usize, to: usize) -> Vec<usize> {
-        (from..to).map(|k| self.rng.random_range(0..self.modes[k])).collect()
+        (from..to)
+            .map(|k| self.rng.random_range(0..self.modes[k]))
+            .collect()
     }
 
     /// Truncated SVD of the `rows x cols` column-major `vals`, maxvol on the left factor:
@@ -101,7 +103,12 @@ impl Engine<'_> {
                 })
                 .collect();
             self.sets.left[k + 1] = next;
-            cores.push(Core { r0, n: nk, r1, data });
+            cores.push(Core {
+                r0,
+                n: nk,
+                r1,
+                data,
+            });
         }
         let (r0, n) = (self.sets.left[d - 1].len(), self.modes[d - 1]);
         let batch = batch_rows_major(&self.sets.left[d - 1], n, &[Vec::new()], d);
@@ -155,7 +162,12 @@ impl Engine<'_> {
                 })
                 .collect();
             self.sets.right[k] = next;
-            cores.push(Core { r0, n: nk, r1, data });
+            cores.push(Core {
+                r0,
+                n: nk,
+                r1,
+                data,
+            });
         }
         let (n, r1) = (self.modes[0], self.sets.right[1].len());
         let batch = batch_rows_major(&[Vec::new()], n, &self.sets.right[1], d);

@@ -103,7 +103,12 @@ impl Validation {
     ) -> Result<Option<Vec<Vec<usize>>>> {
         let d = e.ndim();
         let mut pts = self.idx.clone();
-        let mut err: Vec<f64> = self.vals.iter().zip(&fit.preds).map(|(a, b)| (a - b).abs()).collect();
+        let mut err: Vec<f64> = self
+            .vals
+            .iter()
+            .zip(&fit.preds)
+            .map(|(a, b)| (a - b).abs())
+            .collect();
         let mut scale = self.vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if candidates > 0 {
             let mut extra = Vec::with_capacity(candidates * d);

@@ -138,7 +138,9 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
         let mut n = 0;
         for row in idx.chunks_exact(self.ndim.max(1)) {
             self.pack(row, &mut key);
-            if !self.map.contains_key(key.as_slice()) && seen.insert(key.clone().into(), ()).is_none() {
+            if !self.map.contains_key(key.as_slice())
+                && seen.insert(key.clone().into(), ()).is_none()
+            {
                 n += 1;
             }
         }

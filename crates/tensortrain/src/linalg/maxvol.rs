@@ -89,8 +89,7 @@ pub fn maxvol_coeffs(a: MatRef<'_, f64>, params: &MaxvolParams) -> Result<(Vec<u
         for (i, v) in bj.iter_mut().enumerate() {
             *v = b[(i, jb)];
         }
-        for j in 0..r {
-            let s = bi[j];
+        for (j, &s) in bi.iter().enumerate() {
             if s != 0.0 {
                 let col = b.col_mut(j);
                 for (c, &x) in col.iter_mut().zip(&bj) {
@@ -126,8 +125,14 @@ pub fn rect_maxvol(a: MatRef<'_, f64>, k: usize, params: &MaxvolParams) -> Resul
     }
     let (mut rows, b) = maxvol_coeffs(a, params)?;
     // Row-major copy of C for cheap row access.
-    let mut c: Vec<f64> = (0..n).flat_map(|i| (0..r).map(move |j| (i, j))).map(|(i, j)| b[(i, j)]).collect();
-    let mut norms: Vec<f64> = c.chunks_exact(r).map(|row| row.iter().map(|v| v * v).sum()).collect();
+    let mut c: Vec<f64> = (0..n)
+        .flat_map(|i| (0..r).map(move |j| (i, j)))
+        .map(|(i, j)| b[(i, j)])
+        .collect();
+    let mut norms: Vec<f64> = c
+        .chunks_exact(r)
+        .map(|row| row.iter().map(|v| v * v).sum())
+        .collect();
     let mut chosen = vec![false; n];
     for &i in &rows {
         chosen[i] = true;
@@ -327,7 +332,10 @@ mod tests {
     #[test]
     fn maxvol_coefficients_bounded_on_random_tall() {
         let p = MaxvolParams::default();
-        for (s, &(n, r)) in [(50, 5), (200, 17), (33, 1), (64, 30), (10, 10)].iter().enumerate() {
+        for (s, &(n, r)) in [(50, 5), (200, 17), (33, 1), (64, 30), (10, 10)]
+            .iter()
+            .enumerate()
+        {
             let a = rand_mat(n, r, s as u64);
             let (rows, b) = maxvol_coeffs(a.as_ref(), &p).unwrap();
             assert_eq!(rows.len(), r);
@@ -337,8 +345,13 @@ mod tests {
             assert_eq!(sorted.len(), r, "distinct rows");
             // The fresh solve is backward stable: rounding of order eps * r * cond.
             let slack = 1e3 * f64::EPSILON * r as f64;
-            let bmax = (0..r).flat_map(|j| (0..n).map(move |i| (i, j))).fold(0.0f64, |m, (i, j)| m.max(b[(i, j)].abs()));
-            assert!(bmax <= 1.0 + p.tol + slack, "n={n} r={r}: max coefficient {bmax}");
+            let bmax = (0..r)
+                .flat_map(|j| (0..n).map(move |i| (i, j)))
+                .fold(0.0f64, |m, (i, j)| m.max(b[(i, j)].abs()));
+            assert!(
+                bmax <= 1.0 + p.tol + slack,
+                "n={n} r={r}: max coefficient {bmax}"
+            );
             for (j, &i) in rows.iter().enumerate() {
                 for c in 0..r {
                     let want = if c == j { 1.0 } else { 0.0 };
@@ -366,9 +379,15 @@ mod tests {
     fn maxvol_degenerate_inputs_are_errors() {
         let p = MaxvolParams::default();
         let a = rand_mat(3, 5, 1);
-        assert!(matches!(maxvol(a.as_ref(), &p), Err(Error::InvalidParam { name: "nrows", .. })));
+        assert!(matches!(
+            maxvol(a.as_ref(), &p),
+            Err(Error::InvalidParam { name: "nrows", .. })
+        ));
         let z = Mat::<f64>::zeros(5, 0);
-        assert!(matches!(maxvol(z.as_ref(), &p), Err(Error::InvalidParam { .. })));
+        assert!(matches!(
+            maxvol(z.as_ref(), &p),
+            Err(Error::InvalidParam { .. })
+        ));
         // Rank 1 matrix with 2 columns.
         let mut d = rand_mat(20, 2, 2);
         for i in 0..20 {
@@ -381,7 +400,10 @@ mod tests {
         nan[(4, 1)] = f64::NAN;
         assert!(matches!(maxvol(nan.as_ref(), &p), Err(Error::Linalg(_))));
         let bad = MaxvolParams { tol: -1.0, ..p };
-        assert!(matches!(maxvol(rand_mat(6, 2, 3).as_ref(), &bad), Err(Error::InvalidParam { name: "tol", .. })));
+        assert!(matches!(
+            maxvol(rand_mat(6, 2, 3).as_ref(), &bad),
+            Err(Error::InvalidParam { name: "tol", .. })
+        ));
     }
 
     #[test]
@@ -395,7 +417,10 @@ mod tests {
     #[test]
     fn rect_maxvol_bounds() {
         let p = MaxvolParams::default();
-        for (s, &(n, r, k)) in [(100, 5, 12), (60, 4, 4), (30, 3, 30), (200, 8, 20)].iter().enumerate() {
+        for (s, &(n, r, k)) in [(100, 5, 12), (60, 4, 4), (30, 3, 30), (200, 8, 20)]
+            .iter()
+            .enumerate()
+        {
             let a = rand_mat(n, r, 100 + s as u64);
             let rows = rect_maxvol(a.as_ref(), k, &p).unwrap();
             assert!(rows.len() >= r && rows.len() <= k);
@@ -419,11 +444,20 @@ mod tests {
                 max_norm = max_norm.max(cn);
             }
             let slack = 1e-8;
-            assert!(max_norm <= (r as f64).sqrt() * (1.0 + p.tol) + slack, "{max_norm}");
+            assert!(
+                max_norm <= (r as f64).sqrt() * (1.0 + p.tol) + slack,
+                "{max_norm}"
+            );
             assert!(rows.len() == k || max_norm <= 1.0 + p.tol + slack);
         }
         let a = rand_mat(10, 3, 5);
-        assert!(matches!(rect_maxvol(a.as_ref(), 2, &p), Err(Error::InvalidParam { name: "k", .. })));
-        assert!(matches!(rect_maxvol(a.as_ref(), 11, &p), Err(Error::InvalidParam { name: "k", .. })));
+        assert!(matches!(
+            rect_maxvol(a.as_ref(), 2, &p),
+            Err(Error::InvalidParam { name: "k", .. })
+        ));
+        assert!(matches!(
+            rect_maxvol(a.as_ref(), 11, &p),
+            Err(Error::InvalidParam { name: "k", .. })
+        ));
     }
 }
