@@ -22,9 +22,11 @@
 
 mod algebra;
 mod eval;
+mod ortho;
+mod reduce;
 mod round;
 
-pub use round::tt_svd;
+pub use round::{tt_svd, tt_svd_with_report, RoundReport};
 
 use crate::error::{Error, Result};
 use faer::{MatMut, MatRef};
@@ -128,7 +130,11 @@ impl<'a> CoreRef<'a> {
     }
     /// Slice `G[:, i, :]` as an `r0 x r1` view (column stride `r0 n`).
     pub fn slice(&self, i: usize) -> MatRef<'a, f64> {
-        assert!(i < self.n, "slice index {i} out of range for mode size {}", self.n);
+        assert!(
+            i < self.n,
+            "slice index {i} out of range for mode size {}",
+            self.n
+        );
         let start = self.r0 * i;
         let len = if self.r1 == 0 {
             0
@@ -423,7 +429,10 @@ impl TensorTrain {
     pub fn set_core(&mut self, k: usize, core: Core) -> Result<()> {
         let mut cores = self.cores();
         if k >= cores.len() {
-            return Err(Error::shape(format!("core {k} out of range for d = {}", cores.len())));
+            return Err(Error::shape(format!(
+                "core {k} out of range for d = {}",
+                cores.len()
+            )));
         }
         cores[k] = core;
         *self = Self::from_cores(cores)?;
@@ -480,5 +489,9 @@ pub(crate) fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     }
 }
 
+#[cfg(test)]
+mod algebra_tests;
+#[cfg(test)]
+mod round_tests;
 #[cfg(test)]
 mod tests;

@@ -1,25 +1,297 @@
-//! Orthogonalization, rounding, TT-SVD (thesis 2.7). OWNED BY THE ALGEBRA WORK.
-//! The signatures below are the contract other modules code against.
+//! Rounding (TT recompression) and TT-SVD (thesis 2.7; Oseledets 2011, Algorithms 1 and 2).
+//!
+//! ## Rounding
+//! 1. Right-to-left QR sweep: cores `1..d` right-orthogonal, core 0 holds `||T||`
+//!    (see [`TensorTrain::orthogonalize_right`]); core 0 is then divided by `||T||`.
+//! 2. Left-to-right SVD sweep: on bond `k` the left unfolding of the working core is
+//!    `U S V^T`; keep the first `r` columns of `U` as core `k` and push `S_r V_r^T` into core
+//!    `k + 1`. Because everything left of the bond is left-orthogonal and everything right of
+//!    it right-orthogonal, the singular values are those of the bond unfolding of `T`, and the
+//!    squared errors of the bonds add up: `||round(T) - T||^2 = sum_k tail_k^2`.
+//!
+//! The rank `r` on each bond is [`crate::linalg::truncation_rank`] with the absolute
+//! threshold `tol ||T|| / sqrt(d - 1)` (here `tol / sqrt(d - 1)`, the tensor being
+//! normalized), so `||round(T) - T||_F <= tol ||T||_F`. A `max_rank` cap can discard more; the
+//! [`RoundReport`] then carries the actual certified error `sqrt(sum_k tail_k^2)`.
+//!
+//! Cost `O(d n r^3)`: one QR and one SVD of an `(r n) x r` matrix and two products per core.
+//!
+//! ## TT-SVD
+//! Sequential truncated SVDs of the unfoldings of a dense C-order tensor, with the same
+//! per-bond threshold and hence the same guarantee. Peak memory is the input plus about two
+//! tensors of its size (the first unfolding's SVD factors and faer's working copy).
 
+use super::ortho::{exponent_of, max_abs, with_exp, Sweep};
 use super::TensorTrain;
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::linalg::{clear_avx_upper, svd_thin, truncation_rank};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 
-impl TensorTrain {
-    /// Round to relative Frobenius accuracy `tol` and at most `max_rank`.
-    ///
-    /// # Errors
-    /// Invalid `tol`, or an SVD failure.
-    pub fn round(&self, tol: f64, max_rank: usize) -> Result<TensorTrain> {
-        let _ = (tol, max_rank);
-        todo!("round")
+/// What a rounding or TT-SVD did: ranks and the certified error.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoundReport {
+    /// Frobenius norm of the input tensor (infinite if it exceeds the range of `f64`).
+    pub norm: f64,
+    /// Ranks before (of the input TT; for TT-SVD the full ranks `min(prod left, prod right)`).
+    pub ranks_in: Vec<usize>,
+    /// Ranks of the result.
+    pub ranks_out: Vec<usize>,
+    /// Per bond `k` (between cores `k` and `k + 1`), the norm of the discarded singular values
+    /// relative to `||T||`: `sqrt(sum_{j >= r_k} s_j^2) / ||T||`.
+    pub bond_tails: Vec<f64>,
+    /// Certified relative error `||result - T|| / ||T|| = sqrt(sum_k bond_tails[k]^2)` (exact
+    /// in exact arithmetic; floating point adds a few `eps` times `d`).
+    pub rel_error: f64,
+}
+
+impl RoundReport {
+    /// Certified absolute error `rel_error * norm`.
+    pub fn abs_error(&self) -> f64 {
+        self.rel_error * self.norm
     }
 }
 
-/// TT-SVD of a dense C-order tensor with the given modes.
+fn check_round_params(tol: f64, max_rank: usize) -> Result<()> {
+    if !(tol.is_finite() && tol >= 0.0) {
+        return Err(Error::param(
+            "tol",
+            format!("must be finite and >= 0 (a relative Frobenius accuracy), got {tol}"),
+        ));
+    }
+    if max_rank == 0 {
+        return Err(Error::param("max_rank", "must be at least 1, got 0"));
+    }
+    Ok(())
+}
+
+/// Per-bond threshold relative to the norm, `tol / sqrt(d - 1)` (Oseledets' rule).
+fn bond_tol(tol: f64, d: usize) -> f64 {
+    if d <= 1 {
+        tol
+    } else {
+        tol / ((d - 1) as f64).sqrt()
+    }
+}
+
+impl TensorTrain {
+    /// Round to relative Frobenius accuracy `tol` and at most `max_rank` on every bond:
+    /// `||round(T) - T||_F <= tol ||T||_F` unless `max_rank` forces more (see
+    /// [`TensorTrain::round_with_report`] for the certified error). `tol = 0` only drops
+    /// exactly zero singular values; a zero tensor rounds to a rank-1 zero TT.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] if `tol` is negative or not finite or `max_rank == 0`;
+    /// [`Error::Linalg`] if an SVD fails (only for non-finite cores).
+    pub fn round(&self, tol: f64, max_rank: usize) -> Result<TensorTrain> {
+        self.round_with_report(tol, max_rank).map(|(tt, _)| tt)
+    }
+
+    /// [`TensorTrain::round`] that also returns what was discarded.
+    ///
+    /// # Errors
+    /// As [`TensorTrain::round`].
+    pub fn round_with_report(
+        &self,
+        tol: f64,
+        max_rank: usize,
+    ) -> Result<(TensorTrain, RoundReport)> {
+        check_round_params(tol, max_rank)?;
+        let d = self.ndim();
+        let mut sw = Sweep::from_tt(self);
+        for k in (1..d).rev() {
+            sw.step_right(k);
+        }
+        sw.normalize_core(0);
+        let core0 = &mut sw.cores[0];
+        let nrm_scaled = core0.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut report = RoundReport {
+            norm: 0.0,
+            ranks_in: self.ranks.clone(),
+            ranks_out: vec![],
+            bond_tails: vec![0.0; d - 1],
+            rel_error: 0.0,
+        };
+        if nrm_scaled == 0.0 {
+            let zero = TensorTrain::zeros(&self.modes).expect("modes of a valid TT");
+            report.ranks_out = zero.ranks.clone();
+            return Ok((zero, report));
+        }
+        if !nrm_scaled.is_finite() {
+            return Err(Error::Linalg("rounding met a non-finite core".into()));
+        }
+        core0.iter_mut().for_each(|x| *x /= nrm_scaled);
+        let delta = bond_tol(tol, d);
+        for k in 0..d.saturating_sub(1) {
+            report.bond_tails[k] = svd_step(&mut sw, k, delta, max_rank)?;
+        }
+        // Put the norm back: the tensor is nrm_scaled * 2^exp times the cores.
+        let last = d - 1;
+        sw.cores[last].iter_mut().for_each(|x| *x *= nrm_scaled);
+        report.norm = with_exp(nrm_scaled, sw.exp);
+        report.rel_error = report.bond_tails.iter().map(|t| t * t).sum::<f64>().sqrt();
+        let tt = sw.into_tt(last);
+        report.ranks_out = tt.ranks.clone();
+        Ok((tt, report))
+    }
+}
+
+/// Truncated SVD of the left unfolding of core `k`; the `S V^T` part goes into core `k + 1`.
+/// Returns the norm of the discarded singular values.
+fn svd_step(sw: &mut Sweep, k: usize, delta: f64, max_rank: usize) -> Result<f64> {
+    let (r0, n, r1) = (sw.ranks[k], sw.modes[k], sw.ranks[k + 1]);
+    let a = MatRef::from_column_major_slice(&sw.cores[k], r0 * n, r1);
+    let svd = svd_thin(a)?;
+    let r = truncation_rank(&svd.s, delta, max_rank);
+    let tail = svd.s[r..].iter().map(|s| s * s).sum::<f64>().sqrt();
+    let mut core = vec![0.0; r0 * n * r];
+    MatMut::from_column_major_slice_mut(&mut core, r0 * n, r).copy_from(svd.u.subcols(0, r));
+    let sv = Mat::from_fn(r, r1, |i, j| svd.s[i] * svd.v[(j, i)]);
+    let (n2, r2) = (sw.modes[k + 1], sw.ranks[k + 2]);
+    let b = MatRef::from_column_major_slice(&sw.cores[k + 1], r1, n2 * r2);
+    let mut next = vec![0.0; r * n2 * r2];
+    matmul(
+        MatMut::from_column_major_slice_mut(&mut next, r, n2 * r2),
+        Accum::Replace,
+        sv.as_ref(),
+        b,
+        1.0,
+        Par::Seq,
+    );
+    clear_avx_upper();
+    sw.cores[k] = core;
+    sw.cores[k + 1] = next;
+    sw.ranks[k + 1] = r;
+    Ok(tail)
+}
+
+/// TT-SVD of a dense C-order tensor (last index fastest) with the given modes: the result
+/// satisfies `||TT - A||_F <= tol ||A||_F` (with ranks capped at `max_rank`, the error is the
+/// one certified by [`tt_svd_with_report`]).
 ///
 /// # Errors
-/// Shape mismatch, invalid `tol`, SVD failure.
+/// [`Error::Shape`] if `data.len()` is not the product of `modes` or a mode is 0;
+/// [`Error::InvalidParam`] for a bad `tol` / `max_rank` or a non-finite entry (`data`);
+/// [`Error::Linalg`] if an SVD fails.
 pub fn tt_svd(data: &[f64], modes: &[usize], tol: f64, max_rank: usize) -> Result<TensorTrain> {
-    let _ = (data, modes, tol, max_rank);
-    todo!("tt_svd")
+    tt_svd_with_report(data, modes, tol, max_rank).map(|(tt, _)| tt)
+}
+
+/// [`tt_svd`] that also returns ranks and the certified error.
+///
+/// # Errors
+/// As [`tt_svd`].
+pub fn tt_svd_with_report(
+    data: &[f64],
+    modes: &[usize],
+    tol: f64,
+    max_rank: usize,
+) -> Result<(TensorTrain, RoundReport)> {
+    check_round_params(tol, max_rank)?;
+    if modes.is_empty() {
+        return Err(Error::shape("tt_svd needs at least one mode"));
+    }
+    if let Some(k) = modes.iter().position(|&n| n == 0) {
+        return Err(Error::shape(format!("tt_svd: mode {k} has size 0")));
+    }
+    let numel = modes.iter().try_fold(1usize, |a, &n| a.checked_mul(n));
+    if numel != Some(data.len()) {
+        return Err(Error::shape(format!(
+            "tt_svd: modes {modes:?} need {} entries, got {}",
+            numel.map_or("more than usize::MAX".to_string(), |v| v.to_string()),
+            data.len()
+        )));
+    }
+    if let Some(p) = data.iter().position(|x| !x.is_finite()) {
+        return Err(Error::param(
+            "data",
+            format!("entry {p} is {}; tt_svd needs finite values", data[p]),
+        ));
+    }
+    let d = modes.len();
+    let full_ranks: Vec<usize> = (0..=d)
+        .map(|k| {
+            let left = modes[..k].iter().fold(1usize, |a, &n| a.saturating_mul(n));
+            let right = modes[k..].iter().fold(1usize, |a, &n| a.saturating_mul(n));
+            left.min(right)
+        })
+        .collect();
+    // Stable norm: scale by a power of two first.
+    let mx = max_abs(data);
+    let norm = if mx == 0.0 {
+        0.0
+    } else {
+        let e = exponent_of(mx);
+        let f = with_exp(1.0, -e);
+        with_exp(
+            data.iter().map(|x| (x * f) * (x * f)).sum::<f64>().sqrt(),
+            e,
+        )
+    };
+    let mut report = RoundReport {
+        norm,
+        ranks_in: full_ranks,
+        ranks_out: vec![],
+        bond_tails: vec![0.0; d - 1],
+        rel_error: 0.0,
+    };
+    if norm == 0.0 || d == 1 {
+        let tt = if norm == 0.0 {
+            TensorTrain::zeros(modes)?
+        } else {
+            TensorTrain::from_parts(modes.to_vec(), vec![1, 1], data.to_vec())?
+        };
+        report.ranks_out = tt.ranks.clone();
+        return Ok((tt, report));
+    }
+    let delta = bond_tol(tol, d);
+    let mut ranks = vec![1usize];
+    let mut cores: Vec<Vec<f64>> = Vec::with_capacity(d);
+    // The working unfolding: (r n_k) x rest, column-major, row index a + r i_k.
+    let mut work: Vec<f64> = Vec::new();
+    let mut rest = data.len();
+    for k in 0..d - 1 {
+        let (r0, n) = (ranks[k], modes[k]);
+        rest /= n;
+        let a = if k == 0 {
+            MatRef::from_row_major_slice(data, n, rest)
+        } else {
+            MatRef::from_column_major_slice(&work, r0 * n, rest)
+        };
+        let svd = svd_thin(a)?;
+        let s_rel: Vec<f64> = svd.s.iter().map(|s| s / norm).collect();
+        let r = truncation_rank(&s_rel, delta, max_rank);
+        report.bond_tails[k] = s_rel[r..].iter().map(|s| s * s).sum::<f64>().sqrt();
+        let mut core = vec![0.0; r0 * n * r];
+        MatMut::from_column_major_slice_mut(&mut core, r0 * n, r).copy_from(svd.u.subcols(0, r));
+        cores.push(core);
+        // Next unfolding: M[b + r i, j'] = s_b V[i rest' + j', b] with rest' = rest / n_{k+1}.
+        let n2 = modes[k + 1];
+        let rest2 = rest / n2;
+        let mut next = vec![0.0; r * rest];
+        for b in 0..r {
+            let sb = svd.s[b];
+            let vcol = svd.v.col(b);
+            for i in 0..n2 {
+                for j2 in 0..rest2 {
+                    next[(b + r * i) + r * n2 * j2] = sb * vcol[i * rest2 + j2];
+                }
+            }
+        }
+        clear_avx_upper();
+        work = next;
+        ranks.push(r);
+    }
+    ranks.push(1);
+    cores.push(work);
+    let sw = Sweep {
+        modes: modes.to_vec(),
+        ranks,
+        cores,
+        exp: 0,
+    };
+    let tt = sw.into_tt(d - 1);
+    report.rel_error = report.bond_tails.iter().map(|t| t * t).sum::<f64>().sqrt();
+    report.ranks_out = tt.ranks.clone();
+    Ok((tt, report))
 }
