@@ -120,6 +120,12 @@ impl TensorTrain {
         if !nrm_scaled.is_finite() {
             return Err(Error::Linalg("rounding met a non-finite core".into()));
         }
+        if d == 1 {
+            // No bond to truncate: return the input bit for bit.
+            report.norm = with_exp(nrm_scaled, sw.exp);
+            report.ranks_out = self.ranks.clone();
+            return Ok((self.clone(), report));
+        }
         core0.iter_mut().for_each(|x| *x /= nrm_scaled);
         let delta = bond_tol(tol, d);
         for k in 0..d.saturating_sub(1) {
