@@ -22,9 +22,11 @@
 
 mod algebra;
 mod eval;
+mod ortho;
+mod reduce;
 mod round;
 
-pub use round::tt_svd;
+pub use round::{tt_svd, tt_svd_with_report, RoundReport};
 
 use crate::error::{Error, Result};
 use faer::{MatMut, MatRef};
@@ -487,5 +489,9 @@ pub(crate) fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     }
 }
 
+#[cfg(test)]
+mod algebra_tests;
+#[cfg(test)]
+mod round_tests;
 #[cfg(test)]
 mod tests;
