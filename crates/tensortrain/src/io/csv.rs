@@ -48,7 +48,11 @@ pub fn parse_csv(text: &str) -> Result<(usize, usize, Vec<f64>)> {
             .collect();
         if first {
             first = false;
-            if fields.iter().zip(&parsed).any(|(f, p)| !f.is_empty() && p.is_err()) {
+            if fields
+                .iter()
+                .zip(&parsed)
+                .any(|(f, p)| !f.is_empty() && p.is_err())
+            {
                 // A header line: skip it.
                 continue;
             }

@@ -74,7 +74,10 @@ pub fn parse_npy(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>)> {
         )));
     }
     let mut out = Vec::with_capacity(count);
-    out.extend(data.chunks_exact(header.dtype.size).map(|c| header.dtype.decode(c)));
+    out.extend(
+        data.chunks_exact(header.dtype.size)
+            .map(|c| header.dtype.decode(c)),
+    );
     if header.fortran_order && header.shape.len() > 1 {
         out = fortran_to_c(&header.shape, &out);
     }

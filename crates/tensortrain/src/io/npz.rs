@@ -95,12 +95,18 @@ pub fn to_npz_bytes(model: &Model) -> Result<Vec<u8>> {
                 }
             }
         }
-        add(format!("core_{k}.npy"), npy_bytes_f64(&[c.r0, c.n, c.r1], &data)?)?;
+        add(
+            format!("core_{k}.npy"),
+            npy_bytes_f64(&[c.r0, c.n, c.r1], &data)?,
+        )?;
     }
     let mut axes = Vec::with_capacity(4 * tt.ndim());
     for (k, axis) in model.domain.axes().iter().enumerate() {
         let nodes = model.domain.nodes(k);
-        add(format!("nodes_{k}.npy"), npy_bytes_f64(&[nodes.len()], nodes)?)?;
+        add(
+            format!("nodes_{k}.npy"),
+            npy_bytes_f64(&[nodes.len()], nodes)?,
+        )?;
         let kind = match axis {
             Axis::Uniform { .. } => KIND_UNIFORM,
             Axis::Chebyshev { .. } => KIND_CHEBYSHEV,
@@ -145,7 +151,9 @@ pub fn from_npz_bytes(bytes: &[u8]) -> Result<Model> {
         .take_while(|k| names.contains(&format!("{prefix}{k}.npy")))
         .count();
     let mut read = |name: &str| -> Result<(Vec<usize>, Vec<f64>)> {
-        let mut f = zip.by_name(name).map_err(|e| npz_err(format!("{name}: {e}")))?;
+        let mut f = zip
+            .by_name(name)
+            .map_err(|e| npz_err(format!("{name}: {e}")))?;
         let size = f.size();
         if size > MAX_ENTRY_BYTES {
             return Err(Error::TooLarge(format!(

@@ -89,7 +89,10 @@ fn layout_matches_the_documented_offsets() {
     let m = small_model();
     let b = to_bytes(&m);
     let u64_at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap());
-    assert_eq!(u32::from_le_bytes(b[8..12].try_into().unwrap()), FORMAT_VERSION);
+    assert_eq!(
+        u32::from_le_bytes(b[8..12].try_into().unwrap()),
+        FORMAT_VERSION
+    );
     assert_eq!(u64_at(12), 2);
     assert_eq!((u64_at(20), u64_at(28)), (2, 3));
     assert_eq!((u64_at(36), u64_at(44), u64_at(52)), (1, 2, 1));
@@ -294,7 +297,8 @@ fn npz_of(entries: &[(&str, Vec<usize>, Vec<f64>)], deflate: bool) -> Vec<u8> {
     for (name, shape, data) in entries {
         let opts = zip::write::SimpleFileOptions::default().compression_method(method);
         z.start_file(*name, opts).unwrap();
-        z.write_all(&npy::npy_bytes_f64(shape, data).unwrap()).unwrap();
+        z.write_all(&npy::npy_bytes_f64(shape, data).unwrap())
+            .unwrap();
     }
     z.finish().unwrap().into_inner()
 }
@@ -392,9 +396,7 @@ fn npz_written_by_numpy_loads() {
     let full = m.tt.full().unwrap();
     for i in 0..3 {
         for j in 0..4 {
-            let want: f64 = (0..2)
-                .map(|b| ((2 * i + b) * (4 * b + j)) as f64)
-                .sum();
+            let want: f64 = (0..2).map(|b| ((2 * i + b) * (4 * b + j)) as f64).sum();
             assert_eq!(full[i * 4 + j], want);
         }
     }

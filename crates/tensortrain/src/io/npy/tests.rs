@@ -61,8 +61,14 @@ fn reads_numpy_dtypes_and_orders() {
         parse_npy(&numpy_case("c_b1")).unwrap(),
         (vec![2, 3], vec![0.0, 1.0, 0.0, 1.0, 0.0, 1.0])
     );
-    assert_eq!(parse_npy(&numpy_case("scalar")).unwrap(), (vec![], vec![3.5]));
-    assert_eq!(parse_npy(&numpy_case("empty")).unwrap(), (vec![0, 3], vec![]));
+    assert_eq!(
+        parse_npy(&numpy_case("scalar")).unwrap(),
+        (vec![], vec![3.5])
+    );
+    assert_eq!(
+        parse_npy(&numpy_case("empty")).unwrap(),
+        (vec![0, 3], vec![])
+    );
     assert_eq!(
         read_npy(data_path("numpy_v2.npy")).unwrap(),
         (vec![2, 3], SIX.to_vec())
@@ -87,7 +93,10 @@ fn round_trip_shapes_and_alignment() {
         parse_npy(&b).unwrap().1,
         ints.iter().map(|&v| v as f64).collect::<Vec<_>>()
     );
-    assert!(matches!(npy_bytes_f64(&[2, 2], &[1.0]), Err(Error::Shape(_))));
+    assert!(matches!(
+        npy_bytes_f64(&[2, 2], &[1.0]),
+        Err(Error::Shape(_))
+    ));
 }
 
 #[test]
@@ -118,7 +127,10 @@ fn header_variants_are_accepted() {
     let two = [1.0f64.to_le_bytes(), 2.0f64.to_le_bytes()].concat();
     // Double quotes, no trailing comma, other key order, extra whitespace, unknown keys.
     let h = "{ \"shape\" : (2,) , \"fortran_order\":False,'descr':'<f8'}\n";
-    assert_eq!(parse_npy(&hand_npy(h, &two)).unwrap(), (vec![2], vec![1.0, 2.0]));
+    assert_eq!(
+        parse_npy(&hand_npy(h, &two)).unwrap(),
+        (vec![2], vec![1.0, 2.0])
+    );
     let h = "{'descr': '<f8', 'fortran_order': False, 'shape': (), 'extra': 'x'}";
     assert_eq!(parse_npy(&hand_npy(h, &one)).unwrap(), (vec![], vec![1.0]));
     // Fortran order of a 1-D array is the same as C order.
@@ -137,9 +149,15 @@ fn header_variants_are_accepted() {
     assert_eq!(c, want);
     // Signed 1- and 2-byte integers are sign-extended.
     let h = "{'descr': '|i1', 'fortran_order': False, 'shape': (2,)}";
-    assert_eq!(parse_npy(&hand_npy(h, &[0xff, 0x05])).unwrap().1, vec![-1.0, 5.0]);
+    assert_eq!(
+        parse_npy(&hand_npy(h, &[0xff, 0x05])).unwrap().1,
+        vec![-1.0, 5.0]
+    );
     let h = "{'descr': '>i2', 'fortran_order': False, 'shape': (1,)}";
-    assert_eq!(parse_npy(&hand_npy(h, &[0xff, 0xfe])).unwrap().1, vec![-2.0]);
+    assert_eq!(
+        parse_npy(&hand_npy(h, &[0xff, 0xfe])).unwrap().1,
+        vec![-2.0]
+    );
 }
 
 #[test]
@@ -151,20 +169,42 @@ fn malformed_files_are_rejected() {
     v9[6] = 9;
     assert!(msg(parse_npy(&v9)).contains("unsupported format version 9.0"));
     assert!(msg(parse_npy(&hand_npy(ok, &two[..8]))).contains("truncated"));
-    assert!(msg(parse_npy(&hand_npy(ok, &[two.clone(), vec![0]].concat())))
-        .contains("trailing bytes"));
+    assert!(
+        msg(parse_npy(&hand_npy(ok, &[two.clone(), vec![0]].concat()))).contains("trailing bytes")
+    );
     let mut short = hand_npy(ok, &two);
     short.truncate(20);
     assert!(msg(parse_npy(&short)).contains("truncated header"));
     let cases = [
-        ("{'descr': '<c16', 'fortran_order': False, 'shape': (2,)}", "unsupported dtype"),
-        ("{'descr': '|f8', 'fortran_order': False, 'shape': (2,)}", "unsupported dtype"),
-        ("{'descr': [('a', '<f8')], 'fortran_order': False, 'shape': (2,)}", "structured"),
+        (
+            "{'descr': '<c16', 'fortran_order': False, 'shape': (2,)}",
+            "unsupported dtype",
+        ),
+        (
+            "{'descr': '|f8', 'fortran_order': False, 'shape': (2,)}",
+            "unsupported dtype",
+        ),
+        (
+            "{'descr': [('a', '<f8')], 'fortran_order': False, 'shape': (2,)}",
+            "structured",
+        ),
         ("{'descr': '<f8', 'shape': (2,)}", "no 'fortran_order'"),
-        ("{'descr': '<f8', 'fortran_order': 0, 'shape': (2,)}", "malformed header"),
-        ("{'descr': '<f8', 'fortran_order': False, 'shape': (-2,)}", "malformed header"),
-        ("{'descr': '<f8', 'fortran_order': False, 'shape': (2,)} x", "malformed header"),
-        ("{'descr': '<f8', 'fortran_order': False, 'shape': '2'}", "wrong type"),
+        (
+            "{'descr': '<f8', 'fortran_order': 0, 'shape': (2,)}",
+            "malformed header",
+        ),
+        (
+            "{'descr': '<f8', 'fortran_order': False, 'shape': (-2,)}",
+            "malformed header",
+        ),
+        (
+            "{'descr': '<f8', 'fortran_order': False, 'shape': (2,)} x",
+            "malformed header",
+        ),
+        (
+            "{'descr': '<f8', 'fortran_order': False, 'shape': '2'}",
+            "wrong type",
+        ),
     ];
     for (h, want) in cases {
         let m = msg(parse_npy(&hand_npy(h, &two)));
