@@ -54,6 +54,7 @@ fn precedence_and_associativity() {
         ("2^-1", 0.5),
         ("2^-2^-1", 2f64.powf(-(2f64.powf(-1.0)))),
         ("1e-3 * 1000", 1.0),
+        ("1.e1 + 1E1 + 0.25e+1", 22.5),
         (".5 + 1.5e1 + 2E+1 + 1.", 36.5),
         ("2 * pi", 2.0 * std::f64::consts::PI),
         ("e", std::f64::consts::E),
@@ -297,6 +298,31 @@ fn compiled_matches_a_direct_formula() {
             (got - want).abs() <= 64.0 * f64::EPSILON,
             "{p:?}: {got} vs {want}"
         );
+    }
+}
+
+#[test]
+fn random_token_soup_never_panics() {
+    let pieces = [
+        "x0", "x1", "x2", "x9", "1", ".5", "2e3", "1e", "pi", "e", "+", "-", "*", "/", "^", "(",
+        ")", ",", "sin", "min", "max", "log", " ", "$", "é", "0.",
+    ];
+    let mut rng = Rng(99);
+    for _ in 0..20_000 {
+        let len = (rng.uniform(0.0, 12.0)) as usize;
+        let src: String = (0..len)
+            .map(|_| pieces[rng.uniform(0.0, pieces.len() as f64) as usize % pieces.len()])
+            .collect();
+        match Expr::parse(&src, 3) {
+            Ok(e) => {
+                let mut out = [0.0; 2];
+                e.eval_batch(&[0.5, -1.0, 2.0, 0.0, 1.0, -3.0], &mut out);
+            }
+            Err(err) => {
+                assert!(err.position() <= src.len(), "{src}");
+                let _ = err.to_string();
+            }
+        }
     }
 }
 

@@ -261,6 +261,12 @@ fn axis_from_row(k: usize, row: &[f64], nodes: Option<Vec<f64>>) -> Result<Axis>
                 "axis {k} has explicit points but there is no nodes_{k}.npy"
             ))
         })?;
+        if p.len() != n {
+            return Err(npz_err(format!(
+                "nodes_{k}.npy has {} nodes but axes.npy says {n}",
+                p.len()
+            )));
+        }
         return Ok(Axis::Points(p));
     } else if kind == KIND_DISCRETE {
         Axis::Discrete(n)

@@ -379,8 +379,8 @@ fn npz_bad_inputs_are_format_errors() {
     assert!(msg(&wrong).contains("disagrees"));
 }
 
-/// `tests/data/numpy_tt.npz` was written by numpy 2.4 with `np.savez_compressed` (see
-/// `tests/data/README.md`): cores of shape (1,3,2), (2,4,1) with entries 0, 1, 2, ..., and
+/// `tests/data/numpy_tt.npz` was written by numpy 2.4 with `np.savez_compressed` (by
+/// `tests/data/make_fixtures.py`): cores of shape (1,3,2), (2,4,1) with entries 0, 1, 2, ..., and
 /// `nodes_1 = [0.5, 1, 2, 4]`, no `axes` entry.
 #[test]
 fn npz_written_by_numpy_loads() {
