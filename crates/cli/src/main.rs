@@ -1,7 +1,28 @@
-//! The `tt` command-line tool (subcommands to come).
+//! `tt`: the command-line tool for tensor-train methods.
+//!
+//! Exit codes: 0 success, 1 a failure while running (unreadable file, non-finite function
+//! value, numerical failure), 2 bad usage or invalid arguments.
 
-// The expression evaluator is used by the subcommands, which are not written yet.
-#[allow(dead_code)]
+mod args;
+mod commands;
 mod expr;
+mod progress;
 
-fn main() {}
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = args::Cli::parse();
+    match commands::run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let code = if e.downcast_ref::<commands::UsageError>().is_some() {
+                2
+            } else {
+                1
+            };
+            eprintln!("error: {e:#}");
+            ExitCode::from(code)
+        }
+    }
+}

@@ -1,0 +1,139 @@
+//! End-to-end tests of the `tt` binary, run as a user would.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn tt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tt"))
+        .args(args)
+        .output()
+        .expect("run tt")
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tt-cli-test-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn last_json(out: &Output) -> serde_json::Value {
+    let s = String::from_utf8_lossy(&out.stdout);
+    let line = s.lines().last().expect("some stdout");
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("last line is not JSON ({e}): {line}"))
+}
+
+fn ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "tt failed: {}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+#[test]
+fn help_everywhere() {
+    for sub in ["cross", "demo", "info", "eval", "round", "convert", "functions"] {
+        let out = tt(&[sub, "--help"]);
+        ok(&out);
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
+    }
+    ok(&tt(&["--help"]));
+}
+
+#[test]
+fn cross_expr_info_eval_round_convert() {
+    let dir = tmpdir("flow");
+    let model = dir.join("m.ttm");
+    // exp(-(x0^2+x1^2+x2^2)) is rank 1: cross must find it and the values at nodes are exact
+    // to the tolerance.
+    let out = tt(&[
+        "cross", "--expr", "exp(-(x0^2 + x1^2 + x2^2))", "--dim", "3", "--bounds", "-2:2",
+        "--grid", "41", "--tol", "1e-10", "--output", p(&model), "--json",
+    ]);
+    ok(&out);
+    let j = last_json(&out);
+    for key in ["evals", "cache_hits", "sweeps", "ranks", "validation_error", "stop", "seconds"] {
+        assert!(j.get(key).is_some(), "missing {key} in {j}");
+    }
+    assert_eq!(j["ranks"], serde_json::json!([1, 1, 1, 1]));
+    assert!(j["validation_error"].as_f64().unwrap() < 1e-10);
+
+    let out = tt(&["info", p(&model), "--json"]);
+    ok(&out);
+    let j = last_json(&out);
+    assert_eq!(j["ndim"], 3);
+    assert_eq!(j["modes"], serde_json::json!([41, 41, 41]));
+    // Node 20 is x = 0 on a 41-point grid over [-2, 2].
+    let out = tt(&["eval", p(&model), "--indices", "20,20,20;0,20,20", "--json"]);
+    ok(&out);
+    let v = last_json(&out)["values"].clone();
+    let v0 = v[0].as_f64().unwrap();
+    let v1 = v[1].as_f64().unwrap();
+    assert!((v0 - 1.0).abs() < 1e-9, "{v0}");
+    assert!((v1 - (-4.0f64).exp()).abs() < 1e-9, "{v1}");
+    let out = tt(&["eval", p(&model), "--points", "0,0,0;0.05,0,-0.05", "--interp", "cubic", "--json"]);
+    ok(&out);
+    let v = last_json(&out)["values"].clone();
+    assert!((v[1].as_f64().unwrap() - (-0.005f64).exp()).abs() < 1e-4);
+
+    let rounded = dir.join("r.ttm");
+    ok(&tt(&["round", p(&model), "--tol", "1e-8", "--output", p(&rounded)]));
+    let npz = dir.join("m.npz");
+    ok(&tt(&["convert", p(&model), p(&npz)]));
+    let back = dir.join("back.ttm");
+    ok(&tt(&["convert", p(&npz), p(&back)]));
+    let out = tt(&["eval", p(&back), "--indices", "20,20,20", "--json"]);
+    ok(&out);
+    assert!((last_json(&out)["values"][0].as_f64().unwrap() - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn builtin_function_and_per_axis_options() {
+    let dir = tmpdir("builtin");
+    let model = dir.join("a.ttm");
+    let out = tt(&[
+        "cross", "--function", "ackley", "--dim", "2", "--grid", "33", "--grid", "17",
+        "--bounds", "-5:5", "--bounds", "-1:1", "--output", p(&model), "--json",
+    ]);
+    ok(&out);
+    let out = tt(&["info", p(&model), "--json"]);
+    ok(&out);
+    assert_eq!(last_json(&out)["modes"], serde_json::json!([33, 17]));
+    ok(&tt(&["functions"]));
+}
+
+#[test]
+fn bad_input_gets_clear_errors_and_exit_codes() {
+    let dir = tmpdir("bad");
+    let m = dir.join("x.ttm");
+    let cases: &[(&[&str], &str)] = &[
+        (&["cross", "--expr", "x0 +", "--dim", "1", "--output", p(&m)], "expr"),
+        (&["cross", "--expr", "x3", "--dim", "2", "--output", p(&m)], "x3"),
+        (&["cross", "--expr", "x0", "--dim", "1", "--bounds", "1:-1", "--output", p(&m)], "bounds"),
+        (&["cross", "--expr", "x0", "--dim", "2", "--grid", "3", "--grid", "4", "--grid", "5", "--output", p(&m)], "--grid"),
+        (&["cross", "--function", "nosuch", "--dim", "2", "--output", p(&m)], "nosuch"),
+        (&["cross", "--expr", "x0", "--dim", "1", "--tol", "-1", "--output", p(&m)], "tol"),
+    ];
+    for (args, needle) in cases {
+        let out = tt(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: stderr lacks '{needle}': {err}");
+    }
+    // A non-finite value from the user's expression names the point.
+    let out = tt(&["cross", "--expr", "log(x0)", "--dim", "1", "--bounds", "-1:1", "--output", p(&m)]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("point"));
+    // Corrupt and missing model files.
+    let bad = dir.join("corrupt.ttm");
+    std::fs::write(&bad, b"definitely not a model").unwrap();
+    let out = tt(&["info", p(&bad)]);
+    assert_eq!(out.status.code(), Some(1));
+    let out = tt(&["info", p(&dir.join("missing.ttm"))]);
+    assert_eq!(out.status.code(), Some(1));
+}
