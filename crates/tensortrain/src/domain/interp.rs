@@ -1,5 +1,36 @@
-//! Interpolation of TT cores along continuous axes (thesis 2.5.1, eq. 2.7; Catmull-Rom).
-//! OWNED BY THE DOMAIN WORK: to be implemented.
+//! Interpolation of TT cores along continuous axes (thesis 2.5.1, eq. 2.7-2.9; Catmull-Rom).
+//!
+//! A TT on the nodes of a [`Domain`] becomes a function of continuous points by replacing
+//! each slice `G_k[:, i, :]` with a matrix-valued function of `x_k` (eq. 2.9):
+//!
+//! ```text
+//! G_k(x_k) = sum_l w_l(x_k) G_k[:, i_l, :],     P(x) = G_0(x_0) G_1(x_1) ... G_{d-1}(x_{d-1})
+//! ```
+//!
+//! where `(i_l, w_l)` is the [`InterpWeights`] stencil of `x_k` on axis `k` (at most four
+//! nodes). Since the interpolant is linear in the node values, the same stencil interpolates
+//! every entry of the core, and the product never needs an interpolated core: the running row
+//! vector is multiplied by the weighted slices directly, `O(d * 4 * r^2)` per point.
+//!
+//! # Schemes (nodes `x_0 < ... < x_{n-1}`, spacings `h_j = x_{j+1} - x_j`)
+//! - [`Interp::Nearest`]: the value at the nearest node; a tie goes to the lower index.
+//! - [`Interp::Linear`]: eq. 2.7 on the segment `[x_j, x_{j+1}]` holding `x`: exact for affine
+//!   functions, error `O(h^2)`.
+//! - [`Interp::Cubic`]: the cubic Hermite spline through the node values whose tangent at each
+//!   node is the derivative of the parabola through that node and its two neighbours,
+//!   `m_j = (h_j D_{j-1} + h_{j-1} D_j) / (h_{j-1} + h_j)` with `D_j = (y_{j+1} - y_j) / h_j`.
+//!   On uniform nodes this is the central difference `(y_{j+1} - y_{j-1}) / (2h)`, i.e. the
+//!   classical (uniform) Catmull-Rom spline; on non-uniform nodes it is the non-uniform
+//!   finite-difference form. At the two ends the tangent is the derivative of the parabola
+//!   through the first (last) three nodes (one-sided). All tangents are exact for quadratics,
+//!   so the spline reproduces every polynomial of degree `<= 2` exactly, on every segment and
+//!   every kind of axis; the error on smooth functions is `O(h^3)`. Interior segments use four
+//!   nodes, end segments three. With two nodes it is linear, with one constant.
+//!
+//! All schemes are interpolating: at a node the stencil is that node with weight exactly 1.
+//! Chebyshev and Gauss-Legendre nodes do not reach the axis bounds; between a bound and the
+//! outermost node the end segment's polynomial is extended (so exactness is kept there too).
+//! Discrete axes are never interpolated: `x` must be an integer category.
 
 /// Interpolation scheme along continuous axes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -9,8 +40,8 @@ pub enum Interp {
     /// Piecewise linear between the two neighbouring nodes (eq. 2.7).
     #[default]
     Linear,
-    /// Cubic Catmull-Rom spline through the neighbouring four nodes (non-uniform nodes
-    /// handled by the centripetal/finite-difference tangent form documented in the code).
+    /// Cubic Catmull-Rom spline through the neighbouring four nodes (non-uniform nodes and
+    /// the ends handled by the finite-difference tangents documented in the module).
     Cubic,
 }
 
@@ -25,18 +56,346 @@ pub struct InterpWeights {
     pub len: usize,
 }
 
-use super::Domain;
-use crate::error::Result;
+use super::{Axis, Domain};
+use crate::error::{Error, Result};
 use crate::tt::TensorTrain;
+use rayon::prelude::*;
+
+/// Points per rayon task in [`TensorTrain::eval_points`].
+const PAR_CHUNK: usize = 64;
+/// Batches shorter than this are evaluated on the calling thread.
+const PAR_MIN_BATCH: usize = 256;
+
+impl InterpWeights {
+    /// The single node `i` with weight 1.
+    pub fn node(i: usize) -> Self {
+        InterpWeights {
+            idx: [i, 0, 0, 0],
+            w: [1.0, 0.0, 0.0, 0.0],
+            len: 1,
+        }
+    }
+
+    /// The interpolated value `sum_l w_l values[idx_l]` of samples at the axis nodes.
+    ///
+    /// # Panics
+    /// If an index is out of range for `values`.
+    #[inline]
+    pub fn apply(&self, values: &[f64]) -> f64 {
+        (0..self.len).map(|l| self.w[l] * values[self.idx[l]]).sum()
+    }
+
+    /// The used `(index, weight)` pairs.
+    pub fn pairs(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        (0..self.len).map(|l| (self.idx[l], self.w[l]))
+    }
+}
+
+/// Index `j` of the segment `[x_j, x_{j+1}]` used for `x` (`n >= 2`), clamped to the end
+/// segments outside the node hull.
+#[inline]
+fn segment(axis: &Axis, nodes: &[f64], x: f64) -> usize {
+    let n = nodes.len();
+    let guess = match axis {
+        Axis::Uniform { lo, hi, n } => {
+            let s = (x - lo) / (hi - lo) * ((n - 1) as f64);
+            // `as` saturates on negative and NaN values.
+            (s.floor() as usize).min(n - 2)
+        }
+        _ => nodes
+            .partition_point(|&v| v <= x)
+            .saturating_sub(1)
+            .min(n - 2),
+    };
+    // Correct the rounding of the uniform guess so that x_j <= x < x_{j+1} where possible.
+    let mut j = guess;
+    while j > 0 && x < nodes[j] {
+        j -= 1;
+    }
+    while j + 2 < n && x >= nodes[j + 1] {
+        j += 1;
+    }
+    j
+}
+
+/// Stencil of `x` on an axis with the given cached nodes, without checking that `x` is in
+/// the axis bounds (points outside are extrapolated from the end segment).
+///
+/// # Panics
+/// If `nodes` is empty, or (discrete axes) `x` is not a category below `nodes.len()`.
+pub fn axis_stencil(axis: &Axis, nodes: &[f64], x: f64, interp: Interp) -> InterpWeights {
+    let n = nodes.len();
+    assert!(n > 0, "an axis has at least one node");
+    if axis.is_discrete() {
+        assert!(
+            x >= 0.0 && x.fract() == 0.0 && (x as usize) < n,
+            "category {x} out of range 0..{n}"
+        );
+        return InterpWeights::node(x as usize);
+    }
+    if n == 1 {
+        return InterpWeights::node(0);
+    }
+    let j = segment(axis, nodes, x);
+    let (x0, x1) = (nodes[j], nodes[j + 1]);
+    if x == x0 {
+        return InterpWeights::node(j);
+    }
+    if x == x1 {
+        return InterpWeights::node(j + 1);
+    }
+    let h = x1 - x0;
+    let t = (x - x0) / h;
+    match interp {
+        Interp::Nearest => InterpWeights::node(if x - x0 <= x1 - x { j } else { j + 1 }),
+        Interp::Linear => InterpWeights {
+            idx: [j, j + 1, 0, 0],
+            w: [1.0 - t, t, 0.0, 0.0],
+            len: 2,
+        },
+        Interp::Cubic if n == 2 => InterpWeights {
+            idx: [0, 1, 0, 0],
+            w: [1.0 - t, t, 0.0, 0.0],
+            len: 2,
+        },
+        Interp::Cubic => cubic(nodes, j, t),
+    }
+}
+
+/// Hermite weights on segment `j` at local coordinate `t` (`n >= 3`).
+fn cubic(nodes: &[f64], j: usize, t: f64) -> InterpWeights {
+    let n = nodes.len();
+    // The tangent at node m uses the parabola through nodes c-1, c, c+1 with
+    // c = clamp(m, 1, n - 2); the stencil is the union over m = j, j + 1.
+    let base = j.clamp(1, n - 2) - 1;
+    let len = (j + 1).clamp(1, n - 2) + 2 - base;
+    let mut w = [0.0; 4];
+    let h = nodes[j + 1] - nodes[j];
+    let (t2, t3) = (t * t, t * t * t);
+    let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+    let h10 = t3 - 2.0 * t2 + t;
+    let h01 = -2.0 * t3 + 3.0 * t2;
+    let h11 = t3 - t2;
+    w[j - base] += h00;
+    w[j + 1 - base] += h01;
+    for (node, coef) in [(j, h * h10), (j + 1, h * h11)] {
+        // Tangent at `node` = derivative at `node` of the parabola through nodes c-1, c, c+1.
+        let c = node.clamp(1, n - 2);
+        let (xa, xb, xc) = (nodes[c - 1], nodes[c], nodes[c + 1]);
+        let xn = nodes[node];
+        // Derivative of the Lagrange basis polynomials at xn.
+        let la = ((xn - xb) + (xn - xc)) / ((xa - xb) * (xa - xc));
+        let lb = ((xn - xa) + (xn - xc)) / ((xb - xa) * (xb - xc));
+        let lc = ((xn - xa) + (xn - xb)) / ((xc - xa) * (xc - xb));
+        w[c - 1 - base] += coef * la;
+        w[c - base] += coef * lb;
+        w[c + 1 - base] += coef * lc;
+    }
+    InterpWeights {
+        idx: [base, base + 1, base + 2, base + 3],
+        w,
+        len,
+    }
+}
+
+impl Domain {
+    /// Interpolation stencil of coordinate `x` on axis `k`.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] if `k` is out of range or `x` is outside the axis (not finite, outside
+    /// `[lo, hi]`, or not an integer category on a discrete axis).
+    pub fn stencil(&self, k: usize, x: f64, interp: Interp) -> Result<InterpWeights> {
+        let axis = self.axes.get(k).ok_or_else(|| {
+            Error::shape(format!("axis {k} out of range for {} axes", self.ndim()))
+        })?;
+        check_coord(axis, k, x)?;
+        Ok(axis_stencil(axis, &self.nodes[k], x, interp))
+    }
+}
+
+fn check_coord(axis: &Axis, k: usize, v: f64) -> Result<()> {
+    let (lo, hi) = axis.bounds();
+    let ok = match axis {
+        Axis::Discrete(_) => v >= 0.0 && v <= hi && v.fract() == 0.0,
+        _ => v.is_finite() && v >= lo && v <= hi,
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::shape(format!(
+            "coordinate {v} on axis {k} is outside [{lo}, {hi}]{}",
+            if axis.is_discrete() {
+                " or not an integer category"
+            } else {
+                ""
+            }
+        )))
+    }
+}
 
 impl TensorTrain {
     /// Values at a row-major batch of points of `domain`, interpolating cores along continuous
     /// axes with `interp` (discrete axes exact).
     ///
+    /// Each point costs `O(d * 4 * r^2)`: the running row vector is multiplied by the
+    /// weighted sum of at most four slices per core (eq. 2.9), without forming interpolated
+    /// cores. Long batches are split across rayon threads in fixed chunks; each value depends
+    /// only on its own point, so results do not depend on the thread count.
+    ///
     /// # Errors
     /// Shape mismatch between TT and domain, points outside the domain.
     pub fn eval_points(&self, domain: &Domain, x: &[f64], interp: Interp) -> Result<Vec<f64>> {
-        let _ = (domain, x, interp);
-        todo!("eval_points")
+        let d = self.ndim();
+        if x.len() % d != 0 {
+            return Err(Error::shape(format!(
+                "a batch of points must have a multiple of ndim = {d} entries, got {}",
+                x.len()
+            )));
+        }
+        let mut out = vec![0.0; x.len() / d];
+        self.eval_points_into(domain, x, interp, &mut out)?;
+        Ok(out)
     }
+
+    /// [`TensorTrain::eval_points`] writing into `out` (`x.len() == out.len() * ndim()`).
+    ///
+    /// # Errors
+    /// As [`TensorTrain::eval_points`], and [`Error::Shape`] if `out` has the wrong length.
+    pub fn eval_points_into(
+        &self,
+        domain: &Domain,
+        x: &[f64],
+        interp: Interp,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.check_domain(domain)?;
+        let d = self.ndim();
+        if x.len() != out.len() * d {
+            return Err(Error::shape(format!(
+                "a batch of {} points of {d} variables needs {} inputs, got {}",
+                out.len(),
+                out.len() * d,
+                x.len()
+            )));
+        }
+        for (row, p) in x.chunks_exact(d).enumerate() {
+            for (k, (&v, axis)) in p.iter().zip(domain.axes()).enumerate() {
+                check_coord(axis, k, v).map_err(|e| Error::shape(format!("row {row}: {e}")))?;
+            }
+        }
+        let r = self.max_rank();
+        if out.len() < PAR_MIN_BATCH {
+            let (mut a, mut b) = (vec![0.0; r], vec![0.0; r]);
+            for (o, p) in out.iter_mut().zip(x.chunks_exact(d)) {
+                *o = self.eval_point_with(domain, p, interp, &mut a, &mut b);
+            }
+        } else {
+            out.par_chunks_mut(PAR_CHUNK)
+                .zip(x.par_chunks(PAR_CHUNK * d))
+                .for_each_init(
+                    || (vec![0.0; r], vec![0.0; r]),
+                    |(a, b), (o, xs)| {
+                        for (v, p) in o.iter_mut().zip(xs.chunks_exact(d)) {
+                            *v = self.eval_point_with(domain, p, interp, a, b);
+                        }
+                    },
+                );
+        }
+        Ok(())
+    }
+
+    /// Value at one point of `domain` (see [`TensorTrain::eval_points`]).
+    ///
+    /// # Errors
+    /// As [`TensorTrain::eval_points`].
+    pub fn eval_point(&self, domain: &Domain, x: &[f64], interp: Interp) -> Result<f64> {
+        self.check_domain(domain)?;
+        domain.check_point(x)?;
+        let r = self.max_rank();
+        let (mut a, mut b) = (vec![0.0; r], vec![0.0; r]);
+        Ok(self.eval_point_with(domain, x, interp, &mut a, &mut b))
+    }
+
+    /// Value at one point with caller-provided scratch of length `>= max_rank()`: no
+    /// allocation and no checks (for hot loops over points already validated).
+    ///
+    /// # Panics
+    /// If the TT modes differ from the domain's, `x` has the wrong length, a discrete
+    /// coordinate is not a category, or the scratch is short. Continuous coordinates outside
+    /// the axis bounds are extrapolated, not rejected.
+    pub fn eval_point_with(
+        &self,
+        domain: &Domain,
+        x: &[f64],
+        interp: Interp,
+        a: &mut [f64],
+        b: &mut [f64],
+    ) -> f64 {
+        let d = self.ndim();
+        assert_eq!(x.len(), d, "point length must equal ndim");
+        assert_eq!(
+            domain.ndim(),
+            d,
+            "domain and TT must have the same number of axes"
+        );
+        let (mut cur, mut nxt) = (a, b);
+        cur[0] = 1.0;
+        for (k, &xk) in x.iter().enumerate() {
+            let c = self.core(k);
+            let nodes = domain.nodes(k);
+            assert_eq!(
+                nodes.len(),
+                c.n,
+                "mode {k} differs from the domain's node count"
+            );
+            let st = axis_stencil(domain.axis(k), nodes, xk, interp);
+            let v = &cur[..c.r0];
+            for (bb, o) in nxt[..c.r1].iter_mut().enumerate() {
+                let mut acc = 0.0;
+                for (i, w) in st.pairs() {
+                    if w != 0.0 {
+                        let off = c.r0 * (i + c.n * bb);
+                        acc += w * dot(v, &c.data[off..off + c.r0]);
+                    }
+                }
+                *o = acc;
+            }
+            std::mem::swap(&mut cur, &mut nxt);
+        }
+        cur[0]
+    }
+
+    pub(super) fn check_domain(&self, domain: &Domain) -> Result<()> {
+        if domain.ndim() != self.ndim()
+            || domain
+                .axes()
+                .iter()
+                .zip(self.modes())
+                .any(|(a, &n)| a.len() != n)
+        {
+            return Err(Error::shape(format!(
+                "the TT has modes {:?} but the domain has {:?}",
+                self.modes(),
+                domain.modes()
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Dot product with four accumulators (vectorizes; fixed order, deterministic).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0f64; 4];
+    let (ca, ta) = a.split_at(n / 4 * 4);
+    let (cb, tb) = b.split_at(n / 4 * 4);
+    for (x, y) in ca.chunks_exact(4).zip(cb.chunks_exact(4)) {
+        for l in 0..4 {
+            s[l] += x[l] * y[l];
+        }
+    }
+    let tail: f64 = ta.iter().zip(tb).map(|(x, y)| x * y).sum();
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
 }

@@ -15,8 +15,9 @@
 
 mod interp;
 mod quadrature;
+mod refine;
 
-pub use interp::{Interp, InterpWeights};
+pub use interp::{axis_stencil, Interp, InterpWeights};
 pub use quadrature::gauss_legendre;
 
 use crate::error::{Error, Result};
@@ -219,8 +220,8 @@ impl Axis {
                 0.5 * (lo + hi) + 0.5 * (hi - lo) * t
             }
             Axis::GaussLegendre { lo, hi, n } => {
-                let (t, _) = gauss_legendre(*n);
-                0.5 * (lo + hi) + 0.5 * (hi - lo) * t[i]
+                let rule = quadrature::gauss_legendre_rule(*n);
+                0.5 * (lo + hi) + 0.5 * (hi - lo) * rule.0[i]
             }
             Axis::Points(p) => p[i],
             Axis::Discrete(_) => i as f64,
@@ -231,8 +232,9 @@ impl Axis {
     pub fn nodes(&self) -> Vec<f64> {
         match self {
             Axis::GaussLegendre { lo, hi, n } => {
-                let (t, _) = gauss_legendre(*n);
-                t.iter()
+                let rule = quadrature::gauss_legendre_rule(*n);
+                rule.0
+                    .iter()
                     .map(|t| 0.5 * (lo + hi) + 0.5 * (hi - lo) * t)
                     .collect()
             }
@@ -245,8 +247,8 @@ impl Axis {
     pub fn weights(&self) -> Vec<f64> {
         match self {
             Axis::GaussLegendre { lo, hi, n } => {
-                let (_, w) = gauss_legendre(*n);
-                w.iter().map(|w| 0.5 * (hi - lo) * w).collect()
+                let rule = quadrature::gauss_legendre_rule(*n);
+                rule.1.iter().map(|w| 0.5 * (hi - lo) * w).collect()
             }
             Axis::Discrete(k) => vec![1.0; *k],
             _ => {
@@ -273,9 +275,21 @@ impl Axis {
     /// [`Error::InvalidParam`] for discrete or explicit axes, or a bad `n`.
     pub fn with_len(&self, n: usize) -> Result<Self> {
         let a = match self {
-            Axis::Uniform { lo, hi, .. } => Axis::Uniform { lo: *lo, hi: *hi, n },
-            Axis::Chebyshev { lo, hi, .. } => Axis::Chebyshev { lo: *lo, hi: *hi, n },
-            Axis::GaussLegendre { lo, hi, .. } => Axis::GaussLegendre { lo: *lo, hi: *hi, n },
+            Axis::Uniform { lo, hi, .. } => Axis::Uniform {
+                lo: *lo,
+                hi: *hi,
+                n,
+            },
+            Axis::Chebyshev { lo, hi, .. } => Axis::Chebyshev {
+                lo: *lo,
+                hi: *hi,
+                n,
+            },
+            Axis::GaussLegendre { lo, hi, .. } => Axis::GaussLegendre {
+                lo: *lo,
+                hi: *hi,
+                n,
+            },
             Axis::Points(_) | Axis::Discrete(_) => {
                 return Err(Error::param(
                     "grid",
@@ -381,7 +395,11 @@ impl Domain {
             if !ok {
                 return Err(Error::shape(format!(
                     "coordinate {v} on axis {k} is outside [{lo}, {hi}]{}",
-                    if a.is_discrete() { " or not an integer category" } else { "" }
+                    if a.is_discrete() {
+                        " or not an integer category"
+                    } else {
+                        ""
+                    }
                 )));
             }
         }
