@@ -1,8 +1,38 @@
-//! Analytic test functions with known structure and optima. OWNED BY THE TESTFNS WORK.
-//! The registry below is the contract the CLI codes against.
+//! Analytic test functions with known structure and optima.
+//!
+//! Every function here is a [`BatchFn`] (row-major batches of points in, one value per row
+//! out; long batches are evaluated in parallel, deterministically) with a public
+//! constructor and, where known, its exact TT ranks, integral or global minimum:
+//!
+//! - exact low-rank fixtures ([`SeparableProduct`] rank 1, [`SumOfTerms`] rank 2,
+//!   [`TrigOfSum`] rank 2), each with `ranks()` and an exact `to_tt(&Domain)`;
+//! - densities with exact integrals: [`Gaussian`] (isotropic or full covariance) and the
+//!   mixture [`Gmm`] (integral over `R^d` = sum of its weights);
+//! - the benchmark functions of thesis appendix B.1 with their task parameters:
+//!   [`Rosenbrock`], [`RosenbrockTask`], [`Himmelblau`], [`HimmelblauTask`], [`Sinusoid`],
+//!   and the cost-to-density transform [`NegExp`] (`exp(-scale * c(x)^power)`);
+//! - the global-optimization suite on its standard domains: [`Ackley`], [`Alpine`],
+//!   [`Griewank`], [`Michalewicz`], [`Rastrigin`], [`Schaffer`], [`Schwefel`], [`Qing`],
+//!   [`DixonPrice`].
+//!
+//! [`by_name`] builds any of them by its lowercase registry name ([`NAMES`]) with default
+//! parameters; this is the contract the CLI codes against.
 
-use crate::error::Result;
+mod density;
+mod lowrank;
+mod suite;
+mod thesis;
+
+pub use density::{Gaussian, Gmm};
+pub use lowrank::{SeparableProduct, SumOfTerms, TrigOfSum, UnivariateFn};
+pub use suite::{
+    Ackley, Alpine, DixonPrice, Griewank, Michalewicz, Qing, Rastrigin, Schaffer, Schwefel,
+};
+pub use thesis::{Himmelblau, HimmelblauTask, NegExp, Rosenbrock, RosenbrockTask, Sinusoid};
+
+use crate::error::{Error, Result};
 use crate::func::BatchFn;
+use rayon::prelude::*;
 
 /// A test function with metadata.
 pub trait TestFunction: BatchFn + Send {
@@ -15,13 +45,157 @@ pub trait TestFunction: BatchFn + Send {
 }
 
 /// Names accepted by [`by_name`].
-pub const NAMES: &[&str] = &[];
+pub const NAMES: &[&str] = &[
+    "ackley",
+    "alpine",
+    "cos-of-sum",
+    "dixon-price",
+    "gaussian",
+    "gmm",
+    "griewank",
+    "himmelblau",
+    "himmelblau-task",
+    "michalewicz",
+    "product",
+    "qing",
+    "rastrigin",
+    "rosenbrock",
+    "rosenbrock-task",
+    "schaffer",
+    "schwefel",
+    "sin-of-sum",
+    "sinusoid",
+    "sum",
+];
 
-/// Build the test function `name` in `d` variables.
+/// Largest number of variables [`by_name`] accepts (guards absurd user input).
+pub const MAX_DIM: usize = 1 << 16;
+
+/// Build the test function `name` in `d` variables with its default parameters.
+///
+/// Defaults: `rosenbrock` is the paired form with `(a, b) = (1, 100)` (even `d`);
+/// `rosenbrock-task` has the task parameters `(a, b)` as its first two variables (even
+/// `d >= 4`); `himmelblau` uses `(a, b) = (11, 7)` (`d = 2`); `himmelblau-task` has
+/// variables `(a, b, y1, y2)` (`d = 4`); `schaffer` needs `d >= 2`; `gaussian` is the
+/// standard normal density on `[-5, 5]^d`; `gmm` is `Gmm::random(d, 4, 0.3, (-1, 1), 0)` on
+/// `[-2, 2]^d`; `product`, `sum`, `sin-of-sum` and `cos-of-sum` are the
+/// `standard` fixtures of [`SeparableProduct`], [`SumOfTerms`] and [`TrigOfSum`].
 ///
 /// # Errors
 /// Unknown name (the message lists [`NAMES`]) or a `d` it does not support.
 pub fn by_name(name: &str, d: usize) -> Result<Box<dyn TestFunction>> {
-    let _ = (name, d);
-    todo!("by_name")
+    if d == 0 || d > MAX_DIM {
+        return Err(Error::param(
+            "dim",
+            format!("test functions take between 1 and {MAX_DIM} variables, got {d}"),
+        ));
+    }
+    Ok(match name {
+        "ackley" => Box::new(Ackley::new(d)?),
+        "alpine" => Box::new(Alpine::new(d)?),
+        "cos-of-sum" => Box::new(TrigOfSum::cos_of_sum(d)?),
+        "dixon-price" => Box::new(DixonPrice::new(d)?),
+        "gaussian" => Box::new(Gaussian::isotropic(vec![0.0; d], 1.0)?.with_bounds(-5.0, 5.0)?),
+        "gmm" => Box::new(Gmm::random(d, 4, 0.3, (-1.0, 1.0), 0)?.with_bounds(-2.0, 2.0)?),
+        "griewank" => Box::new(Griewank::new(d)?),
+        "himmelblau" => Box::new(Himmelblau::new(d, 11.0, 7.0)?),
+        "himmelblau-task" => Box::new(HimmelblauTask::new(d)?),
+        "michalewicz" => Box::new(Michalewicz::new(d)?),
+        "product" => Box::new(SeparableProduct::standard(d)?),
+        "qing" => Box::new(Qing::new(d)?),
+        "rastrigin" => Box::new(Rastrigin::new(d)?),
+        "rosenbrock" => Box::new(Rosenbrock::new(d, 1.0, 100.0)?),
+        "rosenbrock-task" => Box::new(RosenbrockTask::new(d)?),
+        "schaffer" => Box::new(Schaffer::new(d)?),
+        "schwefel" => Box::new(Schwefel::new(d)?),
+        "sin-of-sum" => Box::new(TrigOfSum::sin_of_sum(d)?),
+        "sinusoid" => Box::new(Sinusoid::new(d)?),
+        "sum" => Box::new(SumOfTerms::standard(d)?),
+        _ => {
+            return Err(Error::param(
+                "function",
+                format!(
+                    "unknown test function `{name}`; valid names: {}",
+                    NAMES.join(", ")
+                ),
+            ))
+        }
+    })
 }
+
+/// Rows per rayon task for long batches.
+const PAR_CHUNK: usize = 64;
+/// Batches shorter than this run on the calling thread.
+const PAR_MIN_BATCH: usize = 512;
+
+/// Evaluate `f` on every row of a row-major batch (parallel for long batches; each value
+/// depends only on its row, so results do not depend on the thread count).
+pub(crate) fn eval_rows<F>(d: usize, x: &[f64], out: &mut [f64], f: F) -> Result<()>
+where
+    F: Fn(&[f64]) -> f64 + Sync,
+{
+    if x.len() != out.len() * d {
+        return Err(Error::shape(format!(
+            "a batch of {} rows of {d} variables needs {} inputs, got {}",
+            out.len(),
+            out.len() * d,
+            x.len()
+        )));
+    }
+    if out.len() < PAR_MIN_BATCH {
+        for (o, p) in out.iter_mut().zip(x.chunks_exact(d)) {
+            *o = f(p);
+        }
+    } else {
+        out.par_chunks_mut(PAR_CHUNK)
+            .zip(x.par_chunks(PAR_CHUNK * d))
+            .for_each(|(o, xs)| {
+                for (v, p) in o.iter_mut().zip(xs.chunks_exact(d)) {
+                    *v = f(p);
+                }
+            });
+    }
+    Ok(())
+}
+
+/// `Err` unless `d >= min`.
+pub(crate) fn check_dim(name: &'static str, d: usize, min: usize) -> Result<()> {
+    if d < min || d > MAX_DIM {
+        return Err(Error::param(
+            "dim",
+            format!("`{name}` needs between {min} and {MAX_DIM} variables, got {d}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Implement [`BatchFn`] and [`TestFunction`] for a type with a field `d` and inherent
+/// methods `value(&self, &[f64]) -> f64`, `std_bounds(&self) -> Vec<(f64, f64)>` and
+/// `known_optimum(&self) -> Option<(Vec<f64>, f64)>`, and a constant `NAME`.
+macro_rules! analytic {
+    ($t:ty) => {
+        impl $crate::func::BatchFn for $t {
+            fn ndim(&self) -> usize {
+                self.d
+            }
+            fn eval_points(&self, x: &[f64], out: &mut [f64]) -> $crate::error::Result<()> {
+                $crate::testfns::eval_rows(self.d, x, out, |p| self.value(p))
+            }
+        }
+        impl $crate::testfns::TestFunction for $t {
+            fn name(&self) -> &str {
+                Self::NAME
+            }
+            fn bounds(&self) -> Vec<(f64, f64)> {
+                self.std_bounds()
+            }
+            fn optimum(&self) -> Option<(Vec<f64>, f64)> {
+                self.known_optimum()
+            }
+        }
+    };
+}
+pub(crate) use analytic;
+
+#[cfg(test)]
+mod tests;
