@@ -350,6 +350,8 @@ impl TensorTrain {
             );
             let st = axis_stencil(domain.axis(k), nodes, xk, interp);
             let v = &cur[..c.r0];
+            // One dot product per stencil node: the slices are read once each, and at a
+            // node (weight 1) this is exactly the index evaluation.
             for (bb, o) in nxt[..c.r1].iter_mut().enumerate() {
                 let mut acc = 0.0;
                 for (i, w) in st.pairs() {

@@ -202,7 +202,7 @@ pub(crate) fn cholesky(a: &[f64], d: usize) -> Result<Vec<f64>> {
             let s: f64 = (0..j).map(|k| l[i * d + k] * l[j * d + k]).sum();
             if i == j {
                 let p = a[i * d + i] - s;
-                if !(p > 0.0) {
+                if p.is_nan() || p <= 0.0 {
                     return Err(Error::param(
                         "cov",
                         format!("not positive definite (pivot {i} is {p})"),

@@ -288,11 +288,11 @@ fn box_integral(f: &dyn BatchFn, bounds: &[(f64, f64)], n: usize) -> f64 {
     let mut wt = Vec::with_capacity(total);
     for flat in 0..total {
         let (mut r, mut wprod) = (flat, 1.0);
-        for k in 0..d {
+        for (k, wk) in w.iter().enumerate() {
             let i = r % n;
             r /= n;
             x.push(dom.nodes(k)[i]);
-            wprod *= w[k][i];
+            wprod *= wk[i];
         }
         wt.push(wprod);
     }

@@ -369,3 +369,52 @@ fn with_modes_and_refined_keep_kinds() {
     assert_eq!(dom.refined(1).unwrap(), dom);
     assert_eq!(dom.refined(2).unwrap().modes(), vec![17, 4, 14, 1, 6]);
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(32))]
+    /// The TT contraction of interpolated slices equals the interpolation of the dense tensor
+    /// (sum over the product stencil), for random shapes, ranks and points.
+    #[test]
+    fn contraction_matches_dense_interpolation(
+        modes in proptest::collection::vec(1usize..6, 1..4),
+        rank in 1usize..4,
+        seed in 0u64..1000,
+    ) {
+        let d = modes.len();
+        let axes: Vec<Axis> = modes
+            .iter()
+            .enumerate()
+            .map(|(k, &n)| match k % 3 {
+                0 => Axis::uniform(-1.0, 1.0, n).unwrap(),
+                1 => Axis::chebyshev(0.0, 2.0, n).unwrap(),
+                _ => Axis::discrete(n).unwrap(),
+            })
+            .collect();
+        let dom = Domain::new(axes).unwrap();
+        let tt = TensorTrain::random(&modes, &vec![rank; d - 1], seed).unwrap();
+        let full = tt.full().unwrap();
+        let x = random_points(&dom, 8, seed + 1);
+        for s in SCHEMES {
+            let v = tt.eval_points(&dom, &x, s).unwrap();
+            for (p, val) in x.chunks_exact(d).zip(&v) {
+                let st: Vec<InterpWeights> =
+                    (0..d).map(|k| dom.stencil(k, p[k], s).unwrap()).collect();
+                // Sum over all combinations of stencil entries (C-order flat index).
+                let mut reference = 0.0;
+                let total: usize = st.iter().map(|w| w.len).product();
+                for flat in 0..total {
+                    let (mut r, mut w, mut off) = (flat, 1.0, 0);
+                    for k in 0..d {
+                        let l = r % st[k].len;
+                        r /= st[k].len;
+                        w *= st[k].w[l];
+                        off = off * modes[k] + st[k].idx[l];
+                    }
+                    reference += w * full[off];
+                }
+                let scale: f64 = full.iter().map(|v| v.abs()).sum::<f64>().max(1.0);
+                proptest::prop_assert!((val - reference).abs() <= 64.0 * EPS * scale * 8.0);
+            }
+        }
+    }
+}
