@@ -275,21 +275,9 @@ impl Axis {
     /// [`Error::InvalidParam`] for discrete or explicit axes, or a bad `n`.
     pub fn with_len(&self, n: usize) -> Result<Self> {
         let a = match self {
-            Axis::Uniform { lo, hi, .. } => Axis::Uniform {
-                lo: *lo,
-                hi: *hi,
-                n,
-            },
-            Axis::Chebyshev { lo, hi, .. } => Axis::Chebyshev {
-                lo: *lo,
-                hi: *hi,
-                n,
-            },
-            Axis::GaussLegendre { lo, hi, .. } => Axis::GaussLegendre {
-                lo: *lo,
-                hi: *hi,
-                n,
-            },
+            Axis::Uniform { lo, hi, .. } => Axis::Uniform { lo: *lo, hi: *hi, n },
+            Axis::Chebyshev { lo, hi, .. } => Axis::Chebyshev { lo: *lo, hi: *hi, n },
+            Axis::GaussLegendre { lo, hi, .. } => Axis::GaussLegendre { lo: *lo, hi: *hi, n },
             Axis::Points(_) | Axis::Discrete(_) => {
                 return Err(Error::param(
                     "grid",
@@ -395,11 +383,7 @@ impl Domain {
             if !ok {
                 return Err(Error::shape(format!(
                     "coordinate {v} on axis {k} is outside [{lo}, {hi}]{}",
-                    if a.is_discrete() {
-                        " or not an integer category"
-                    } else {
-                        ""
-                    }
+                    if a.is_discrete() { " or not an integer category" } else { "" }
                 )));
             }
         }

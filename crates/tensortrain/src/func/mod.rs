@@ -235,11 +235,7 @@ impl TensorFn for DenseFn<'_> {
         let d = self.modes.len();
         check_batch(idx.len(), out.len(), d)?;
         for (o, i) in out.iter_mut().zip(idx.chunks_exact(d)) {
-            *o = self.data[i
-                .iter()
-                .zip(&self.strides)
-                .map(|(a, b)| a * b)
-                .sum::<usize>()];
+            *o = self.data[i.iter().zip(&self.strides).map(|(a, b)| a * b).sum::<usize>()];
         }
         Ok(())
     }

@@ -53,13 +53,7 @@ pub fn svd_thin(a: MatRef<'_, f64>) -> Result<Svd> {
         )));
     }
     let out = svd_direct(a)
-        .or_else(|| {
-            svd_direct(a.transpose()).map(|s| Svd {
-                u: s.v,
-                s: s.s,
-                v: s.u,
-            })
-        })
+        .or_else(|| svd_direct(a.transpose()).map(|s| Svd { u: s.v, s: s.s, v: s.u }))
         .or_else(|| svd_via_qr(a))
         .or_else(|| svd_via_gram(a));
     clear_avx_upper();

@@ -2,13 +2,9 @@ use super::*;
 use faer::Mat;
 
 fn rand_mat(m: usize, n: usize, seed: u64) -> Mat<f64> {
-    let mut s = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
+    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
     Mat::from_fn(m, n, |_, _| {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
     })
 }
@@ -40,13 +36,7 @@ fn svd_and_fallbacks_reconstruct() {
     for svd in [
         svd_thin(a.as_ref()).unwrap(),
         svd_via_qr(a.as_ref()).unwrap(),
-        svd_via_qr(a.transpose())
-            .map(|s| Svd {
-                u: s.v,
-                s: s.s,
-                v: s.u,
-            })
-            .unwrap(),
+        svd_via_qr(a.transpose()).map(|s| Svd { u: s.v, s: s.s, v: s.u }).unwrap(),
     ] {
         let us = Mat::from_fn(9, 4, |i, j| svd.u[(i, j)] * svd.s[j]);
         assert!(max_abs_diff((&us * svd.v.transpose()).as_ref(), a.as_ref()) < tol);

@@ -40,11 +40,7 @@ impl TensorTrain {
         cur[0] = 1.0;
         for (k, &i) in idx.iter().enumerate() {
             let c = self.core(k);
-            assert!(
-                i < c.n,
-                "index {i} out of range for mode {k} of size {}",
-                c.n
-            );
+            assert!(i < c.n, "index {i} out of range for mode {k} of size {}", c.n);
             let v = &cur[..c.r0];
             for (bb, o) in nxt[..c.r1].iter_mut().enumerate() {
                 let off = c.r0 * (i + c.n * bb);

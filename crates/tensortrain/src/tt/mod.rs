@@ -128,11 +128,7 @@ impl<'a> CoreRef<'a> {
     }
     /// Slice `G[:, i, :]` as an `r0 x r1` view (column stride `r0 n`).
     pub fn slice(&self, i: usize) -> MatRef<'a, f64> {
-        assert!(
-            i < self.n,
-            "slice index {i} out of range for mode size {}",
-            self.n
-        );
+        assert!(i < self.n, "slice index {i} out of range for mode size {}", self.n);
         let start = self.r0 * i;
         let len = if self.r1 == 0 {
             0
@@ -427,10 +423,7 @@ impl TensorTrain {
     pub fn set_core(&mut self, k: usize, core: Core) -> Result<()> {
         let mut cores = self.cores();
         if k >= cores.len() {
-            return Err(Error::shape(format!(
-                "core {k} out of range for d = {}",
-                cores.len()
-            )));
+            return Err(Error::shape(format!("core {k} out of range for d = {}", cores.len())));
         }
         cores[k] = core;
         *self = Self::from_cores(cores)?;
