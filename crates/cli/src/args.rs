@@ -58,9 +58,15 @@ pub enum InterpArg {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct CrossArgs {
     /// Built-in test function (see `tt functions`).
-    #[arg(long, short = 'f', conflicts_with = "expr", required_unless_present = "expr")]
+    #[arg(
+        long,
+        short = 'f',
+        conflicts_with = "expr",
+        required_unless_present = "expr"
+    )]
     pub function: Option<String>,
     /// Expression in x0..x{D-1}, e.g. "exp(-(x0^2 + x1^2))".
     #[arg(long, short = 'e', allow_hyphen_values = true)]
@@ -124,6 +130,7 @@ pub struct InfoArgs {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct EvalArgs {
     /// Model file (.ttm or .npz).
     pub model: PathBuf,
@@ -151,6 +158,7 @@ pub struct EvalArgs {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct RoundArgs {
     /// Model file (.ttm or .npz).
     pub model: PathBuf,

@@ -2,7 +2,6 @@
 //! summary, and with `--json` one JSON object as the last line of stdout.
 
 use crate::args::*;
-use crate::expr::Expr;
 use crate::progress::Bar;
 use anyhow::{bail, Context, Result};
 use serde_json::json;
@@ -13,6 +12,7 @@ use tensortrain::func::BatchFn;
 use tensortrain::io::{self, Model};
 use tensortrain::testfns;
 use tensortrain::{Axis, Domain, Interp};
+use tt_cli::expr::Expr;
 
 /// Invalid arguments: exit code 2.
 #[derive(Debug)]
@@ -71,7 +71,12 @@ fn parse_bounds(s: &str) -> Result<(f64, f64)> {
 }
 
 /// Per-axis values from an option given once (all axes) or `dim` times.
-fn per_axis<T: Clone>(vals: &[T], dim: usize, name: &str, default: impl Fn(usize) -> T) -> Result<Vec<T>> {
+fn per_axis<T: Clone>(
+    vals: &[T],
+    dim: usize,
+    name: &str,
+    default: impl Fn(usize) -> T,
+) -> Result<Vec<T>> {
     match vals.len() {
         0 => Ok((0..dim).map(default).collect()),
         1 => Ok(vec![vals[0].clone(); dim]),
@@ -89,7 +94,10 @@ fn build_domain(
     kind: AxisKindArg,
     default_bounds: &[(f64, f64)],
 ) -> Result<Domain> {
-    let parsed: Vec<(f64, f64)> = bounds.iter().map(|s| parse_bounds(s)).collect::<Result<_>>()?;
+    let parsed: Vec<(f64, f64)> = bounds
+        .iter()
+        .map(|s| parse_bounds(s))
+        .collect::<Result<_>>()?;
     let bounds = per_axis(&parsed, dim, "--bounds", |k| default_bounds[k])?;
     let grid = per_axis(grid, dim, "--grid", |_| 64)?;
     let axes = bounds
@@ -220,7 +228,10 @@ fn cross_params(a: &CrossArgs) -> Result<CrossParams> {
         };
     }
     if !(a.tol.is_finite() && a.tol > 0.0) {
-        return Err(usage(format!("--tol must be a positive number, got {}", a.tol)));
+        return Err(usage(format!(
+            "--tol must be a positive number, got {}",
+            a.tol
+        )));
     }
     Ok(p)
 }
@@ -242,7 +253,10 @@ fn cmd_cross(a: CrossArgs) -> Result<()> {
             json: a.json,
         })
     } else {
-        let src = a.expr.as_deref().ok_or_else(|| usage("give --function or --expr"))?;
+        let src = a
+            .expr
+            .as_deref()
+            .ok_or_else(|| usage("give --function or --expr"))?;
         let f = Expr::parse(src, a.dim).map_err(|e| usage(format!("--expr: {e}")))?;
         let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &vec![(-1.0, 1.0); a.dim])?;
         run_cross(CrossJob {
@@ -282,7 +296,9 @@ fn axis_json(a: &Axis) -> serde_json::Value {
         Axis::GaussLegendre { lo, hi, n } => {
             json!({"kind": "gauss-legendre", "lo": lo, "hi": hi, "n": n})
         }
-        Axis::Points(p) => json!({"kind": "points", "n": p.len(), "lo": p[0], "hi": p[p.len() - 1]}),
+        Axis::Points(p) => {
+            json!({"kind": "points", "n": p.len(), "lo": p[0], "hi": p[p.len() - 1]})
+        }
         Axis::Discrete(k) => json!({"kind": "discrete", "n": k}),
     }
 }
@@ -337,7 +353,10 @@ fn parse_rows<T: std::str::FromStr>(s: &str, what: &str) -> Result<Vec<Vec<T>>> 
             row.split(',')
                 .map(|v| {
                     v.trim().parse::<T>().map_err(|_| {
-                        usage(format!("{what}: row {i}: '{}' is not a valid number", v.trim()))
+                        usage(format!(
+                            "{what}: row {i}: '{}' is not a valid number",
+                            v.trim()
+                        ))
                     })
                 })
                 .collect()
@@ -361,12 +380,15 @@ fn flatten_rows<T: Copy>(rows: Vec<Vec<T>>, d: usize, what: &str) -> Result<Vec<
 
 fn read_table(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
     if has_ext(path, "npy") {
-        let (shape, data) = io::npy::read_npy(path)
-            .with_context(|| format!("cannot read '{}'", path.display()))?;
+        let (shape, data) =
+            io::npy::read_npy(path).with_context(|| format!("cannot read '{}'", path.display()))?;
         match shape.len() {
             1 => Ok((shape[0], 1, data)),
             2 => Ok((shape[0], shape[1], data)),
-            n => bail!("'{}' holds a {n}-dimensional array; give a 2-D (rows x D) array", path.display()),
+            n => bail!(
+                "'{}' holds a {n}-dimensional array; give a 2-D (rows x D) array",
+                path.display()
+            ),
         }
     } else {
         io::csv::read_csv(path).with_context(|| format!("cannot read '{}'", path.display()))
@@ -386,7 +408,10 @@ fn cmd_eval(a: EvalArgs) -> Result<()> {
         (m.tt.try_eval_batch(&idx).map_err(lib_err)?, idx.len() / d)
     } else if let Some(s) = &a.points {
         let x = flatten_rows(parse_rows::<f64>(s, "--points")?, d, "--points")?;
-        (m.tt.eval_points(&m.domain, &x, interp).map_err(lib_err)?, x.len() / d)
+        (
+            m.tt.eval_points(&m.domain, &x, interp).map_err(lib_err)?,
+            x.len() / d,
+        )
     } else if let Some(p) = &a.input {
         let (rows, cols, data) = read_table(p)?;
         if cols != d {
@@ -413,7 +438,11 @@ fn cmd_eval(a: EvalArgs) -> Result<()> {
                 .collect::<Result<Vec<_>>>()?;
             (m.tt.try_eval_batch(&idx).map_err(lib_err)?, rows)
         } else {
-            (m.tt.eval_points(&m.domain, &data, interp).map_err(lib_err)?, rows)
+            (
+                m.tt.eval_points(&m.domain, &data, interp)
+                    .map_err(lib_err)?,
+                rows,
+            )
         }
     } else {
         return Err(usage("give --points, --indices or --input"));
@@ -442,10 +471,9 @@ fn cmd_round(a: RoundArgs) -> Result<()> {
     let m = load_model(&a.model)?;
     let start = Instant::now();
     let before = m.tt.ranks().to_vec();
-    let rounded = m
-        .tt
-        .round(a.tol, a.max_rank.unwrap_or(usize::MAX))
-        .map_err(lib_err)?;
+    let rounded =
+        m.tt.round(a.tol, a.max_rank.unwrap_or(usize::MAX))
+            .map_err(lib_err)?;
     let seconds = start.elapsed().as_secs_f64();
     let rel_change = {
         let diff = rounded.sub(&m.tt).map_err(lib_err)?;

@@ -36,8 +36,9 @@
 //!
 //! # Examples
 //!
-//! ```ignore
-//! let f = Expr::parse("exp(-(x0^2 + x1^2))", 2)?;
+//! ```
+//! use tt_cli::expr::Expr;
+//! let f = Expr::parse("exp(-(x0^2 + x1^2))", 2).unwrap();
 //! let mut out = [0.0; 2];
 //! f.eval_batch(&[0.0, 0.0, 1.0, 1.0], &mut out);
 //! assert_eq!(out, [1.0, (-2.0f64).exp()]);

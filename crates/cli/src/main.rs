@@ -5,7 +5,7 @@
 
 mod args;
 mod commands;
-mod expr;
+
 mod progress;
 
 use clap::Parser;

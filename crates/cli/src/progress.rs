@@ -33,23 +33,18 @@ impl Bar {
 
 impl Observer for Bar {
     fn event(&mut self, ev: &CrossEvent<'_>) -> ControlFlow<()> {
-        match ev {
-            CrossEvent::Sweep {
-                sweep,
-                ranks,
-                evals,
-                validation_error,
-                ..
-            } => {
-                self.bar.set_position(*sweep as u64);
-                let rmax = ranks.iter().copied().max().unwrap_or(1);
-                self.bar.set_message(format!(
-                    "max rank {rmax}, {evals} evals, validation error {validation_error:.2e}"
-                ));
-            }
-            #[allow(unreachable_patterns)]
-            _ => {}
-        }
+        let CrossEvent::Sweep {
+            sweep,
+            ranks,
+            evals,
+            validation_error,
+            ..
+        } = ev;
+        self.bar.set_position(*sweep as u64);
+        let rmax = ranks.iter().copied().max().unwrap_or(1);
+        self.bar.set_message(format!(
+            "max rank {rmax}, {evals} evals, validation error {validation_error:.2e}"
+        ));
         ControlFlow::Continue(())
     }
 }

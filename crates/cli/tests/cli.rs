@@ -37,7 +37,15 @@ fn p(path: &Path) -> &str {
 
 #[test]
 fn help_everywhere() {
-    for sub in ["cross", "demo", "info", "eval", "round", "convert", "functions"] {
+    for sub in [
+        "cross",
+        "demo",
+        "info",
+        "eval",
+        "round",
+        "convert",
+        "functions",
+    ] {
         let out = tt(&[sub, "--help"]);
         ok(&out);
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
@@ -52,12 +60,32 @@ fn cross_expr_info_eval_round_convert() {
     // exp(-(x0^2+x1^2+x2^2)) is rank 1: cross must find it and the values at nodes are exact
     // to the tolerance.
     let out = tt(&[
-        "cross", "--expr", "exp(-(x0^2 + x1^2 + x2^2))", "--dim", "3", "--bounds", "-2:2",
-        "--grid", "41", "--tol", "1e-10", "--output", p(&model), "--json",
+        "cross",
+        "--expr",
+        "exp(-(x0^2 + x1^2 + x2^2))",
+        "--dim",
+        "3",
+        "--bounds",
+        "-2:2",
+        "--grid",
+        "41",
+        "--tol",
+        "1e-10",
+        "--output",
+        p(&model),
+        "--json",
     ]);
     ok(&out);
     let j = last_json(&out);
-    for key in ["evals", "cache_hits", "sweeps", "ranks", "validation_error", "stop", "seconds"] {
+    for key in [
+        "evals",
+        "cache_hits",
+        "sweeps",
+        "ranks",
+        "validation_error",
+        "stop",
+        "seconds",
+    ] {
         assert!(j.get(key).is_some(), "missing {key} in {j}");
     }
     assert_eq!(j["ranks"], serde_json::json!([1, 1, 1, 1]));
@@ -76,13 +104,28 @@ fn cross_expr_info_eval_round_convert() {
     let v1 = v[1].as_f64().unwrap();
     assert!((v0 - 1.0).abs() < 1e-9, "{v0}");
     assert!((v1 - (-4.0f64).exp()).abs() < 1e-9, "{v1}");
-    let out = tt(&["eval", p(&model), "--points", "0,0,0;0.05,0,-0.05", "--interp", "cubic", "--json"]);
+    let out = tt(&[
+        "eval",
+        p(&model),
+        "--points",
+        "0,0,0;0.05,0,-0.05",
+        "--interp",
+        "cubic",
+        "--json",
+    ]);
     ok(&out);
     let v = last_json(&out)["values"].clone();
     assert!((v[1].as_f64().unwrap() - (-0.005f64).exp()).abs() < 1e-4);
 
     let rounded = dir.join("r.ttm");
-    ok(&tt(&["round", p(&model), "--tol", "1e-8", "--output", p(&rounded)]));
+    ok(&tt(&[
+        "round",
+        p(&model),
+        "--tol",
+        "1e-8",
+        "--output",
+        p(&rounded),
+    ]));
     let npz = dir.join("m.npz");
     ok(&tt(&["convert", p(&model), p(&npz)]));
     let back = dir.join("back.ttm");
@@ -97,8 +140,22 @@ fn builtin_function_and_per_axis_options() {
     let dir = tmpdir("builtin");
     let model = dir.join("a.ttm");
     let out = tt(&[
-        "cross", "--function", "ackley", "--dim", "2", "--grid", "33", "--grid", "17",
-        "--bounds", "-5:5", "--bounds", "-1:1", "--output", p(&model), "--json",
+        "cross",
+        "--function",
+        "ackley",
+        "--dim",
+        "2",
+        "--grid",
+        "33",
+        "--grid",
+        "17",
+        "--bounds",
+        "-5:5",
+        "--bounds",
+        "-1:1",
+        "--output",
+        p(&model),
+        "--json",
     ]);
     ok(&out);
     let out = tt(&["info", p(&model), "--json"]);
@@ -112,21 +169,99 @@ fn bad_input_gets_clear_errors_and_exit_codes() {
     let dir = tmpdir("bad");
     let m = dir.join("x.ttm");
     let cases: &[(&[&str], &str)] = &[
-        (&["cross", "--expr", "x0 +", "--dim", "1", "--output", p(&m)], "expr"),
-        (&["cross", "--expr", "x3", "--dim", "2", "--output", p(&m)], "x3"),
-        (&["cross", "--expr", "x0", "--dim", "1", "--bounds", "1:-1", "--output", p(&m)], "bounds"),
-        (&["cross", "--expr", "x0", "--dim", "2", "--grid", "3", "--grid", "4", "--grid", "5", "--output", p(&m)], "--grid"),
-        (&["cross", "--function", "nosuch", "--dim", "2", "--output", p(&m)], "nosuch"),
-        (&["cross", "--expr", "x0", "--dim", "1", "--tol", "-1", "--output", p(&m)], "tol"),
+        (
+            &["cross", "--expr", "x0 +", "--dim", "1", "--output", p(&m)],
+            "expr",
+        ),
+        (
+            &["cross", "--expr", "x3", "--dim", "2", "--output", p(&m)],
+            "x3",
+        ),
+        (
+            &[
+                "cross",
+                "--expr",
+                "x0",
+                "--dim",
+                "1",
+                "--bounds",
+                "1:-1",
+                "--output",
+                p(&m),
+            ],
+            "bounds",
+        ),
+        (
+            &[
+                "cross",
+                "--expr",
+                "x0",
+                "--dim",
+                "2",
+                "--grid",
+                "3",
+                "--grid",
+                "4",
+                "--grid",
+                "5",
+                "--output",
+                p(&m),
+            ],
+            "--grid",
+        ),
+        (
+            &[
+                "cross",
+                "--function",
+                "nosuch",
+                "--dim",
+                "2",
+                "--output",
+                p(&m),
+            ],
+            "nosuch",
+        ),
+        (
+            &[
+                "cross",
+                "--expr",
+                "x0",
+                "--dim",
+                "1",
+                "--tol",
+                "-1",
+                "--output",
+                p(&m),
+            ],
+            "tol",
+        ),
     ];
     for (args, needle) in cases {
         let out = tt(args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains(needle), "{args:?}: stderr lacks '{needle}': {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: stderr lacks '{needle}': {err}"
+        );
     }
     // A non-finite value from the user's expression names the point.
-    let out = tt(&["cross", "--expr", "log(x0)", "--dim", "1", "--bounds", "-1:1", "--output", p(&m)]);
+    let out = tt(&[
+        "cross",
+        "--expr",
+        "log(x0)",
+        "--dim",
+        "1",
+        "--bounds",
+        "-1:1",
+        "--output",
+        p(&m),
+    ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("point"));
     // Corrupt and missing model files.

@@ -8,7 +8,11 @@ use tensortrain::{Domain, Result};
 
 fn main() -> Result<()> {
     let d = 10;
-    let centers = [vec![-0.4; d], vec![0.3; d], (0..d).map(|k| 0.05 * k as f64 - 0.2).collect()];
+    let centers = [
+        vec![-0.4; d],
+        vec![0.3; d],
+        (0..d).map(|k| 0.05 * k as f64 - 0.2).collect(),
+    ];
     let g = |x: &[f64]| -> f64 {
         centers
             .iter()
@@ -34,10 +38,17 @@ fn main() -> Result<()> {
         num += (y - a) * (y - a);
         den += y * y;
     }
-    println!("relative error on 2000 fresh points: {:.2e}", (num / den).sqrt());
+    println!(
+        "relative error on 2000 fresh points: {:.2e}",
+        (num / den).sqrt()
+    );
 
     let rounded = tt.round(1e-6, usize::MAX)?;
-    println!("rounded to 1e-6: ranks {:?} -> {:?}", tt.ranks(), rounded.ranks());
+    println!(
+        "rounded to 1e-6: ranks {:?} -> {:?}",
+        tt.ranks(),
+        rounded.ranks()
+    );
 
     // Trapezoid integral over [-1, 1]^10.
     let weights: Vec<Vec<f64>> = domain.axes().iter().map(|a| a.weights()).collect();
