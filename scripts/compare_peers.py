@@ -57,8 +57,8 @@ def gmm(d, components, sigma, seed):
 
     parts = []
     for w, c in zip(weights, centers):
-        sq = " + ".join(f"(x{k} - ({c[k]!r}))^2" for k in range(d))
-        parts.append(f"{w!r}*exp(-({sq}) / {2 * sigma**2!r})")
+        sq = " + ".join(f"(x{k} - ({float(c[k])!r}))^2" for k in range(d))
+        parts.append(f"{float(w)!r}*exp(-({sq}) / {float(2 * sigma**2)!r})")
     return f, " + ".join(parts)
 
 
@@ -136,12 +136,12 @@ def run_tntorch(p, nodes, test_idx, y_test):
                 max_rank=max(c.shape[2] for c in cores))
 
 
-def run_tt(p, tt_bin, test_idx, y_test, threads):
+def run_tt(p, tt_bin, test_idx, y_test, threads, tol):
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "model.npz")
         cmd = [tt_bin, "cross", "--expr", p["fn"][1], "--dim", str(p["d"]),
                "--bounds", f"{p['lo']!r}:{p['hi']!r}", "--grid", str(p["n"]),
-               "--tol", str(p["tol"]), "--seed", "0", "--output", out, "--json"]
+               "--tol", str(tol), "--seed", "0", "--output", out, "--json"]
         env = dict(os.environ)
         if threads:
             env["RAYON_NUM_THREADS"] = str(threads)
@@ -155,7 +155,7 @@ def run_tt(p, tt_bin, test_idx, y_test, threads):
         cores = [z[f"core_{k}"] for k in range(p["d"])]
     err = rel_err(y_test, tt_eval(cores, test_idx))
     return dict(method="tt", seconds=secs, evals=rep["evals"], error=err,
-                max_rank=rep["max_rank"], internal_seconds=rep["seconds"])
+                max_rank=rep["max_rank"], internal_seconds=rep["seconds"], tol=tol)
 
 
 def main():
@@ -164,6 +164,7 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--repeat", type=int, default=3, help="best wall time of this many runs")
     ap.add_argument("--out", default=None, help="write the results as JSON here")
+    ap.add_argument("--threads", type=int, default=None, help="RAYON_NUM_THREADS for tt")
     args = ap.parse_args()
     rows = []
     for p in problems(args.quick):
@@ -172,13 +173,11 @@ def main():
         test_idx = rng.integers(0, p["n"], size=(10_000, p["d"]))
         y_test = p["fn"][0](nodes[test_idx])
         results = []
-        for runner in ("tt", "teneva", "tntorch"):
+        for runner in ("teneva", "tntorch"):
             best = None
             for _ in range(args.repeat):
                 try:
-                    if runner == "tt":
-                        r = run_tt(p, args.tt, test_idx, y_test, None)
-                    elif runner == "teneva":
+                    if runner == "teneva":
                         r = run_teneva(p, nodes, test_idx, y_test)
                     else:
                         r = run_tntorch(p, nodes, test_idx, y_test)
@@ -189,6 +188,20 @@ def main():
                     best = r
             best["problem"] = p["name"]
             results.append(best)
+        # Equal or better accuracy: tighten our tolerance until our test error is at most the
+        # best peer's (the tolerance used is reported).
+        target = min((r["error"] for r in results if np.isfinite(r["error"])), default=np.inf)
+        ours = None
+        for tol in (p["tol"] * f for f in (1, 0.1, 0.01, 0.001)):
+            ours = None
+            for _ in range(args.repeat):
+                r = run_tt(p, args.tt, test_idx, y_test, args.threads, tol)
+                if ours is None or r["seconds"] < ours["seconds"]:
+                    ours = r
+            if ours["error"] <= target:
+                break
+        ours["problem"] = p["name"]
+        results.insert(0, ours)
         peers = [r for r in results if r["method"] != "tt" and np.isfinite(r["seconds"])]
         ours = results[0]
         fastest = min(peers, key=lambda r: r["seconds"]) if peers else None
@@ -196,7 +209,8 @@ def main():
             r["speedup_vs_fastest_peer"] = (
                 fastest["seconds"] / ours["seconds"] if (fastest and r is ours) else None)
             rows.append(r)
-        print(f"\n{p['name']} (d={p['d']}, n={p['n']}, tol={p['tol']})")
+        print(f"\n{p['name']} (d={p['d']}, n={p['n']}, peers at tol={p['tol']}, "
+              f"tt at tol={ours['tol']:g})")
         print(f"{'method':<9}{'seconds':>10}{'evals':>10}{'test err':>11}{'rank':>6}")
         for r in results:
             print(f"{r['method']:<9}{r['seconds']:>10.4f}{r['evals']:>10}"

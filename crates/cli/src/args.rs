@@ -99,6 +99,12 @@ pub struct CrossArgs {
     /// Cross scheme.
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
+    /// Random extra indices added per core and sweep by the one-site method (rank growth).
+    #[arg(long)]
+    pub kick_rank: Option<usize>,
+    /// Size of the held-out random validation set.
+    #[arg(long)]
+    pub validation_size: Option<usize>,
     /// Seed for every random choice (same seed, same model, bit for bit).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

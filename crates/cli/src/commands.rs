@@ -202,6 +202,15 @@ fn run_cross(job: CrossJob<'_>) -> Result<()> {
             "stop": stop_name(report.stop),
             "seconds": report.seconds,
             "total_seconds": seconds,
+            "history": report.history.iter().map(|h| json!({
+                "sweep": h.sweep,
+                "validation_error": h.validation_error,
+                "change": h.change,
+                "max_rank": h.max_rank,
+                "pivots_added": h.pivots_added,
+                "evals": h.evals,
+                "seconds": h.seconds,
+            })).collect::<Vec<_>>(),
         });
         println!("{v}");
     }
@@ -217,6 +226,12 @@ fn cross_params(a: &CrossArgs) -> Result<CrossParams> {
     };
     if let Some(m) = a.max_evals {
         p.max_evals = m;
+    }
+    if let Some(k) = a.kick_rank {
+        p.kick_rank = k;
+    }
+    if let Some(v) = a.validation_size {
+        p.validation_size = v;
     }
     if let Some(s) = a.max_sweeps {
         p.max_sweeps = s;

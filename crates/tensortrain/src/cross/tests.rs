@@ -471,7 +471,8 @@ fn global_search_finds_second_peak() {
         "plain cross should miss the far peak: {}",
         plain.eval(&c2)
     );
-    let (found, rep) = cross(&f, &base.search_starts(4), None).unwrap();
+    // The default search settings must find it.
+    let (found, rep) = cross(&f, &base, None).unwrap();
     assert!((found.eval(&c1) - 1.0).abs() < 1e-3, "{}", found.eval(&c1));
     assert!(
         (found.eval(&c2) - 1.0).abs() < 1e-3,
