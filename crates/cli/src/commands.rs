@@ -14,6 +14,22 @@ use tensortrain::testfns;
 use tensortrain::{Axis, Domain, Interp};
 use tt_cli::expr::Expr;
 
+/// `println!` that treats a closed stdout (e.g. `tt info m.ttm | head`) as a normal end of
+/// output instead of a panic.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        if let Err(e) = writeln!(out, $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            eprintln!("error: cannot write to stdout: {e}");
+            std::process::exit(1);
+        }
+    }};
+}
+
 /// Invalid arguments: exit code 2.
 #[derive(Debug)]
 pub struct UsageError(pub String);
@@ -165,18 +181,25 @@ fn run_cross(job: CrossJob<'_>) -> Result<()> {
     let result = cross::cross_on_domain(&job.domain, job.f, &job.params, Some(&mut bar));
     bar.finish();
     let (tt, report) = result.map_err(lib_err)?;
+    if report.sweeps == 0 {
+        eprintln!(
+            "warning: the evaluation budget ({} evaluations) ran out before the first sweep \
+             finished, so the model is zero; raise --max-evals",
+            report.evals
+        );
+    }
     let model = Model::new(tt, job.domain).map_err(lib_err)?;
     save_model(&model, job.output)?;
     let seconds = start.elapsed().as_secs_f64();
     let tt = &model.tt;
-    println!(
+    outln!(
         "{}: d = {}, ranks {:?}, {} parameters",
         job.label,
         tt.ndim(),
         tt.ranks(),
         tt.num_params()
     );
-    println!(
+    outln!(
         "stop: {} after {} sweeps; {} evaluations ({} cache hits); validation error {:.3e}; {:.3} s",
         stop_name(report.stop),
         report.sweeps,
@@ -185,7 +208,7 @@ fn run_cross(job: CrossJob<'_>) -> Result<()> {
         report.validation_error,
         report.seconds
     );
-    println!("wrote {}", job.output.display());
+    outln!("wrote {}", job.output.display());
     if job.json {
         let v = json!({
             "function": job.label,
@@ -212,7 +235,7 @@ fn run_cross(job: CrossJob<'_>) -> Result<()> {
                 "seconds": h.seconds,
             })).collect::<Vec<_>>(),
         });
-        println!("{v}");
+        outln!("{v}");
     }
     Ok(())
 }
@@ -290,7 +313,7 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
     let dim = 10;
     let f = testfns::by_name(name, dim).map_err(lib_err)?;
     let domain = build_domain(dim, &[], &[64], AxisKindArg::Uniform, &f.bounds())?;
-    println!("demo: TT-cross of a {dim}-D Gaussian mixture on a 64^{dim} grid");
+    outln!("demo: TT-cross of a {dim}-D Gaussian mixture on a 64^{dim} grid");
     run_cross(CrossJob {
         f: f.as_ref(),
         label: name.into(),
@@ -332,18 +355,18 @@ fn cmd_info(a: InfoArgs) -> Result<()> {
     let m = load_model(&a.model)?;
     let tt = &m.tt;
     let norm = tt.norm();
-    println!("model: {}", a.model.display());
-    println!("ndim: {}", tt.ndim());
-    println!("modes: {:?}", tt.modes());
-    println!("ranks: {:?} (max {})", tt.ranks(), tt.max_rank());
-    println!("parameters: {}", tt.num_params());
-    println!("norm: {norm:.6e}");
+    outln!("model: {}", a.model.display());
+    outln!("ndim: {}", tt.ndim());
+    outln!("modes: {:?}", tt.modes());
+    outln!("ranks: {:?} (max {})", tt.ranks(), tt.max_rank());
+    outln!("parameters: {}", tt.num_params());
+    outln!("norm: {norm:.6e}");
     for (k, ax) in m.domain.axes().iter().enumerate() {
-        println!("axis {k}: {}", axis_text(ax));
+        outln!("axis {k}: {}", axis_text(ax));
     }
     if a.json {
         let axes: Vec<_> = m.domain.axes().iter().map(axis_json).collect();
-        println!(
+        outln!(
             "{}",
             json!({
                 "ndim": tt.ndim(),
@@ -470,14 +493,14 @@ fn cmd_eval(a: EvalArgs) -> Result<()> {
             std::fs::write(out, text).map_err(tensortrain::Error::from)
         }
         .with_context(|| format!("cannot write '{}'", out.display()))?;
-        println!("wrote {} values to {}", values.len(), out.display());
+        outln!("wrote {} values to {}", values.len(), out.display());
     } else if !a.json {
         for v in &values {
-            println!("{v:e}");
+            outln!("{v:e}");
         }
     }
     if a.json {
-        println!("{}", json!({ "values": values }));
+        outln!("{}", json!({ "values": values }));
     }
     Ok(())
 }
@@ -499,17 +522,17 @@ fn cmd_round(a: RoundArgs) -> Result<()> {
             0.0
         }
     };
-    println!("ranks {:?} -> {:?}", before, rounded.ranks());
-    println!(
+    outln!("ranks {:?} -> {:?}", before, rounded.ranks());
+    outln!(
         "parameters {} -> {}; relative change {rel_change:.3e}; {seconds:.4} s",
         m.tt.num_params(),
         rounded.num_params()
     );
     let out = Model::new(rounded, m.domain).map_err(lib_err)?;
     save_model(&out, &a.output)?;
-    println!("wrote {}", a.output.display());
+    outln!("wrote {}", a.output.display());
     if a.json {
-        println!(
+        outln!(
             "{}",
             json!({
                 "ranks_before": before,
@@ -534,7 +557,7 @@ fn cmd_convert(a: ConvertArgs) -> Result<()> {
     }
     let m = load_model(&a.input)?;
     save_model(&m, &a.output)?;
-    println!("wrote {}", a.output.display());
+    outln!("wrote {}", a.output.display());
     Ok(())
 }
 
@@ -554,7 +577,7 @@ fn cmd_functions(a: FunctionsArgs) -> Result<()> {
                         .as_ref()
                         .map(|(_, v)| format!("minimum {v}"))
                         .unwrap_or_else(|| "minimum unknown".into());
-                    println!("{name:<16} {dom:<28} {o}");
+                    outln!("{name:<16} {dom:<28} {o}");
                 }
                 list.push(json!({
                     "name": name,
@@ -565,13 +588,13 @@ fn cmd_functions(a: FunctionsArgs) -> Result<()> {
             }
             Err(e) => {
                 if !a.json {
-                    println!("{name:<16} (not available in {} dimensions: {e})", a.dim);
+                    outln!("{name:<16} (not available in {} dimensions: {e})", a.dim);
                 }
             }
         }
     }
     if a.json {
-        println!("{}", json!({ "functions": list }));
+        outln!("{}", json!({ "functions": list }));
     }
     Ok(())
 }

@@ -21,7 +21,16 @@ fn main() -> ExitCode {
             } else {
                 1
             };
-            eprintln!("error: {e:#}");
+            // Print the context chain, skipping a cause already spelled out by its parent
+            // (library errors include their source in their own message).
+            let mut msg = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg = format!("{msg}: {c}");
+                }
+            }
+            eprintln!("error: {msg}");
             ExitCode::from(code)
         }
     }

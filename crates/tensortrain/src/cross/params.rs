@@ -5,6 +5,9 @@ use crate::error::{Error, Result};
 
 /// Default target relative validation error.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+/// Largest number of axes [`super::cross`] accepts: the nested index sets store every prefix
+/// and suffix explicitly, `O(d^2 r)` integers (about 300 MB at `d = 4096`, `r = 1`).
+pub const MAX_NDIM: usize = 4096;
 /// Default rank cap.
 pub const DEFAULT_MAX_RANK: usize = 64;
 /// Default cap on sweeps (each sweep is one pass in one direction).
@@ -145,6 +148,15 @@ impl CrossParams {
         }
         if let Some(k) = modes.iter().position(|&n| n == 0) {
             return Err(Error::shape(format!("mode {k} has size 0")));
+        }
+        if d > MAX_NDIM {
+            return Err(Error::param(
+                "dim",
+                format!(
+                    "cross supports up to {MAX_NDIM} axes (its index sets hold O(d^2 r) \
+                     entries), got {d}"
+                ),
+            ));
         }
         if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
             return Err(Error::param(

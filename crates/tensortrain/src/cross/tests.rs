@@ -431,6 +431,14 @@ fn bad_params_are_named() {
         0,
         "validated before any evaluation"
     );
+    let wide = IdxFn::new(vec![2; MAX_NDIM + 1], |_: &[usize]| 1.0);
+    match cross(&wide, &d, None) {
+        Err(Error::InvalidParam { name, .. }) => assert_eq!(name, "dim"),
+        other => panic!(
+            "expected an error for absurd d, got {:?}",
+            other.map(|r| r.1)
+        ),
+    }
 }
 
 #[test]
