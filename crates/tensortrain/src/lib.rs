@@ -19,6 +19,23 @@
 //! assert_eq!(dom.point(&[0, 5, 10]), vec![-1.0, 0.0, 1.0]);
 //! ```
 //!
+//! Cross approximation of a black-box function on a domain, then evaluation between nodes:
+//!
+//! ```
+//! use tensortrain::cross::{cross_on_domain, CrossParams};
+//! use tensortrain::func::PointFn;
+//! use tensortrain::{Domain, Interp};
+//!
+//! let domain = Domain::uniform(8, -1.0, 1.0, 64)?;
+//! let f = PointFn::new(8, |x: &[f64]| (-x.iter().map(|v| v * v).sum::<f64>()).exp());
+//! let (tt, report) = cross_on_domain(&domain, &f, &CrossParams::default(), None)?;
+//! assert_eq!(tt.max_rank(), 1);
+//! assert!(report.validation_error < 1e-6);
+//! let v = tt.eval_points(&domain, &[0.0; 8], Interp::Cubic)?[0];
+//! assert!((v - 1.0).abs() < 1e-3);
+//! # Ok::<(), tensortrain::Error>(())
+//! ```
+//!
 //! ## Layout of the crate
 //! - [`tt`]: storage, evaluation, algebra, orthogonalization, rounding, TT-SVD.
 //! - [`linalg`]: faer wrappers, truncation rule, maxvol.
