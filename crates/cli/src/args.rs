@@ -111,6 +111,9 @@ pub struct CrossArgs {
     /// Where to write the model (.ttm native format, or .npz).
     #[arg(long, short = 'o')]
     pub output: PathBuf,
+    /// Also write the convergence history (validation error against evaluations) as an SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
     /// Print one JSON object as the last line of stdout.
     #[arg(long)]
     pub json: bool,

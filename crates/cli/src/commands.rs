@@ -2,6 +2,7 @@
 //! summary, and with `--json` one JSON object as the last line of stdout.
 
 use crate::args::*;
+use crate::plot;
 use crate::progress::Bar;
 use anyhow::{bail, Context, Result};
 use serde_json::json;
@@ -172,6 +173,7 @@ struct CrossJob<'a> {
     domain: Domain,
     params: CrossParams,
     output: &'a Path,
+    plot: Option<&'a Path>,
     json: bool,
 }
 
@@ -209,6 +211,25 @@ fn run_cross(job: CrossJob<'_>) -> Result<()> {
         report.seconds
     );
     outln!("wrote {}", job.output.display());
+    if let Some(path) = job.plot {
+        let pts: Vec<plot::Point> = report
+            .history
+            .iter()
+            .map(|h| plot::Point {
+                x: h.evals as f64,
+                y: h.validation_error,
+                label: format!("r={}", h.max_rank),
+            })
+            .collect();
+        let svg = plot::log_line_chart(
+            &format!("TT-cross of {}", job.label),
+            "function evaluations",
+            "relative validation error",
+            &pts,
+        );
+        std::fs::write(path, svg).with_context(|| format!("cannot write '{}'", path.display()))?;
+        outln!("wrote {}", path.display());
+    }
     if job.json {
         let v = json!({
             "function": job.label,
@@ -288,6 +309,7 @@ fn cmd_cross(a: CrossArgs) -> Result<()> {
             domain,
             params,
             output: &a.output,
+            plot: a.plot.as_deref(),
             json: a.json,
         })
     } else {
@@ -303,6 +325,7 @@ fn cmd_cross(a: CrossArgs) -> Result<()> {
             domain,
             params,
             output: &a.output,
+            plot: a.plot.as_deref(),
             json: a.json,
         })
     }
@@ -323,6 +346,7 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
             ..CrossParams::default()
         },
         output: &a.output,
+        plot: None,
         json: a.json,
     })
 }
