@@ -158,6 +158,51 @@ def run_tt(p, tt_bin, test_idx, y_test, threads, tol):
                 max_rank=rep["max_rank"], internal_seconds=rep["seconds"], tol=tol)
 
 
+def run_rounding(tt_bin, quick, repeat):
+    """teneva.truncate against `tt round` on the same TT: S = A + 1e-3 B with A, B random
+    rank-r TTs (rank 2r), rounded back to rank r (the error is then about 1e-3, and both
+    should reach the same quasi-optimal value). Our time is the rounding alone as `tt round --json`
+    reports it (file input/output excluded), teneva's the in-process call."""
+    import teneva
+
+    grid = [(10, 32, 8), (10, 32, 32), (10, 64, 32), (30, 64, 32)]
+    if quick:
+        grid = grid[:2]
+    rows = []
+    print("\nrounding: A + 1e-3 B (rank 2r) back to rank r")
+    print(f"{'case':<20}{'teneva s':>10}{'tt s':>10}{'ratio':>8}{'teneva err':>12}{'tt err':>10}")
+    for d, n, r in grid:
+        a = teneva.rand([n] * d, r, seed=1)
+        b = teneva.rand([n] * d, r, seed=2)
+        s = teneva.add(a, teneva.mul(1e-3, b))
+        best_t = np.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            y = teneva.truncate(s, 1e-12, r)
+            best_t = min(best_t, time.perf_counter() - t0)
+        err_teneva = teneva.norm(teneva.sub(s, y)) / teneva.norm(s)
+        with tempfile.TemporaryDirectory() as tmp:
+            src = os.path.join(tmp, "s.npz")
+            out = os.path.join(tmp, "y.npz")
+            np.savez(src, **{f"core_{k}": g for k, g in enumerate(s)})
+            best_o = np.inf
+            for _ in range(repeat):
+                res = subprocess.run([tt_bin, "round", src, "--tol", "1e-12", "--max-rank",
+                                      str(r), "--output", out, "--json"],
+                                     capture_output=True, text=True, check=True)
+                rep = json.loads(res.stdout.strip().splitlines()[-1])
+                best_o = min(best_o, rep["seconds"])
+            z = np.load(out)
+            ours = [z[f"core_{k}"] for k in range(d)]
+        err_ours = teneva.norm(teneva.sub(s, ours)) / teneva.norm(s)
+        case = f"d={d},n={n},r={r}"
+        print(f"{case:<20}{best_t:>10.4f}{best_o:>10.4f}{best_t / best_o:>7.1f}x"
+              f"{err_teneva:>12.3e}{err_ours:>10.3e}")
+        rows.append(dict(problem=f"round/{case}", teneva_seconds=best_t, tt_seconds=best_o,
+                         speedup=best_t / best_o, teneva_error=err_teneva, tt_error=err_ours))
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--tt", required=True)
@@ -219,6 +264,7 @@ def main():
             print(f"tt vs fastest peer ({fastest['method']}): "
                   f"{fastest['seconds'] / ours['seconds']:.1f}x faster wall time, "
                   f"{ours['evals'] / max(fastest['evals'], 1):.2f}x the evaluations")
+    rows.extend(run_rounding(args.tt, args.quick, args.repeat))
     if args.out:
         with open(args.out, "w") as fh:
             json.dump(rows, fh, indent=1)
