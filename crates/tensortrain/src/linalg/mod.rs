@@ -5,6 +5,7 @@
 //! its own rayon backend: on tall-skinny TT unfoldings its sequential kernels were the
 //! fastest measured here.
 
+pub(crate) mod householder;
 mod maxvol;
 
 pub use maxvol::{

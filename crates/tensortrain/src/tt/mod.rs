@@ -26,7 +26,7 @@ mod ortho;
 mod reduce;
 mod round;
 
-pub use round::{tt_svd, tt_svd_with_report, RoundReport};
+pub use round::{tt_svd, tt_svd_with_report, RoundReport, RoundWorkspace};
 
 use crate::error::{Error, Result};
 use faer::{MatMut, MatRef};

@@ -21,12 +21,14 @@
 //! per-bond threshold and hence the same guarantee. Peak memory is the input plus about two
 //! tensors of its size (the first unfolding's SVD factors and faer's working copy).
 
-use super::ortho::{exponent_of, max_abs, with_exp, Sweep};
+use super::ortho::{exponent_of, max_abs, normalize_pow2, scale_pow2, with_exp, Sweep};
 use super::TensorTrain;
 use crate::error::{Error, Result};
+use crate::linalg::householder::Qr;
 use crate::linalg::{clear_avx_upper, svd_thin, truncation_rank};
 use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, MatMut, MatRef, Par};
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, MatMut, MatRef, Par};
 
 /// What a rounding or TT-SVD did: ranks and the certified error.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,6 +76,32 @@ fn bond_tol(tol: f64, d: usize) -> f64 {
     }
 }
 
+/// Scratch memory for [`TensorTrain::round_with`]: the Householder factors of every core and
+/// the working buffers. Buffers only grow, so a loop that rounds TTs of the same shape
+/// allocates nothing but the result after its first call.
+#[derive(Clone, Debug, Default)]
+pub struct RoundWorkspace {
+    /// Per core `k >= 1`, the QR of the transposed right unfolding (right-to-left sweep).
+    cores: Vec<Qr>,
+    /// QR of the working core in the left-to-right sweep.
+    bond: Qr,
+    /// Working copies of the cores during the right-to-left sweep.
+    work: Vec<Vec<f64>>,
+    /// Product buffers.
+    y: Vec<f64>,
+    z: Vec<f64>,
+    r: Vec<f64>,
+    /// `S V^T` carried to the next core in the left-to-right sweep.
+    carry: Vec<f64>,
+}
+
+impl RoundWorkspace {
+    /// An empty workspace (allocates on first use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
 impl TensorTrain {
     /// Round to relative Frobenius accuracy `tol` and at most `max_rank` on every bond:
     /// `||round(T) - T||_F <= tol ||T||_F` unless `max_rank` forces more (see
@@ -87,6 +115,20 @@ impl TensorTrain {
         self.round_with_report(tol, max_rank).map(|(tt, _)| tt)
     }
 
+    /// [`TensorTrain::round`] reusing the scratch memory in `ws` (the fast path for loops):
+    /// the same result, bit for bit.
+    ///
+    /// # Errors
+    /// As [`TensorTrain::round`].
+    pub fn round_with(
+        &self,
+        tol: f64,
+        max_rank: usize,
+        ws: &mut RoundWorkspace,
+    ) -> Result<TensorTrain> {
+        self.round_impl(tol, max_rank, ws).map(|(tt, _)| tt)
+    }
+
     /// [`TensorTrain::round`] that also returns what was discarded.
     ///
     /// # Errors
@@ -96,15 +138,17 @@ impl TensorTrain {
         tol: f64,
         max_rank: usize,
     ) -> Result<(TensorTrain, RoundReport)> {
+        self.round_impl(tol, max_rank, &mut RoundWorkspace::new())
+    }
+
+    fn round_impl(
+        &self,
+        tol: f64,
+        max_rank: usize,
+        ws: &mut RoundWorkspace,
+    ) -> Result<(TensorTrain, RoundReport)> {
         check_round_params(tol, max_rank)?;
         let d = self.ndim();
-        let mut sw = Sweep::from_tt(self);
-        for k in (1..d).rev() {
-            sw.step_right(k);
-        }
-        sw.normalize_core(0);
-        let core0 = &mut sw.cores[0];
-        let nrm_scaled = core0.iter().map(|x| x * x).sum::<f64>().sqrt();
         let mut report = RoundReport {
             norm: 0.0,
             ranks_in: self.ranks.clone(),
@@ -112,6 +156,12 @@ impl TensorTrain {
             bond_tails: vec![0.0; d - 1],
             rel_error: 0.0,
         };
+        let mut ranks = self.ranks.clone();
+        let exp = right_sweep(self, &mut ranks, ws);
+        let core0 = &mut ws.work[0];
+        let e0 = normalize_pow2(core0);
+        let exp = exp + e0;
+        let nrm_scaled = core0.iter().map(|x| x * x).sum::<f64>().sqrt();
         if nrm_scaled == 0.0 {
             let zero = TensorTrain::zeros(&self.modes).expect("modes of a valid TT");
             report.ranks_out = zero.ranks.clone();
@@ -120,54 +170,176 @@ impl TensorTrain {
         if !nrm_scaled.is_finite() {
             return Err(Error::Linalg("rounding met a non-finite core".into()));
         }
+        report.norm = with_exp(nrm_scaled, exp);
         if d == 1 {
             // No bond to truncate: return the input bit for bit.
-            report.norm = with_exp(nrm_scaled, sw.exp);
             report.ranks_out = self.ranks.clone();
             return Ok((self.clone(), report));
         }
         core0.iter_mut().for_each(|x| *x /= nrm_scaled);
         let delta = bond_tol(tol, d);
-        for k in 0..d.saturating_sub(1) {
-            report.bond_tails[k] = svd_step(&mut sw, k, delta, max_rank)?;
+        let mut data = Vec::new();
+        let mut offsets = vec![0];
+        for k in 0..d {
+            left_step(self, k, &mut ranks, ws, &mut data)?;
+            if k + 1 < d {
+                report.bond_tails[k] =
+                    truncate_bond(self.modes[k], k, &mut ranks, ws, delta, max_rank, &mut data)?;
+            }
+            offsets.push(data.len());
         }
         // Put the norm back: the tensor is nrm_scaled * 2^exp times the cores.
-        let last = d - 1;
-        sw.cores[last].iter_mut().for_each(|x| *x *= nrm_scaled);
-        report.norm = with_exp(nrm_scaled, sw.exp);
+        let last = &mut data[offsets[d - 1]..];
+        last.iter_mut().for_each(|x| *x *= nrm_scaled);
+        scale_pow2(last, exp);
+        clear_avx_upper();
         report.rel_error = report.bond_tails.iter().map(|t| t * t).sum::<f64>().sqrt();
-        let tt = sw.into_tt(last);
+        let tt = TensorTrain {
+            modes: self.modes.clone(),
+            ranks,
+            offsets,
+            data,
+        };
+        debug_assert!(tt.check_shape().is_ok());
         report.ranks_out = tt.ranks.clone();
         Ok((tt, report))
     }
 }
 
-/// Truncated SVD of the left unfolding of core `k`; the `S V^T` part goes into core `k + 1`.
-/// Returns the norm of the discarded singular values.
-fn svd_step(sw: &mut Sweep, k: usize, delta: f64, max_rank: usize) -> Result<f64> {
-    let (r0, n, r1) = (sw.ranks[k], sw.modes[k], sw.ranks[k + 1]);
-    let a = MatRef::from_column_major_slice(&sw.cores[k], r0 * n, r1);
-    let svd = svd_thin(a)?;
+/// Right-to-left sweep: for `k = d-1 .. 1`, factor `right(G_k)^T = Q R` (Householder, kept
+/// in `ws.cores[k]`), so `right(G_k) = R^T Q^T`, and push `R^T` into core `k - 1`. Leaves the
+/// working core 0 in `ws.work[0]`, updates the ranks (thin QR) and returns the power of two
+/// taken out of the cores.
+fn right_sweep(tt: &TensorTrain, ranks: &mut [usize], ws: &mut RoundWorkspace) -> i64 {
+    let d = tt.ndim();
+    ws.cores.resize_with(d, Qr::default);
+    ws.work.resize_with(d, Vec::new);
+    let mut exp = 0;
+    for k in 0..d {
+        let w = &mut ws.work[k];
+        w.clear();
+        w.extend_from_slice(tt.core(k).data);
+    }
+    for k in (1..d).rev() {
+        let (r0, n, r1) = (ranks[k], tt.modes[k], ranks[k + 1]);
+        let m = n * r1;
+        exp += normalize_pow2(&mut ws.work[k]);
+        let src = &ws.work[k];
+        let qr = &mut ws.cores[k];
+        let x = qr.input(m, r0);
+        // x = right(G_k)^T: x[j + m a] = G_k[a + r0 j].
+        for a in 0..r0 {
+            for (j, xv) in x[a * m..(a + 1) * m].iter_mut().enumerate() {
+                *xv = src[a + r0 * j];
+            }
+        }
+        qr.factor();
+        let kk = qr.k();
+        ws.r.resize(kk * r0, 0.0);
+        let mut rm = MatMut::from_column_major_slice_mut(&mut ws.r[..kk * r0], kk, r0);
+        qr.r_into(rm.rb_mut());
+        let (p0, p1) = (ranks[k - 1], tt.modes[k - 1]);
+        ws.y.resize(p0 * p1 * kk, 0.0);
+        let prev = MatRef::from_column_major_slice(&ws.work[k - 1], p0 * p1, r0);
+        matmul(
+            MatMut::from_column_major_slice_mut(&mut ws.y[..p0 * p1 * kk], p0 * p1, kk),
+            Accum::Replace,
+            prev,
+            rm.rb().transpose(),
+            1.0,
+            Par::Seq,
+        );
+        let w = &mut ws.work[k - 1];
+        w.clear();
+        w.extend_from_slice(&ws.y[..p0 * p1 * kk]);
+        ranks[k] = kk;
+    }
+    clear_avx_upper();
+    exp
+}
+
+/// Form the working core `k` of the left-to-right sweep in `ws.z` (left unfolding,
+/// `(r_{k-1} n_k) x r_k`): core 0 itself, or `M Q_k^T` with `M = ws.carry`
+/// (`r_{k-1} x r'`, `r'` the rank after the right sweep). The last core goes into `data`.
+fn left_step(
+    tt: &TensorTrain,
+    k: usize,
+    ranks: &mut [usize],
+    ws: &mut RoundWorkspace,
+    data: &mut Vec<f64>,
+) -> Result<()> {
+    let d = tt.ndim();
+    let (n, r1) = (tt.modes[k], ranks[k + 1]);
+    let r0 = ranks[k];
+    ws.z.clear();
+    if k == 0 {
+        ws.z.extend_from_slice(&ws.work[0]);
+    } else {
+        // carry is r0 x kk (kk = rows of R_k = ranks after the right sweep, already in ranks[k]
+        // before truncation); Y = [carry^T; 0] (m x r0), Y <- Q_k Y = (carry Q_k^T)^T.
+        let qr = &mut ws.cores[k];
+        let m = n * r1;
+        let kk = qr.k();
+        ws.y.clear();
+        ws.y.resize(m * r0, 0.0);
+        for a in 0..r0 {
+            for l in 0..kk {
+                ws.y[l + m * a] = ws.carry[a + r0 * l];
+            }
+        }
+        qr.apply_q(MatMut::from_column_major_slice_mut(&mut ws.y, m, r0));
+        // Core layout: z[a + r0 j] = Y[j + m a].
+        ws.z.resize(r0 * m, 0.0);
+        for a in 0..r0 {
+            for (j, yv) in ws.y[a * m..(a + 1) * m].iter().enumerate() {
+                ws.z[a + r0 * j] = *yv;
+            }
+        }
+    }
+    if k + 1 == d {
+        data.extend_from_slice(&ws.z);
+    }
+    Ok(())
+}
+
+/// Truncated SVD of the working core `ws.z` (`(r0 n) x r1`) as QR + SVD of the small `R`:
+/// appends `U_r` (the new core `k`) to `data`, leaves `S_r V_r^T` in `ws.carry`, sets the
+/// rank and returns the norm of the discarded singular values.
+fn truncate_bond(
+    n: usize,
+    k: usize,
+    ranks: &mut [usize],
+    ws: &mut RoundWorkspace,
+    delta: f64,
+    max_rank: usize,
+    data: &mut Vec<f64>,
+) -> Result<f64> {
+    let (r0, r1) = (ranks[k], ranks[k + 1]);
+    let m = r0 * n;
+    let qr = &mut ws.bond;
+    qr.input(m, r1).copy_from_slice(&ws.z[..m * r1]);
+    qr.factor();
+    let kk = qr.k();
+    ws.r.resize(kk * r1, 0.0);
+    let mut rm = MatMut::from_column_major_slice_mut(&mut ws.r[..kk * r1], kk, r1);
+    qr.r_into(rm.rb_mut());
+    let svd = svd_thin(rm.rb())?;
     let r = truncation_rank(&svd.s, delta, max_rank);
     let tail = svd.s[r..].iter().map(|s| s * s).sum::<f64>().sqrt();
-    let mut core = vec![0.0; r0 * n * r];
-    MatMut::from_column_major_slice_mut(&mut core, r0 * n, r).copy_from(svd.u.subcols(0, r));
-    let sv = Mat::from_fn(r, r1, |i, j| svd.s[i] * svd.v[(j, i)]);
-    let (n2, r2) = (sw.modes[k + 1], sw.ranks[k + 2]);
-    let b = MatRef::from_column_major_slice(&sw.cores[k + 1], r1, n2 * r2);
-    let mut next = vec![0.0; r * n2 * r2];
-    matmul(
-        MatMut::from_column_major_slice_mut(&mut next, r, n2 * r2),
-        Accum::Replace,
-        sv.as_ref(),
-        b,
-        1.0,
-        Par::Seq,
-    );
-    clear_avx_upper();
-    sw.cores[k] = core;
-    sw.cores[k + 1] = next;
-    sw.ranks[k + 1] = r;
+    // U = Q [U_R[:, ..r]; 0], written straight into the output.
+    let start = data.len();
+    data.resize(start + m * r, 0.0);
+    let mut u = MatMut::from_column_major_slice_mut(&mut data[start..], m, r);
+    u.rb_mut().subrows_mut(0, kk).copy_from(svd.u.subcols(0, r));
+    qr.apply_q(u);
+    ws.carry.clear();
+    ws.carry.resize(r * r1, 0.0);
+    for j in 0..r1 {
+        for i in 0..r {
+            ws.carry[i + r * j] = svd.s[i] * svd.v[(j, i)];
+        }
+    }
+    ranks[k + 1] = r;
     Ok(tail)
 }
 
