@@ -62,6 +62,35 @@ fn norm2(x: &[f64]) -> f64 {
     s.sqrt() / f
 }
 
+/// `x . y` over the common length.
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    #[cfg(target_arch = "x86_64")]
+    if fast_path() {
+        // SAFETY: avx2 and fma were detected at run time; both slices hold `n` entries.
+        return unsafe { avx::dot(x.as_ptr(), y.as_ptr(), n) };
+    }
+    x[..n].iter().zip(&y[..n]).map(|(a, b)| a * b).sum()
+}
+
+/// Column-major `rows x cols` `src` transposed into column-major `cols x rows` `dst`
+/// (`dst[j + cols i] = src[i + rows j]`), in cache-sized tiles.
+pub(crate) fn transpose_into(src: &[f64], rows: usize, cols: usize, dst: &mut [f64]) {
+    const TILE: usize = 16;
+    assert!(src.len() >= rows * cols && dst.len() >= rows * cols);
+    for j0 in (0..cols).step_by(TILE) {
+        let j1 = (j0 + TILE).min(cols);
+        for i0 in (0..rows).step_by(TILE) {
+            let i1 = (i0 + TILE).min(rows);
+            for j in j0..j1 {
+                for i in i0..i1 {
+                    dst[j + cols * i] = src[i + rows * j];
+                }
+            }
+        }
+    }
+}
+
 fn sumsq(x: &[f64]) -> f64 {
     #[cfg(target_arch = "x86_64")]
     if fast_path() {
@@ -206,12 +235,7 @@ impl Qr {
             for (i, gi) in g.iter_mut().enumerate().take(j) {
                 let vi = col(i);
                 let head = vi[j];
-                let dot: f64 = vi[j + 1..]
-                    .iter()
-                    .zip(&vj[j + 1..])
-                    .map(|(x, y)| x * y)
-                    .sum();
-                *gi = head + dot;
+                *gi = head + dot(&vi[j + 1..], &vj[j + 1..]);
             }
             for i in 0..j {
                 let s: f64 = (i..j).map(|l| t[i + l * PANEL] * g[l]).sum();
@@ -325,6 +349,27 @@ mod avx {
         let s = _mm_add_pd(lo, hi);
         let h = _mm_unpackhi_pd(s, s);
         _mm_cvtsd_f64(_mm_add_sd(s, h))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn dot(x: *const f64, y: *const f64, n: usize) -> f64 {
+        let (mut a0, mut a1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        let mut i = 0;
+        while i + 8 <= n {
+            a0 = _mm256_fmadd_pd(_mm256_loadu_pd(x.add(i)), _mm256_loadu_pd(y.add(i)), a0);
+            a1 = _mm256_fmadd_pd(
+                _mm256_loadu_pd(x.add(i + 4)),
+                _mm256_loadu_pd(y.add(i + 4)),
+                a1,
+            );
+            i += 8;
+        }
+        let mut s = hsum(_mm256_add_pd(a0, a1));
+        while i < n {
+            s += *x.add(i) * *y.add(i);
+            i += 1;
+        }
+        s
     }
 
     #[target_feature(enable = "avx2,fma")]

@@ -24,7 +24,7 @@
 use super::ortho::{exponent_of, max_abs, normalize_pow2, scale_pow2, with_exp, Sweep};
 use super::TensorTrain;
 use crate::error::{Error, Result};
-use crate::linalg::householder::Qr;
+use crate::linalg::householder::{transpose_into, Qr};
 use crate::linalg::{clear_avx_upper, svd_thin, truncation_rank};
 use faer::linalg::matmul::matmul;
 use faer::reborrow::{Reborrow, ReborrowMut};
@@ -178,7 +178,11 @@ impl TensorTrain {
         }
         core0.iter_mut().for_each(|x| *x /= nrm_scaled);
         let delta = bond_tol(tol, d);
-        let mut data = Vec::new();
+        // Output size bound: every rank is at most max_rank and its value after the sweep.
+        let cap: usize = (0..d)
+            .map(|k| ranks[k].min(max_rank) * self.modes[k] * ranks[k + 1].min(max_rank))
+            .sum();
+        let mut data = Vec::with_capacity(cap);
         let mut offsets = vec![0];
         for k in 0..d {
             left_step(self, k, &mut ranks, ws, &mut data)?;
@@ -213,45 +217,35 @@ impl TensorTrain {
 fn right_sweep(tt: &TensorTrain, ranks: &mut [usize], ws: &mut RoundWorkspace) -> i64 {
     let d = tt.ndim();
     ws.cores.resize_with(d, Qr::default);
-    ws.work.resize_with(d, Vec::new);
+    ws.work.resize_with(2, Vec::new);
+    let (cur, rest) = ws.work.split_at_mut(1);
+    let (cur, next) = (&mut cur[0], &mut rest[0]);
+    cur.clear();
+    cur.extend_from_slice(tt.core(d - 1).data);
     let mut exp = 0;
-    for k in 0..d {
-        let w = &mut ws.work[k];
-        w.clear();
-        w.extend_from_slice(tt.core(k).data);
-    }
     for k in (1..d).rev() {
         let (r0, n, r1) = (ranks[k], tt.modes[k], ranks[k + 1]);
         let m = n * r1;
-        exp += normalize_pow2(&mut ws.work[k]);
-        let src = &ws.work[k];
+        exp += normalize_pow2(cur);
         let qr = &mut ws.cores[k];
-        let x = qr.input(m, r0);
-        // x = right(G_k)^T: x[j + m a] = G_k[a + r0 j].
-        for a in 0..r0 {
-            for (j, xv) in x[a * m..(a + 1) * m].iter_mut().enumerate() {
-                *xv = src[a + r0 * j];
-            }
-        }
+        // The QR input is right(G_k)^T, `m x r0`.
+        transpose_into(cur, r0, m, qr.input(m, r0));
         qr.factor();
         let kk = qr.k();
         ws.r.resize(kk * r0, 0.0);
         let mut rm = MatMut::from_column_major_slice_mut(&mut ws.r[..kk * r0], kk, r0);
         qr.r_into(rm.rb_mut());
         let (p0, p1) = (ranks[k - 1], tt.modes[k - 1]);
-        ws.y.resize(p0 * p1 * kk, 0.0);
-        let prev = MatRef::from_column_major_slice(&ws.work[k - 1], p0 * p1, r0);
+        next.resize(p0 * p1 * kk, 0.0);
         matmul(
-            MatMut::from_column_major_slice_mut(&mut ws.y[..p0 * p1 * kk], p0 * p1, kk),
+            MatMut::from_column_major_slice_mut(&mut next[..p0 * p1 * kk], p0 * p1, kk),
             Accum::Replace,
-            prev,
+            tt.core(k - 1).left(),
             rm.rb().transpose(),
             1.0,
             Par::Seq,
         );
-        let w = &mut ws.work[k - 1];
-        w.clear();
-        w.extend_from_slice(&ws.y[..p0 * p1 * kk]);
+        std::mem::swap(cur, next);
         ranks[k] = kk;
     }
     clear_avx_upper();
@@ -290,11 +284,7 @@ fn left_step(
         qr.apply_q(MatMut::from_column_major_slice_mut(&mut ws.y, m, r0));
         // Core layout: z[a + r0 j] = Y[j + m a].
         ws.z.resize(r0 * m, 0.0);
-        for a in 0..r0 {
-            for (j, yv) in ws.y[a * m..(a + 1) * m].iter().enumerate() {
-                ws.z[a + r0 * j] = *yv;
-            }
-        }
+        transpose_into(&ws.y, m, r0, &mut ws.z);
     }
     if k + 1 == d {
         data.extend_from_slice(&ws.z);
