@@ -62,32 +62,38 @@ fn norm2(x: &[f64]) -> f64 {
     s.sqrt() / f
 }
 
-/// `x . y` over the common length.
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len().min(y.len());
-    #[cfg(target_arch = "x86_64")]
-    if fast_path() {
-        // SAFETY: avx2 and fma were detected at run time; both slices hold `n` entries.
-        return unsafe { avx::dot(x.as_ptr(), y.as_ptr(), n) };
-    }
-    x[..n].iter().zip(&y[..n]).map(|(a, b)| a * b).sum()
-}
-
 /// Column-major `rows x cols` `src` transposed into column-major `cols x rows` `dst`
 /// (`dst[j + cols i] = src[i + rows j]`), in cache-sized tiles.
 pub(crate) fn transpose_into(src: &[f64], rows: usize, cols: usize, dst: &mut [f64]) {
-    const TILE: usize = 16;
+    const TILE: usize = 32;
     assert!(src.len() >= rows * cols && dst.len() >= rows * cols);
-    for j0 in (0..cols).step_by(TILE) {
+    let (sp, dp) = (src.as_ptr(), dst.as_mut_ptr());
+    let mut j0 = 0;
+    while j0 < cols {
         let j1 = (j0 + TILE).min(cols);
-        for i0 in (0..rows).step_by(TILE) {
+        let mut i0 = 0;
+        while i0 < rows {
             let i1 = (i0 + TILE).min(rows);
-            for j in j0..j1 {
+            // The inner loop runs along the side whose other buffer has the smaller stride:
+            // a large power-of-two stride in the inner loop thrashes the cache sets.
+            if rows < cols {
                 for i in i0..i1 {
-                    dst[j + cols * i] = src[i + rows * j];
+                    for j in j0..j1 {
+                        // SAFETY: i < rows and j < cols; both buffers hold rows * cols entries.
+                        unsafe { *dp.add(j + cols * i) = *sp.add(i + rows * j) };
+                    }
+                }
+            } else {
+                for j in j0..j1 {
+                    for i in i0..i1 {
+                        // SAFETY: as above.
+                        unsafe { *dp.add(j + cols * i) = *sp.add(i + rows * j) };
+                    }
                 }
             }
+            i0 = i1;
         }
+        j0 = j1;
     }
 }
 
@@ -223,20 +229,38 @@ impl Qr {
         let m = self.m;
         let t = &mut self.t[j0 * PANEL..(j0 + b) * PANEL];
         t.fill(0.0);
-        let col = |j: usize| &self.a[(j0 + j) * m + j0..(j0 + j + 1) * m];
+        // G = V^T V: the rows below the panel's triangle by one product, the rest by hand.
+        let mut g = [0.0f64; PANEL * PANEL];
+        let below = m - j0 - b;
+        if below > 0 {
+            let v2 = MatRef::from_column_major_slice_with_stride(
+                &self.a[j0 * m + j0 + b..],
+                below,
+                b,
+                m,
+            );
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut g[..b * b], b, b),
+                Accum::Replace,
+                v2.transpose(),
+                v2,
+                1.0,
+                Par::Seq,
+            );
+        }
+        let v1 = |q: usize, i: usize| self.a[(j0 + i) * m + j0 + q];
         for j in 0..b {
             let tau = self.tau[j0 + j];
             if tau == 0.0 {
                 continue;
             }
-            let vj = col(j);
-            // g_i = v_i^T v_j for i < j: v_i is (0.., 1 at i, tail), v_j is (0 .. 1 at j, tail).
-            let mut g = [0.0f64; PANEL];
-            for (i, gi) in g.iter_mut().enumerate().take(j) {
-                let vi = col(i);
-                let head = vi[j];
-                *gi = head + dot(&vi[j + 1..], &vj[j + 1..]);
+            // g_i = v_i^T v_j for i < j; inside the triangle v_i is 1 at row i, v_j 1 at row j.
+            let mut gj = [0.0f64; PANEL];
+            for (i, gi) in gj.iter_mut().enumerate().take(j) {
+                let inner: f64 = (j + 1..b).map(|q| v1(q, i) * v1(q, j)).sum();
+                *gi = g[i + b * j] + v1(j, i) + inner;
             }
+            let g = gj;
             for i in 0..j {
                 let s: f64 = (i..j).map(|l| t[i + l * PANEL] * g[l]).sum();
                 t[i + j * PANEL] = -tau * s;
@@ -349,27 +373,6 @@ mod avx {
         let s = _mm_add_pd(lo, hi);
         let h = _mm_unpackhi_pd(s, s);
         _mm_cvtsd_f64(_mm_add_sd(s, h))
-    }
-
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn dot(x: *const f64, y: *const f64, n: usize) -> f64 {
-        let (mut a0, mut a1) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-        let mut i = 0;
-        while i + 8 <= n {
-            a0 = _mm256_fmadd_pd(_mm256_loadu_pd(x.add(i)), _mm256_loadu_pd(y.add(i)), a0);
-            a1 = _mm256_fmadd_pd(
-                _mm256_loadu_pd(x.add(i + 4)),
-                _mm256_loadu_pd(y.add(i + 4)),
-                a1,
-            );
-            i += 8;
-        }
-        let mut s = hsum(_mm256_add_pd(a0, a1));
-        while i < n {
-            s += *x.add(i) * *y.add(i);
-            i += 1;
-        }
-        s
     }
 
     #[target_feature(enable = "avx2,fma")]
