@@ -141,25 +141,25 @@ fn reflect(vt: &[f64], tau: f64, y: &mut [f64], ld: usize, ncols: usize) {
 /// Unblocked Householder QR of the `rows x cols` block of `a` whose entry `(i, j)` is
 /// `a[off + i + j * ld]`; `tau` gets `min(rows, cols)` coefficients.
 fn panel_qr(a: &mut [f64], ld: usize, off: usize, rows: usize, cols: usize, tau: &mut [f64]) {
-    for j in 0..rows.min(cols) {
+    for (j, tj) in tau.iter_mut().enumerate().take(rows.min(cols)) {
         let start = off + j * ld + j;
         let (left, right) = a.split_at_mut(start + rows - j);
         let (alpha, tail) = left[start..].split_first_mut().expect("j < rows");
         let tn = norm2(tail);
         let norm = alpha.hypot(tn);
-        if tn == 0.0 || !(norm >= NEGLIGIBLE) {
-            tau[j] = 0.0;
+        if tn == 0.0 || norm.is_nan() || norm < NEGLIGIBLE {
+            *tj = 0.0;
             continue;
         }
         let beta = -norm.copysign(*alpha);
-        tau[j] = (beta - *alpha) / beta;
+        *tj = (beta - *alpha) / beta;
         let s = 1.0 / (*alpha - beta);
         tail.iter_mut().for_each(|x| *x *= s);
         *alpha = beta;
         if j + 1 < cols {
             // Column j + 1 of the block, row j, lies ld - (rows - j) entries past `right`.
             let skip = ld - (rows - j);
-            reflect(tail, tau[j], &mut right[skip..], ld, cols - j - 1);
+            reflect(tail, *tj, &mut right[skip..], ld, cols - j - 1);
         }
     }
 }
@@ -493,3 +493,7 @@ mod avx {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "householder_tests.rs"]
+mod tests;

@@ -1,20 +1,26 @@
 //! Rounding (TT recompression) and TT-SVD (thesis 2.7; Oseledets 2011, Algorithms 1 and 2).
 //!
 //! ## Rounding
-//! 1. Right-to-left QR sweep: cores `1..d` right-orthogonal, core 0 holds `||T||`
-//!    (see [`TensorTrain::orthogonalize_right`]); core 0 is then divided by `||T||`.
-//! 2. Left-to-right SVD sweep: on bond `k` the left unfolding of the working core is
-//!    `U S V^T`; keep the first `r` columns of `U` as core `k` and push `S_r V_r^T` into core
-//!    `k + 1`. Because everything left of the bond is left-orthogonal and everything right of
-//!    it right-orthogonal, the singular values are those of the bond unfolding of `T`, and the
-//!    squared errors of the bonds add up: `||round(T) - T||^2 = sum_k tail_k^2`.
+//! 1. Right-to-left QR sweep: for `k = d-1 .. 1`, `right(G_k)^T = Q_k R_k` (Householder, see
+//!    [`crate::linalg`]'s blocked QR), `R_k^T` is pushed into core `k - 1`, and `Q_k` is kept
+//!    in factored form (never formed). Core 0 then holds `||T||` and is divided by it.
+//! 2. Left-to-right SVD sweep: the working core `k` is core 0, or `M_{k-1} Q_k^T` computed as
+//!    `(Q_k [M^T; 0])^T` by applying the reflectors. Its left unfolding `W` is factored as
+//!    `W = Q_W R_W`, the small `R_W = U_R S V^T` by SVD, and `U = Q_W [U_R; 0]` (the first `r`
+//!    columns) becomes core `k` while `M_k = S_r V_r^T` moves on. Because everything left of
+//!    the bond is left-orthogonal and everything right of it right-orthogonal, the singular
+//!    values are those of the bond unfolding of `T`, and the squared errors of the bonds add
+//!    up: `||round(T) - T||^2 = sum_k tail_k^2`.
 //!
 //! The rank `r` on each bond is [`crate::linalg::truncation_rank`] with the absolute
 //! threshold `tol ||T|| / sqrt(d - 1)` (here `tol / sqrt(d - 1)`, the tensor being
 //! normalized), so `||round(T) - T||_F <= tol ||T||_F`. A `max_rank` cap can discard more; the
 //! [`RoundReport`] then carries the actual certified error `sqrt(sum_k tail_k^2)`.
 //!
-//! Cost `O(d n r^3)`: one QR and one SVD of an `(r n) x r` matrix and two products per core.
+//! Cost `O(d n r^3)`: per core two Householder QRs (of `(n r) x r` and `(r n) x r`
+//! matrices), two applications of their `Q` and one product, all as blocked products; one SVD
+//! of an `r x r` matrix. [`TensorTrain::round_with`] keeps every buffer in a
+//! [`RoundWorkspace`] for repeated calls.
 //!
 //! ## TT-SVD
 //! Sequential truncated SVDs of the unfoldings of a dense C-order tensor, with the same

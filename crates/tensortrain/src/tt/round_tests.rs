@@ -285,3 +285,59 @@ fn bad_parameters_are_errors() {
     assert!(c.try_orthogonalize_to(4).is_err());
     assert!(!t.is_left_orthogonal(9, 1.0));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// The workspace fast path is the same computation: bit-identical results, also when one
+    /// workspace serves TTs of different shapes in turn.
+    #[test]
+    fn round_with_workspace_is_bit_identical((a, b) in pair_strategy(), t in tt_strategy(), cap in 1usize..4) {
+        let mut ws = RoundWorkspace::new();
+        for x in [&a, &t, &b, &a] {
+            for max_rank in [usize::MAX, cap] {
+                let want = x.round(1e-8, max_rank).unwrap();
+                prop_assert_eq!(&x.round_with(1e-8, max_rank, &mut ws).unwrap(), &want);
+            }
+        }
+    }
+}
+
+#[test]
+fn round_with_rejects_bad_parameters() {
+    let mut ws = RoundWorkspace::new();
+    let t = fixture();
+    assert!(t.round_with(-1.0, 3, &mut ws).is_err());
+    assert!(t.round_with(f64::NAN, 3, &mut ws).is_err());
+    assert!(t.round_with(0.1, 0, &mut ws).is_err());
+    // The workspace is still usable afterwards.
+    assert_eq!(
+        t.round_with(0.0, 3, &mut ws).unwrap(),
+        t.round(0.0, 3).unwrap()
+    );
+}
+
+/// Bench-like shapes, larger than the proptest ones (ranks cross the QR panel width):
+/// rounding `A + B` back to the rank of `A` reports the actual error, and `A + A` recovers
+/// `A`'s ranks and `2 A` to working accuracy.
+#[test]
+fn sum_of_wide_rank_tts_rounds_with_certified_error() {
+    let (d, n, r) = (5, 6, 20);
+    let a = TensorTrain::random(&vec![n; d], &vec![r; d - 1], 3).unwrap();
+    let b = TensorTrain::random(&vec![n; d], &vec![r; d - 1], 4).unwrap();
+    let s = a.add(&b).unwrap();
+    let (out, rep) = s.round_with_report(0.0, r).unwrap();
+    let err = out.sub(&s).unwrap().norm();
+    let nrm = s.norm();
+    let slack = 64.0 * (d * (2 * r + 1)) as f64 * EPS * nrm;
+    assert!(
+        (err - rep.abs_error()).abs() <= slack,
+        "err {err} report {}",
+        rep.abs_error()
+    );
+    let aa = a.add(&a).unwrap();
+    let back = aa.round(1e-12, usize::MAX).unwrap();
+    let minimal = a.round(1e-12, usize::MAX).unwrap();
+    assert_eq!(back.ranks(), minimal.ranks());
+    assert!(back.sub(&aa).unwrap().norm() <= 1e-12 * aa.norm() + slack);
+}
