@@ -2,7 +2,8 @@
 //!
 //! - `eval/d=..,n=..,r=..`: a batch of 10^4 random multi-indices through `eval_batch`.
 //! - `round/d=..,n=..,r=..`: round `A + B` (two random TTs of rank `r`, so rank `2r`) back to
-//!   rank `r` (`tol = 0`, `max_rank = r`).
+//!   rank `r` (`tol = 0`, `max_rank = r`); `round/ws/...` the same through `round_with` and a
+//!   reused `RoundWorkspace`.
 //!
 //! Run `cargo bench -p tensortrain --bench tt` (add `-- round/` to filter, `--quick` to smoke).
 
@@ -10,6 +11,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rand::{Rng, SeedableRng};
 use std::hint::black_box;
 use std::time::Duration;
+use tensortrain::tt::RoundWorkspace;
 use tensortrain::TensorTrain;
 
 const GRID_D: [usize; 2] = [10, 30];
@@ -58,6 +60,10 @@ fn bench_round(c: &mut Criterion) {
                     .expect("same modes");
                 g.bench_function(BenchmarkId::from_parameter(id(d, n, r)), |b| {
                     b.iter(|| black_box(sum.round(0.0, r).expect("valid tol")))
+                });
+                let mut ws = RoundWorkspace::new();
+                g.bench_function(BenchmarkId::new("ws", id(d, n, r)), |b| {
+                    b.iter(|| black_box(sum.round_with(0.0, r, &mut ws).expect("valid tol")))
                 });
             }
         }
