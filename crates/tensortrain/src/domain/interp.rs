@@ -58,11 +58,10 @@ pub struct InterpWeights {
 
 use super::{Axis, Domain};
 use crate::error::{Error, Result};
-use crate::tt::TensorTrain;
+use crate::tt::kernels::{apply, chunk_len, BatchWs, Slices};
+use crate::tt::{EvalKernel, TensorTrain};
 use rayon::prelude::*;
 
-/// Points per rayon task in [`TensorTrain::eval_points`].
-const PAR_CHUNK: usize = 64;
 /// Batches shorter than this are evaluated on the calling thread.
 const PAR_MIN_BATCH: usize = 256;
 
@@ -268,6 +267,26 @@ impl TensorTrain {
         interp: Interp,
         out: &mut [f64],
     ) -> Result<()> {
+        self.eval_points_kernel(EvalKernel::detected(), domain, x, interp, out)
+    }
+
+    /// [`TensorTrain::eval_points_into`] with an explicit kernel ([`EvalKernel::Scalar`]
+    /// gives the same bytes on every machine).
+    ///
+    /// # Errors
+    /// As [`TensorTrain::eval_points_into`].
+    ///
+    /// # Panics
+    /// If this CPU cannot run `kernel`.
+    pub fn eval_points_kernel(
+        &self,
+        kernel: EvalKernel,
+        domain: &Domain,
+        x: &[f64],
+        interp: Interp,
+        out: &mut [f64],
+    ) -> Result<()> {
+        assert!(kernel.is_available(), "kernel {kernel:?} not available");
         self.check_domain(domain)?;
         let d = self.ndim();
         if x.len() != out.len() * d {
@@ -283,25 +302,90 @@ impl TensorTrain {
                 check_coord(axis, k, v).map_err(|e| Error::shape(format!("row {row}: {e}")))?;
             }
         }
-        let r = self.max_rank();
+        self.eval_points_unchecked(kernel, domain, x, interp, out);
+        Ok(())
+    }
+
+    /// The batch loop of [`TensorTrain::eval_points_into`], inputs already checked.
+    fn eval_points_unchecked(
+        &self,
+        kernel: EvalKernel,
+        domain: &Domain,
+        x: &[f64],
+        interp: Interp,
+        out: &mut [f64],
+    ) {
+        let d = self.ndim();
+        let ch = chunk_len(self.max_rank());
         if out.len() < PAR_MIN_BATCH {
-            let (mut a, mut b) = (vec![0.0; r], vec![0.0; r]);
-            for (o, p) in out.iter_mut().zip(x.chunks_exact(d)) {
-                *o = self.eval_point_with(domain, p, interp, &mut a, &mut b);
+            let mut ws = PointsWs::default();
+            for (o, xs) in out.chunks_mut(ch).zip(x.chunks(ch * d)) {
+                self.points_chunk(kernel, domain, xs, interp, o, &mut ws);
             }
         } else {
-            out.par_chunks_mut(PAR_CHUNK)
-                .zip(x.par_chunks(PAR_CHUNK * d))
-                .for_each_init(
-                    || (vec![0.0; r], vec![0.0; r]),
-                    |(a, b), (o, xs)| {
-                        for (v, p) in o.iter_mut().zip(xs.chunks_exact(d)) {
-                            *v = self.eval_point_with(domain, p, interp, a, b);
-                        }
-                    },
-                );
+            out.par_chunks_mut(ch)
+                .zip(x.par_chunks(ch * d))
+                .for_each_init(PointsWs::default, |ws, (o, xs)| {
+                    self.points_chunk(kernel, domain, xs, interp, o, ws)
+                });
         }
-        Ok(())
+    }
+
+    /// One chunk of points, core by core, grouping the points whose stencils share slices.
+    fn points_chunk(
+        &self,
+        kernel: EvalKernel,
+        domain: &Domain,
+        x: &[f64],
+        interp: Interp,
+        out: &mut [f64],
+        pws: &mut PointsWs,
+    ) {
+        let (d, m, r) = (self.ndim(), out.len(), self.max_rank());
+        let ws = &mut pws.ws;
+        ws.cur.clear();
+        ws.cur.resize(m * r, 0.0);
+        ws.nxt.resize(m * r, 0.0);
+        for p in 0..m {
+            ws.cur[p * r] = 1.0;
+        }
+        for k in 0..d {
+            let c = self.core(k);
+            let (axis, nodes) = (domain.axis(k), domain.nodes(k));
+            pws.st.clear();
+            ws.keys.clear();
+            for p in x.chunks_exact(d) {
+                let st = nonzero(axis_stencil(axis, nodes, p[k], interp));
+                ws.keys.push(st.idx[0]);
+                pws.st.push(st);
+            }
+            ws.group(c.n);
+            let (order, sts) = (&ws.order, &pws.st);
+            let (cur, nxt) = (&ws.cur, &mut ws.nxt);
+            let mut q = 0;
+            while q < m {
+                let s0 = &sts[order[q]];
+                let sl = stencil_slices(c.data, c.r0, c.n, c.r1, s0);
+                let pair = q + 1 < m && {
+                    let s1 = &sts[order[q + 1]];
+                    s1.len == s0.len && s1.idx == s0.idx
+                };
+                if pair {
+                    let s1 = &sts[order[q + 1]];
+                    let rows = [order[q] * r, order[q + 1] * r];
+                    apply::<2>(kernel, &sl, cur, rows, &[s0.w, s1.w], true, nxt, rows);
+                    q += 2;
+                } else {
+                    let rows = [order[q] * r];
+                    apply::<1>(kernel, &sl, cur, rows, &[s0.w], true, nxt, rows);
+                    q += 1;
+                }
+            }
+            std::mem::swap(&mut ws.cur, &mut ws.nxt);
+        }
+        for (p, o) in out.iter_mut().enumerate() {
+            *o = ws.cur[p * r];
+        }
     }
 
     /// Value at one point of `domain` (see [`TensorTrain::eval_points`]).
@@ -338,6 +422,7 @@ impl TensorTrain {
             d,
             "domain and TT must have the same number of axes"
         );
+        let kernel = EvalKernel::detected();
         let (mut cur, mut nxt) = (a, b);
         cur[0] = 1.0;
         for (k, &xk) in x.iter().enumerate() {
@@ -348,20 +433,9 @@ impl TensorTrain {
                 c.n,
                 "mode {k} differs from the domain's node count"
             );
-            let st = axis_stencil(domain.axis(k), nodes, xk, interp);
-            let v = &cur[..c.r0];
-            // One dot product per stencil node: the slices are read once each, and at a
-            // node (weight 1) this is exactly the index evaluation.
-            for (bb, o) in nxt[..c.r1].iter_mut().enumerate() {
-                let mut acc = 0.0;
-                for (i, w) in st.pairs() {
-                    if w != 0.0 {
-                        let off = c.r0 * (i + c.n * bb);
-                        acc += w * dot(v, &c.data[off..off + c.r0]);
-                    }
-                }
-                *o = acc;
-            }
+            let st = nonzero(axis_stencil(domain.axis(k), nodes, xk, interp));
+            let sl = stencil_slices(c.data, c.r0, c.n, c.r1, &st);
+            apply::<1>(kernel, &sl, cur, [0], &[st.w], true, nxt, [0]);
             std::mem::swap(&mut cur, &mut nxt);
         }
         cur[0]
@@ -385,19 +459,46 @@ impl TensorTrain {
     }
 }
 
-/// Dot product with four accumulators (vectorizes; fixed order, deterministic).
+/// Scratch of the chunked [`TensorTrain::eval_points`].
+#[derive(Default)]
+struct PointsWs {
+    ws: BatchWs,
+    /// Stencil of each point of the chunk on the current axis.
+    st: Vec<InterpWeights>,
+}
+
+/// The stencil without its zero weights (their slices are skipped, so an infinite entry there
+/// cannot turn the value into NaN); keeps one entry if all are zero.
 #[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut s = [0.0f64; 4];
-    let (ca, ta) = a.split_at(n / 4 * 4);
-    let (cb, tb) = b.split_at(n / 4 * 4);
-    for (x, y) in ca.chunks_exact(4).zip(cb.chunks_exact(4)) {
-        for l in 0..4 {
-            s[l] += x[l] * y[l];
+fn nonzero(st: InterpWeights) -> InterpWeights {
+    let mut out = InterpWeights::default();
+    for (i, w) in st.pairs() {
+        if w != 0.0 {
+            out.idx[out.len] = i;
+            out.w[out.len] = w;
+            out.len += 1;
         }
     }
-    let tail: f64 = ta.iter().zip(tb).map(|(x, y)| x * y).sum();
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
+    if out.len == 0 {
+        out.idx[0] = st.idx[0];
+        out.len = 1;
+    }
+    out
+}
+
+/// The slices of core `(r0, n, r1)` a stencil combines.
+#[inline]
+fn stencil_slices<'a>(
+    data: &'a [f64],
+    r0: usize,
+    n: usize,
+    r1: usize,
+    st: &InterpWeights,
+) -> Slices<'a> {
+    let mut sl = Slices::one(data, r0, n, r1, st.idx[0]);
+    for l in 1..st.len {
+        sl.offs[l] = r0 * st.idx[l];
+    }
+    sl.nseg = st.len;
+    sl
 }

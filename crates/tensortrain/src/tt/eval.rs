@@ -1,12 +1,19 @@
-//! Evaluation at multi-indices (thesis eq. 2.6): a chain of vector-matrix products.
+//! Evaluation at multi-indices (thesis eq. 2.6): a chain of vector-matrix products,
+//! `P(i) = G_0[:, i_0, :] G_1[:, i_1, :] ... G_{d-1}[:, i_{d-1}, :]`, `2 r_{k-1} r_k` flops
+//! per core.
+//!
+//! A batch is evaluated core by core in chunks of points: at core `k` the chunk's points are
+//! grouped by `i_k` (counting sort), so each slice is loaded once per group and the kernel
+//! ([`super::kernels`]) multiplies it with up to two running vectors per pass. The arithmetic
+//! of each value does not depend on the grouping, the chunking or the threads.
 
+use super::kernels::{apply, chunk_len, BatchWs, EvalKernel, Slices};
 use super::TensorTrain;
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 
 /// Batches at least this long are split across rayon threads.
 const PAR_MIN_BATCH: usize = 256;
-
 impl TensorTrain {
     /// Value at one multi-index.
     ///
@@ -36,6 +43,21 @@ impl TensorTrain {
     #[inline]
     pub fn eval_with(&self, idx: &[usize], a: &mut [f64], b: &mut [f64]) -> f64 {
         assert_eq!(idx.len(), self.ndim(), "multi-index length must equal ndim");
+        self.eval_with_kernel(EvalKernel::detected(), idx, a, b)
+    }
+
+    /// [`TensorTrain::eval_with`] with an explicit kernel.
+    ///
+    /// # Panics
+    /// On bad indices, short scratch, or a kernel this CPU cannot run.
+    pub fn eval_with_kernel(
+        &self,
+        kernel: EvalKernel,
+        idx: &[usize],
+        a: &mut [f64],
+        b: &mut [f64],
+    ) -> f64 {
+        assert_eq!(idx.len(), self.ndim(), "multi-index length must equal ndim");
         let (mut cur, mut nxt) = (a, b);
         cur[0] = 1.0;
         for (k, &i) in idx.iter().enumerate() {
@@ -45,12 +67,8 @@ impl TensorTrain {
                 "index {i} out of range for mode {k} of size {}",
                 c.n
             );
-            let v = &cur[..c.r0];
-            for (bb, o) in nxt[..c.r1].iter_mut().enumerate() {
-                let off = c.r0 * (i + c.n * bb);
-                let col = &c.data[off..off + c.r0];
-                *o = dot(v, col);
-            }
+            let sl = Slices::one(c.data, c.r0, c.n, c.r1, i);
+            apply::<1>(kernel, &sl, cur, [0], &[[1.0; 4]], false, nxt, [0]);
             std::mem::swap(&mut cur, &mut nxt);
         }
         cur[0]
@@ -62,26 +80,75 @@ impl TensorTrain {
     /// # Panics
     /// On bad shapes or indices; see [`TensorTrain::try_eval_batch`].
     pub fn eval_batch(&self, idx: &[usize], out: &mut [f64]) {
+        self.eval_batch_kernel(EvalKernel::detected(), idx, out);
+    }
+
+    /// [`TensorTrain::eval_batch`] with an explicit kernel ([`EvalKernel::Scalar`] gives the
+    /// same bytes on every machine).
+    ///
+    /// # Panics
+    /// On bad shapes or indices, or a kernel this CPU cannot run.
+    pub fn eval_batch_kernel(&self, kernel: EvalKernel, idx: &[usize], out: &mut [f64]) {
         let d = self.ndim();
         assert_eq!(idx.len(), out.len() * d, "batch must be len x ndim");
-        let r = self.max_rank();
+        assert!(kernel.is_available(), "kernel {kernel:?} not available");
+        let ch = chunk_len(self.max_rank());
         if out.len() < PAR_MIN_BATCH {
-            let mut a = vec![0.0; r];
-            let mut b = vec![0.0; r];
-            for (row, o) in idx.chunks_exact(d).zip(out.iter_mut()) {
-                *o = self.eval_with(row, &mut a, &mut b);
+            let mut ws = BatchWs::default();
+            for (o, rows) in out.chunks_mut(ch).zip(idx.chunks(ch * d)) {
+                self.eval_chunk(kernel, rows, o, &mut ws);
             }
         } else {
-            out.par_chunks_mut(PAR_MIN_BATCH / 4)
-                .zip(idx.par_chunks(PAR_MIN_BATCH / 4 * d))
-                .for_each_init(
-                    || (vec![0.0; r], vec![0.0; r]),
-                    |(a, b), (o, rows)| {
-                        for (row, v) in rows.chunks_exact(d).zip(o.iter_mut()) {
-                            *v = self.eval_with(row, a, b);
-                        }
-                    },
+            out.par_chunks_mut(ch)
+                .zip(idx.par_chunks(ch * d))
+                .for_each_init(BatchWs::default, |ws, (o, rows)| {
+                    self.eval_chunk(kernel, rows, o, ws)
+                });
+        }
+    }
+
+    /// One chunk of a batch, core by core, grouping the points by their index at each core.
+    fn eval_chunk(&self, kernel: EvalKernel, rows: &[usize], out: &mut [f64], ws: &mut BatchWs) {
+        let (d, m, r) = (self.ndim(), out.len(), self.max_rank());
+        ws.cur.clear();
+        ws.cur.resize(m * r, 0.0);
+        ws.nxt.resize(m * r, 0.0);
+        for p in 0..m {
+            ws.cur[p * r] = 1.0;
+        }
+        for k in 0..d {
+            let c = self.core(k);
+            ws.keys.clear();
+            for (p, row) in rows.chunks_exact(d).enumerate() {
+                let i = row[k];
+                assert!(
+                    i < c.n,
+                    "row {p}: index {i} out of range for mode {k} of size {}",
+                    c.n
                 );
+                ws.keys.push(i);
+            }
+            ws.group(c.n);
+            let (order, keys) = (&ws.order, &ws.keys);
+            let (cur, nxt) = (&ws.cur, &mut ws.nxt);
+            let mut q = 0;
+            while q < m {
+                let i = keys[order[q]];
+                let sl = Slices::one(c.data, c.r0, c.n, c.r1, i);
+                if q + 1 < m && keys[order[q + 1]] == i {
+                    let rows2 = [order[q] * r, order[q + 1] * r];
+                    apply::<2>(kernel, &sl, cur, rows2, &[[1.0; 4]; 2], false, nxt, rows2);
+                    q += 2;
+                } else {
+                    let rows1 = [order[q] * r];
+                    apply::<1>(kernel, &sl, cur, rows1, &[[1.0; 4]], false, nxt, rows1);
+                    q += 1;
+                }
+            }
+            std::mem::swap(&mut ws.cur, &mut ws.nxt);
+        }
+        for (p, o) in out.iter_mut().enumerate() {
+            *o = ws.cur[p * r];
         }
     }
 

@@ -22,10 +22,12 @@
 
 mod algebra;
 mod eval;
+pub(crate) mod kernels;
 mod ortho;
 mod reduce;
 mod round;
 
+pub use kernels::EvalKernel;
 pub use round::{tt_svd, tt_svd_with_report, RoundReport};
 
 use crate::error::{Error, Result};
