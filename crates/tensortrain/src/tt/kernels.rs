@@ -77,12 +77,13 @@ fn avx2_fma_available() -> bool {
     false
 }
 
-/// Entries of running vectors a chunk holds (`chunk len * max_rank`): about 128 KiB.
-const CHUNK_ENTRIES: usize = 16 * 1024;
+/// Entries of running vectors a chunk holds (`chunk len * max_rank`): 512 KiB per buffer,
+/// so the two buffers stay in a 2 MiB L2 while each slice serves `chunk len / n` points.
+const CHUNK_ENTRIES: usize = 64 * 1024;
 
 /// Points per chunk of a batch for TTs of maximal rank `r`.
 pub(crate) fn chunk_len(r: usize) -> usize {
-    (CHUNK_ENTRIES / r.max(1)).clamp(64, 1024)
+    (CHUNK_ENTRIES / r.max(1)).clamp(64, 2048)
 }
 
 /// Reusable memory of the chunked batch evaluation.
@@ -287,6 +288,8 @@ mod avx2 {
     /// The CPU must support AVX2 and FMA; every column `offs[s] + stride * b + (0..r0)`,
     /// `s < nseg`, `b < r1`, must lie in `sl.data`, every `vrows[p] + (0..r0)` in `v`, and
     /// every `orows[p] + (0..r1)` in `out` (all checked by [`super::apply`]).
+    // Index loops keep the register blocks explicit.
+    #[allow(clippy::needless_range_loop)]
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn apply<const P: usize, const W: bool>(
         sl: &Slices<'_>,
