@@ -299,7 +299,10 @@ impl TensorTrain {
         }
         for (row, p) in x.chunks_exact(d).enumerate() {
             for (k, (&v, axis)) in p.iter().zip(domain.axes()).enumerate() {
-                check_coord(axis, k, v).map_err(|e| Error::shape(format!("row {row}: {e}")))?;
+                check_coord(axis, k, v).map_err(|e| match e {
+                    Error::Shape(msg) => Error::shape(format!("row {row}: {msg}")),
+                    other => other,
+                })?;
             }
         }
         self.eval_points_unchecked(kernel, domain, x, interp, out);
