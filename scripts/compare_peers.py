@@ -82,6 +82,19 @@ def tt_eval(cores, idx):
     return v[:, 0]
 
 
+def tt_rel_diff(a, b):
+    """||a - b||_F / ||a||_F for TTs given as lists of (r0, n, r1) cores, by the O(d n r^3)
+    Gram contraction (teneva.norm of a difference forms a rank-r^2 TT and runs out of memory
+    at r = 96)."""
+    def dot(x, y):
+        m = np.ones((1, 1))
+        for gx, gy in zip(x, y):
+            m = np.einsum("ab,aic,bid->cd", m, gx, gy, optimize=True)
+        return float(m[0, 0])
+    aa, bb, ab = dot(a, a), dot(b, b), dot(a, b)
+    return float(np.sqrt(max(aa + bb - 2 * ab, 0.0) / aa))
+
+
 def rel_err(y, yh):
     return float(np.linalg.norm(y - yh) / np.linalg.norm(y))
 
@@ -180,7 +193,7 @@ def run_rounding(tt_bin, quick, repeat):
             t0 = time.perf_counter()
             y = teneva.truncate(s, 1e-12, r)
             best_t = min(best_t, time.perf_counter() - t0)
-        err_teneva = teneva.norm(teneva.sub(s, y)) / teneva.norm(s)
+        err_teneva = tt_rel_diff(s, y)
         with tempfile.TemporaryDirectory() as tmp:
             src = os.path.join(tmp, "s.npz")
             out = os.path.join(tmp, "y.npz")
@@ -194,7 +207,7 @@ def run_rounding(tt_bin, quick, repeat):
                 best_o = min(best_o, rep["seconds"])
             z = np.load(out)
             ours = [z[f"core_{k}"] for k in range(d)]
-        err_ours = teneva.norm(teneva.sub(s, ours)) / teneva.norm(s)
+        err_ours = tt_rel_diff(s, ours)
         case = f"d={d},n={n},r={r}"
         print(f"{case:<20}{best_t:>10.4f}{best_o:>10.4f}{best_t / best_o:>7.1f}x"
               f"{err_teneva:>12.3e}{err_ours:>10.3e}")
@@ -235,7 +248,9 @@ def main():
             results.append(best)
         # Equal or better accuracy: tighten our tolerance until our test error is at most the
         # best peer's (the tolerance used is reported).
-        target = min((r["error"] for r in results if np.isfinite(r["error"])), default=np.inf)
+        # Errors below 1e-12 are rounding noise for every method: treat them as equal.
+        target = max(1e-12, min((r["error"] for r in results if np.isfinite(r["error"])),
+                                default=np.inf))
         ours = None
         for tol in (p["tol"] * f for f in (1, 0.1, 0.01, 0.001)):
             ours = None
