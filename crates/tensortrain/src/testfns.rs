@@ -32,7 +32,6 @@ pub use thesis::{Himmelblau, HimmelblauTask, NegExp, Rosenbrock, RosenbrockTask,
 
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
-use rayon::prelude::*;
 
 /// A test function with metadata.
 pub trait TestFunction: BatchFn + Send {
@@ -123,39 +122,13 @@ pub fn by_name(name: &str, d: usize) -> Result<Box<dyn TestFunction>> {
     })
 }
 
-/// Rows per rayon task for long batches.
-const PAR_CHUNK: usize = 64;
-/// Batches shorter than this run on the calling thread.
-const PAR_MIN_BATCH: usize = 512;
-
 /// Evaluate `f` on every row of a row-major batch (parallel for long batches; each value
 /// depends only on its row, so results do not depend on the thread count).
 pub(crate) fn eval_rows<F>(d: usize, x: &[f64], out: &mut [f64], f: F) -> Result<()>
 where
     F: Fn(&[f64]) -> f64 + Sync,
 {
-    if x.len() != out.len() * d {
-        return Err(Error::shape(format!(
-            "a batch of {} rows of {d} variables needs {} inputs, got {}",
-            out.len(),
-            out.len() * d,
-            x.len()
-        )));
-    }
-    if out.len() < PAR_MIN_BATCH {
-        for (o, p) in out.iter_mut().zip(x.chunks_exact(d)) {
-            *o = f(p);
-        }
-    } else {
-        out.par_chunks_mut(PAR_CHUNK)
-            .zip(x.par_chunks(PAR_CHUNK * d))
-            .for_each(|(o, xs)| {
-                for (v, p) in o.iter_mut().zip(xs.chunks_exact(d)) {
-                    *v = f(p);
-                }
-            });
-    }
-    Ok(())
+    crate::func::map_rows(d, x, out, f)
 }
 
 /// `Err` unless `d >= min`.

@@ -56,7 +56,7 @@ pub struct InterpWeights {
     pub len: usize,
 }
 
-use super::{Axis, Domain};
+use super::{check_coord, Axis, Domain};
 use crate::error::{Error, Result};
 use crate::tt::kernels::{apply, chunk_len, BatchWs, Slices};
 use crate::tt::{EvalKernel, TensorTrain};
@@ -209,26 +209,6 @@ impl Domain {
         })?;
         check_coord(axis, k, x)?;
         Ok(axis_stencil(axis, &self.nodes[k], x, interp))
-    }
-}
-
-fn check_coord(axis: &Axis, k: usize, v: f64) -> Result<()> {
-    let (lo, hi) = axis.bounds();
-    let ok = match axis {
-        Axis::Discrete(_) => v >= 0.0 && v <= hi && v.fract() == 0.0,
-        _ => v.is_finite() && v >= lo && v <= hi,
-    };
-    if ok {
-        Ok(())
-    } else {
-        Err(Error::shape(format!(
-            "coordinate {v} on axis {k} is outside [{lo}, {hi}]{}",
-            if axis.is_discrete() {
-                " or not an integer category"
-            } else {
-                ""
-            }
-        )))
     }
 }
 

@@ -387,23 +387,31 @@ impl Domain {
             )));
         }
         for (k, (&v, a)) in x.iter().zip(&self.axes).enumerate() {
-            let (lo, hi) = a.bounds();
-            let ok = match a {
-                Axis::Discrete(_) => v >= 0.0 && v <= hi && v.fract() == 0.0,
-                _ => v.is_finite() && v >= lo && v <= hi,
-            };
-            if !ok {
-                return Err(Error::shape(format!(
-                    "coordinate {v} on axis {k} is outside [{lo}, {hi}]{}",
-                    if a.is_discrete() {
-                        " or not an integer category"
-                    } else {
-                        ""
-                    }
-                )));
-            }
+            check_coord(a, k, v)?;
         }
         Ok(())
+    }
+}
+
+/// Check one coordinate against its axis: within `[lo, hi]` on continuous axes, an integer
+/// category on discrete axes.
+pub(crate) fn check_coord(axis: &Axis, k: usize, v: f64) -> Result<()> {
+    let (lo, hi) = axis.bounds();
+    let ok = match axis {
+        Axis::Discrete(_) => v >= 0.0 && v <= hi && v.fract() == 0.0,
+        _ => v.is_finite() && v >= lo && v <= hi,
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::shape(format!(
+            "coordinate {v} on axis {k} is outside [{lo}, {hi}]{}",
+            if axis.is_discrete() {
+                " or not an integer category"
+            } else {
+                ""
+            }
+        )))
     }
 }
 

@@ -66,22 +66,7 @@ impl<F: Fn(&[f64]) -> f64 + Sync> BatchFn for PointFn<F> {
         self.ndim
     }
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        let d = self.ndim;
-        check_batch(x.len(), out.len(), d)?;
-        if out.len() <= PAR_CHUNK {
-            for (o, p) in out.iter_mut().zip(x.chunks_exact(d)) {
-                *o = (self.f)(p);
-            }
-        } else {
-            out.par_chunks_mut(PAR_CHUNK)
-                .zip(x.par_chunks(PAR_CHUNK * d))
-                .for_each(|(o, xs)| {
-                    for (v, p) in o.iter_mut().zip(xs.chunks_exact(d)) {
-                        *v = (self.f)(p);
-                    }
-                });
-        }
-        Ok(())
+        map_rows(self.ndim, x, out, &self.f)
     }
 }
 
@@ -126,22 +111,7 @@ impl<F: Fn(&[usize]) -> f64 + Sync> TensorFn for IdxFn<F> {
         &self.modes
     }
     fn eval_idx(&self, idx: &[usize], out: &mut [f64]) -> Result<()> {
-        let d = self.modes.len();
-        check_batch(idx.len(), out.len(), d)?;
-        if out.len() <= PAR_CHUNK {
-            for (o, i) in out.iter_mut().zip(idx.chunks_exact(d)) {
-                *o = (self.f)(i);
-            }
-        } else {
-            out.par_chunks_mut(PAR_CHUNK)
-                .zip(idx.par_chunks(PAR_CHUNK * d))
-                .for_each(|(o, is)| {
-                    for (v, i) in o.iter_mut().zip(is.chunks_exact(d)) {
-                        *v = (self.f)(i);
-                    }
-                });
-        }
-        Ok(())
+        map_rows(self.modes.len(), idx, out, &self.f)
     }
 }
 
@@ -243,6 +213,37 @@ impl TensorFn for DenseFn<'_> {
         }
         Ok(())
     }
+}
+
+/// `out[t] = f(row t of x)` for a row-major batch `x` of rows of length `d`, in parallel over
+/// chunks of [`PAR_CHUNK`] rows for long batches. Each value depends only on its row, so the
+/// result does not depend on the thread count.
+///
+/// # Errors
+/// [`Error::Shape`] if `x.len() != out.len() * d`.
+pub(crate) fn map_rows<T, F>(d: usize, x: &[T], out: &mut [f64], f: F) -> Result<()>
+where
+    T: Sync,
+    F: Fn(&[T]) -> f64 + Sync,
+{
+    check_batch(x.len(), out.len(), d)?;
+    if d == 0 {
+        return Ok(());
+    }
+    if out.len() <= PAR_CHUNK {
+        for (o, row) in out.iter_mut().zip(x.chunks_exact(d)) {
+            *o = f(row);
+        }
+    } else {
+        out.par_chunks_mut(PAR_CHUNK)
+            .zip(x.par_chunks(PAR_CHUNK * d))
+            .for_each(|(o, rows)| {
+                for (v, row) in o.iter_mut().zip(rows.chunks_exact(d)) {
+                    *v = f(row);
+                }
+            });
+    }
+    Ok(())
 }
 
 fn check_batch(inputs: usize, outputs: usize, d: usize) -> Result<()> {
