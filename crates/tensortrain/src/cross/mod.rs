@@ -1,7 +1,7 @@
 //! TT-cross approximation of black-box functions (thesis 2.1.2, 2.8).
 //!
 //! [`cross`] builds a TT of a function known only through evaluations at multi-indices,
-//! with no rank guess: it starts from rank 1 (or [`CrossParams::init_pivots`]) and lets the
+//! with no rank guess: it starts from a few pivots (or [`CrossParams::init_pivots`]) and lets the
 //! ranks grow until a held-out validation error is below [`CrossParams::tolerance`].
 //!
 //! # Algorithm
@@ -10,7 +10,7 @@
 //! (locally) maximal volume, applied to each unfolding of the tensor in turn:
 //!
 //! 1. A seeded random validation set is drawn and evaluated once (see [`validation`]); its
-//!    point of largest `|f|` is the starting pivot unless `init_pivots` are given.
+//!    [`CrossParams::start_pivots`] points of largest `|f|` are the starting pivots unless `init_pivots` are given.
 //! 2. Sweeps alternate left-to-right and right-to-left (one direction = one sweep). Left to
 //!    right, at core `k`, the matrix `M = f(I_k x [n_k], C_k)` is sampled:
 //!    - [`Method::TwoSite`] (DMRG-style): `C_k = [n_{k+1}] x J_{k+2}`, the whole supercore
@@ -59,6 +59,9 @@
 //!
 //! All random choices come from one `ChaCha8Rng` seeded with [`CrossParams::seed`]; threads
 //! only evaluate independent points, so results are bit-identical for any thread count.
+
+/// Experimental: number of starting pivots.
+const START_PIVOTS: usize = 8;
 
 mod index_sets;
 mod params;
@@ -218,7 +221,7 @@ pub fn cross(
         return finish(&e, zero, StopReason::MaxEvals, f64::NAN, history);
     };
     let pivots = if params.init_pivots.is_empty() {
-        vec![val.argmax(d)]
+        val.top(d, params.start_pivots)
     } else {
         params.init_pivots.clone()
     };

@@ -25,6 +25,13 @@ pub const DEFAULT_STALL_TOLERANCE: f64 = 1e-11;
 pub const DEFAULT_STALL_SWEEPS: usize = 6;
 /// Default number of worst points from which the global pivot search starts its local search.
 pub const DEFAULT_SEARCH_STARTS: usize = 2;
+/// Default number of starting pivots: the validation points of largest `|f|`. Starting from
+/// several points lets the ranks reach their final size in fewer sweeps (each sweep raises a
+/// rank by at most `kick_rank`) and seeds the index sets in several regions of the domain.
+/// Measured on the peer-comparison problems (`docs/PERFORMANCE.md`): 10-D Rosenbrock density
+/// to 2e-8 in 69k evaluations with 8 starting pivots against 97k with 1; 30-D mixture 89k
+/// against 87k; a rank-2 sum of sines 11k against 3.6k.
+pub const DEFAULT_START_PIVOTS: usize = 8;
 /// Default number of extra random candidates the global pivot search evaluates per sweep.
 pub const DEFAULT_SEARCH_CANDIDATES: usize = 0;
 
@@ -52,8 +59,11 @@ pub struct CrossParams {
     /// Seed for all random choices.
     pub seed: u64,
     /// Optional initial pivots (multi-indices known to matter), each of length `d` and in range.
-    /// Empty: start from rank 1 at the validation point of largest `|f|`.
+    /// Empty: start from the `start_pivots` validation points of largest `|f|`.
     pub init_pivots: Vec<Vec<usize>>,
+    /// Number of starting pivots taken from the validation set when `init_pivots` is empty
+    /// (`>= 1`).
+    pub start_pivots: usize,
     /// Size of the seeded random validation set (`>= 1`; capped at `max_evals / 2`).
     pub validation_size: usize,
     /// Random extra indices per bond and sweep ([`Method::OneSite`] only).
@@ -85,6 +95,7 @@ impl Default for CrossParams {
             method: Method::default(),
             seed: 0,
             init_pivots: Vec::new(),
+            start_pivots: DEFAULT_START_PIVOTS,
             validation_size: DEFAULT_VALIDATION_SIZE,
             kick_rank: DEFAULT_KICK_RANK,
             stall_tolerance: DEFAULT_STALL_TOLERANCE,
@@ -122,6 +133,8 @@ impl CrossParams {
         seed: u64);
     setter!(/// Set [`CrossParams::init_pivots`].
         init_pivots: Vec<Vec<usize>>);
+    setter!(/// Set [`CrossParams::start_pivots`].
+        start_pivots: usize);
     setter!(/// Set [`CrossParams::validation_size`].
         validation_size: usize);
     setter!(/// Set [`CrossParams::kick_rank`].
@@ -169,6 +182,7 @@ impl CrossParams {
             ("max_sweeps", self.max_sweeps),
             ("max_evals", self.max_evals),
             ("validation_size", self.validation_size),
+            ("start_pivots", self.start_pivots),
             ("stall_sweeps", self.stall_sweeps),
         ] {
             if v == 0 {

@@ -259,11 +259,11 @@ fn stop_max_sweeps() {
 
 #[test]
 fn stop_max_evals_returns_last_tt() {
-    let p = CrossParams::default().tolerance(1e-12).max_evals(3000);
+    let p = CrossParams::default().tolerance(1e-12).max_evals(12_000);
     let f = ackley(6, 16);
     let (tt, rep) = cross(&f, &p, None).unwrap();
     assert_eq!(rep.stop, StopReason::MaxEvals, "{rep}");
-    assert!(rep.evals <= 3000);
+    assert!(rep.evals <= 12_000);
     assert!(rep.sweeps >= 1, "a TT was built before the budget ran out");
     assert!(test_error(&tt, &f, 500, 1) < 0.1);
 }

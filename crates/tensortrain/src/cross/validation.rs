@@ -54,14 +54,15 @@ impl Validation {
     }
 
     /// The point of largest `|f|` (the default starting pivot).
-    pub fn argmax(&self, d: usize) -> Vec<usize> {
-        let mut best = 0;
-        for (t, v) in self.vals.iter().enumerate() {
-            if v.abs() > self.vals[best].abs() {
-                best = t;
-            }
-        }
-        self.idx[best * d..(best + 1) * d].to_vec()
+    /// The `k` validation points of largest `|f|` (ties keep the seeded order).
+    pub fn top(&self, d: usize, k: usize) -> Vec<Vec<usize>> {
+        let mut order: Vec<usize> = (0..self.vals.len()).collect();
+        order.sort_by(|&a, &b| self.vals[b].abs().total_cmp(&self.vals[a].abs()));
+        order
+            .iter()
+            .take(k.max(1))
+            .map(|&t| self.idx[t * d..(t + 1) * d].to_vec())
+            .collect()
     }
 
     pub fn fit(&self, tt: &TensorTrain) -> Fit {
