@@ -102,6 +102,9 @@ pub struct CrossArgs {
     /// Random extra indices added per core and sweep by the one-site method (rank growth).
     #[arg(long)]
     pub kick_rank: Option<usize>,
+    /// Number of starting pivots (the validation points of largest |f|).
+    #[arg(long)]
+    pub start_pivots: Option<usize>,
     /// Size of the held-out random validation set.
     #[arg(long)]
     pub validation_size: Option<usize>,

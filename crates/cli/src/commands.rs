@@ -274,6 +274,9 @@ fn cross_params(a: &CrossArgs) -> Result<CrossParams> {
     if let Some(k) = a.kick_rank {
         p.kick_rank = k;
     }
+    if let Some(v) = a.start_pivots {
+        p.start_pivots = Some(v);
+    }
     if let Some(v) = a.validation_size {
         p.validation_size = v;
     }

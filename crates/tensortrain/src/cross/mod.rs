@@ -60,9 +60,6 @@
 //! All random choices come from one `ChaCha8Rng` seeded with [`CrossParams::seed`]; threads
 //! only evaluate independent points, so results are bit-identical for any thread count.
 
-/// Experimental: number of starting pivots.
-const START_PIVOTS: usize = 8;
-
 mod index_sets;
 mod params;
 mod report;
@@ -221,7 +218,7 @@ pub fn cross(
         return finish(&e, zero, StopReason::MaxEvals, f64::NAN, history);
     };
     let pivots = if params.init_pivots.is_empty() {
-        val.top(d, params.start_pivots)
+        val.top(d, params.effective_start_pivots())
     } else {
         params.init_pivots.clone()
     };

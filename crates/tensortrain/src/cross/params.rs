@@ -30,7 +30,9 @@ pub const DEFAULT_SEARCH_STARTS: usize = 2;
 /// rank by at most `kick_rank`) and seeds the index sets in several regions of the domain.
 /// Measured on the peer-comparison problems (`docs/PERFORMANCE.md`): 10-D Rosenbrock density
 /// to 2e-8 in 69k evaluations with 8 starting pivots against 97k with 1; 30-D mixture 89k
-/// against 87k; a rank-2 sum of sines 11k against 3.6k.
+/// against 87k; a rank-2 sum of sines 11k against 3.6k. Used by [`Method::OneSite`];
+/// [`Method::TwoSite`] starts from one pivot, since it can raise each rank by up to `n` per
+/// sweep and its supercores cost `r^2 n^2` evaluations.
 pub const DEFAULT_START_PIVOTS: usize = 8;
 /// Default number of extra random candidates the global pivot search evaluates per sweep.
 pub const DEFAULT_SEARCH_CANDIDATES: usize = 0;
@@ -62,8 +64,9 @@ pub struct CrossParams {
     /// Empty: start from the `start_pivots` validation points of largest `|f|`.
     pub init_pivots: Vec<Vec<usize>>,
     /// Number of starting pivots taken from the validation set when `init_pivots` is empty
-    /// (`>= 1`).
-    pub start_pivots: usize,
+    /// (`>= 1`); `None`: [`DEFAULT_START_PIVOTS`] for [`Method::OneSite`], 1 for
+    /// [`Method::TwoSite`].
+    pub start_pivots: Option<usize>,
     /// Size of the seeded random validation set (`>= 1`; capped at `max_evals / 2`).
     pub validation_size: usize,
     /// Random extra indices per bond and sweep ([`Method::OneSite`] only).
@@ -85,6 +88,16 @@ pub struct CrossParams {
     pub search_candidates: usize,
 }
 
+impl CrossParams {
+    /// The number of starting pivots in effect (see [`CrossParams::start_pivots`]).
+    pub fn effective_start_pivots(&self) -> usize {
+        self.start_pivots.unwrap_or(match self.method {
+            Method::OneSite => DEFAULT_START_PIVOTS,
+            Method::TwoSite => 1,
+        })
+    }
+}
+
 impl Default for CrossParams {
     fn default() -> Self {
         CrossParams {
@@ -95,7 +108,7 @@ impl Default for CrossParams {
             method: Method::default(),
             seed: 0,
             init_pivots: Vec::new(),
-            start_pivots: DEFAULT_START_PIVOTS,
+            start_pivots: None,
             validation_size: DEFAULT_VALIDATION_SIZE,
             kick_rank: DEFAULT_KICK_RANK,
             stall_tolerance: DEFAULT_STALL_TOLERANCE,
@@ -134,7 +147,7 @@ impl CrossParams {
     setter!(/// Set [`CrossParams::init_pivots`].
         init_pivots: Vec<Vec<usize>>);
     setter!(/// Set [`CrossParams::start_pivots`].
-        start_pivots: usize);
+        start_pivots: Option<usize>);
     setter!(/// Set [`CrossParams::validation_size`].
         validation_size: usize);
     setter!(/// Set [`CrossParams::kick_rank`].
@@ -182,7 +195,7 @@ impl CrossParams {
             ("max_sweeps", self.max_sweeps),
             ("max_evals", self.max_evals),
             ("validation_size", self.validation_size),
-            ("start_pivots", self.start_pivots),
+            ("start_pivots", self.start_pivots.unwrap_or(1)),
             ("stall_sweeps", self.stall_sweeps),
         ] {
             if v == 0 {
