@@ -8,6 +8,8 @@ use tensortrain::cross::{CrossEvent, Observer};
 
 pub struct Bar {
     bar: ProgressBar,
+    rank: usize,
+    error: f64,
 }
 
 impl Bar {
@@ -20,11 +22,16 @@ impl Bar {
                 ProgressDrawTarget::hidden()
             },
         );
+        bar.enable_steady_tick(std::time::Duration::from_millis(150));
         bar.set_style(
             ProgressStyle::with_template("{spinner} sweep {pos}/{len} {wide_msg} [{elapsed}]")
                 .expect("static template"),
         );
-        Bar { bar }
+        Bar {
+            bar,
+            rank: 1,
+            error: f64::NAN,
+        }
     }
     pub fn finish(&self) {
         self.bar.finish_and_clear();
@@ -33,18 +40,35 @@ impl Bar {
 
 impl Observer for Bar {
     fn event(&mut self, ev: &CrossEvent<'_>) -> ControlFlow<()> {
-        let CrossEvent::Sweep {
-            sweep,
-            ranks,
-            evals,
-            validation_error,
-            ..
-        } = ev;
-        self.bar.set_position(*sweep as u64);
-        let rmax = ranks.iter().copied().max().unwrap_or(1);
-        self.bar.set_message(format!(
-            "max rank {rmax}, {evals} evals, validation error {validation_error:.2e}"
-        ));
+        match ev {
+            CrossEvent::Sweep {
+                sweep,
+                ranks,
+                evals,
+                validation_error,
+                ..
+            } => {
+                self.bar.set_position(*sweep as u64);
+                let rmax = ranks.iter().copied().max().unwrap_or(1);
+                self.rank = rmax;
+                self.error = *validation_error;
+                self.bar.set_message(format!(
+                    "max rank {rmax}, {evals} evals, validation error {validation_error:.2e}"
+                ));
+            }
+            CrossEvent::Batch { evals, .. } => {
+                // Long sweeps: show the evaluations as they happen.
+                let err = if self.error.is_nan() {
+                    "pending".to_string()
+                } else {
+                    format!("{:.2e}", self.error)
+                };
+                self.bar.set_message(format!(
+                    "max rank {}, {evals} evals, validation error {err}",
+                    self.rank
+                ));
+            }
+        }
         ControlFlow::Continue(())
     }
 }

@@ -152,6 +152,17 @@ pub enum CrossEvent<'a> {
         /// Current validation error.
         validation_error: f64,
     },
+    /// A batch of new points was evaluated (during a sweep, the validation set or the global
+    /// search). Returning `Break` stops the run with [`StopReason::Observer`] and the last
+    /// complete TT (a zero TT if no sweep finished).
+    Batch {
+        /// Sweep in progress, from 1 (0 while the validation set is evaluated).
+        sweep: usize,
+        /// Distinct evaluations so far.
+        evals: usize,
+        /// Budget.
+        max_evals: usize,
+    },
 }
 
 /// Receives progress events; returning `ControlFlow::Break(())` stops the run.
@@ -195,11 +206,19 @@ pub fn cross(
         rank_tol: params.rank_tol(d),
         kick: params.kick_rank,
         maxvol: MaxvolParams::default(),
+        observer,
+        sweep: 0,
+        stop_requested: false,
     };
-    let mut observer = observer;
     let mut history: Vec<SweepRecord> = Vec::new();
-    let finish = |e: &Engine<'_>, tt: TensorTrain, stop, err, history: Vec<SweepRecord>| {
+    let finish = |e: &Engine<'_, '_>, tt: TensorTrain, stop, err, history: Vec<SweepRecord>| {
         let st = e.f.stats();
+        // An observer's Break during a batch reaches here as "no batch result".
+        let stop = if e.stop_requested {
+            StopReason::Observer
+        } else {
+            stop
+        };
         let rep = CrossReport {
             stop,
             sweeps: history.len(),
@@ -235,6 +254,7 @@ pub fn cross(
     let mut prev: Option<Vec<f64>> = None;
     loop {
         let sweep = history.len() + 1;
+        e.sweep = sweep;
         let built = if sweep % 2 == 1 {
             e.sweep_lr()?
         } else {
@@ -280,7 +300,7 @@ pub fn cross(
         if out_of_budget {
             return finish(&e, best, StopReason::MaxEvals, best_err, history);
         }
-        if let Some(obs) = observer.as_deref_mut() {
+        if let Some(obs) = e.observer.as_deref_mut() {
             let ev = CrossEvent::Sweep {
                 sweep,
                 ranks: best.ranks(),

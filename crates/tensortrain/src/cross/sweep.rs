@@ -15,7 +15,7 @@
 //! Right to left is the mirror image on `[n_k] x J_{k+1}`.
 
 use super::index_sets::{batch_cols_major, batch_rows_major, extend_left, extend_right, IndexSets};
-use super::Method;
+use super::{CrossEvent, Method, Observer};
 use crate::error::Result;
 use crate::func::{Cached, TensorFn};
 use crate::linalg::{maxvol_coeffs, svd_thin, truncation_rank, MaxvolParams};
@@ -25,7 +25,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 /// The state of a cross run: cached function, index sets, random stream.
-pub(crate) struct Engine<'a> {
+pub(crate) struct Engine<'a, 'o> {
     pub f: Cached<'a, dyn TensorFn + 'a>,
     pub modes: Vec<usize>,
     pub sets: IndexSets,
@@ -35,17 +35,41 @@ pub(crate) struct Engine<'a> {
     pub rank_tol: f64,
     pub kick: usize,
     pub maxvol: MaxvolParams,
+    /// Receives a [`CrossEvent::Batch`] after every evaluated batch.
+    pub observer: Option<&'o mut dyn Observer>,
+    /// Sweep in progress (0 before the first).
+    pub sweep: usize,
+    /// Set when the observer returned `Break` on a batch event.
+    pub stop_requested: bool,
 }
 
-impl Engine<'_> {
+impl Engine<'_, '_> {
     pub fn ndim(&self) -> usize {
         self.modes.len()
     }
 
-    /// Values at `batch`; `None` if the batch would exceed the budget.
+    /// Values at `batch`; `None` if the batch would exceed the budget or the observer asked
+    /// to stop (then `stop_requested` is set).
     pub fn sample(&mut self, batch: &[usize]) -> Result<Option<Vec<f64>>> {
+        if self.stop_requested {
+            return Ok(None);
+        }
         let mut out = vec![0.0; batch.len() / self.ndim()];
-        Ok(self.f.eval(batch, &mut out)?.then_some(out))
+        if !self.f.eval(batch, &mut out)? {
+            return Ok(None);
+        }
+        if let Some(obs) = self.observer.as_deref_mut() {
+            let ev = CrossEvent::Batch {
+                sweep: self.sweep,
+                evals: self.f.stats().evals,
+                max_evals: self.f.stats().evals + self.f.remaining(),
+            };
+            if obs.event(&ev).is_break() {
+                self.stop_requested = true;
+                return Ok(None);
+            }
+        }
+        Ok(Some(out))
     }
 
     fn random_multi(&mut self, from: usize, to: usize) -> Vec<usize> {

@@ -273,7 +273,9 @@ fn stop_observer() {
     struct StopAt(usize, usize);
     impl Observer for StopAt {
         fn event(&mut self, ev: &CrossEvent<'_>) -> ControlFlow<()> {
-            let CrossEvent::Sweep { sweep, .. } = ev;
+            let CrossEvent::Sweep { sweep, .. } = ev else {
+                return ControlFlow::Continue(());
+            };
             self.1 += 1;
             if *sweep >= self.0 {
                 ControlFlow::Break(())
@@ -286,6 +288,50 @@ fn stop_observer() {
     let p = CrossParams::default().tolerance(1e-12);
     let (_, rep) = cross(&ackley(6, 16), &p, Some(&mut obs)).unwrap();
     assert_eq!((rep.stop, rep.sweeps, obs.1), (StopReason::Observer, 2, 2));
+}
+
+#[test]
+fn observer_sees_batches_and_can_stop_mid_sweep() {
+    // Stops at the first batch event past 2000 evaluations, inside the first sweep.
+    struct StopAfter {
+        limit: usize,
+        batches: usize,
+        last_evals: usize,
+    }
+    impl Observer for StopAfter {
+        fn event(&mut self, ev: &CrossEvent<'_>) -> ControlFlow<()> {
+            match ev {
+                CrossEvent::Batch {
+                    evals, max_evals, ..
+                } => {
+                    assert!(*evals >= self.last_evals, "evaluations only grow");
+                    assert_eq!(*max_evals, usize::MAX);
+                    self.batches += 1;
+                    self.last_evals = *evals;
+                    if *evals > self.limit {
+                        return ControlFlow::Break(());
+                    }
+                }
+                CrossEvent::Sweep { .. } => panic!("no sweep should finish"),
+            }
+            ControlFlow::Continue(())
+        }
+    }
+    let mut obs = StopAfter {
+        limit: 2000,
+        batches: 0,
+        last_evals: 0,
+    };
+    let p = CrossParams::default().tolerance(1e-12);
+    let (tt, rep) = cross(&ackley(8, 32), &p, Some(&mut obs)).unwrap();
+    assert_eq!(rep.stop, StopReason::Observer, "{rep}");
+    assert_eq!(rep.sweeps, 0);
+    assert!(obs.batches >= 2);
+    assert_eq!(
+        rep.evals, obs.last_evals,
+        "nothing evaluated after the stop"
+    );
+    assert_eq!(tt.max_rank(), 1, "no sweep finished: the zero TT");
 }
 
 #[test]

@@ -38,7 +38,7 @@ pub(crate) struct Fit {
 
 impl Validation {
     /// Draw and evaluate `m` random points; `None` if the budget does not allow it.
-    pub fn new(e: &mut Engine<'_>, m: usize) -> Result<Option<Self>> {
+    pub fn new(e: &mut Engine<'_, '_>, m: usize) -> Result<Option<Self>> {
         let d = e.ndim();
         let mut idx = Vec::with_capacity(m * d);
         for _ in 0..m {
@@ -95,7 +95,7 @@ impl Validation {
     /// budget ran out.
     pub fn search(
         &self,
-        e: &mut Engine<'_>,
+        e: &mut Engine<'_, '_>,
         tt: &TensorTrain,
         fit: &Fit,
         starts: usize,
