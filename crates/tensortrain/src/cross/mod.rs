@@ -249,8 +249,9 @@ pub fn cross(
         max_rank: params.max_rank,
         max_sweeps: params.max_sweeps,
     };
-    let mut best = TensorTrain::constant(&modes, 0.0)?;
-    let mut best_err = val.fit(&best).error;
+    // The last complete TT (what every stop returns) and its validation error.
+    let mut last = TensorTrain::constant(&modes, 0.0)?;
+    let mut last_err = val.fit(&last).error;
     let mut prev: Option<Vec<f64>> = None;
     loop {
         let sweep = history.len() + 1;
@@ -261,7 +262,7 @@ pub fn cross(
             e.sweep_rl()?
         };
         let Some(tt) = built else {
-            return finish(&e, best, StopReason::MaxEvals, best_err, history);
+            return finish(&e, last, StopReason::MaxEvals, last_err, history);
         };
         debug_assert!(tt.check_invariants().is_ok());
         let fit = val.fit(&tt);
@@ -294,26 +295,26 @@ pub fn cross(
             evals: e.f.stats().evals,
             seconds: start.elapsed().as_secs_f64(),
         });
-        best_err = fit.error;
+        last_err = fit.error;
         prev = Some(fit.preds);
-        best = tt;
+        last = tt;
         if out_of_budget {
-            return finish(&e, best, StopReason::MaxEvals, best_err, history);
+            return finish(&e, last, StopReason::MaxEvals, last_err, history);
         }
         if let Some(obs) = e.observer.as_deref_mut() {
             let ev = CrossEvent::Sweep {
                 sweep,
-                ranks: best.ranks(),
+                ranks: last.ranks(),
                 evals: e.f.stats().evals,
                 max_evals: params.max_evals,
-                validation_error: best_err,
+                validation_error: last_err,
             };
             if obs.event(&ev).is_break() {
-                return finish(&e, best, StopReason::Observer, best_err, history);
+                return finish(&e, last, StopReason::Observer, last_err, history);
             }
         }
         if let Some(stop) = decide(&history, &rule) {
-            return finish(&e, best, stop, best_err, history);
+            return finish(&e, last, stop, last_err, history);
         }
     }
 }

@@ -326,12 +326,7 @@ impl TensorTrain {
     ) {
         let (d, m, r) = (self.ndim(), out.len(), self.max_rank());
         let ws = &mut pws.ws;
-        ws.cur.clear();
-        ws.cur.resize(m * r, 0.0);
-        ws.nxt.resize(m * r, 0.0);
-        for p in 0..m {
-            ws.cur[p * r] = 1.0;
-        }
+        ws.start(m, r);
         for k in 0..d {
             let c = self.core(k);
             let (axis, nodes) = (domain.axis(k), domain.nodes(k));

@@ -110,12 +110,7 @@ impl TensorTrain {
     /// One chunk of a batch, core by core, grouping the points by their index at each core.
     fn eval_chunk(&self, kernel: EvalKernel, rows: &[usize], out: &mut [f64], ws: &mut BatchWs) {
         let (d, m, r) = (self.ndim(), out.len(), self.max_rank());
-        ws.cur.clear();
-        ws.cur.resize(m * r, 0.0);
-        ws.nxt.resize(m * r, 0.0);
-        for p in 0..m {
-            ws.cur[p * r] = 1.0;
-        }
+        ws.start(m, r);
         for k in 0..d {
             let c = self.core(k);
             ws.keys.clear();

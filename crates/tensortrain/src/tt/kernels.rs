@@ -102,6 +102,17 @@ pub(crate) struct BatchWs {
 }
 
 impl BatchWs {
+    /// Reset the running vectors for `m` points of width `r`: each starts as `e_0` (the
+    /// boundary rank `r_0 = 1`).
+    pub fn start(&mut self, m: usize, r: usize) {
+        self.cur.clear();
+        self.cur.resize(m * r, 0.0);
+        self.nxt.resize(m * r, 0.0);
+        for p in 0..m {
+            self.cur[p * r] = 1.0;
+        }
+    }
+
     /// Sort `0..keys.len()` by key into `order` (stable, so deterministic); keys `< nkeys`.
     pub fn group(&mut self, nkeys: usize) {
         let m = self.keys.len();
