@@ -42,6 +42,8 @@
 //! - [`domain`]: axes, nodes and weights, interpolation, refinement.
 //! - [`func`]: the batched black-box traits and their adapters.
 //! - [`cross`]: TT-cross approximation.
+//! - [`sample`]: TT distributions: marginals, sampling, conditioning.
+//! - [`ttgo`]: global optimization over a TT: top-k search, optima, local refinement, pipeline.
 //! - [`io`]: model files and `.npz` exchange.
 //! - [`testfns`]: analytic test functions with known structure and optima.
 
@@ -53,8 +55,10 @@ mod error;
 pub mod func;
 pub mod io;
 pub mod linalg;
+pub mod sample;
 pub mod testfns;
 pub mod tt;
+pub mod ttgo;
 
 pub use domain::{Axis, Domain, Interp};
 pub use error::{Error, Result};

@@ -1,0 +1,1 @@
+//! Ergodic control with tensor trains (thesis chapter 3).

@@ -1,0 +1,38 @@
+//! The crate's one error type.
+
+/// Result alias used throughout the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong in this crate.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A parameter is outside its allowed range; the message names it and the range.
+    #[error("invalid parameter `{name}`: {reason}")]
+    InvalidParam {
+        /// Parameter name as the user spells it.
+        name: &'static str,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+    /// Shapes of inputs do not fit together.
+    #[error("shape mismatch: {0}")]
+    Shape(String),
+    /// An error from the tensor-train library.
+    #[error(transparent)]
+    Tt(#[from] tensortrain::Error),
+}
+
+impl Error {
+    /// An [`Error::InvalidParam`].
+    pub fn param(name: &'static str, reason: impl Into<String>) -> Self {
+        Error::InvalidParam {
+            name,
+            reason: reason.into(),
+        }
+    }
+    /// An [`Error::Shape`].
+    pub fn shape(msg: impl Into<String>) -> Self {
+        Error::Shape(msg.into())
+    }
+}

@@ -1,0 +1,1 @@
+//! Exploration strategies and their comparison (thesis 3.6.1).

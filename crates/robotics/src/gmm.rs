@@ -1,0 +1,1 @@
+//! Gaussian mixture densities (thesis 3.6.3).

@@ -1,0 +1,19 @@
+//! # robotics
+//!
+//! Robotics applications built on the [`tensortrain`] library, using only its public API.
+//!
+//! - [`ergodic`]: spectral multiscale coverage (ergodic control) with TT Fourier coefficients
+//!   (thesis chapter 3, Algorithms 2-3).
+//! - [`quaternion`]: unit quaternions, log/exp maps on S^3, manifold means (thesis 3.4.2).
+//! - [`gmm`]: Gaussian mixture densities, EM fitting, demonstration sets (thesis 3.6.3).
+//! - [`explore`]: exploration strategies and their comparison (thesis 3.6.1, Table 3.2).
+
+#![warn(missing_docs)]
+
+pub mod ergodic;
+mod error;
+pub mod explore;
+pub mod gmm;
+pub mod quaternion;
+
+pub use error::{Error, Result};

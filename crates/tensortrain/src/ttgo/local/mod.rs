@@ -1,0 +1,1 @@
+//! Bounded local refinement: see the parent module.
