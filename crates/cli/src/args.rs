@@ -114,8 +114,9 @@ pub struct CrossArgs {
     /// Where to write the model (.ttm native format, or .npz).
     #[arg(long, short = 'o')]
     pub output: PathBuf,
-    /// Also write the convergence history (validation error against evaluations) as an SVG.
-    #[arg(long, value_name = "FILE.svg")]
+    /// Also plot the convergence history (validation error against evaluations): writes
+    /// PATH.svg and PATH.png.
+    #[arg(long, value_name = "PATH")]
     pub plot: Option<PathBuf>,
     /// Print one JSON object as the last line of stdout.
     #[arg(long)]

@@ -227,8 +227,9 @@ fn run_cross(job: CrossJob<'_>) -> Result<()> {
             "relative validation error",
             &pts,
         );
-        std::fs::write(path, svg).with_context(|| format!("cannot write '{}'", path.display()))?;
-        outln!("wrote {}", path.display());
+        for written in plot::save_svg(&svg, path)? {
+            outln!("wrote {}", written.display());
+        }
     }
     if job.json {
         let v = json!({

@@ -1,4 +1,4 @@
-//! Small dependency-free SVG charts for the CLI (a person would rather look than read).
+//! The convergence chart of `tt cross --plot`: a line chart with a logarithmic y axis.
 
 use std::fmt::Write as _;
 
@@ -136,7 +136,7 @@ fn short(v: f64) -> String {
     }
 }
 
-fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
