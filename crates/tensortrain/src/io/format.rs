@@ -4,12 +4,13 @@ use super::Model;
 use crate::domain::{Axis, Domain, MAX_AXIS_NODES};
 use crate::error::{Error, Result};
 use crate::tt::TensorTrain;
+use std::collections::BTreeMap;
 
 /// The 8 bytes every model file starts with.
 pub const MAGIC: [u8; 8] = *b"TTMODEL\0";
 
 /// The format version this library writes, and the newest it reads.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 const TAG_UNIFORM: u8 = 0;
 const TAG_CHEBYSHEV: u8 = 1;
@@ -38,8 +39,15 @@ pub fn to_bytes(model: &Model) -> Vec<u8> {
         .sum();
     let mut out =
         Vec::with_capacity(PREAMBLE + 16 * d + 8 + axes_len + 8 * tt.num_params() + CHECKSUM);
+    let meta_len: usize = model
+        .metadata
+        .iter()
+        .map(|(k, v)| 16 + k.len() + v.len())
+        .sum();
+    out.reserve(meta_len + 8);
     out.extend_from_slice(&MAGIC);
-    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    let version: u32 = if model.metadata.is_empty() { 1 } else { 2 };
+    out.extend_from_slice(&version.to_le_bytes());
     put_u64(&mut out, d);
     for &n in tt.modes() {
         put_u64(&mut out, n);
@@ -72,6 +80,15 @@ pub fn to_bytes(model: &Model) -> Vec<u8> {
                 out.push(TAG_DISCRETE);
                 put_u64(&mut out, *k);
             }
+        }
+    }
+    if version >= 2 {
+        put_u64(&mut out, model.metadata.len());
+        for (k, v) in &model.metadata {
+            put_u64(&mut out, k.len());
+            out.extend_from_slice(k.as_bytes());
+            put_u64(&mut out, v.len());
+            out.extend_from_slice(v.as_bytes());
         }
     }
     for v in tt.data() {
@@ -198,6 +215,20 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Model> {
     for (k, &mode) in modes.iter().enumerate() {
         axes.push(read_axis(&mut cur, k, mode)?);
     }
+    let mut metadata = BTreeMap::new();
+    if version >= 2 {
+        let count = cur.size("the number of metadata entries")?;
+        if count > cur.remaining() / 16 {
+            return Err(format_err(format!(
+                "truncated or corrupt: {count} metadata entries claimed, more than the file holds"
+            )));
+        }
+        for _ in 0..count {
+            let key = read_string(&mut cur, "a metadata key")?;
+            let value = read_string(&mut cur, "a metadata value")?;
+            metadata.insert(key, value);
+        }
+    }
     // Core sizes, with overflow checks, against what is left.
     let mut params = 0usize;
     for k in 0..d {
@@ -245,7 +276,15 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Model> {
     let domain = Domain::new(axes).map_err(|e| format_err(format!("invalid domain: {e}")))?;
     let tt = TensorTrain::from_parts(modes, ranks, data)
         .map_err(|e| format_err(format!("invalid tensor train: {e}")))?;
-    Model::new(tt, domain).map_err(|e| format_err(e.to_string()))
+    let mut model = Model::new(tt, domain).map_err(|e| format_err(e.to_string()))?;
+    model.metadata = metadata;
+    Ok(model)
+}
+
+fn read_string(cur: &mut Cursor<'_>, what: &str) -> Result<String> {
+    let len = cur.size(what)?;
+    let bytes = cur.take(len, what)?;
+    String::from_utf8(bytes.to_vec()).map_err(|_| format_err(format!("{what} is not UTF-8")))
 }
 
 fn read_axis(cur: &mut Cursor<'_>, k: usize, mode: usize) -> Result<Axis> {

@@ -12,7 +12,7 @@
 //! Helpers for the command-line tool: [`npy`] reads and writes single `.npy` arrays and
 //! [`csv`] reads numeric tables.
 //!
-//! # The model file, byte by byte (format version 1)
+//! # The model file, byte by byte (format versions 1 and 2)
 //!
 //! All integers are unsigned little-endian, all reals IEEE-754 `f64` little-endian. `d` is the
 //! number of cores.
@@ -20,12 +20,13 @@
 //! | offset | size | field |
 //! | --- | --- | --- |
 //! | 0 | 8 | magic `b"TTMODEL\0"` (`54 54 4d 4f 44 45 4c 00`) |
-//! | 8 | 4 | format version, `u32` (currently [`FORMAT_VERSION`] = 1) |
+//! | 8 | 4 | format version, `u32`: 1 without metadata, 2 ([`FORMAT_VERSION`]) with it |
 //! | 12 | 8 | `d`, `u64`, `1 <= d` |
 //! | 20 | 8 `d` | modes `n_0 .. n_{d-1}`, `u64` each |
 //! | 20 + 8 `d` | 8 (`d` + 1) | ranks `r_0 .. r_d`, `u64` each, `r_0 = r_d = 1` |
 //! | 28 + 16 `d` | variable | `d` axis records, see below |
-//! | after the axes | 8 `P` | the cores, `P = sum_k r_{k-1} n_k r_k` entries of `f64` |
+//! | after the axes | variable | version 2 only: the metadata, see below |
+//! | after that | 8 `P` | the cores, `P = sum_k r_{k-1} n_k r_k` entries of `f64` |
 //! | last 4 | 4 | CRC-32 (IEEE, as zlib's `crc32`) of every byte before it, `u32` |
 //!
 //! Each axis record starts with a one-byte kind tag followed by its parameters:
@@ -37,6 +38,10 @@
 //! | 2 | [`Axis::GaussLegendre`] | as uniform |
 //! | 3 | [`Axis::Points`] | `n: u64`, then `n` nodes `f64` |
 //! | 4 | [`Axis::Discrete`] | `k: u64` |
+//!
+//! The metadata ([`Model::metadata`]) is a `u64` count of entries followed by, for each entry
+//! in key order, the key and then the value, each a `u64` byte length and that many UTF-8
+//! bytes. A model without metadata is written as version 1, which older readers accept.
 //!
 //! The node count of axis `k` must equal the mode `n_k`. Core `k` is stored as in memory
 //! (see [`crate::tt`]): column-major `(r_{k-1}, n_k, r_k)`, entry `(a, i, b)` at
@@ -76,6 +81,7 @@ pub use npz::{export_npz, from_npz_bytes, import_npz, to_npz_bytes};
 use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
 use crate::tt::TensorTrain;
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
@@ -86,6 +92,9 @@ pub struct Model {
     pub tt: TensorTrain,
     /// The domain: axis `k` gives the coordinates of the indices of mode `k`.
     pub domain: Domain,
+    /// Free-form key/value metadata: how the model was built (the function, the transform,
+    /// which axes are task parameters...). Stored in format version 2; empty for version 1.
+    pub metadata: BTreeMap<String, String>,
 }
 
 impl Model {
@@ -101,7 +110,11 @@ impl Model {
                 tt.modes()
             )));
         }
-        Ok(Model { tt, domain })
+        Ok(Model {
+            tt,
+            domain,
+            metadata: BTreeMap::new(),
+        })
     }
 
     /// A TT on discrete axes `0..n_k` (its bare index grid).
@@ -115,7 +128,11 @@ impl Model {
             .map(|&n| Axis::discrete(n))
             .collect::<Result<Vec<_>>>()?;
         let domain = Domain::new(axes)?;
-        Ok(Model { tt, domain })
+        Ok(Model {
+            tt,
+            domain,
+            metadata: BTreeMap::new(),
+        })
     }
 }
 

@@ -89,10 +89,8 @@ fn layout_matches_the_documented_offsets() {
     let m = small_model();
     let b = to_bytes(&m);
     let u64_at = |o: usize| u64::from_le_bytes(b[o..o + 8].try_into().unwrap());
-    assert_eq!(
-        u32::from_le_bytes(b[8..12].try_into().unwrap()),
-        FORMAT_VERSION
-    );
+    // Without metadata the file is version 1.
+    assert_eq!(u32::from_le_bytes(b[8..12].try_into().unwrap()), 1);
     assert_eq!(u64_at(12), 2);
     assert_eq!((u64_at(20), u64_at(28)), (2, 3));
     assert_eq!((u64_at(36), u64_at(44), u64_at(52)), (1, 2, 1));
@@ -422,4 +420,58 @@ fn csv_errors_name_the_line() {
     assert!(err("1,2\n3\n").contains("line 2: 1 fields, but the first data row has 2"));
     assert!(err("1,2,3\n1,,2\n").contains("line 2, column 2: empty field"));
     assert!(err("a,b\n").contains("no data rows"));
+}
+
+fn model_with_metadata() -> Model {
+    let mut m = small_model();
+    m.metadata.insert("ttgo.task_dims".into(), "2".into());
+    m.metadata
+        .insert("function".into(), "rosenbrock-task · ünïcode".into());
+    m
+}
+
+#[test]
+fn metadata_round_trips_in_version_2_and_absence_writes_version_1() {
+    let m = model_with_metadata();
+    let b = to_bytes(&m);
+    assert_eq!(u32::from_le_bytes(b[8..12].try_into().unwrap()), 2);
+    assert_eq!(from_bytes(&b).unwrap(), m);
+    let plain = to_bytes(&small_model());
+    assert_eq!(u32::from_le_bytes(plain[8..12].try_into().unwrap()), 1);
+    assert!(from_bytes(&plain).unwrap().metadata.is_empty());
+}
+
+#[test]
+fn every_truncation_and_flip_of_a_version_2_file_is_rejected() {
+    let b = to_bytes(&model_with_metadata());
+    for len in 0..b.len() {
+        assert!(
+            matches!(from_bytes(&b[..len]), Err(Error::Format(_))),
+            "length {len}"
+        );
+    }
+    for pos in 0..b.len() {
+        for mask in [0x01u8, 0x80, 0xff] {
+            let mut c = b.clone();
+            c[pos] ^= mask;
+            assert!(
+                matches!(from_bytes(&c), Err(Error::Format(_))),
+                "flip {mask:#x} at {pos}"
+            );
+        }
+    }
+}
+
+#[test]
+fn absurd_metadata_counts_are_errors_not_allocations() {
+    let m = model_with_metadata();
+    let mut b = to_bytes(&m);
+    // The metadata count sits right after the axis records: 12 + 8 + 16 d + 8 + axes.
+    let d = 2;
+    let axes = 25 + 9;
+    let at = 12 + 8 + 16 * d + 8 + axes;
+    b[at..at + 8].copy_from_slice(&(u64::MAX / 2).to_le_bytes());
+    reseal(&mut b);
+    let msg = format_msg(from_bytes(&b));
+    assert!(msg.contains("metadata"), "{msg}");
 }
