@@ -27,6 +27,14 @@ pub enum Command {
     Convert(ConvertArgs),
     /// List the built-in test functions with their standard domains and known optima.
     Functions(FunctionsArgs),
+    /// Draw samples from a model's TT distribution (Pr ∝ P^2, or Pr ∝ P with --linear).
+    Sample(crate::ttgo_cmd::SampleArgs),
+    /// TTGO: build (or load) a model of a cost, condition on a task, return the best solutions.
+    Optimize(crate::ttgo_cmd::OptimizeArgs),
+    /// Plot TTGO samples over the cost contours of a 2-D slice, one panel per alpha (PNG+SVG).
+    Plot(crate::ttgo_cmd::PlotArgs),
+    /// Appendix B.1: TTGO against uniform initialization with the same local solver.
+    Benchmark(crate::ttgo_bench::BenchmarkArgs),
 }
 
 #[derive(Copy, Clone, Debug, ValueEnum)]

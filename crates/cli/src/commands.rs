@@ -43,12 +43,12 @@ impl std::fmt::Display for UsageError {
 
 impl std::error::Error for UsageError {}
 
-fn usage(msg: impl Into<String>) -> anyhow::Error {
+pub(crate) fn usage(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(UsageError(msg.into()))
 }
 
 /// Library errors that come from the caller's arguments are usage errors (exit code 2).
-fn lib_err(e: tensortrain::Error) -> anyhow::Error {
+pub(crate) fn lib_err(e: tensortrain::Error) -> anyhow::Error {
     match e {
         tensortrain::Error::InvalidParam { .. } | tensortrain::Error::Shape(_) => {
             usage(e.to_string())
@@ -66,7 +66,23 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Round(a) => cmd_round(a),
         Command::Convert(a) => cmd_convert(a),
         Command::Functions(a) => cmd_functions(a),
+        Command::Sample(a) => crate::ttgo_cmd::cmd_sample(a),
+        Command::Optimize(a) => crate::ttgo_cmd::cmd_optimize(a),
+        Command::Plot(a) => crate::ttgo_cmd::cmd_plot(a),
+        Command::Benchmark(a) => crate::ttgo_bench::cmd_benchmark(a),
     }
+}
+
+/// A comma-separated list of numbers.
+pub(crate) fn parse_list<T: std::str::FromStr>(s: &str, name: &str) -> Result<Vec<T>> {
+    s.split(',')
+        .filter(|t| !t.trim().is_empty())
+        .map(|t| {
+            t.trim()
+                .parse::<T>()
+                .map_err(|_| usage(format!("{name}: '{}' is not a number (in '{s}')", t.trim())))
+        })
+        .collect()
 }
 
 fn parse_bounds(s: &str) -> Result<(f64, f64)> {
@@ -104,19 +120,20 @@ fn per_axis<T: Clone>(
     }
 }
 
-fn build_domain(
+pub(crate) fn build_domain(
     dim: usize,
     bounds: &[String],
     grid: &[usize],
     kind: AxisKindArg,
     default_bounds: &[(f64, f64)],
+    default_grid: usize,
 ) -> Result<Domain> {
     let parsed: Vec<(f64, f64)> = bounds
         .iter()
         .map(|s| parse_bounds(s))
         .collect::<Result<_>>()?;
     let bounds = per_axis(&parsed, dim, "--bounds", |k| default_bounds[k])?;
-    let grid = per_axis(grid, dim, "--grid", |_| 64)?;
+    let grid = per_axis(grid, dim, "--grid", |_| default_grid)?;
     let axes = bounds
         .iter()
         .zip(&grid)
@@ -148,7 +165,7 @@ pub fn save_model(model: &Model, path: &Path) -> Result<()> {
     r.with_context(|| format!("cannot write model '{}'", path.display()))
 }
 
-fn has_ext(path: &Path, ext: &str) -> bool {
+pub(crate) fn has_ext(path: &Path, ext: &str) -> bool {
     path.extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case(ext))
@@ -306,7 +323,7 @@ fn cmd_cross(a: CrossArgs) -> Result<()> {
     let params = cross_params(&a)?;
     if let Some(name) = &a.function {
         let f = testfns::by_name(name, a.dim).map_err(lib_err)?;
-        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &f.bounds())?;
+        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &f.bounds(), 64)?;
         run_cross(CrossJob {
             f: f.as_ref(),
             label: name.clone(),
@@ -322,7 +339,7 @@ fn cmd_cross(a: CrossArgs) -> Result<()> {
             .as_deref()
             .ok_or_else(|| usage("give --function or --expr"))?;
         let f = Expr::parse(src, a.dim).map_err(|e| usage(format!("--expr: {e}")))?;
-        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &vec![(-1.0, 1.0); a.dim])?;
+        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &vec![(-1.0, 1.0); a.dim], 64)?;
         run_cross(CrossJob {
             f: &f,
             label: src.to_string(),
@@ -339,7 +356,7 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
     let name = "gmm";
     let dim = 10;
     let f = testfns::by_name(name, dim).map_err(lib_err)?;
-    let domain = build_domain(dim, &[], &[64], AxisKindArg::Uniform, &f.bounds())?;
+    let domain = build_domain(dim, &[], &[64], AxisKindArg::Uniform, &f.bounds(), 64)?;
     outln!("demo: TT-cross of a {dim}-D Gaussian mixture on a 64^{dim} grid");
     run_cross(CrossJob {
         f: f.as_ref(),

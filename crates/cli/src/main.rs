@@ -4,11 +4,14 @@
 //! value, numerical failure), 2 bad usage or invalid arguments.
 
 mod args;
+#[macro_use]
 mod commands;
 #[allow(dead_code)] // parts of the figure API are used by later commands only
 mod plot;
 
 mod progress;
+mod ttgo_bench;
+mod ttgo_cmd;
 
 use clap::Parser;
 use std::process::ExitCode;

@@ -580,6 +580,17 @@ pub struct Solution {
     pub initial_cost: f64,
 }
 
+/// What [`TtgoModel::polish`] returns.
+#[derive(Clone, Debug)]
+pub struct Polished {
+    /// Solutions sorted by cost, best first.
+    pub solutions: Vec<Solution>,
+    /// Seconds spent re-scoring.
+    pub rescore_seconds: f64,
+    /// Seconds spent refining and de-duplicating.
+    pub refine_seconds: f64,
+}
+
 /// What a query returns.
 #[derive(Clone, Debug)]
 pub struct QueryReport {
@@ -709,18 +720,57 @@ impl TtgoModel {
         let (idx, dom, condition_seconds, search_seconds) = self.candidates(task, params)?;
         let m = dom.ndim();
         let count = idx.len() / m.max(1);
+        let mut points = Vec::with_capacity(count * m);
+        for row in idx.chunks_exact(m) {
+            points.extend(row.iter().enumerate().map(|(k, &i)| dom.nodes(k)[i]));
+        }
+        let polished = self.polish(task, cost, &points, params)?;
+        Ok(QueryReport {
+            solutions: polished.solutions,
+            candidates: count,
+            condition_seconds,
+            search_seconds,
+            rescore_seconds: polished.rescore_seconds,
+            refine_seconds: polished.refine_seconds,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The last steps of a query on given candidate decision points (row-major, `count x
+    /// decision_dims`): re-score with the true cost, keep the best [`QueryParams::keep`],
+    /// refine (if [`QueryParams::refine`]), sort by cost and drop duplicates (or, with
+    /// [`QueryParams::diversity`], all but the best per mode). Also the baseline of the B.1
+    /// comparison, fed with uniform random candidates.
+    ///
+    /// # Errors
+    /// Wrong lengths; the local solver's errors.
+    pub fn polish(
+        &self,
+        task: &[f64],
+        cost: &dyn Objective,
+        points: &[f64],
+        params: &QueryParams,
+    ) -> Result<Polished> {
+        params.validate()?;
+        let d = self.domain.ndim();
+        let m = d - self.task_dims;
+        if task.len() != self.task_dims || points.len() % m != 0 {
+            return Err(Error::shape(format!(
+                "{} task values and {} candidate coordinates for a model with {} task and {m} \
+                 decision axes",
+                task.len(),
+                points.len(),
+                self.task_dims
+            )));
+        }
+        let count = points.len() / m;
         let t_rescore = Instant::now();
-        // Full points task ++ decision, re-scored in parallel.
-        let full: Vec<Vec<f64>> = (0..count)
-            .map(|c| {
+        let full: Vec<Vec<f64>> = points
+            .chunks_exact(m)
+            .map(|p| {
                 let mut x = Vec::with_capacity(d);
                 x.extend_from_slice(task);
-                x.extend(
-                    idx[c * m..(c + 1) * m]
-                        .iter()
-                        .enumerate()
-                        .map(|(k, &i)| dom.nodes(k)[i]),
-                );
+                x.extend_from_slice(p);
                 x
             })
             .collect();
@@ -777,15 +827,10 @@ impl TtgoModel {
                 kept.push(s);
             }
         }
-        let refine_seconds = t_refine.elapsed().as_secs_f64();
-        Ok(QueryReport {
+        Ok(Polished {
             solutions: kept,
-            candidates: count,
-            condition_seconds,
-            search_seconds,
             rescore_seconds,
-            refine_seconds,
-            seconds: start.elapsed().as_secs_f64(),
+            refine_seconds: t_refine.elapsed().as_secs_f64(),
         })
     }
 
