@@ -1,0 +1,122 @@
+"""Compare `tt sample` and `tt search` with teneva's `sample`, `sample_square` and `optima_tt`.
+
+The same random TT (teneva.rand, seeded) goes to both sides as an .npz of cores. Our times are
+the sampling / search alone as `tt ... --json` reports them (process start and file input
+excluded; file loading of the model is a few ms), teneva's the in-process call, best of
+`--repeat` runs. Sample quality: the same exact distribution, so we compare the mean log
+probability of the samples (both should agree within the Monte-Carlo error). optima_tt: both
+return the largest |P| found; we report the value each finds and the time.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+
+
+def tt_eval(cores, idx):
+    v = np.ones((idx.shape[0], 1))
+    for k, g in enumerate(cores):
+        v = np.einsum("sa,sab->sb", v, g[:, idx[:, k], :].transpose(1, 0, 2))
+    return v[:, 0]
+
+
+def run(tt_bin, args, out_json=True):
+    res = subprocess.run([tt_bin] + args, capture_output=True, text=True)
+    if res.returncode != 0:
+        raise SystemExit(f"tt {' '.join(args)} failed: {res.stderr}")
+    return json.loads(res.stdout.strip().splitlines()[-1]) if out_json else None
+
+
+def sampling(tt_bin, repeat, quick):
+    import teneva
+
+    d, n, r, m = (30, 64, 20, 10_000) if not quick else (10, 32, 8, 2_000)
+    y = teneva.rand([n] * d, r, seed=1)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        src = os.path.join(tmp, "p.npz")
+        out = os.path.join(tmp, "s.npy")
+        np.savez(src, **{f"core_{k}": g for k, g in enumerate(y)})
+        best_o = np.inf
+        for _ in range(repeat):
+            rep = run(tt_bin, ["sample", src, "--count", str(m), "--indices", "--seed", "1",
+                               "--output", out, "--json"])
+            best_o = min(best_o, rep["seconds"])
+        ours = np.load(out)
+        best_s = np.inf
+        for _ in range(max(1, repeat // 2)):
+            t0 = time.perf_counter()
+            theirs = teneva.sample_square(y, m, unique=False, seed=1)
+            best_s = min(best_s, time.perf_counter() - t0)
+        best_p = np.inf
+        for _ in range(max(1, repeat // 2)):
+            t0 = time.perf_counter()
+            teneva.sample(y, m, seed=1)
+            best_p = min(best_p, time.perf_counter() - t0)
+    lp_o = np.mean(np.log(tt_eval(y, ours) ** 2))
+    lp_t = np.mean(np.log(tt_eval(y, np.asarray(theirs)) ** 2))
+    flops = m * d * n * r * r * 2
+    print(f"sampling {m} samples of Pr ∝ P^2, d={d}, n={n}, r={r}:")
+    print(f"  tt sample            {best_o:9.4f} s  ({flops / best_o / 1e9:5.1f} GFlop/s of 2 N d n r^2)")
+    print(f"  teneva.sample_square {best_s:9.4f} s  ratio {best_s / best_o:7.1f}x")
+    print(f"  teneva.sample        {best_p:9.4f} s  ratio {best_p / best_o:7.1f}x")
+    print(f"  mean log P^2 of the samples: tt {lp_o:.3f}, teneva {lp_t:.3f}")
+    rows.append(dict(problem=f"sample/d={d},n={n},r={r},N={m}", tt_seconds=best_o,
+                     teneva_sample_square_seconds=best_s, teneva_sample_seconds=best_p,
+                     speedup_square=best_s / best_o, speedup_sample=best_p / best_o,
+                     tt_mean_log_p2=lp_o, teneva_mean_log_p2=lp_t))
+    return rows
+
+
+def optima(tt_bin, repeat, quick):
+    import teneva
+
+    cases = [(10, 50, 20, 100), (10, 50, 60, 100)] if not quick else [(6, 20, 8, 50)]
+    rows = []
+    for d, n, r, k in cases:
+        y = teneva.rand([n] * d, r, seed=2)
+        with tempfile.TemporaryDirectory() as tmp:
+            src = os.path.join(tmp, "p.npz")
+            np.savez(src, **{f"core_{j}": g for j, g in enumerate(y)})
+            best_o, rep = np.inf, None
+            for _ in range(repeat):
+                rep = run(tt_bin, ["search", src, "--extrema", "--beam", str(k), "--json"])
+                best_o = min(best_o, rep["seconds"])
+        best_t = np.inf
+        for _ in range(max(1, repeat // 2)):
+            t0 = time.perf_counter()
+            i_min, y_min, i_max, y_max = teneva.optima_tt(y, k)
+            best_t = min(best_t, time.perf_counter() - t0)
+        ours = max(abs(rep["min"]["value"]), abs(rep["max"]["value"]))
+        theirs = max(abs(y_min), abs(y_max))
+        print(f"optima (min and max), d={d}, n={n}, r={r}, beam {k}: tt {best_o:.4f} s, "
+              f"teneva.optima_tt {best_t:.4f} s, ratio {best_t / best_o:.1f}x; "
+              f"max |P| found: tt {ours:.6e}, teneva {theirs:.6e}")
+        rows.append(dict(problem=f"optima/d={d},n={n},r={r},k={k}", tt_seconds=best_o,
+                         teneva_seconds=best_t, speedup=best_t / best_o,
+                         tt_max_abs=ours, teneva_max_abs=theirs,
+                         tt_min=rep["min"]["value"], tt_max=rep["max"]["value"],
+                         teneva_min=float(y_min), teneva_max=float(y_max)))
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--tt", required=True)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--out")
+    a = ap.parse_args()
+    rows = sampling(a.tt, a.repeat, a.quick) + optima(a.tt, a.repeat, a.quick)
+    if a.out:
+        with open(a.out, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
