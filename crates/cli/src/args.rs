@@ -33,6 +33,8 @@ pub enum Command {
     Optimize(crate::ttgo_cmd::OptimizeArgs),
     /// Plot TTGO samples over the cost contours of a 2-D slice, one panel per alpha (PNG+SVG).
     Plot(crate::ttgo_cmd::PlotArgs),
+    /// Deterministic top-k search (largest |P|) or the extrema of a model (Algorithm 5).
+    Search(crate::ttgo_cmd::SearchArgs),
     /// Appendix B.1: TTGO against uniform initialization with the same local solver.
     Benchmark(crate::ttgo_bench::BenchmarkArgs),
 }

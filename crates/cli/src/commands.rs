@@ -69,6 +69,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sample(a) => crate::ttgo_cmd::cmd_sample(a),
         Command::Optimize(a) => crate::ttgo_cmd::cmd_optimize(a),
         Command::Plot(a) => crate::ttgo_cmd::cmd_plot(a),
+        Command::Search(a) => crate::ttgo_cmd::cmd_search(a),
         Command::Benchmark(a) => crate::ttgo_bench::cmd_benchmark(a),
     }
 }
