@@ -1,0 +1,275 @@
+//! Exact and prioritized sampling (thesis Algorithm 1 and Algorithm 4), batched.
+//!
+//! Samples are drawn in chunks of [`SAMPLE_CHUNK`] rows. Chunk `c` owns the ChaCha8 stream
+//! `2c` of the seed for its indices and stream `2c + 1` for spreading points over cells, so
+//! the output depends only on `(seed, count)`, never on the number of threads, and the
+//! indices of [`TtDistribution::sample_points`] are those of [`TtDistribution::sample`].
+
+use super::dist::{DensityKind, TtDistribution};
+use super::params::SampleParams;
+use crate::domain::{Axis, Domain};
+use crate::error::{Error, Result};
+use crate::linalg::clear_avx_upper;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+/// Samples per chunk (one RNG stream and one `Phi` matrix each).
+pub const SAMPLE_CHUNK: usize = 128;
+
+/// Scratch memory of one chunk.
+#[derive(Default)]
+struct Ws {
+    /// `Phi`, `m x r_{k-1}` column-major.
+    phi: Vec<f64>,
+    /// Next `Phi`.
+    next: Vec<f64>,
+    /// `Phi right(G_k)`, `m x (n r_k)` column-major (squared density).
+    big: Vec<f64>,
+    /// Unnormalized conditionals, `m x n` column-major.
+    probs: Vec<f64>,
+    /// One sample's conditional.
+    p: Vec<f64>,
+}
+
+impl TtDistribution {
+    /// `count` samples as a row-major `count x d` array of multi-indices.
+    ///
+    /// With `alpha = 0` the samples follow the distribution exactly (Algorithm 1: axis by
+    /// axis from the conditionals `Pr(x_k | x_0..x_{k-1})`). With `alpha > 0` each conditional
+    /// `p` is replaced by `(p / max p)^(1 / (1 - alpha))`, renormalized (Algorithm 4), which
+    /// favours high-probability samples. For the squared density the conditional of one sample
+    /// at axis `k` is `p(i) = ||Phi G_k[:, i, :]||^2`, `Phi` the product of the slices chosen so
+    /// far (the backward products `beta` are identities since the cores are right-orthogonal);
+    /// for the linear density `p(i) = Phi G_k[:, i, :] s_{k+1}` with the suffix sums `s`. Per
+    /// chunk of samples `Phi` is a matrix and the step is one matrix product, about
+    /// `2 N d n r^2` flops for the squared density. `Phi`'s rows are rescaled after every axis
+    /// (the scale cancels), so any `d` works.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] for bad parameters or `count == 0`; for a linear density, a
+    /// conditional mass below `-tol` times its largest value (the TT is not nonnegative there;
+    /// the message names the axis); [`Error::Linalg`] if a conditional has no positive mass.
+    pub fn sample(&self, count: usize, params: &SampleParams) -> Result<Vec<usize>> {
+        params.validate()?;
+        if count == 0 {
+            return Err(Error::param("count", "the number of samples must be at least 1"));
+        }
+        let d = self.ndim();
+        let mut out = vec![0usize; count * d];
+        out.par_chunks_mut(SAMPLE_CHUNK * d)
+            .enumerate()
+            .try_for_each_init(Ws::default, |ws, (c, rows)| {
+                let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+                rng.set_stream(2 * c as u64);
+                self.sample_chunk(rows, params.alpha, &mut rng, ws)
+            })?;
+        Ok(out)
+    }
+
+    /// `count` samples as a row-major `count x d` array of points of `domain`: the node of
+    /// each sampled index, or with `params.spread` on continuous axes a uniform point of the
+    /// node's cell `[m_{i-1}, m_i]` (`m_i` the midpoint of nodes `i` and `i + 1`; the first
+    /// cell starts at the lower bound, the last ends at the upper bound). Discrete axes give
+    /// the category.
+    ///
+    /// # Errors
+    /// As [`TtDistribution::sample`]; [`Error::Shape`] if the domain's node counts differ from
+    /// the modes.
+    pub fn sample_points(
+        &self,
+        domain: &Domain,
+        count: usize,
+        params: &SampleParams,
+    ) -> Result<Vec<f64>> {
+        let d = self.ndim();
+        if domain.modes() != self.modes() {
+            return Err(Error::shape(format!(
+                "the distribution has modes {:?} but the domain has {:?}",
+                self.modes(),
+                domain.modes()
+            )));
+        }
+        let idx = self.sample(count, params)?;
+        let cells: Vec<Vec<f64>> = (0..d).map(|k| cell_edges(domain.axis(k), domain.nodes(k))).collect();
+        let mut x = vec![0.0; count * d];
+        x.par_chunks_mut(SAMPLE_CHUNK * d)
+            .zip(idx.par_chunks(SAMPLE_CHUNK * d))
+            .enumerate()
+            .for_each(|(c, (xs, is))| {
+                let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+                rng.set_stream(2 * c as u64 + 1);
+                for (xr, ir) in xs.chunks_exact_mut(d).zip(is.chunks_exact(d)) {
+                    for k in 0..d {
+                        let i = ir[k];
+                        let axis = domain.axis(k);
+                        xr[k] = if params.spread && !axis.is_discrete() {
+                            let (lo, hi) = (cells[k][i], cells[k][i + 1]);
+                            let u: f64 = rng.random();
+                            (lo + u * (hi - lo)).clamp(lo, hi)
+                        } else {
+                            domain.nodes(k)[i]
+                        };
+                    }
+                }
+            });
+        Ok(x)
+    }
+
+    /// Sample the rows of one chunk (`rows.len() = m d`).
+    fn sample_chunk(
+        &self,
+        rows: &mut [usize],
+        alpha: f64,
+        rng: &mut ChaCha8Rng,
+        ws: &mut Ws,
+    ) -> Result<()> {
+        let d = self.ndim();
+        let m = rows.len() / d;
+        let power = 1.0 / (1.0 - alpha);
+        ws.phi.clear();
+        ws.phi.resize(m, 1.0);
+        for k in 0..d {
+            let c = self.tt.core(k);
+            let (r0, n, r1) = (c.r0, c.n, c.r1);
+            let phi = MatRef::from_column_major_slice(&ws.phi, m, r0);
+            ws.probs.clear();
+            ws.probs.resize(m * n, 0.0);
+            match self.kind {
+                DensityKind::Squared => {
+                    ws.big.resize(m * n * r1, 0.0);
+                    matmul(
+                        MatMut::from_column_major_slice_mut(&mut ws.big, m, n * r1),
+                        Accum::Replace,
+                        phi,
+                        c.right(),
+                        1.0,
+                        Par::Seq,
+                    );
+                    clear_avx_upper();
+                    for b in 0..r1 {
+                        for i in 0..n {
+                            let col = &ws.big[m * (i + n * b)..m * (i + n * b + 1)];
+                            for (p, v) in ws.probs[m * i..m * (i + 1)].iter_mut().zip(col) {
+                                *p += v * v;
+                            }
+                        }
+                    }
+                }
+                DensityKind::Linear => {
+                    matmul(
+                        MatMut::from_column_major_slice_mut(&mut ws.probs, m, n),
+                        Accum::Replace,
+                        phi,
+                        MatRef::from_column_major_slice(&self.cond[k], r0, n),
+                        1.0,
+                        Par::Seq,
+                    );
+                    clear_avx_upper();
+                }
+            }
+            ws.next.clear();
+            ws.next.resize(m * r1, 0.0);
+            for l in 0..m {
+                ws.p.clear();
+                ws.p.extend((0..n).map(|i| ws.probs[l + m * i]));
+                let i = self.draw(&mut ws.p, k, power, rng)?;
+                rows[l * d + k] = i;
+                match self.kind {
+                    DensityKind::Squared => {
+                        for b in 0..r1 {
+                            ws.next[l + m * b] = ws.big[l + m * (i + n * b)];
+                        }
+                    }
+                    DensityKind::Linear => {
+                        for b in 0..r1 {
+                            let off = r0 * (i + n * b);
+                            let g = &c.data[off..off + r0];
+                            ws.next[l + m * b] =
+                                (0..r0).map(|a| ws.phi[l + m * a] * g[a]).sum::<f64>();
+                        }
+                    }
+                }
+            }
+            normalize_rows(&mut ws.next, m, r1);
+            std::mem::swap(&mut ws.phi, &mut ws.next);
+        }
+        Ok(())
+    }
+
+    /// Draw one index from the unnormalized conditional `p` of axis `k` (prioritized by
+    /// `power = 1 / (1 - alpha)`).
+    fn draw(&self, p: &mut [f64], k: usize, power: f64, rng: &mut ChaCha8Rng) -> Result<usize> {
+        let pmax = p.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        if !(pmax > 0.0 && pmax.is_finite()) {
+            return Err(Error::Linalg(format!(
+                "the conditional distribution of axis {k} has no positive mass (largest \
+                 value {pmax:e})"
+            )));
+        }
+        if self.kind == DensityKind::Linear {
+            if let Some(i) = p.iter().position(|&v| v < -self.neg_tol * pmax) {
+                return Err(Error::param(
+                    "tt",
+                    format!(
+                        "not nonnegative: a conditional mass on axis {k} (index {i}) is {:e} \
+                         times the largest; use DensityKind::Squared or a larger tolerance",
+                        p[i] / pmax
+                    ),
+                ));
+            }
+        }
+        let exact = power == 1.0;
+        let mut total = 0.0;
+        for v in p.iter_mut() {
+            let w = (*v / pmax).max(0.0);
+            *v = if exact { w } else { w.powf(power) };
+            total += *v;
+        }
+        let u = rng.random::<f64>() * total;
+        let mut acc = 0.0;
+        let mut pick = None;
+        for (i, &v) in p.iter().enumerate() {
+            if v > 0.0 {
+                acc += v;
+                pick = Some(i);
+                if u < acc {
+                    break;
+                }
+            }
+        }
+        Ok(pick.expect("pmax > 0 leaves a positive entry"))
+    }
+}
+
+/// Rescale each row of the column-major `m x r` matrix to largest magnitude in `[1, 2)`
+/// (exact powers of two; zero rows are left alone).
+fn normalize_rows(a: &mut [f64], m: usize, r: usize) {
+    for l in 0..m {
+        let mx = (0..r).fold(0.0f64, |mx, b| mx.max(a[l + m * b].abs()));
+        if mx > 0.0 && mx.is_finite() {
+            let f = super::dist::pow2(-super::dist::exponent(mx));
+            for b in 0..r {
+                a[l + m * b] *= f;
+            }
+        }
+    }
+}
+
+/// The `n + 1` cell edges of an axis: lower bound, midpoints between neighbouring nodes,
+/// upper bound (discrete axes: unused, but given as `i - 1/2` for completeness).
+pub(super) fn cell_edges(axis: &Axis, nodes: &[f64]) -> Vec<f64> {
+    let (lo, hi) = axis.bounds();
+    let n = nodes.len();
+    let mut e = Vec::with_capacity(n + 1);
+    if axis.is_discrete() {
+        e.extend((0..=n).map(|i| i as f64 - 0.5));
+        return e;
+    }
+    e.push(lo.min(nodes[0]));
+    e.extend(nodes.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+    e.push(hi.max(nodes[n - 1]));
+    e
+}
