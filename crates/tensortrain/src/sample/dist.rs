@@ -131,7 +131,10 @@ impl TtDistribution {
         for c in &mut cores {
             let m = c.data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if m == 0.0 {
-                return Err(Error::param("tt", "the TT is zero: it defines no distribution"));
+                return Err(Error::param(
+                    "tt",
+                    "the TT is zero: it defines no distribution",
+                ));
             }
             let e = exponent(m);
             let f = pow2(-e);
@@ -143,7 +146,10 @@ impl TtDistribution {
         let mut c0 = q.core(0).to_owned();
         let norm = frobenius(&c0.data);
         if !(norm > 0.0 && norm.is_finite()) {
-            return Err(Error::param("tt", "the TT is zero: it defines no distribution"));
+            return Err(Error::param(
+                "tt",
+                "the TT is zero: it defines no distribution",
+            ));
         }
         c0.data.iter_mut().for_each(|v| *v /= norm);
         q.set_core(0, c0)?;
@@ -340,7 +346,10 @@ impl TtDistribution {
         kept.sort_unstable();
         for w in kept.windows(2) {
             if w[0] == w[1] {
-                return Err(Error::shape(format!("marginal: axis {} is given twice", w[0])));
+                return Err(Error::shape(format!(
+                    "marginal: axis {} is given twice",
+                    w[0]
+                )));
             }
         }
         if let Some(&k) = kept.last().filter(|&&k| k >= d) {

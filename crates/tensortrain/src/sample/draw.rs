@@ -55,7 +55,10 @@ impl TtDistribution {
     pub fn sample(&self, count: usize, params: &SampleParams) -> Result<Vec<usize>> {
         params.validate()?;
         if count == 0 {
-            return Err(Error::param("count", "the number of samples must be at least 1"));
+            return Err(Error::param(
+                "count",
+                "the number of samples must be at least 1",
+            ));
         }
         let d = self.ndim();
         let mut out = vec![0usize; count * d];
@@ -93,7 +96,9 @@ impl TtDistribution {
             )));
         }
         let idx = self.sample(count, params)?;
-        let cells: Vec<Vec<f64>> = (0..d).map(|k| cell_edges(domain.axis(k), domain.nodes(k))).collect();
+        let cells: Vec<Vec<f64>> = (0..d)
+            .map(|k| cell_edges(domain.axis(k), domain.nodes(k)))
+            .collect();
         let mut x = vec![0.0; count * d];
         x.par_chunks_mut(SAMPLE_CHUNK * d)
             .zip(idx.par_chunks(SAMPLE_CHUNK * d))

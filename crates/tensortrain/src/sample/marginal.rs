@@ -22,11 +22,7 @@ pub(super) fn linear_marginal(tt: &TensorTrain, kept: &[usize], tol: f64) -> Res
 }
 
 /// Squared density: the marginal of `T^2` over the kept axes (sorted, distinct, nonempty).
-pub(super) fn squared_marginal(
-    tt: &TensorTrain,
-    kept: &[usize],
-    tol: f64,
-) -> Result<TensorTrain> {
+pub(super) fn squared_marginal(tt: &TensorTrain, kept: &[usize], tol: f64) -> Result<TensorTrain> {
     let d = tt.ndim();
     let first = kept[0];
     let last = *kept.last().expect("nonempty");
