@@ -216,10 +216,14 @@ fn search_from(
         let mut idx: Vec<usize> = pool[..k].iter().flat_map(|c| c.0.iter().copied()).collect();
         let mut vals = Vec::with_capacity(k);
         coord::improve(p, start, left, &mut idx, &mut vals, params.coordinate_sweeps, ws);
-        for (j, (c, v)) in pool[..k].iter_mut().enumerate() {
-            c.clone_from_slice(&idx[j * dfree..(j + 1) * dfree]);
-            *v = vals[j];
-        }
+        // The improved candidates join the pool beside their starting points, which remain
+        // candidates when several starting points climb to the same one.
+        let improved: Vec<_> = idx
+            .chunks_exact(dfree)
+            .map(<[usize]>::to_vec)
+            .zip(vals.iter().copied())
+            .collect();
+        pool.splice(0..0, improved);
         pool = distinct_sorted(pool);
     }
     pool.truncate(params.top_k);
