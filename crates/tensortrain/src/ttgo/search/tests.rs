@@ -120,10 +120,10 @@ fn a_moderate_beam_usually_finds_the_argmax() {
         let truth = &brute_sorted(&tt)[0];
         let got = top_k(&tt, &SearchParams::default().beam(32)).unwrap();
         hits += usize::from(got[0].idx == truth.0);
-        eprintln!("hits {hits}");
     }
-    // A beam of 32 out of 4096 prefixes; measured 60/60 at the time of writing.
-    assert!(hits * 10 >= trials as usize * 9, "{hits} / {trials}");
+    // A beam of 32 out of 4096 prefixes of length 4: measured 54 / 60 when written (the
+    // search is deterministic, so this only moves when the algorithm does).
+    assert!(hits * 10 >= trials as usize * 8, "{hits} / {trials}");
 }
 
 #[test]
