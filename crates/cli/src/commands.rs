@@ -340,7 +340,14 @@ fn cmd_cross(a: CrossArgs) -> Result<()> {
             .as_deref()
             .ok_or_else(|| usage("give --function or --expr"))?;
         let f = Expr::parse(src, a.dim).map_err(|e| usage(format!("--expr: {e}")))?;
-        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &vec![(-1.0, 1.0); a.dim], 64)?;
+        let domain = build_domain(
+            a.dim,
+            &a.bounds,
+            &a.grid,
+            a.axis,
+            &vec![(-1.0, 1.0); a.dim],
+            64,
+        )?;
         run_cross(CrossJob {
             f: &f,
             label: src.to_string(),

@@ -83,7 +83,9 @@ pub fn cmd_benchmark(a: BenchmarkArgs) -> Result<()> {
     let alphas: Vec<f64> = parse_list(&a.alphas, "--alphas")?;
     let ns: Vec<f64> = parse_list(&a.samples, "--samples")?;
     if ns.iter().any(|&n| n < 1.0 || n.fract() != 0.0) {
-        return Err(usage("--samples: give positive integers, e.g. 1,10,100,1000"));
+        return Err(usage(
+            "--samples: give positive integers, e.g. 1,10,100,1000",
+        ));
     }
     if a.cases == 0 || a.refine_best == 0 {
         return Err(usage("--cases and --refine-best must be at least 1"));
@@ -132,7 +134,8 @@ pub fn cmd_benchmark(a: BenchmarkArgs) -> Result<()> {
         // Uniform baseline: same N, same re-scoring and local solver.
         let mut uni = Tally::default();
         for (c, task) in tasks.iter().enumerate() {
-            let mut r = ChaCha8Rng::seed_from_u64(a.seed ^ (0x9e37_79b9 + c as u64 * 7919 + n as u64));
+            let mut r =
+                ChaCha8Rng::seed_from_u64(a.seed ^ (0x9e37_79b9 + c as u64 * 7919 + n as u64));
             let mut pts = Vec::with_capacity(n * m);
             for _ in 0..n {
                 for j in 0..m {

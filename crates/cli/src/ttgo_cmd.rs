@@ -257,10 +257,7 @@ impl Objective for Cost {
                 continue;
             }
             let h = f64::EPSILON.cbrt() * x[i].abs().max(1.0);
-            let (a, b) = (
-                (x[i] - h).max(self.lower[i]),
-                (x[i] + h).min(self.upper[i]),
-            );
+            let (a, b) = ((x[i] - h).max(self.lower[i]), (x[i] + h).min(self.upper[i]));
             y[i] = b;
             let fb = self.point(&y);
             y[i] = a;
@@ -286,7 +283,11 @@ pub fn gmm_modes(d: usize, beta: f64) -> Result<(testfns::Gmm, Vec<f64>)> {
     while centers.len() < 6 {
         let c: Vec<f64> = (0..d).map(|_| rng.random_range(-1.5..1.5)).collect();
         let far = centers.iter().all(|o| {
-            o.iter().zip(&c).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() >= 1.5 * 1.5
+            o.iter()
+                .zip(&c)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                >= 1.5 * 1.5
         });
         if far {
             centers.push(c);
@@ -319,24 +320,35 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
             p.task_dims, p.dim
         )));
     }
-    let (f, label, default_bounds, is_density): (Box<dyn BatchFn + Send>, String, Vec<(f64, f64)>, bool) =
-        if let Some(name) = &p.function {
-            if name == "gmm-modes" {
-                let (g, _) = gmm_modes(p.dim, 25.0)?;
-                (Box::new(g), name.clone(), vec![(-2.0, 2.0); p.dim], true)
-            } else {
-                let f = testfns::by_name(name, p.dim).map_err(lib_err)?;
-                let b = f.bounds();
-                let dens = DENSITIES.contains(&name.as_str());
-                (Box::new(BoxedTest(f)), name.clone(), b, dens)
-            }
-        } else if let Some(src) = &p.expr {
-            let e = Expr::parse(src, p.dim).map_err(|e| usage(format!("--expr: {e}")))?;
-            (Box::new(e), src.clone(), vec![(-1.0, 1.0); p.dim], false)
+    let (f, label, default_bounds, is_density): (
+        Box<dyn BatchFn + Send>,
+        String,
+        Vec<(f64, f64)>,
+        bool,
+    ) = if let Some(name) = &p.function {
+        if name == "gmm-modes" {
+            let (g, _) = gmm_modes(p.dim, 25.0)?;
+            (Box::new(g), name.clone(), vec![(-2.0, 2.0); p.dim], true)
         } else {
-            return Err(usage("give --function NAME or --expr COST"));
-        };
-    let coarse = build_domain(p.dim, &p.bounds, &p.grid, crate::args::AxisKindArg::Uniform, &default_bounds, 100)?;
+            let f = testfns::by_name(name, p.dim).map_err(lib_err)?;
+            let b = f.bounds();
+            let dens = DENSITIES.contains(&name.as_str());
+            (Box::new(BoxedTest(f)), name.clone(), b, dens)
+        }
+    } else if let Some(src) = &p.expr {
+        let e = Expr::parse(src, p.dim).map_err(|e| usage(format!("--expr: {e}")))?;
+        (Box::new(e), src.clone(), vec![(-1.0, 1.0); p.dim], false)
+    } else {
+        return Err(usage("give --function NAME or --expr COST"));
+    };
+    let coarse = build_domain(
+        p.dim,
+        &p.bounds,
+        &p.grid,
+        crate::args::AxisKindArg::Uniform,
+        &default_bounds,
+        100,
+    )?;
     let lower: Vec<f64> = coarse.axes().iter().map(|a| a.bounds().0).collect();
     let upper: Vec<f64> = coarse.axes().iter().map(|a| a.bounds().1).collect();
     let cost = Arc::new(Cost {
@@ -370,7 +382,10 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         (model, false)
     } else {
         if !(p.tol.is_finite() && p.tol > 0.0) {
-            return Err(usage(format!("--tol must be a positive number, got {}", p.tol)));
+            return Err(usage(format!(
+                "--tol must be a positive number, got {}",
+                p.tol
+            )));
         }
         let mut cross = CrossParams {
             tolerance: p.tol,
@@ -532,7 +547,14 @@ fn query_params(
 pub fn cmd_optimize(a: OptimizeArgs) -> Result<()> {
     let task = parse_task(&a.task, a.problem.task_dims)?;
     let qp = query_params(
-        a.alpha, a.samples, a.top_k, a.beam, a.keep, !a.no_refine, a.diversity, a.seed,
+        a.alpha,
+        a.samples,
+        a.top_k,
+        a.beam,
+        a.keep,
+        !a.no_refine,
+        a.diversity,
+        a.seed,
     )?;
     let prob = setup(&a.problem, a.json)?;
     let report = prob
@@ -546,17 +568,22 @@ pub fn cmd_optimize(a: OptimizeArgs) -> Result<()> {
             outln!(
                 "{:>3}  {} = {:.6e}  (candidate {:.6e})  x = [{}]",
                 i + 1,
-                if prob.cost.is_density { "density" } else { "cost" },
+                if prob.cost.is_density {
+                    "density"
+                } else {
+                    "cost"
+                },
                 sign * s.cost,
                 sign * s.initial_cost,
-                s.x.iter().map(|v| format!("{v:.6}")).collect::<Vec<_>>().join(", ")
+                s.x.iter()
+                    .map(|v| format!("{v:.6}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
         }
     }
     if a.json {
-        let sol = |s: &Solution| {
-            json!({"x": s.x, "cost": s.cost, "initial_x": s.initial_x, "initial_cost": s.initial_cost})
-        };
+        let sol = |s: &Solution| json!({"x": s.x, "cost": s.cost, "initial_x": s.initial_x, "initial_cost": s.initial_cost});
         outln!(
             "{}",
             json!({
@@ -620,7 +647,11 @@ pub fn cmd_plot(a: PlotArgs) -> Result<()> {
     let prob = setup(&a.problem, a.json)?;
     let k = prob.model.task_dims();
     let m = prob.model.decision_dims();
-    if axes.len() != 2 || axes.iter().any(|&v| v < 0.0 || v.fract() != 0.0 || v as usize >= m) {
+    if axes.len() != 2
+        || axes
+            .iter()
+            .any(|&v| v < 0.0 || v.fract() != 0.0 || v as usize >= m)
+    {
         return Err(usage(format!(
             "--axes needs two distinct decision-axis numbers in 0..{m}, got '{}'",
             a.axes
@@ -644,7 +675,11 @@ pub fn cmd_plot(a: PlotArgs) -> Result<()> {
                 .keep(1),
         )
         .map_err(lib_err)?;
-    let x_best = best.solutions.first().map(|s| s.x.clone()).unwrap_or(vec![0.0; m]);
+    let x_best = best
+        .solutions
+        .first()
+        .map(|s| s.x.clone())
+        .unwrap_or(vec![0.0; m]);
     let dom = prob.model.domain();
     let (xlo, xhi) = dom.axis(k + ax).bounds();
     let (ylo, yhi) = dom.axis(k + ay).bounds();
@@ -663,24 +698,36 @@ pub fn cmd_plot(a: PlotArgs) -> Result<()> {
     }
     let mut vals = vec![0.0; res * res];
     prob.cost.batch(&pts, &mut vals)?;
-    let (cond, cdom) = prob.model.condition(&task, Interp::Linear).map_err(lib_err)?;
+    let (cond, cdom) = prob
+        .model
+        .condition(&task, Interp::Linear)
+        .map_err(lib_err)?;
     let dist = TtDistribution::squared(&cond).map_err(lib_err)?;
     let mut figs = Vec::new();
     let mut counts = Vec::new();
     for &alpha in &alphas {
-        let params = SampleParams::default().alpha(alpha).seed(a.seed).spread(true);
+        let params = SampleParams::default()
+            .alpha(alpha)
+            .seed(a.seed)
+            .spread(true);
         let s = dist
             .sample_points(&cdom, a.samples, &params)
             .map_err(lib_err)?;
         let xs: Vec<f64> = s.chunks(m).map(|r| r[ax]).collect();
-        let ys: Vec<f64> = s.chunks(m).map(|r| if m > 1 { r[ay] } else { 0.0 }).collect();
+        let ys: Vec<f64> = s
+            .chunks(m)
+            .map(|r| if m > 1 { r[ay] } else { 0.0 })
+            .collect();
         let title = if task.is_empty() {
             format!("{}: alpha = {alpha}", prob.cost.label)
         } else {
             format!(
                 "{}: task ({}), alpha = {alpha}",
                 prob.cost.label,
-                task.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", ")
+                task.iter()
+                    .map(|v| format!("{v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )
         };
         let mut f = Figure::new(&title, &format!("x{}", k + ax), &format!("x{}", k + ay))
@@ -694,7 +741,13 @@ pub fn cmd_plot(a: PlotArgs) -> Result<()> {
         };
         f.heatmap(&shown, res, res, (xlo, xhi), (ylo, yhi), true);
         f.scatter(&xs, &ys, PALETTE[0], 1.6, "samples");
-        f.scatter(&[x_best[ax]], &[if m > 1 { x_best[ay] } else { 0.0 }], PALETTE[3], 4.0, "best");
+        f.scatter(
+            &[x_best[ax]],
+            &[if m > 1 { x_best[ay] } else { 0.0 }],
+            PALETTE[3],
+            4.0,
+            "best",
+        );
         figs.push(f);
         counts.push(s.len() / m);
     }
@@ -746,9 +799,8 @@ pub fn cmd_search(a: SearchArgs) -> Result<()> {
         .beam(a.beam)
         .top_k(a.top_k.min(a.beam).max(1))
         .continuous(Some(continuous));
-    let cand = |idx: &[usize], value: f64| {
-        json!({"idx": idx, "x": m.domain.point(idx), "value": value})
-    };
+    let cand =
+        |idx: &[usize], value: f64| json!({"idx": idx, "x": m.domain.point(idx), "value": value});
     let start = Instant::now();
     if a.extrema {
         let e = extrema(&m.tt, &sp).map_err(lib_err)?;
@@ -775,7 +827,12 @@ pub fn cmd_search(a: SearchArgs) -> Result<()> {
         let c = top_k(&m.tt, &sp).map_err(lib_err)?;
         let seconds = start.elapsed().as_secs_f64();
         for (i, c) in c.iter().enumerate() {
-            outln!("{:>3}  P = {:.6e}  x = {:?}", i + 1, c.value, m.domain.point(&c.idx));
+            outln!(
+                "{:>3}  P = {:.6e}  x = {:?}",
+                i + 1,
+                c.value,
+                m.domain.point(&c.idx)
+            );
         }
         outln!("({:.4} s)", seconds);
         if a.json {

@@ -8,7 +8,7 @@
 //!   candidates with), forward-mode dual numbers and finite differences.
 
 pub mod hier;
-pub mod pipeline;
 pub mod local;
 pub mod optima;
+pub mod pipeline;
 pub mod search;

@@ -140,6 +140,11 @@ impl BatchFn for Density<'_> {
     }
 }
 
+/// Solutions closer than this (box-normalized, max-norm) count as the same point when
+/// [`QueryParams::diversity`] is `None`: the local solver stops within about `1e-8` of a
+/// minimizer, so two runs converging to one minimum differ by less.
+pub const DEDUP_RADIUS: f64 = 1e-6;
+
 /// Default number of nodes per resizable axis after refinement.
 pub const DEFAULT_FINE_NODES: usize = 500;
 
@@ -270,13 +275,20 @@ impl TtgoModel {
         if params.task_dims >= d {
             return Err(Error::param(
                 "task_dims",
-                format!("must leave at least one decision axis: 0..={} for {d} axes, got {}", d - 1, params.task_dims),
+                format!(
+                    "must leave at least one decision axis: 0..={} for {d} axes, got {}",
+                    d - 1,
+                    params.task_dims
+                ),
             ));
         }
         params.transform.validate()?;
         if let Some(n) = params.fine_nodes {
             if n < 2 {
-                return Err(Error::param("fine_nodes", format!("must be at least 2, got {n}")));
+                return Err(Error::param(
+                    "fine_nodes",
+                    format!("must be at least 2, got {n}"),
+                ));
             }
         }
         let density = Density::new(cost, &params.transform);
@@ -315,9 +327,7 @@ impl TtgoModel {
         }
         if params.normalize && range.1 > range.0 {
             // 4.3.4 with target range [0, 1]: (P - p_min) / (p_max - p_min).
-            tt = tt
-                .add_scalar(-range.0)
-                .scale(1.0 / (range.1 - range.0));
+            tt = tt.add_scalar(-range.0).scale(1.0 / (range.1 - range.0));
         }
         let model = TtgoModel {
             tt,
@@ -339,13 +349,21 @@ impl TtgoModel {
     ///
     /// # Errors
     /// Mismatched modes and domain; `task_dims >= ndim`.
-    pub fn from_parts(tt: TensorTrain, domain: Domain, task_dims: usize, label: &str) -> Result<Self> {
+    pub fn from_parts(
+        tt: TensorTrain,
+        domain: Domain,
+        task_dims: usize,
+        label: &str,
+    ) -> Result<Self> {
         let model = Model::new(tt, domain)?;
         let d = model.tt.ndim();
         if task_dims >= d {
             return Err(Error::param(
                 "task_dims",
-                format!("must leave at least one decision axis: 0..={} for {d} axes, got {task_dims}", d - 1),
+                format!(
+                    "must leave at least one decision axis: 0..={} for {d} axes, got {task_dims}",
+                    d - 1
+                ),
             ));
         }
         Ok(TtgoModel {
@@ -385,8 +403,10 @@ impl TtgoModel {
     /// As a model file (the TT, its domain, and the TTGO metadata).
     pub fn to_model(&self) -> Model {
         let mut m = Model::new(self.tt.clone(), self.domain.clone()).expect("consistent model");
-        m.metadata.insert(META_TASK_DIMS.into(), self.task_dims.to_string());
-        m.metadata.insert(META_TRANSFORM.into(), self.transform.clone());
+        m.metadata
+            .insert(META_TASK_DIMS.into(), self.task_dims.to_string());
+        m.metadata
+            .insert(META_TRANSFORM.into(), self.transform.clone());
         m.metadata.insert(META_LABEL.into(), self.label.clone());
         m
     }
@@ -542,7 +562,10 @@ impl QueryParams {
             }
             SearchMethod::TopK { k, beam } => {
                 if k == 0 {
-                    return Err(Error::param("k", "the number of candidates must be at least 1"));
+                    return Err(Error::param(
+                        "k",
+                        "the number of candidates must be at least 1",
+                    ));
                 }
                 if beam < k {
                     return Err(Error::param(
@@ -680,20 +703,12 @@ impl TtgoModel {
                     .beam(beam)
                     .top_k(k)
                     .continuous(Some(continuous_axes(&dom)));
-                top_k(&tt, &sp)?
-                    .into_iter()
-                    .flat_map(|c| c.idx)
-                    .collect()
+                top_k(&tt, &sp)?.into_iter().flat_map(|c| c.idx).collect()
             }
         };
         dedup_rows(&mut idx, m);
         let t2 = Instant::now();
-        Ok((
-            idx,
-            dom,
-            (t1 - t0).as_secs_f64(),
-            (t2 - t1).as_secs_f64(),
-        ))
+        Ok((idx, dom, (t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()))
     }
 
     /// The online phase for one task value (see the module docs). `cost` is the true cost
@@ -814,7 +829,7 @@ impl TtgoModel {
                 }
             })
             .collect();
-        let radius = params.diversity.unwrap_or(1e-9);
+        let radius = params.diversity.unwrap_or(DEDUP_RADIUS);
         let mut kept: Vec<Solution> = Vec::with_capacity(solutions.len());
         for s in solutions {
             let close = kept.iter().any(|k| {

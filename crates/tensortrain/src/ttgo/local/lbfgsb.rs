@@ -250,7 +250,11 @@ impl Solver<'_> {
                 // safeguarded to [0.1, 0.5] of the current step.
                 let slope = gd / a;
                 let curv = ft - f - gd;
-                let q = if curv > 0.0 { -slope * a / (2.0 * curv / a) } else { 0.5 * a };
+                let q = if curv > 0.0 {
+                    -slope * a / (2.0 * curv / a)
+                } else {
+                    0.5 * a
+                };
                 (q / a).clamp(0.1, 0.5)
             } else {
                 0.1

@@ -70,8 +70,8 @@ mod params;
 mod prepared;
 
 pub use params::{
-    SearchParams, DEFAULT_BEAM, DEFAULT_COORDINATE_SWEEPS, DEFAULT_PEAK_EPSILON,
-    DEFAULT_SWEEPS, DEFAULT_TOP_K,
+    SearchParams, DEFAULT_BEAM, DEFAULT_COORDINATE_SWEEPS, DEFAULT_PEAK_EPSILON, DEFAULT_SWEEPS,
+    DEFAULT_TOP_K,
 };
 pub use prepared::PreparedTt;
 
@@ -215,7 +215,15 @@ fn search_from(
     if params.coordinate_sweeps > 0 && k > 0 {
         let mut idx: Vec<usize> = pool[..k].iter().flat_map(|c| c.0.iter().copied()).collect();
         let mut vals = Vec::with_capacity(k);
-        coord::improve(p, start, left, &mut idx, &mut vals, params.coordinate_sweeps, ws);
+        coord::improve(
+            p,
+            start,
+            left,
+            &mut idx,
+            &mut vals,
+            params.coordinate_sweeps,
+            ws,
+        );
         // The improved candidates join the pool beside their starting points, which remain
         // candidates when several starting points climb to the same one.
         let improved: Vec<_> = idx
