@@ -176,9 +176,10 @@ pub struct ProblemArgs {
     /// Number of leading variables that are task parameters.
     #[arg(long, default_value_t = 0)]
     pub task_dims: usize,
-    /// Cost-to-density transform (costs only).
-    #[arg(long, value_enum, default_value = "exp-neg-squared")]
-    pub transform: TransformArg,
+    /// Cost-to-density transform (costs only; default exp-neg for himmelblau and
+    /// himmelblau-task, as in thesis B.1, exp-neg-squared otherwise).
+    #[arg(long, value_enum)]
+    pub transform: Option<TransformArg>,
     /// Scale beta of the transform.
     #[arg(long, default_value_t = 1.0)]
     pub beta: f64,
@@ -401,7 +402,12 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
                 f: Arc::new(|c: f64| -c),
             }
         } else {
-            match p.transform {
+            let default = if label.starts_with("himmelblau") {
+                TransformArg::ExpNeg
+            } else {
+                TransformArg::ExpNegSquared
+            };
+            match p.transform.unwrap_or(default) {
                 TransformArg::ExpNegSquared => Transform::ExpNegSquared { beta: p.beta },
                 TransformArg::ExpNeg => Transform::ExpNeg { beta: p.beta },
             }

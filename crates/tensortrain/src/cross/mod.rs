@@ -232,7 +232,7 @@ pub fn cross(
         Ok((tt, rep))
     };
     let m = params.validation_size.min((params.max_evals / 2).max(1));
-    let Some(val) = Validation::new(&mut e, m)? else {
+    let Some(val) = Validation::new(&mut e, m, &params.extra_validation)? else {
         let zero = TensorTrain::constant(&modes, 0.0)?;
         return finish(&e, zero, StopReason::MaxEvals, f64::NAN, history);
     };

@@ -63,6 +63,11 @@ pub struct CrossParams {
     /// Optional initial pivots (multi-indices known to matter), each of length `d` and in range.
     /// Empty: start from the `start_pivots` validation points of largest `|f|`.
     pub init_pivots: Vec<Vec<usize>>,
+    /// Extra validation multi-indices, added to the random validation set (each of length
+    /// `d`, in range). Give points in the region that matters when the function is
+    /// negligible almost everywhere (a peaked density): a random validation set then sees
+    /// only zeros and would report convergence of the zero TT.
+    pub extra_validation: Vec<Vec<usize>>,
     /// Number of starting pivots taken from the validation set when `init_pivots` is empty
     /// (`>= 1`); `None`: [`DEFAULT_START_PIVOTS`] for [`Method::OneSite`], 1 for
     /// [`Method::TwoSite`].
@@ -108,6 +113,7 @@ impl Default for CrossParams {
             method: Method::default(),
             seed: 0,
             init_pivots: Vec::new(),
+            extra_validation: Vec::new(),
             start_pivots: None,
             validation_size: DEFAULT_VALIDATION_SIZE,
             kick_rank: DEFAULT_KICK_RANK,
@@ -146,6 +152,8 @@ impl CrossParams {
         seed: u64);
     setter!(/// Set [`CrossParams::init_pivots`].
         init_pivots: Vec<Vec<usize>>);
+    setter!(/// Set [`CrossParams::extra_validation`].
+        extra_validation: Vec<Vec<usize>>);
     setter!(/// Set [`CrossParams::start_pivots`].
         start_pivots: Option<usize>);
     setter!(/// Set [`CrossParams::validation_size`].
@@ -213,6 +221,14 @@ impl CrossParams {
                 return Err(Error::param(
                     "rank_tolerance",
                     format!("must be finite and >= 0, got {t}"),
+                ));
+            }
+        }
+        for (p, piv) in self.extra_validation.iter().enumerate() {
+            if piv.len() != d || (0..d).any(|k| piv[k] >= modes[k]) {
+                return Err(Error::param(
+                    "extra_validation",
+                    format!("point {p} ({piv:?}) must have length d = {d} and indices below the modes {modes:?}"),
                 ));
             }
         }

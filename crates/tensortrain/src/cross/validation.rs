@@ -38,13 +38,16 @@ pub(crate) struct Fit {
 
 impl Validation {
     /// Draw and evaluate `m` random points; `None` if the budget does not allow it.
-    pub fn new(e: &mut Engine<'_, '_>, m: usize) -> Result<Option<Self>> {
+    pub fn new(e: &mut Engine<'_, '_>, m: usize, extra: &[Vec<usize>]) -> Result<Option<Self>> {
         let d = e.ndim();
-        let mut idx = Vec::with_capacity(m * d);
+        let mut idx = Vec::with_capacity((m + extra.len()) * d);
         for _ in 0..m {
             for k in 0..d {
                 idx.push(e.rng.random_range(0..e.modes[k]));
             }
+        }
+        for p in extra {
+            idx.extend_from_slice(p);
         }
         let Some(vals) = e.sample(&idx)? else {
             return Ok(None);

@@ -29,7 +29,7 @@
 //! [`super::local::minimize_box`] (task coordinates frozen by equal bounds), and return them
 //! sorted by cost; with [`QueryParams::diversity`], one solution per distinct mode.
 
-use super::local::{minimize_box, LocalParams, Objective};
+use super::local::{minimize_box, FiniteDiff, LocalParams, Objective};
 use super::optima::extrema;
 use super::search::{top_k, SearchParams};
 use crate::cross::{cross_on_domain, CrossParams, CrossReport, Observer};
@@ -148,6 +148,15 @@ pub const DEDUP_RADIUS: f64 = 1e-6;
 /// Default number of nodes per resizable axis after refinement.
 pub const DEFAULT_FINE_NODES: usize = 500;
 
+/// Default [`BuildParams::seed_starts`].
+pub const DEFAULT_SEED_STARTS: usize = 8;
+/// Default [`BuildParams::seed_samples`].
+pub const DEFAULT_SEED_SAMPLES: usize = 1024;
+/// Evaluation budget of each local run of the pivot seeding.
+const SEED_LOCAL_EVALS: usize = 20_000;
+/// Validation points added around each seed pivot.
+const SEED_VALIDATION: usize = 64;
+
 /// Parameters of the offline phase.
 #[derive(Clone, Debug)]
 pub struct BuildParams {
@@ -166,6 +175,15 @@ pub struct BuildParams {
     pub normalize: bool,
     /// Beam of the extrema search used by the normalization.
     pub extrema_beam: usize,
+    /// Pivot seeding: the best [`BuildParams::seed_starts`] of [`BuildParams::seed_samples`]
+    /// uniform random points are polished by the local solver on the cost (finite
+    /// differences, all variables free) and, snapped to the grid, become the initial pivots
+    /// of cross (added to any given in [`BuildParams::cross`]). Densities like
+    /// `exp(-C^2)` of a 30-D Rosenbrock are zero to machine precision at random points, so
+    /// cross started from random pivots sees the zero function; 0 turns seeding off.
+    pub seed_starts: usize,
+    /// Uniform random points drawn for pivot seeding.
+    pub seed_samples: usize,
 }
 
 impl Default for BuildParams {
@@ -178,6 +196,8 @@ impl Default for BuildParams {
             refine_interp: Interp::Linear,
             normalize: true,
             extrema_beam: 100,
+            seed_starts: DEFAULT_SEED_STARTS,
+            seed_samples: DEFAULT_SEED_SAMPLES,
         }
     }
 }
@@ -208,6 +228,11 @@ impl BuildParams {
         self.refine_interp = i;
         self
     }
+    /// Sets [`BuildParams::seed_starts`] (0: no pivot seeding).
+    pub fn seed_starts(mut self, n: usize) -> Self {
+        self.seed_starts = n;
+        self
+    }
     /// Sets [`BuildParams::normalize`].
     pub fn normalize(mut self, on: bool) -> Self {
         self.normalize = on;
@@ -224,14 +249,24 @@ pub struct BuildReport {
     pub seconds: f64,
     /// Density range `[min, max]` found on the grid before normalization.
     pub density_range: (f64, f64),
+    /// Cost evaluations spent on pivot seeding (not counted in `cross.evals`).
+    pub seed_evals: usize,
+    /// Initial pivots the seeding gave cross.
+    pub seed_pivots: usize,
 }
 
 impl fmt::Display for BuildReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{}; density range [{:.3e}, {:.3e}]; built in {:.3} s",
-            self.cross, self.density_range.0, self.density_range.1, self.seconds
+            "{}; {} seed pivots ({} cost evaluations); density range [{:.3e}, {:.3e}]; \
+             built in {:.3} s",
+            self.cross,
+            self.seed_pivots,
+            self.seed_evals,
+            self.density_range.0,
+            self.density_range.1,
+            self.seconds
         )
     }
 }
@@ -292,7 +327,16 @@ impl TtgoModel {
             }
         }
         let density = Density::new(cost, &params.transform);
-        let (mut tt, cross_report) = cross_on_domain(coarse, &density, &params.cross, observer)?;
+        let mut cross_params = params.cross.clone();
+        let (seed_pivots, extra_validation, seed_evals) = seed_pivots(cost, coarse, params)?;
+        cross_params.extra_validation.extend(extra_validation);
+        let n_seed = seed_pivots.len();
+        for p in seed_pivots {
+            if !cross_params.init_pivots.contains(&p) {
+                cross_params.init_pivots.push(p);
+            }
+        }
+        let (mut tt, cross_report) = cross_on_domain(coarse, &density, &cross_params, observer)?;
         let mut domain = coarse.clone();
         if let Some(n) = params.fine_nodes {
             let modes: Vec<usize> = coarse
@@ -340,6 +384,8 @@ impl TtgoModel {
             cross: cross_report,
             seconds: start.elapsed().as_secs_f64(),
             density_range: range,
+            seed_evals,
+            seed_pivots: n_seed,
         };
         Ok((model, report))
     }
@@ -466,6 +512,124 @@ impl TtgoModel {
     pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self> {
         TtgoModel::from_model(crate::io::load(path)?, None)
     }
+}
+
+/// Pivot seeding (see [`BuildParams::seed_starts`]): grid multi-indices of locally polished
+/// low-cost points, and the cost evaluations spent.
+fn seed_pivots(
+    cost: &dyn BatchFn,
+    domain: &Domain,
+    params: &BuildParams,
+) -> Result<(Vec<Vec<usize>>, Vec<Vec<usize>>, usize)> {
+    use rand::{Rng, SeedableRng};
+    if params.seed_starts == 0 || params.seed_samples == 0 {
+        return Ok((Vec::new(), Vec::new(), 0));
+    }
+    let d = domain.ndim();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.cross.seed ^ 0x5eed_5eed);
+    let n = params.seed_samples;
+    let mut x = Vec::with_capacity(n * d);
+    for _ in 0..n {
+        for k in 0..d {
+            let nodes = domain.nodes(k);
+            let v = match domain.axis(k) {
+                Axis::Discrete(_) | Axis::Points(_) => nodes[rng.random_range(0..nodes.len())],
+                a => {
+                    let (lo, hi) = a.bounds();
+                    rng.random_range(lo..=hi)
+                }
+            };
+            x.push(v);
+        }
+    }
+    let mut c = vec![0.0; n];
+    cost.eval_points(&x, &mut c)?;
+    let mut order: Vec<usize> = (0..n).filter(|&i| c[i].is_finite()).collect();
+    order.sort_by(|&a, &b| c[a].total_cmp(&c[b]).then(a.cmp(&b)));
+    order.truncate(params.seed_starts);
+    let lower: Vec<f64> = (0..d).map(|k| domain.axis(k).bounds().0).collect();
+    let upper: Vec<f64> = (0..d)
+        .map(|k| match domain.axis(k) {
+            // Discrete coordinates are not polished.
+            Axis::Discrete(_) | Axis::Points(_) => domain.axis(k).bounds().0,
+            a => a.bounds().1,
+        })
+        .collect();
+    let evals = std::sync::atomic::AtomicUsize::new(n);
+    let point = |y: &[f64]| {
+        evals.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let mut out = [0.0];
+        match cost.eval_points(y, &mut out) {
+            Ok(()) if out[0].is_finite() => out[0],
+            _ => f64::INFINITY,
+        }
+    };
+    let local = LocalParams::default().max_evals(SEED_LOCAL_EVALS);
+    let pivots: Vec<Vec<usize>> = order
+        .par_iter()
+        .map(|&i| {
+            let mut x0 = x[i * d..(i + 1) * d].to_vec();
+            let mut lo = lower.clone();
+            let mut hi = upper.clone();
+            for k in 0..d {
+                if matches!(domain.axis(k), Axis::Discrete(_) | Axis::Points(_)) {
+                    lo[k] = x0[k];
+                    hi[k] = x0[k];
+                }
+            }
+            let obj = match FiniteDiff::new(d, &point).with_bounds(&lo, &hi) {
+                Ok(o) => o,
+                Err(_) => return nearest_idx(domain, &x0),
+            };
+            if let Ok(r) = minimize_box(&obj, &x0, &lo, &hi, &local) {
+                if r.value.is_finite() {
+                    x0 = r.x;
+                }
+            }
+            nearest_idx(domain, &x0)
+        })
+        .collect();
+    let mut unique: Vec<Vec<usize>> = Vec::with_capacity(pivots.len());
+    for p in pivots {
+        if !unique.contains(&p) {
+            unique.push(p);
+        }
+    }
+    // Validation points around the seeds: each seed with a few coordinates moved by up to a
+    // tenth of their axis, so that the validation error sees the high-density region.
+    let modes = domain.modes();
+    let mut extra = Vec::with_capacity(unique.len() * (SEED_VALIDATION + 1));
+    for p in &unique {
+        extra.push(p.clone());
+        for _ in 0..SEED_VALIDATION {
+            let mut q = p.clone();
+            let moves = rng.random_range(1..=(d / 4).max(1));
+            for _ in 0..moves {
+                let k = rng.random_range(0..d);
+                let reach = (modes[k] / 10).max(1) as i64;
+                let v = q[k] as i64 + rng.random_range(-reach..=reach);
+                q[k] = v.clamp(0, modes[k] as i64 - 1) as usize;
+            }
+            extra.push(q);
+        }
+    }
+    Ok((unique, extra, evals.into_inner()))
+}
+
+/// The multi-index of the grid node nearest to `x` on every axis.
+fn nearest_idx(domain: &Domain, x: &[f64]) -> Vec<usize> {
+    (0..domain.ndim())
+        .map(|k| {
+            let nodes = domain.nodes(k);
+            let mut best = 0;
+            for (i, &v) in nodes.iter().enumerate() {
+                if (v - x[k]).abs() < (nodes[best] - x[k]).abs() {
+                    best = i;
+                }
+            }
+            best
+        })
+        .collect()
 }
 
 fn continuous_axes(domain: &Domain) -> Vec<bool> {
