@@ -1,0 +1,165 @@
+use super::*;
+use crate::testfns::{HimmelblauTask, RosenbrockTask};
+use crate::ttgo::local::{FiniteDiff, Objective};
+
+/// A cost as an [`Objective`] with central finite differences.
+fn objective(f: &(dyn BatchFn + Sync)) -> impl Objective + '_ {
+    FiniteDiff::new(f.ndim(), move |x: &[f64]| {
+        let mut out = [0.0];
+        f.eval_points(x, &mut out)
+            .map(|_| out[0])
+            .unwrap_or(f64::NAN)
+    })
+}
+
+fn himmelblau_model() -> (HimmelblauTask, TtgoModel) {
+    let f = HimmelblauTask::new(4).unwrap();
+    let dom = Domain::new(vec![
+        Axis::uniform(0.0, 15.0, 40).unwrap(),
+        Axis::uniform(0.0, 15.0, 40).unwrap(),
+        Axis::uniform(-5.0, 5.0, 80).unwrap(),
+        Axis::uniform(-5.0, 5.0, 80).unwrap(),
+    ])
+    .unwrap();
+    let params = BuildParams::default()
+        .task_dims(2)
+        .transform(Transform::ExpNeg { beta: 1.0 })
+        .fine_nodes(Some(200));
+    let (m, report) = TtgoModel::build(&f, &dom, &params, "himmelblau-task", None).unwrap();
+    assert!(report.density_range.1 > 0.5, "{report}");
+    (f, m)
+}
+
+/// The four global minima of Himmelblau's function with (a, b) = (11, 7).
+const HIMMELBLAU_MINIMA: [(f64, f64); 4] = [
+    (3.0, 2.0),
+    (-2.805_118, 3.131_312),
+    (-3.779_310, -3.283_186),
+    (3.584_428, -1.848_126),
+];
+
+#[test]
+fn himmelblau_query_finds_all_four_global_minima_one_per_mode() {
+    let (f, m) = himmelblau_model();
+    let obj = objective(&f);
+    let q = QueryParams::default()
+        .search(SearchMethod::TopK { k: 50, beam: 100 })
+        .keep(50)
+        .diversity(Some(0.01));
+    let r = m.query(&[11.0, 7.0], &obj, &q).unwrap();
+    let good: Vec<&Solution> = r.solutions.iter().filter(|s| s.cost < 1e-10).collect();
+    assert_eq!(good.len(), 4, "{r}: {:?}", r.solutions);
+    for (a, b) in HIMMELBLAU_MINIMA {
+        assert!(
+            good.iter()
+                .any(|s| (s.x[0] - a).abs() < 1e-4 && (s.x[1] - b).abs() < 1e-4),
+            "minimum ({a}, {b}) not found: {:?}",
+            good
+        );
+    }
+    // Sorted by cost; decision axes only.
+    assert!(r.solutions.windows(2).all(|w| w[0].cost <= w[1].cost));
+    assert!(r.solutions.iter().all(|s| s.x.len() == 2));
+}
+
+#[test]
+fn sampling_query_is_reproducible_and_unrefined_candidates_are_grid_nodes() {
+    let (f, m) = himmelblau_model();
+    let obj = objective(&f);
+    let q = QueryParams::default()
+        .search(SearchMethod::Sample {
+            alpha: 0.9,
+            samples: 200,
+            seed: 3,
+        })
+        .keep(5)
+        .refine(false);
+    let a = m.query(&[11.0, 7.0], &obj, &q).unwrap();
+    let b = m.query(&[11.0, 7.0], &obj, &q).unwrap();
+    assert_eq!(a.solutions, b.solutions);
+    let dom = m.domain();
+    for s in &a.solutions {
+        assert_eq!(s.x, s.initial_x);
+        for (j, &v) in s.x.iter().enumerate() {
+            assert!(dom.nodes(2 + j).contains(&v), "{v} is not a node");
+        }
+    }
+    // With a high priority the best sample is already near a global minimum.
+    assert!(a.solutions[0].cost < 0.5, "{:?}", a.solutions[0]);
+}
+
+#[test]
+fn rosenbrock_task_adapts_to_the_task_parameters() {
+    let f = RosenbrockTask::new(4).unwrap();
+    let dom = Domain::new(vec![
+        Axis::uniform(-1.5, 1.5, 60).unwrap(),
+        Axis::uniform(50.0, 150.0, 30).unwrap(),
+        Axis::uniform(-2.0, 2.0, 100).unwrap(),
+        Axis::uniform(-2.0, 2.0, 100).unwrap(),
+    ])
+    .unwrap();
+    let params = BuildParams::default().task_dims(2).fine_nodes(Some(300));
+    let (m, _) = TtgoModel::build(&f, &dom, &params, "rosenbrock-task", None).unwrap();
+    let obj = objective(&f);
+    for (a, b) in [(1.0, 100.0), (-0.7, 80.0), (0.4, 130.0)] {
+        let r = m.query(&[a, b], &obj, &QueryParams::default()).unwrap();
+        let s = &r.solutions[0];
+        assert!(s.cost < 1e-8, "task ({a}, {b}): {s:?}");
+        assert!(
+            (s.x[0] - a).abs() < 1e-3 && (s.x[1] - a * a).abs() < 2e-3,
+            "{s:?}"
+        );
+    }
+}
+
+#[test]
+fn save_and_load_give_the_same_answers() {
+    let (f, m) = himmelblau_model();
+    let dir = std::env::temp_dir().join(format!("ttgo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("h.ttm");
+    m.save(&path).unwrap();
+    let back = TtgoModel::load(&path).unwrap();
+    assert_eq!(back.task_dims(), 2);
+    assert_eq!(back.label(), "himmelblau-task");
+    assert_eq!(back.transform(), "exp(-1*C)");
+    let obj = objective(&f);
+    let q = QueryParams::default();
+    let a = m.query(&[11.0, 7.0], &obj, &q).unwrap();
+    let b = back.query(&[11.0, 7.0], &obj, &q).unwrap();
+    assert_eq!(a.solutions, b.solutions);
+    // A plain model needs the task count, and a wrong one is refused.
+    let plain = crate::io::Model::new(m.tt().clone(), m.domain().clone()).unwrap();
+    assert!(TtgoModel::from_model(plain.clone(), None).is_err());
+    assert!(TtgoModel::from_model(plain, Some(2)).is_ok());
+    assert!(TtgoModel::from_model(m.to_model(), Some(1)).is_err());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_queries_and_builds_are_clear_errors() {
+    let (f, m) = himmelblau_model();
+    let obj = objective(&f);
+    let q = QueryParams::default();
+    let msg = |r: Result<QueryReport>| r.unwrap_err().to_string();
+    assert!(msg(m.query(&[11.0], &obj, &q)).contains("task"));
+    assert!(msg(m.query(&[11.0, 70.0], &obj, &q)).contains("70"));
+    let bad_alpha = q.clone().search(SearchMethod::Sample {
+        alpha: 1.0,
+        samples: 10,
+        seed: 0,
+    });
+    assert!(msg(m.query(&[11.0, 7.0], &obj, &bad_alpha)).contains("alpha"));
+    let k0 = q.clone().search(SearchMethod::TopK { k: 0, beam: 10 });
+    assert!(msg(m.query(&[11.0, 7.0], &obj, &k0)).contains('k'));
+    let narrow = q.clone().search(SearchMethod::TopK { k: 10, beam: 5 });
+    assert!(msg(m.query(&[11.0, 7.0], &obj, &narrow)).contains("beam"));
+    assert!(msg(m.query(&[11.0, 7.0], &obj, &q.clone().keep(0))).contains("keep"));
+    let dom = Domain::uniform(4, 0.0, 1.0, 5).unwrap();
+    let p = BuildParams::default().task_dims(4);
+    assert!(TtgoModel::build(&f, &dom, &p, "", None).is_err());
+    let p = BuildParams::default().transform(Transform::ExpNeg { beta: -1.0 });
+    assert!(TtgoModel::build(&f, &dom, &p, "", None).is_err());
+    let wrong = Domain::uniform(3, 0.0, 1.0, 5).unwrap();
+    assert!(TtgoModel::build(&f, &wrong, &BuildParams::default(), "", None).is_err());
+}

@@ -1,0 +1,424 @@
+//! The online phase of the TTGO pipeline: see [`super`] (the pipeline module docs).
+
+use super::continuous_axes;
+use super::{TtgoModel, DEDUP_RADIUS};
+use crate::domain::{Domain, Interp};
+use crate::error::{Error, Result};
+use crate::sample::{SampleParams, TtDistribution};
+use crate::tt::TensorTrain;
+use crate::ttgo::local::{minimize_box, LocalParams, Objective};
+use crate::ttgo::search::{top_k, SearchParams};
+use rayon::prelude::*;
+use std::fmt;
+use std::time::Instant;
+
+/// How candidates are generated from the conditioned model.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SearchMethod {
+    /// Prioritized sampling (Algorithm 4): `samples` draws with priority `alpha` in [0, 1).
+    Sample {
+        /// Sample priority; 0 is exact sampling.
+        alpha: f64,
+        /// Number of samples `N`.
+        samples: usize,
+        /// Seed.
+        seed: u64,
+    },
+    /// Deterministic top-k search (Algorithm 5).
+    TopK {
+        /// Candidates returned by the search.
+        k: usize,
+        /// Beam width `N >= k`.
+        beam: usize,
+    },
+}
+
+/// Parameters of one online query.
+#[derive(Clone, Debug)]
+pub struct QueryParams {
+    /// Candidate generation.
+    pub search: SearchMethod,
+    /// How many re-scored candidates to keep (and refine).
+    pub keep: usize,
+    /// Refine with the local solver.
+    pub refine: bool,
+    /// Local solver parameters.
+    pub local: LocalParams,
+    /// With `Some(radius)`, solutions closer than `radius` (in box-normalized coordinates,
+    /// each decision axis scaled to [0, 1], max-norm) to a better one are dropped: one
+    /// solution per distinct mode.
+    pub diversity: Option<f64>,
+    /// Interpolation used to condition on task values between nodes.
+    pub interp: Interp,
+}
+
+impl Default for QueryParams {
+    fn default() -> Self {
+        QueryParams {
+            search: SearchMethod::TopK { k: 10, beam: 100 },
+            keep: 10,
+            refine: true,
+            local: LocalParams::default(),
+            diversity: None,
+            interp: Interp::Linear,
+        }
+    }
+}
+
+impl QueryParams {
+    /// Sets [`QueryParams::search`].
+    pub fn search(mut self, s: SearchMethod) -> Self {
+        self.search = s;
+        self
+    }
+    /// Sets [`QueryParams::keep`].
+    pub fn keep(mut self, k: usize) -> Self {
+        self.keep = k;
+        self
+    }
+    /// Sets [`QueryParams::refine`].
+    pub fn refine(mut self, on: bool) -> Self {
+        self.refine = on;
+        self
+    }
+    /// Sets [`QueryParams::diversity`].
+    pub fn diversity(mut self, radius: Option<f64>) -> Self {
+        self.diversity = radius;
+        self
+    }
+
+    fn validate(&self) -> Result<()> {
+        match self.search {
+            SearchMethod::Sample { alpha, samples, .. } => {
+                if !(0.0..1.0).contains(&alpha) {
+                    return Err(Error::param(
+                        "alpha",
+                        format!("the sample priority must be in [0, 1), got {alpha}"),
+                    ));
+                }
+                if samples == 0 {
+                    return Err(Error::param("samples", "must be at least 1"));
+                }
+            }
+            SearchMethod::TopK { k, beam } => {
+                if k == 0 {
+                    return Err(Error::param(
+                        "k",
+                        "the number of candidates must be at least 1",
+                    ));
+                }
+                if beam < k {
+                    return Err(Error::param(
+                        "beam",
+                        format!("the beam ({beam}) must be at least k ({k})"),
+                    ));
+                }
+            }
+        }
+        if self.keep == 0 {
+            return Err(Error::param("keep", "must keep at least one solution"));
+        }
+        if let Some(r) = self.diversity {
+            if !(r.is_finite() && r >= 0.0) {
+                return Err(Error::param(
+                    "diversity",
+                    format!("the mode radius must be finite and >= 0, got {r}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One solution of a query.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Solution {
+    /// Decision variables (task axes excluded).
+    pub x: Vec<f64>,
+    /// True cost at `x` (after refinement, if any).
+    pub cost: f64,
+    /// The candidate before refinement.
+    pub initial_x: Vec<f64>,
+    /// True cost of the candidate before refinement.
+    pub initial_cost: f64,
+}
+
+/// What [`TtgoModel::polish`] returns.
+#[derive(Clone, Debug)]
+pub struct Polished {
+    /// Solutions sorted by cost, best first.
+    pub solutions: Vec<Solution>,
+    /// Seconds spent re-scoring.
+    pub rescore_seconds: f64,
+    /// Seconds spent refining and de-duplicating.
+    pub refine_seconds: f64,
+}
+
+/// What a query returns.
+#[derive(Clone, Debug)]
+pub struct QueryReport {
+    /// Solutions sorted by cost, best first.
+    pub solutions: Vec<Solution>,
+    /// Distinct candidates the search produced.
+    pub candidates: usize,
+    /// Seconds spent conditioning.
+    pub condition_seconds: f64,
+    /// Seconds spent in the TT search.
+    pub search_seconds: f64,
+    /// Seconds spent re-scoring with the true cost.
+    pub rescore_seconds: f64,
+    /// Seconds spent refining.
+    pub refine_seconds: f64,
+    /// Seconds for the whole query.
+    pub seconds: f64,
+}
+
+impl fmt::Display for QueryReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} solutions from {} candidates; best cost {}; {:.3} ms (condition {:.3}, search \
+             {:.3}, re-score {:.3}, refine {:.3})",
+            self.solutions.len(),
+            self.candidates,
+            self.solutions
+                .first()
+                .map_or("-".to_string(), |s| format!("{:.6e}", s.cost)),
+            1e3 * self.seconds,
+            1e3 * self.condition_seconds,
+            1e3 * self.search_seconds,
+            1e3 * self.rescore_seconds,
+            1e3 * self.refine_seconds
+        )
+    }
+}
+
+impl TtgoModel {
+    /// Condition on the task values: the decision-axis TT and its domain. With no task
+    /// axes, the model itself.
+    ///
+    /// # Errors
+    /// Wrong number of task values; values outside the task axes' domain.
+    pub fn condition(&self, task: &[f64], interp: Interp) -> Result<(TensorTrain, Domain)> {
+        if task.len() != self.task_dims {
+            return Err(Error::shape(format!(
+                "{} task values given, the model has {} task axes",
+                task.len(),
+                self.task_dims
+            )));
+        }
+        if self.task_dims == 0 {
+            return Ok((self.tt.clone(), self.domain.clone()));
+        }
+        let fixed: Vec<(usize, f64)> = task.iter().copied().enumerate().collect();
+        self.tt.condition(&self.domain, &fixed, interp)
+    }
+
+    /// Candidate decision multi-indices for one task, de-duplicated (row-major, `count x
+    /// decision_dims`), and the decision domain.
+    ///
+    /// # Errors
+    /// As [`TtgoModel::condition`]; search parameter errors.
+    pub fn candidates(
+        &self,
+        task: &[f64],
+        params: &QueryParams,
+    ) -> Result<(Vec<usize>, Domain, f64, f64)> {
+        params.validate()?;
+        let t0 = Instant::now();
+        let (tt, dom) = self.condition(task, params.interp)?;
+        let t1 = Instant::now();
+        let m = tt.ndim();
+        let mut idx: Vec<usize> = match params.search {
+            SearchMethod::Sample {
+                alpha,
+                samples,
+                seed,
+            } => {
+                let dist = TtDistribution::squared(&tt)?;
+                dist.sample(samples, &SampleParams::default().alpha(alpha).seed(seed))?
+            }
+            SearchMethod::TopK { k, beam } => {
+                let sp = SearchParams::default()
+                    .beam(beam)
+                    .top_k(k)
+                    .continuous(Some(continuous_axes(&dom)));
+                top_k(&tt, &sp)?.into_iter().flat_map(|c| c.idx).collect()
+            }
+        };
+        dedup_rows(&mut idx, m);
+        let t2 = Instant::now();
+        Ok((idx, dom, (t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()))
+    }
+
+    /// The online phase for one task value (see the module docs). `cost` is the true cost
+    /// over the full variable vector `task ++ decision`, with its gradient (see
+    /// [`super::local`] for gradient adapters: user-given, dual numbers, finite differences).
+    ///
+    /// # Errors
+    /// As [`TtgoModel::candidates`]; a cost of the wrong dimension; the local solver's
+    /// errors (a non-finite cost at a candidate).
+    pub fn query(
+        &self,
+        task: &[f64],
+        cost: &dyn Objective,
+        params: &QueryParams,
+    ) -> Result<QueryReport> {
+        let start = Instant::now();
+        let d = self.domain.ndim();
+        if cost.ndim() != d {
+            return Err(Error::shape(format!(
+                "the cost has {} variables but the model has {d} axes",
+                cost.ndim()
+            )));
+        }
+        let (idx, dom, condition_seconds, search_seconds) = self.candidates(task, params)?;
+        let m = dom.ndim();
+        let count = idx.len() / m.max(1);
+        let mut points = Vec::with_capacity(count * m);
+        for row in idx.chunks_exact(m) {
+            points.extend(row.iter().enumerate().map(|(k, &i)| dom.nodes(k)[i]));
+        }
+        let polished = self.polish(task, cost, &points, params)?;
+        Ok(QueryReport {
+            solutions: polished.solutions,
+            candidates: count,
+            condition_seconds,
+            search_seconds,
+            rescore_seconds: polished.rescore_seconds,
+            refine_seconds: polished.refine_seconds,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The last steps of a query on given candidate decision points (row-major, `count x
+    /// decision_dims`): re-score with the true cost, keep the best [`QueryParams::keep`],
+    /// refine (if [`QueryParams::refine`]), sort by cost and drop duplicates (or, with
+    /// [`QueryParams::diversity`], all but the best per mode). Also the baseline of the B.1
+    /// comparison, fed with uniform random candidates.
+    ///
+    /// # Errors
+    /// Wrong lengths; the local solver's errors.
+    pub fn polish(
+        &self,
+        task: &[f64],
+        cost: &dyn Objective,
+        points: &[f64],
+        params: &QueryParams,
+    ) -> Result<Polished> {
+        params.validate()?;
+        let d = self.domain.ndim();
+        let m = d - self.task_dims;
+        if task.len() != self.task_dims || points.len() % m != 0 {
+            return Err(Error::shape(format!(
+                "{} task values and {} candidate coordinates for a model with {} task and {m} \
+                 decision axes",
+                task.len(),
+                points.len(),
+                self.task_dims
+            )));
+        }
+        let count = points.len() / m;
+        let t_rescore = Instant::now();
+        let full: Vec<Vec<f64>> = points
+            .chunks_exact(m)
+            .map(|p| {
+                let mut x = Vec::with_capacity(d);
+                x.extend_from_slice(task);
+                x.extend_from_slice(p);
+                x
+            })
+            .collect();
+        let costs: Vec<f64> = full.par_iter().map(|x| cost.value(x)).collect();
+        let mut order: Vec<usize> = (0..count).filter(|&c| !costs[c].is_nan()).collect();
+        order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        order.truncate(params.keep);
+        let rescore_seconds = t_rescore.elapsed().as_secs_f64();
+        let t_refine = Instant::now();
+        let (lower, upper) = self.bounds(task);
+        let mut solutions: Vec<Solution> = order
+            .par_iter()
+            .map(|&c| -> Result<Solution> {
+                let x0 = &full[c];
+                let (x, value) = if params.refine {
+                    let r = minimize_box(cost, x0, &lower, &upper, &params.local)?;
+                    if r.value <= costs[c] {
+                        (r.x, r.value)
+                    } else {
+                        (x0.clone(), costs[c])
+                    }
+                } else {
+                    (x0.clone(), costs[c])
+                };
+                Ok(Solution {
+                    x: x[self.task_dims..].to_vec(),
+                    cost: value,
+                    initial_x: x0[self.task_dims..].to_vec(),
+                    initial_cost: costs[c],
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        solutions.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+        let scale: Vec<f64> = (self.task_dims..d)
+            .map(|k| {
+                let (lo, hi) = self.domain.axis(k).bounds();
+                if hi > lo {
+                    1.0 / (hi - lo)
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let radius = params.diversity.unwrap_or(DEDUP_RADIUS);
+        let mut kept: Vec<Solution> = Vec::with_capacity(solutions.len());
+        for s in solutions {
+            let close = kept.iter().any(|k| {
+                k.x.iter()
+                    .zip(&s.x)
+                    .zip(&scale)
+                    .all(|((a, b), w)| ((a - b) * w).abs() <= radius)
+            });
+            if !close {
+                kept.push(s);
+            }
+        }
+        Ok(Polished {
+            solutions: kept,
+            rescore_seconds,
+            refine_seconds: t_refine.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Box bounds for the local solver: the task coordinates frozen (equal bounds), the
+    /// decision axes their domain bounds.
+    pub fn bounds(&self, task: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let d = self.domain.ndim();
+        let mut lo = Vec::with_capacity(d);
+        let mut hi = Vec::with_capacity(d);
+        for k in 0..d {
+            if k < self.task_dims {
+                lo.push(task[k]);
+                hi.push(task[k]);
+            } else {
+                let (a, b) = self.domain.axis(k).bounds();
+                lo.push(a);
+                hi.push(b);
+            }
+        }
+        (lo, hi)
+    }
+}
+
+/// Sort the rows of a row-major `count x m` index matrix and drop repeats.
+fn dedup_rows(idx: &mut Vec<usize>, m: usize) {
+    if m == 0 {
+        return;
+    }
+    let mut rows: Vec<&[usize]> = idx.chunks_exact(m).collect();
+    // Keep first occurrences in order (sampling order carries no meaning, but stability
+    // makes results reproducible).
+    let mut seen = std::collections::HashSet::with_capacity(rows.len());
+    rows.retain(|r| seen.insert(*r));
+    let out: Vec<usize> = rows.concat();
+    *idx = out;
+}
