@@ -184,7 +184,7 @@ pub struct ProblemArgs {
     #[arg(long, default_value_t = 1.0)]
     pub beta: f64,
     /// Cross: target relative validation error.
-    #[arg(long, default_value_t = 1e-5)]
+    #[arg(long, default_value_t = 1e-3)]
     pub tol: f64,
     /// Cross: largest rank.
     #[arg(long, default_value_t = 60)]

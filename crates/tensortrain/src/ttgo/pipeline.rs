@@ -147,6 +147,10 @@ pub const DEDUP_RADIUS: f64 = 1e-6;
 /// Default number of nodes per resizable axis after refinement.
 pub const DEFAULT_FINE_NODES: usize = 500;
 
+/// Default relative validation tolerance of the cross inside [`TtgoModel::build`]: a model
+/// that proposes candidates for a local solver needs the location of the modes, not six
+/// digits of the density.
+pub const DEFAULT_CROSS_TOLERANCE: f64 = 1e-3;
 /// Default [`BuildParams::seed_starts`].
 pub const DEFAULT_SEED_STARTS: usize = 8;
 /// Default [`BuildParams::seed_samples`].
@@ -163,7 +167,8 @@ pub struct BuildParams {
     pub task_dims: usize,
     /// Cost-to-density map.
     pub transform: Transform,
-    /// TT-cross parameters.
+    /// TT-cross parameters (default: [`CrossParams::default`] with tolerance
+    /// [`DEFAULT_CROSS_TOLERANCE`]).
     pub cross: CrossParams,
     /// Nodes per resizable axis after refinement (`None`: keep the coarse grid). Axes that
     /// already have at least this many nodes are kept.
@@ -190,7 +195,7 @@ impl Default for BuildParams {
         BuildParams {
             task_dims: 0,
             transform: Transform::default(),
-            cross: CrossParams::default(),
+            cross: CrossParams::default().tolerance(DEFAULT_CROSS_TOLERANCE),
             fine_nodes: Some(DEFAULT_FINE_NODES),
             refine_interp: Interp::Linear,
             normalize: true,

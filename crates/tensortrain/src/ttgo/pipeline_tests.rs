@@ -92,13 +92,13 @@ fn sampling_query_is_reproducible_and_unrefined_candidates_are_grid_nodes() {
 fn rosenbrock_task_adapts_to_the_task_parameters() {
     let f = RosenbrockTask::new(4).unwrap();
     let dom = Domain::new(vec![
-        Axis::uniform(-1.5, 1.5, 60).unwrap(),
-        Axis::uniform(50.0, 150.0, 30).unwrap(),
-        Axis::uniform(-2.0, 2.0, 100).unwrap(),
-        Axis::uniform(-2.0, 2.0, 100).unwrap(),
+        Axis::uniform(-1.5, 1.5, 31).unwrap(),
+        Axis::uniform(50.0, 150.0, 11).unwrap(),
+        Axis::uniform(-2.0, 2.0, 61).unwrap(),
+        Axis::uniform(-2.0, 2.0, 61).unwrap(),
     ])
     .unwrap();
-    let params = BuildParams::default().task_dims(2).fine_nodes(Some(300));
+    let params = BuildParams::default().task_dims(2).fine_nodes(Some(200));
     let (m, _) = TtgoModel::build(&f, &dom, &params, "rosenbrock-task", None).unwrap();
     let obj = objective(&f);
     for (a, b) in [(1.0, 100.0), (-0.7, 80.0), (0.4, 130.0)] {
