@@ -39,6 +39,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod basis;
+pub mod bench;
 mod coeffs;
 mod controller;
 mod naive;
