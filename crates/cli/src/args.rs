@@ -27,6 +27,8 @@ pub enum Command {
     Convert(ConvertArgs),
     /// List the built-in test functions with their standard domains and known optima.
     Functions(FunctionsArgs),
+    /// Ergodic exploration with TT (thesis chapter 3): run, bench.
+    Ergodic(crate::ergodic::ErgodicArgs),
 }
 
 #[derive(Copy, Clone, Debug, ValueEnum)]

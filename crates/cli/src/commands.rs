@@ -66,6 +66,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Round(a) => cmd_round(a),
         Command::Convert(a) => cmd_convert(a),
         Command::Functions(a) => cmd_functions(a),
+        Command::Ergodic(a) => crate::ergodic::run(a),
     }
 }
 

@@ -5,6 +5,7 @@
 
 mod args;
 mod commands;
+mod ergodic;
 #[allow(dead_code)] // parts of the figure API are used by later commands only
 mod plot;
 

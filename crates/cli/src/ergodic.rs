@@ -1,0 +1,484 @@
+//! `tt ergodic`: ergodic exploration with TT (thesis chapter 3): `run` a scenario and write
+//! the trajectory, the metric and plots; `bench` the control step and pre-processing (Table
+//! 3.1). The nested subcommand enum is meant to grow (`compare` comes next).
+
+use crate::commands::{load_model, UsageError};
+use crate::plot::{self, Figure, PALETTE};
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use robotics::ergodic::bench::{bench_dim, BenchSpec, TABLE_VARIANCE};
+use robotics::ergodic::{
+    fourier_coefficients, Basis, CoefficientParams, Dynamics, ErgodicController, ErgodicParams,
+    DEFAULT_MAX_RANK, DEFAULT_ROUND_PERIOD,
+};
+use serde_json::json;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tensortrain::func::{BatchFn, FnBatch};
+use tensortrain::testfns::Gmm;
+use tensortrain::Interp;
+
+/// `tt ergodic` and its subcommands.
+#[derive(Args, Debug)]
+pub struct ErgodicArgs {
+    #[command(subcommand)]
+    pub command: ErgodicCommand,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum ErgodicCommand {
+    /// Run the TT ergodic controller on a built-in Gaussian mixture or a density model; write
+    /// the trajectory and the ergodic metric (CSV) and plots (SVG + PNG).
+    Run(RunArgs),
+    /// Time the control step and the pre-processing with and without TT (thesis Table 3.1).
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct RunArgs {
+    /// Dimension of the built-in scenario (a random isotropic Gaussian mixture on [0, 1]^d).
+    #[arg(long, short = 'd', default_value_t = 2)]
+    pub dim: usize,
+    /// Components of the built-in mixture.
+    #[arg(long, default_value_t = 4)]
+    pub components: usize,
+    /// Variance of each component of the built-in mixture.
+    #[arg(long, default_value_t = 0.01)]
+    pub variance: f64,
+    /// Density model (.ttm or .npz, values >= 0) instead of the built-in mixture; its domain
+    /// is the exploration box, evaluated with linear interpolation.
+    #[arg(long, conflicts_with_all = ["dim", "components", "variance"])]
+    pub model: Option<PathBuf>,
+    /// Basis functions per axis K.
+    #[arg(long, default_value_t = 10)]
+    pub basis: usize,
+    /// Control steps.
+    #[arg(long, default_value_t = 10_000)]
+    pub steps: usize,
+    /// Time step in seconds.
+    #[arg(long, default_value_t = 0.01)]
+    pub dt: f64,
+    /// Maximal speed (or acceleration with --second-order).
+    #[arg(long, default_value_t = 1.0)]
+    pub u_max: f64,
+    /// Acceleration-controlled point mass with this damping (per second).
+    #[arg(long, value_name = "DAMPING")]
+    pub second_order: Option<f64>,
+    /// Rank cap of the statistics W(t).
+    #[arg(long, default_value_t = DEFAULT_MAX_RANK)]
+    pub max_rank: usize,
+    /// Steps between roundings of W(t).
+    #[arg(long, default_value_t = DEFAULT_ROUND_PERIOD)]
+    pub round_period: usize,
+    /// Start position, comma-separated (default: the centre of the box).
+    #[arg(long, value_delimiter = ',')]
+    pub start: Vec<f64>,
+    /// Seed of the built-in mixture.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output prefix: PREFIX_trajectory.csv, PREFIX_metric.csv and the plots.
+    #[arg(long, short = 'o', default_value = "ergodic")]
+    pub out: PathBuf,
+    /// Do not draw plots.
+    #[arg(long)]
+    pub no_plot: bool,
+    /// Print a JSON summary as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Dimensions to time, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "2,4,6,8,10")]
+    pub dims: Vec<usize>,
+    /// Basis functions per axis K.
+    #[arg(long, default_value_t = 10)]
+    pub basis: usize,
+    /// Isotropic components (variance 0.005) of the reference mixture.
+    #[arg(long, default_value_t = 6)]
+    pub components: usize,
+    /// Timed TT steps per dimension (after as many warm-up steps).
+    #[arg(long, default_value_t = 2000)]
+    pub steps: usize,
+    /// Timed naive steps per dimension where K^d <= 1e6 (0 to skip).
+    #[arg(long, default_value_t = 20)]
+    pub naive_steps: usize,
+    /// Rank cap of the statistics W(t).
+    #[arg(long, default_value_t = DEFAULT_MAX_RANK)]
+    pub max_rank: usize,
+    /// Steps between roundings of W(t).
+    #[arg(long, default_value_t = DEFAULT_ROUND_PERIOD)]
+    pub round_period: usize,
+    /// Seed of the mixtures.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn usage(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(UsageError(msg.into()))
+}
+
+/// Errors of the caller's arguments are usage errors (exit code 2).
+fn rob_err(e: robotics::Error) -> anyhow::Error {
+    match e {
+        robotics::Error::InvalidParam { .. } | robotics::Error::Shape(_) => usage(e.to_string()),
+        robotics::Error::Tt(
+            ref t @ (tensortrain::Error::InvalidParam { .. } | tensortrain::Error::Shape(_)),
+        ) => usage(t.to_string()),
+        other => anyhow::Error::new(other),
+    }
+}
+
+pub fn run(a: ErgodicArgs) -> Result<()> {
+    match a.command {
+        ErgodicCommand::Run(r) => cmd_run(r),
+        ErgodicCommand::Bench(b) => cmd_bench(b),
+    }
+}
+
+fn params(
+    u_max: f64,
+    dt: f64,
+    max_rank: usize,
+    period: usize,
+    second: Option<f64>,
+) -> ErgodicParams {
+    ErgodicParams {
+        u_max,
+        dt,
+        max_rank,
+        round_period: period,
+        dynamics: match second {
+            Some(damping) => Dynamics::SecondOrder { damping },
+            None => Dynamics::FirstOrder,
+        },
+        ..ErgodicParams::default()
+    }
+}
+
+fn with_suffix(prefix: &Path, suffix: &str) -> PathBuf {
+    let name = prefix
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "ergodic".into());
+    prefix.with_file_name(format!("{name}_{suffix}"))
+}
+
+fn cmd_run(a: RunArgs) -> Result<()> {
+    let t0 = Instant::now();
+    // The density and its box.
+    let (density, basis): (Box<dyn BatchFn>, Basis) = match &a.model {
+        Some(path) => {
+            let model = load_model(path)?;
+            let d = model.domain.ndim();
+            let (lo, hi): (Vec<f64>, Vec<f64>) =
+                model.domain.axes().iter().map(|ax| ax.bounds()).unzip();
+            let basis = Basis::new(lo, hi, a.basis).map_err(rob_err)?;
+            let f = FnBatch::new(d, move |x: &[f64], out: &mut [f64]| {
+                let v = model.tt.eval_points(&model.domain, x, Interp::Linear)?;
+                // Interpolation can undershoot a little below zero next to zeros.
+                for (o, v) in out.iter_mut().zip(v) {
+                    *o = v.max(0.0);
+                }
+                Ok(())
+            });
+            (Box::new(f), basis)
+        }
+        None => {
+            if !(a.variance > 0.0 && a.variance.is_finite()) {
+                return Err(usage(format!(
+                    "--variance must be positive, got {}",
+                    a.variance
+                )));
+            }
+            let basis = Basis::cube(a.dim, 0.0, 1.0, a.basis).map_err(rob_err)?;
+            let g = Gmm::random(a.dim, a.components, a.variance.sqrt(), (0.2, 0.8), a.seed)
+                .map_err(|e| rob_err(e.into()))?;
+            (Box::new(g), basis)
+        }
+    };
+    let d = basis.ndim();
+    let (coeffs, rep) = fourier_coefficients(
+        density.as_ref(),
+        &basis,
+        &CoefficientParams::for_basis(a.basis),
+    )
+    .map_err(rob_err)?;
+    let p = params(a.u_max, a.dt, a.max_rank, a.round_period, a.second_order);
+    let mut ctl = ErgodicController::new(&coeffs, &p).map_err(rob_err)?;
+    let pre = t0.elapsed().as_secs_f64();
+    let mut x: Vec<f64> = if a.start.is_empty() {
+        (0..d)
+            .map(|i| 0.5 * (basis.lo()[i] + basis.hi()[i]))
+            .collect()
+    } else if a.start.len() == d {
+        a.start.clone()
+    } else {
+        return Err(usage(format!(
+            "--start has {} numbers, the box has {d} dimensions",
+            a.start.len()
+        )));
+    };
+    x.resize(p.state_len(d), 0.0);
+    let mut u = vec![0.0; d];
+    let bar = ProgressBar::with_draw_target(
+        Some(a.steps as u64),
+        if std::io::stderr().is_terminal() {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} step {pos}/{len} {wide_msg} [{elapsed}]")
+            .expect("static template"),
+    );
+    let every = (a.steps / 200).max(1);
+    let mut states = Vec::with_capacity((a.steps + 1) * x.len());
+    states.extend_from_slice(&x);
+    let (mut msteps, mut metric) = (Vec::new(), Vec::new());
+    let t1 = Instant::now();
+    let mut step_time = 0.0;
+    for t in 1..=a.steps {
+        let s = Instant::now();
+        ctl.step(&x, &mut u).map_err(rob_err)?;
+        step_time += s.elapsed().as_secs_f64();
+        ctl.advance(&mut x, &u);
+        states.extend_from_slice(&x);
+        if t % every == 0 || t == a.steps {
+            let m = ctl.metric();
+            msteps.push(t);
+            metric.push(m);
+            bar.set_position(t as u64);
+            bar.set_message(format!("metric {m:.3e}"));
+        }
+    }
+    bar.finish_and_clear();
+    let run_seconds = t1.elapsed().as_secs_f64();
+    // Files.
+    let sl = x.len();
+    let traj_path = with_suffix(&a.out, "trajectory.csv");
+    let mut s = String::from("step,t");
+    for i in 0..d {
+        s.push_str(&format!(",x{i}"));
+    }
+    if sl > d {
+        for i in 0..d {
+            s.push_str(&format!(",v{i}"));
+        }
+    }
+    s.push('\n');
+    for (t, row) in states.chunks(sl).enumerate() {
+        s.push_str(&format!("{t},{}", t as f64 * a.dt));
+        for v in row {
+            s.push_str(&format!(",{v}"));
+        }
+        s.push('\n');
+    }
+    std::fs::write(&traj_path, s)
+        .with_context(|| format!("cannot write {}", traj_path.display()))?;
+    let metric_path = with_suffix(&a.out, "metric.csv");
+    let mut s = String::from("step,t,metric\n");
+    for (t, m) in msteps.iter().zip(&metric) {
+        s.push_str(&format!("{t},{},{m}\n", *t as f64 * a.dt));
+    }
+    std::fs::write(&metric_path, s)
+        .with_context(|| format!("cannot write {}", metric_path.display()))?;
+    let mut written = vec![traj_path, metric_path];
+    if !a.no_plot {
+        written.extend(plot_run(
+            &a.out,
+            density.as_ref(),
+            &basis,
+            &states,
+            sl,
+            &msteps,
+            &metric,
+            a.dt,
+        )?);
+    }
+    let last = *metric.last().unwrap_or(&f64::NAN);
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "ergodic run: d = {d}, K = {}, {} steps of {} s",
+        a.basis, a.steps, a.dt
+    )?;
+    writeln!(
+        out,
+        "  coefficients: ranks {:?}, {} density evaluations; pre-processing {pre:.3} s",
+        coeffs.tt().ranks(),
+        rep.evals
+    )?;
+    writeln!(
+        out,
+        "  metric: {:.4e} -> {last:.4e}; mean step {:.2e} s",
+        metric.first().copied().unwrap_or(f64::NAN),
+        step_time / a.steps.max(1) as f64
+    )?;
+    for w in &written {
+        writeln!(out, "  wrote {}", w.display())?;
+    }
+    if a.json {
+        let j = json!({
+            "dim": d,
+            "basis": a.basis,
+            "steps": a.steps,
+            "dt": a.dt,
+            "u_max": a.u_max,
+            "coefficient_ranks": coeffs.tt().ranks(),
+            "density_evals": rep.evals,
+            "preprocess_seconds": pre,
+            "run_seconds": run_seconds,
+            "step_mean_seconds": step_time / a.steps.max(1) as f64,
+            "metric_first": metric.first(),
+            "metric_last": last,
+            "final_state": &x,
+            "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        });
+        writeln!(out, "{j}")?;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn plot_run(
+    prefix: &Path,
+    density: &dyn BatchFn,
+    basis: &Basis,
+    states: &[f64],
+    sl: usize,
+    msteps: &[usize],
+    metric: &[f64],
+    dt: f64,
+) -> Result<Vec<PathBuf>> {
+    let d = basis.ndim();
+    let (lo, hi) = (basis.lo(), basis.hi());
+    let mut figs = Vec::new();
+    // One panel per pair of axes (0,1), (2,3), ...; the density underneath in 2-D.
+    let pairs: Vec<(usize, usize)> = if d == 1 {
+        vec![(0, 0)]
+    } else {
+        (0..d / 2).map(|p| (2 * p, 2 * p + 1)).collect()
+    };
+    for &(i, j) in &pairs {
+        let title = if d == 2 {
+            "trajectory over the density".to_string()
+        } else {
+            format!("trajectory, axes {i} and {j}")
+        };
+        let mut f = Figure::new(
+            &title,
+            &format!("x{i}"),
+            if d == 1 { "time step" } else { "" },
+        )
+        .x_range(lo[i], hi[i]);
+        if d == 2 {
+            let n = 100;
+            let mut pts = Vec::with_capacity(n * n * 2);
+            for iy in 0..n {
+                for ix in 0..n {
+                    pts.push(lo[0] + (hi[0] - lo[0]) * (ix as f64 + 0.5) / n as f64);
+                    pts.push(lo[1] + (hi[1] - lo[1]) * (iy as f64 + 0.5) / n as f64);
+                }
+            }
+            let mut vals = vec![0.0; n * n];
+            density.eval_points(&pts, &mut vals)?;
+            f.heatmap(&vals, n, n, (lo[0], hi[0]), (lo[1], hi[1]), false);
+        }
+        let xs: Vec<f64> = states.chunks(sl).map(|r| r[i]).collect();
+        let ys: Vec<f64> = if d == 1 {
+            (0..xs.len()).map(|t| t as f64).collect()
+        } else {
+            states.chunks(sl).map(|r| r[j]).collect()
+        };
+        let f = if d == 1 { f } else { f.y_range(lo[j], hi[j]) };
+        let mut f = f;
+        f.line(&xs, &ys, PALETTE[3], "trajectory");
+        f.scatter(&xs[..1], &ys[..1], PALETTE[2], 4.0, "start");
+        figs.push(f);
+    }
+    let mut written = plot::save(&figs, figs.len().min(3), &with_suffix(prefix, "trajectory"))?;
+    let ts: Vec<f64> = msteps.iter().map(|&t| t as f64 * dt).collect();
+    let mut f = Figure::new("ergodic metric", "time (s)", "metric").log_y(true);
+    f.line(&ts, metric, PALETTE[0], "TT controller");
+    written.extend(plot::save(&[f], 1, &with_suffix(prefix, "metric"))?);
+    Ok(written)
+}
+
+fn cmd_bench(a: BenchArgs) -> Result<()> {
+    let p = params(1.0, 0.01, a.max_rank, a.round_period, None);
+    let mut records = Vec::new();
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "ergodic bench: K = {}, {} components of variance {TABLE_VARIANCE}, W(t) rank cap {} + {} (round every {} steps)", a.basis, a.components, a.max_rank, a.round_period, a.round_period)?;
+    writeln!(
+        out,
+        "{:>3} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10} {:>12}",
+        "d", "step (s)", "mean (s)", "pre (s)", "#Lambda", "#W_hat", "#W(t)", "naive (s)"
+    )?;
+    for &d in &a.dims {
+        let spec = BenchSpec {
+            dim: d,
+            basis: a.basis,
+            components: a.components,
+            seed: a.seed,
+            steps: a.steps,
+            naive_steps: a.naive_steps,
+            params: p.clone(),
+        };
+        let r = bench_dim(&spec).map_err(rob_err)?;
+        writeln!(
+            out,
+            "{:>3} {:>12.3e} {:>12.3e} {:>12.3e} {:>10} {:>10} {:>10} {:>12}",
+            d,
+            r.step_seconds,
+            r.step_mean_seconds,
+            r.preprocess_seconds,
+            r.parameters.weights,
+            r.parameters.coefficients,
+            r.parameters.statistics,
+            r.naive_step_seconds
+                .map_or("-".to_string(), |s| format!("{s:.3e}"))
+        )?;
+        records.push(json!({
+            "dim": d,
+            "step_seconds": r.step_seconds,
+            "step_mean_seconds": r.step_mean_seconds,
+            "preprocess_seconds": r.preprocess_seconds,
+            "coefficients_seconds": r.coefficients_seconds,
+            "parameters": {
+                "grad_phi": r.parameters.grad_phi,
+                "weights": r.parameters.weights,
+                "coefficients": r.parameters.coefficients,
+                "statistics": r.parameters.statistics,
+                "dense": r.dense_parameters,
+            },
+            "coefficient_ranks": r.coefficient_ranks,
+            "weight_ranks": r.weight_ranks,
+            "density_evals": r.evals,
+            "cross_error": r.cross_error,
+            "naive_step_seconds": r.naive_step_seconds,
+            "metric": r.metric,
+        }));
+    }
+    if a.json {
+        let j = json!({
+            "basis": a.basis,
+            "components": a.components,
+            "variance": TABLE_VARIANCE,
+            "steps": a.steps,
+            "max_rank": a.max_rank,
+            "round_period": a.round_period,
+            "records": records,
+        });
+        writeln!(out, "{j}")?;
+    }
+    Ok(())
+}
