@@ -74,6 +74,8 @@ pub struct ErgodicController {
     params: ErgodicParams,
     coeffs: TensorTrain,
     lam: TensorTrain,
+    /// `Lambda / D` (see [`Stats`]): what the gradient contracts with the stored `D (.) S`.
+    lam_grad: TensorTrain,
     /// `Lambda (.) c`, rounded.
     target: TensorTrain,
     stats: Stats,
@@ -106,7 +108,33 @@ impl ErgodicController {
         let lam = weights_tt(d, n, params.weights_tol)?;
         let coeffs = coefficients.tt().clone();
         let target = lam.hadamard(&coeffs)?.round(1e-10, usize::MAX)?;
-        let stats = Stats::new(d, n, params.max_rank, params.round_period, params.round_tol);
+        // Rounding weights D^2 = prod_i (1 + k_i^2)^{-(d+1)/(2d)} >= Lambda (AM-GM), so the
+        // weighted rounding error bounds the error of the metric; the gradient then uses
+        // Lambda / D against the stored D (.) S.
+        let expo = -0.25 * (d as f64 + 1.0) / d as f64;
+        let delta: Vec<f64> = (0..d)
+            .flat_map(|_| (0..n).map(move |k| (1.0 + (k * k) as f64).powf(expo)))
+            .collect();
+        let mut data = Vec::with_capacity(lam.num_params());
+        for j in 0..d {
+            let c = lam.core(j);
+            for b in 0..c.r1 {
+                for k in 0..n {
+                    for a in 0..c.r0 {
+                        data.push(c.at(a, k, b) / delta[j * n + k]);
+                    }
+                }
+            }
+        }
+        let lam_grad = TensorTrain::from_parts(lam.modes().to_vec(), lam.ranks().to_vec(), data)?;
+        let stats = Stats::new(
+            d,
+            n,
+            params.max_rank,
+            params.round_period,
+            params.round_tol,
+            delta,
+        );
         let ld = stats.ld();
         let slot = ld * lam.max_rank();
         let tslot = target.max_rank();
@@ -114,6 +142,7 @@ impl ErgodicController {
             params: params.clone(),
             coeffs,
             lam,
+            lam_grad,
             target,
             stats,
             since_round: 0,
@@ -227,7 +256,7 @@ impl ErgodicController {
                 ld,
                 n,
                 (rs[k], rs[k + 1]),
-                self.lam.core(k),
+                self.lam_grad.core(k),
                 &a[k * slot..],
                 &self.phi[k * n..(k + 1) * n],
                 &mut self.scratch,
@@ -242,7 +271,7 @@ impl ErgodicController {
                 ld,
                 n,
                 (rs[k], rs[k + 1]),
-                self.lam.core(k),
+                self.lam_grad.core(k),
                 &b[..slot],
                 &self.phi[k * n..(k + 1) * n],
                 &mut self.scratch,
@@ -256,13 +285,13 @@ impl ErgodicController {
                 ld,
                 n,
                 (rs[i], rs[i + 1]),
-                self.lam.core(i),
+                self.lam_grad.core(i),
                 &self.lefts[i * slot..],
                 &self.dphi[i * n..(i + 1) * n],
                 &mut self.scratch,
                 &mut self.out,
             );
-            let m = rs[i + 1] * self.lam.ranks()[i + 1];
+            let m = rs[i + 1] * self.lam_grad.ranks()[i + 1];
             self.grad[i] = inv
                 * dot(
                     &self.out[..m],

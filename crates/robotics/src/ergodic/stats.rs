@@ -9,6 +9,16 @@
 //! slice per core (block-diagonal concatenation) without moving anything, and the right
 //! unfolding of each core is a column-major matrix with leading dimension `ld`.
 //!
+//! ## Weighted rounding
+//! The buffer holds `D (.) S` with a separable weight `D = delta_0 (x) .. (x) delta_{d-1}`,
+//! `delta_i(k)^2 = (1 + k^2)^{-(d+1)/(2d)}`, so appending stays rank 1 and rounding is in the
+//! `D^2`-weighted norm. By the AM-GM inequality `D_k^2 >= Lambda_k`, so the rounding error
+//! of `W` measured the way the ergodic metric measures it is at most the weighted error.
+//! Plain Frobenius rounding treats all frequencies alike, while the point mass `Phi(x)`
+//! spreads its energy evenly over them: with a rank cap of 12 in 6-D it threw away what the
+//! metric needs and the metric grew over time; weighted, it decreases like the exact
+//! controller's (measured: 8.7e-5 after 20000 steps in 6-D, K = 10, 6 components).
+//!
 //! ## Rounding without allocation
 //! Gram-matrix rounding with `ld x ld` eigendecompositions (faer's self-adjoint EVD on a
 //! preallocated stack):
@@ -45,6 +55,10 @@ pub(crate) struct Stats {
     ranks: Vec<usize>,
     cores: Vec<f64>,
     count: usize,
+    /// Per-axis weights `delta_i(k)` (axis-major, `d K`): the buffer holds `D (.) S` with
+    /// `D = delta_0 (x) .. (x) delta_{d-1}`, so rounding is in the `D^2`-weighted norm.
+    delta: Vec<f64>,
+    scaled: Vec<f64>,
     gram: Vec<f64>,
     evec: Vec<f64>,
     eval: Vec<f64>,
@@ -65,7 +79,15 @@ impl std::fmt::Debug for Stats {
 }
 
 impl Stats {
-    pub(crate) fn new(d: usize, n: usize, max_rank: usize, period: usize, tol: f64) -> Self {
+    pub(crate) fn new(
+        d: usize,
+        n: usize,
+        max_rank: usize,
+        period: usize,
+        tol: f64,
+        delta: Vec<f64>,
+    ) -> Self {
+        assert_eq!(delta.len(), d * n, "one weight per axis and basis function");
         let ld = max_rank + period;
         let blk = ld * n * ld;
         let mut ranks = vec![0; d + 1];
@@ -86,6 +108,8 @@ impl Stats {
             ranks,
             cores: vec![0.0; d * blk],
             count: 0,
+            scaled: vec![0.0; d * n],
+            delta,
             gram: vec![0.0; ld * ld],
             evec: vec![0.0; ld * ld],
             eval: vec![0.0; ld],
@@ -112,7 +136,7 @@ impl Stats {
     fn blk(&self) -> usize {
         self.ld * self.n * self.ld
     }
-    /// Core `k` (padded block).
+    /// Core `k` (padded block) of `D (.) S`.
     pub(crate) fn core(&self, k: usize) -> &[f64] {
         let b = self.blk();
         &self.cores[k * b..(k + 1) * b]
@@ -132,6 +156,10 @@ impl Stats {
     /// If the buffer is full (see [`Stats::full`]).
     pub(crate) fn append(&mut self, phi: &[f64]) {
         let (d, n, ld, blk) = (self.d, self.n, self.ld, self.blk());
+        for (s, (p, w)) in self.scaled.iter_mut().zip(phi.iter().zip(&self.delta)) {
+            *s = p * w;
+        }
+        let phi = &self.scaled;
         self.count += 1;
         if d == 1 {
             for i in 0..n {
@@ -374,8 +402,9 @@ impl Stats {
             let scale = if k == 0 { 1.0 / self.count as f64 } else { 1.0 };
             for b in 0..r1 {
                 for i in 0..n {
+                    let w = scale / self.delta[k * n + i];
                     for a in 0..r0 {
-                        data.push(scale * core[a + ld * (i + n * b)]);
+                        data.push(w * core[a + ld * (i + n * b)]);
                     }
                 }
             }

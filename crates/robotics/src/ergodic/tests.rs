@@ -193,7 +193,7 @@ fn weights_tt_is_low_rank_and_accurate() {
 fn stats_rounding_is_exact_at_full_rank_and_matches_dense_sum() {
     let (d, k) = (3, 5);
     let basis = unit(d, k);
-    let mut s = Stats::new(d, k, 25, 7, 1e-13);
+    let mut s = Stats::new(d, k, 25, 7, 1e-13, vec![1.0; d * k]);
     let mut dense = vec![0.0; k * k * k];
     let mut phi = vec![0.0; d * k];
     let mut x = [0.1, 0.5, 0.9];
@@ -236,7 +236,7 @@ fn stats_rounding_meets_tolerance_with_a_cap() {
     let (d, k) = (4, 6);
     let basis = unit(d, k);
     let tol = 1e-3;
-    let mut s = Stats::new(d, k, 40, 10, tol);
+    let mut s = Stats::new(d, k, 40, 10, tol, vec![1.0; d * k]);
     let mut dense = vec![0.0; k.pow(4)];
     let mut phi = vec![0.0; d * k];
     for t in 0..30 {
@@ -516,4 +516,17 @@ fn public_types_are_send_sync() {
     check::<NaiveController>();
     check::<Coefficients>();
     check::<Basis>();
+}
+
+#[test]
+fn metric_decreases_in_6d_with_the_default_rank_cap() {
+    // Regression: unweighted rounding of W(t) at rank 12 let the 6-D metric grow.
+    let d = 6;
+    let g = Gmm::random(d, 4, 0.005f64.sqrt(), (0.2, 0.8), 0).unwrap();
+    let basis = unit(d, 8);
+    let (c, _) = fourier_coefficients(&g, &basis, &CoefficientParams::for_basis(8)).unwrap();
+    let mut ctl = ErgodicController::new(&c, &ErgodicParams::default()).unwrap();
+    let traj = ctl.simulate_with(&[0.5; 6], 8000, 1000).unwrap();
+    let (first, last) = (traj.metric[0], *traj.metric.last().unwrap());
+    assert!(last < 0.2 * first, "6-D metric {:?}", traj.metric);
 }
