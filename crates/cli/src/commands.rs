@@ -71,6 +71,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Plot(a) => crate::ttgo_cmd::cmd_plot(a),
         Command::Search(a) => crate::ttgo_cmd::cmd_search(a),
         Command::Benchmark(a) => crate::ttgo_bench::cmd_benchmark(a),
+        Command::Ergodic(a) => crate::ergodic::run(a),
     }
 }
 

@@ -6,6 +6,7 @@
 mod args;
 #[macro_use]
 mod commands;
+mod ergodic;
 #[allow(dead_code)] // parts of the figure API are used by later commands only
 mod plot;
 
