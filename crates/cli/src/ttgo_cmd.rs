@@ -308,7 +308,6 @@ pub struct Problem {
     pub model: TtgoModel,
     pub build_seconds: f64,
     pub built: bool,
-    pub default_bounds: Vec<(f64, f64)>,
 }
 
 pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
@@ -444,7 +443,6 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         model,
         build_seconds,
         built,
-        default_bounds,
     })
 }
 

@@ -276,6 +276,10 @@ impl fmt::Display for BuildReport {
 }
 
 /// A TTGO model: the density TT on its domain, with the first `task_dims` axes the task.
+///
+/// The TT is kept right-orthogonalized (cores `1..d`, thesis 2.7; the values are unchanged
+/// up to rounding), so that conditioning the leading task axes yields a TT that the search
+/// can use without orthogonalizing it again at every online query.
 #[derive(Clone, Debug)]
 pub struct TtgoModel {
     tt: TensorTrain,
@@ -377,6 +381,7 @@ impl TtgoModel {
             // 4.3.4 with target range [0, 1]: (P - p_min) / (p_max - p_min).
             tt = tt.add_scalar(-range.0).scale(1.0 / (range.1 - range.0));
         }
+        tt.orthogonalize_right();
         let model = TtgoModel {
             tt,
             domain,
@@ -416,8 +421,10 @@ impl TtgoModel {
                 ),
             ));
         }
+        let mut tt = model.tt;
+        tt.orthogonalize_right();
         Ok(TtgoModel {
-            tt: model.tt,
+            tt,
             domain: model.domain,
             task_dims,
             transform: "given".into(),

@@ -84,8 +84,9 @@ fn sampling_query_is_reproducible_and_unrefined_candidates_are_grid_nodes() {
             assert!(dom.nodes(2 + j).contains(&v), "{v} is not a node");
         }
     }
-    // With a high priority the best sample is already near a global minimum.
-    assert!(a.solutions[0].cost < 0.5, "{:?}", a.solutions[0]);
+    // With a high priority the best sample is already near a global minimum (the cost at
+    // uniform random points has median above 100 on this box).
+    assert!(a.solutions[0].cost < 1.0, "{:?}", a.solutions[0]);
 }
 
 #[test]

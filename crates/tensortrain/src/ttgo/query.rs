@@ -7,10 +7,16 @@ use crate::error::{Error, Result};
 use crate::sample::{SampleParams, TtDistribution};
 use crate::tt::TensorTrain;
 use crate::ttgo::local::{minimize_box, LocalParams, Objective};
-use crate::ttgo::search::{top_k, SearchParams};
+use crate::ttgo::search::{top_k_prepared, PreparedTt, SearchParams, SearchWorkspace};
 use rayon::prelude::*;
 use std::fmt;
+use std::cell::RefCell;
 use std::time::Instant;
+
+thread_local! {
+    /// Search buffers reused by the queries of one thread.
+    static SEARCH_WS: RefCell<SearchWorkspace> = RefCell::new(SearchWorkspace::new());
+}
 
 /// How candidates are generated from the conditioned model.
 #[derive(Clone, Debug, PartialEq)]
@@ -243,7 +249,17 @@ impl TtgoModel {
                     .beam(beam)
                     .top_k(k)
                     .continuous(Some(continuous_axes(&dom)));
-                top_k(&tt, &sp)?.into_iter().flat_map(|c| c.idx).collect()
+                // The model's cores are right-orthogonal (see `TtgoModel`), and conditioning
+                // the leading task axes only changes the first kept core: the conditioned TT
+                // is already in the form the search needs, no orthogonalization per query.
+                let prepared = PreparedTt::assume_right_orthogonal(tt)?;
+                SEARCH_WS.with(|ws| -> Result<Vec<usize>> {
+                    let mut ws = ws.borrow_mut();
+                    Ok(top_k_prepared(&prepared, &sp, &mut ws)?
+                        .into_iter()
+                        .flat_map(|c| c.idx)
+                        .collect())
+                })?
             }
         };
         dedup_rows(&mut idx, m);
