@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 ///   half the room left when the room is less than `2 h_i`;
 /// - 0 when the coordinate has no room at all (`lower == upper`: a frozen variable).
 ///
-/// The truncation error is at most `h² max|f'''| / 6` (central) or `h² max|f'''| / 3`
+/// The truncation error is at most `h² max|f'''| / 6` (central) or `h² max|f'''|`
 /// (one-sided). Without bounds ([`FiniteDiff::new`]) every difference is central. Give
 /// [`FiniteDiff::with_bounds`] the same box as the solver when `f` is undefined outside it.
 pub struct FiniteDiff<F> {
