@@ -8,6 +8,11 @@ use crate::error::{Error, Result};
 /// not vanishingly small compared with the slope).
 const ARMIJO: f64 = 1e-4;
 
+/// Cap of the eps-active band, as a fraction of the box width (or of `max(1, |x_i|)` on a
+/// half-infinite axis): far from a solution `|w|_inf` is large, and an uncapped band would
+/// take coordinates far from their bounds out of the quasi-Newton model.
+const ACTIVE_FRACTION: f64 = 1e-3;
+
 /// How one line search ended.
 enum Search {
     /// Accepted step; the trial point, value and gradient are in the workspace.
@@ -128,6 +133,13 @@ impl Solver<'_> {
         let n = self.x.len();
         for i in 0..n {
             let (x, g) = (self.x[i], self.g[i]);
+            let width = self.hi[i] - self.lo[i];
+            let scale = if width.is_finite() {
+                width
+            } else {
+                x.abs().max(1.0)
+            };
+            let eps = eps.min(ACTIVE_FRACTION * scale);
             let at_lo = x <= self.lo[i] + eps && g > 0.0;
             let at_hi = x >= self.hi[i] - eps && g < 0.0;
             self.free[i] = self.movable[i] && !at_lo && !at_hi;
@@ -250,7 +262,11 @@ impl Solver<'_> {
                 // safeguarded to [0.1, 0.5] of the current step.
                 let slope = gd / a;
                 let curv = ft - f - gd;
-                let q = if curv > 0.0 { -slope * a / (2.0 * curv / a) } else { 0.5 * a };
+                let q = if curv > 0.0 {
+                    -slope * a / (2.0 * curv / a)
+                } else {
+                    0.5 * a
+                };
                 (q / a).clamp(0.1, 0.5)
             } else {
                 0.1
@@ -300,10 +316,14 @@ pub(super) fn run(
     let mut iters = 0;
     let mut sk = vec![0.0; n];
     let mut yk = vec![0.0; n];
+    let mut small_decrease = false;
     let (stop, pg) = loop {
         let pg = s.proj_grad();
         if pg <= params.grad_tol {
             break (LocalStop::GradientTolerance, pg);
+        }
+        if small_decrease {
+            break (LocalStop::FunctionTolerance, pg);
         }
         if iters >= params.max_iters {
             break (LocalStop::MaxIters, pg);
@@ -342,9 +362,7 @@ pub(super) fn run(
         let f_old = f;
         f = ft;
         iters += 1;
-        if f_old - f <= params.f_tol * f_old.abs().max(f.abs()).max(1.0) {
-            break (LocalStop::FunctionTolerance, s.proj_grad());
-        }
+        small_decrease = f_old - f <= params.f_tol * f_old.abs().max(f.abs());
     };
     Ok(LocalReport {
         x: s.x,

@@ -151,7 +151,10 @@ fn finite_diff_matches_dual_inside_and_at_bounds() {
     let hi = [1.0, 2.0, 2.0, 0.5 + 4e-6, 0.25];
     let outside = AtomicBool::new(false);
     let f = |x: &[f64]| {
-        if x.iter().zip(lo.iter().zip(&hi)).any(|(v, (l, h))| v < l || v > h) {
+        if x.iter()
+            .zip(lo.iter().zip(&hi))
+            .any(|(v, (l, h))| v < l || v > h)
+        {
             outside.store(true, Ordering::Relaxed);
         }
         fd_fixture(x)
@@ -159,8 +162,8 @@ fn finite_diff_matches_dual_inside_and_at_bounds() {
     let fd = FiniteDiff::new(d, f).with_bounds(&lo, &hi).unwrap();
     let exact = DualFn::new(d, fd_fixture::<f64>, fd_fixture::<Dual>);
     let points = [
-        [0.3, 1.0, 0.0, 0.5 + 1e-6, 0.25],                 // central on 0..3
-        [-1.0, 2.0, 2.0, 0.5, 0.25],                       // corner: one-sided
+        [0.3, 1.0, 0.0, 0.5 + 1e-6, 0.25], // central on 0..3
+        [-1.0, 2.0, 2.0, 0.5, 0.25],       // corner: one-sided
         [1.0 - 1e-7, 1e-9, -2.0 + 3e-6, 0.5 + 4e-6, 0.25], // less than a step of room
     ];
     for x in &points {
@@ -177,9 +180,15 @@ fn finite_diff_matches_dual_inside_and_at_bounds() {
                 g_ex[i]
             );
         }
-        assert_eq!(g_fd[4], 0.0, "a frozen coordinate has no room for a difference");
+        assert_eq!(
+            g_fd[4], 0.0,
+            "a frozen coordinate has no room for a difference"
+        );
     }
-    assert!(!outside.load(Ordering::Relaxed), "FiniteDiff evaluated outside the box");
+    assert!(
+        !outside.load(Ordering::Relaxed),
+        "FiniteDiff evaluated outside the box"
+    );
 }
 
 #[test]
@@ -209,7 +218,9 @@ fn finite_diff_rejects_bad_bounds() {
         FiniteDiff::new(1, f).with_bounds(&[2.0], &[1.0]),
         Err(crate::Error::InvalidParam { name: "lower", .. })
     ));
-    assert!(FiniteDiff::new(1, f).with_bounds(&[f64::NAN], &[1.0]).is_err());
+    assert!(FiniteDiff::new(1, f)
+        .with_bounds(&[f64::NAN], &[1.0])
+        .is_err());
 }
 
 #[test]

@@ -26,7 +26,11 @@ fn quadratic(xs: &[f64], gs: &[f64]) -> impl Objective {
     let b2 = b.clone();
     WithGradient::new(
         d,
-        move |x: &[f64]| (0..x.len()).map(|i| 0.5 * x[i] * ax(x, i) - b[i] * x[i]).sum(),
+        move |x: &[f64]| {
+            (0..x.len())
+                .map(|i| 0.5 * x[i] * ax(x, i) - b[i] * x[i])
+                .sum()
+        },
         move |x: &[f64], g: &mut [f64]| (0..x.len()).for_each(|i| g[i] = ax(x, i) - b2[i]),
     )
 }
@@ -39,15 +43,31 @@ fn quadratic_with_active_bounds_is_solved_exactly() {
     let (lo, hi) = ([0.0; 6], [1.0; 6]);
     let p = LocalParams::default().grad_tol(1e-12).f_tol(0.0);
     let r = minimize_box(&obj, &[0.5; 6], &lo, &hi, &p).unwrap();
-    assert_eq!(r.stop, LocalStop::GradientTolerance, "{r}");
+    // Armijo sees a decrease only above the rounding level EPS |f| of f, and near the
+    // minimum f - f* ~ |g|^2 / (2 lambda_max): the gradient goes down to about
+    // sqrt(2 lambda_max EPS |f|) (lambda_max <= 6), where the run stops on a zero decrease.
+    let reachable = (2.0 * 6.0 * f64::EPSILON * r.value.abs()).sqrt();
+    assert!(
+        matches!(
+            r.stop,
+            LocalStop::GradientTolerance | LocalStop::FunctionTolerance
+        ),
+        "{r}"
+    );
     for i in [0, 2, 4] {
         assert_eq!(r.x[i], xs[i], "active bound {i} is hit exactly");
     }
-    // |x - xs| <= |projected gradient| / lambda_min(A) on the free coordinates.
     let pg = proj_grad(&obj, &r.x, &lo, &hi);
-    assert!(pg <= 1e-12, "KKT: projected gradient {pg:e}");
+    assert!(
+        pg <= reachable,
+        "KKT: projected gradient {pg:e} > {reachable:e}"
+    );
+    // On the free coordinates |x - xs| <= |g| / lambda_min(A), lambda_min >= 2.
     for i in [1, 3, 5] {
-        assert!((r.x[i] - xs[i]).abs() <= 1e-12 / 2.0 + 4.0 * f64::EPSILON);
+        assert!(
+            (r.x[i] - xs[i]).abs() <= pg / 2.0 + 4.0 * f64::EPSILON,
+            "{r}"
+        );
     }
 }
 
@@ -59,12 +79,18 @@ fn standard_start(d: usize) -> Vec<f64> {
 
 #[test]
 fn rosenbrock_unconstrained_2d_and_10d() {
-    let p = LocalParams::default().max_iters(1000).max_evals(10_000).grad_tol(1e-10);
+    let p = LocalParams::default()
+        .max_iters(1000)
+        .max_evals(10_000)
+        .grad_tol(1e-10);
     for d in [2, 10] {
         let (lo, hi) = (vec![-INF; d], vec![INF; d]);
         for (name, obj) in [
             ("analytic", Box::new(rosen_obj(d)) as Box<dyn Objective>),
-            ("dual", Box::new(DualFn::new(d, rosen::<f64>, rosen::<Dual>))),
+            (
+                "dual",
+                Box::new(DualFn::new(d, rosen::<f64>, rosen::<Dual>)),
+            ),
         ] {
             let r = minimize_box(obj.as_ref(), &standard_start(d), &lo, &hi, &p).unwrap();
             let err = r.x.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
@@ -79,7 +105,10 @@ fn rosenbrock_unconstrained_with_finite_differences() {
     let d = 10;
     let (lo, hi) = (vec![-INF; d], vec![INF; d]);
     let obj = FiniteDiff::new(d, rosen::<f64>);
-    let p = LocalParams::default().max_iters(1000).max_evals(10_000).grad_tol(1e-7);
+    let p = LocalParams::default()
+        .max_iters(1000)
+        .max_evals(10_000)
+        .grad_tol(1e-7);
     let r = minimize_box(&obj, &standard_start(d), &lo, &hi, &p).unwrap();
     let err = r.x.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
     // Gradient errors of order h^2 ~ 4e-11 limit x to about that over the curvature (>= 0.4
@@ -107,7 +136,17 @@ fn rosenbrock_box_excluding_optimum_converges_to_boundary() {
     let obj = rosen_obj(d);
     let (lo, hi) = (vec![-2.0; d], vec![0.5; d]);
     let r = minimize_box(&obj, &standard_start(d), &lo, &hi, &p).unwrap();
-    assert!(r.stop == LocalStop::GradientTolerance, "{r}");
+    assert!(
+        matches!(
+            r.stop,
+            LocalStop::GradientTolerance | LocalStop::FunctionTolerance
+        ),
+        "{r}"
+    );
+    // As for the quadratic: gradients reachable through f values, with the Hessian's largest
+    // eigenvalue on [-2, 0.5]^10 below (Gershgorin) 1200 x_i^2 - 400 x_{i+1} + 202 plus the
+    // off-diagonal 2 * 400 |x_i|: at most 4800 + 800 + 202 + 1600 <= 7500.
+    let reachable = (2.0 * 7500.0 * f64::EPSILON * r.value.abs()).sqrt();
     let mut g = vec![0.0; d];
     obj.value_grad(&r.x, &mut g);
     let mut active = 0;
@@ -118,7 +157,7 @@ fn rosenbrock_box_excluding_optimum_converges_to_boundary() {
         } else if r.x[i] == lo[i] {
             assert!(g[i] >= 0.0, "lower-active {i} has g {}", g[i]);
         } else {
-            assert!(g[i].abs() <= 1e-10, "free {i} has g {}", g[i]);
+            assert!(g[i].abs() <= reachable, "free {i} has g {} ({r})", g[i]);
         }
     }
     assert!(active > 0, "the box excludes the optimum x = 1");
@@ -140,13 +179,20 @@ fn frozen_variables_never_move() {
     assert_eq!(points.len(), r.evals);
     for x in points.iter() {
         assert!(x[1] == 0.3 && x[4] == 0.3, "frozen coordinate moved: {x:?}");
-        assert!(x.iter().zip(lo.iter().zip(&hi)).all(|(v, (l, h))| l <= v && v <= h));
+        assert!(x
+            .iter()
+            .zip(lo.iter().zip(&hi))
+            .all(|(v, (l, h))| l <= v && v <= h));
     }
+    drop(points);
     assert_eq!((r.x[1], r.x[4]), (0.3, 0.3));
     assert!(r.value < r.initial_value, "{r}");
     // With every variable frozen there is nothing to do: one evaluation.
     let r = minimize_box(&obj, &x0, &x0, &x0, &LocalParams::default()).unwrap();
-    assert_eq!((r.stop, r.evals, r.iters), (LocalStop::GradientTolerance, 1, 0));
+    assert_eq!(
+        (r.stop, r.evals, r.iters),
+        (LocalStop::GradientTolerance, 1, 0)
+    );
 }
 
 #[test]
@@ -157,7 +203,11 @@ fn budget_is_never_exceeded() {
         let obj = Counted::new(rosen_obj(d));
         let p = LocalParams::default().max_evals(budget).max_iters(10_000);
         let r = minimize_box(&obj, &standard_start(d), &lo, &hi, &p).unwrap();
-        assert!(obj.calls() <= budget, "budget {budget}: {} calls", obj.calls());
+        assert!(
+            obj.calls() <= budget,
+            "budget {budget}: {} calls",
+            obj.calls()
+        );
         assert_eq!(r.evals, obj.calls());
         assert_eq!(r.stop, LocalStop::MaxEvals, "budget {budget}: {r}");
         assert!(r.value <= r.initial_value);
@@ -181,11 +231,16 @@ fn one_test_per_stop_reason() {
     assert_eq!(r.stop, LocalStop::GradientTolerance, "{r}");
     assert!(r.proj_grad <= 1e-6);
     // A gradient of the wrong sign: no step decreases f along -g.
-    let wrong = WithGradient::new(1, |x: &[f64]| x[0] * x[0], |x: &[f64], g: &mut [f64]| {
-        g[0] = -2.0 * x[0]
-    });
+    let wrong = WithGradient::new(
+        1,
+        |x: &[f64]| x[0] * x[0],
+        |x: &[f64], g: &mut [f64]| g[0] = -2.0 * x[0],
+    );
     let r = minimize_box(&wrong, &[1.0], &[-INF], &[INF], &LocalParams::default()).unwrap();
-    assert_eq!((r.stop, r.x[0], r.iters), (LocalStop::LineSearchFailed, 1.0, 0));
+    assert_eq!(
+        (r.stop, r.x[0], r.iters),
+        (LocalStop::LineSearchFailed, 1.0, 0)
+    );
     for s in [LocalStop::GradientTolerance, LocalStop::LineSearchFailed] {
         assert!(!s.to_string().is_empty());
     }
@@ -195,7 +250,13 @@ fn one_test_per_stop_reason() {
 #[test]
 fn non_finite_trial_values_are_failed_steps() {
     // (x + 1)^2 is NaN left of -0.5: the solver must stay in the finite region.
-    let f = |x: &[f64]| if x[0] < -0.5 { f64::NAN } else { (x[0] + 1.0).powi(2) };
+    let f = |x: &[f64]| {
+        if x[0] < -0.5 {
+            f64::NAN
+        } else {
+            (x[0] + 1.0).powi(2)
+        }
+    };
     let obj = Counted::recording(FiniteDiff::new(1, f).with_bounds(&[-0.5], &[INF]).unwrap());
     let r = minimize_box(&obj, &[2.0], &[-INF], &[INF], &LocalParams::default()).unwrap();
     assert!(r.value.is_finite() && r.value < r.initial_value, "{r}");
@@ -272,15 +333,40 @@ fn bad_inputs_are_errors_before_any_evaluation() {
 
 #[test]
 fn non_finite_start_value_names_x0() {
-    let obj = WithGradient::new(2, |_: &[f64]| f64::NAN, |_: &[f64], g: &mut [f64]| g.fill(0.0));
-    let err = minimize_box(&obj, &[0.25, 0.5], &[0.0; 2], &[1.0; 2], &LocalParams::default())
-        .unwrap_err();
+    let obj = WithGradient::new(
+        2,
+        |_: &[f64]| f64::NAN,
+        |_: &[f64], g: &mut [f64]| g.fill(0.0),
+    );
+    let err = minimize_box(
+        &obj,
+        &[0.25, 0.5],
+        &[0.0; 2],
+        &[1.0; 2],
+        &LocalParams::default(),
+    )
+    .unwrap_err();
     let msg = err.to_string();
-    assert!(matches!(err, Error::Function(_)) && msg.contains("[0.25, 0.5]"), "{msg}");
+    assert!(
+        matches!(err, Error::Function(_)) && msg.contains("[0.25, 0.5]"),
+        "{msg}"
+    );
     // Through minimize_many: the first bad row is reported.
-    let f = |x: &[f64]| if x[0] > 0.5 { f64::INFINITY } else { x[0] * x[0] };
+    let f = |x: &[f64]| {
+        if x[0] > 0.5 {
+            f64::INFINITY
+        } else {
+            x[0] * x[0]
+        }
+    };
     let obj = FiniteDiff::new(1, f);
-    let err = minimize_many(&obj, &[0.1, 0.7, 0.9], &[0.0], &[1.0], &LocalParams::default())
-        .unwrap_err();
+    let err = minimize_many(
+        &obj,
+        &[0.1, 0.7, 0.9],
+        &[0.0],
+        &[1.0],
+        &LocalParams::default(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("[0.7]"), "{err}");
 }

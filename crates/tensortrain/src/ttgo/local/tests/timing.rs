@@ -13,12 +13,20 @@ fn timing_rosenbrock_100_starts_10d() {
     let (lo, hi) = (vec![-2.0; d], vec![2.0; d]);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let starts: Vec<f64> = (0..rows * d).map(|_| rng.random_range(-2.0..2.0)).collect();
-    let p = LocalParams::default().max_iters(1000).max_evals(10_000).grad_tol(1e-6);
+    let p = LocalParams::default()
+        .max_iters(1000)
+        .max_evals(10_000)
+        .grad_tol(1e-6);
     let analytic = rosen_obj(d);
     let dual = DualFn::new(d, rosen::<f64>, rosen::<Dual>);
-    let fd = FiniteDiff::new(d, rosen::<f64>).with_bounds(&lo, &hi).unwrap();
-    let objs: [(&str, &dyn Objective); 3] =
-        [("analytic", &analytic), ("dual", &dual), ("finite-diff", &fd)];
+    let fd = FiniteDiff::new(d, rosen::<f64>)
+        .with_bounds(&lo, &hi)
+        .unwrap();
+    let objs: [(&str, &dyn Objective); 3] = [
+        ("analytic", &analytic),
+        ("dual", &dual),
+        ("finite-diff", &fd),
+    ];
     for (name, obj) in objs {
         let t = Instant::now();
         let seq: Vec<LocalReport> = starts
