@@ -102,6 +102,15 @@ fn dot_on(mask: &[bool], a: &[f64], b: &[f64]) -> f64 {
     acc
 }
 
+/// `y += a x` on the coordinates where `mask` is true.
+fn axpy_on(mask: &[bool], a: f64, x: &[f64], y: &mut [f64]) {
+    for ((yi, &xi), &m) in y.iter_mut().zip(x).zip(mask) {
+        if m {
+            *yi += a * xi;
+        }
+    }
+}
+
 impl Solver<'_> {
     /// Zero the gradient on frozen coordinates; report whether the rest is finite.
     fn clean_grad(movable: &[bool], g: &mut [f64]) -> bool {
@@ -166,11 +175,7 @@ impl Solver<'_> {
                 self.rho[k] = 1.0 / sy;
                 let a = self.rho[k] * dot_on(&self.free, s, &self.d);
                 self.alpha[k] = a;
-                for i in 0..n {
-                    if self.free[i] {
-                        self.d[i] -= a * y[i];
-                    }
-                }
+                axpy_on(&self.free, -a, y, &mut self.d);
             } else {
                 self.rho[k] = 0.0;
             }
@@ -186,11 +191,7 @@ impl Solver<'_> {
             let (s, y) = (&self.mem.s[slot], &self.mem.y[slot]);
             let b = self.rho[k] * dot_on(&self.free, y, &self.d);
             let c = self.alpha[k] - b;
-            for i in 0..n {
-                if self.free[i] {
-                    self.d[i] += c * s[i];
-                }
-            }
+            axpy_on(&self.free, c, s, &mut self.d);
         }
         for i in 0..n {
             self.d[i] = if self.free[i] {
@@ -330,7 +331,7 @@ pub(super) fn run(
         }
         let mut steepest = s.mem.len == 0;
         let mut slope = s.direction(pg, steepest);
-        if !(slope < 0.0) {
+        if slope.is_nan() || slope >= 0.0 {
             steepest = true;
             slope = s.direction(pg, true);
         }
