@@ -15,8 +15,9 @@
 //!
 //! 1. The *projected gradient* `w = x - P(x - g)` (`P` clips into the box) is zero exactly at
 //!    first-order (KKT) points; its infinity norm is the convergence measure.
-//! 2. A coordinate is *eps-active* when it lies within `eps = |w|_inf` of a bound and its
-//!    gradient pushes it outward. On the other (*free*) coordinates the direction is the
+//! 2. A coordinate is *eps-active* when it lies within `eps = min(|w|_inf, 1e-3 s_i)` of a
+//!    bound and its gradient pushes it outward (`s_i` the box width, or `max(1, |x_i|)` on a
+//!    half-infinite axis). On the other (*free*) coordinates the direction is the
 //!    L-BFGS two-loop recursion restricted to those coordinates (curvature pairs whose
 //!    restricted `s'y` is not positive are skipped); on eps-active coordinates it is scaled
 //!    steepest descent `-gamma g_i`, so the direction is always a descent direction.
@@ -36,15 +37,23 @@
 //! # Stopping rules
 //!
 //! Checked in this order ([`LocalStop`]; none is an error, the report holds the best point):
-//! - [`LocalStop::GradientTolerance`]: `|x - P(x - g)|_inf <= grad_tol`, checked at `x0` too.
+//! - [`LocalStop::GradientTolerance`]: `|x - P(x - g)|_inf <= grad_tol`, checked at `x0` too
+//!   and after every step.
+//! - [`LocalStop::FunctionTolerance`]: the last accepted step decreased `f` by at most
+//!   `f_tol * max(|f_old|, |f_new|)` (purely relative, so objectives whose minimum is 0 keep
+//!   converging; a step with no decrease at all, possible at the rounding level of `f`,
+//!   always stops here).
 //! - [`LocalStop::MaxIters`]: `max_iters` accepted steps.
 //! - [`LocalStop::LineSearchFailed`]: no sufficient decrease, along the quasi-Newton
 //!   direction or projected steepest descent, before the step reaches the rounding level of
 //!   `x` (`EPS * max(1, |x_i|)` in every coordinate).
 //! - [`LocalStop::MaxEvals`]: the next objective call would exceed `max_evals` (which is a
 //!   hard budget: a run never makes more calls).
-//! - [`LocalStop::FunctionTolerance`]: an accepted step decreased `f` by at most
-//!   `f_tol * max(|f_old|, |f_new|, 1)`.
+//!
+//! Accuracy: Armijo sees a decrease only above the rounding level `EPS |f|` of `f`, so the
+//! gradient can be driven down to about `sqrt(2 lambda_max EPS |f|)` (`lambda_max` the
+//! Hessian's largest eigenvalue), not further; a `grad_tol` below that ends on
+//! `FunctionTolerance` instead.
 //!
 //! # Frozen variables
 //!

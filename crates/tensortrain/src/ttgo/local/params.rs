@@ -8,7 +8,7 @@ pub const DEFAULT_MAX_ITERS: usize = 100;
 /// Default tolerance on the infinity norm of the projected gradient `x - P(x - g)`.
 pub const DEFAULT_GRAD_TOL: f64 = 1e-8;
 /// Default tolerance on the relative decrease of one step,
-/// `(f_old - f_new) <= f_tol * max(|f_old|, |f_new|, 1)`. About `4500 * EPS`: below it a
+/// `(f_old - f_new) <= f_tol * max(|f_old|, |f_new|)`. About `4500 * EPS`: below it a
 /// decrease is at the rounding level of `f` itself for most objectives.
 pub const DEFAULT_F_TOL: f64 = 1e-12;
 /// Default number of curvature pairs `(s, y)` kept by the L-BFGS memory.
@@ -31,7 +31,7 @@ pub struct LocalParams {
     /// Stop when `max_i |x_i - P(x - g)_i| <= grad_tol` (finite, `>= 0`); this is zero exactly
     /// at points satisfying the first-order (KKT) conditions of the box problem.
     pub grad_tol: f64,
-    /// Stop when an accepted step decreases `f` by at most `f_tol * max(|f_old|, |f_new|, 1)`
+    /// Stop when an accepted step decreases `f` by at most `f_tol * max(|f_old|, |f_new|)`
     /// (finite, `>= 0`).
     pub f_tol: f64,
     /// Number of curvature pairs kept (`>= 1`).
