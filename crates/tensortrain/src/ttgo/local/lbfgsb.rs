@@ -8,6 +8,11 @@ use crate::error::{Error, Result};
 /// not vanishingly small compared with the slope).
 const ARMIJO: f64 = 1e-4;
 
+/// Cap of the eps-active band, as a fraction of the box width (or of `max(1, |x_i|)` on a
+/// half-infinite axis): far from a solution `|w|_inf` is large, and an uncapped band would
+/// take coordinates far from their bounds out of the quasi-Newton model.
+const ACTIVE_FRACTION: f64 = 1e-3;
+
 /// How one line search ended.
 enum Search {
     /// Accepted step; the trial point, value and gradient are in the workspace.
@@ -97,6 +102,15 @@ fn dot_on(mask: &[bool], a: &[f64], b: &[f64]) -> f64 {
     acc
 }
 
+/// `y += a x` on the coordinates where `mask` is true.
+fn axpy_on(mask: &[bool], a: f64, x: &[f64], y: &mut [f64]) {
+    for ((yi, &xi), &m) in y.iter_mut().zip(x).zip(mask) {
+        if m {
+            *yi += a * xi;
+        }
+    }
+}
+
 impl Solver<'_> {
     /// Zero the gradient on frozen coordinates; report whether the rest is finite.
     fn clean_grad(movable: &[bool], g: &mut [f64]) -> bool {
@@ -128,6 +142,13 @@ impl Solver<'_> {
         let n = self.x.len();
         for i in 0..n {
             let (x, g) = (self.x[i], self.g[i]);
+            let width = self.hi[i] - self.lo[i];
+            let scale = if width.is_finite() {
+                width
+            } else {
+                x.abs().max(1.0)
+            };
+            let eps = eps.min(ACTIVE_FRACTION * scale);
             let at_lo = x <= self.lo[i] + eps && g > 0.0;
             let at_hi = x >= self.hi[i] - eps && g < 0.0;
             self.free[i] = self.movable[i] && !at_lo && !at_hi;
@@ -154,11 +175,7 @@ impl Solver<'_> {
                 self.rho[k] = 1.0 / sy;
                 let a = self.rho[k] * dot_on(&self.free, s, &self.d);
                 self.alpha[k] = a;
-                for i in 0..n {
-                    if self.free[i] {
-                        self.d[i] -= a * y[i];
-                    }
-                }
+                axpy_on(&self.free, -a, y, &mut self.d);
             } else {
                 self.rho[k] = 0.0;
             }
@@ -174,11 +191,7 @@ impl Solver<'_> {
             let (s, y) = (&self.mem.s[slot], &self.mem.y[slot]);
             let b = self.rho[k] * dot_on(&self.free, y, &self.d);
             let c = self.alpha[k] - b;
-            for i in 0..n {
-                if self.free[i] {
-                    self.d[i] += c * s[i];
-                }
-            }
+            axpy_on(&self.free, c, s, &mut self.d);
         }
         for i in 0..n {
             self.d[i] = if self.free[i] {
@@ -304,17 +317,21 @@ pub(super) fn run(
     let mut iters = 0;
     let mut sk = vec![0.0; n];
     let mut yk = vec![0.0; n];
+    let mut small_decrease = false;
     let (stop, pg) = loop {
         let pg = s.proj_grad();
         if pg <= params.grad_tol {
             break (LocalStop::GradientTolerance, pg);
+        }
+        if small_decrease {
+            break (LocalStop::FunctionTolerance, pg);
         }
         if iters >= params.max_iters {
             break (LocalStop::MaxIters, pg);
         }
         let mut steepest = s.mem.len == 0;
         let mut slope = s.direction(pg, steepest);
-        if !(slope < 0.0) {
+        if slope.is_nan() || slope >= 0.0 {
             steepest = true;
             slope = s.direction(pg, true);
         }
@@ -346,9 +363,7 @@ pub(super) fn run(
         let f_old = f;
         f = ft;
         iters += 1;
-        if f_old - f <= params.f_tol * f_old.abs().max(f.abs()).max(1.0) {
-            break (LocalStop::FunctionTolerance, s.proj_grad());
-        }
+        small_decrease = f_old - f <= params.f_tol * f_old.abs().max(f.abs());
     };
     Ok(LocalReport {
         x: s.x,
