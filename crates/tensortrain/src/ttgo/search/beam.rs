@@ -9,7 +9,7 @@ use std::cmp::Ordering;
 
 /// Parents expanded per matrix product. Small enough that pruning can stop after a few
 /// blocks, large enough for the product to run near the machine's peak.
-pub(crate) const CHUNK: usize = 16;
+pub(crate) const CHUNK: usize = 32;
 
 /// A ranked child: priority `q pi` and its expansion ordinal `parent_rank * n + i`. Ordinals
 /// grow in the order children are generated, so ties are broken by generation order.
@@ -40,7 +40,13 @@ impl Ord for Entry {
 /// Run the beam over axes `start..d` from the left state `left` (length `r_start`). On return
 /// `ws.fin_idx` holds the final beam's multi-indices of the free axes (row-major, `d - start`
 /// per row) and `ws.fin_val` their values in the stored cores' scale, best priority first.
-pub(crate) fn run(p: &PreparedTt, start: usize, left: &[f64], params: &SearchParams, ws: &mut SearchWorkspace) {
+pub(crate) fn run(
+    p: &PreparedTt,
+    start: usize,
+    left: &[f64],
+    params: &SearchParams,
+    ws: &mut SearchWorkspace,
+) {
     let tt = p.tt();
     let d = tt.ndim();
     let nbeam = params.beam;
@@ -50,6 +56,8 @@ pub(crate) fn run(p: &PreparedTt, start: usize, left: &[f64], params: &SearchPar
     ws.phi_mass.push(left.iter().map(|x| x * x).sum());
     ws.back.clear();
     ws.back_len.clear();
+    ws.expanded = 0;
+    ws.parents = 0;
     let mut b = 1usize; // beam size
     for k in start..d {
         let c = tt.core(k);
@@ -64,19 +72,24 @@ pub(crate) fn run(p: &PreparedTt, start: usize, left: &[f64], params: &SearchPar
         ws.order.clear();
         ws.order.extend(0..b as u32);
         let mass = &ws.phi_mass;
-        ws.order
-            .sort_unstable_by(|&x, &y| mass[y as usize].total_cmp(&mass[x as usize]).then(x.cmp(&y)));
+        ws.order.sort_unstable_by(|&x, &y| {
+            mass[y as usize]
+                .total_cmp(&mass[x as usize])
+                .then(x.cmp(&y))
+        });
         ws.phi_sorted.clear();
         for &q in &ws.order {
             ws.phi_sorted
                 .extend_from_slice(&ws.phi[q as usize * r0..(q as usize + 1) * r0]);
         }
         ws.sorted_mass.clear();
-        ws.sorted_mass.extend(ws.order.iter().map(|&q| mass[q as usize]));
+        ws.sorted_mass
+            .extend(ws.order.iter().map(|&q| mass[q as usize]));
         ws.y.resize(b * n * r1, 0.0);
         ws.cmass.resize(CHUNK * n, 0.0);
         ws.heap.clear();
 
+        ws.parents += b;
         let mut done = 0usize;
         'chunks: while done < b {
             let cc = CHUNK.min(b - done);
@@ -111,14 +124,18 @@ pub(crate) fn run(p: &PreparedTt, start: usize, left: &[f64], params: &SearchPar
                         break 'chunks;
                     }
                 }
+                ws.expanded += 1;
                 let base = ((done + l) * n) as u64;
                 let m = |i: usize| cm[l + cc * i];
                 for i in 0..n {
                     let mi = m(i);
-                    let peak = !continuous
-                        || ((i == 0 || mi > m(i - 1)) && (i + 1 == n || mi > m(i + 1)));
+                    let peak =
+                        !continuous || ((i == 0 || mi > m(i - 1)) && (i + 1 == n || mi > m(i + 1)));
                     let pri = if peak { mi } else { eps * mi };
-                    let e = Entry { pri, ord: base + i as u64 };
+                    let e = Entry {
+                        pri,
+                        ord: base + i as u64,
+                    };
                     if ws.heap.len() < nbeam {
                         ws.heap.push(e);
                     } else if let Some(mut top) = ws.heap.peek_mut() {

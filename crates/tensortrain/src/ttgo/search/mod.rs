@@ -70,8 +70,8 @@ mod params;
 mod prepared;
 
 pub use params::{
-    SearchParams, DEFAULT_BEAM, DEFAULT_COORDINATE_SWEEPS, DEFAULT_PEAK_EPSILON,
-    DEFAULT_SWEEPS, DEFAULT_TOP_K,
+    SearchParams, DEFAULT_BEAM, DEFAULT_COORDINATE_SWEEPS, DEFAULT_PEAK_EPSILON, DEFAULT_SWEEPS,
+    DEFAULT_TOP_K,
 };
 pub use prepared::PreparedTt;
 
@@ -113,6 +113,10 @@ pub struct SearchWorkspace {
     c_z: Vec<f64>,
     c_val: Vec<f64>,
     c_tmp: Vec<f64>,
+    /// Parents whose children were ranked / parents in the beams, over the last beam run
+    /// (shows the pruning in tests).
+    expanded: usize,
+    parents: usize,
 }
 
 impl SearchWorkspace {
@@ -215,7 +219,15 @@ fn search_from(
     if params.coordinate_sweeps > 0 && k > 0 {
         let mut idx: Vec<usize> = pool[..k].iter().flat_map(|c| c.0.iter().copied()).collect();
         let mut vals = Vec::with_capacity(k);
-        coord::improve(p, start, left, &mut idx, &mut vals, params.coordinate_sweeps, ws);
+        coord::improve(
+            p,
+            start,
+            left,
+            &mut idx,
+            &mut vals,
+            params.coordinate_sweeps,
+            ws,
+        );
         // The improved candidates join the pool beside their starting points, which remain
         // candidates when several starting points climb to the same one.
         let improved: Vec<_> = idx

@@ -120,10 +120,7 @@ impl SearchParams {
             if c.len() != ndim {
                 return Err(Error::param(
                     "continuous",
-                    format!(
-                        "needs one flag per axis ({ndim}), got {} flags",
-                        c.len()
-                    ),
+                    format!("needs one flag per axis ({ndim}), got {} flags", c.len()),
                 ));
             }
         }

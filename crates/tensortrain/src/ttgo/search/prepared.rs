@@ -139,7 +139,14 @@ impl PreparedTt {
 }
 
 /// `v G[:, i, :]` for a column-major core `(r0, n, r1)`.
-pub(crate) fn left_step(g: &[f64], r0: usize, n: usize, r1: usize, v: &[f64], i: usize) -> Vec<f64> {
+pub(crate) fn left_step(
+    g: &[f64],
+    r0: usize,
+    n: usize,
+    r1: usize,
+    v: &[f64],
+    i: usize,
+) -> Vec<f64> {
     (0..r1)
         .map(|b| {
             let col = &g[r0 * (i + n * b)..r0 * (i + n * b) + r0];

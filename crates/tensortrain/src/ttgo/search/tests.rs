@@ -131,7 +131,10 @@ fn coordinate_sweeps_never_make_a_candidate_worse_and_end_at_a_coordinate_maximu
     for seed in 0..16 {
         let tt = TensorTrain::random(&[6, 7, 5, 6], &[3, 4, 3], 500 + seed).unwrap();
         let p = PreparedTt::new(&tt).unwrap();
-        let params = SearchParams::default().beam(8).top_k(8).coordinate_sweeps(0);
+        let params = SearchParams::default()
+            .beam(8)
+            .top_k(8)
+            .coordinate_sweeps(0);
         let mut ws = SearchWorkspace::new();
         let before = top_k_prepared(&p, &params, &mut ws).unwrap();
         let mut idx: Vec<usize> = before.iter().flat_map(|c| c.idx.clone()).collect();
@@ -207,7 +210,11 @@ fn conditioned_search_equals_brute_force_on_the_slice() {
 
 #[test]
 fn search_is_deterministic_and_workspace_reuse_changes_nothing() {
-    let params = SearchParams::default().beam(40).top_k(12).sweeps(3).coordinate_sweeps(2);
+    let params = SearchParams::default()
+        .beam(40)
+        .top_k(12)
+        .sweeps(3)
+        .coordinate_sweeps(2);
     let a = TensorTrain::random(&[9, 8, 7, 6, 5], &[5, 6, 6, 5], 3).unwrap();
     let b = TensorTrain::random(&[4, 12, 3], &[4, 3], 4).unwrap();
     let fresh_a = top_k(&a, &params).unwrap();
@@ -221,10 +228,17 @@ fn search_is_deterministic_and_workspace_reuse_changes_nothing() {
 
 #[test]
 fn prepared_tt_is_right_orthogonal_and_represents_the_same_tensor() {
-    let tt = TensorTrain::random(&[5, 6, 4], &[4, 3], 11).unwrap().scale(1e200);
+    let tt = TensorTrain::random(&[5, 6, 4], &[4, 3], 11)
+        .unwrap()
+        .scale(1e200);
     let p = PreparedTt::new(&tt).unwrap();
     assert!(p.is_right_orthogonal(64.0 * f64::EPSILON * 24.0));
-    let m = p.tt().core(0).data.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let m = p
+        .tt()
+        .core(0)
+        .data
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
     assert!((1.0..2.0).contains(&m));
     let x = [3, 2, 1];
     let want = tt.eval(&x);
@@ -263,5 +277,53 @@ fn bad_parameters_are_rejected_by_name() {
 fn non_finite_cores_are_an_error() {
     let mut tt = TensorTrain::random(&[3, 3], &[2], 0).unwrap();
     tt.core_mut(1).data[0] = f64::NAN;
-    assert!(matches!(top_k(&tt, &SearchParams::default()), Err(Error::Linalg(_))));
+    assert!(matches!(
+        top_k(&tt, &SearchParams::default()),
+        Err(Error::Linalg(_))
+    ));
+}
+
+#[test]
+fn pruning_skips_parents_of_a_concentrated_distribution_and_stays_exact() {
+    // A positive rank-1 TT with one dominant entry per axis: prefix masses fall off fast, so
+    // most parents are never expanded. With plain ranking (epsilon = 1) a beam of K is exact
+    // for the top K of a positive product (every top-K entry has top-K prefixes).
+    for seed in 0..8u64 {
+        let vecs: Vec<Vec<f64>> = (0..5)
+            .map(|k| {
+                (0..9)
+                    .map(|i| {
+                        let h = (seed * 31 + k * 7 + i * 13) % 17;
+                        if (i + k + seed) % 9 == 4 {
+                            50.0
+                        } else {
+                            1.0 + h as f64 / 17.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let tt = TensorTrain::rank1(&vecs).unwrap();
+        let k = 5;
+        let params = SearchParams::default()
+            .beam(k)
+            .top_k(k)
+            .peak_epsilon(1.0)
+            .coordinate_sweeps(0);
+        let mut ws = SearchWorkspace::new();
+        let got = top_k_with(&tt, &params, &mut ws).unwrap();
+        assert!(
+            ws.expanded < ws.parents,
+            "{} of {}",
+            ws.expanded,
+            ws.parents
+        );
+        let truth = brute_sorted(&tt);
+        // The factors repeat across axes, so equal values occur: compare the values.
+        for (c, t) in got.iter().zip(&truth) {
+            let tol = 64.0 * f64::EPSILON * t.1.abs();
+            assert!((c.value - t.1).abs() <= tol, "seed {seed}: {c:?} vs {t:?}");
+            assert!((c.value - tt.eval(&c.idx)).abs() <= tol);
+        }
+    }
 }
