@@ -7,8 +7,10 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use std::cmp::Ordering;
 
-/// Parents expanded per matrix product. Small enough that pruning can stop after a few
-/// blocks, large enough for the product to run near the machine's peak.
+/// Parents expanded by the first matrix product; each further block doubles. Small blocks
+/// let pruning stop early on concentrated distributions, large ones run the product nearer
+/// the machine's peak on diffuse ones (measured on `d = 7, n = 50, r = 60`, beam 100: fixed
+/// blocks of 16, 32, 100 took 6.7, 5.9, 5.1 ms of CPU).
 pub(crate) const CHUNK: usize = 32;
 
 /// A ranked child: priority `q pi` and its expansion ordinal `parent_rank * n + i`. Ordinals
@@ -86,13 +88,15 @@ pub(crate) fn run(
         ws.sorted_mass
             .extend(ws.order.iter().map(|&q| mass[q as usize]));
         ws.y.resize(b * n * r1, 0.0);
-        ws.cmass.resize(CHUNK * n, 0.0);
+        ws.cmass.resize(b * n, 0.0);
         ws.heap.clear();
 
         ws.parents += b;
         let mut done = 0usize;
+        ws.chunks.clear();
         'chunks: while done < b {
-            let cc = CHUNK.min(b - done);
+            let cc = (CHUNK << ws.chunks.len().min(16)).min(b - done);
+            ws.chunks.push((done, cc));
             if ws.heap.len() == nbeam {
                 let worst = ws.heap.peek().map_or(f64::NEG_INFINITY, |e| e.pri);
                 if ws.sorted_mass[done] * slack <= worst {
@@ -161,8 +165,12 @@ pub(crate) fn run(
         for (j, e) in ws.sel.iter().enumerate() {
             let pr = (e.ord / n as u64) as usize;
             let i = (e.ord % n as u64) as usize;
-            let cstart = pr / CHUNK * CHUNK;
-            let cc = CHUNK.min(b - cstart);
+            let &(cstart, cc) = ws
+                .chunks
+                .iter()
+                .rev()
+                .find(|c| c.0 <= pr)
+                .expect("a selected child comes from an expanded block");
             let l = pr - cstart;
             let y = &ws.y[cstart * n * r1..];
             let mut s = 0.0;

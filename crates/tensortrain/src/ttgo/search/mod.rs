@@ -39,7 +39,7 @@
 //!
 //! Per axis, the beam's `(N x r_{m})` block of row vectors times the right unfolding
 //! `r_m x (n_m r_{m+1})` is one matrix product, `O(N n r^2)`, done in blocks of
-//! 32 parents in order of decreasing mass: a child's mass is at most its parent's,
+//! 32, 64, 128, .. parents in order of decreasing mass: a child's mass is at most its parent's,
 //! so once `N` children have priority above the next parent's mass the remaining parents are
 //! skipped (this prunes when the distribution is concentrated, not on diffuse random TTs).
 //! Each coordinate pass costs about as much as one beam pass with `N = K`, plus `O(K d r^2)`
@@ -104,6 +104,7 @@ pub struct SearchWorkspace {
     cmass: Vec<f64>,
     heap: BinaryHeap<beam::Entry>,
     sel: Vec<beam::Entry>,
+    chunks: Vec<(usize, usize)>,
     back: Vec<u32>,
     back_len: Vec<usize>,
     fin_idx: Vec<usize>,

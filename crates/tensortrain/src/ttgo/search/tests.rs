@@ -327,3 +327,42 @@ fn pruning_skips_parents_of_a_concentrated_distribution_and_stays_exact() {
         }
     }
 }
+
+/// CPU time of this thread in seconds (Linux `schedstat`), to time under machine load.
+fn thread_cpu_s() -> f64 {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
+    s.split_whitespace()
+        .next()
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(0.0)
+        * 1e-9
+}
+
+#[test]
+#[ignore = "timing, run by hand: cargo test --release -p tensortrain cpu_timing -- --ignored --nocapture"]
+fn cpu_timing() {
+    let tt = TensorTrain::random(&[50; 7], &[60; 6], 1).unwrap();
+    let time = |label: &str, reps: usize, f: &mut dyn FnMut()| {
+        f();
+        let t0 = thread_cpu_s();
+        for _ in 0..reps {
+            f();
+        }
+        eprintln!(
+            "{label}: {:.3} ms CPU",
+            (thread_cpu_s() - t0) / reps as f64 * 1e3
+        );
+    };
+    let mut ws = SearchWorkspace::new();
+    time("prepare", 5, &mut || drop(PreparedTt::new(&tt).unwrap()));
+    let p = PreparedTt::new(&tt).unwrap();
+    for cs in [0, 1] {
+        let params = SearchParams::default()
+            .beam(100)
+            .top_k(100)
+            .coordinate_sweeps(cs);
+        time(&format!("search cs={cs}"), 20, &mut || {
+            drop(top_k_prepared(&p, &params, &mut ws).unwrap())
+        });
+    }
+}
