@@ -245,9 +245,12 @@ impl TtgoModel {
                 dist.sample(samples, &SampleParams::default().alpha(alpha).seed(seed))?
             }
             SearchMethod::TopK { k, beam } => {
+                // The coordinate passes of the search cost about as much as the beam; when
+                // the local solver polishes the candidates anyway they are skipped.
                 let sp = SearchParams::default()
                     .beam(beam)
                     .top_k(k)
+                    .coordinate_sweeps(usize::from(!params.refine))
                     .continuous(Some(continuous_axes(&dom)));
                 // The model's cores are right-orthogonal (see `TtgoModel`), and conditioning
                 // the leading task axes only changes the first kept core: the conditioned TT

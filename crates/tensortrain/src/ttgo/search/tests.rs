@@ -282,3 +282,87 @@ fn non_finite_cores_are_an_error() {
         Err(Error::Linalg(_))
     ));
 }
+
+#[test]
+fn pruning_skips_parents_of_a_concentrated_distribution_and_stays_exact() {
+    // A positive rank-1 TT with one dominant entry per axis: prefix masses fall off fast, so
+    // most parents are never expanded. With plain ranking (epsilon = 1) a beam of K is exact
+    // for the top K of a positive product (every top-K entry has top-K prefixes).
+    for seed in 0..8u64 {
+        let vecs: Vec<Vec<f64>> = (0..5)
+            .map(|k| {
+                (0..9)
+                    .map(|i| {
+                        let h = (seed * 31 + k * 7 + i * 13) % 17;
+                        if (i + k + seed) % 9 == 4 {
+                            50.0
+                        } else {
+                            1.0 + h as f64 / 17.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let tt = TensorTrain::rank1(&vecs).unwrap();
+        let k = 5;
+        let params = SearchParams::default()
+            .beam(k)
+            .top_k(k)
+            .peak_epsilon(1.0)
+            .coordinate_sweeps(0);
+        let mut ws = SearchWorkspace::new();
+        let got = top_k_with(&tt, &params, &mut ws).unwrap();
+        assert!(
+            ws.expanded < ws.parents,
+            "{} of {}",
+            ws.expanded,
+            ws.parents
+        );
+        let truth = brute_sorted(&tt);
+        // The factors repeat across axes, so equal values occur: compare the values.
+        for (c, t) in got.iter().zip(&truth) {
+            let tol = 64.0 * f64::EPSILON * t.1.abs();
+            assert!((c.value - t.1).abs() <= tol, "seed {seed}: {c:?} vs {t:?}");
+            assert!((c.value - tt.eval(&c.idx)).abs() <= tol);
+        }
+    }
+}
+
+/// CPU time of this thread in seconds (Linux `schedstat`), to time under machine load.
+fn thread_cpu_s() -> f64 {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
+    s.split_whitespace()
+        .next()
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(0.0)
+        * 1e-9
+}
+
+#[test]
+#[ignore = "timing, run by hand: cargo test --release -p tensortrain cpu_timing -- --ignored --nocapture"]
+fn cpu_timing() {
+    let tt = TensorTrain::random(&[50; 7], &[60; 6], 1).unwrap();
+    let time = |label: &str, reps: usize, f: &mut dyn FnMut()| {
+        f();
+        let t0 = thread_cpu_s();
+        for _ in 0..reps {
+            f();
+        }
+        eprintln!(
+            "{label}: {:.3} ms CPU",
+            (thread_cpu_s() - t0) / reps as f64 * 1e3
+        );
+    };
+    let mut ws = SearchWorkspace::new();
+    time("prepare", 5, &mut || drop(PreparedTt::new(&tt).unwrap()));
+    let p = PreparedTt::new(&tt).unwrap();
+    for cs in [0, 1] {
+        let params = SearchParams::default()
+            .beam(100)
+            .top_k(100)
+            .coordinate_sweeps(cs);
+        time(&format!("search cs={cs}"), 20, &mut || {
+            drop(top_k_prepared(&p, &params, &mut ws).unwrap())
+        });
+    }
+}
