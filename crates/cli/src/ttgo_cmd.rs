@@ -152,8 +152,9 @@ pub enum TransformArg {
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct ProblemArgs {
-    /// Built-in function (see `tt functions`). Densities (gaussian, gmm, gmm-modes) are
-    /// maximized (their cost is -P); the others are costs to minimize.
+    /// Built-in function (see `tt functions`), or gmm-modes (a 6-component mixture with a
+    /// known global optimum, as the cost -ln P). The densities gaussian and gmm are maximized
+    /// (their cost is -P); the others are costs to minimize.
     #[arg(long, short = 'f', conflicts_with = "expr")]
     pub function: Option<String>,
     /// A cost to minimize, an expression in x0..x{D-1}; the first --task-dims variables are
@@ -176,8 +177,8 @@ pub struct ProblemArgs {
     /// Number of leading variables that are task parameters.
     #[arg(long, default_value_t = 0)]
     pub task_dims: usize,
-    /// Cost-to-density transform (costs only; default exp-neg for himmelblau and
-    /// himmelblau-task, as in thesis B.1, exp-neg-squared otherwise).
+    /// Cost-to-density transform (costs only; default exp-neg for himmelblau,
+    /// himmelblau-task (as in thesis B.1) and gmm-modes, exp-neg-squared otherwise).
     #[arg(long, value_enum)]
     pub transform: Option<TransformArg>,
     /// Scale beta of the transform.
@@ -270,37 +271,75 @@ impl Objective for Cost {
     }
 }
 
-const DENSITIES: &[&str] = &["gaussian", "gmm", "gmm-modes"];
+const DENSITIES: &[&str] = &["gaussian", "gmm"];
 
-/// The B.1-style Gaussian mixture with a known global optimum and competing modes:
-/// `P(x) = sum_j alpha_j exp(-beta ||x - a_j||^2)` on `[-2, 2]^d` with 6 components, the
-/// heaviest (alpha 1) at `(0.5, ..., 0.5)` and five lighter ones (alpha 0.5..0.9) at
-/// seeded positions at least 1.5 apart; the global maximum is at the heaviest center (the
-/// others contribute below 1e-9 there).
-pub fn gmm_modes(d: usize, beta: f64) -> Result<(testfns::Gmm, Vec<f64>)> {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let mut centers = vec![vec![0.5; d]];
-    while centers.len() < 6 {
-        let c: Vec<f64> = (0..d).map(|_| rng.random_range(-1.5..1.5)).collect();
-        let far = centers.iter().all(|o| {
-            o.iter()
-                .zip(&c)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-                >= 1.5 * 1.5
-        });
-        if far {
-            centers.push(c);
+/// The B.1-style Gaussian mixture with a known global optimum and competing modes, as a
+/// cost: `C(x) = -ln sum_j alpha_j exp(-beta ||x - a_j||^2)` on `[-2, 2]^d` with 6
+/// components, the heaviest (alpha 1) at `(0.5, ..., 0.5)` and five lighter ones (alpha
+/// 0.9 .. 0.5) at seeded positions at least 1.5 apart. With the transform `exp(-C)` the
+/// density is exactly the mixture; the global minimum `C ~ 0` is at the heaviest center (the
+/// other components contribute below `exp(-beta 1.5^2)` there), the competing modes have
+/// `C ~ -ln(alpha_j)` (0.105 .. 0.69). Unlike the mixture itself, the cost has useful
+/// gradients far from the centers, which the pivot seeding of the TTGO build needs in high
+/// dimension.
+pub struct GmmModes {
+    d: usize,
+    beta: f64,
+    log_alpha: Vec<f64>,
+    centers: Vec<Vec<f64>>,
+}
+
+impl GmmModes {
+    pub fn new(d: usize, beta: f64) -> Self {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut centers = vec![vec![0.5; d]];
+        let mut tries = 0;
+        while centers.len() < 6 && tries < 100_000 {
+            tries += 1;
+            let c: Vec<f64> = (0..d).map(|_| rng.random_range(-1.5..1.5)).collect();
+            let far = centers.iter().all(|o| {
+                o.iter().zip(&c).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() >= 1.5 * 1.5
+            });
+            if far {
+                centers.push(c);
+            }
+        }
+        let log_alpha = [1.0f64, 0.9, 0.8, 0.7, 0.6, 0.5][..centers.len()]
+            .iter()
+            .map(|a| a.ln())
+            .collect();
+        GmmModes {
+            d,
+            beta,
+            log_alpha,
+            centers,
         }
     }
-    let alphas = [1.0, 0.9, 0.8, 0.7, 0.6, 0.5];
-    let betas = [beta; 6];
-    let g = testfns::Gmm::unnormalized(&alphas, &betas, centers)
-        .map_err(lib_err)?
-        .with_bounds(-2.0, 2.0)
-        .map_err(lib_err)?;
-    Ok((g, vec![0.5; d]))
+    fn value(&self, x: &[f64]) -> f64 {
+        let terms: Vec<f64> = self
+            .centers
+            .iter()
+            .zip(&self.log_alpha)
+            .map(|(c, la)| {
+                la - self.beta * c.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()
+            })
+            .collect();
+        let m = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        -(m + terms.iter().map(|t| (t - m).exp()).sum::<f64>().ln())
+    }
+}
+
+impl BatchFn for GmmModes {
+    fn ndim(&self) -> usize {
+        self.d
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> tensortrain::Result<()> {
+        for (o, p) in out.iter_mut().zip(x.chunks_exact(self.d)) {
+            *o = self.value(p);
+        }
+        Ok(())
+    }
 }
 
 pub struct Problem {
@@ -327,8 +366,8 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         bool,
     ) = if let Some(name) = &p.function {
         if name == "gmm-modes" {
-            let (g, _) = gmm_modes(p.dim, 25.0)?;
-            (Box::new(g), name.clone(), vec![(-2.0, 2.0); p.dim], true)
+            let g = GmmModes::new(p.dim, 25.0);
+            (Box::new(g), name.clone(), vec![(-2.0, 2.0); p.dim], false)
         } else {
             let f = testfns::by_name(name, p.dim).map_err(lib_err)?;
             let b = f.bounds();
@@ -401,7 +440,7 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
                 f: Arc::new(|c: f64| -c),
             }
         } else {
-            let default = if label.starts_with("himmelblau") {
+            let default = if label.starts_with("himmelblau") || label == "gmm-modes" {
                 TransformArg::ExpNeg
             } else {
                 TransformArg::ExpNegSquared
