@@ -13,7 +13,9 @@
 //!   column-major matrix (same memory: one contiguous vector per row);
 //! - `M_{l,j}` (`r_in x r_out`, column-major): the product of the run of fixed axes between
 //!   free axes `f_j` and `f_{j+1}` (identity, not stored, when they are neighbours); all rows
-//!   form a `rows x (r_in r_out)` block.
+//!   form a `rows x (r_in r_out)` block. Blocks are materialized up to [`MAX_BLOCK_ENTRIES`]
+//!   entries in all; beyond that a run keeps each row's interpolation stencils and applies
+//!   the weighted slices during evaluation (`O(rows * 4 r^2)` memory-free work per fixed axis).
 //!
 //! Building costs `O(rows (L r^2 + I r^3))` for `L` fixed axes in leading and trailing runs
 //! and `I` in interior runs; evaluating one free multi-index per row costs
@@ -22,21 +24,34 @@
 use super::condition::{check_domain, check_fixed_axes, stencil_at};
 use crate::domain::{Domain, InterpWeights};
 use crate::error::{Error, Result};
-use crate::tt::kernels::{apply, Slices};
-use crate::tt::{Core, EvalKernel, TensorTrain, MAX_FULL_ENTRIES};
+use crate::tt::kernels::{apply, BatchWs, Slices};
+use crate::tt::{Core, EvalKernel, TensorTrain};
 use crate::Interp;
 use rayon::prelude::*;
 
 /// Rows per parallel task.
 const ROW_CHUNK: usize = 256;
 
+/// Interior blocks are materialized while they need at most this many entries in all
+/// (`2^24`, 128 MiB); larger runs keep each row's stencils and apply them during evaluation.
+pub const MAX_BLOCK_ENTRIES: usize = 1 << 24;
+
 /// A run of fixed axes between two free ones, for all rows.
 #[derive(Clone, Debug)]
-struct Block {
-    r_in: usize,
-    r_out: usize,
+enum Gap {
+    /// The free axes are neighbours.
+    None,
     /// `rows x (r_in r_out)`: row `l`'s column-major `r_in x r_out` matrix at `l r_in r_out`.
-    data: Vec<f64>,
+    Dense {
+        r_in: usize,
+        r_out: usize,
+        data: Vec<f64>,
+    },
+    /// The run's cores and each row's stencils (`rows x cores.len()`), applied lazily.
+    Lazy {
+        cores: Vec<Core>,
+        stencils: Vec<InterpWeights>,
+    },
 }
 
 /// A TT conditioned on a batch of values of the same axes (see the module docs).
@@ -48,8 +63,8 @@ pub struct ConditionedBatch {
     domain: Domain,
     /// `(r, rows x r row-major)`, absent when axis 0 is free.
     prefix: Option<(usize, Vec<f64>)>,
-    /// `gaps[j]`: the run between free axes `j` and `j + 1`.
-    gaps: Vec<Option<Block>>,
+    /// `gaps[j]`: the run between free axes `j` and `j + 1` (`Gap::None` after the last).
+    gaps: Vec<Gap>,
     /// `(r, r x rows column-major)`, absent when the last axis is free.
     suffix: Option<(usize, Vec<f64>)>,
     max_rank: usize,
@@ -64,14 +79,25 @@ impl ConditionedBatch {
     /// [`Error::Shape`] if the domain does not match the TT, `axes` is empty, has an axis out
     /// of range or twice, or covers every axis, `values.len()` is not a multiple of
     /// `axes.len()`, or a value is outside its axis (the message names the row, axis, value
-    /// and bounds); [`Error::TooLarge`] if the interior blocks would exceed
-    /// [`MAX_FULL_ENTRIES`] entries.
+    /// and bounds).
     pub fn new(
         tt: &TensorTrain,
         domain: &Domain,
         axes: &[usize],
         values: &[f64],
         interp: Interp,
+    ) -> Result<Self> {
+        Self::with_block_budget(tt, domain, axes, values, interp, MAX_BLOCK_ENTRIES)
+    }
+
+    /// [`ConditionedBatch::new`] materializing interior blocks within `budget` entries.
+    pub(super) fn with_block_budget(
+        tt: &TensorTrain,
+        domain: &Domain,
+        axes: &[usize],
+        values: &[f64],
+        interp: Interp,
+        budget: usize,
     ) -> Result<Self> {
         check_domain(tt, domain)?;
         if axes.is_empty() {
@@ -104,18 +130,6 @@ impl ConditionedBatch {
         }
         let free: Vec<usize> = (0..d).filter(|&k| col[k].is_none()).collect();
         let (first, last) = (free[0], *free.last().expect("some axis is free"));
-        let interior: usize = free
-            .windows(2)
-            .filter(|w| w[1] > w[0] + 1)
-            .map(|w| tt.ranks()[w[0] + 1] * tt.ranks()[w[1]])
-            .sum();
-        if interior.saturating_mul(rows) > MAX_FULL_ENTRIES {
-            return Err(Error::TooLarge(format!(
-                "the interior blocks of {rows} rows need {} entries (limit {MAX_FULL_ENTRIES}); \
-                 split the batch",
-                interior.saturating_mul(rows)
-            )));
-        }
         let kernel = EvalKernel::detected();
         let prefix = (first > 0).then(|| {
             let r = tt.ranks()[first];
@@ -130,7 +144,8 @@ impl ConditionedBatch {
                         for k in 0..first {
                             let cr = tt.core(k);
                             let s = &st[l * d + k];
-                            apply::<1>(kernel, &slices(cr, s), &a, [0], &[s.w], true, &mut b, [0]);
+                            let sl = stencil_slices(cr.data, cr.r0, cr.n, cr.r1, s);
+                            apply::<1>(kernel, &sl, &a, [0], &[s.w], true, &mut b, [0]);
                             std::mem::swap(&mut a, &mut b);
                         }
                         o.copy_from_slice(&a[..r]);
@@ -156,27 +171,35 @@ impl ConditionedBatch {
             (r, data)
         });
         let mut gaps = Vec::with_capacity(free.len());
+        let mut budget = budget;
         for w in free.windows(2) {
-            if w[1] == w[0] + 1 {
-                gaps.push(None);
+            let run = w[0] + 1..w[1];
+            if run.is_empty() {
+                gaps.push(Gap::None);
                 continue;
             }
+            let cores: Vec<Core> = run.clone().map(|k| tt.core(k).to_owned()).collect();
+            let stencils: Vec<InterpWeights> = (0..rows)
+                .flat_map(|l| run.clone().map(move |k| (l, k)))
+                .map(|(l, k)| st[l * d + k])
+                .collect();
             let (r_in, r_out) = (tt.ranks()[w[0] + 1], tt.ranks()[w[1]]);
-            let mut data = vec![0.0; rows * r_in * r_out];
+            let size = rows.saturating_mul(r_in * r_out);
+            if size > budget {
+                gaps.push(Gap::Lazy { cores, stencils });
+                continue;
+            }
+            budget -= size;
+            let len = cores.len();
+            let mut data = vec![0.0; size];
             data.par_chunks_mut(r_in * r_out)
                 .enumerate()
                 .for_each(|(l, out)| {
-                    let mut m = weighted_slice(tt, w[0] + 1, &st[l * d + w[0] + 1]);
-                    for k in w[0] + 2..w[1] {
-                        let wk = weighted_slice(tt, k, &st[l * d + k]);
-                        let c = tt.core(k);
-                        m = small_mm(&m, r_in, c.r0, &wk, c.r1);
-                    }
-                    out.copy_from_slice(&m);
+                    out.copy_from_slice(&run_block(&cores, &stencils[l * len..(l + 1) * len]))
                 });
-            gaps.push(Some(Block { r_in, r_out, data }));
+            gaps.push(Gap::Dense { r_in, r_out, data });
         }
-        gaps.push(None);
+        gaps.push(Gap::None);
         let cores = free.iter().map(|&k| tt.core(k).to_owned()).collect();
         let dom = Domain::new(free.iter().map(|&k| domain.axis(k).clone()).collect())?;
         Ok(ConditionedBatch {
@@ -213,16 +236,34 @@ impl ConditionedBatch {
         let m = self.cores.len();
         let mut cores = self.cores.clone();
         for (j, gap) in self.gaps.iter().enumerate() {
-            if let Some(b) = gap {
-                let c = &cores[j];
-                let blk = &b.data[row * b.r_in * b.r_out..(row + 1) * b.r_in * b.r_out];
-                cores[j] = Core {
-                    r0: c.r0,
-                    n: c.n,
-                    r1: b.r_out,
-                    data: small_mm(&c.data, c.r0 * c.n, c.r1, blk, b.r_out),
-                };
-            }
+            let (r_out, owned);
+            let blk: &[f64] = match gap {
+                Gap::None => continue,
+                Gap::Dense {
+                    r_in,
+                    r_out: ro,
+                    data,
+                } => {
+                    r_out = *ro;
+                    &data[row * r_in * ro..(row + 1) * r_in * ro]
+                }
+                Gap::Lazy {
+                    cores: fc,
+                    stencils,
+                } => {
+                    let len = fc.len();
+                    r_out = fc[len - 1].r1;
+                    owned = run_block(fc, &stencils[row * len..(row + 1) * len]);
+                    &owned
+                }
+            };
+            let c = &cores[j];
+            cores[j] = Core {
+                r0: c.r0,
+                n: c.n,
+                r1: r_out,
+                data: small_mm(&c.data, c.r0 * c.n, c.r1, blk, r_out),
+            };
         }
         if let Some((r, data)) = &self.prefix {
             let c = &cores[0];
@@ -269,11 +310,8 @@ impl ConditionedBatch {
         out.par_chunks_mut(ROW_CHUNK)
             .zip(idx.par_chunks(ROW_CHUNK * m))
             .enumerate()
-            .for_each(|(c, (o, ix))| {
-                let (mut a, mut b) = (vec![0.0; self.max_rank], vec![0.0; self.max_rank]);
-                for (q, (v, row)) in o.iter_mut().zip(ix.chunks_exact(m)).enumerate() {
-                    *v = self.eval_unchecked(kernel, c * ROW_CHUNK + q, row, &mut a, &mut b);
-                }
+            .for_each_init(BatchWs::default, |ws, (c, (o, ix))| {
+                self.eval_chunk(kernel, c * ROW_CHUNK, ix, o, ws)
             });
         Ok(out)
     }
@@ -285,8 +323,15 @@ impl ConditionedBatch {
     pub fn eval_row(&self, row: usize, idx: &[usize]) -> Result<f64> {
         self.check_row(row)?;
         self.check_idx(idx, row)?;
-        let (mut a, mut b) = (vec![0.0; self.max_rank], vec![0.0; self.max_rank]);
-        Ok(self.eval_unchecked(EvalKernel::detected(), row, idx, &mut a, &mut b))
+        let mut out = [0.0];
+        self.eval_chunk(
+            EvalKernel::detected(),
+            row,
+            idx,
+            &mut out,
+            &mut BatchWs::default(),
+        );
+        Ok(out[0])
     }
 
     fn check_row(&self, row: usize) -> Result<()> {
@@ -318,38 +363,116 @@ impl ConditionedBatch {
         Ok(())
     }
 
-    fn eval_unchecked(
+    /// Rows `row0..row0 + out.len()` at their free multi-indices `idx`, free core by free
+    /// core, grouping the rows by their index so that pairs share slice loads (as
+    /// [`TensorTrain::eval_batch`] does). Each value depends only on its own row.
+    fn eval_chunk(
         &self,
         kernel: EvalKernel,
-        row: usize,
+        row0: usize,
         idx: &[usize],
-        a: &mut Vec<f64>,
-        b: &mut Vec<f64>,
-    ) -> f64 {
-        match &self.prefix {
-            Some((r, data)) => a[..*r].copy_from_slice(&data[row * r..(row + 1) * r]),
-            None => a[0] = 1.0,
-        }
-        for (j, (c, &i)) in self.cores.iter().zip(idx).enumerate() {
-            let sl = Slices::one(&c.data, c.r0, c.n, c.r1, i);
-            apply::<1>(kernel, &sl, a, [0], &[[1.0; 4]], false, b, [0]);
-            std::mem::swap(a, b);
-            if let Some(g) = &self.gaps[j] {
-                let sz = g.r_in * g.r_out;
-                let blk = &g.data[row * sz..(row + 1) * sz];
-                let sl = Slices::one(blk, g.r_in, 1, g.r_out, 0);
-                apply::<1>(kernel, &sl, a, [0], &[[1.0; 4]], false, b, [0]);
-                std::mem::swap(a, b);
+        out: &mut [f64],
+        ws: &mut BatchWs,
+    ) {
+        let (m, r, nf) = (out.len(), self.max_rank, self.free.len());
+        ws.start(m, r);
+        if let Some((rp, data)) = &self.prefix {
+            for p in 0..m {
+                let l = row0 + p;
+                ws.cur[p * r..p * r + rp].copy_from_slice(&data[l * rp..(l + 1) * rp]);
             }
         }
-        match &self.suffix {
-            Some((r, data)) => {
-                let s = &data[row * r..(row + 1) * r];
-                a[..*r].iter().zip(s).map(|(x, y)| x * y).sum()
+        for (j, c) in self.cores.iter().enumerate() {
+            ws.keys.clear();
+            ws.keys.extend((0..m).map(|p| idx[p * nf + j]));
+            ws.group(c.n);
+            let (order, keys) = (&ws.order, &ws.keys);
+            let (cur, nxt) = (&ws.cur, &mut ws.nxt);
+            let mut q = 0;
+            while q < m {
+                let i = keys[order[q]];
+                let sl = Slices::one(&c.data, c.r0, c.n, c.r1, i);
+                if q + 1 < m && keys[order[q + 1]] == i {
+                    let rows2 = [order[q] * r, order[q + 1] * r];
+                    apply::<2>(kernel, &sl, cur, rows2, &[[1.0; 4]; 2], false, nxt, rows2);
+                    q += 2;
+                } else {
+                    let rows1 = [order[q] * r];
+                    apply::<1>(kernel, &sl, cur, rows1, &[[1.0; 4]], false, nxt, rows1);
+                    q += 1;
+                }
             }
-            None => a[0],
+            std::mem::swap(&mut ws.cur, &mut ws.nxt);
+            match &self.gaps[j] {
+                Gap::None => {}
+                Gap::Dense { r_in, r_out, data } => {
+                    let sz = r_in * r_out;
+                    for p in 0..m {
+                        let l = row0 + p;
+                        let sl = Slices::one(&data[l * sz..(l + 1) * sz], *r_in, 1, *r_out, 0);
+                        let rows1 = [p * r];
+                        apply::<1>(
+                            kernel,
+                            &sl,
+                            &ws.cur,
+                            rows1,
+                            &[[1.0; 4]],
+                            false,
+                            &mut ws.nxt,
+                            rows1,
+                        );
+                    }
+                    std::mem::swap(&mut ws.cur, &mut ws.nxt);
+                }
+                Gap::Lazy { cores, stencils } => {
+                    let len = cores.len();
+                    for (t, fc) in cores.iter().enumerate() {
+                        for p in 0..m {
+                            let s = &stencils[(row0 + p) * len + t];
+                            let sl = slices(fc, s);
+                            let rows1 = [p * r];
+                            apply::<1>(
+                                kernel,
+                                &sl,
+                                &ws.cur,
+                                rows1,
+                                &[s.w],
+                                true,
+                                &mut ws.nxt,
+                                rows1,
+                            );
+                        }
+                        std::mem::swap(&mut ws.cur, &mut ws.nxt);
+                    }
+                }
+            }
+        }
+        for (p, o) in out.iter_mut().enumerate() {
+            *o = match &self.suffix {
+                Some((rs, data)) => {
+                    let l = row0 + p;
+                    let s = &data[l * rs..(l + 1) * rs];
+                    ws.cur[p * r..p * r + rs]
+                        .iter()
+                        .zip(s)
+                        .map(|(x, y)| x * y)
+                        .sum()
+                }
+                None => ws.cur[p * r],
+            };
         }
     }
+}
+
+/// The product `W_a ... W_b` of one row's interpolated slices over a run of fixed cores,
+/// column-major `r_in x r_out`.
+fn run_block(cores: &[Core], stencils: &[InterpWeights]) -> Vec<f64> {
+    let r_in = cores[0].r0;
+    let mut m = weighted_slice(&cores[0], &stencils[0]);
+    for (c, st) in cores.iter().zip(stencils).skip(1) {
+        m = small_mm(&m, r_in, c.r0, &weighted_slice(c, st), c.r1);
+    }
+    m
 }
 
 /// The stencil without zero weights (as [`TensorTrain::eval_points`] applies it).
@@ -370,18 +493,28 @@ fn nonzero(st: InterpWeights) -> InterpWeights {
 }
 
 /// The slices of a core that a stencil combines.
-fn slices<'a>(c: crate::tt::CoreRef<'a>, st: &InterpWeights) -> Slices<'a> {
-    let mut sl = Slices::one(c.data, c.r0, c.n, c.r1, st.idx[0]);
+fn slices<'a>(c: &'a Core, st: &InterpWeights) -> Slices<'a> {
+    stencil_slices(&c.data, c.r0, c.n, c.r1, st)
+}
+
+/// The slices of core data `(r0, n, r1)` that a stencil combines.
+fn stencil_slices<'a>(
+    data: &'a [f64],
+    r0: usize,
+    n: usize,
+    r1: usize,
+    st: &InterpWeights,
+) -> Slices<'a> {
+    let mut sl = Slices::one(data, r0, n, r1, st.idx[0]);
     for l in 1..st.len {
-        sl.offs[l] = c.r0 * st.idx[l];
+        sl.offs[l] = r0 * st.idx[l];
     }
     sl.nseg = st.len;
     sl
 }
 
 /// `sum_s w_s G_k[:, i_s, :]`, column-major `r0 x r1`.
-fn weighted_slice(tt: &TensorTrain, k: usize, st: &InterpWeights) -> Vec<f64> {
-    let c = tt.core(k);
+fn weighted_slice(c: &Core, st: &InterpWeights) -> Vec<f64> {
     let mut out = vec![0.0; c.r0 * c.r1];
     for (i, w) in st.pairs() {
         for b in 0..c.r1 {

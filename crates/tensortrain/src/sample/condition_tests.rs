@@ -135,6 +135,9 @@ fn conditioned_batch_equals_row_by_row() {
             })
             .collect();
         let batch = ConditionedBatch::new(&tt, &dom, &axes, &values, Interp::Cubic).unwrap();
+        // Budget 0: interior runs stay as stencils (the path of very large batches).
+        let lazy = ConditionedBatch::with_block_budget(&tt, &dom, &axes, &values, Interp::Cubic, 0)
+            .unwrap();
         assert_eq!(batch.rows(), rows);
         let free: Vec<usize> = (0..5).filter(|k| !axes.contains(k)).collect();
         assert_eq!(batch.free_axes(), &free[..]);
@@ -146,6 +149,7 @@ fn conditioned_batch_equals_row_by_row() {
             })
             .collect();
         let got = batch.eval(&idx).unwrap();
+        let got_lazy = lazy.eval(&idx).unwrap();
         let nf = free.len();
         for l in 0..rows {
             let fixed: Vec<(usize, f64)> = axes
@@ -162,13 +166,16 @@ fn conditioned_batch_equals_row_by_row() {
                 got[l]
             );
             assert!((batch.eval_row(l, y).unwrap() - want).abs() < tol);
+            assert!((got_lazy[l] - want).abs() < tol, "lazy {axes:?} row {l}");
             if l % 50 == 0 {
-                let rt = batch.row_tt(l).unwrap();
-                let (a, b) = (rt.full().unwrap(), c.full().unwrap());
-                assert!(
-                    a.iter().zip(&b).all(|(u, v)| (u - v).abs() < tol),
-                    "{axes:?} row {l}"
-                );
+                let b = c.full().unwrap();
+                for rt in [batch.row_tt(l).unwrap(), lazy.row_tt(l).unwrap()] {
+                    let a = rt.full().unwrap();
+                    assert!(
+                        a.iter().zip(&b).all(|(u, v)| (u - v).abs() < tol),
+                        "{axes:?} {l}"
+                    );
+                }
             }
         }
     }

@@ -58,7 +58,7 @@ mod draw;
 mod marginal;
 mod params;
 
-pub use batch::ConditionedBatch;
+pub use batch::{ConditionedBatch, MAX_BLOCK_ENTRIES};
 pub use dist::{linear_roundoff_tol, DensityKind, TtDistribution, LINEAR_FULL_CHECK_ENTRIES};
 pub use draw::SAMPLE_CHUNK;
 pub use params::{SampleParams, DEFAULT_ALPHA, DEFAULT_SEED, DEFAULT_SPREAD};
