@@ -226,11 +226,17 @@ impl TtDistribution {
                 ));
             }
         }
-        let exact = power == 1.0;
+        // alpha = 1 - 1/q gives the integer power q (alpha = 0.5: squares): powi is exact
+        // enough and an order of magnitude cheaper than powf.
+        let int_power = (power.fract() == 0.0 && power <= 64.0).then_some(power as i32);
         let mut total = 0.0;
         for v in p.iter_mut() {
             let w = (*v / pmax).max(0.0);
-            *v = if exact { w } else { w.powf(power) };
+            *v = match int_power {
+                Some(1) => w,
+                Some(q) => w.powi(q),
+                None => w.powf(power),
+            };
             total += *v;
         }
         let u = rng.random::<f64>() * total;
