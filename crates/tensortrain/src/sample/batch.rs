@@ -121,34 +121,33 @@ impl ConditionedBatch {
         for (j, &k) in axes.iter().enumerate() {
             col[k] = Some(j);
         }
-        // Stencils, rows x d (only fixed axes filled), validated up front.
-        let mut st = vec![InterpWeights::default(); rows * d];
+        // Stencils, rows x nf like `values`, validated up front.
+        let mut st = Vec::with_capacity(rows * nf);
         for (l, vals) in values.chunks_exact(nf).enumerate() {
-            for (j, &k) in axes.iter().enumerate() {
-                st[l * d + k] = nonzero(stencil_at(domain, k, vals[j], interp, Some(l))?);
+            for (&k, &v) in axes.iter().zip(vals) {
+                st.push(nonzero(stencil_at(domain, k, v, interp, Some(l))?));
             }
         }
+        let at = |l: usize, k: usize| &st[l * nf + col[k].expect("a fixed axis")];
         let free: Vec<usize> = (0..d).filter(|&k| col[k].is_none()).collect();
         let (first, last) = (free[0], *free.last().expect("some axis is free"));
         let kernel = EvalKernel::detected();
         let prefix = (first > 0).then(|| {
-            let r = tt.ranks()[first];
+            let (r, rm) = (tt.ranks()[first], tt.max_rank());
             let mut data = vec![0.0; rows * r];
             data.par_chunks_mut(ROW_CHUNK * r)
                 .enumerate()
-                .for_each(|(c, out)| {
-                    let (mut a, mut b) = (vec![0.0; tt.max_rank()], vec![0.0; tt.max_rank()]);
-                    for (q, o) in out.chunks_exact_mut(r).enumerate() {
-                        let l = c * ROW_CHUNK + q;
-                        a[0] = 1.0;
-                        for k in 0..first {
-                            let cr = tt.core(k);
-                            let s = &st[l * d + k];
-                            let sl = stencil_slices(cr.data, cr.r0, cr.n, cr.r1, s);
-                            apply::<1>(kernel, &sl, &a, [0], &[s.w], true, &mut b, [0]);
-                            std::mem::swap(&mut a, &mut b);
-                        }
-                        o.copy_from_slice(&a[..r]);
+                .for_each_init(ChunkWs::default, |cws, (c, out)| {
+                    let m = out.len() / r;
+                    cws.ws.start(m, rm);
+                    for k in 0..first {
+                        cws.st.clear();
+                        cws.st.extend((0..m).map(|p| *at(c * ROW_CHUNK + p, k)));
+                        let cr = tt.core(k);
+                        apply_stencils(kernel, cr.data, cr.r0, cr.n, cr.r1, cws, rm);
+                    }
+                    for (p, o) in out.chunks_exact_mut(r).enumerate() {
+                        o.copy_from_slice(&cws.ws.cur[p * rm..p * rm + r]);
                     }
                 });
             (r, data)
@@ -163,7 +162,7 @@ impl ConditionedBatch {
                         let l = c * ROW_CHUNK + q;
                         let mut u = vec![1.0];
                         for k in (last + 1..d).rev() {
-                            u = slice_times_vec(tt, k, &st[l * d + k], &u);
+                            u = slice_times_vec(tt, k, at(l, k), &u);
                         }
                         o.copy_from_slice(&u);
                     }
@@ -181,7 +180,7 @@ impl ConditionedBatch {
             let cores: Vec<Core> = run.clone().map(|k| tt.core(k).to_owned()).collect();
             let stencils: Vec<InterpWeights> = (0..rows)
                 .flat_map(|l| run.clone().map(move |k| (l, k)))
-                .map(|(l, k)| st[l * d + k])
+                .map(|(l, k)| *at(l, k))
                 .collect();
             let (r_in, r_out) = (tt.ranks()[w[0] + 1], tt.ranks()[w[1]]);
             let size = rows.saturating_mul(r_in * r_out);
@@ -310,7 +309,7 @@ impl ConditionedBatch {
         out.par_chunks_mut(ROW_CHUNK)
             .zip(idx.par_chunks(ROW_CHUNK * m))
             .enumerate()
-            .for_each_init(BatchWs::default, |ws, (c, (o, ix))| {
+            .for_each_init(ChunkWs::default, |ws, (c, (o, ix))| {
                 self.eval_chunk(kernel, c * ROW_CHUNK, ix, o, ws)
             });
         Ok(out)
@@ -329,7 +328,7 @@ impl ConditionedBatch {
             row,
             idx,
             &mut out,
-            &mut BatchWs::default(),
+            &mut ChunkWs::default(),
         );
         Ok(out[0])
     }
@@ -372,9 +371,10 @@ impl ConditionedBatch {
         row0: usize,
         idx: &[usize],
         out: &mut [f64],
-        ws: &mut BatchWs,
+        cws: &mut ChunkWs,
     ) {
         let (m, r, nf) = (out.len(), self.max_rank, self.free.len());
+        let ws = &mut cws.ws;
         ws.start(m, r);
         if let Some((rp, data)) = &self.prefix {
             for p in 0..m {
@@ -383,6 +383,7 @@ impl ConditionedBatch {
             }
         }
         for (j, c) in self.cores.iter().enumerate() {
+            let ws = &mut cws.ws;
             ws.keys.clear();
             ws.keys.extend((0..m).map(|p| idx[p * nf + j]));
             ws.group(c.n);
@@ -403,6 +404,7 @@ impl ConditionedBatch {
                 }
             }
             std::mem::swap(&mut ws.cur, &mut ws.nxt);
+            let ws = &mut cws.ws;
             match &self.gaps[j] {
                 Gap::None => {}
                 Gap::Dense { r_in, r_out, data } => {
@@ -427,26 +429,15 @@ impl ConditionedBatch {
                 Gap::Lazy { cores, stencils } => {
                     let len = cores.len();
                     for (t, fc) in cores.iter().enumerate() {
-                        for p in 0..m {
-                            let s = &stencils[(row0 + p) * len + t];
-                            let sl = slices(fc, s);
-                            let rows1 = [p * r];
-                            apply::<1>(
-                                kernel,
-                                &sl,
-                                &ws.cur,
-                                rows1,
-                                &[s.w],
-                                true,
-                                &mut ws.nxt,
-                                rows1,
-                            );
-                        }
-                        std::mem::swap(&mut ws.cur, &mut ws.nxt);
+                        cws.st.clear();
+                        cws.st
+                            .extend((0..m).map(|p| stencils[(row0 + p) * len + t]));
+                        apply_stencils(kernel, &fc.data, fc.r0, fc.n, fc.r1, cws, r);
                     }
                 }
             }
         }
+        let ws = &cws.ws;
         for (p, o) in out.iter_mut().enumerate() {
             *o = match &self.suffix {
                 Some((rs, data)) => {
@@ -462,6 +453,54 @@ impl ConditionedBatch {
             };
         }
     }
+}
+
+/// Scratch of one chunk of rows.
+#[derive(Default)]
+struct ChunkWs {
+    ws: BatchWs,
+    /// The chunk's stencils on the current axis.
+    st: Vec<InterpWeights>,
+}
+
+/// Advance the running rows of `cws.ws` (width `r`) through one fixed core, each row by its
+/// stencil in `cws.st`, pairing rows whose stencils use the same slices.
+fn apply_stencils(
+    kernel: EvalKernel,
+    data: &[f64],
+    r0: usize,
+    n: usize,
+    r1: usize,
+    cws: &mut ChunkWs,
+    r: usize,
+) {
+    let ws = &mut cws.ws;
+    let sts = &cws.st;
+    let m = sts.len();
+    ws.keys.clear();
+    ws.keys.extend(sts.iter().map(|s| s.idx[0]));
+    ws.group(n);
+    let (order, cur, nxt) = (&ws.order, &ws.cur, &mut ws.nxt);
+    let mut q = 0;
+    while q < m {
+        let s0 = &sts[order[q]];
+        let sl = stencil_slices(data, r0, n, r1, s0);
+        let pair = q + 1 < m && {
+            let s1 = &sts[order[q + 1]];
+            s1.len == s0.len && s1.idx == s0.idx
+        };
+        if pair {
+            let s1 = &sts[order[q + 1]];
+            let rows = [order[q] * r, order[q + 1] * r];
+            apply::<2>(kernel, &sl, cur, rows, &[s0.w, s1.w], true, nxt, rows);
+            q += 2;
+        } else {
+            let rows = [order[q] * r];
+            apply::<1>(kernel, &sl, cur, rows, &[s0.w], true, nxt, rows);
+            q += 1;
+        }
+    }
+    std::mem::swap(&mut ws.cur, &mut ws.nxt);
 }
 
 /// The product `W_a ... W_b` of one row's interpolated slices over a run of fixed cores,
@@ -490,11 +529,6 @@ fn nonzero(st: InterpWeights) -> InterpWeights {
         out.len = 1;
     }
     out
-}
-
-/// The slices of a core that a stencil combines.
-fn slices<'a>(c: &'a Core, st: &InterpWeights) -> Slices<'a> {
-    stencil_slices(&c.data, c.r0, c.n, c.r1, st)
 }
 
 /// The slices of core data `(r0, n, r1)` that a stencil combines.
