@@ -240,7 +240,9 @@ fn log_normalizer_survives_overflow() {
 
 #[test]
 fn marginals_match_dense() {
-    let cases: Vec<(Vec<usize>, Vec<usize>, Vec<Vec<usize>>)> = vec![
+    /// (modes, inner ranks, kept-axis sets)
+    type Case = (Vec<usize>, Vec<usize>, Vec<Vec<usize>>);
+    let cases: Vec<Case> = vec![
         (
             MODES.to_vec(),
             RANKS.to_vec(),
@@ -444,9 +446,9 @@ fn linear_rejects_negative_tensors() {
         data: [vec![1.0; n], f.clone()].concat(),
     };
     let mut c1 = Core::zeros(2, n, 1);
-    for i in 0..n {
+    for (i, &fi) in f.iter().enumerate() {
         *c1.at_mut(0, i, 0) = 1.0;
-        *c1.at_mut(1, i, 0) = f[i];
+        *c1.at_mut(1, i, 0) = fi;
     }
     let tt = TensorTrain::from_cores(vec![c0, c1]).unwrap();
     let dist = TtDistribution::linear(&tt).unwrap();
