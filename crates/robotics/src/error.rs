@@ -18,6 +18,17 @@ pub enum Error {
     /// Shapes of inputs do not fit together.
     #[error("shape mismatch: {0}")]
     Shape(String),
+    /// A quaternion that should be a unit quaternion is not (its norm is outside the tolerance).
+    #[error("not a unit quaternion: norm {norm} differs from 1 by more than {tol:e} (normalize it first)")]
+    NonUnitQuaternion {
+        /// The norm of the rejected quaternion.
+        norm: f64,
+        /// The tolerance on `|norm - 1|`.
+        tol: f64,
+    },
+    /// A matrix that must be symmetric positive definite (a covariance) is not.
+    #[error("not symmetric positive definite: {0}")]
+    NotPositiveDefinite(String),
     /// An error from the tensor-train library.
     #[error(transparent)]
     Tt(#[from] tensortrain::Error),
