@@ -1,1 +1,0 @@
-//! Gaussian mixture densities (thesis 3.6.3).
