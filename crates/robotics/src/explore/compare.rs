@@ -11,7 +11,7 @@
 //! none succeeded; `mean_time_censored` also counts every failure as `time_limit` (a lower
 //! bound on the true mean that does not favour strategies that fail on hard targets).
 
-use super::ergodic::{ErgodicParams, ErgodicPrepared};
+use super::ergodic::{ErgodicPrepared, ErgodicStrategyParams};
 use super::strategies::{coverage_pitch, PathStrategy, SamplingStrategy, DEFAULT_SPIRAL_STDS};
 use super::{default_start, target_radius, SimParams, Stepper, Strategy, Target};
 use crate::error::{Error, Result};
@@ -89,7 +89,7 @@ pub struct CompareParams {
     /// Start state; `None` for [`default_start`].
     pub start: Option<Vec<f64>>,
     /// Settings of the ergodic controller.
-    pub ergodic: ErgodicParams,
+    pub ergodic: ErgodicStrategyParams,
 }
 
 impl CompareParams {
@@ -109,7 +109,7 @@ impl CompareParams {
             target_fraction: super::DEFAULT_TARGET_FRACTION,
             strategies: StrategyKind::ALL.to_vec(),
             start: None,
-            ergodic: ErgodicParams::default(),
+            ergodic: ErgodicStrategyParams::default(),
         }
     }
     fn sim(&self) -> SimParams {
@@ -250,7 +250,7 @@ fn prepare(p: &CompareParams, kinds: &[StrategyKind]) -> Result<Vec<PreparedGmm>
         .map(|g| {
             let gmm = Gmm::random(p.dim, p.components, p.variance, mix(p.seed, &[g as u64]))?;
             let ergodic = if kinds.contains(&StrategyKind::Ergodic) {
-                Some(ErgodicPrepared::new(&gmm, &p.ergodic)?)
+                Some(ErgodicPrepared::new(&gmm, &p.ergodic, p.speed, p.dt)?)
             } else {
                 None
             };
@@ -270,11 +270,7 @@ fn make_strategy(
     let pitch = coverage_pitch(p.dim, radius);
     let none = || Error::param("strategies", format!("{} does not apply here", kind.name()));
     Ok(match kind {
-        StrategyKind::Ergodic => prep
-            .ergodic
-            .as_ref()
-            .ok_or_else(none)?
-            .strategy(p.speed, p.dt)?,
+        StrategyKind::Ergodic => prep.ergodic.as_ref().ok_or_else(none)?.strategy()?,
         StrategyKind::Sampling => {
             Box::new(SamplingStrategy::new(prep.gmm.clone(), p.speed, p.dt, seed))
         }

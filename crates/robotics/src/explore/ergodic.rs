@@ -8,7 +8,7 @@ use crate::gmm::Gmm;
 
 /// Settings of the ergodic controller used as an exploration strategy.
 #[derive(Clone, Debug, Default)]
-pub struct ErgodicParams {}
+pub struct ErgodicStrategyParams {}
 
 /// Per-mixture pre-processing of the ergodic controller (Fourier coefficients).
 pub struct ErgodicPrepared {}
@@ -18,7 +18,7 @@ impl ErgodicPrepared {
     ///
     /// # Errors
     /// Always, for now.
-    pub fn new(_gmm: &Gmm, _p: &ErgodicParams) -> Result<Self> {
+    pub fn new(_gmm: &Gmm, _p: &ErgodicStrategyParams, _speed: f64, _dt: f64) -> Result<Self> {
         Err(Error::param(
             "strategies",
             "the ergodic controller is not available yet",
@@ -28,7 +28,7 @@ impl ErgodicPrepared {
     ///
     /// # Errors
     /// Controller errors.
-    pub fn strategy(&self, _speed: f64, _dt: f64) -> Result<Box<dyn Strategy>> {
+    pub fn strategy(&self) -> Result<Box<dyn Strategy>> {
         Err(Error::param(
             "strategies",
             "the ergodic controller is not available yet",
