@@ -5,6 +5,8 @@
 
 mod args;
 mod commands;
+#[allow(dead_code)]
+mod ergodic_compare;
 mod plot;
 
 mod progress;
