@@ -7,6 +7,7 @@ mod args;
 mod commands;
 #[allow(dead_code)]
 mod ergodic_compare;
+#[allow(dead_code)] // parts of the figure API are used by later commands only
 mod plot;
 
 mod progress;
