@@ -8,6 +8,7 @@
 //! time curves (Figure 3.6).
 
 use crate::commands::UsageError;
+use crate::plot::{self, Figure, PALETTE};
 use anyhow::Context as _;
 use robotics::explore::{
     compare, cumulative_curves, CompareParams, CompareReport, CurveParams, CurveReport,
@@ -52,7 +53,7 @@ pub struct CompareArgs {
     /// Print one JSON object as the last line of stdout.
     #[arg(long)]
     pub json: bool,
-    /// Write the cumulative-average-time plot (Figure 3.6) to PATH.
+    /// Write the cumulative-average-time plot (Figure 3.6) to PATH.svg and PATH.png.
     #[arg(long, value_name = "PATH")]
     pub plot: Option<std::path::PathBuf>,
 }
@@ -159,98 +160,23 @@ fn print_curves(c: &CurveReport) {
     }
 }
 
-/// Writes the curves as an SVG line chart (x: reset count, y: cumulative average time).
+/// Writes the curves (x: reset count, y: cumulative average time) as `PATH.svg` and
+/// `PATH.png` with the CLI's figure API.
 fn write_curve_plot(c: &CurveReport, path: &std::path::Path) -> anyhow::Result<()> {
-    let svg = curve_svg(c);
-    let path = if path.extension().is_none() {
-        path.with_extension("svg")
-    } else {
-        path.to_path_buf()
-    };
-    std::fs::write(&path, svg)?;
-    println!("wrote {}", path.display());
-    Ok(())
-}
-
-/// A small self-contained SVG chart of the curves, one coloured line per strategy.
-fn curve_svg(c: &CurveReport) -> String {
-    use std::fmt::Write as _;
-    let (w, h, ml, mr, mt, mb) = (720.0, 440.0, 70.0, 170.0, 40.0, 50.0);
-    let (pw, ph) = (w - ml - mr, h - mt - mb);
-    let xmax = c
-        .curves
-        .iter()
-        .map(|k| k.mean.len())
-        .max()
-        .unwrap_or(1)
-        .max(2) as f64;
-    let ymax = c
-        .curves
-        .iter()
-        .flat_map(|k| k.mean.iter().copied())
-        .fold(0.0f64, f64::max)
-        .max(1.0)
-        * 1.05;
-    let px = |x: f64| ml + (x - 1.0) / (xmax - 1.0) * pw;
-    let py = |y: f64| mt + (1.0 - y / ymax) * ph;
-    let colours = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"];
-    let mut s = String::new();
-    let _ = write!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12"><rect width="{w}" height="{h}" fill="white"/>"#
-    );
-    let _ = write!(
-        s,
-        r#"<text x="{}" y="24" text-anchor="middle" font-size="15">Cumulative average time to the target ({}-D)</text>"#,
-        ml + pw / 2.0,
-        c.dim
-    );
-    let _ = write!(
-        s,
-        r#"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
-    );
-    for i in 0..=4 {
-        let y = ymax * i as f64 / 4.0;
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="{}" text-anchor="end">{y:.0}</text>"#,
-            ml - 6.0,
-            py(y) + 4.0
-        );
-    }
-    let _ = write!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle">reset count</text><text x="{}" y="{}" text-anchor="middle">1</text><text x="{}" y="{}" text-anchor="middle">{xmax}</text>"#,
-        ml + pw / 2.0,
-        h - 12.0,
-        px(1.0),
-        mt + ph + 16.0,
-        px(xmax),
-        mt + ph + 16.0
-    );
+    let mut fig = Figure::new(
+        &format!("Cumulative average time to the target ({}-D)", c.dim),
+        "reset count (successful attempts)",
+        "cumulative average time (s)",
+    )
+    .size(640.0, 440.0);
     for (j, k) in c.curves.iter().enumerate() {
-        let col = colours[j % colours.len()];
-        let pts: Vec<String> = k
-            .mean
-            .iter()
-            .enumerate()
-            .map(|(i, v)| format!("{:.1},{:.1}", px(i as f64 + 1.0), py(*v)))
-            .collect();
-        let _ = write!(
-            s,
-            r#"<polyline fill="none" stroke="{col}" stroke-width="2" points="{}"/>"#,
-            pts.join(" ")
-        );
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="{}" fill="{col}">{}</text>"#,
-            ml + pw + 10.0,
-            mt + 16.0 + 18.0 * j as f64,
-            k.strategy
-        );
+        let xs: Vec<f64> = (1..=k.mean.len()).map(|i| i as f64).collect();
+        fig.line(&xs, &k.mean, PALETTE[j % PALETTE.len()], &k.strategy);
     }
-    s.push_str("</svg>");
-    s
+    for p in plot::save(&[fig], 1, path)? {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -283,5 +209,33 @@ mod tests {
         );
         let bad = Wrap::parse_from(["x", "--strategies", "zigzag"]);
         assert!(params_from(&bad.args).is_err());
+    }
+
+    #[test]
+    fn runs_and_plots() {
+        let dir = std::env::temp_dir().join(format!("tt-ergodic-compare-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let w = Wrap::parse_from([
+            "x",
+            "--gmms",
+            "2",
+            "--trials",
+            "2",
+            "--time-limit",
+            "100",
+            "--attempts",
+            "3",
+            "--strategies",
+            "sampling,spiral",
+            "--json",
+            "--plot",
+            dir.join("curves").to_str().unwrap(),
+        ]);
+        run_compare(&w.args).unwrap();
+        assert!(dir.join("curves.svg").exists() && dir.join("curves.png").exists());
+        let _ = std::fs::remove_dir_all(&dir);
+        let bad = Wrap::parse_from(["x", "--dim", "0"]);
+        let e = run_compare(&bad.args).unwrap_err();
+        assert!(e.downcast_ref::<UsageError>().is_some());
     }
 }
