@@ -1,37 +1,140 @@
-//! Strategy 1: ergodic exploration, an adapter over [`crate::ergodic`].
+//! Strategy 1: ergodic exploration, an adapter over [`crate::ergodic::ErgodicController`].
 //!
-//! PLACEHOLDER until the controller is merged.
+//! Pre-processing (once per reference mixture, [`ErgodicPrepared::new`]): the Fourier
+//! coefficients of the GMM on `[0, 1]^d` with `basis` cosines per axis, either by TT-cross of
+//! the density on the Gauss-Legendre grid and the core-wise projection (equation 3.6,
+//! normalized by the mass inside the box: the reference is the GMM *restricted to the box*),
+//! or, with `closed_form`, by the closed form of a mixture with diagonal covariances (exact on
+//! the infinite domain, ignores the mass outside the box and the off-diagonal entries).
+//!
+//! Each trial gets a fresh controller ([`ErgodicPrepared::strategy`]) with `u_max = speed`
+//! and the simulation's `dt`; it reads the actual state at every step (closed loop), so a
+//! perturbed or teleported state is taken into account, and `reset` forgets the history.
 
 use super::Strategy;
-use crate::error::{Error, Result};
+use crate::ergodic::{
+    fourier_coefficients, gmm_coefficients_diagonal, Basis, CoefficientParams, Coefficients,
+    ErgodicController, ErgodicParams, MixtureParams,
+};
+use crate::error::Result;
 use crate::gmm::Gmm;
 
-/// Settings of the ergodic controller used as an exploration strategy.
-#[derive(Clone, Debug, Default)]
-pub struct ErgodicStrategyParams {}
+/// Default number of cosine basis functions per axis (thesis: K = 10).
+pub const DEFAULT_BASIS: usize = 10;
 
-/// Per-mixture pre-processing of the ergodic controller (Fourier coefficients).
-pub struct ErgodicPrepared {}
+/// Settings of the ergodic controller used as an exploration strategy.
+#[derive(Clone, Debug)]
+pub struct ErgodicStrategyParams {
+    /// Cosine functions per axis.
+    pub basis: usize,
+    /// Use the closed-form diagonal-mixture coefficients instead of TT-cross.
+    pub closed_form: bool,
+    /// Controller settings; `u_max` and `dt` are replaced by the simulation's speed and step.
+    pub controller: ErgodicParams,
+}
+
+impl Default for ErgodicStrategyParams {
+    /// K = 10, coefficients by TT-cross, the controller's defaults.
+    fn default() -> Self {
+        ErgodicStrategyParams {
+            basis: DEFAULT_BASIS,
+            closed_form: false,
+            controller: ErgodicParams::default(),
+        }
+    }
+}
+
+/// Per-mixture pre-processing of the ergodic controller (its Fourier coefficients).
+pub struct ErgodicPrepared {
+    coefficients: Coefficients,
+    params: ErgodicParams,
+}
 
 impl ErgodicPrepared {
-    /// Pre-processes `gmm`.
+    /// Computes the coefficients of `gmm` (see the module docs) and fixes the controller's
+    /// speed and step.
     ///
     /// # Errors
-    /// Always, for now.
-    pub fn new(_gmm: &Gmm, _p: &ErgodicStrategyParams, _speed: f64, _dt: f64) -> Result<Self> {
-        Err(Error::param(
-            "strategies",
-            "the ergodic controller is not available yet",
-        ))
+    /// Basis, coefficient and parameter errors of [`crate::ergodic`].
+    pub fn new(gmm: &Gmm, p: &ErgodicStrategyParams, speed: f64, dt: f64) -> Result<Self> {
+        let basis = Basis::cube(gmm.dim(), 0.0, 1.0, p.basis)?;
+        let coefficients = if p.closed_form {
+            let means: Vec<Vec<f64>> = (0..gmm.components()).map(|k| gmm.mean(k).to_vec()).collect();
+            let covs: Vec<Vec<f64>> = (0..gmm.components())
+                .map(|k| gmm.covariance(k).to_vec())
+                .collect();
+            gmm_coefficients_diagonal(
+                &basis,
+                &MixtureParams {
+                    weights: gmm.weights(),
+                    means: &means,
+                    covariances: &covs,
+                },
+            )?
+        } else {
+            fourier_coefficients(gmm, &basis, &CoefficientParams::for_basis(p.basis))?.0
+        };
+        let params = ErgodicParams {
+            u_max: speed,
+            dt,
+            ..p.controller.clone()
+        };
+        params.validate(coefficients.basis())?;
+        Ok(ErgodicPrepared {
+            coefficients,
+            params,
+        })
     }
-    /// A fresh controller as a strategy.
+
+    /// The coefficients.
+    pub fn coefficients(&self) -> &Coefficients {
+        &self.coefficients
+    }
+
+    /// A fresh controller.
     ///
     /// # Errors
-    /// Controller errors.
+    /// Errors of [`ErgodicController::new`].
+    pub fn controller(&self) -> Result<ErgodicController> {
+        ErgodicController::new(&self.coefficients, &self.params)
+    }
+
+    /// A fresh controller as a [`Strategy`].
+    ///
+    /// # Errors
+    /// Errors of [`ErgodicController::new`].
     pub fn strategy(&self) -> Result<Box<dyn Strategy>> {
-        Err(Error::param(
-            "strategies",
-            "the ergodic controller is not available yet",
-        ))
+        Ok(Box::new(ErgodicStrategy {
+            ctl: self.controller()?,
+        }))
+    }
+}
+
+/// The ergodic controller as a [`Strategy`].
+pub struct ErgodicStrategy {
+    ctl: ErgodicController,
+}
+
+impl ErgodicStrategy {
+    /// Wraps a controller (first-order dynamics on the unit box).
+    pub fn new(ctl: ErgodicController) -> Self {
+        ErgodicStrategy { ctl }
+    }
+    /// The controller (for its metric and statistics).
+    pub fn controller(&self) -> &ErgodicController {
+        &self.ctl
+    }
+}
+
+impl Strategy for ErgodicStrategy {
+    fn reset(&mut self, _start: &[f64]) {
+        self.ctl.reset();
+    }
+    fn command(&mut self, state: &[f64], out: &mut [f64]) {
+        // The harness keeps the state in the box, so the step cannot fail on its input; stay
+        // put rather than panic if it ever does.
+        if self.ctl.step(state, out).is_err() {
+            out.iter_mut().for_each(|v| *v = 0.0);
+        }
     }
 }

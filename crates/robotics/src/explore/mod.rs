@@ -29,6 +29,7 @@ pub use compare::{
     compare, cumulative_curves, CompareParams, CompareReport, Curve, CurveParams, CurveReport,
     StrategyKind, StrategyRecord,
 };
+pub use ergodic::{ErgodicPrepared, ErgodicStrategy, ErgodicStrategyParams};
 pub use strategies::{PathStrategy, SamplingStrategy};
 
 use crate::error::{Error, Result};
