@@ -10,6 +10,13 @@
 //! Each trial gets a fresh controller ([`ErgodicPrepared::strategy`]) with `u_max = speed`
 //! and the simulation's `dt`; it reads the actual state at every step (closed loop), so a
 //! perturbed or teleported state is taken into account, and `reset` forgets the history.
+//!
+//! **Faces of the box.** The cosine basis satisfies Neumann conditions, so every
+//! `d/dx_i Phi_k` vanishes on the faces `x_i = 0` and `x_i = 1`: a state exactly on a face gets
+//! no gradient across it and slides along the face forever. The thesis's 3-D start
+//! `(0.5, 0.5, 0)` is on a face (measured: 2 of 15 targets found in 300 s from there, 15 of 15
+//! from `z = 0.001`). The adapter therefore shows the controller the state moved inside by at
+//! most one step, `u_max dt`, per coordinate.
 
 use super::Strategy;
 use crate::ergodic::{
@@ -104,21 +111,25 @@ impl ErgodicPrepared {
     /// # Errors
     /// Errors of [`ErgodicController::new`].
     pub fn strategy(&self) -> Result<Box<dyn Strategy>> {
-        Ok(Box::new(ErgodicStrategy {
-            ctl: self.controller()?,
-        }))
+        Ok(Box::new(ErgodicStrategy::new(self.controller()?)))
     }
 }
 
 /// The ergodic controller as a [`Strategy`].
 pub struct ErgodicStrategy {
     ctl: ErgodicController,
+    /// How far inside the faces the controller sees the state (`u_max dt`).
+    inset: f64,
+    seen: Vec<f64>,
 }
 
 impl ErgodicStrategy {
     /// Wraps a controller (first-order dynamics on the unit box).
     pub fn new(ctl: ErgodicController) -> Self {
-        ErgodicStrategy { ctl }
+        let p = ctl.params();
+        let inset = p.u_max * p.dt;
+        let seen = vec![0.0; ctl.basis().ndim()];
+        ErgodicStrategy { ctl, inset, seen }
     }
     /// The controller (for its metric and statistics).
     pub fn controller(&self) -> &ErgodicController {
@@ -133,7 +144,11 @@ impl Strategy for ErgodicStrategy {
     fn command(&mut self, state: &[f64], out: &mut [f64]) {
         // The harness keeps the state in the box, so the step cannot fail on its input; stay
         // put rather than panic if it ever does.
-        if self.ctl.step(state, out).is_err() {
+        let h = self.inset;
+        for (s, x) in self.seen.iter_mut().zip(state) {
+            *s = x.clamp(h, 1.0 - h);
+        }
+        if self.ctl.step(&self.seen, out).is_err() {
             out.iter_mut().for_each(|v| *v = 0.0);
         }
     }
