@@ -66,7 +66,9 @@ impl ErgodicPrepared {
     pub fn new(gmm: &Gmm, p: &ErgodicStrategyParams, speed: f64, dt: f64) -> Result<Self> {
         let basis = Basis::cube(gmm.dim(), 0.0, 1.0, p.basis)?;
         let coefficients = if p.closed_form {
-            let means: Vec<Vec<f64>> = (0..gmm.components()).map(|k| gmm.mean(k).to_vec()).collect();
+            let means: Vec<Vec<f64>> = (0..gmm.components())
+                .map(|k| gmm.mean(k).to_vec())
+                .collect();
             let covs: Vec<Vec<f64>> = (0..gmm.components())
                 .map(|k| gmm.covariance(k).to_vec())
                 .collect();

@@ -201,3 +201,80 @@ fn cumulative_curves_are_averages() {
     }
     assert!(cumulative_curves(&CurveParams { attempts: 0, ..p }).is_err());
 }
+
+#[test]
+fn ergodic_strategy_runs_in_compare_and_curves() {
+    let p = CompareParams {
+        gmms: 1,
+        trials: 2,
+        time_limit: 200.0,
+        strategies: vec![StrategyKind::Ergodic],
+        ergodic: ErgodicStrategyParams {
+            basis: 6,
+            closed_form: true,
+            ..ErgodicStrategyParams::default()
+        },
+        ..CompareParams::thesis(2)
+    };
+    let a = compare(&p).unwrap();
+    assert_eq!(a.records[0].strategy, "ergodic");
+    assert_eq!(a.records[0].times, compare(&p).unwrap().records[0].times);
+    let c = cumulative_curves(&CurveParams {
+        base: p,
+        attempts: 3,
+        resample_target: true,
+    })
+    .unwrap();
+    assert_eq!(c.curves.len(), 1);
+}
+
+/// A state exactly on a face (the thesis's 3-D start) must not trap the controller there.
+#[test]
+fn ergodic_strategy_leaves_a_face() {
+    let gmm = crate::gmm::Gmm::isotropic(vec![1.0], vec![vec![0.5, 0.5, 0.5]], 0.01).unwrap();
+    let params = ErgodicStrategyParams {
+        basis: 6,
+        closed_form: true,
+        ..ErgodicStrategyParams::default()
+    };
+    let prep = ErgodicPrepared::new(&gmm, &params, 0.1, 0.01).unwrap();
+    let mut s = prep.strategy().unwrap();
+    let sim = SimParams::default();
+    let target = Target {
+        center: vec![0.5, 0.5, 0.5],
+        radius: 0.1,
+    };
+    let hit = run_trial(s.as_mut(), &[0.5, 0.5, 0.0], &target, &sim);
+    assert!(hit.is_some_and(|t| t < 100.0), "{hit:?}");
+}
+
+#[test]
+fn insertion_is_deterministic_and_well_formed() {
+    use super::insertion::{insertion, InsertionParams};
+    let p = InsertionParams {
+        trials: 2,
+        sim: SimParams {
+            time_limit: 5.0,
+            ..SimParams::default()
+        },
+        ergodic: ErgodicStrategyParams {
+            basis: 4,
+            ..ErgodicStrategyParams::default()
+        },
+        ..InsertionParams::default()
+    };
+    let a = insertion(&p).unwrap();
+    let b = insertion(&p).unwrap();
+    let names: Vec<&str> = a.records.iter().map(|r| r.strategy.as_str()).collect();
+    assert_eq!(names, ["closed-loop", "open-loop", "gmm-sampling"]);
+    for (x, y) in a.records.iter().zip(&b.records) {
+        assert_eq!(x.times, y.times);
+        assert_eq!(x.trials, 2);
+    }
+    assert!(insertion(&InsertionParams {
+        block_prob: 2.0,
+        ..p.clone()
+    })
+    .is_err());
+    assert!(insertion(&InsertionParams { trials: 0, ..p }).is_err());
+}
