@@ -5,14 +5,18 @@
 //!    mapped to 6-D points `[p, Log_mu(q)]`, then by a per-axis affine map ([`UnitBox`],
 //!    margin `margin`) into the unit box, where a GMM is fitted by EM (`components`
 //!    components, full covariances, isotropic prior `prior_variance`; thesis: 8 and `5e-3`).
-//! 2. Each trial draws a fresh grasp: one pose with the peg in the hole, generated like the
-//!    demonstrations' inside poses (same seed stream family, different seed). The *hidden
-//!    insertion region* is the ball around that pose's unit-box coordinates with volume
-//!    `region_fraction` of the box; the strategies know only the GMM.
-//! 3. The robot is a point mass in the unit box at `speed` under a **compliant contact**: at
-//!    each step, with probability `block_prob` the peg sticks on the surface (the commanded
-//!    motion does not happen) and the compliance deflects the pose by `N(0, jitter^2)` per
-//!    axis. The contact stream is seeded per trial and shared by all strategies.
+//! 2. Each trial draws a fresh grasp: one pose with the peg at the hole's entrance, generated
+//!    like the demonstrations (same generator, different seed), mapped to the unit box. Its
+//!    height is the trial's *surface* level `z_s` (axis 2). The *hidden insertion region* is
+//!    the ball of volume `region_fraction` of the box around the same pose pushed down by half
+//!    the insertion depth; the strategies know only the GMM.
+//! 3. The robot is a point mass in the unit box at `speed`, starting above the surface at
+//!    `(0.5, 0.5, 0.95, 0.5, 0.5, 0.5)`, under a **compliant contact**: a step that would go
+//!    below `z_s` while the other five coordinates are farther than the region's radius from
+//!    its centre (the peg is not aligned with the hole) is stopped at the surface and deflected
+//!    by `N(0, jitter^2)` per axis, and with probability `block_prob` it sticks entirely (no
+//!    motion along the surface either). Below the surface only the aligned funnel is open. The
+//!    contact's random stream is seeded per trial and shared by all strategies.
 //!
 //! # Strategies
 //! - **closed loop**: the ergodic controller reads the *actual* (perturbed) state each step;
@@ -62,9 +66,9 @@ pub struct InsertionParams {
     pub sim: SimParams,
     /// Volume of the insertion region as a fraction of the box.
     pub region_fraction: f64,
-    /// Probability that a step is blocked by the contact.
+    /// Probability that a step in contact with the surface sticks entirely.
     pub block_prob: f64,
-    /// Standard deviation of the compliant deflection of a blocked step, per axis.
+    /// Standard deviation of the compliant deflection of a step in contact, per axis.
     pub jitter: f64,
     /// Ergodic controller settings.
     pub ergodic: ErgodicStrategyParams,
@@ -72,8 +76,8 @@ pub struct InsertionParams {
 
 impl Default for InsertionParams {
     /// 20 trials, 204 demonstrations, 8 components, prior `5e-3`, margin 0.2, speed 0.1,
-    /// `dt` 0.01, 200 s, a region of 0.1% of the box, 30% blocked steps with a deflection of
-    /// half a step.
+    /// `dt` 0.01, 200 s, a region of 0.1% of the box, 30% sticking contact steps, a deflection
+    /// of half a step.
     fn default() -> Self {
         let sim = SimParams {
             time_limit: DEFAULT_INSERTION_TIME_LIMIT,
@@ -199,11 +203,30 @@ impl Strategy for OpenLoop {
     }
 }
 
+/// The contact of one trial: the surface level and the aligned funnel.
+struct Contact {
+    surface: f64,
+    center: Vec<f64>,
+    radius: f64,
+}
+
+impl Contact {
+    /// True if the five non-insertion coordinates are within the funnel.
+    fn aligned(&self, x: &[f64]) -> bool {
+        let d2: f64 = (0..x.len())
+            .filter(|&i| i != 2)
+            .map(|i| (x[i] - self.center[i]).powi(2))
+            .sum();
+        d2 <= self.radius * self.radius
+    }
+}
+
 /// One attempt under the contact model; returns the hit time.
 fn run_with_contact(
     s: &mut dyn Strategy,
     start: &[f64],
     target: &Target,
+    contact: &Contact,
     p: &InsertionParams,
     contact_seed: u64,
 ) -> Option<f64> {
@@ -220,15 +243,22 @@ fn run_with_contact(
     for k in 0..steps {
         s.command(&x, &mut u);
         limit_speed(&mut u, sim.speed);
-        let blocked = rng.random::<f64>() < p.block_prob;
         for i in 0..x.len() {
-            // Draw the deflection every step so the stream does not depend on the strategy.
-            let jitter = p.jitter * standard_normal(&mut rng);
-            next[i] = if blocked {
-                x[i] + jitter
-            } else {
-                x[i] + u[i] * sim.dt
-            };
+            next[i] = x[i] + u[i] * sim.dt;
+        }
+        // Draw every step so that the stream does not depend on the strategy.
+        let stick = rng.random::<f64>() < p.block_prob;
+        let jitter: [f64; 6] = std::array::from_fn(|_| p.jitter * standard_normal(&mut rng));
+        let below = next[2] < contact.surface && x[2] >= contact.surface;
+        if below && !contact.aligned(&next) {
+            if stick {
+                next.copy_from_slice(&x);
+            }
+            next[2] = contact.surface;
+            for (n, j) in next.iter_mut().zip(&jitter) {
+                *n += j;
+            }
+            next[2] = next[2].max(contact.surface);
         }
         clamp_unit(&mut next);
         if let Some(f) = target.segment_hit(&x, &next) {
@@ -273,7 +303,7 @@ pub fn insertion(p: &InsertionParams) -> Result<InsertionReport> {
         em,
     } = reference_model(p)?;
     let radius = target_radius(6, p.region_fraction);
-    let start = vec![0.5; 6];
+    let start = vec![0.5, 0.5, 0.95, 0.5, 0.5, 0.5];
     let ergodic = ErgodicPrepared::new(&gmm, &p.ergodic, p.sim.speed, p.sim.dt)?;
     // The open-loop plan: the ergodic trajectory without contact.
     let plan = {
@@ -301,15 +331,25 @@ pub fn insertion(p: &InsertionParams) -> Result<InsertionReport> {
             let grasp = insertion_demonstrations(&DemoParams {
                 count: 1,
                 inside_fraction: 1.0,
+                depth: 0.0,
                 seed: mix(p.seed, &[t as u64, 20]),
                 ..p.demo
             })?;
             // Mapped with the demonstrations' chart and box.
-            let mut c = chart.to_tangent(&grasp.poses[0]).to_vec();
+            let entrance = chart.to_tangent(&grasp.poses[0]);
+            let mut c = entrance.to_vec();
+            c[2] -= 0.5 * p.demo.depth;
+            let mut e = entrance.to_vec();
             unit.to_unit(&mut c);
+            unit.to_unit(&mut e);
             clamp_unit(&mut c);
+            let contact = Contact {
+                surface: e[2].clamp(0.0, 1.0),
+                center: c.clone(),
+                radius,
+            };
             let target = Target { center: c, radius };
-            let contact = mix(p.seed, &[t as u64, 21]);
+            let cseed = mix(p.seed, &[t as u64, 21]);
             let mut closed = ergodic.strategy()?;
             let mut open = OpenLoop {
                 plan: plan.clone(),
@@ -324,9 +364,9 @@ pub fn insertion(p: &InsertionParams) -> Result<InsertionReport> {
                 mix(p.seed, &[t as u64, 22]),
             );
             Ok([
-                run_with_contact(closed.as_mut(), &start, &target, p, contact),
-                run_with_contact(&mut open, &start, &target, p, contact),
-                run_with_contact(&mut sampling, &start, &target, p, contact),
+                run_with_contact(closed.as_mut(), &start, &target, &contact, p, cseed),
+                run_with_contact(&mut open, &start, &target, &contact, p, cseed),
+                run_with_contact(&mut sampling, &start, &target, &contact, p, cseed),
             ])
         })
         .collect::<Result<_>>()?;
