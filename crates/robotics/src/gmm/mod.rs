@@ -459,7 +459,7 @@ pub(crate) fn cholesky(a: &[f64], d: usize, l: &mut [f64]) -> std::result::Resul
         for k in 0..j {
             s -= l[j * d + k] * l[j * d + k];
         }
-        if !(s > floor) {
+        if s.is_nan() || s <= floor {
             return Err(format!(
                 "pivot {j} is {s:e} (needs to be positive, above {floor:e})"
             ));

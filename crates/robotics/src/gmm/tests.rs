@@ -99,6 +99,7 @@ fn random_matches_the_thesis_setup() {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn em_recovers_a_well_separated_mixture() {
     let truth = Gmm::new(
         vec![0.2, 0.3, 0.5],
