@@ -1,0 +1,241 @@
+//! `tt ergodic compare`: the exploration comparison of thesis Table 3.2 and Figure 3.6.
+//!
+//! Prints a table with one row per strategy; with `--json`, one JSON object as the last line
+//! of stdout: `{"dim", "gmms", "trials", "time_limit", "target_radius", "records": [{"strategy",
+//! "success_rate", "mean_time", "successes", "trials", "mean_time_censored"}]}` (`mean_time`
+//! is seconds of simulated time over the successful trials, `null` if none succeeded). With
+//! `--plot PATH`, also runs the repeated-reset experiment and writes the cumulative average
+//! time curves (Figure 3.6).
+
+use crate::commands::UsageError;
+use crate::plot::{self, Figure, PALETTE};
+use anyhow::Context as _;
+use robotics::explore::{
+    compare, cumulative_curves, CompareParams, CompareReport, CurveParams, CurveReport,
+    StrategyKind,
+};
+
+/// Arguments of `tt ergodic compare`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CompareArgs {
+    /// Dimension of the unit box (2 and 3 as in the thesis; up to 15, spirals only in 2-D/3-D).
+    #[arg(long, short = 'd', default_value_t = 2)]
+    pub dim: usize,
+    /// Number of random GMMs (6 components of variance 0.01 each).
+    #[arg(long, default_value_t = 10)]
+    pub gmms: usize,
+    /// Targets per GMM.
+    #[arg(long, default_value_t = 10)]
+    pub trials: usize,
+    /// Seed of everything random.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Time limit of one attempt, seconds of simulated time.
+    #[arg(long, default_value_t = 1000.0)]
+    pub time_limit: f64,
+    /// Point-mass speed (box units per second).
+    #[arg(long, default_value_t = 0.1)]
+    pub speed: f64,
+    /// Integration step, seconds.
+    #[arg(long, default_value_t = 0.01)]
+    pub dt: f64,
+    /// Strategies to run (comma separated: ergodic, sampling, spiral, ellipsoidal-spirals);
+    /// all that apply by default.
+    #[arg(long, value_delimiter = ',')]
+    pub strategies: Vec<String>,
+    /// Successful attempts per run in the repeated-reset curves (with --plot).
+    #[arg(long, default_value_t = 10)]
+    pub attempts: usize,
+    /// Redraw the target after each hit in the repeated-reset curves (default: the same
+    /// target, as in the thesis).
+    #[arg(long)]
+    pub resample_target: bool,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the cumulative-average-time plot (Figure 3.6) to PATH.svg and PATH.png.
+    #[arg(long, value_name = "PATH")]
+    pub plot: Option<std::path::PathBuf>,
+}
+
+fn usage_or(e: robotics::Error) -> anyhow::Error {
+    match e {
+        robotics::Error::InvalidParam { .. } => anyhow::Error::new(UsageError(e.to_string())),
+        e => anyhow::Error::new(e),
+    }
+}
+
+/// The parameters `args` describe.
+///
+/// # Errors
+/// A [`UsageError`] for an unknown strategy name.
+pub fn params_from(args: &CompareArgs) -> anyhow::Result<CompareParams> {
+    let mut p = CompareParams {
+        gmms: args.gmms,
+        trials: args.trials,
+        seed: args.seed,
+        time_limit: args.time_limit,
+        speed: args.speed,
+        dt: args.dt,
+        ..CompareParams::thesis(args.dim)
+    };
+    if !args.strategies.is_empty() {
+        p.strategies = args
+            .strategies
+            .iter()
+            .map(|s| {
+                StrategyKind::ALL
+                    .into_iter()
+                    .find(|k| k.name() == s.trim())
+                    .ok_or_else(|| {
+                        anyhow::Error::new(UsageError(format!(
+                            "unknown strategy `{s}` (known: ergodic, sampling, spiral, ellipsoidal-spirals)"
+                        )))
+                    })
+            })
+            .collect::<anyhow::Result<_>>()?;
+    }
+    Ok(p)
+}
+
+/// The JSON object printed with `--json`.
+pub fn report_json(r: &CompareReport) -> serde_json::Value {
+    let records: Vec<serde_json::Value> = r
+        .records
+        .iter()
+        .map(|s| {
+            serde_json::json!({
+                "strategy": s.strategy,
+                "success_rate": s.success_rate,
+                "mean_time": s.mean_time,
+                "successes": s.successes,
+                "trials": s.trials,
+                "mean_time_censored": s.mean_time_censored,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "dim": r.dim,
+        "gmms": r.gmms,
+        "trials": r.trials,
+        "time_limit": r.time_limit,
+        "target_radius": r.target_radius,
+        "records": records,
+    })
+}
+
+/// Runs `tt ergodic compare`.
+///
+/// # Errors
+/// A [`UsageError`] for invalid arguments; library and I/O errors otherwise.
+pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
+    let p = params_from(args)?;
+    let report = compare(&p).map_err(usage_or)?;
+    print!("{report}");
+    if let Some(path) = &args.plot {
+        let curves = cumulative_curves(&CurveParams {
+            base: p.clone(),
+            attempts: args.attempts,
+            resample_target: args.resample_target,
+        })
+        .map_err(usage_or)?;
+        print_curves(&curves);
+        write_curve_plot(&curves, path)
+            .with_context(|| format!("writing the plot to {}", path.display()))?;
+    }
+    if args.json {
+        println!("{}", report_json(&report));
+    }
+    Ok(())
+}
+
+fn print_curves(c: &CurveReport) {
+    println!(
+        "cumulative average time to the target (s) after c hits, mean over {} runs:",
+        c.total_runs
+    );
+    for curve in &c.curves {
+        let vals: Vec<String> = curve.mean.iter().map(|v| format!("{v:.1}")).collect();
+        println!("  {:<20} {}", curve.strategy, vals.join(" "));
+    }
+}
+
+/// Writes the curves (x: reset count, y: cumulative average time) as `PATH.svg` and
+/// `PATH.png` with the CLI's figure API.
+fn write_curve_plot(c: &CurveReport, path: &std::path::Path) -> anyhow::Result<()> {
+    let mut fig = Figure::new(
+        &format!("Cumulative average time to the target ({}-D)", c.dim),
+        "reset count (successful attempts)",
+        "cumulative average time (s)",
+    )
+    .size(640.0, 440.0);
+    for (j, k) in c.curves.iter().enumerate() {
+        let xs: Vec<f64> = (1..=k.mean.len()).map(|i| i as f64).collect();
+        fig.line(&xs, &k.mean, PALETTE[j % PALETTE.len()], &k.strategy);
+    }
+    for p in plot::save(&[fig], 1, path)? {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(clap::Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        args: CompareArgs,
+    }
+
+    #[test]
+    fn parses_and_builds_params() {
+        let w = Wrap::parse_from([
+            "x",
+            "--dim",
+            "3",
+            "--gmms",
+            "2",
+            "--strategies",
+            "sampling,spiral",
+        ]);
+        let p = params_from(&w.args).unwrap();
+        assert_eq!((p.dim, p.gmms, p.trials), (3, 2, 10));
+        assert_eq!(
+            p.strategies,
+            vec![StrategyKind::Sampling, StrategyKind::Spiral]
+        );
+        let bad = Wrap::parse_from(["x", "--strategies", "zigzag"]);
+        assert!(params_from(&bad.args).is_err());
+    }
+
+    #[test]
+    fn runs_and_plots() {
+        let dir = std::env::temp_dir().join(format!("tt-ergodic-compare-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let w = Wrap::parse_from([
+            "x",
+            "--gmms",
+            "2",
+            "--trials",
+            "2",
+            "--time-limit",
+            "100",
+            "--attempts",
+            "3",
+            "--strategies",
+            "sampling,spiral",
+            "--json",
+            "--plot",
+            dir.join("curves").to_str().unwrap(),
+        ]);
+        run_compare(&w.args).unwrap();
+        assert!(dir.join("curves.svg").exists() && dir.join("curves.png").exists());
+        let _ = std::fs::remove_dir_all(&dir);
+        let bad = Wrap::parse_from(["x", "--dim", "0"]);
+        let e = run_compare(&bad.args).unwrap_err();
+        assert!(e.downcast_ref::<UsageError>().is_some());
+    }
+}
