@@ -34,6 +34,9 @@ pub enum ErgodicCommand {
     Run(RunArgs),
     /// Time the control step and the pre-processing with and without TT (thesis Table 3.1).
     Bench(BenchArgs),
+    /// Compare ergodic, sampling-based and spiral exploration on random GMM targets (thesis
+    /// Table 3.2 and Figure 3.6).
+    Compare(crate::ergodic_compare::CompareArgs),
 }
 
 #[derive(Args, Debug)]
@@ -140,6 +143,7 @@ pub fn run(a: ErgodicArgs) -> Result<()> {
     match a.command {
         ErgodicCommand::Run(r) => cmd_run(r),
         ErgodicCommand::Bench(b) => cmd_bench(b),
+        ErgodicCommand::Compare(c) => crate::ergodic_compare::run_compare(&c),
     }
 }
 

@@ -7,7 +7,6 @@ mod args;
 #[macro_use]
 mod commands;
 mod ergodic;
-#[allow(dead_code)]
 mod ergodic_compare;
 #[allow(dead_code)] // parts of the figure API are used by later commands only
 mod plot;

@@ -299,7 +299,11 @@ impl GmmModes {
             tries += 1;
             let c: Vec<f64> = (0..d).map(|_| rng.random_range(-1.5..1.5)).collect();
             let far = centers.iter().all(|o| {
-                o.iter().zip(&c).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() >= 1.5 * 1.5
+                o.iter()
+                    .zip(&c)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    >= 1.5 * 1.5
             });
             if far {
                 centers.push(c);

@@ -9,8 +9,8 @@ use crate::tt::TensorTrain;
 use crate::ttgo::local::{minimize_box, LocalParams, Objective};
 use crate::ttgo::search::{top_k_prepared, PreparedTt, SearchParams, SearchWorkspace};
 use rayon::prelude::*;
-use std::fmt;
 use std::cell::RefCell;
+use std::fmt;
 use std::time::Instant;
 
 thread_local! {
