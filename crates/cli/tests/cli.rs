@@ -45,6 +45,12 @@ fn help_everywhere() {
         "round",
         "convert",
         "functions",
+        "sample",
+        "optimize",
+        "plot",
+        "search",
+        "benchmark",
+        "ergodic",
     ] {
         let out = tt(&[sub, "--help"]);
         ok(&out);
@@ -271,4 +277,286 @@ fn bad_input_gets_clear_errors_and_exit_codes() {
     assert_eq!(out.status.code(), Some(1));
     let out = tt(&["info", p(&dir.join("missing.ttm"))]);
     assert_eq!(out.status.code(), Some(1));
+}
+
+#[test]
+fn ergodic_subcommands_have_help() {
+    for sub in ["run", "bench", "compare"] {
+        let out = tt(&["ergodic", sub, "--help"]);
+        ok(&out);
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
+    }
+}
+
+#[test]
+fn optimize_himmelblau_returns_the_four_minima_as_json() {
+    let out = tt(&[
+        "optimize",
+        "-f",
+        "himmelblau-task",
+        "--dim",
+        "4",
+        "--task-dims",
+        "2",
+        "--task",
+        "11,7",
+        "--grid",
+        "60",
+        "--fine-grid",
+        "200",
+        "--top-k",
+        "50",
+        "--diversity",
+        "0.01",
+        "--json",
+    ]);
+    ok(&out);
+    let j = last_json(&out);
+    let sols = j["solutions"].as_array().unwrap();
+    let good: Vec<_> = sols
+        .iter()
+        .filter(|s| s["cost"].as_f64().unwrap() < 1e-10)
+        .collect();
+    assert_eq!(good.len(), 4, "{j}");
+    for s in sols {
+        assert_eq!(s["x"].as_array().unwrap().len(), 2);
+    }
+    let costs: Vec<f64> = sols.iter().map(|s| s["cost"].as_f64().unwrap()).collect();
+    assert!(costs.windows(2).all(|w| w[0] <= w[1]));
+    assert!(j["build_seconds"].as_f64().unwrap() > 0.0);
+    assert!(j["query_seconds"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn optimize_expr_save_load_sample_search_plot() {
+    let dir = tmpdir("ttgo");
+    let model = dir.join("m.ttm");
+    // (x0 - x1)^2 + (x2 - 0.5)^2: task x0, decision (x1, x2); optimum x1 = task, x2 = 0.5.
+    let expr = "(x0 - x1)^2 + (x2 - 0.5)^2";
+    let out = tt(&[
+        "optimize",
+        "-e",
+        expr,
+        "--dim",
+        "3",
+        "--task-dims",
+        "1",
+        "--task",
+        "0.3",
+        "--grid",
+        "41",
+        "--fine-grid",
+        "101",
+        "--alpha",
+        "0.75",
+        "--samples",
+        "100",
+        "--save",
+        p(&model),
+        "--json",
+    ]);
+    ok(&out);
+    let j = last_json(&out);
+    let best = &j["solutions"][0];
+    let x: Vec<f64> = best["x"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(
+        (x[0] - 0.3).abs() < 1e-4 && (x[1] - 0.5).abs() < 1e-4,
+        "{j}"
+    );
+    // Loading the saved model gives the same answer and no build time.
+    let out = tt(&[
+        "optimize",
+        "-e",
+        expr,
+        "--dim",
+        "3",
+        "--task-dims",
+        "1",
+        "--task",
+        "0.3",
+        "--alpha",
+        "0.75",
+        "--samples",
+        "100",
+        "--model",
+        p(&model),
+        "--json",
+    ]);
+    ok(&out);
+    let k = last_json(&out);
+    assert_eq!(k["solutions"][0]["x"], best["x"]);
+    assert_eq!(k["build_seconds"].as_f64().unwrap(), 0.0);
+    // A different cost is refused for that model.
+    let out = tt(&[
+        "optimize",
+        "-e",
+        "x0 + x1 + x2",
+        "--dim",
+        "3",
+        "--task-dims",
+        "1",
+        "--task",
+        "0.3",
+        "--model",
+        p(&model),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    // Samples: float points and int64 indices of shape (N, D).
+    let pts = dir.join("s.npy");
+    ok(&tt(&[
+        "sample",
+        p(&model),
+        "--count",
+        "500",
+        "--alpha",
+        "0.5",
+        "--seed",
+        "3",
+        "--output",
+        p(&pts),
+    ]));
+    let (shape, data) = tensortrain::io::npy::read_npy(&pts).unwrap();
+    assert_eq!(shape, vec![500, 3]);
+    assert!(data.iter().all(|v| (-1.0..=1.0).contains(v)));
+    let idx = dir.join("i.csv");
+    ok(&tt(&[
+        "sample",
+        p(&model),
+        "--count",
+        "20",
+        "--indices",
+        "--output",
+        p(&idx),
+    ]));
+    let text = std::fs::read_to_string(&idx).unwrap();
+    assert_eq!(text.lines().count(), 20);
+    assert!(text.lines().all(|l| l.split(',').count() == 3));
+    // Same seed, same bytes.
+    let again = dir.join("s2.npy");
+    ok(&tt(&[
+        "sample",
+        p(&model),
+        "--count",
+        "500",
+        "--alpha",
+        "0.5",
+        "--seed",
+        "3",
+        "--output",
+        p(&again),
+    ]));
+    assert_eq!(std::fs::read(&pts).unwrap(), std::fs::read(&again).unwrap());
+    // Search and extrema on the model file.
+    let out = tt(&["search", p(&model), "--extrema", "--json"]);
+    ok(&out);
+    let e = last_json(&out);
+    assert!(e["max"]["value"].as_f64().unwrap() > e["min"]["value"].as_f64().unwrap());
+    // The plot: PNG and SVG.
+    let pic = dir.join("slice");
+    ok(&tt(&[
+        "plot",
+        "-e",
+        expr,
+        "--dim",
+        "3",
+        "--task-dims",
+        "1",
+        "--task",
+        "0.3",
+        "--model",
+        p(&model),
+        "--samples",
+        "200",
+        "--resolution",
+        "30",
+        "--output",
+        p(&pic),
+    ]));
+    let png = std::fs::read(dir.join("slice.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    assert!(std::fs::read_to_string(dir.join("slice.svg"))
+        .unwrap()
+        .contains("<circle"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn ttgo_bad_input_is_a_clear_usage_error() {
+    let base = [
+        "optimize",
+        "-f",
+        "himmelblau-task",
+        "--dim",
+        "4",
+        "--task-dims",
+        "2",
+    ];
+    let run = |extra: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        tt(&a)
+    };
+    for (extra, needle) in [
+        (&["--task", "11"][..], "--task needs 2"),
+        (&["--task", "11,70"][..], "70"),
+        (
+            &["--task", "11,7", "--alpha", "1", "--samples", "10"][..],
+            "alpha",
+        ),
+        (&["--task", "11,7", "--top-k", "0"][..], "k"),
+    ] {
+        let out = run(extra);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{extra:?}: {err}");
+    }
+    let out = tt(&[
+        "optimize",
+        "-f",
+        "rosenbrock-task",
+        "--dim",
+        "4",
+        "--task-dims",
+        "4",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let dir = tmpdir("ttgo-bad");
+    let neg = dir.join("neg.ttm");
+    ok(&tt(&[
+        "cross",
+        "-e",
+        "x0 - 0.5",
+        "--dim",
+        "2",
+        "--grid",
+        "5",
+        "-o",
+        p(&neg),
+    ]));
+    let out = tt(&[
+        "sample",
+        p(&neg),
+        "--count",
+        "10",
+        "--linear",
+        "-o",
+        p(&dir.join("x.npy")),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }
