@@ -25,6 +25,22 @@ def tt_eval(cores, idx):
     return v[:, 0]
 
 
+class ScalarChoice:
+    """numpy >= 2 returns an array from `choice(n, size=1)`, which teneva 0.14.11's
+    `sample_square` assigns to a scalar (a ValueError). This wrapper returns the scalar for
+    `size=1` and otherwise delegates to a seeded `numpy.random.Generator` unchanged."""
+
+    def __init__(self, seed):
+        self.g = np.random.default_rng(seed)
+
+    def choice(self, n, size=None, p=None, replace=True):
+        r = self.g.choice(n, size=size, p=p, replace=replace)
+        return r[0] if size == 1 else r
+
+    def __getattr__(self, name):
+        return getattr(self.g, name)
+
+
 def run(tt_bin, args, out_json=True):
     res = subprocess.run([tt_bin] + args, capture_output=True, text=True)
     if res.returncode != 0:
@@ -51,7 +67,7 @@ def sampling(tt_bin, repeat, quick):
         best_s = np.inf
         for _ in range(max(1, repeat // 2)):
             t0 = time.perf_counter()
-            theirs = teneva.sample_square(y, m, unique=False, seed=1)
+            theirs = teneva.sample_square(y, m, unique=False, seed=ScalarChoice(1))
             best_s = min(best_s, time.perf_counter() - t0)
         best_p = np.inf
         for _ in range(max(1, repeat // 2)):
