@@ -92,7 +92,8 @@ def sampling(tt_bin, repeat, quick):
 def optima(tt_bin, repeat, quick):
     import teneva
 
-    cases = [(10, 50, 20, 100), (10, 50, 60, 100)] if not quick else [(6, 20, 8, 50)]
+    # (teneva.optima_tt needs about 27 s at r = 20 and several minutes at r = 60 here.)
+    cases = [(10, 50, 20, 100)] if not quick else [(6, 20, 8, 50)]
     rows = []
     for d, n, r, k in cases:
         y = teneva.rand([n] * d, r, seed=2)

@@ -69,8 +69,11 @@ pub fn cmd_sample(a: SampleArgs) -> Result<()> {
         .spread(a.spread);
     let d = m.tt.ndim();
     let written;
+    // Preparing the distribution and drawing; writing the file is not included.
+    let seconds;
     if a.indices {
         let idx = dist.sample(a.count, &params).map_err(lib_err)?;
+        seconds = start.elapsed().as_secs_f64();
         let data: Vec<i64> = idx.iter().map(|&i| i as i64).collect();
         write_table_i64(&a.output, a.count, d, &data)?;
         written = data.len();
@@ -78,10 +81,10 @@ pub fn cmd_sample(a: SampleArgs) -> Result<()> {
         let x = dist
             .sample_points(&m.domain, a.count, &params)
             .map_err(lib_err)?;
+        seconds = start.elapsed().as_secs_f64();
         write_table_f64(&a.output, a.count, d, &x)?;
         written = x.len();
     }
-    let seconds = start.elapsed().as_secs_f64();
     outln!(
         "drew {} samples of Pr ∝ {} (alpha {}) in {:.3} s; wrote {} values to {}",
         a.count,
