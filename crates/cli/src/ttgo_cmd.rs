@@ -356,6 +356,9 @@ pub struct Problem {
     pub built: bool,
 }
 
+/// The cost, its label, its default bounds, and whether it is a density.
+type CostParts = (Box<dyn BatchFn + Send>, String, Vec<(f64, f64)>, bool);
+
 pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
     if p.dim == 0 {
         return Err(usage("--dim must be at least 1"));
@@ -366,12 +369,7 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
             p.task_dims, p.dim
         )));
     }
-    let (f, label, default_bounds, is_density): (
-        Box<dyn BatchFn + Send>,
-        String,
-        Vec<(f64, f64)>,
-        bool,
-    ) = if let Some(name) = &p.function {
+    let (f, label, default_bounds, is_density): CostParts = if let Some(name) = &p.function {
         if name == "gmm-modes" {
             let g = GmmModes::new(p.dim, 25.0);
             (Box::new(g), name.clone(), vec![(-2.0, 2.0); p.dim], false)
@@ -558,17 +556,9 @@ pub struct OptimizeArgs {
     pub json: bool,
 }
 
-fn query_params(
-    alpha: Option<f64>,
-    samples: Option<usize>,
-    top_k: Option<usize>,
-    beam: usize,
-    keep: Option<usize>,
-    refine: bool,
-    diversity: Option<f64>,
-    seed: u64,
-) -> Result<QueryParams> {
-    let search = match (alpha, samples, top_k) {
+fn query_params(a: &OptimizeArgs) -> Result<QueryParams> {
+    let (beam, seed) = (a.beam, a.seed);
+    let search = match (a.alpha, a.samples, a.top_k) {
         (_, _, Some(k)) => SearchMethod::TopK {
             k,
             beam: beam.max(k),
@@ -583,36 +573,27 @@ fn query_params(
             seed,
         },
     };
-    let keep = keep.unwrap_or(match search {
+    let keep = a.keep.unwrap_or(match search {
         SearchMethod::TopK { k, .. } => k,
         SearchMethod::Sample { samples, .. } => samples.min(10),
     });
     Ok(QueryParams::default()
         .search(search)
         .keep(keep)
-        .refine(refine)
-        .diversity(diversity))
+        .refine(!a.no_refine)
+        .diversity(a.diversity))
 }
 
 pub fn cmd_optimize(a: OptimizeArgs) -> Result<()> {
     let task = parse_task(&a.task, a.problem.task_dims)?;
-    let qp = query_params(
-        a.alpha,
-        a.samples,
-        a.top_k,
-        a.beam,
-        a.keep,
-        !a.no_refine,
-        a.diversity,
-        a.seed,
-    )?;
+    let qp = query_params(&a)?;
     let prob = setup(&a.problem, a.json)?;
     let report = prob
         .model
         .query(&task, prob.cost.as_ref(), &qp)
         .map_err(lib_err)?;
     let sign = if prob.cost.is_density { -1.0 } else { 1.0 };
-    if !a.json || true {
+    {
         outln!("{}: {}", prob.cost.label, report);
         for (i, s) in report.solutions.iter().enumerate() {
             outln!(

@@ -366,7 +366,7 @@ impl TtgoModel {
             .continuous(Some(continuous_axes(&domain)));
         let ext = extrema(&tt, &sp)?;
         let range = (ext.min.value, ext.max.value);
-        if !(range.1 > 0.0) {
+        if range.1.is_nan() || range.1 <= 0.0 {
             return Err(Error::param(
                 "cost",
                 format!(
@@ -525,13 +525,12 @@ impl TtgoModel {
     }
 }
 
+/// Seed pivots, validation points around them, and the cost evaluations spent.
+type Seeds = (Vec<Vec<usize>>, Vec<Vec<usize>>, usize);
+
 /// Pivot seeding (see [`BuildParams::seed_starts`]): grid multi-indices of locally polished
 /// low-cost points, and the cost evaluations spent.
-fn seed_pivots(
-    cost: &dyn BatchFn,
-    domain: &Domain,
-    params: &BuildParams,
-) -> Result<(Vec<Vec<usize>>, Vec<Vec<usize>>, usize)> {
+fn seed_pivots(cost: &dyn BatchFn, domain: &Domain, params: &BuildParams) -> Result<Seeds> {
     use rand::{Rng, SeedableRng};
     if params.seed_starts == 0 || params.seed_samples == 0 {
         return Ok((Vec::new(), Vec::new(), 0));

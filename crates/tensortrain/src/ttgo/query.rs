@@ -412,17 +412,12 @@ impl TtgoModel {
     /// decision axes their domain bounds.
     pub fn bounds(&self, task: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let d = self.domain.ndim();
-        let mut lo = Vec::with_capacity(d);
-        let mut hi = Vec::with_capacity(d);
-        for k in 0..d {
-            if k < self.task_dims {
-                lo.push(task[k]);
-                hi.push(task[k]);
-            } else {
-                let (a, b) = self.domain.axis(k).bounds();
-                lo.push(a);
-                hi.push(b);
-            }
+        let mut lo = task[..self.task_dims].to_vec();
+        let mut hi = lo.clone();
+        for k in self.task_dims..d {
+            let (a, b) = self.domain.axis(k).bounds();
+            lo.push(a);
+            hi.push(b);
         }
         (lo, hi)
     }
