@@ -99,7 +99,7 @@ impl ErgodicController {
     /// buffers.
     ///
     /// # Errors
-    /// [`Error::InvalidParam`] for bad parameters (see [`ErgodicParams::validate`]); cross or
+    /// [`crate::Error::InvalidParam`] for bad parameters (see [`ErgodicParams::validate`]); cross or
     /// rounding errors.
     pub fn new(coefficients: &Coefficients, params: &ErgodicParams) -> Result<Self> {
         let basis = coefficients.basis().clone();
@@ -215,7 +215,7 @@ impl ErgodicController {
     /// nothing.
     ///
     /// # Errors
-    /// [`Error::Shape`] for wrong lengths, [`Error::InvalidParam`] (`state`) for a
+    /// [`crate::Error::Shape`] for wrong lengths, [`crate::Error::InvalidParam`] (`state`) for a
     /// non-finite state or a position outside the box. Nothing is updated on error.
     pub fn step(&mut self, state: &[f64], command: &mut [f64]) -> Result<()> {
         check_state(&self.basis, &self.params, state, command)?;

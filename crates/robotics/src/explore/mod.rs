@@ -17,7 +17,7 @@
 //! Everything that explores implements [`Strategy`]: `reset` at the start of a trial,
 //! `command` at every step with the *actual* state. See [`strategies`] for sampling-based
 //! exploration, the Archimedean / cylindrical spiral and the mixture of ellipsoidal spirals,
-//! [`ergodic`] for the adapter over [`crate::ergodic`], [`compare`] for Table 3.2 and the
+//! [`ergodic`] for the adapter over [`crate::ergodic`], [`compare()`] for Table 3.2 and the
 //! cumulative-average curves of Figure 3.6, and [`insertion`] for the simulated 6-D insertion.
 
 pub mod compare;

@@ -272,7 +272,7 @@ impl TtgoModel {
 
     /// The online phase for one task value (see the module docs). `cost` is the true cost
     /// over the full variable vector `task ++ decision`, with its gradient (see
-    /// [`super::local`] for gradient adapters: user-given, dual numbers, finite differences).
+    /// [`crate::ttgo::local`] for gradient adapters: user-given, dual numbers, finite differences).
     ///
     /// # Errors
     /// As [`TtgoModel::candidates`]; a cost of the wrong dimension; the local solver's
