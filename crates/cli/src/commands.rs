@@ -418,6 +418,9 @@ fn cmd_info(a: InfoArgs) -> Result<()> {
     for (k, ax) in m.domain.axes().iter().enumerate() {
         outln!("axis {k}: {}", axis_text(ax));
     }
+    for (key, value) in &m.metadata {
+        outln!("{key}: {value}");
+    }
     if a.json {
         let axes: Vec<_> = m.domain.axes().iter().map(axis_json).collect();
         outln!(
@@ -430,6 +433,7 @@ fn cmd_info(a: InfoArgs) -> Result<()> {
                 "parameters": tt.num_params(),
                 "norm": norm,
                 "axes": axes,
+                "metadata": m.metadata,
             })
         );
     }

@@ -196,6 +196,9 @@ pub struct ProblemArgs {
     /// Cross: evaluation budget.
     #[arg(long)]
     pub max_evals: Option<usize>,
+    /// Cross starts from this many locally polished low-cost points (pivot seeding; 0: off).
+    #[arg(long, default_value_t = tensortrain::ttgo::pipeline::DEFAULT_SEED_STARTS)]
+    pub seed_starts: usize,
     /// Load the TTGO model from this file instead of building it (the function must be
     /// the one it was built from).
     #[arg(long)]
@@ -457,6 +460,7 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         };
         let params = BuildParams::default()
             .task_dims(p.task_dims)
+            .seed_starts(p.seed_starts)
             .transform(transform)
             .cross(cross.clone())
             .fine_nodes(if p.fine_grid == 0 {

@@ -152,7 +152,7 @@ pub const DEFAULT_FINE_NODES: usize = 500;
 /// digits of the density.
 pub const DEFAULT_CROSS_TOLERANCE: f64 = 1e-3;
 /// Default [`BuildParams::seed_starts`].
-pub const DEFAULT_SEED_STARTS: usize = 8;
+pub const DEFAULT_SEED_STARTS: usize = 32;
 /// Default [`BuildParams::seed_samples`].
 pub const DEFAULT_SEED_SAMPLES: usize = 1024;
 /// Evaluation budget of each local run of the pivot seeding.
