@@ -15,10 +15,9 @@
 //! [`TtgoModel::build`]: `P = transform(C)` ([`Transform`]: `exp(-beta C^2)`, `exp(-beta C)`
 //! or the user's own), cross on the coarse domain ([`crate::cross::cross_on_domain`]),
 //! refinement of every resizable axis to [`BuildParams::fine_nodes`] nodes by interpolating
-//! the cores ([`TensorTrain::refine`], 2.5.2), and normalization of 4.3.4 to `[0, 1]` (the
-//! extrema found by [`super::optima::extrema`]): cross leaves small negative values where
-//! the density is near zero, and after normalization the model is nonnegative on the grid up to
-//! the accuracy of the extrema search.
+//! the cores ([`TensorTrain::refine`], 2.5.2), and scaling so that the largest value (found by
+//! [`super::optima::extrema`]) is 1; the shift of 4.3.4 to `[0, 1]` is available
+//! ([`BuildParams::normalize`]) but off by default, because it raises the floor of `P^2`.
 //!
 //! # Online
 //!
@@ -175,7 +174,12 @@ pub struct BuildParams {
     pub fine_nodes: Option<usize>,
     /// Interpolation used to refine the cores.
     pub refine_interp: Interp,
-    /// Normalize to `[0, 1]` (4.3.4).
+    /// Shift and scale to `[0, 1]` (4.3.4), which makes the model nonnegative on the grid (as
+    /// `Pr ∝ P` needs). Off by default: for the squared distribution `Pr ∝ P^2` that TTGO
+    /// samples and searches, the shift lifts the whole floor of the density to
+    /// `-p_min / (p_max - p_min)` (about 0.1 when cross leaves `p_min = -0.1 p_max`) and a
+    /// large part of the mass then sits far from the modes; without it the model is only scaled
+    /// so that its largest value is 1, and small negative lobes weigh `p_min^2` locally.
     pub normalize: bool,
     /// Beam of the extrema search used by the normalization.
     pub extrema_beam: usize,
@@ -198,7 +202,7 @@ impl Default for BuildParams {
             cross: CrossParams::default().tolerance(DEFAULT_CROSS_TOLERANCE),
             fine_nodes: Some(DEFAULT_FINE_NODES),
             refine_interp: Interp::Linear,
-            normalize: true,
+            normalize: false,
             extrema_beam: 100,
             seed_starts: DEFAULT_SEED_STARTS,
             seed_samples: DEFAULT_SEED_SAMPLES,
@@ -380,6 +384,9 @@ impl TtgoModel {
         if params.normalize && range.1 > range.0 {
             // 4.3.4 with target range [0, 1]: (P - p_min) / (p_max - p_min).
             tt = tt.add_scalar(-range.0).scale(1.0 / (range.1 - range.0));
+        } else {
+            // Scale only: the largest value becomes 1.
+            tt = tt.scale(1.0 / range.1);
         }
         tt.orthogonalize_right();
         let model = TtgoModel {
