@@ -164,3 +164,66 @@ fn bad_queries_and_builds_are_clear_errors() {
     let wrong = Domain::uniform(3, 0.0, 1.0, 5).unwrap();
     assert!(TtgoModel::build(&f, &wrong, &BuildParams::default(), "", None).is_err());
 }
+
+#[test]
+fn sinusoid_optima_lie_on_the_circles_of_zero_cost() {
+    // C(x) = 1 - (1 + sin(4 pi |x| / sqrt(d))) / 2 on [-2, 2]^2 is 0 wherever
+    // 4 pi |x| / sqrt(2) = pi / 2 + 2 pi k, i.e. |x| = sqrt(2) (1/8 + k/2).
+    let f = crate::testfns::Sinusoid::new(2).unwrap();
+    let dom = Domain::uniform(2, -2.0, 2.0, 101).unwrap();
+    let (m, _) = TtgoModel::build(&f, &dom, &BuildParams::default(), "sinusoid", None).unwrap();
+    let obj = objective(&f);
+    let q = QueryParams::default()
+        .search(SearchMethod::Sample {
+            alpha: 0.5,
+            samples: 200,
+            seed: 1,
+        })
+        .keep(10);
+    let r = m.query(&[], &obj, &q).unwrap();
+    assert!(r.solutions.len() >= 5, "{r}");
+    for s in &r.solutions {
+        assert!(s.cost < 1e-9, "{s:?}");
+        let radius = s.x.iter().map(|v| v * v).sum::<f64>().sqrt() / 2f64.sqrt();
+        let k = (radius - 0.125) / 0.5;
+        assert!(
+            (k - k.round()).abs() < 1e-4,
+            "|x| = {radius} is not on a circle of optima"
+        );
+    }
+}
+
+#[test]
+fn mixture_with_competing_modes_gives_the_heaviest_component() {
+    // -ln of a mixture of three narrow Gaussians; the heaviest (weight 1) at (0.5, .., 0.5)
+    // is the global minimum, the others (0.8, 0.6) compete.
+    let d = 6;
+    let centers = [vec![0.5; d], vec![-1.0; d], {
+        let mut c = vec![1.2; d];
+        c[0] = -1.2;
+        c
+    }];
+    let weights = [1.0f64, 0.8, 0.6];
+    let cost = crate::func::PointFn::new(d, move |x: &[f64]| {
+        let p: f64 = centers
+            .iter()
+            .zip(&weights)
+            .map(|(c, w)| {
+                w * (-25.0 * c.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f64>()).exp()
+            })
+            .sum();
+        -(p + 1e-300).ln()
+    });
+    let dom = Domain::uniform(d, -2.0, 2.0, 41).unwrap();
+    let params = BuildParams::default()
+        .transform(Transform::ExpNeg { beta: 1.0 })
+        .fine_nodes(Some(201));
+    let (m, _) = TtgoModel::build(&cost, &dom, &params, "mixture", None).unwrap();
+    let obj = objective(&cost);
+    let r = m
+        .query(&[], &obj, &QueryParams::default().diversity(Some(0.05)))
+        .unwrap();
+    let best = &r.solutions[0];
+    assert!(best.x.iter().all(|v| (v - 0.5).abs() < 1e-4), "{best:?}");
+    assert!(best.cost.abs() < 1e-8, "{best:?}");
+}
