@@ -37,7 +37,7 @@ pub enum Command {
     Search(crate::ttgo_cmd::SearchArgs),
     /// Appendix B.1: TTGO against uniform initialization with the same local solver.
     Benchmark(crate::ttgo_bench::BenchmarkArgs),
-    /// Ergodic exploration with TT (thesis chapter 3): run, bench.
+    /// Ergodic exploration with TT (thesis chapter 3): run, bench, compare.
     Ergodic(crate::ergodic::ErgodicArgs),
 }
 
