@@ -14,7 +14,7 @@ use tensortrain::func::BatchFn;
 use tensortrain::io;
 use tensortrain::sample::{DensityKind, SampleParams, TtDistribution};
 use tensortrain::testfns;
-use tensortrain::ttgo::local::Objective;
+use tensortrain::ttgo::local::{FiniteDiff, Objective};
 use tensortrain::ttgo::pipeline::{
     BuildParams, QueryParams, SearchMethod, Solution, Transform, TtgoModel,
 };
@@ -75,14 +75,26 @@ pub fn cmd_sample(a: SampleArgs) -> Result<()> {
         let idx = dist.sample(a.count, &params).map_err(lib_err)?;
         seconds = start.elapsed().as_secs_f64();
         let data: Vec<i64> = idx.iter().map(|&i| i as i64).collect();
-        write_table_i64(&a.output, a.count, d, &data)?;
+        write_table(
+            &a.output,
+            d,
+            &data,
+            |v| v.to_string(),
+            || io::npy::write_npy_i64(&a.output, &[a.count, d], &data),
+        )?;
         written = data.len();
     } else {
         let x = dist
             .sample_points(&m.domain, a.count, &params)
             .map_err(lib_err)?;
         seconds = start.elapsed().as_secs_f64();
-        write_table_f64(&a.output, a.count, d, &x)?;
+        write_table(
+            &a.output,
+            d,
+            &x,
+            |v| format!("{v:e}"),
+            || io::npy::write_npy_f64(&a.output, &[a.count, d], &x),
+        )?;
         written = x.len();
     }
     outln!(
@@ -111,32 +123,25 @@ pub fn cmd_sample(a: SampleArgs) -> Result<()> {
     Ok(())
 }
 
-fn write_table_f64(path: &Path, rows: usize, cols: usize, data: &[f64]) -> Result<()> {
+/// A row-major `rows x cols` table to `.csv` (values as `fmt` prints them) or, otherwise,
+/// to `.npy` with `npy`.
+fn write_table<T: Copy>(
+    path: &Path,
+    cols: usize,
+    data: &[T],
+    fmt: impl Fn(T) -> String,
+    npy: impl FnOnce() -> tensortrain::Result<()>,
+) -> Result<()> {
     let r = if has_ext(path, "csv") {
         let mut s = String::with_capacity(data.len() * 12);
         for row in data.chunks(cols.max(1)) {
-            let line: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+            let line: Vec<String> = row.iter().map(|&v| fmt(v)).collect();
             s.push_str(&line.join(","));
             s.push('\n');
         }
         std::fs::write(path, s).map_err(tensortrain::Error::from)
     } else {
-        io::npy::write_npy_f64(path, &[rows, cols], data)
-    };
-    r.with_context(|| format!("cannot write '{}'", path.display()))
-}
-
-fn write_table_i64(path: &Path, rows: usize, cols: usize, data: &[i64]) -> Result<()> {
-    let r = if has_ext(path, "csv") {
-        let mut s = String::with_capacity(data.len() * 4);
-        for row in data.chunks(cols.max(1)) {
-            let line: Vec<String> = row.iter().map(|v| v.to_string()).collect();
-            s.push_str(&line.join(","));
-            s.push('\n');
-        }
-        std::fs::write(path, s).map_err(tensortrain::Error::from)
-    } else {
-        io::npy::write_npy_i64(path, &[rows, cols], data)
+        npy()
     };
     r.with_context(|| format!("cannot write '{}'", path.display()))
 }
@@ -227,13 +232,6 @@ impl Cost {
             Err(_) => f64::NAN,
         }
     }
-    pub fn batch(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        self.f.eval_points(x, out).map_err(lib_err)?;
-        for v in out.iter_mut() {
-            *v *= self.sign;
-        }
-        Ok(())
-    }
 }
 
 impl BatchFn for Cost {
@@ -257,23 +255,16 @@ impl Objective for Cost {
         self.point(x)
     }
     fn value_grad(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        let f0 = self.point(x);
-        let mut y = x.to_vec();
-        for i in 0..x.len() {
-            if self.lower[i] == self.upper[i] {
-                grad[i] = 0.0;
-                continue;
+        // The library's bounded differences (never evaluated outside the box).
+        match FiniteDiff::new(x.len(), |y: &[f64]| self.point(y))
+            .with_bounds(&self.lower, &self.upper)
+        {
+            Ok(fd) => fd.value_grad(x, grad),
+            Err(_) => {
+                grad.iter_mut().for_each(|g| *g = f64::NAN);
+                f64::NAN
             }
-            let h = f64::EPSILON.cbrt() * x[i].abs().max(1.0);
-            let (a, b) = ((x[i] - h).max(self.lower[i]), (x[i] + h).min(self.upper[i]));
-            y[i] = b;
-            let fb = self.point(&y);
-            y[i] = a;
-            let fa = self.point(&y);
-            y[i] = x[i];
-            grad[i] = if b > a { (fb - fa) / (b - a) } else { 0.0 };
         }
-        f0
     }
 }
 
@@ -732,12 +723,12 @@ pub fn cmd_plot(a: PlotArgs) -> Result<()> {
         }
     }
     let mut vals = vec![0.0; res * res];
-    prob.cost.batch(&pts, &mut vals)?;
+    prob.cost.eval_points(&pts, &mut vals).map_err(lib_err)?;
     let (cond, cdom) = prob
         .model
         .condition(&task, Interp::Linear)
         .map_err(lib_err)?;
-    let dist = TtDistribution::squared(&cond).map_err(lib_err)?;
+    let dist = TtDistribution::squared_right_orthogonal(&cond).map_err(lib_err)?;
     let mut figs = Vec::new();
     let mut counts = Vec::new();
     for &alpha in &alphas {

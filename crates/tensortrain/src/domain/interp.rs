@@ -331,35 +331,11 @@ impl TensorTrain {
             let c = self.core(k);
             let (axis, nodes) = (domain.axis(k), domain.nodes(k));
             pws.st.clear();
-            ws.keys.clear();
-            for p in x.chunks_exact(d) {
-                let st = nonzero(axis_stencil(axis, nodes, p[k], interp));
-                ws.keys.push(st.idx[0]);
-                pws.st.push(st);
-            }
-            ws.group(c.n);
-            let (order, sts) = (&ws.order, &pws.st);
-            let (cur, nxt) = (&ws.cur, &mut ws.nxt);
-            let mut q = 0;
-            while q < m {
-                let s0 = &sts[order[q]];
-                let sl = stencil_slices(c.data, c.r0, c.n, c.r1, s0);
-                let pair = q + 1 < m && {
-                    let s1 = &sts[order[q + 1]];
-                    s1.len == s0.len && s1.idx == s0.idx
-                };
-                if pair {
-                    let s1 = &sts[order[q + 1]];
-                    let rows = [order[q] * r, order[q + 1] * r];
-                    apply::<2>(kernel, &sl, cur, rows, &[s0.w, s1.w], true, nxt, rows);
-                    q += 2;
-                } else {
-                    let rows = [order[q] * r];
-                    apply::<1>(kernel, &sl, cur, rows, &[s0.w], true, nxt, rows);
-                    q += 1;
-                }
-            }
-            std::mem::swap(&mut ws.cur, &mut ws.nxt);
+            pws.st.extend(
+                x.chunks_exact(d)
+                    .map(|p| nonzero(axis_stencil(axis, nodes, p[k], interp))),
+            );
+            apply_stencils(kernel, ws, &pws.st, c.data, c.r0, c.n, c.r1, r);
         }
         for (p, o) in out.iter_mut().enumerate() {
             *o = ws.cur[p * r];
@@ -448,7 +424,7 @@ struct PointsWs {
 /// The stencil without its zero weights (their slices are skipped, so an infinite entry there
 /// cannot turn the value into NaN); keeps one entry if all are zero.
 #[inline]
-fn nonzero(st: InterpWeights) -> InterpWeights {
+pub(crate) fn nonzero(st: InterpWeights) -> InterpWeights {
     let mut out = InterpWeights::default();
     for (i, w) in st.pairs() {
         if w != 0.0 {
@@ -479,4 +455,45 @@ fn stencil_slices<'a>(
     }
     sl.nseg = st.len;
     sl
+}
+
+/// Advance the running rows of `ws` (width `r`) through one core `(r0, n, r1)`: row `p` by
+/// the stencil `sts[p]`, pairing rows whose stencils use the same slices (one kernel call
+/// for two rows). Shared by point evaluation and batch conditioning.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn apply_stencils(
+    kernel: EvalKernel,
+    ws: &mut BatchWs,
+    sts: &[InterpWeights],
+    data: &[f64],
+    r0: usize,
+    n: usize,
+    r1: usize,
+    r: usize,
+) {
+    let m = sts.len();
+    ws.keys.clear();
+    ws.keys.extend(sts.iter().map(|s| s.idx[0]));
+    ws.group(n);
+    let (order, cur, nxt) = (&ws.order, &ws.cur, &mut ws.nxt);
+    let mut q = 0;
+    while q < m {
+        let s0 = &sts[order[q]];
+        let sl = stencil_slices(data, r0, n, r1, s0);
+        let pair = q + 1 < m && {
+            let s1 = &sts[order[q + 1]];
+            s1.len == s0.len && s1.idx == s0.idx
+        };
+        if pair {
+            let s1 = &sts[order[q + 1]];
+            let rows = [order[q] * r, order[q + 1] * r];
+            apply::<2>(kernel, &sl, cur, rows, &[s0.w, s1.w], true, nxt, rows);
+            q += 2;
+        } else {
+            let rows = [order[q] * r];
+            apply::<1>(kernel, &sl, cur, rows, &[s0.w], true, nxt, rows);
+            q += 1;
+        }
+    }
+    std::mem::swap(&mut ws.cur, &mut ws.nxt);
 }

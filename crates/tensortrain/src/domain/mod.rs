@@ -13,7 +13,7 @@
 //! product of its axes, in order. Continuous evaluation interpolates TT cores along each
 //! continuous axis ([`Interp`]), and discrete axes are taken exactly.
 
-mod interp;
+pub(crate) mod interp;
 mod quadrature;
 mod refine;
 

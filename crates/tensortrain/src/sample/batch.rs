@@ -22,10 +22,12 @@
 //! `O(rows m r^2)` (plus `r_in r_out` per interior run), in parallel over rows.
 
 use super::condition::{check_domain, check_fixed_axes, stencil_at};
+use crate::domain::interp::{apply_stencils, nonzero};
 use crate::domain::{Domain, InterpWeights};
 use crate::error::{Error, Result};
+use crate::tt::eval::apply_indices;
 use crate::tt::kernels::{apply, BatchWs, Slices};
-use crate::tt::{Core, EvalKernel, TensorTrain};
+use crate::tt::{matmul_cm, Core, EvalKernel, TensorTrain};
 use crate::Interp;
 use rayon::prelude::*;
 
@@ -144,7 +146,16 @@ impl ConditionedBatch {
                         cws.st.clear();
                         cws.st.extend((0..m).map(|p| *at(c * ROW_CHUNK + p, k)));
                         let cr = tt.core(k);
-                        apply_stencils(kernel, cr.data, cr.r0, cr.n, cr.r1, cws, rm);
+                        apply_stencils(
+                            kernel,
+                            &mut cws.ws,
+                            &cws.st,
+                            cr.data,
+                            cr.r0,
+                            cr.n,
+                            cr.r1,
+                            rm,
+                        );
                     }
                     for (p, o) in out.chunks_exact_mut(r).enumerate() {
                         o.copy_from_slice(&cws.ws.cur[p * rm..p * rm + r]);
@@ -261,7 +272,7 @@ impl ConditionedBatch {
                 r0: c.r0,
                 n: c.n,
                 r1: r_out,
-                data: small_mm(&c.data, c.r0 * c.n, c.r1, blk, r_out),
+                data: matmul_cm(&c.data, c.r0 * c.n, c.r1, blk, r_out),
             };
         }
         if let Some((r, data)) = &self.prefix {
@@ -271,7 +282,7 @@ impl ConditionedBatch {
                 r0: 1,
                 n: c.n,
                 r1: c.r1,
-                data: small_mm(p, 1, *r, &c.data, c.n * c.r1),
+                data: matmul_cm(p, 1, *r, &c.data, c.n * c.r1),
             };
         }
         if let Some((r, data)) = &self.suffix {
@@ -281,7 +292,7 @@ impl ConditionedBatch {
                 r0: c.r0,
                 n: c.n,
                 r1: 1,
-                data: small_mm(&c.data, c.r0 * c.n, *r, s, 1),
+                data: matmul_cm(&c.data, c.r0 * c.n, *r, s, 1),
             };
         }
         TensorTrain::from_cores(cores)
@@ -386,24 +397,7 @@ impl ConditionedBatch {
             let ws = &mut cws.ws;
             ws.keys.clear();
             ws.keys.extend((0..m).map(|p| idx[p * nf + j]));
-            ws.group(c.n);
-            let (order, keys) = (&ws.order, &ws.keys);
-            let (cur, nxt) = (&ws.cur, &mut ws.nxt);
-            let mut q = 0;
-            while q < m {
-                let i = keys[order[q]];
-                let sl = Slices::one(&c.data, c.r0, c.n, c.r1, i);
-                if q + 1 < m && keys[order[q + 1]] == i {
-                    let rows2 = [order[q] * r, order[q + 1] * r];
-                    apply::<2>(kernel, &sl, cur, rows2, &[[1.0; 4]; 2], false, nxt, rows2);
-                    q += 2;
-                } else {
-                    let rows1 = [order[q] * r];
-                    apply::<1>(kernel, &sl, cur, rows1, &[[1.0; 4]], false, nxt, rows1);
-                    q += 1;
-                }
-            }
-            std::mem::swap(&mut ws.cur, &mut ws.nxt);
+            apply_indices(kernel, ws, &c.data, c.r0, c.n, c.r1, r);
             let ws = &mut cws.ws;
             match &self.gaps[j] {
                 Gap::None => {}
@@ -432,7 +426,16 @@ impl ConditionedBatch {
                         cws.st.clear();
                         cws.st
                             .extend((0..m).map(|p| stencils[(row0 + p) * len + t]));
-                        apply_stencils(kernel, &fc.data, fc.r0, fc.n, fc.r1, cws, r);
+                        apply_stencils(
+                            kernel,
+                            &mut cws.ws,
+                            &cws.st,
+                            &fc.data,
+                            fc.r0,
+                            fc.n,
+                            fc.r1,
+                            r,
+                        );
                     }
                 }
             }
@@ -463,88 +466,15 @@ struct ChunkWs {
     st: Vec<InterpWeights>,
 }
 
-/// Advance the running rows of `cws.ws` (width `r`) through one fixed core, each row by its
-/// stencil in `cws.st`, pairing rows whose stencils use the same slices.
-fn apply_stencils(
-    kernel: EvalKernel,
-    data: &[f64],
-    r0: usize,
-    n: usize,
-    r1: usize,
-    cws: &mut ChunkWs,
-    r: usize,
-) {
-    let ws = &mut cws.ws;
-    let sts = &cws.st;
-    let m = sts.len();
-    ws.keys.clear();
-    ws.keys.extend(sts.iter().map(|s| s.idx[0]));
-    ws.group(n);
-    let (order, cur, nxt) = (&ws.order, &ws.cur, &mut ws.nxt);
-    let mut q = 0;
-    while q < m {
-        let s0 = &sts[order[q]];
-        let sl = stencil_slices(data, r0, n, r1, s0);
-        let pair = q + 1 < m && {
-            let s1 = &sts[order[q + 1]];
-            s1.len == s0.len && s1.idx == s0.idx
-        };
-        if pair {
-            let s1 = &sts[order[q + 1]];
-            let rows = [order[q] * r, order[q + 1] * r];
-            apply::<2>(kernel, &sl, cur, rows, &[s0.w, s1.w], true, nxt, rows);
-            q += 2;
-        } else {
-            let rows = [order[q] * r];
-            apply::<1>(kernel, &sl, cur, rows, &[s0.w], true, nxt, rows);
-            q += 1;
-        }
-    }
-    std::mem::swap(&mut ws.cur, &mut ws.nxt);
-}
-
 /// The product `W_a ... W_b` of one row's interpolated slices over a run of fixed cores,
 /// column-major `r_in x r_out`.
 fn run_block(cores: &[Core], stencils: &[InterpWeights]) -> Vec<f64> {
     let r_in = cores[0].r0;
     let mut m = weighted_slice(&cores[0], &stencils[0]);
     for (c, st) in cores.iter().zip(stencils).skip(1) {
-        m = small_mm(&m, r_in, c.r0, &weighted_slice(c, st), c.r1);
+        m = matmul_cm(&m, r_in, c.r0, &weighted_slice(c, st), c.r1);
     }
     m
-}
-
-/// The stencil without zero weights (as [`TensorTrain::eval_points`] applies it).
-fn nonzero(st: InterpWeights) -> InterpWeights {
-    let mut out = InterpWeights::default();
-    for (i, w) in st.pairs() {
-        if w != 0.0 {
-            out.idx[out.len] = i;
-            out.w[out.len] = w;
-            out.len += 1;
-        }
-    }
-    if out.len == 0 {
-        out.idx[0] = st.idx[0];
-        out.len = 1;
-    }
-    out
-}
-
-/// The slices of core data `(r0, n, r1)` that a stencil combines.
-fn stencil_slices<'a>(
-    data: &'a [f64],
-    r0: usize,
-    n: usize,
-    r1: usize,
-    st: &InterpWeights,
-) -> Slices<'a> {
-    let mut sl = Slices::one(data, r0, n, r1, st.idx[0]);
-    for l in 1..st.len {
-        sl.offs[l] = r0 * st.idx[l];
-    }
-    sl.nseg = st.len;
-    sl
 }
 
 /// `sum_s w_s G_k[:, i_s, :]`, column-major `r0 x r1`.
@@ -574,21 +504,6 @@ fn slice_times_vec(tt: &TensorTrain, k: usize, st: &InterpWeights, u: &[f64]) ->
             let off = c.r0 * (i + c.n * b);
             for (o, g) in out.iter_mut().zip(&c.data[off..off + c.r0]) {
                 *o += f * g;
-            }
-        }
-    }
-    out
-}
-
-/// Column-major `(m x k) (k x n)` with plain loops (small blocks, no faer state switch).
-fn small_mm(a: &[f64], m: usize, k: usize, b: &[f64], n: usize) -> Vec<f64> {
-    let mut out = vec![0.0; m * n];
-    for j in 0..n {
-        let oc = &mut out[m * j..m * (j + 1)];
-        for l in 0..k {
-            let blj = b[l + k * j];
-            for (o, alj) in oc.iter_mut().zip(&a[m * l..m * (l + 1)]) {
-                *o += alj * blj;
             }
         }
     }

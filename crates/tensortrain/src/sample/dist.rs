@@ -86,6 +86,19 @@ impl TtDistribution {
         Self::new(tt, DensityKind::Squared)
     }
 
+    /// [`TtDistribution::squared`] for a TT whose cores `1..d` are already right-orthogonal
+    /// (a model kept in that form, conditioned on leading axes): the orthogonalization, the
+    /// `O(d n r^3)` part of [`TtDistribution::squared`], is skipped and only core 0 is
+    /// normalized. If the cores are not right-orthogonal the samples and the normalizer are
+    /// wrong (not checked, that would cost as much as orthogonalizing).
+    ///
+    /// # Errors
+    /// As [`TtDistribution::new`].
+    pub fn squared_right_orthogonal(tt: &TensorTrain) -> Result<Self> {
+        check_finite(tt)?;
+        Self::build_squared(tt, false)
+    }
+
     /// [`TtDistribution::new`] with [`DensityKind::Linear`].
     ///
     /// # Errors
@@ -109,26 +122,22 @@ impl TtDistribution {
                 format!("must be finite and >= 0, got {neg_tol}"),
             ));
         }
-        for k in 0..tt.ndim() {
-            if let Some(p) = tt.core(k).data.iter().position(|v| !v.is_finite()) {
-                return Err(Error::param(
-                    "tt",
-                    format!("core {k} holds a non-finite entry at flat position {p}"),
-                ));
-            }
-        }
+        check_finite(tt)?;
         match kind {
-            DensityKind::Squared => Self::build_squared(tt),
+            DensityKind::Squared => Self::build_squared(tt, true),
             DensityKind::Linear => Self::build_linear(tt, neg_tol),
         }
     }
 
-    fn build_squared(tt: &TensorTrain) -> Result<Self> {
+    /// With `orthogonalize` false, cores `1..d` must be right-orthogonal already; they are
+    /// left untouched (their entries are at most 1) and only core 0 is pre-scaled.
+    fn build_squared(tt: &TensorTrain, orthogonalize: bool) -> Result<Self> {
         // Exact power-of-two pre-scaling keeps the orthogonalized core 0 (which receives the
         // whole norm) in range; the exponents go to the log of the normalizer.
         let mut cores = tt.cores();
         let mut exp = 0i64;
-        for c in &mut cores {
+        let scaled = if orthogonalize { cores.len() } else { 1 };
+        for c in &mut cores[..scaled] {
             let m = c.data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if m == 0.0 {
                 return Err(Error::param(
@@ -142,7 +151,9 @@ impl TtDistribution {
             exp += i64::from(e);
         }
         let mut q = TensorTrain::from_cores(cores)?;
-        q.orthogonalize_right();
+        if orthogonalize {
+            q.orthogonalize_right();
+        }
         let mut c0 = q.core(0).to_owned();
         let norm = frobenius(&c0.data);
         if !(norm > 0.0 && norm.is_finite()) {
@@ -406,4 +417,17 @@ pub(super) fn unravel(mut p: usize, modes: &[usize]) -> Vec<usize> {
         p /= n;
     }
     idx
+}
+
+/// Every core entry finite, or an error naming the core and position.
+fn check_finite(tt: &TensorTrain) -> Result<()> {
+    for k in 0..tt.ndim() {
+        if let Some(p) = tt.core(k).data.iter().position(|v| !v.is_finite()) {
+            return Err(Error::param(
+                "tt",
+                format!("core {k} holds a non-finite entry at flat position {p}"),
+            ));
+        }
+    }
+    Ok(())
 }

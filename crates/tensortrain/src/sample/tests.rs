@@ -490,3 +490,29 @@ fn chi2_detects_a_wrong_distribution() {
     let (ok, dof) = chi2(&h, &dense(&tt, DensityKind::Squared), n);
     assert!(ok < chi2_quantile(dof, Z_1E6), "{ok}");
 }
+
+#[test]
+fn prepared_squared_distribution_equals_the_general_one() {
+    // A right-orthogonal TT scaled far from 1 in core 0: skipping the orthogonalization
+    // must give the same normalizer, probabilities and samples up to rounding.
+    let mut tt = TensorTrain::random(&MODES, &[3, 4, 2], 11)
+        .unwrap()
+        .scale(1e150);
+    tt.orthogonalize_right();
+    let a = TtDistribution::squared(&tt).unwrap();
+    let b = TtDistribution::squared_right_orthogonal(&tt).unwrap();
+    let d = MODES.len() as f64;
+    // log Z is about 690 here, so its rounding is relative to that.
+    assert!((a.log_normalizer() - b.log_normalizer()).abs() < 64.0 * EPS * d * 690.0);
+    for flat in 0..MODES.iter().product::<usize>() {
+        let idx = unravel(flat, &MODES);
+        let (pa, pb) = (a.prob(&idx).unwrap(), b.prob(&idx).unwrap());
+        assert!((pa - pb).abs() < 64.0 * EPS * d, "{flat}: {pa} vs {pb}");
+    }
+    // A TT that is not right-orthogonal gives a different (wrong) normalizer: the
+    // precondition matters.
+    let raw = TensorTrain::random(&MODES, &[3, 4, 2], 11).unwrap();
+    let z = raw.full().unwrap().iter().map(|v| v * v).sum::<f64>().ln();
+    let wrong = TtDistribution::squared_right_orthogonal(&raw).unwrap();
+    assert!((wrong.log_normalizer() - z).abs() > 1e-6);
+}

@@ -123,24 +123,7 @@ impl TensorTrain {
                 );
                 ws.keys.push(i);
             }
-            ws.group(c.n);
-            let (order, keys) = (&ws.order, &ws.keys);
-            let (cur, nxt) = (&ws.cur, &mut ws.nxt);
-            let mut q = 0;
-            while q < m {
-                let i = keys[order[q]];
-                let sl = Slices::one(c.data, c.r0, c.n, c.r1, i);
-                if q + 1 < m && keys[order[q + 1]] == i {
-                    let rows2 = [order[q] * r, order[q + 1] * r];
-                    apply::<2>(kernel, &sl, cur, rows2, &[[1.0; 4]; 2], false, nxt, rows2);
-                    q += 2;
-                } else {
-                    let rows1 = [order[q] * r];
-                    apply::<1>(kernel, &sl, cur, rows1, &[[1.0; 4]], false, nxt, rows1);
-                    q += 1;
-                }
-            }
-            std::mem::swap(&mut ws.cur, &mut ws.nxt);
+            apply_indices(kernel, ws, c.data, c.r0, c.n, c.r1, r);
         }
         for (p, o) in out.iter_mut().enumerate() {
             *o = ws.cur[p * r];
@@ -205,4 +188,37 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
         tail += a[j] * b[j];
     }
     (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
+/// Advance the running rows of `ws` (width `r`) through one core `(r0, n, r1)`: row `p` by
+/// the slice `ws.keys[p]` (set by the caller), pairing rows with the same index (one kernel
+/// call for two rows). Shared by batch evaluation and batch conditioning.
+pub(crate) fn apply_indices(
+    kernel: EvalKernel,
+    ws: &mut BatchWs,
+    data: &[f64],
+    r0: usize,
+    n: usize,
+    r1: usize,
+    r: usize,
+) {
+    let m = ws.keys.len();
+    ws.group(n);
+    let (order, keys) = (&ws.order, &ws.keys);
+    let (cur, nxt) = (&ws.cur, &mut ws.nxt);
+    let mut q = 0;
+    while q < m {
+        let i = keys[order[q]];
+        let sl = Slices::one(data, r0, n, r1, i);
+        if q + 1 < m && keys[order[q + 1]] == i {
+            let rows2 = [order[q] * r, order[q + 1] * r];
+            apply::<2>(kernel, &sl, cur, rows2, &[[1.0; 4]; 2], false, nxt, rows2);
+            q += 2;
+        } else {
+            let rows1 = [order[q] * r];
+            apply::<1>(kernel, &sl, cur, rows1, &[[1.0; 4]], false, nxt, rows1);
+            q += 1;
+        }
+    }
+    std::mem::swap(&mut ws.cur, &mut ws.nxt);
 }

@@ -21,10 +21,11 @@
 //! index fastest), as numpy users expect. Batches of multi-indices are row-major `len x d`.
 
 mod algebra;
-mod eval;
+pub(crate) mod eval;
 pub(crate) mod kernels;
 mod ortho;
 mod reduce;
+pub(crate) use reduce::matmul_cm;
 mod round;
 
 pub use kernels::EvalKernel;

@@ -208,7 +208,7 @@ fn weighted_slice_sum(c: CoreRef<'_>, w: &[f64]) -> Vec<f64> {
 }
 
 /// Column-major product of `a` (`m x k`) and `b` (`k x n`); small sizes, plain loops.
-fn matmul_cm(a: &[f64], m: usize, k: usize, b: &[f64], n: usize) -> Vec<f64> {
+pub(crate) fn matmul_cm(a: &[f64], m: usize, k: usize, b: &[f64], n: usize) -> Vec<f64> {
     let mut out = vec![0.0; m * n];
     for j in 0..n {
         let oc = &mut out[m * j..m * (j + 1)];

@@ -633,18 +633,15 @@ fn seed_pivots(cost: &dyn BatchFn, domain: &Domain, params: &BuildParams) -> Res
     Ok((unique, extra, evals.into_inner()))
 }
 
-/// The multi-index of the grid node nearest to `x` on every axis.
+/// The multi-index of the grid node nearest to `x` on every axis (the stencil of
+/// [`Interp::Nearest`]; `x` is inside the domain, the local solver keeps it there).
 fn nearest_idx(domain: &Domain, x: &[f64]) -> Vec<usize> {
     (0..domain.ndim())
         .map(|k| {
-            let nodes = domain.nodes(k);
-            let mut best = 0;
-            for (i, &v) in nodes.iter().enumerate() {
-                if (v - x[k]).abs() < (nodes[best] - x[k]).abs() {
-                    best = i;
-                }
-            }
-            best
+            let st =
+                crate::domain::axis_stencil(domain.axis(k), domain.nodes(k), x[k], Interp::Nearest);
+            let i = st.pairs().next().map_or(0, |(i, _)| i);
+            i
         })
         .collect()
 }

@@ -241,7 +241,8 @@ impl TtgoModel {
                 samples,
                 seed,
             } => {
-                let dist = TtDistribution::squared(&tt)?;
+                // Right-orthogonal as for the search below: no orthogonalization per query.
+                let dist = TtDistribution::squared_right_orthogonal(&tt)?;
                 dist.sample(samples, &SampleParams::default().alpha(alpha).seed(seed))?
             }
             SearchMethod::TopK { k, beam } => {
