@@ -10,8 +10,9 @@ use std::path::Path;
 use std::time::Instant;
 use tensortrain::cross::{self, CrossParams, Method, StopReason};
 use tensortrain::func::BatchFn;
-use tensortrain::io::{self, Model};
+use tensortrain::io;
 use tensortrain::testfns;
+use tensortrain::TtFunction as Model;
 use tensortrain::{Axis, Domain, Interp};
 use tt_cli::expr::Expr;
 
@@ -50,9 +51,10 @@ pub(crate) fn usage(msg: impl Into<String>) -> anyhow::Error {
 /// Library errors that come from the caller's arguments are usage errors (exit code 2).
 pub(crate) fn lib_err(e: tensortrain::Error) -> anyhow::Error {
     match e {
-        tensortrain::Error::InvalidParam { .. } | tensortrain::Error::Shape(_) => {
-            usage(e.to_string())
-        }
+        tensortrain::Error::InvalidParam { .. }
+        | tensortrain::Error::Shape(_)
+        | tensortrain::Error::OutOfDomain(_)
+        | tensortrain::Error::TooLarge(_) => usage(e.to_string()),
         other => anyhow::Error::new(other),
     }
 }
@@ -212,7 +214,7 @@ fn run_cross(job: CrossJob<'_>) -> Result<()> {
     let model = Model::new(tt, job.domain).map_err(lib_err)?;
     save_model(&model, job.output)?;
     let seconds = start.elapsed().as_secs_f64();
-    let tt = &model.tt;
+    let tt = model.tt();
     outln!(
         "{}: d = {}, ranks {:?}, {} parameters",
         job.label,
@@ -407,7 +409,7 @@ fn axis_text(a: &Axis) -> String {
 
 fn cmd_info(a: InfoArgs) -> Result<()> {
     let m = load_model(&a.model)?;
-    let tt = &m.tt;
+    let tt = m.tt();
     let norm = tt.norm();
     outln!("model: {}", a.model.display());
     outln!("ndim: {}", tt.ndim());
@@ -415,14 +417,14 @@ fn cmd_info(a: InfoArgs) -> Result<()> {
     outln!("ranks: {:?} (max {})", tt.ranks(), tt.max_rank());
     outln!("parameters: {}", tt.num_params());
     outln!("norm: {norm:.6e}");
-    for (k, ax) in m.domain.axes().iter().enumerate() {
+    for (k, ax) in m.domain().axes().iter().enumerate() {
         outln!("axis {k}: {}", axis_text(ax));
     }
-    for (key, value) in &m.metadata {
+    for (key, value) in m.metadata() {
         outln!("{key}: {value}");
     }
     if a.json {
-        let axes: Vec<_> = m.domain.axes().iter().map(axis_json).collect();
+        let axes: Vec<_> = m.domain().axes().iter().map(axis_json).collect();
         outln!(
             "{}",
             json!({
@@ -433,7 +435,7 @@ fn cmd_info(a: InfoArgs) -> Result<()> {
                 "parameters": tt.num_params(),
                 "norm": norm,
                 "axes": axes,
-                "metadata": m.metadata,
+                "metadata": m.metadata(),
             })
         );
     }
@@ -493,7 +495,7 @@ fn read_table(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
 
 fn cmd_eval(a: EvalArgs) -> Result<()> {
     let m = load_model(&a.model)?;
-    let d = m.tt.ndim();
+    let d = m.ndim();
     let interp = match a.interp {
         InterpArg::Nearest => Interp::Nearest,
         InterpArg::Linear => Interp::Linear,
@@ -501,11 +503,11 @@ fn cmd_eval(a: EvalArgs) -> Result<()> {
     };
     let (values, rows) = if let Some(s) = &a.indices {
         let idx = flatten_rows(parse_rows::<usize>(s, "--indices")?, d, "--indices")?;
-        (m.tt.try_eval_batch(&idx).map_err(lib_err)?, idx.len() / d)
+        (m.eval_idx(&idx).map_err(lib_err)?, idx.len() / d)
     } else if let Some(s) = &a.points {
         let x = flatten_rows(parse_rows::<f64>(s, "--points")?, d, "--points")?;
         (
-            m.tt.eval_points(&m.domain, &x, interp).map_err(lib_err)?,
+            m.eval_points_with(&x, interp).map_err(lib_err)?,
             x.len() / d,
         )
     } else if let Some(p) = &a.input {
@@ -532,13 +534,9 @@ fn cmd_eval(a: EvalArgs) -> Result<()> {
                     }
                 })
                 .collect::<Result<Vec<_>>>()?;
-            (m.tt.try_eval_batch(&idx).map_err(lib_err)?, rows)
+            (m.eval_idx(&idx).map_err(lib_err)?, rows)
         } else {
-            (
-                m.tt.eval_points(&m.domain, &data, interp)
-                    .map_err(lib_err)?,
-                rows,
-            )
+            (m.eval_points_with(&data, interp).map_err(lib_err)?, rows)
         }
     } else {
         return Err(usage("give --points, --indices or --input"));
@@ -566,14 +564,15 @@ fn cmd_eval(a: EvalArgs) -> Result<()> {
 fn cmd_round(a: RoundArgs) -> Result<()> {
     let m = load_model(&a.model)?;
     let start = Instant::now();
-    let before = m.tt.ranks().to_vec();
-    let rounded =
-        m.tt.round(a.tol, a.max_rank.unwrap_or(usize::MAX))
-            .map_err(lib_err)?;
+    let before = m.ranks().to_vec();
+    let rounded = m
+        .tt()
+        .round(a.tol, a.max_rank.unwrap_or(usize::MAX))
+        .map_err(lib_err)?;
     let seconds = start.elapsed().as_secs_f64();
     let rel_change = {
-        let diff = rounded.sub(&m.tt).map_err(lib_err)?;
-        let n = m.tt.norm();
+        let diff = rounded.sub(m.tt()).map_err(lib_err)?;
+        let n = m.tt().norm();
         if n > 0.0 {
             diff.norm() / n
         } else {
@@ -583,10 +582,10 @@ fn cmd_round(a: RoundArgs) -> Result<()> {
     outln!("ranks {:?} -> {:?}", before, rounded.ranks());
     outln!(
         "parameters {} -> {}; relative change {rel_change:.3e}; {seconds:.4} s",
-        m.tt.num_params(),
+        m.tt().num_params(),
         rounded.num_params()
     );
-    let out = Model::new(rounded, m.domain).map_err(lib_err)?;
+    let out = m.with_tt(rounded).map_err(lib_err)?;
     save_model(&out, &a.output)?;
     outln!("wrote {}", a.output.display());
     if a.json {
@@ -594,8 +593,8 @@ fn cmd_round(a: RoundArgs) -> Result<()> {
             "{}",
             json!({
                 "ranks_before": before,
-                "ranks": out.tt.ranks(),
-                "parameters": out.tt.num_params(),
+                "ranks": out.ranks(),
+                "parameters": out.tt().num_params(),
                 "relative_change": rel_change,
                 "seconds": seconds,
             })

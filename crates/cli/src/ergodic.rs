@@ -181,12 +181,12 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     let (density, basis): (Box<dyn BatchFn>, Basis) = match &a.model {
         Some(path) => {
             let model = load_model(path)?;
-            let d = model.domain.ndim();
+            let d = model.domain().ndim();
             let (lo, hi): (Vec<f64>, Vec<f64>) =
-                model.domain.axes().iter().map(|ax| ax.bounds()).unzip();
+                model.domain().axes().iter().map(|ax| ax.bounds()).unzip();
             let basis = Basis::new(lo, hi, a.basis).map_err(rob_err)?;
             let f = FnBatch::new(d, move |x: &[f64], out: &mut [f64]| {
-                let v = model.tt.eval_points(&model.domain, x, Interp::Linear)?;
+                let v = model.tt().eval_points(model.domain(), x, Interp::Linear)?;
                 // Interpolation can undershoot a little below zero next to zeros.
                 for (o, v) in out.iter_mut().zip(v) {
                     *o = v.max(0.0);

@@ -62,12 +62,12 @@ pub fn cmd_sample(a: SampleArgs) -> Result<()> {
         DensityKind::Squared
     };
     let start = Instant::now();
-    let dist = TtDistribution::new(&m.tt, kind).map_err(lib_err)?;
+    let dist = TtDistribution::new(m.tt(), kind).map_err(lib_err)?;
     let params = SampleParams::default()
         .alpha(a.alpha)
         .seed(a.seed)
         .spread(a.spread);
-    let d = m.tt.ndim();
+    let d = m.tt().ndim();
     let written;
     // Preparing the distribution and drawing; writing the file is not included.
     let seconds;
@@ -85,7 +85,7 @@ pub fn cmd_sample(a: SampleArgs) -> Result<()> {
         written = data.len();
     } else {
         let x = dist
-            .sample_points(&m.domain, a.count, &params)
+            .sample_points(m.domain(), a.count, &params)
             .map_err(lib_err)?;
         seconds = start.elapsed().as_secs_f64();
         write_table(
@@ -400,7 +400,7 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
     let start = Instant::now();
     let (model, built) = if let Some(path) = &p.model {
         let m = load_model(path)?;
-        let model = TtgoModel::from_model(m, Some(p.task_dims)).map_err(lib_err)?;
+        let model = TtgoModel::from_function(m, Some(p.task_dims)).map_err(lib_err)?;
         if model.domain().ndim() != p.dim {
             return Err(usage(format!(
                 "the model in '{}' has {} axes, but --dim is {}",
@@ -724,11 +724,12 @@ pub fn cmd_plot(a: PlotArgs) -> Result<()> {
     }
     let mut vals = vec![0.0; res * res];
     prob.cost.eval_points(&pts, &mut vals).map_err(lib_err)?;
-    let (cond, cdom) = prob
+    let cond = prob
         .model
         .condition(&task, Interp::Linear)
         .map_err(lib_err)?;
-    let dist = TtDistribution::squared_right_orthogonal(&cond).map_err(lib_err)?;
+    let cdom = cond.domain().clone();
+    let dist = cond.distribution(DensityKind::Squared).map_err(lib_err)?;
     let mut figs = Vec::new();
     let mut counts = Vec::new();
     for &alpha in &alphas {
@@ -820,23 +821,23 @@ pub fn cmd_search(a: SearchArgs) -> Result<()> {
     use tensortrain::ttgo::optima::extrema;
     use tensortrain::ttgo::search::{top_k, SearchParams};
     let m = load_model(&a.model)?;
-    let continuous: Vec<bool> = m.domain.axes().iter().map(|x| !x.is_discrete()).collect();
+    let continuous: Vec<bool> = m.domain().axes().iter().map(|x| !x.is_discrete()).collect();
     let sp = SearchParams::default()
         .beam(a.beam)
         .top_k(a.top_k.min(a.beam).max(1))
         .continuous(Some(continuous));
     let cand =
-        |idx: &[usize], value: f64| json!({"idx": idx, "x": m.domain.point(idx), "value": value});
+        |idx: &[usize], value: f64| json!({"idx": idx, "x": m.domain().point(idx), "value": value});
     let start = Instant::now();
     if a.extrema {
-        let e = extrema(&m.tt, &sp).map_err(lib_err)?;
+        let e = extrema(m.tt(), &sp).map_err(lib_err)?;
         let seconds = start.elapsed().as_secs_f64();
         outln!(
             "min P = {:.6e} at {:?}\nmax P = {:.6e} at {:?}\n({:.4} s)",
             e.min.value,
-            m.domain.point(&e.min.idx),
+            m.domain().point(&e.min.idx),
             e.max.value,
-            m.domain.point(&e.max.idx),
+            m.domain().point(&e.max.idx),
             seconds
         );
         if a.json {
@@ -850,14 +851,14 @@ pub fn cmd_search(a: SearchArgs) -> Result<()> {
             return Err(usage("--top-k must be at least 1"));
         }
         let sp = sp.top_k(a.top_k).beam(a.beam.max(a.top_k));
-        let c = top_k(&m.tt, &sp).map_err(lib_err)?;
+        let c = top_k(m.tt(), &sp).map_err(lib_err)?;
         let seconds = start.elapsed().as_secs_f64();
         for (i, c) in c.iter().enumerate() {
             outln!(
                 "{:>3}  P = {:.6e}  x = {:?}",
                 i + 1,
                 c.value,
-                m.domain.point(&c.idx)
+                m.domain().point(&c.idx)
             );
         }
         outln!("({:.4} s)", seconds);

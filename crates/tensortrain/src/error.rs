@@ -47,6 +47,9 @@ pub enum Error {
     /// An operating-system I/O error.
     #[error("i/o: {0}")]
     Io(#[from] std::io::Error),
+    /// A point lies outside the domain, or a coordinate is not a number.
+    #[error("outside the domain: {0}")]
+    OutOfDomain(String),
     /// A computation would need more memory than allowed.
     #[error("too large: {0}")]
     TooLarge(String),

@@ -44,7 +44,10 @@
 //! - [`cross`]: TT-cross approximation.
 //! - [`sample`]: TT distributions: marginals, sampling, conditioning.
 //! - [`ttgo`]: global optimization over a TT: top-k search, optima, local refinement, pipeline.
+//! - [`model`]: [`TtFunction`], a TT on its domain: the one model type (evaluate, integrate,
+//!   condition, search, sample, save).
 //! - [`io`]: model files and `.npz` exchange.
+//! - [`memory`]: the memory limit that user-sized allocations are checked against.
 //! - [`testfns`]: analytic test functions with known structure and optima.
 
 #![warn(missing_docs)]
@@ -55,6 +58,8 @@ mod error;
 pub mod func;
 pub mod io;
 pub mod linalg;
+pub mod memory;
+pub mod model;
 pub mod sample;
 pub mod testfns;
 pub mod tt;
@@ -62,6 +67,7 @@ pub mod ttgo;
 
 pub use domain::{Axis, Domain, Interp};
 pub use error::{Error, Result};
+pub use model::TtFunction;
 pub use tt::{Core, CoreRef, TensorTrain};
 
 #[cfg(test)]
@@ -71,6 +77,7 @@ mod send_sync {
     fn public_types_are_send_sync() {
         assert_send_sync::<crate::TensorTrain>();
         assert_send_sync::<crate::Domain>();
+        assert_send_sync::<crate::TtFunction>();
         assert_send_sync::<crate::Error>();
     }
 }

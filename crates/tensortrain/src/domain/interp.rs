@@ -201,8 +201,8 @@ impl Domain {
     /// Interpolation stencil of coordinate `x` on axis `k`.
     ///
     /// # Errors
-    /// [`Error::Shape`] if `k` is out of range or `x` is outside the axis (not finite, outside
-    /// `[lo, hi]`, or not an integer category on a discrete axis).
+    /// [`Error::Shape`] if `k` is out of range; [`Error::OutOfDomain`] if `x` is outside the
+    /// axis (not finite, outside `[lo, hi]`, or not an integer category on a discrete axis).
     pub fn stencil(&self, k: usize, x: f64, interp: Interp) -> Result<InterpWeights> {
         let axis = self.axes.get(k).ok_or_else(|| {
             Error::shape(format!("axis {k} out of range for {} axes", self.ndim()))
@@ -280,7 +280,7 @@ impl TensorTrain {
         for (row, p) in x.chunks_exact(d).enumerate() {
             for (k, (&v, axis)) in p.iter().zip(domain.axes()).enumerate() {
                 check_coord(axis, k, v).map_err(|e| match e {
-                    Error::Shape(msg) => Error::shape(format!("row {row}: {msg}")),
+                    Error::OutOfDomain(msg) => Error::OutOfDomain(format!("row {row}: {msg}")),
                     other => other,
                 })?;
             }

@@ -377,7 +377,8 @@ impl Domain {
     /// category on discrete axes).
     ///
     /// # Errors
-    /// [`Error::Shape`] naming the axis and the value.
+    /// [`Error::Shape`] for a point of the wrong length; [`Error::OutOfDomain`] naming the
+    /// axis and the value.
     pub fn check_point(&self, x: &[f64]) -> Result<()> {
         if x.len() != self.ndim() {
             return Err(Error::shape(format!(
@@ -403,8 +404,12 @@ pub(crate) fn check_coord(axis: &Axis, k: usize, v: f64) -> Result<()> {
     };
     if ok {
         Ok(())
+    } else if v.is_nan() {
+        Err(Error::OutOfDomain(format!(
+            "the coordinate on axis {k} is NaN (not a number)"
+        )))
     } else {
-        Err(Error::shape(format!(
+        Err(Error::OutOfDomain(format!(
             "coordinate {v} on axis {k} is outside [{lo}, {hi}]{}",
             if axis.is_discrete() {
                 " or not an integer category"

@@ -1,8 +1,8 @@
 //! The binary model-file format (layout in the [`crate::io`] module docs).
 
-use super::Model;
 use crate::domain::{Axis, Domain, MAX_AXIS_NODES};
 use crate::error::{Error, Result};
+use crate::model::TtFunction;
 use crate::tt::TensorTrain;
 use std::collections::BTreeMap;
 
@@ -24,11 +24,12 @@ const PREAMBLE: usize = 8 + 4 + 8;
 const CHECKSUM: usize = 4;
 
 /// Serialize `model` in the model-file format (see the [`crate::io`] module docs).
-pub fn to_bytes(model: &Model) -> Vec<u8> {
-    let tt = &model.tt;
+pub fn to_bytes(model: &TtFunction) -> Vec<u8> {
+    let tt = model.tt();
+    let metadata = model.stored_metadata();
     let d = tt.ndim();
     let axes_len: usize = model
-        .domain
+        .domain()
         .axes()
         .iter()
         .map(|a| match a {
@@ -39,14 +40,10 @@ pub fn to_bytes(model: &Model) -> Vec<u8> {
         .sum();
     let mut out =
         Vec::with_capacity(PREAMBLE + 16 * d + 8 + axes_len + 8 * tt.num_params() + CHECKSUM);
-    let meta_len: usize = model
-        .metadata
-        .iter()
-        .map(|(k, v)| 16 + k.len() + v.len())
-        .sum();
+    let meta_len: usize = metadata.iter().map(|(k, v)| 16 + k.len() + v.len()).sum();
     out.reserve(meta_len + 8);
     out.extend_from_slice(&MAGIC);
-    let version: u32 = if model.metadata.is_empty() { 1 } else { 2 };
+    let version: u32 = if metadata.is_empty() { 1 } else { 2 };
     out.extend_from_slice(&version.to_le_bytes());
     put_u64(&mut out, d);
     for &n in tt.modes() {
@@ -55,7 +52,7 @@ pub fn to_bytes(model: &Model) -> Vec<u8> {
     for &r in tt.ranks() {
         put_u64(&mut out, r);
     }
-    for axis in model.domain.axes() {
+    for axis in model.domain().axes() {
         match axis {
             Axis::Uniform { lo, hi, n }
             | Axis::Chebyshev { lo, hi, n }
@@ -83,8 +80,8 @@ pub fn to_bytes(model: &Model) -> Vec<u8> {
         }
     }
     if version >= 2 {
-        put_u64(&mut out, model.metadata.len());
-        for (k, v) in &model.metadata {
+        put_u64(&mut out, metadata.len());
+        for (k, v) in &metadata {
             put_u64(&mut out, k.len());
             out.extend_from_slice(k.as_bytes());
             put_u64(&mut out, v.len());
@@ -150,7 +147,7 @@ impl<'a> Cursor<'a> {
 /// # Errors
 /// [`Error::Format`] naming the first problem found; nothing large is allocated before the
 /// sizes have been checked against the length of `bytes`.
-pub fn from_bytes(bytes: &[u8]) -> Result<Model> {
+pub fn from_bytes(bytes: &[u8]) -> Result<TtFunction> {
     if bytes.len() < MAGIC.len() {
         return Err(if MAGIC.starts_with(bytes) {
             format_err(format!("truncated: only {} bytes", bytes.len()))
@@ -276,9 +273,10 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Model> {
     let domain = Domain::new(axes).map_err(|e| format_err(format!("invalid domain: {e}")))?;
     let tt = TensorTrain::from_parts(modes, ranks, data)
         .map_err(|e| format_err(format!("invalid tensor train: {e}")))?;
-    let mut model = Model::new(tt, domain).map_err(|e| format_err(e.to_string()))?;
-    model.metadata = metadata;
-    Ok(model)
+    TtFunction::from_stored(tt, domain, metadata).map_err(|e| match e {
+        Error::Format(m) => Error::Format(m),
+        other => format_err(other.to_string()),
+    })
 }
 
 fn read_string(cur: &mut Cursor<'_>, what: &str) -> Result<String> {

@@ -1,7 +1,7 @@
 //! Model files and `.npz` exchange.
 //!
-//! A [`Model`] is a [`TensorTrain`] together with the [`Domain`] its grid indices live on.
-//! It is stored in one of two formats:
+//! A [`TtFunction`] (a [`crate::TensorTrain`] together with the [`crate::Domain`] its grid
+//! indices live on, its interpolation and its metadata) is stored in one of two formats:
 //!
 //! - our own binary **model file** (extension `.ttm` by convention): versioned, checksummed,
 //!   validated completely before anything is allocated ([`save`], [`load`], [`to_bytes`],
@@ -33,13 +33,14 @@
 //!
 //! | tag | kind | parameters |
 //! | --- | --- | --- |
-//! | 0 | [`Axis::Uniform`] | `lo: f64`, `hi: f64`, `n: u64` (17 + 8 = 25 bytes in all) |
-//! | 1 | [`Axis::Chebyshev`] | as uniform |
-//! | 2 | [`Axis::GaussLegendre`] | as uniform |
-//! | 3 | [`Axis::Points`] | `n: u64`, then `n` nodes `f64` |
-//! | 4 | [`Axis::Discrete`] | `k: u64` |
+//! | 0 | [`Axis::Uniform`](crate::Axis::Uniform) | `lo: f64`, `hi: f64`, `n: u64` (17 + 8 = 25 bytes in all) |
+//! | 1 | [`Axis::Chebyshev`](crate::Axis::Chebyshev) | as uniform |
+//! | 2 | [`Axis::GaussLegendre`](crate::Axis::GaussLegendre) | as uniform |
+//! | 3 | [`Axis::Points`](crate::Axis::Points) | `n: u64`, then `n` nodes `f64` |
+//! | 4 | [`Axis::Discrete`](crate::Axis::Discrete) | `k: u64` |
 //!
-//! The metadata ([`Model::metadata`]) is a `u64` count of entries followed by, for each entry
+//! The metadata ([`TtFunction::metadata`], plus the reserved entries such as
+//! [`crate::model::META_INTERP`]) is a `u64` count of entries followed by, for each entry
 //! in key order, the key and then the value, each a `u64` byte length and that many UTF-8
 //! bytes. A model without metadata is written as version 1, which older readers accept.
 //!
@@ -59,13 +60,13 @@
 //! # Examples
 //!
 //! ```
-//! use tensortrain::io::{self, Model};
-//! use tensortrain::{Axis, Domain, TensorTrain};
+//! use tensortrain::io;
+//! use tensortrain::{Axis, Domain, TensorTrain, TtFunction};
 //!
 //! let tt = TensorTrain::random(&[3, 4], &[2], 7).unwrap();
 //! let dom = Domain::new(vec![Axis::uniform(0.0, 1.0, 3).unwrap(), Axis::discrete(4).unwrap()])
 //!     .unwrap();
-//! let model = Model::new(tt, dom).unwrap();
+//! let model = TtFunction::new(tt, dom).unwrap().with_meta("built by", "a doctest").unwrap();
 //! let bytes = io::to_bytes(&model);
 //! assert_eq!(io::from_bytes(&bytes).unwrap(), model);
 //! ```
@@ -78,63 +79,10 @@ pub mod npz;
 pub use format::{from_bytes, to_bytes, FORMAT_VERSION, MAGIC};
 pub use npz::{export_npz, from_npz_bytes, import_npz, to_npz_bytes};
 
-use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
-use crate::tt::TensorTrain;
-use std::collections::BTreeMap;
+use crate::model::TtFunction;
 use std::io::Write;
 use std::path::Path;
-
-/// A tensor train and the domain of its grid: what a model file holds.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Model {
-    /// The tensor train; its modes equal the domain's node counts.
-    pub tt: TensorTrain,
-    /// The domain: axis `k` gives the coordinates of the indices of mode `k`.
-    pub domain: Domain,
-    /// Free-form key/value metadata: how the model was built (the function, the transform,
-    /// which axes are task parameters...). Stored in format version 2; empty for version 1.
-    pub metadata: BTreeMap<String, String>,
-}
-
-impl Model {
-    /// Join a TT and a domain, checking that the domain's node counts equal the TT's modes.
-    ///
-    /// # Errors
-    /// [`Error::Shape`] if the number of axes or a node count differs from the TT.
-    pub fn new(tt: TensorTrain, domain: Domain) -> Result<Self> {
-        let dm = domain.modes();
-        if dm.as_slice() != tt.modes() {
-            return Err(Error::shape(format!(
-                "the domain has node counts {dm:?} but the tensor train has modes {:?}",
-                tt.modes()
-            )));
-        }
-        Ok(Model {
-            tt,
-            domain,
-            metadata: BTreeMap::new(),
-        })
-    }
-
-    /// A TT on discrete axes `0..n_k` (its bare index grid).
-    ///
-    /// # Errors
-    /// [`Error::InvalidParam`] if a mode exceeds [`crate::domain::MAX_AXIS_NODES`].
-    pub fn from_tt(tt: TensorTrain) -> Result<Self> {
-        let axes = tt
-            .modes()
-            .iter()
-            .map(|&n| Axis::discrete(n))
-            .collect::<Result<Vec<_>>>()?;
-        let domain = Domain::new(axes)?;
-        Ok(Model {
-            tt,
-            domain,
-            metadata: BTreeMap::new(),
-        })
-    }
-}
 
 /// Write `model` to `path` in the model-file format (see the module docs).
 ///
@@ -143,7 +91,7 @@ impl Model {
 ///
 /// # Errors
 /// [`Error::Io`] if the file cannot be written or renamed.
-pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
+pub fn save(model: &TtFunction, path: impl AsRef<Path>) -> Result<()> {
     write_atomic(path.as_ref(), &to_bytes(model))
 }
 
@@ -152,7 +100,7 @@ pub fn save(model: &Model, path: impl AsRef<Path>) -> Result<()> {
 /// # Errors
 /// [`Error::Io`] if the file cannot be read, [`Error::Format`] if it is not a valid model
 /// file (see the module docs for the checks).
-pub fn load(path: impl AsRef<Path>) -> Result<Model> {
+pub fn load(path: impl AsRef<Path>) -> Result<TtFunction> {
     let bytes = std::fs::read(path.as_ref())?;
     from_bytes(&bytes)
 }

@@ -33,9 +33,9 @@
 //! - otherwise a [`Axis::Discrete`] axis of `n_k` categories.
 
 use super::npy::{npy_bytes_f64, parse_npy};
-use super::Model;
 use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
+use crate::model::TtFunction;
 use crate::tt::{Core, TensorTrain};
 use std::collections::HashSet;
 use std::io::{Read, Write};
@@ -58,7 +58,7 @@ fn npz_err(msg: impl std::fmt::Display) -> Error {
 ///
 /// # Errors
 /// [`Error::Io`] on write failure.
-pub fn export_npz(model: &Model, path: impl AsRef<Path>) -> Result<()> {
+pub fn export_npz(model: &TtFunction, path: impl AsRef<Path>) -> Result<()> {
     super::write_atomic(path.as_ref(), &to_npz_bytes(model)?)
 }
 
@@ -66,7 +66,7 @@ pub fn export_npz(model: &Model, path: impl AsRef<Path>) -> Result<()> {
 ///
 /// # Errors
 /// [`Error::Io`] if the file cannot be read; [`Error::Format`] as [`from_npz_bytes`].
-pub fn import_npz(path: impl AsRef<Path>) -> Result<Model> {
+pub fn import_npz(path: impl AsRef<Path>) -> Result<TtFunction> {
     from_npz_bytes(&std::fs::read(path.as_ref())?)
 }
 
@@ -74,8 +74,8 @@ pub fn import_npz(path: impl AsRef<Path>) -> Result<Model> {
 ///
 /// # Errors
 /// [`Error::Io`] if the zip writer fails (it writes to memory, so only on a bug).
-pub fn to_npz_bytes(model: &Model) -> Result<Vec<u8>> {
-    let tt = &model.tt;
+pub fn to_npz_bytes(model: &TtFunction) -> Result<Vec<u8>> {
+    let tt = model.tt();
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let mut add = |name: String, bytes: Vec<u8>| -> Result<()> {
         let opts = zip::write::SimpleFileOptions::default()
@@ -101,8 +101,8 @@ pub fn to_npz_bytes(model: &Model) -> Result<Vec<u8>> {
         )?;
     }
     let mut axes = Vec::with_capacity(4 * tt.ndim());
-    for (k, axis) in model.domain.axes().iter().enumerate() {
-        let nodes = model.domain.nodes(k);
+    for (k, axis) in model.domain().axes().iter().enumerate() {
+        let nodes = model.domain().nodes(k);
         add(
             format!("nodes_{k}.npy"),
             npy_bytes_f64(&[nodes.len()], nodes)?,
@@ -134,7 +134,7 @@ fn zip_io(e: zip::result::ZipError) -> Error {
 /// # Errors
 /// [`Error::Format`] if it is not a zip archive, lacks the cores, holds malformed arrays,
 /// cores that do not chain or are not finite, or axes inconsistent with the cores.
-pub fn from_npz_bytes(bytes: &[u8]) -> Result<Model> {
+pub fn from_npz_bytes(bytes: &[u8]) -> Result<TtFunction> {
     let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes))
         .map_err(|e| npz_err(format!("not a zip archive ({e})")))?;
     let names: HashSet<String> = zip.file_names().map(str::to_string).collect();
@@ -237,7 +237,7 @@ pub fn from_npz_bytes(bytes: &[u8]) -> Result<Model> {
         axes.push(axis);
     }
     let domain = Domain::new(axes).map_err(|e| npz_err(format!("axes: {e}")))?;
-    Model::new(tt, domain).map_err(|e| npz_err(e.to_string()))
+    TtFunction::new(tt, domain).map_err(|e| npz_err(e.to_string()))
 }
 
 /// Rebuild axis `k` from its `axes.npy` row `kind, lo, hi, n` and optional nodes.

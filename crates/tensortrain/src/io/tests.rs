@@ -1,8 +1,10 @@
 use super::*;
+use crate::domain::{Axis, Domain};
+use crate::tt::TensorTrain;
 use proptest::prelude::*;
 
 /// A model on one axis of every kind, with ranks > 1.
-fn mixed_model() -> Model {
+fn mixed_model() -> TtFunction {
     let axes = vec![
         Axis::uniform(-1.0, 2.0, 4).unwrap(),
         Axis::chebyshev(0.0, 1.0, 3).unwrap(),
@@ -11,20 +13,20 @@ fn mixed_model() -> Model {
     ];
     let dom = Domain::new(axes).unwrap();
     let tt = TensorTrain::random(&dom.modes(), &[2, 3, 2], 42).unwrap();
-    Model::new(tt, dom).unwrap()
+    TtFunction::new(tt, dom).unwrap()
 }
 
 /// `mixed_model` plus a Gauss-Legendre axis, or `None` while `gauss_legendre` is a stub.
-fn model_with_gauss_legendre() -> Option<Model> {
+fn model_with_gauss_legendre() -> Option<TtFunction> {
     if std::panic::catch_unwind(|| crate::domain::gauss_legendre(2)).is_err() {
         eprintln!("skipped: gauss_legendre is not implemented yet");
         return None;
     }
-    let mut axes = mixed_model().domain.axes().to_vec();
+    let mut axes = mixed_model().domain().axes().to_vec();
     axes.insert(2, Axis::gauss_legendre(-3.0, 3.0, 5).unwrap());
     let dom = Domain::new(axes).unwrap();
     let tt = TensorTrain::random(&dom.modes(), &[2, 3, 2, 2], 43).unwrap();
-    Some(Model::new(tt, dom).unwrap())
+    Some(TtFunction::new(tt, dom).unwrap())
 }
 
 #[test]
@@ -37,14 +39,14 @@ fn gauss_legendre_axes_round_trip() {
 }
 
 /// A small model for exhaustive corruption tests.
-fn small_model() -> Model {
+fn small_model() -> TtFunction {
     let dom = Domain::new(vec![
         Axis::uniform(0.0, 1.0, 2).unwrap(),
         Axis::discrete(3).unwrap(),
     ])
     .unwrap();
     let tt = TensorTrain::random(&[2, 3], &[2], 1).unwrap();
-    Model::new(tt, dom).unwrap()
+    TtFunction::new(tt, dom).unwrap()
 }
 
 fn reseal(bytes: &mut [u8]) {
@@ -53,7 +55,7 @@ fn reseal(bytes: &mut [u8]) {
     bytes[n..].copy_from_slice(&crc.to_le_bytes());
 }
 
-fn format_msg(r: Result<Model>) -> String {
+fn format_msg(r: Result<TtFunction>) -> String {
     match r {
         Err(Error::Format(m)) => m,
         Err(e) => panic!("expected a format error, got {e}"),
@@ -71,9 +73,12 @@ fn temp_dir(tag: &str) -> std::path::PathBuf {
 fn model_new_checks_modes() {
     let tt = TensorTrain::random(&[3, 4], &[2], 0).unwrap();
     let dom = Domain::uniform(2, 0.0, 1.0, 3).unwrap();
-    assert!(matches!(Model::new(tt.clone(), dom), Err(Error::Shape(_))));
-    let m = Model::from_tt(tt).unwrap();
-    assert_eq!(m.domain.axes(), &[Axis::Discrete(3), Axis::Discrete(4)]);
+    assert!(matches!(
+        TtFunction::new(tt.clone(), dom),
+        Err(Error::Shape(_))
+    ));
+    let m = TtFunction::on_index_grid(tt).unwrap();
+    assert_eq!(m.domain().axes(), &[Axis::Discrete(3), Axis::Discrete(4)]);
 }
 
 #[test]
@@ -102,8 +107,8 @@ fn layout_matches_the_documented_offsets() {
     // Discrete axis record at 85: tag, k; then the cores; then the checksum.
     assert_eq!((b[85], u64_at(86)), (4, 3));
     let first = f64::from_le_bytes(b[94..102].try_into().unwrap());
-    assert_eq!(first, m.tt.data()[0]);
-    assert_eq!(b.len(), 94 + 8 * m.tt.num_params() + 4);
+    assert_eq!(first, m.tt().data()[0]);
+    assert_eq!(b.len(), 94 + 8 * m.tt().num_params() + 4);
 }
 
 #[test]
@@ -272,7 +277,7 @@ fn npz_cores_are_c_order() {
     let mut buf = Vec::new();
     std::io::Read::read_to_end(&mut zip.by_name("core_1.npy").unwrap(), &mut buf).unwrap();
     let (shape, data) = npy::parse_npy(&buf).unwrap();
-    let c = m.tt.core(1);
+    let c = m.tt().core(1);
     assert_eq!(shape, vec![c.r0, c.n, c.r1]);
     for a in 0..c.r0 {
         for i in 0..c.n {
@@ -313,9 +318,9 @@ fn npz_without_axes_gives_points_or_discrete() {
         true,
     );
     let m = from_npz_bytes(&bytes).unwrap();
-    assert_eq!(m.domain.axes(), &[Axis::Discrete(2), Axis::Discrete(3)]);
+    assert_eq!(m.domain().axes(), &[Axis::Discrete(2), Axis::Discrete(3)]);
     // T[i, j] = sum_b c0[i, b] c1[b, j].
-    let full = m.tt.full().unwrap();
+    let full = m.tt().full().unwrap();
     for i in 0..2 {
         for j in 0..3 {
             let want: f64 = (0..2).map(|b| c0[i * 2 + b] * c1[b * 3 + j]).sum();
@@ -332,7 +337,7 @@ fn npz_without_axes_gives_points_or_discrete() {
     );
     let m = from_npz_bytes(&bytes).unwrap();
     assert_eq!(
-        m.domain.axes(),
+        m.domain().axes(),
         &[Axis::Discrete(2), Axis::Points(vec![-1.0, 0.0, 4.0])]
     );
 }
@@ -384,14 +389,14 @@ fn npz_bad_inputs_are_format_errors() {
 fn npz_written_by_numpy_loads() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/numpy_tt.npz");
     let m = import_npz(path).unwrap();
-    assert_eq!(m.tt.modes(), &[3, 4]);
-    assert_eq!(m.tt.ranks(), &[1, 2, 1]);
+    assert_eq!(m.tt().modes(), &[3, 4]);
+    assert_eq!(m.tt().ranks(), &[1, 2, 1]);
     assert_eq!(
-        m.domain.axes(),
+        m.domain().axes(),
         &[Axis::Discrete(3), Axis::Points(vec![0.5, 1.0, 2.0, 4.0])]
     );
     // g0[0, i, b] = 2 i + b, g1[b, j, 0] = 4 b + j (np.arange in C order).
-    let full = m.tt.full().unwrap();
+    let full = m.tt().full().unwrap();
     for i in 0..3 {
         for j in 0..4 {
             let want: f64 = (0..2).map(|b| ((2 * i + b) * (4 * b + j)) as f64).sum();
@@ -422,11 +427,10 @@ fn csv_errors_name_the_line() {
     assert!(err("a,b\n").contains("no data rows"));
 }
 
-fn model_with_metadata() -> Model {
+fn model_with_metadata() -> TtFunction {
     let mut m = small_model();
-    m.metadata.insert("ttgo.task_dims".into(), "2".into());
-    m.metadata
-        .insert("function".into(), "rosenbrock-task · ünïcode".into());
+    m.set_meta("ttgo.task_dims", "2").unwrap();
+    m.set_meta("function", "rosenbrock-task · ünïcode").unwrap();
     m
 }
 
@@ -438,7 +442,7 @@ fn metadata_round_trips_in_version_2_and_absence_writes_version_1() {
     assert_eq!(from_bytes(&b).unwrap(), m);
     let plain = to_bytes(&small_model());
     assert_eq!(u32::from_le_bytes(plain[8..12].try_into().unwrap()), 1);
-    assert!(from_bytes(&plain).unwrap().metadata.is_empty());
+    assert!(from_bytes(&plain).unwrap().metadata().is_empty());
 }
 
 #[test]

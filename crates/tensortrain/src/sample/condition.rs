@@ -60,6 +60,10 @@ pub(super) fn stencil_at(
     domain.stencil(k, x, interp).map_err(|e| match (e, row) {
         (Error::Shape(msg), Some(r)) => Error::shape(format!("conditioning, row {r}: {msg}")),
         (Error::Shape(msg), None) => Error::shape(format!("conditioning: {msg}")),
+        (Error::OutOfDomain(msg), Some(r)) => {
+            Error::OutOfDomain(format!("conditioning, row {r}: {msg}"))
+        }
+        (Error::OutOfDomain(msg), None) => Error::OutOfDomain(format!("conditioning: {msg}")),
         (other, _) => other,
     })
 }

@@ -35,7 +35,7 @@ use crate::cross::{cross_on_domain, CrossParams, CrossReport, Observer};
 use crate::domain::{Axis, Domain, Interp};
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
-use crate::io::Model;
+use crate::model::TtFunction;
 use crate::tt::TensorTrain;
 use rayon::prelude::*;
 use std::fmt;
@@ -279,23 +279,25 @@ impl fmt::Display for BuildReport {
     }
 }
 
-/// A TTGO model: the density TT on its domain, with the first `task_dims` axes the task.
+/// A TTGO model: the density as a [`TtFunction`] on its domain, with the first `task_dims`
+/// axes the task.
 ///
-/// The TT is kept right-orthogonalized (cores `1..d`, thesis 2.7; the values are unchanged
-/// up to rounding), so that conditioning the leading task axes yields a TT that the search
-/// can use without orthogonalizing it again at every online query.
+/// The function is kept right-orthogonal ([`TtFunction::orthogonalize_right`]), so that
+/// conditioning the leading task axes yields a function that sampling and the search use
+/// without orthogonalizing it again at every online query. Its metadata records the task
+/// axes, the transform and the cost's label, so a saved model loads with all three.
 #[derive(Clone, Debug)]
 pub struct TtgoModel {
-    tt: TensorTrain,
-    domain: Domain,
+    f: TtFunction,
     task_dims: usize,
-    transform: String,
-    label: String,
 }
 
-const META_TASK_DIMS: &str = "ttgo.task_dims";
-const META_TRANSFORM: &str = "ttgo.transform";
-const META_LABEL: &str = "ttgo.label";
+/// Metadata key of the number of task axes.
+pub const META_TASK_DIMS: &str = "ttgo.task_dims";
+/// Metadata key of the transform's description.
+pub const META_TRANSFORM: &str = "ttgo.transform";
+/// Metadata key of the cost's label.
+pub const META_LABEL: &str = "ttgo.label";
 
 impl TtgoModel {
     /// The offline phase: cross of `transform(cost)` on `coarse`, refinement, normalization.
@@ -319,16 +321,7 @@ impl TtgoModel {
                 cost.ndim()
             )));
         }
-        if params.task_dims >= d {
-            return Err(Error::param(
-                "task_dims",
-                format!(
-                    "must leave at least one decision axis: 0..={} for {d} axes, got {}",
-                    d - 1,
-                    params.task_dims
-                ),
-            ));
-        }
+        check_task_dims(params.task_dims, d)?;
         params.transform.validate()?;
         if let Some(n) = params.fine_nodes {
             if n < 2 {
@@ -388,14 +381,10 @@ impl TtgoModel {
             // Scale only: the largest value becomes 1.
             tt = tt.scale(1.0 / range.1);
         }
-        tt.orthogonalize_right();
-        let model = TtgoModel {
-            tt,
-            domain,
-            task_dims: params.task_dims,
-            transform: params.transform.describe(),
-            label: label.to_string(),
-        };
+        let f = TtFunction::new(tt, domain)?
+            .with_meta(META_TRANSFORM, params.transform.describe())?
+            .with_meta(META_LABEL, label)?;
+        let model = TtgoModel::new(f, params.task_dims)?;
         let report = BuildReport {
             cross: cross_report,
             seconds: start.elapsed().as_secs_f64(),
@@ -406,83 +395,28 @@ impl TtgoModel {
         Ok((model, report))
     }
 
-    /// A model from an existing density TT (for instance one combined part by part with
-    /// [`super::hier`]), with the first `task_dims` axes the task.
+    /// A model from a density function (for instance one combined part by part with
+    /// [`super::hier`]), with the first `task_dims` axes the task. The function is brought to
+    /// right-orthogonal form and its metadata records `task_dims`.
     ///
     /// # Errors
-    /// Mismatched modes and domain; `task_dims >= ndim`.
-    pub fn from_parts(
-        tt: TensorTrain,
-        domain: Domain,
-        task_dims: usize,
-        label: &str,
-    ) -> Result<Self> {
-        let model = Model::new(tt, domain)?;
-        let d = model.tt.ndim();
-        if task_dims >= d {
-            return Err(Error::param(
-                "task_dims",
-                format!(
-                    "must leave at least one decision axis: 0..={} for {d} axes, got {task_dims}",
-                    d - 1
-                ),
-            ));
-        }
-        let mut tt = model.tt;
-        tt.orthogonalize_right();
-        Ok(TtgoModel {
-            tt,
-            domain: model.domain,
-            task_dims,
-            transform: "given".into(),
-            label: label.to_string(),
-        })
+    /// [`Error::InvalidParam`] if `task_dims >= ndim`.
+    pub fn new(mut f: TtFunction, task_dims: usize) -> Result<Self> {
+        check_task_dims(task_dims, f.ndim())?;
+        f.set_meta(META_TASK_DIMS, task_dims.to_string())?;
+        f.orthogonalize_right();
+        Ok(TtgoModel { f, task_dims })
     }
 
-    /// The density TT.
-    pub fn tt(&self) -> &TensorTrain {
-        &self.tt
-    }
-    /// Its domain.
-    pub fn domain(&self) -> &Domain {
-        &self.domain
-    }
-    /// Number of leading task axes.
-    pub fn task_dims(&self) -> usize {
-        self.task_dims
-    }
-    /// Number of decision axes.
-    pub fn decision_dims(&self) -> usize {
-        self.domain.ndim() - self.task_dims
-    }
-    /// The cost's label.
-    pub fn label(&self) -> &str {
-        &self.label
-    }
-    /// The transform's description.
-    pub fn transform(&self) -> &str {
-        &self.transform
-    }
-
-    /// As a model file (the TT, its domain, and the TTGO metadata).
-    pub fn to_model(&self) -> Model {
-        let mut m = Model::new(self.tt.clone(), self.domain.clone()).expect("consistent model");
-        m.metadata
-            .insert(META_TASK_DIMS.into(), self.task_dims.to_string());
-        m.metadata
-            .insert(META_TRANSFORM.into(), self.transform.clone());
-        m.metadata.insert(META_LABEL.into(), self.label.clone());
-        m
-    }
-
-    /// From a model file written by [`TtgoModel::to_model`]; a plain model (no TTGO metadata)
-    /// needs `task_dims` from the caller, which otherwise must agree with the file.
+    /// A model from a function read from a file: the number of task axes comes from its
+    /// metadata ([`META_TASK_DIMS`]); `task_dims`, when given, must agree with it, and is
+    /// required for a plain model without TTGO metadata.
     ///
     /// # Errors
     /// [`Error::Format`] for unreadable metadata; [`Error::InvalidParam`] when `task_dims`
     /// disagrees with the file or is missing for a plain model.
-    pub fn from_model(model: Model, task_dims: Option<usize>) -> Result<Self> {
-        let stored = match model.metadata.get(META_TASK_DIMS) {
+    pub fn from_function(f: TtFunction, task_dims: Option<usize>) -> Result<Self> {
+        let stored = match f.meta(META_TASK_DIMS) {
             Some(s) => Some(s.parse::<usize>().map_err(|_| {
                 Error::Format(format!("metadata {META_TASK_DIMS} = '{s}' is not a count"))
             })?),
@@ -504,32 +438,70 @@ impl TtgoModel {
                 ))
             }
         };
-        let label = model.metadata.get(META_LABEL).cloned().unwrap_or_default();
-        let transform = model
-            .metadata
-            .get(META_TRANSFORM)
-            .cloned()
-            .unwrap_or_else(|| "given".into());
-        let mut m = TtgoModel::from_parts(model.tt, model.domain, k, &label)?;
-        m.transform = transform;
-        Ok(m)
+        TtgoModel::new(f, k)
     }
 
-    /// Save as a model file.
+    /// The density function (right-orthogonal, with the TTGO metadata).
+    pub fn function(&self) -> &TtFunction {
+        &self.f
+    }
+    /// The density function, taken out.
+    pub fn into_function(self) -> TtFunction {
+        self.f
+    }
+    /// The density TT.
+    pub fn tt(&self) -> &TensorTrain {
+        self.f.tt()
+    }
+    /// Its domain.
+    pub fn domain(&self) -> &Domain {
+        self.f.domain()
+    }
+    /// Number of leading task axes.
+    pub fn task_dims(&self) -> usize {
+        self.task_dims
+    }
+    /// Number of decision axes.
+    pub fn decision_dims(&self) -> usize {
+        self.f.ndim() - self.task_dims
+    }
+    /// The cost's label (empty when unknown).
+    pub fn label(&self) -> &str {
+        self.f.meta(META_LABEL).unwrap_or("")
+    }
+    /// The transform's description (`given` when unknown).
+    pub fn transform(&self) -> &str {
+        self.f.meta(META_TRANSFORM).unwrap_or("given")
+    }
+
+    /// Save as a model file (the function with its TTGO metadata).
     ///
     /// # Errors
     /// [`Error::Io`].
     pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
-        crate::io::save(&self.to_model(), path)
+        self.f.save(path)
     }
 
     /// Load a model file written by [`TtgoModel::save`].
     ///
     /// # Errors
-    /// As [`crate::io::load`] and [`TtgoModel::from_model`].
+    /// As [`TtFunction::load`] and [`TtgoModel::from_function`].
     pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self> {
-        TtgoModel::from_model(crate::io::load(path)?, None)
+        TtgoModel::from_function(TtFunction::load(path)?, None)
     }
+}
+
+fn check_task_dims(task_dims: usize, d: usize) -> Result<()> {
+    if task_dims >= d {
+        return Err(Error::param(
+            "task_dims",
+            format!(
+                "must leave at least one decision axis: 0..={} for {d} axes, got {task_dims}",
+                d.saturating_sub(1)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Seed pivots, validation points around them, and the cost evaluations spent.

@@ -130,10 +130,10 @@ fn save_and_load_give_the_same_answers() {
     let b = back.query(&[11.0, 7.0], &obj, &q).unwrap();
     assert_eq!(a.solutions, b.solutions);
     // A plain model needs the task count, and a wrong one is refused.
-    let plain = crate::io::Model::new(m.tt().clone(), m.domain().clone()).unwrap();
-    assert!(TtgoModel::from_model(plain.clone(), None).is_err());
-    assert!(TtgoModel::from_model(plain, Some(2)).is_ok());
-    assert!(TtgoModel::from_model(m.to_model(), Some(1)).is_err());
+    let plain = crate::TtFunction::new(m.tt().clone(), m.domain().clone()).unwrap();
+    assert!(TtgoModel::from_function(plain.clone(), None).is_err());
+    assert!(TtgoModel::from_function(plain, Some(2)).is_ok());
+    assert!(TtgoModel::from_function(m.function().clone(), Some(1)).is_err());
     std::fs::remove_dir_all(&dir).ok();
 }
 

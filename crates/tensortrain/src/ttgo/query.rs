@@ -1,21 +1,28 @@
 //! The online phase of the TTGO pipeline: see [`super`] (the pipeline module docs).
 
-use super::continuous_axes;
 use super::{TtgoModel, DEDUP_RADIUS};
 use crate::domain::{Domain, Interp};
 use crate::error::{Error, Result};
-use crate::sample::{SampleParams, TtDistribution};
-use crate::tt::TensorTrain;
+use crate::model::TtFunction;
+use crate::sample::{DensityKind, SampleParams};
 use crate::ttgo::local::{minimize_box, LocalParams, Objective};
-use crate::ttgo::search::{top_k_prepared, PreparedTt, SearchParams, SearchWorkspace};
+use crate::ttgo::search::{SearchParams, SearchWorkspace};
 use rayon::prelude::*;
-use std::cell::RefCell;
 use std::fmt;
 use std::time::Instant;
 
-thread_local! {
-    /// Search buffers reused by the queries of one thread.
-    static SEARCH_WS: RefCell<SearchWorkspace> = RefCell::new(SearchWorkspace::new());
+/// Buffers that repeated queries reuse ([`TtgoModel::query_with`]), so that an online loop
+/// does not allocate the search's large blocks again at every query.
+#[derive(Debug, Default)]
+pub struct QueryWorkspace {
+    search: SearchWorkspace,
+}
+
+impl QueryWorkspace {
+    /// Empty buffers (they grow on first use).
+    pub fn new() -> Self {
+        Self::default()
+    }
 }
 
 /// How candidates are generated from the conditioned model.
@@ -200,12 +207,13 @@ impl fmt::Display for QueryReport {
 }
 
 impl TtgoModel {
-    /// Condition on the task values: the decision-axis TT and its domain. With no task
-    /// axes, the model itself.
+    /// Condition on the task values: the density as a function of the decision axes (with
+    /// no task axes, the model's function itself). Conditioning the leading axes keeps the
+    /// right-orthogonal form, so sampling and searching it need no orthogonalization.
     ///
     /// # Errors
     /// Wrong number of task values; values outside the task axes' domain.
-    pub fn condition(&self, task: &[f64], interp: Interp) -> Result<(TensorTrain, Domain)> {
+    pub fn condition(&self, task: &[f64], interp: Interp) -> Result<TtFunction> {
         if task.len() != self.task_dims {
             return Err(Error::shape(format!(
                 "{} task values given, the model has {} task axes",
@@ -213,15 +221,12 @@ impl TtgoModel {
                 self.task_dims
             )));
         }
-        if self.task_dims == 0 {
-            return Ok((self.tt.clone(), self.domain.clone()));
-        }
         let fixed: Vec<(usize, f64)> = task.iter().copied().enumerate().collect();
-        self.tt.condition(&self.domain, &fixed, interp)
+        self.f.condition_with(&fixed, interp)
     }
 
     /// Candidate decision multi-indices for one task, de-duplicated (row-major, `count x
-    /// decision_dims`), and the decision domain.
+    /// decision_dims`), the decision domain, and the seconds spent conditioning and searching.
     ///
     /// # Errors
     /// As [`TtgoModel::condition`]; search parameter errors.
@@ -229,46 +234,45 @@ impl TtgoModel {
         &self,
         task: &[f64],
         params: &QueryParams,
+        ws: &mut QueryWorkspace,
     ) -> Result<(Vec<usize>, Domain, f64, f64)> {
         params.validate()?;
         let t0 = Instant::now();
-        let (tt, dom) = self.condition(task, params.interp)?;
+        let cond = self.condition(task, params.interp)?;
         let t1 = Instant::now();
-        let m = tt.ndim();
+        let m = cond.ndim();
         let mut idx: Vec<usize> = match params.search {
             SearchMethod::Sample {
                 alpha,
                 samples,
                 seed,
-            } => {
-                // Right-orthogonal as for the search below: no orthogonalization per query.
-                let dist = TtDistribution::squared_right_orthogonal(&tt)?;
-                dist.sample(samples, &SampleParams::default().alpha(alpha).seed(seed))?
-            }
+            } => cond.sample_idx(
+                samples,
+                DensityKind::Squared,
+                &SampleParams::default().alpha(alpha).seed(seed),
+            )?,
             SearchMethod::TopK { k, beam } => {
                 // The coordinate passes of the search cost about as much as the beam; when
                 // the local solver polishes the candidates anyway they are skipped.
                 let sp = SearchParams::default()
                     .beam(beam)
                     .top_k(k)
-                    .coordinate_sweeps(usize::from(!params.refine))
-                    .continuous(Some(continuous_axes(&dom)));
-                // The model's cores are right-orthogonal (see `TtgoModel`), and conditioning
-                // the leading task axes only changes the first kept core: the conditioned TT
-                // is already in the form the search needs, no orthogonalization per query.
-                let prepared = PreparedTt::assume_right_orthogonal(tt)?;
-                SEARCH_WS.with(|ws| -> Result<Vec<usize>> {
-                    let mut ws = ws.borrow_mut();
-                    Ok(top_k_prepared(&prepared, &sp, &mut ws)?
-                        .into_iter()
-                        .flat_map(|c| c.idx)
-                        .collect())
-                })?
+                    .coordinate_sweeps(usize::from(!params.refine));
+                cond.top_k_with(&sp, &mut ws.search)?
+                    .into_iter()
+                    .flat_map(|c| c.idx)
+                    .collect()
             }
         };
         dedup_rows(&mut idx, m);
         let t2 = Instant::now();
-        Ok((idx, dom, (t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()))
+        let (_, domain, _) = cond.into_parts();
+        Ok((
+            idx,
+            domain,
+            (t1 - t0).as_secs_f64(),
+            (t2 - t1).as_secs_f64(),
+        ))
     }
 
     /// The online phase for one task value (see the module docs). `cost` is the true cost
@@ -284,15 +288,29 @@ impl TtgoModel {
         cost: &dyn Objective,
         params: &QueryParams,
     ) -> Result<QueryReport> {
+        self.query_with(task, cost, params, &mut QueryWorkspace::new())
+    }
+
+    /// [`TtgoModel::query`] reusing the buffers of `ws`.
+    ///
+    /// # Errors
+    /// As [`TtgoModel::query`].
+    pub fn query_with(
+        &self,
+        task: &[f64],
+        cost: &dyn Objective,
+        params: &QueryParams,
+        ws: &mut QueryWorkspace,
+    ) -> Result<QueryReport> {
         let start = Instant::now();
-        let d = self.domain.ndim();
+        let d = self.f.ndim();
         if cost.ndim() != d {
             return Err(Error::shape(format!(
                 "the cost has {} variables but the model has {d} axes",
                 cost.ndim()
             )));
         }
-        let (idx, dom, condition_seconds, search_seconds) = self.candidates(task, params)?;
+        let (idx, dom, condition_seconds, search_seconds) = self.candidates(task, params, ws)?;
         let m = dom.ndim();
         let count = idx.len() / m.max(1);
         let mut points = Vec::with_capacity(count * m);
@@ -327,7 +345,7 @@ impl TtgoModel {
         params: &QueryParams,
     ) -> Result<Polished> {
         params.validate()?;
-        let d = self.domain.ndim();
+        let d = self.f.ndim();
         let m = d - self.task_dims;
         if task.len() != self.task_dims || points.len() % m != 0 {
             return Err(Error::shape(format!(
@@ -381,7 +399,7 @@ impl TtgoModel {
         solutions.sort_by(|a, b| a.cost.total_cmp(&b.cost));
         let scale: Vec<f64> = (self.task_dims..d)
             .map(|k| {
-                let (lo, hi) = self.domain.axis(k).bounds();
+                let (lo, hi) = self.f.domain().axis(k).bounds();
                 if hi > lo {
                     1.0 / (hi - lo)
                 } else {
@@ -412,11 +430,11 @@ impl TtgoModel {
     /// Box bounds for the local solver: the task coordinates frozen (equal bounds), the
     /// decision axes their domain bounds.
     pub fn bounds(&self, task: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let d = self.domain.ndim();
+        let d = self.f.ndim();
         let mut lo = task[..self.task_dims].to_vec();
         let mut hi = lo.clone();
         for k in self.task_dims..d {
-            let (a, b) = self.domain.axis(k).bounds();
+            let (a, b) = self.f.domain().axis(k).bounds();
             lo.push(a);
             hi.push(b);
         }
