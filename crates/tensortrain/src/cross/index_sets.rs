@@ -6,7 +6,7 @@
 //! `I_k x [n_k]` (nested), a right-to-left sweep rebuilds `J_k` inside `[n_k] x J_{k+1}`.
 
 /// Row and column pivots of all bonds.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub(crate) struct IndexSets {
     pub left: Vec<Vec<Vec<usize>>>,
     pub right: Vec<Vec<Vec<usize>>>,

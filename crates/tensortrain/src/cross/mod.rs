@@ -62,12 +62,14 @@
 
 mod index_sets;
 mod params;
+mod pivots;
 mod report;
 pub mod stop;
 pub mod sweep;
 pub mod validation;
 
 pub use params::*;
+pub use pivots::Pivots;
 pub use stop::SweepRecord;
 
 use crate::domain::Domain;
@@ -134,6 +136,11 @@ pub struct CrossReport {
     pub seconds: f64,
     /// One record per sweep.
     pub history: Vec<SweepRecord>,
+    /// The index sets at the end of the run: the warm start of a related run
+    /// ([`WarmStart::Pivots`]).
+    pub pivots: Pivots,
+    /// Times the cache dropped old values to stay within [`CrossParams::max_memory`].
+    pub cache_evictions: usize,
 }
 
 /// Typed progress events.
@@ -196,8 +203,9 @@ pub fn cross(
     params.validate(&modes)?;
     let start = Instant::now();
     let d = modes.len();
+    let budget = params.memory_budget();
     let mut e = Engine {
-        f: Cached::with_budget(f, params.max_evals),
+        f: Cached::with_budget(f, params.max_evals).with_memory_budget(budget / 2),
         modes: modes.clone(),
         sets: index_sets::IndexSets::from_pivots(d, &[]),
         rng: rand_chacha::ChaCha8Rng::seed_from_u64(params.seed),
@@ -209,6 +217,7 @@ pub fn cross(
         observer,
         sweep: 0,
         stop_requested: false,
+        max_bytes: budget / 2,
     };
     let mut history: Vec<SweepRecord> = Vec::new();
     let finish = |e: &Engine<'_, '_>, tt: TensorTrain, stop, err, history: Vec<SweepRecord>| {
@@ -228,6 +237,10 @@ pub fn cross(
             validation_error: err,
             seconds: start.elapsed().as_secs_f64(),
             history,
+            pivots: Pivots {
+                sets: e.sets.clone(),
+            },
+            cache_evictions: st.evictions,
         };
         Ok((tt, rep))
     };
@@ -236,12 +249,23 @@ pub fn cross(
         let zero = TensorTrain::constant(&modes, 0.0)?;
         return finish(&e, zero, StopReason::MaxEvals, f64::NAN, history);
     };
-    let pivots = if params.init_pivots.is_empty() {
-        val.top(d, params.effective_start_pivots())
-    } else {
-        params.init_pivots.clone()
-    };
-    e.sets = index_sets::IndexSets::from_pivots(d, &pivots);
+    match &params.warm_start {
+        Some(WarmStart::Pivots(p)) => e.sets = p.sets.clone(),
+        Some(WarmStart::Tt(t)) => e.sets = Pivots::from_tt(t)?.sets,
+        None => {
+            let pivots = if params.init_pivots.is_empty() {
+                val.top(d, params.effective_start_pivots())
+            } else {
+                params.init_pivots.clone()
+            };
+            e.sets = index_sets::IndexSets::from_pivots(d, &pivots);
+        }
+    }
+    if params.warm_start.is_some() {
+        for p in &params.init_pivots {
+            e.sets.add_pivot(p);
+        }
+    }
     let rule = StopRule {
         tolerance: params.tolerance,
         stall_tolerance: params.stall_tolerance,

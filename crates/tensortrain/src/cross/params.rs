@@ -1,7 +1,9 @@
 //! Parameters of [`super::cross`], their defaults and their validation.
 
-use super::Method;
+use super::{Method, Pivots};
 use crate::error::{Error, Result};
+use crate::memory;
+use crate::tt::TensorTrain;
 
 /// Default target relative validation error.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
@@ -34,6 +36,8 @@ pub const DEFAULT_SEARCH_STARTS: usize = 2;
 /// [`Method::TwoSite`] starts from one pivot, since it can raise each rank by up to `n` per
 /// sweep and its supercores cost `r^2 n^2` evaluations.
 pub const DEFAULT_START_PIVOTS: usize = 8;
+/// [`CrossParams::kick_rank`] may be up to `max(max_rank, MIN_KICK_CAP)`.
+pub const MIN_KICK_CAP: usize = 16;
 /// Default number of extra random candidates the global pivot search evaluates per sweep.
 pub const DEFAULT_SEARCH_CANDIDATES: usize = 0;
 
@@ -74,7 +78,8 @@ pub struct CrossParams {
     pub start_pivots: Option<usize>,
     /// Size of the seeded random validation set (`>= 1`; capped at `max_evals / 2`).
     pub validation_size: usize,
-    /// Random extra indices per bond and sweep ([`Method::OneSite`] only).
+    /// Random extra indices per bond and sweep ([`Method::OneSite`] only), at most
+    /// `max(max_rank, `[`MIN_KICK_CAP`]`)`.
     pub kick_rank: usize,
     /// Stall threshold on the relative change between successive TTs (`>= 0`).
     pub stall_tolerance: f64,
@@ -91,6 +96,24 @@ pub struct CrossParams {
     pub search_starts: usize,
     /// Global pivot search: extra random candidates evaluated per sweep.
     pub search_candidates: usize,
+    /// Start from these index sets or from the skeleton of this TT instead of the
+    /// validation points ([`WarmStart`]); `init_pivots`, if any, are added to them.
+    pub warm_start: Option<WarmStart>,
+    /// Memory budget in bytes for the run: the cache of computed values (evicted, see
+    /// [`crate::func::Cached`], when it fills half of it) and every sampled matrix (checked
+    /// before it is built: a matrix that does not fit is an [`Error::TooLarge`]). `None`: the
+    /// process-wide [`memory::limit`].
+    pub max_memory: Option<usize>,
+}
+
+/// Where a cross run starts (see [`Pivots`]).
+#[derive(Clone, Debug)]
+pub enum WarmStart {
+    /// The final index sets of an earlier run ([`super::CrossReport::pivots`]).
+    Pivots(Pivots),
+    /// A TT close to the function (the result of an earlier, related run): its skeleton
+    /// pivots, [`Pivots::from_tt`].
+    Tt(TensorTrain),
 }
 
 impl CrossParams {
@@ -122,6 +145,8 @@ impl Default for CrossParams {
             rank_tolerance: None,
             search_starts: DEFAULT_SEARCH_STARTS,
             search_candidates: DEFAULT_SEARCH_CANDIDATES,
+            warm_start: None,
+            max_memory: None,
         }
     }
 }
@@ -170,6 +195,15 @@ impl CrossParams {
         search_starts: usize);
     setter!(/// Set [`CrossParams::search_candidates`].
         search_candidates: usize);
+    setter!(/// Set [`CrossParams::warm_start`].
+        warm_start: Option<WarmStart>);
+    setter!(/// Set [`CrossParams::max_memory`].
+        max_memory: Option<usize>);
+
+    /// The memory budget in effect: [`CrossParams::max_memory`] or the process-wide limit.
+    pub fn memory_budget(&self) -> usize {
+        self.max_memory.unwrap_or_else(memory::limit)
+    }
 
     /// Check every parameter against the modes of the function.
     ///
@@ -208,6 +242,61 @@ impl CrossParams {
         ] {
             if v == 0 {
                 return Err(Error::param(name, "must be >= 1, got 0"));
+            }
+        }
+        let max_kick = self.max_rank.max(MIN_KICK_CAP);
+        if self.kick_rank > max_kick {
+            return Err(Error::param(
+                "kick_rank",
+                format!(
+                    "must be at most {max_kick} (max_rank, or {MIN_KICK_CAP} for small ranks: \
+                     random columns beyond the rank cap are never kept), got {}",
+                    self.kick_rank
+                ),
+            ));
+        }
+        if self.max_memory == Some(0) {
+            return Err(Error::param("max_memory", "must be > 0 bytes, got 0"));
+        }
+        let budget = self.memory_budget();
+        // The validation set: its indices, values and predictions.
+        let m = self.validation_size.min((self.max_evals / 2).max(1));
+        memory::check_within(
+            "validation_size",
+            memory::bytes(&[m.saturating_add(self.extra_validation.len()), d + 3, 8]),
+            budget,
+        )?;
+        // The first sampled matrix: every start pivot's prefix times the largest mode times
+        // as many columns (plus the kick); later matrices are checked as they are built.
+        let nmax = modes.iter().copied().max().unwrap_or(1);
+        let r0 = match &self.warm_start {
+            Some(WarmStart::Pivots(p)) => p.left_sizes().into_iter().max().unwrap_or(1),
+            Some(WarmStart::Tt(t)) => t.max_rank(),
+            None => self.init_pivots.len().max(self.effective_start_pivots()),
+        }
+        .min(self.max_rank)
+        .max(1);
+        let cols = match self.method {
+            Method::OneSite => r0 + self.kick_rank,
+            Method::TwoSite => r0.saturating_mul(nmax),
+        };
+        memory::check_within(
+            "grid",
+            super::sweep::matrix_bytes(r0.saturating_mul(nmax), cols, d),
+            budget,
+        )?;
+        if let Some(WarmStart::Pivots(p)) = &self.warm_start {
+            p.check(modes)?;
+        }
+        if let Some(WarmStart::Tt(t)) = &self.warm_start {
+            if t.modes() != modes {
+                return Err(Error::param(
+                    "warm_start",
+                    format!(
+                        "the starting TT has modes {:?}, the function {modes:?}",
+                        t.modes()
+                    ),
+                ));
             }
         }
         if !(self.stall_tolerance >= 0.0 && self.stall_tolerance.is_finite()) {

@@ -19,6 +19,7 @@ use super::{CrossEvent, Method, Observer};
 use crate::error::Result;
 use crate::func::{Cached, TensorFn};
 use crate::linalg::{maxvol_coeffs, svd_thin, truncation_rank, MaxvolParams};
+use crate::memory;
 use crate::tt::{Core, TensorTrain};
 use faer::{Mat, MatRef};
 use rand::Rng;
@@ -41,6 +42,15 @@ pub(crate) struct Engine<'a, 'o> {
     pub sweep: usize,
     /// Set when the observer returned `Break` on a batch event.
     pub stop_requested: bool,
+    /// Memory budget of one sampled matrix and its factorization, in bytes.
+    pub max_bytes: usize,
+}
+
+/// Bytes to sample and factor a `rows x cols` matrix of a `d`-axis function: the batch of
+/// multi-indices (`d` words per entry), the values, and the SVD's copy and factors (about
+/// three more matrices of that size).
+pub(crate) fn matrix_bytes(rows: usize, cols: usize, d: usize) -> usize {
+    memory::bytes(&[rows, cols, d.saturating_add(4), 8])
 }
 
 impl Engine<'_, '_> {
@@ -78,6 +88,15 @@ impl Engine<'_, '_> {
             .collect()
     }
 
+    /// Check that a `rows x cols` sampled matrix fits the memory budget before building it.
+    fn check_matrix(&self, rows: usize, cols: usize) -> Result<()> {
+        memory::check_within(
+            "grid",
+            matrix_bytes(rows, cols, self.ndim()),
+            self.max_bytes,
+        )
+    }
+
     /// Truncated SVD of the `rows x cols` column-major `vals`, maxvol on the left factor:
     /// pivot rows and the `rows x r'` interpolation matrix.
     fn select(&self, vals: &[f64], rows: usize, cols: usize) -> Result<(Vec<usize>, Mat<f64>)> {
@@ -108,6 +127,7 @@ impl Engine<'_, '_> {
                 }
             };
             let r0 = self.sets.left[k].len();
+            self.check_matrix(r0 * nk, cols.len())?;
             let batch = batch_rows_major(&self.sets.left[k], nk, &cols, d);
             let Some(vals) = self.sample(&batch)? else {
                 return Ok(None);
@@ -163,6 +183,7 @@ impl Engine<'_, '_> {
                 }
             };
             let r1 = self.sets.right[k + 1].len();
+            self.check_matrix(nk * r1, rows.len())?;
             let batch = batch_cols_major(&rows, nk, &self.sets.right[k + 1], d);
             let Some(vals) = self.sample(&batch)? else {
                 return Ok(None);

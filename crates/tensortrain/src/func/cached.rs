@@ -5,8 +5,19 @@
 //! Fx-style multiply-rotate hasher). A batch request is split into hits, served from the map,
 //! and the *distinct* new multi-indices, which go to the user's function in one
 //! [`TensorFn::eval_idx`] call. `evals` counts those distinct new indices, `cache_hits` the
-//! requests served from the map (repeats inside one batch included). The memory held grows
-//! with `evals` only.
+//! requests served from the map (repeats inside one batch included).
+//!
+//! # Memory
+//!
+//! The map grows with the evaluations. With a byte budget ([`Cached::with_memory_budget`])
+//! the cache keeps two generations: new values go to the young map; when the young map's
+//! estimated size ([`Cached::memory_bytes`]: table slots plus key allocations) passes half
+//! the budget, the old generation is dropped and the young one becomes old. A hit in the old
+//! generation is copied back to the young one, so values in use survive. The result is an
+//! approximate least-recently-used cache that never holds more than about the budget; a value
+//! evicted and requested again is computed again, and counted again in `evals` (it is a real
+//! call of the user's function). Eviction depends only on the sequence of requests, so it is
+//! as deterministic as the algorithm that uses the cache.
 
 use super::TensorFn;
 use crate::error::{Error, Result};
@@ -20,6 +31,8 @@ pub struct EvalStats {
     pub evals: usize,
     /// Requests served from the cache.
     pub cache_hits: usize,
+    /// Times the old generation of the cache was dropped to stay within its memory budget.
+    pub evictions: usize,
 }
 
 /// A multiply-rotate hasher in the style of Firefox/rustc's FxHash: a few cycles per word,
@@ -81,10 +94,32 @@ pub struct Cached<'a, F: ?Sized> {
     f: &'a F,
     ndim: usize,
     width: usize,
+    /// The young generation (every new value goes here).
     map: HashMap<Box<[u8]>, f64, FxBuild>,
+    /// The old generation (empty until the first eviction).
+    old: HashMap<Box<[u8]>, f64, FxBuild>,
     stats: EvalStats,
     max_evals: usize,
+    /// Byte budget of both generations together (`usize::MAX`: none).
+    max_bytes: usize,
     key: Vec<u8>,
+}
+
+/// Bytes of one key allocation of `len` bytes, as a typical allocator rounds it (16-byte
+/// granules with an 8-byte header, 32 bytes at least).
+fn key_alloc_bytes(len: usize) -> usize {
+    ((len + 8).div_ceil(16) * 16).max(32)
+}
+
+/// Bytes of the table of a map with this capacity: one slot (boxed key and value) and one
+/// control byte per bucket; the bucket count is the capacity rounded up as hashbrown does
+/// (7/8 load, power of two).
+fn table_bytes(capacity: usize) -> usize {
+    if capacity == 0 {
+        return 0;
+    }
+    let buckets = (capacity * 8 / 7).next_power_of_two();
+    buckets * (std::mem::size_of::<(Box<[u8]>, f64)>() + 1)
 }
 
 impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
@@ -110,9 +145,44 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
             ndim: f.modes().len(),
             width,
             map: HashMap::default(),
+            old: HashMap::default(),
             stats: EvalStats::default(),
             max_evals,
+            max_bytes: usize::MAX,
             key: Vec::new(),
+        }
+    }
+
+    /// Keep the cache within about `bytes` (see the module docs on eviction).
+    #[must_use]
+    pub fn with_memory_budget(mut self, bytes: usize) -> Self {
+        self.max_bytes = bytes;
+        self
+    }
+
+    /// Estimated bytes held by the cache (tables and keys of both generations).
+    pub fn memory_bytes(&self) -> usize {
+        let key = key_alloc_bytes(self.ndim * self.width);
+        table_bytes(self.map.capacity())
+            + table_bytes(self.old.capacity())
+            + (self.map.len() + self.old.len()) * key
+    }
+
+    /// Estimated bytes per cached value (slot, control byte and key allocation), for budgets.
+    pub fn bytes_per_entry(&self) -> usize {
+        2 * (std::mem::size_of::<(Box<[u8]>, f64)>() + 1) + key_alloc_bytes(self.ndim * self.width)
+    }
+
+    /// Drop the old generation when the young one has used its half of the budget.
+    fn maybe_evict(&mut self) {
+        if self.max_bytes == usize::MAX {
+            return;
+        }
+        let key = key_alloc_bytes(self.ndim * self.width);
+        let young = table_bytes(self.map.capacity()) + self.map.len() * key;
+        if young > self.max_bytes / 2 {
+            self.old = std::mem::take(&mut self.map);
+            self.stats.evictions += 1;
         }
     }
 
@@ -139,6 +209,7 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
         for row in idx.chunks_exact(self.ndim.max(1)) {
             self.pack(row, &mut key);
             if !self.map.contains_key(key.as_slice())
+                && !self.old.contains_key(key.as_slice())
                 && seen.insert(key.clone().into(), ()).is_none()
             {
                 n += 1;
@@ -186,6 +257,11 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
             if let Some(&v) = self.map.get(key.as_slice()) {
                 out[t] = v;
                 hits += 1;
+            } else if let Some(v) = self.old.remove(key.as_slice()) {
+                // In use again: back to the young generation.
+                self.map.insert(key.clone().into_boxed_slice(), v);
+                out[t] = v;
+                hits += 1;
             } else if let Some(&p) = pending.get(key.as_slice()) {
                 slot[t] = p;
                 hits += 1;
@@ -217,6 +293,7 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
             for (key, p) in pending {
                 self.map.insert(key, vals[p]);
             }
+            self.maybe_evict();
             for (o, &s) in out.iter_mut().zip(&slot) {
                 if s != usize::MAX {
                     *o = vals[s];

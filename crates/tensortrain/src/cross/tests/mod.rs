@@ -354,7 +354,8 @@ fn counts_every_evaluation_and_cache_hit() {
         c.stats(),
         crate::func::EvalStats {
             evals: 2,
-            cache_hits: 2
+            cache_hits: 2,
+            evictions: 0
         }
     );
     calls.store(0, Ordering::Relaxed);
@@ -553,3 +554,5 @@ fn public_types_are_send_sync() {
     check::<CrossReport>();
     check::<StopReason>();
 }
+
+mod warm;
