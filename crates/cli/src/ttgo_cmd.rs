@@ -189,9 +189,10 @@ pub struct ProblemArgs {
     /// himmelblau-task (as in thesis B.1) and gmm-modes, exp-neg-squared otherwise).
     #[arg(long, value_enum)]
     pub transform: Option<TransformArg>,
-    /// Scale beta of the transform.
-    #[arg(long, default_value_t = 1.0)]
-    pub beta: f64,
+    /// Scale beta of the transform (default: from the cost's scale, so that the density at
+    /// the median cost of random points is exp(-5) of its peak).
+    #[arg(long)]
+    pub beta: Option<f64>,
     /// Cross: target relative validation error.
     #[arg(long, default_value_t = 1e-3)]
     pub tol: f64,
@@ -558,20 +559,14 @@ fn query_params(a: &OptimizeArgs) -> Result<QueryParams> {
             k,
             beam: beam.max(k),
         },
-        (None, None, None) => SearchMethod::TopK {
-            k: 10,
-            beam: beam.max(10),
-        },
+        (None, None, None) => QueryParams::default().search,
         (a, n, None) => SearchMethod::Sample {
             alpha: a.unwrap_or(0.0),
             samples: n.unwrap_or(100),
             seed,
         },
     };
-    let keep = a.keep.unwrap_or(match search {
-        SearchMethod::TopK { k, .. } => k,
-        SearchMethod::Sample { samples, .. } => samples.min(10),
-    });
+    let keep = a.keep.unwrap_or(QueryParams::default().keep);
     Ok(QueryParams::default()
         .search(search)
         .keep(keep)

@@ -28,147 +28,70 @@
 //! [`super::local::minimize_box`] (task coordinates frozen by equal bounds), and return them
 //! sorted by cost; with [`QueryParams::diversity`], one solution per distinct mode.
 
-use super::local::{minimize_box, FiniteDiff, LocalParams};
 use super::optima::extrema;
 use super::search::SearchParams;
-use crate::cross::{cross_on_domain, CrossParams, CrossReport, Observer};
+use crate::cross::{cross_on_domain, CrossParams, CrossReport, Observer, WarmStart};
 use crate::domain::{Axis, Domain, Interp};
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
 use crate::model::TtFunction;
+use crate::sample::{SampleParams, TtDistribution};
 use crate::tt::TensorTrain;
-use rayon::prelude::*;
 use std::fmt;
-use std::sync::Arc;
 use std::time::Instant;
+use survey::survey;
+use transform::fmt_num;
 
-/// How a cost becomes an unnormalized density (monotonically non-increasing).
-#[derive(Clone)]
-pub enum Transform {
-    /// `P = exp(-beta C^2)`, the thesis's choice for the B.1 benchmarks (needs `C >= 0`).
-    ExpNegSquared {
-        /// Scale `beta > 0`.
-        beta: f64,
-    },
-    /// `P = exp(-beta C)`.
-    ExpNeg {
-        /// Scale `beta > 0`.
-        beta: f64,
-    },
-    /// The user's own map; `name` is what model files record.
-    Custom {
-        /// A short description, stored in model metadata.
-        name: String,
-        /// The map from a cost value to a density value.
-        f: Arc<dyn Fn(f64) -> f64 + Send + Sync>,
-    },
-}
+mod survey;
+mod transform;
 
-impl fmt::Debug for Transform {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.describe())
-    }
-}
+pub use transform::{Density, Resolved, Transform, AUTO_BETA_LOG, MAX_LOG_DENSITY};
 
-impl Default for Transform {
-    fn default() -> Self {
-        Transform::ExpNegSquared { beta: 1.0 }
-    }
-}
-
-impl Transform {
-    /// Apply to one cost value.
-    #[inline]
-    pub fn apply(&self, c: f64) -> f64 {
-        match self {
-            Transform::ExpNegSquared { beta } => (-beta * c * c).exp(),
-            Transform::ExpNeg { beta } => (-beta * c).exp(),
-            Transform::Custom { f, .. } => f(c),
-        }
-    }
-
-    /// A one-line description (`exp(-1*C^2)`), as stored in model files.
-    pub fn describe(&self) -> String {
-        match self {
-            Transform::ExpNegSquared { beta } => format!("exp(-{beta}*C^2)"),
-            Transform::ExpNeg { beta } => format!("exp(-{beta}*C)"),
-            Transform::Custom { name, .. } => name.clone(),
-        }
-    }
-
-    fn validate(&self) -> Result<()> {
-        match self {
-            Transform::ExpNegSquared { beta } | Transform::ExpNeg { beta } => {
-                if !(beta.is_finite() && *beta > 0.0) {
-                    return Err(Error::param(
-                        "beta",
-                        format!("the transform scale must be finite and > 0, got {beta}"),
-                    ));
-                }
-                Ok(())
-            }
-            Transform::Custom { .. } => Ok(()),
-        }
-    }
-}
-
-/// A cost seen through a [`Transform`]: the density that cross approximates.
-pub struct Density<'a> {
-    cost: &'a dyn BatchFn,
-    transform: &'a Transform,
-}
-
-impl<'a> Density<'a> {
-    /// `transform(cost(x))`.
-    pub fn new(cost: &'a dyn BatchFn, transform: &'a Transform) -> Self {
-        Density { cost, transform }
-    }
-}
-
-impl BatchFn for Density<'_> {
-    fn ndim(&self) -> usize {
-        self.cost.ndim()
-    }
-    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        self.cost.eval_points(x, out)?;
-        for v in out.iter_mut() {
-            *v = self.transform.apply(*v);
-        }
-        Ok(())
-    }
-}
-
-/// Solutions closer than this (box-normalized, max-norm) count as the same point when
-/// [`QueryParams::diversity`] is `None`: the local solver stops within about `1e-8` of a
-/// minimizer, so two runs converging to one minimum differ by less.
+/// Solutions closer than this (box-normalized, max-norm) count as the same point: the local
+/// solver stops within about `1e-8` of a minimizer, so two runs converging to one minimum
+/// differ by less.
 pub const DEDUP_RADIUS: f64 = 1e-6;
 
 /// Default number of nodes per resizable axis after refinement.
 pub const DEFAULT_FINE_NODES: usize = 500;
 
-/// Default relative validation tolerance of the cross inside [`TtgoModel::build`]: a model
-/// that proposes candidates for a local solver needs the location of the modes, not six
-/// digits of the density.
+/// Default relative validation tolerance of the cross inside [`TtgoModel::build`] (on uniform
+/// random points): a model that proposes candidates for a local solver needs the location of
+/// the modes, not six digits of the density.
 pub const DEFAULT_CROSS_TOLERANCE: f64 = 1e-3;
+/// Default [`BuildParams::tolerance`]: 1% relative error where the density is high.
+pub const DEFAULT_MODEL_TOLERANCE: f64 = 1e-2;
+/// Default [`BuildParams::check_samples`].
+pub const DEFAULT_CHECK_SAMPLES: usize = 256;
+/// Default [`BuildParams::max_rounds`].
+pub const DEFAULT_MAX_ROUNDS: usize = 3;
 /// Default [`BuildParams::seed_starts`].
 pub const DEFAULT_SEED_STARTS: usize = 32;
 /// Default [`BuildParams::seed_samples`].
 pub const DEFAULT_SEED_SAMPLES: usize = 1024;
-/// Evaluation budget of each local run of the pivot seeding.
-const SEED_LOCAL_EVALS: usize = 20_000;
-/// Validation points added around each seed pivot.
-const SEED_VALIDATION: usize = 64;
 
 /// Parameters of the offline phase.
 #[derive(Clone, Debug)]
 pub struct BuildParams {
     /// Number of leading task axes (`0..task_dims`); may be 0.
     pub task_dims: usize,
-    /// Cost-to-density map.
+    /// Cost-to-density map (default `exp(-beta C^2)` with `beta` from the cost's scale).
     pub transform: Transform,
     /// TT-cross parameters (default: [`CrossParams::default`] with tolerance
     /// [`DEFAULT_CROSS_TOLERANCE`]).
     pub cross: CrossParams,
+    /// Target relative error of the model where the density is high: on
+    /// [`BuildParams::check_samples`] points drawn from the model's own distribution
+    /// (`Pr ∝ P^2`, where TTGO's candidates come from). A peaked density is close to zero on
+    /// most of the box, so the cross's uniform validation error says little about the modes;
+    /// this one does. Above it, the points join the validation set and the pivots and the
+    /// cross runs again from where it stopped (a warm start), up to
+    /// [`BuildParams::max_rounds`] times.
+    pub tolerance: f64,
+    /// Points drawn from the model to measure [`BuildParams::tolerance`] (0: no check).
+    pub check_samples: usize,
+    /// Cross runs at most (`>= 1`).
+    pub max_rounds: usize,
     /// Nodes per resizable axis after refinement (`None`: keep the coarse grid). Axes that
     /// already have at least this many nodes are kept.
     pub fine_nodes: Option<usize>,
@@ -190,7 +113,7 @@ pub struct BuildParams {
     /// `exp(-C^2)` of a 30-D Rosenbrock are zero to machine precision at random points, so
     /// cross started from random pivots sees the zero function; 0 turns seeding off.
     pub seed_starts: usize,
-    /// Uniform random points drawn for pivot seeding.
+    /// Uniform random points drawn for pivot seeding and the cost's scale.
     pub seed_samples: usize,
 }
 
@@ -200,6 +123,9 @@ impl Default for BuildParams {
             task_dims: 0,
             transform: Transform::default(),
             cross: CrossParams::default().tolerance(DEFAULT_CROSS_TOLERANCE),
+            tolerance: DEFAULT_MODEL_TOLERANCE,
+            check_samples: DEFAULT_CHECK_SAMPLES,
+            max_rounds: DEFAULT_MAX_ROUNDS,
             fine_nodes: Some(DEFAULT_FINE_NODES),
             refine_interp: Interp::Linear,
             normalize: false,
@@ -226,6 +152,16 @@ impl BuildParams {
         self.cross = c;
         self
     }
+    /// Sets [`BuildParams::tolerance`].
+    pub fn tolerance(mut self, t: f64) -> Self {
+        self.tolerance = t;
+        self
+    }
+    /// Sets [`BuildParams::max_rounds`].
+    pub fn max_rounds(mut self, n: usize) -> Self {
+        self.max_rounds = n;
+        self
+    }
     /// Sets [`BuildParams::fine_nodes`].
     pub fn fine_nodes(mut self, n: Option<usize>) -> Self {
         self.fine_nodes = n;
@@ -246,36 +182,123 @@ impl BuildParams {
         self.normalize = on;
         self
     }
+
+    fn validate(&self, d: usize) -> Result<()> {
+        check_task_dims(self.task_dims, d)?;
+        self.transform.validate()?;
+        if let Some(n) = self.fine_nodes {
+            if n < 2 {
+                return Err(Error::param(
+                    "fine_nodes",
+                    format!("must be at least 2, got {n}"),
+                ));
+            }
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(Error::param(
+                "tolerance",
+                format!("must be finite and > 0, got {}", self.tolerance),
+            ));
+        }
+        if self.max_rounds == 0 {
+            return Err(Error::param("max_rounds", "must be >= 1, got 0"));
+        }
+        Ok(())
+    }
 }
 
 /// What the offline phase did.
 #[derive(Clone, Debug)]
 pub struct BuildReport {
-    /// The cross run.
+    /// The last cross run.
     pub cross: CrossReport,
-    /// Seconds for cross, refinement and normalization together.
+    /// Cross runs (1 + the warm-started reruns after a failed accuracy check).
+    pub rounds: usize,
+    /// Distinct cost evaluations of all cross runs together.
+    pub cross_evals: usize,
+    /// Relative error of the model on points drawn from its own distribution (where the
+    /// density is high; NaN when the check is off), see [`BuildParams::tolerance`].
+    pub model_error: f64,
+    /// The transform in use, with its scale (`exp(-0.04*C)`).
+    pub transform: String,
+    /// What the build chose and why (the scale `beta`, a switched transform...), for people.
+    pub notes: Vec<String>,
+    /// Seconds for the whole build.
     pub seconds: f64,
     /// Density range `[min, max]` found on the grid before normalization.
     pub density_range: (f64, f64),
-    /// Cost evaluations spent on pivot seeding (not counted in `cross.evals`).
+    /// Cost evaluations spent on the survey and pivot seeding (not in `cross_evals`).
     pub seed_evals: usize,
     /// Initial pivots the seeding gave cross.
     pub seed_pivots: usize,
 }
 
+impl BuildReport {
+    /// Whether the model reached [`BuildParams::tolerance`] where the density is high.
+    pub fn accurate(&self, tolerance: f64) -> bool {
+        self.model_error <= tolerance
+    }
+}
+
 impl fmt::Display for BuildReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
+        let c = &self.cross;
+        writeln!(
             f,
-            "{}; {} seed pivots ({} cost evaluations); density range [{:.3e}, {:.3e}]; \
-             built in {:.3} s",
-            self.cross,
-            self.seed_pivots,
+            "model: P = {} as a TT of ranks {:?}, from {} cost evaluations ({} for the survey) \
+             in {:.2} s",
+            self.transform,
+            c.ranks,
+            self.cross_evals + self.seed_evals,
             self.seed_evals,
-            self.density_range.0,
-            self.density_range.1,
             self.seconds
-        )
+        )?;
+        if self.model_error.is_nan() {
+            write!(
+                f,
+                "accuracy: {} relative error on random points of the box",
+                pct(c.validation_error)
+            )?;
+        } else {
+            write!(
+                f,
+                "accuracy: {} relative error where the density is high (points drawn from the \
+                 model), {} on random points of the box",
+                pct(self.model_error),
+                pct(c.validation_error)
+            )?;
+        }
+        if self.rounds > 1 {
+            write!(f, "; {} cross runs", self.rounds)?;
+        }
+        let (lo, hi) = self.density_range;
+        if hi > 0.0 && lo < -1e-3 * hi {
+            write!(
+                f,
+                "\nnote: the model dips to {} of its peak in places (approximation error; \
+                 sampling and search use P^2, where such dips weigh little)",
+                pct(lo / hi)
+            )?;
+        }
+        for n in &self.notes {
+            write!(f, "\nnote: {n}")?;
+        }
+        Ok(())
+    }
+}
+
+/// A ratio as a percentage with two significant digits (`0.41%`, `12%`).
+fn pct(r: f64) -> String {
+    if !r.is_finite() {
+        return format!("{r}");
+    }
+    let p = 100.0 * r;
+    if p.abs() >= 10.0 {
+        format!("{p:.0}%")
+    } else if p.abs() >= 1.0 {
+        format!("{p:.1}%")
+    } else {
+        format!("{}%", fmt_num(p))
     }
 }
 
@@ -311,7 +334,7 @@ impl TtgoModel {
         coarse: &Domain,
         params: &BuildParams,
         label: &str,
-        observer: Option<&mut dyn Observer>,
+        mut observer: Option<&mut dyn Observer>,
     ) -> Result<(TtgoModel, BuildReport)> {
         let start = Instant::now();
         let d = coarse.ndim();
@@ -321,27 +344,54 @@ impl TtgoModel {
                 cost.ndim()
             )));
         }
-        check_task_dims(params.task_dims, d)?;
-        params.transform.validate()?;
-        if let Some(n) = params.fine_nodes {
-            if n < 2 {
-                return Err(Error::param(
-                    "fine_nodes",
-                    format!("must be at least 2, got {n}"),
-                ));
-            }
-        }
-        let density = Density::new(cost, &params.transform);
+        params.validate(d)?;
+        params.cross.validate(&coarse.modes())?;
+        let seeds = survey(cost, coarse, params)?;
+        let (resolved, notes) = params.transform.resolve(&seeds)?;
+        let density = Density::new(cost, &resolved);
         let mut cross_params = params.cross.clone();
-        let (seed_pivots, extra_validation, seed_evals) = seed_pivots(cost, coarse, params)?;
-        cross_params.extra_validation.extend(extra_validation);
-        let n_seed = seed_pivots.len();
-        for p in seed_pivots {
-            if !cross_params.init_pivots.contains(&p) {
-                cross_params.init_pivots.push(p);
+        cross_params
+            .extra_validation
+            .extend(seeds.extra_validation.iter().cloned());
+        for p in &seeds.pivots {
+            if !cross_params.init_pivots.contains(p) {
+                cross_params.init_pivots.push(p.clone());
             }
         }
-        let (mut tt, cross_report) = cross_on_domain(coarse, &density, &cross_params, observer)?;
+        let mut rounds = 0;
+        let mut cross_evals = 0;
+        let (mut tt, cross_report, model_error) = loop {
+            rounds += 1;
+            let (tt, report) = cross_on_domain(
+                coarse,
+                &density,
+                &cross_params,
+                observer.as_mut().map(|o| &mut **o as &mut dyn Observer),
+            )?;
+            cross_evals += report.evals;
+            if params.check_samples == 0 {
+                break (tt, report, f64::NAN);
+            }
+            let seed = params.cross.seed.wrapping_add(rounds as u64);
+            let (err, idx) = check_model(&tt, coarse, &density, params.check_samples, seed)?;
+            cross_evals += params.check_samples;
+            if err <= params.tolerance
+                || rounds >= params.max_rounds
+                || report.stop == crate::cross::StopReason::MaxEvals
+            {
+                break (tt, report, err);
+            }
+            // Where the model is wrong and the mass is: validate there, pivot there, and
+            // go on from the pivots reached.
+            for row in idx.chunks_exact(d) {
+                cross_params.extra_validation.push(row.to_vec());
+                if !cross_params.init_pivots.iter().any(|p| p == row) {
+                    cross_params.init_pivots.push(row.to_vec());
+                }
+            }
+            cross_params.warm_start = Some(WarmStart::Pivots(report.pivots.clone()));
+            cross_params.max_evals = cross_params.max_evals.saturating_sub(report.evals).max(1);
+        };
         let mut domain = coarse.clone();
         if let Some(n) = params.fine_nodes {
             let modes: Vec<usize> = coarse
@@ -369,7 +419,7 @@ impl TtgoModel {
                 format!(
                     "the density {} is not positive anywhere on the grid (largest value {:e}): \
                      rescale the cost or use a smaller beta",
-                    params.transform.describe(),
+                    resolved.describe(),
                     range.1
                 ),
             ));
@@ -382,15 +432,20 @@ impl TtgoModel {
             tt = tt.scale(1.0 / range.1);
         }
         let f = TtFunction::new(tt, domain)?
-            .with_meta(META_TRANSFORM, params.transform.describe())?
+            .with_meta(META_TRANSFORM, resolved.describe())?
             .with_meta(META_LABEL, label)?;
         let model = TtgoModel::new(f, params.task_dims)?;
         let report = BuildReport {
             cross: cross_report,
+            rounds,
+            cross_evals,
+            model_error,
+            transform: resolved.describe().to_string(),
+            notes,
             seconds: start.elapsed().as_secs_f64(),
             density_range: range,
-            seed_evals,
-            seed_pivots: n_seed,
+            seed_evals: seeds.evals,
+            seed_pivots: seeds.pivots.len(),
         };
         Ok((model, report))
     }
@@ -504,128 +559,41 @@ fn check_task_dims(task_dims: usize, d: usize) -> Result<()> {
     Ok(())
 }
 
-/// Seed pivots, validation points around them, and the cost evaluations spent.
-type Seeds = (Vec<Vec<usize>>, Vec<Vec<usize>>, usize);
-
-/// Pivot seeding (see [`BuildParams::seed_starts`]): grid multi-indices of locally polished
-/// low-cost points, and the cost evaluations spent.
-fn seed_pivots(cost: &dyn BatchFn, domain: &Domain, params: &BuildParams) -> Result<Seeds> {
-    use rand::{Rng, SeedableRng};
-    if params.seed_starts == 0 || params.seed_samples == 0 {
-        return Ok((Vec::new(), Vec::new(), 0));
-    }
-    let d = domain.ndim();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.cross.seed ^ 0x5eed_5eed);
-    let n = params.seed_samples;
-    let mut x = Vec::with_capacity(n * d);
-    for _ in 0..n {
-        for k in 0..d {
-            let nodes = domain.nodes(k);
-            let v = match domain.axis(k) {
-                Axis::Discrete(_) | Axis::Points(_) => nodes[rng.random_range(0..nodes.len())],
-                a => {
-                    let (lo, hi) = a.bounds();
-                    rng.random_range(lo..=hi)
-                }
-            };
-            x.push(v);
-        }
-    }
-    let mut c = vec![0.0; n];
-    cost.eval_points(&x, &mut c)?;
-    let mut order: Vec<usize> = (0..n).filter(|&i| c[i].is_finite()).collect();
-    order.sort_by(|&a, &b| c[a].total_cmp(&c[b]).then(a.cmp(&b)));
-    order.truncate(params.seed_starts);
-    let lower: Vec<f64> = (0..d).map(|k| domain.axis(k).bounds().0).collect();
-    let upper: Vec<f64> = (0..d)
-        .map(|k| match domain.axis(k) {
-            // Discrete coordinates are not polished.
-            Axis::Discrete(_) | Axis::Points(_) => domain.axis(k).bounds().0,
-            a => a.bounds().1,
-        })
-        .collect();
-    let evals = std::sync::atomic::AtomicUsize::new(n);
-    let point = |y: &[f64]| {
-        evals.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let mut out = [0.0];
-        match cost.eval_points(y, &mut out) {
-            Ok(()) if out[0].is_finite() => out[0],
-            _ => f64::INFINITY,
-        }
-    };
-    let local = LocalParams::default().max_evals(SEED_LOCAL_EVALS);
-    let pivots: Vec<Vec<usize>> = order
-        .par_iter()
-        .map(|&i| {
-            let mut x0 = x[i * d..(i + 1) * d].to_vec();
-            let mut lo = lower.clone();
-            let mut hi = upper.clone();
-            for k in 0..d {
-                if matches!(domain.axis(k), Axis::Discrete(_) | Axis::Points(_)) {
-                    lo[k] = x0[k];
-                    hi[k] = x0[k];
-                }
-            }
-            let obj = match FiniteDiff::new(d, &point).with_bounds(&lo, &hi) {
-                Ok(o) => o,
-                Err(_) => return nearest_idx(domain, &x0),
-            };
-            if let Ok(r) = minimize_box(&obj, &x0, &lo, &hi, &local) {
-                if r.value.is_finite() {
-                    x0 = r.x;
-                }
-            }
-            nearest_idx(domain, &x0)
-        })
-        .collect();
-    let mut unique: Vec<Vec<usize>> = Vec::with_capacity(pivots.len());
-    for p in pivots {
-        if !unique.contains(&p) {
-            unique.push(p);
-        }
-    }
-    // Validation points around the seeds: each seed with a few coordinates moved by up to a
-    // tenth of their axis, so that the validation error sees the high-density region.
-    let modes = domain.modes();
-    let mut extra = Vec::with_capacity(unique.len() * (SEED_VALIDATION + 1));
-    for p in &unique {
-        extra.push(p.clone());
-        for _ in 0..SEED_VALIDATION {
-            let mut q = p.clone();
-            let moves = rng.random_range(1..=(d / 4).max(1));
-            for _ in 0..moves {
-                let k = rng.random_range(0..d);
-                let reach = (modes[k] / 10).max(1) as i64;
-                let v = q[k] as i64 + rng.random_range(-reach..=reach);
-                q[k] = v.clamp(0, modes[k] as i64 - 1) as usize;
-            }
-            extra.push(q);
-        }
-    }
-    Ok((unique, extra, evals.into_inner()))
-}
-
-/// The multi-index of the grid node nearest to `x` on every axis (the stencil of
-/// [`Interp::Nearest`]; `x` is inside the domain, the local solver keeps it there).
-fn nearest_idx(domain: &Domain, x: &[f64]) -> Vec<usize> {
-    (0..domain.ndim())
-        .map(|k| {
-            let st =
-                crate::domain::axis_stencil(domain.axis(k), domain.nodes(k), x[k], Interp::Nearest);
-            let i = st.pairs().next().map_or(0, |(i, _)| i);
-            i
-        })
-        .collect()
-}
-
 pub(super) fn continuous_axes(domain: &Domain) -> Vec<bool> {
     domain.axes().iter().map(|a| !a.is_discrete()).collect()
 }
 
-#[path = "query.rs"]
 mod query;
 pub use query::*;
 
 #[cfg(test)]
-#[path = "pipeline_tests.rs"]
 mod tests;
+
+/// The model's relative error on `m` points drawn from its own squared distribution (on the
+/// grid it was built on), and those points (row-major multi-indices).
+fn check_model(
+    tt: &TensorTrain,
+    domain: &Domain,
+    density: &Density<'_>,
+    m: usize,
+    seed: u64,
+) -> Result<(f64, Vec<usize>)> {
+    let dist = match TtDistribution::squared(tt) {
+        Ok(dist) => dist,
+        // A zero TT: nothing to draw from, and nothing right.
+        Err(_) => return Ok((1.0, Vec::new())),
+    };
+    let idx = dist.sample(m, &SampleParams::default().seed(seed))?;
+    let d = domain.ndim();
+    let mut x = vec![0.0; idx.len()];
+    for (xs, is) in x.chunks_exact_mut(d).zip(idx.chunks_exact(d)) {
+        domain.point_into(is, xs);
+    }
+    let mut want = vec![0.0; m];
+    density.eval_points(&x, &mut want)?;
+    let got = tt.try_eval_batch(&idx)?;
+    let num: f64 = want.iter().zip(&got).map(|(a, b)| (a - b) * (a - b)).sum();
+    let den: f64 = want.iter().map(|a| a * a).sum();
+    let err = if den > 0.0 { (num / den).sqrt() } else { 1.0 };
+    Ok((err, idx))
+}

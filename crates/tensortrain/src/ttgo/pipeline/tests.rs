@@ -23,7 +23,7 @@ fn himmelblau_model() -> (HimmelblauTask, TtgoModel) {
     .unwrap();
     let params = BuildParams::default()
         .task_dims(2)
-        .transform(Transform::ExpNeg { beta: 1.0 })
+        .transform(Transform::ExpNeg { beta: Some(1.0) })
         .fine_nodes(Some(200));
     let (m, report) = TtgoModel::build(&f, &dom, &params, "himmelblau-task", None).unwrap();
     assert!(report.density_range.1 > 0.5, "{report}");
@@ -159,7 +159,7 @@ fn bad_queries_and_builds_are_clear_errors() {
     let dom = Domain::uniform(4, 0.0, 1.0, 5).unwrap();
     let p = BuildParams::default().task_dims(4);
     assert!(TtgoModel::build(&f, &dom, &p, "", None).is_err());
-    let p = BuildParams::default().transform(Transform::ExpNeg { beta: -1.0 });
+    let p = BuildParams::default().transform(Transform::ExpNeg { beta: Some(-1.0) });
     assert!(TtgoModel::build(&f, &dom, &p, "", None).is_err());
     let wrong = Domain::uniform(3, 0.0, 1.0, 5).unwrap();
     assert!(TtgoModel::build(&f, &wrong, &BuildParams::default(), "", None).is_err());
@@ -216,7 +216,7 @@ fn mixture_with_competing_modes_gives_the_heaviest_component() {
     });
     let dom = Domain::uniform(d, -2.0, 2.0, 41).unwrap();
     let params = BuildParams::default()
-        .transform(Transform::ExpNeg { beta: 1.0 })
+        .transform(Transform::ExpNeg { beta: Some(1.0) })
         .fine_nodes(Some(201));
     let (m, _) = TtgoModel::build(&cost, &dom, &params, "mixture", None).unwrap();
     let obj = objective(&cost);
@@ -226,4 +226,164 @@ fn mixture_with_competing_modes_gives_the_heaviest_component() {
     let best = &r.solutions[0];
     assert!(best.x.iter().all(|v| (v - 0.5).abs() < 1e-4), "{best:?}");
     assert!(best.cost.abs() < 1e-8, "{best:?}");
+}
+
+/// The zeros of Himmelblau's cost for task (a, b) inside [-5, 5]^2: the real solutions of
+/// `x^2 + y = a`, `x + y^2 = b`, by Newton's method from a dense grid of starts (brute force),
+/// merged within 1e-6.
+fn himmelblau_zeros(a: f64, b: f64) -> Vec<(f64, f64)> {
+    let mut zeros: Vec<(f64, f64)> = Vec::new();
+    for i in 0..=40 {
+        for j in 0..=40 {
+            let (mut x, mut y) = (-5.0 + 0.25 * i as f64, -5.0 + 0.25 * j as f64);
+            for _ in 0..60 {
+                let (f1, f2) = (x * x + y - a, x + y * y - b);
+                // Jacobian [[2x, 1], [1, 2y]].
+                let det = 4.0 * x * y - 1.0;
+                if det.abs() < 1e-12 {
+                    break;
+                }
+                let dx = (2.0 * y * f1 - f2) / det;
+                let dy = (2.0 * x * f2 - f1) / det;
+                x -= dx;
+                y -= dy;
+            }
+            let ok = (x * x + y - a).abs() < 1e-10 && (x + y * y - b).abs() < 1e-10;
+            if ok
+                && x.abs() <= 5.0
+                && y.abs() <= 5.0
+                && !zeros
+                    .iter()
+                    .any(|z| (z.0 - x).abs() < 1e-6 && (z.1 - y).abs() < 1e-6)
+            {
+                zeros.push((x, y));
+            }
+        }
+    }
+    zeros
+}
+
+fn himmelblau_auto() -> (HimmelblauTask, TtgoModel, BuildReport) {
+    let f = HimmelblauTask::new(4).unwrap();
+    let dom = Domain::new(vec![
+        Axis::uniform(0.0, 15.0, 60).unwrap(),
+        Axis::uniform(0.0, 15.0, 60).unwrap(),
+        Axis::uniform(-5.0, 5.0, 100).unwrap(),
+        Axis::uniform(-5.0, 5.0, 100).unwrap(),
+    ])
+    .unwrap();
+    let params = BuildParams::default()
+        .task_dims(2)
+        .transform(Transform::ExpNeg { beta: None })
+        .fine_nodes(Some(300));
+    let (m, report) = TtgoModel::build(&f, &dom, &params, "himmelblau-task", None).unwrap();
+    (f, m, report)
+}
+
+#[test]
+fn issue_10_default_query_finds_every_himmelblau_minimum_for_tasks_with_four() {
+    let (f, m, report) = himmelblau_auto();
+    // beta follows the cost's scale: 5 / (median - min) with a median cost above 100 here.
+    assert!(report.transform.starts_with("exp(-0.0"), "{report}");
+    assert!(report.notes.iter().any(|n| n.contains("beta")), "{report}");
+    assert!(report.model_error <= DEFAULT_MODEL_TOLERANCE, "{report}");
+    let obj = objective(&f);
+    let mut tasks_with_four = 0;
+    for ia in 0..6 {
+        for ib in 0..6 {
+            let (a, b) = (1.5 + 2.4 * ia as f64, 1.5 + 2.4 * ib as f64);
+            let zeros = himmelblau_zeros(a, b);
+            if zeros.len() != 4 {
+                continue;
+            }
+            tasks_with_four += 1;
+            let r = m.query(&[a, b], &obj, &QueryParams::default()).unwrap();
+            for z in &zeros {
+                assert!(
+                    r.solutions.iter().any(|s| s.cost < 1e-10
+                        && (s.x[0] - z.0).abs() < 1e-4
+                        && (s.x[1] - z.1).abs() < 1e-4),
+                    "task ({a}, {b}): minimum {z:?} not among {:?}",
+                    r.solutions
+                );
+            }
+            // One solution per basin: no two solutions at the same point.
+            for (i, s) in r.solutions.iter().enumerate() {
+                for t in &r.solutions[i + 1..] {
+                    assert!(
+                        s.x.iter().zip(&t.x).any(|(p, q)| (p - q).abs() > 1e-5),
+                        "duplicate solutions {s:?} {t:?}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        tasks_with_four >= 10,
+        "only {tasks_with_four} tasks with four minima"
+    );
+}
+
+#[test]
+fn issue_10_negative_costs_switch_the_transform_and_find_the_maximum() {
+    // The negative of a 6-D mixture of five narrow Gaussians: exp(-beta C^2) would peak
+    // where the mixture is 0, the build must notice and use exp(-beta (C - C_min)).
+    let d = 6;
+    let centers: Vec<Vec<f64>> = (0..5)
+        .map(|j| {
+            (0..d)
+                .map(|k| (((j * 3 + k * 5) % 7) as f64 / 7.0) * 1.4 - 0.7)
+                .collect()
+        })
+        .collect();
+    let heights = [1.0, 0.9, 0.8, 0.7, 0.6];
+    let mix = move |x: &[f64]| -> f64 {
+        centers
+            .iter()
+            .zip(&heights)
+            .map(|(c, h)| {
+                h * (-c.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / 0.02).exp()
+            })
+            .sum()
+    };
+    let top = (0..d)
+        .map(|k| (((k * 5) % 7) as f64 / 7.0) * 1.4 - 0.7)
+        .collect::<Vec<_>>();
+    let cost = crate::func::PointFn::new(d, move |x: &[f64]| -mix(x));
+    let dom = Domain::uniform(d, -1.0, 1.0, 48).unwrap();
+    let (m, report) = TtgoModel::build(
+        &cost,
+        &dom,
+        &BuildParams::default().fine_nodes(None),
+        "neg",
+        None,
+    )
+    .unwrap();
+    assert!(
+        report.transform.starts_with("exp(-") && report.transform.contains("(C - "),
+        "{report}"
+    );
+    assert!(
+        report.notes.iter().any(|n| n.contains("negative values")),
+        "{report}"
+    );
+    let obj = objective(&cost);
+    let r = m.query(&[], &obj, &QueryParams::default()).unwrap();
+    let best = &r.solutions[0];
+    assert!(best.cost < -0.999, "{r}: {best:?}");
+    assert!(
+        best.x.iter().zip(&top).all(|(a, b)| (a - b).abs() < 1e-3),
+        "{best:?}"
+    );
+}
+
+#[test]
+fn the_build_report_speaks_plainly() {
+    let (_, _, report) = himmelblau_auto();
+    let text = report.to_string();
+    assert!(
+        text.contains("relative error where the density is high"),
+        "{text}"
+    );
+    assert!(!text.contains("stalled") && !text.contains("e-1"), "{text}");
 }

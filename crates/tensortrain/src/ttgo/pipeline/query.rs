@@ -46,20 +46,67 @@ pub enum SearchMethod {
     },
 }
 
+/// How the candidates to refine are chosen among the re-scored ones.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Selection {
+    /// The best by true cost, skipping any within `radius` (box-normalized: each decision
+    /// axis scaled to `[0, 1]`, max-norm) of one already chosen: candidates spread over the
+    /// distinct basins instead of crowding into the heaviest mode, so that the refined
+    /// solutions are one per basin found.
+    Diverse {
+        /// Exclusion radius in `[0, 1]`.
+        radius: f64,
+    },
+    /// The best by true cost, wherever they are.
+    Best,
+}
+
+/// Default number of candidates of the top-k search: enough that every mode of a multimodal
+/// density contributes some (Himmelblau with four equal minima: 10 candidates fall into two
+/// modes, 100 cover all four).
+pub const DEFAULT_CANDIDATES: usize = 100;
+/// Default beam of the top-k search.
+pub const DEFAULT_QUERY_BEAM: usize = 100;
+/// Default [`QueryParams::explore_samples`].
+pub const DEFAULT_EXPLORE_SAMPLES: usize = 100;
+/// Default [`QueryParams::keep`]: candidates refined.
+pub const DEFAULT_KEEP: usize = 16;
+/// Default exclusion radius of [`Selection::Diverse`]: 5% of each axis, so that up to 20
+/// distinct basins per axis can each get a candidate.
+pub const DEFAULT_SELECTION_RADIUS: f64 = 0.05;
+
 /// Parameters of one online query.
+///
+/// The defaults return one refined solution per distinct basin found: the top-k search
+/// proposes [`DEFAULT_CANDIDATES`] grid points and [`DEFAULT_EXPLORE_SAMPLES`] exact samples
+/// add some from every mode with mass, the [`DEFAULT_KEEP`] best by true cost that are at
+/// least [`DEFAULT_SELECTION_RADIUS`] apart are refined, and refined solutions that reach the
+/// same point are merged. The knobs: [`QueryParams::search`] (how many candidates, or
+/// prioritized sampling), [`QueryParams::explore_samples`], [`QueryParams::keep`] (how many
+/// to refine),
+/// [`QueryParams::select`] (spread or best), [`QueryParams::diversity`] (when two refined
+/// solutions count as one).
 #[derive(Clone, Debug)]
 pub struct QueryParams {
     /// Candidate generation.
     pub search: SearchMethod,
-    /// How many re-scored candidates to keep (and refine).
+    /// Exact samples of the model (Algorithm 1, `Pr ∝ P^2`) added to the search's
+    /// candidates: the top-k values of a multimodal density crowd into its widest modes
+    /// (Himmelblau with task (3.9, 6.3): the 100 largest grid values lie in three of its four
+    /// basins), while samples reach every mode in proportion to its mass. 0: none.
+    pub explore_samples: usize,
+    /// Seed of [`QueryParams::explore_samples`].
+    pub seed: u64,
+    /// How many re-scored candidates to refine (at most).
     pub keep: usize,
+    /// How those are chosen.
+    pub select: Selection,
     /// Refine with the local solver.
     pub refine: bool,
     /// Local solver parameters.
     pub local: LocalParams,
-    /// With `Some(radius)`, solutions closer than `radius` (in box-normalized coordinates,
-    /// each decision axis scaled to [0, 1], max-norm) to a better one are dropped: one
-    /// solution per distinct mode.
+    /// Refined solutions closer than this radius (box-normalized, max-norm) to a better one
+    /// are dropped; `None`: [`DEDUP_RADIUS`], i.e. only solutions that reached the same point.
     pub diversity: Option<f64>,
     /// Interpolation used to condition on task values between nodes.
     pub interp: Interp,
@@ -68,8 +115,16 @@ pub struct QueryParams {
 impl Default for QueryParams {
     fn default() -> Self {
         QueryParams {
-            search: SearchMethod::TopK { k: 10, beam: 100 },
-            keep: 10,
+            search: SearchMethod::TopK {
+                k: DEFAULT_CANDIDATES,
+                beam: DEFAULT_QUERY_BEAM,
+            },
+            explore_samples: DEFAULT_EXPLORE_SAMPLES,
+            seed: 0,
+            keep: DEFAULT_KEEP,
+            select: Selection::Diverse {
+                radius: DEFAULT_SELECTION_RADIUS,
+            },
             refine: true,
             local: LocalParams::default(),
             diversity: None,
@@ -87,6 +142,21 @@ impl QueryParams {
     /// Sets [`QueryParams::keep`].
     pub fn keep(mut self, k: usize) -> Self {
         self.keep = k;
+        self
+    }
+    /// Sets [`QueryParams::explore_samples`].
+    pub fn explore_samples(mut self, n: usize) -> Self {
+        self.explore_samples = n;
+        self
+    }
+    /// Sets [`QueryParams::seed`].
+    pub fn seed(mut self, s: u64) -> Self {
+        self.seed = s;
+        self
+    }
+    /// Sets [`QueryParams::select`].
+    pub fn select(mut self, s: Selection) -> Self {
+        self.select = s;
         self
     }
     /// Sets [`QueryParams::refine`].
@@ -130,6 +200,14 @@ impl QueryParams {
         }
         if self.keep == 0 {
             return Err(Error::param("keep", "must keep at least one solution"));
+        }
+        if let Selection::Diverse { radius } = self.select {
+            if !(0.0..=1.0).contains(&radius) {
+                return Err(Error::param(
+                    "select",
+                    format!("the exclusion radius must be in [0, 1], got {radius}"),
+                ));
+            }
         }
         if let Some(r) = self.diversity {
             if !(r.is_finite() && r >= 0.0) {
@@ -264,6 +342,13 @@ impl TtgoModel {
                     .collect()
             }
         };
+        if params.explore_samples > 0 {
+            idx.extend(cond.sample_idx(
+                params.explore_samples,
+                DensityKind::Squared,
+                &SampleParams::default().seed(params.seed),
+            )?);
+        }
         dedup_rows(&mut idx, m);
         let t2 = Instant::now();
         let (_, domain, _) = cond.into_parts();
@@ -370,7 +455,26 @@ impl TtgoModel {
         let costs: Vec<f64> = full.par_iter().map(|x| cost.value(x)).collect();
         let mut order: Vec<usize> = (0..count).filter(|&c| !costs[c].is_nan()).collect();
         order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
-        order.truncate(params.keep);
+        let scale = self.decision_scale();
+        let order = match params.select {
+            Selection::Best => order.into_iter().take(params.keep).collect::<Vec<_>>(),
+            Selection::Diverse { radius } => {
+                let mut chosen: Vec<usize> = Vec::with_capacity(params.keep);
+                for c in order {
+                    if chosen.len() == params.keep {
+                        break;
+                    }
+                    let p = &points[c * m..(c + 1) * m];
+                    let far = chosen
+                        .iter()
+                        .all(|&o| !within(&points[o * m..(o + 1) * m], p, &scale, radius));
+                    if far {
+                        chosen.push(c);
+                    }
+                }
+                chosen
+            }
+        };
         let rescore_seconds = t_rescore.elapsed().as_secs_f64();
         let t_refine = Instant::now();
         let (lower, upper) = self.bounds(task);
@@ -397,26 +501,10 @@ impl TtgoModel {
             })
             .collect::<Result<Vec<_>>>()?;
         solutions.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-        let scale: Vec<f64> = (self.task_dims..d)
-            .map(|k| {
-                let (lo, hi) = self.f.domain().axis(k).bounds();
-                if hi > lo {
-                    1.0 / (hi - lo)
-                } else {
-                    1.0
-                }
-            })
-            .collect();
         let radius = params.diversity.unwrap_or(DEDUP_RADIUS);
         let mut kept: Vec<Solution> = Vec::with_capacity(solutions.len());
         for s in solutions {
-            let close = kept.iter().any(|k| {
-                k.x.iter()
-                    .zip(&s.x)
-                    .zip(&scale)
-                    .all(|((a, b), w)| ((a - b) * w).abs() <= radius)
-            });
-            if !close {
+            if !kept.iter().any(|k| within(&k.x, &s.x, &scale, radius)) {
                 kept.push(s);
             }
         }
@@ -425,6 +513,20 @@ impl TtgoModel {
             rescore_seconds,
             refine_seconds: t_refine.elapsed().as_secs_f64(),
         })
+    }
+
+    /// `1 / width` of each decision axis (1 for a zero-width axis): box-normalized distances.
+    fn decision_scale(&self) -> Vec<f64> {
+        (self.task_dims..self.f.ndim())
+            .map(|k| {
+                let (lo, hi) = self.f.domain().axis(k).bounds();
+                if hi > lo {
+                    1.0 / (hi - lo)
+                } else {
+                    1.0
+                }
+            })
+            .collect()
     }
 
     /// Box bounds for the local solver: the task coordinates frozen (equal bounds), the
@@ -454,4 +556,12 @@ fn dedup_rows(idx: &mut Vec<usize>, m: usize) {
     rows.retain(|r| seen.insert(*r));
     let out: Vec<usize> = rows.concat();
     *idx = out;
+}
+
+/// Whether `a` and `b` are within `radius` of each other in box-normalized max-norm.
+fn within(a: &[f64], b: &[f64], scale: &[f64], radius: f64) -> bool {
+    a.iter()
+        .zip(b)
+        .zip(scale)
+        .all(|((x, y), w)| ((x - y) * w).abs() <= radius)
 }
