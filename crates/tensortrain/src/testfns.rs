@@ -13,17 +13,24 @@
 //!   and the cost-to-density transform [`NegExp`] (`exp(-scale * c(x)^power)`);
 //! - the global-optimization suite on its standard domains: [`Ackley`], [`Alpine`],
 //!   [`Griewank`], [`Michalewicz`], [`Rastrigin`], [`Schaffer`], [`Schwefel`], [`Qing`],
-//!   [`DixonPrice`].
+//!   [`DixonPrice`];
+//! - [`GmmModes`]: the B.1-style mixture as a cost `-ln P`, with a known global optimum and
+//!   five competing modes.
 //!
 //! [`by_name`] builds any of them by its lowercase registry name ([`NAMES`]) with default
-//! parameters; this is the contract the CLI codes against.
+//! parameters; this is the contract the CLI codes against. Each function also says how an
+//! optimizer should see it: [`TestFunction::is_density`] (a density is maximized, as the
+//! cost `-P`) and [`TestFunction::preferred_transform`] (the cost-to-density map TTGO
+//! should use, a [`TransformKind`]).
 
 mod density;
+mod gmm_modes;
 mod lowrank;
 mod suite;
 mod thesis;
 
 pub use density::{Gaussian, Gmm};
+pub use gmm_modes::GmmModes;
 pub use lowrank::{SeparableProduct, SumOfTerms, TrigOfSum, UnivariateFn};
 pub use suite::{
     Ackley, Alpine, DixonPrice, Griewank, Michalewicz, Qing, Rastrigin, Schaffer, Schwefel,
@@ -32,6 +39,8 @@ pub use thesis::{Himmelblau, HimmelblauTask, NegExp, Rosenbrock, RosenbrockTask,
 
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
+use crate::ttgo::pipeline::Transform;
+use std::sync::Arc;
 
 /// A test function with metadata.
 pub trait TestFunction: BatchFn + Send {
@@ -41,6 +50,59 @@ pub trait TestFunction: BatchFn + Send {
     fn bounds(&self) -> Vec<(f64, f64)>;
     /// Known global minimizer and minimum value, if known.
     fn optimum(&self) -> Option<(Vec<f64>, f64)>;
+    /// Whether the values are a density `P >= 0` to be maximized (an optimizer minimizes
+    /// the cost `-P`) rather than a cost to be minimized. `false` unless the function says
+    /// otherwise; `true` for [`Gaussian`], [`Gmm`] and [`NegExp`].
+    fn is_density(&self) -> bool {
+        false
+    }
+    /// How TTGO should turn this function's cost into a density: [`TransformKind::Negate`]
+    /// for a density (its cost is `-P`), otherwise [`TransformKind::ExpNegSquared`] (the
+    /// thesis's default) unless the function says otherwise ([`Himmelblau`],
+    /// [`HimmelblauTask`] and [`GmmModes`] prefer [`TransformKind::ExpNeg`], as in thesis
+    /// B.1: their costs grow fast and `exp(-C)` keeps the basins wide enough to sample).
+    fn preferred_transform(&self) -> TransformKind {
+        if self.is_density() {
+            TransformKind::Negate
+        } else {
+            TransformKind::ExpNegSquared
+        }
+    }
+}
+
+/// A cost-to-density transform without its scale: what a [`TestFunction`] prefers, turned
+/// into the pipeline's [`Transform`] by [`TransformKind::with_beta`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum TransformKind {
+    /// `P = exp(-beta C^2)` ([`Transform::ExpNegSquared`]; needs `C >= 0`).
+    ExpNegSquared,
+    /// `P = exp(-beta C)` ([`Transform::ExpNeg`]).
+    ExpNeg,
+    /// `P = -C`: the function is a density and `C = -P` its cost; `beta` is not used.
+    Negate,
+}
+
+impl TransformKind {
+    /// The pipeline's transform with the scale `beta` (validated when a model is built).
+    ///
+    /// ```
+    /// use tensortrain::testfns::{by_name, TestFunction, TransformKind};
+    /// let t = by_name("himmelblau", 2)?.preferred_transform().with_beta(1.0);
+    /// assert_eq!(t.describe(), "exp(-1*C)");
+    /// assert_eq!(TransformKind::Negate.with_beta(1.0).apply(-0.25), 0.25);
+    /// # Ok::<(), tensortrain::Error>(())
+    /// ```
+    pub fn with_beta(self, beta: f64) -> Transform {
+        match self {
+            TransformKind::ExpNegSquared => Transform::ExpNegSquared { beta },
+            TransformKind::ExpNeg => Transform::ExpNeg { beta },
+            TransformKind::Negate => Transform::Custom {
+                name: "-C (the function is a density)".into(),
+                f: Arc::new(|c: f64| -c),
+            },
+        }
+    }
 }
 
 /// Names accepted by [`by_name`].
@@ -51,6 +113,7 @@ pub const NAMES: &[&str] = &[
     "dixon-price",
     "gaussian",
     "gmm",
+    "gmm-modes",
     "griewank",
     "himmelblau",
     "himmelblau-task",
@@ -77,7 +140,8 @@ pub const MAX_DIM: usize = 1 << 16;
 /// `d >= 4`); `himmelblau` uses `(a, b) = (11, 7)` (`d = 2`); `himmelblau-task` has
 /// variables `(a, b, y1, y2)` (`d = 4`); `schaffer` needs `d >= 2`; `gaussian` is the
 /// standard normal density on `[-5, 5]^d`; `gmm` is `Gmm::random(d, 4, 0.3, (-1, 1), 0)` on
-/// `[-2, 2]^d`; `product`, `sum`, `sin-of-sum` and `cos-of-sum` are the
+/// `[-2, 2]^d`; `gmm-modes` is [`GmmModes`] with `beta = 25` on `[-2, 2]^d`; `product`,
+/// `sum`, `sin-of-sum` and `cos-of-sum` are the
 /// `standard` fixtures of [`SeparableProduct`], [`SumOfTerms`] and [`TrigOfSum`].
 ///
 /// # Errors
@@ -96,6 +160,7 @@ pub fn by_name(name: &str, d: usize) -> Result<Box<dyn TestFunction>> {
         "dixon-price" => Box::new(DixonPrice::new(d)?),
         "gaussian" => Box::new(Gaussian::isotropic(vec![0.0; d], 1.0)?.with_bounds(-5.0, 5.0)?),
         "gmm" => Box::new(Gmm::random(d, 4, 0.3, (-1.0, 1.0), 0)?.with_bounds(-2.0, 2.0)?),
+        "gmm-modes" => Box::new(GmmModes::new(d, GmmModes::DEFAULT_BETA)?),
         "griewank" => Box::new(Griewank::new(d)?),
         "himmelblau" => Box::new(Himmelblau::new(d, 11.0, 7.0)?),
         "himmelblau-task" => Box::new(HimmelblauTask::new(d)?),
@@ -144,9 +209,14 @@ pub(crate) fn check_dim(name: &'static str, d: usize, min: usize) -> Result<()> 
 
 /// Implement [`BatchFn`] and [`TestFunction`] for a type with a field `d` and inherent
 /// methods `value(&self, &[f64]) -> f64`, `std_bounds(&self) -> Vec<(f64, f64)>` and
-/// `known_optimum(&self) -> Option<(Vec<f64>, f64)>`, and a constant `NAME`.
+/// `known_optimum(&self) -> Option<(Vec<f64>, f64)>`, and a constant `NAME`; a cost to
+/// minimize, with the preferred transform given as a second argument (default
+/// `exp(-beta C^2)`).
 macro_rules! analytic {
     ($t:ty) => {
+        $crate::testfns::analytic!($t, $crate::testfns::TransformKind::ExpNegSquared);
+    };
+    ($t:ty, $transform:expr) => {
         impl $crate::func::BatchFn for $t {
             fn ndim(&self) -> usize {
                 self.d
@@ -164,6 +234,9 @@ macro_rules! analytic {
             }
             fn optimum(&self) -> Option<(Vec<f64>, f64)> {
                 self.known_optimum()
+            }
+            fn preferred_transform(&self) -> $crate::testfns::TransformKind {
+                $transform
             }
         }
     };

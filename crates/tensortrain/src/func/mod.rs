@@ -48,6 +48,29 @@ pub trait BatchFn: Sync {
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()>;
 }
 
+/// A boxed function is the function (so `Box<dyn BatchFn + Send>` and
+/// `Box<dyn TestFunction>` go wherever a `BatchFn` does).
+///
+/// [`TestFunction`]: crate::testfns::TestFunction
+impl<F: BatchFn + ?Sized> BatchFn for Box<F> {
+    fn ndim(&self) -> usize {
+        (**self).ndim()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        (**self).eval_points(x, out)
+    }
+}
+
+/// A borrowed function is the function.
+impl<F: BatchFn + ?Sized> BatchFn for &F {
+    fn ndim(&self) -> usize {
+        (**self).ndim()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        (**self).eval_points(x, out)
+    }
+}
+
 /// A per-point closure `f(&[f64]) -> f64`, evaluated over batches in parallel.
 pub struct PointFn<F> {
     ndim: usize,

@@ -268,6 +268,10 @@ impl TestFunction for Gaussian {
     fn optimum(&self) -> Option<(Vec<f64>, f64)> {
         None
     }
+    /// A density: maximized.
+    fn is_density(&self) -> bool {
+        true
+    }
 }
 
 /// A Gaussian mixture `sum_j w_j N(mu_j, Sigma_j)` (weights need not sum to 1); its
@@ -453,5 +457,9 @@ impl TestFunction for Gmm {
     /// A density has no minimum of interest: `None`.
     fn optimum(&self) -> Option<(Vec<f64>, f64)> {
         None
+    }
+    /// A density: maximized.
+    fn is_density(&self) -> bool {
+        true
     }
 }

@@ -368,3 +368,37 @@ fn bad_density_parameters_are_errors() {
     assert!(Gmm::random(2, 0, 0.3, (-1.0, 1.0), 0).is_err());
     assert!(Gmm::random(2, 2, 0.3, (1.0, -1.0), 0).is_err());
 }
+
+#[test]
+fn densities_and_preferred_transforms_are_properties_of_the_functions() {
+    // What the CLI used to decide from the names: the densities are maximized, and the B.1
+    // costs that grow fast (Himmelblau's, the mixture's -ln P) prefer exp(-beta C).
+    for &name in NAMES {
+        let d = valid_dims(name)[0];
+        let f = by_name(name, d).unwrap();
+        let density = matches!(name, "gaussian" | "gmm");
+        assert_eq!(f.is_density(), density, "{name}");
+        let want = if density {
+            TransformKind::Negate
+        } else if matches!(name, "himmelblau" | "himmelblau-task" | "gmm-modes") {
+            TransformKind::ExpNeg
+        } else {
+            TransformKind::ExpNegSquared
+        };
+        assert_eq!(f.preferred_transform(), want, "{name}");
+    }
+    let neg = NegExp::new(Himmelblau::new(2, 11.0, 7.0).unwrap(), 1.0, 1).unwrap();
+    assert!(neg.is_density());
+    assert_eq!(neg.preferred_transform(), TransformKind::Negate);
+    // The transforms the kinds stand for.
+    let c = 0.5;
+    assert_eq!(
+        TransformKind::ExpNeg.with_beta(2.0).apply(c),
+        (-1.0f64).exp()
+    );
+    assert_eq!(
+        TransformKind::ExpNegSquared.with_beta(2.0).apply(c),
+        (-0.5f64).exp()
+    );
+    assert_eq!(TransformKind::Negate.with_beta(2.0).apply(-c), c);
+}

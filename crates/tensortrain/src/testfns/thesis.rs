@@ -151,7 +151,7 @@ impl Himmelblau {
         (self.a == 11.0 && self.b == 7.0).then(|| (vec![3.0, 2.0], 0.0))
     }
 }
-analytic!(Himmelblau);
+analytic!(Himmelblau, super::TransformKind::ExpNeg);
 
 fn himmelblau(a: f64, b: f64, y1: f64, y2: f64) -> f64 {
     (y1 * y1 + y2 - a).powi(2) + (y1 + y2 * y2 - b).powi(2)
@@ -190,7 +190,7 @@ impl HimmelblauTask {
         Some((vec![11.0, 7.0, 3.0, 2.0], 0.0))
     }
 }
-analytic!(HimmelblauTask);
+analytic!(HimmelblauTask, super::TransformKind::ExpNeg);
 
 /// The sinusoid of thesis B.1: cost `C(x) = 1 - 0.5 (1 + sin(4 pi |x| / sqrt(d)))` on
 /// `[-2, 2]^d`, density `P = 1 - C` ([`Sinusoid::density`]). The minimum 0 is attained on
@@ -283,5 +283,9 @@ impl<F: TestFunction> TestFunction for NegExp<F> {
     }
     fn optimum(&self) -> Option<(Vec<f64>, f64)> {
         None
+    }
+    /// `exp(-scale c^power)` is a density.
+    fn is_density(&self) -> bool {
+        true
     }
 }

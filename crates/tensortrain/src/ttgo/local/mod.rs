@@ -5,7 +5,8 @@
 //! - [`minimize_box`] (one start) and [`minimize_many`] (many starts, in parallel).
 //! - [`Objective`]: value and gradient. Adapters: [`WithGradient`] (your gradient),
 //!   [`DualFn`] (forward-mode [`Dual`] numbers; write the cost once, generic over [`Real`]),
-//!   [`FiniteDiff`] (finite differences that stay inside the box).
+//!   [`FiniteDiff`] (finite differences that stay inside the box), [`BatchObjective`] (a
+//!   batched black box, minimized or maximized, with those differences).
 //!
 //! # Method
 //!
@@ -90,6 +91,7 @@
 //! # Ok::<(), tensortrain::Error>(())
 //! ```
 
+mod batch_objective;
 mod dual;
 mod fd;
 mod lbfgsb;
@@ -98,6 +100,7 @@ mod params;
 #[cfg(test)]
 mod tests;
 
+pub use batch_objective::BatchObjective;
 pub use dual::{Dual, Real};
 pub use fd::FiniteDiff;
 pub use objective::{DualFn, Objective, WithGradient};
