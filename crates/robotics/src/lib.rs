@@ -7,6 +7,8 @@
 //! - [`quaternion`]: unit quaternions, log/exp maps on S^3, manifold means (thesis 3.4.2).
 //! - [`gmm`]: Gaussian mixture densities, EM fitting, demonstration sets (thesis 3.6.3).
 //! - [`explore`]: exploration strategies and their comparison (thesis 3.6.1, Table 3.2).
+//! - [`ttgo_bench`]: TTGO against uniform initialization with the same local solver (thesis
+//!   appendix B.1).
 
 #![warn(missing_docs)]
 
@@ -15,5 +17,6 @@ mod error;
 pub mod explore;
 pub mod gmm;
 pub mod quaternion;
+pub mod ttgo_bench;
 
 pub use error::{Error, Result};

@@ -1,0 +1,520 @@
+//! The comparison of thesis appendix B.1: TTGO's candidates against uniform random
+//! initialization, with the same local solver and the same number of samples `N`.
+//!
+//! For each of [`BenchParams::cases`] task values (drawn uniformly from the task box, 5% away
+//! from its edges; without task axes the cases repeat with different seeds), and each `N` of
+//! [`BenchParams::samples`]:
+//! - *uniform*: `N` decision points drawn uniformly from the decision box, re-scored with the
+//!   true cost, the best `min(N, refine_best)` refined ([`TtgoModel::polish`]);
+//! - *ttgo*, for each sample priority `alpha` of [`BenchParams::alphas`]: `N` prioritized
+//!   samples of the conditioned model (Algorithm 4), the same re-scoring and refinement
+//!   ([`TtgoModel::query`]).
+//!
+//! A refined solution is a success when its cost is at most the threshold
+//! ([`BenchParams::threshold`]; by default `1e-3`, i.e. `1e-3` above the known minimum 0 of
+//! the B.1 costs, or for a maximized function 99% of the best value that a wide top-k query
+//! finds for the first case). A [`BenchRow`] holds the tallies of one method, `N` and
+//! `alpha`: the success rate over all refined solutions, over the best solution of each
+//! case, the mean initial cost `c_i` (the best candidate before refinement) and final cost
+//! `c_f` (the best after), and the mean query time.
+//!
+//! The same parameters give the same candidates and costs (every draw is seeded); only the
+//! times vary.
+
+use crate::error::{Error, Result};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::fmt;
+use std::time::Instant;
+use tensortrain::ttgo::local::Objective;
+use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod, Solution, TtgoModel};
+
+/// Default number of cases (task values).
+pub const DEFAULT_CASES: usize = 20;
+/// Default sample priorities, as in Table B.1.
+pub const DEFAULT_ALPHAS: [f64; 4] = [0.0, 0.5, 0.75, 0.9];
+/// Default numbers of samples `N`, as in Table B.1.
+pub const DEFAULT_SAMPLES: [usize; 4] = [1, 10, 100, 1000];
+/// Default number of candidates refined per run (the best `min(N, this)`).
+pub const DEFAULT_REFINE_BEST: usize = 10;
+/// Default success threshold on the cost of a minimized function (its known minimum is 0).
+pub const DEFAULT_THRESHOLD: f64 = 1e-3;
+/// Fraction of the best value a maximized function must reach by default.
+pub const DEFAULT_MAX_FRACTION: f64 = 0.99;
+
+/// What to compare (see the [module docs](self)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchParams {
+    /// Number of test cases (random task values, or repeated seeds without task axes).
+    pub cases: usize,
+    /// Sample priorities in `[0, 1)` of the TTGO runs.
+    pub alphas: Vec<f64>,
+    /// Numbers of samples `N` to compare, each at least 1.
+    pub samples: Vec<usize>,
+    /// Refine the best `min(N, refine_best)` candidates of each run.
+    pub refine_best: usize,
+    /// Success when a refined cost is at most this (`None`: the default of the module docs).
+    pub threshold: Option<f64>,
+    /// Seed of the task values and of every sample.
+    pub seed: u64,
+}
+
+impl Default for BenchParams {
+    fn default() -> Self {
+        BenchParams {
+            cases: DEFAULT_CASES,
+            alphas: DEFAULT_ALPHAS.to_vec(),
+            samples: DEFAULT_SAMPLES.to_vec(),
+            refine_best: DEFAULT_REFINE_BEST,
+            threshold: None,
+            seed: 0,
+        }
+    }
+}
+
+impl BenchParams {
+    /// Check the parameters (done by [`run`] before any evaluation; call it earlier to fail
+    /// before an expensive model build).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] naming the parameter: `cases` or `refine_best` zero, no
+    /// `samples` or one of them zero, no `alphas` or one outside `[0, 1)`, a non-finite
+    /// `threshold`.
+    pub fn validate(&self) -> Result<()> {
+        if self.cases == 0 {
+            return Err(Error::param("cases", "must be at least 1, got 0"));
+        }
+        if self.refine_best == 0 {
+            return Err(Error::param("refine_best", "must be at least 1, got 0"));
+        }
+        if self.samples.is_empty() || self.samples.contains(&0) {
+            return Err(Error::param(
+                "samples",
+                format!(
+                    "give one or more positive numbers of samples, e.g. 1,10,100,1000; got {:?}",
+                    self.samples
+                ),
+            ));
+        }
+        if self.alphas.is_empty() {
+            return Err(Error::param(
+                "alphas",
+                "give one or more sample priorities in [0, 1), e.g. 0,0.5,0.75,0.9",
+            ));
+        }
+        if let Some(a) = self.alphas.iter().find(|a| !(0.0..1.0).contains(*a)) {
+            return Err(Error::param(
+                "alphas",
+                format!("a sample priority must be in [0, 1), got {a}"),
+            ));
+        }
+        if let Some(t) = self.threshold.filter(|t| !t.is_finite()) {
+            return Err(Error::param(
+                "threshold",
+                format!("must be a finite number, got {t}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the comparison runs on.
+#[derive(Clone, Copy)]
+pub struct BenchProblem<'a> {
+    /// The function's name, for the report.
+    pub label: &'a str,
+    /// The TTGO model of the function (task axes first).
+    pub model: &'a TtgoModel,
+    /// The true cost over `task ++ decision`, with its gradient.
+    pub cost: &'a dyn Objective,
+    /// Whether `cost` is the negative of a function to maximize (a density): the default
+    /// threshold is then relative to the best value found, and the table prints the
+    /// function's values (`-cost`).
+    pub maximized: bool,
+}
+
+/// How the candidates of a run were generated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Uniform random points of the decision box.
+    Uniform,
+    /// Prioritized samples of the TTGO model.
+    Ttgo,
+}
+
+impl Method {
+    /// `"uniform"` or `"ttgo"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Uniform => "uniform",
+            Method::Ttgo => "ttgo",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The tallies of one method, `N` and `alpha` over all cases. Costs are the cost's own
+/// values (for a maximized function, the negative of the function).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchRow {
+    /// How the candidates were generated.
+    pub method: Method,
+    /// Number of samples `N`.
+    pub samples: usize,
+    /// Sample priority (`None` for [`Method::Uniform`]).
+    pub alpha: Option<f64>,
+    /// Runs (one per case).
+    pub runs: usize,
+    /// Fraction of all refined solutions at or below the threshold.
+    pub success_rate: f64,
+    /// Fraction of runs whose best solution is at or below the threshold.
+    pub best_success_rate: f64,
+    /// Mean over runs of the best candidate's cost before refinement (`c_i`).
+    pub mean_initial_cost: f64,
+    /// Mean over runs of the best cost after refinement (`c_f`).
+    pub mean_final_cost: f64,
+    /// Mean seconds per run (sampling or drawing, re-scoring, refinement).
+    pub mean_query_seconds: f64,
+}
+
+/// What [`run`] returns; `Display` prints a caption line and a markdown table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchReport {
+    /// The function's name.
+    pub function: String,
+    /// Number of variables (task and decision).
+    pub ndim: usize,
+    /// Number of task variables.
+    pub task_dims: usize,
+    /// Number of cases.
+    pub cases: usize,
+    /// Candidates refined per run (at most).
+    pub refine_best: usize,
+    /// Whether the cost is the negative of a maximized function.
+    pub maximized: bool,
+    /// Success threshold on the cost.
+    pub threshold: f64,
+    /// For each `N`: the uniform row, then one TTGO row per `alpha`.
+    pub rows: Vec<BenchRow>,
+}
+
+impl fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let sign = if self.maximized { -1.0 } else { 1.0 };
+        writeln!(
+            f,
+            "{} (d = {}, {} task axes), {} cases, success: cost <= {:.3e}; best {} of N refined",
+            self.function,
+            self.ndim,
+            self.task_dims,
+            self.cases,
+            sign * self.threshold,
+            self.refine_best
+        )?;
+        writeln!(
+            f,
+            "| method | alpha | N | success (refined) | success (best) | c_i | c_f | ms/query |"
+        )?;
+        writeln!(f, "| --- | --- | --- | --- | --- | --- | --- | --- |")?;
+        for r in &self.rows {
+            writeln!(
+                f,
+                "| {} | {} | {} | {:.2} | {:.2} | {:.3e} | {:.3e} | {:.2} |",
+                r.method,
+                r.alpha.map_or("-".to_string(), |a| format!("{a}")),
+                r.samples,
+                r.success_rate,
+                r.best_success_rate,
+                sign * r.mean_initial_cost,
+                sign * r.mean_final_cost,
+                1e3 * r.mean_query_seconds
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Running sums of one row.
+#[derive(Default)]
+struct Tally {
+    runs: usize,
+    refined: usize,
+    refined_success: usize,
+    best_success: usize,
+    ci_sum: f64,
+    cf_sum: f64,
+    seconds: f64,
+}
+
+impl Tally {
+    fn add(&mut self, sols: &[Solution], threshold: f64, seconds: f64) {
+        self.runs += 1;
+        self.seconds += seconds;
+        if let Some(best) = sols.first() {
+            self.ci_sum += sols
+                .iter()
+                .map(|s| s.initial_cost)
+                .fold(f64::INFINITY, f64::min);
+            self.cf_sum += best.cost;
+            if best.cost <= threshold {
+                self.best_success += 1;
+            }
+        }
+        self.refined += sols.len();
+        self.refined_success += sols.iter().filter(|s| s.cost <= threshold).count();
+    }
+
+    fn row(&self, method: Method, samples: usize, alpha: Option<f64>) -> BenchRow {
+        let r = self.runs.max(1) as f64;
+        BenchRow {
+            method,
+            samples,
+            alpha,
+            runs: self.runs,
+            success_rate: self.refined_success as f64 / self.refined.max(1) as f64,
+            best_success_rate: self.best_success as f64 / r,
+            mean_initial_cost: self.ci_sum / r,
+            mean_final_cost: self.cf_sum / r,
+            mean_query_seconds: self.seconds / r,
+        }
+    }
+}
+
+/// Run the comparison (see the [module docs](self)).
+///
+/// # Errors
+/// [`BenchParams::validate`]'s errors, before any evaluation; the model's query errors (a
+/// cost of the wrong dimension, a non-finite cost at a candidate).
+pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchReport> {
+    params.validate()?;
+    let model = problem.model;
+    let cost = problem.cost;
+    let k = model.task_dims();
+    let m = model.decision_dims();
+    let dom = model.domain();
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let tasks: Vec<Vec<f64>> = (0..params.cases)
+        .map(|_| {
+            (0..k)
+                .map(|i| {
+                    let (lo, hi) = dom.axis(i).bounds();
+                    // Keep away from the task box's edges by 5%, where the grid ends.
+                    let (lo, hi) = (lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo));
+                    rng.random_range(lo..=hi)
+                })
+                .collect()
+        })
+        .collect();
+    let threshold = match params.threshold {
+        Some(t) => t,
+        None if problem.maximized => {
+            // The cost is -f: success within 1% of the largest value that a wide top-k
+            // search and refinement find for the first case.
+            let best = model
+                .query(
+                    &tasks[0],
+                    cost,
+                    &QueryParams::default().search(SearchMethod::TopK { k: 10, beam: 200 }),
+                )?
+                .solutions
+                .first()
+                .map_or(0.0, |s| s.cost);
+            DEFAULT_MAX_FRACTION * best
+        }
+        None => DEFAULT_THRESHOLD,
+    };
+    let mut rows = Vec::new();
+    for &n in &params.samples {
+        let keep = n.min(params.refine_best);
+        // Uniform baseline: same N, same re-scoring and local solver.
+        let mut uni = Tally::default();
+        for (c, task) in tasks.iter().enumerate() {
+            let mut r =
+                ChaCha8Rng::seed_from_u64(params.seed ^ (0x9e37_79b9 + c as u64 * 7919 + n as u64));
+            let mut pts = Vec::with_capacity(n * m);
+            for _ in 0..n {
+                for j in 0..m {
+                    let (lo, hi) = dom.axis(k + j).bounds();
+                    pts.push(r.random_range(lo..=hi));
+                }
+            }
+            let t = Instant::now();
+            let qp = QueryParams::default().keep(keep);
+            let p = model.polish(task, cost, &pts, &qp)?;
+            uni.add(&p.solutions, threshold, t.elapsed().as_secs_f64());
+        }
+        rows.push(uni.row(Method::Uniform, n, None));
+        for &alpha in &params.alphas {
+            let mut tt = Tally::default();
+            for (c, task) in tasks.iter().enumerate() {
+                let qp = QueryParams::default()
+                    .search(SearchMethod::Sample {
+                        alpha,
+                        samples: n,
+                        seed: params.seed.wrapping_add(c as u64),
+                    })
+                    .keep(keep);
+                let t = Instant::now();
+                let r = model.query(task, cost, &qp)?;
+                tt.add(&r.solutions, threshold, t.elapsed().as_secs_f64());
+            }
+            rows.push(tt.row(Method::Ttgo, n, Some(alpha)));
+        }
+    }
+    Ok(BenchReport {
+        function: problem.label.to_string(),
+        ndim: k + m,
+        task_dims: k,
+        cases: params.cases,
+        refine_best: params.refine_best,
+        maximized: problem.maximized,
+        threshold,
+        rows,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tensortrain::testfns::{by_name, TestFunction};
+    use tensortrain::ttgo::local::BatchObjective;
+    use tensortrain::ttgo::pipeline::BuildParams;
+    use tensortrain::Domain;
+
+    /// Himmelblau (2-D, no task axes) on a 48-node grid refined to 200 nodes.
+    fn himmelblau() -> (BatchObjective<Box<dyn TestFunction>>, TtgoModel) {
+        let f = by_name("himmelblau", 2).unwrap();
+        let transform = f.preferred_transform().with_beta(1.0);
+        let cost = BatchObjective::minimize(f, vec![-5.0; 2], vec![5.0; 2]).unwrap();
+        let coarse = Domain::uniform(2, -5.0, 5.0, 48).unwrap();
+        let params = BuildParams::default()
+            .transform(transform)
+            .fine_nodes(Some(200));
+        let (model, _) = TtgoModel::build(&cost, &coarse, &params, "himmelblau", None).unwrap();
+        (cost, model)
+    }
+
+    fn without_times(mut r: BenchReport) -> BenchReport {
+        r.rows
+            .iter_mut()
+            .for_each(|row| row.mean_query_seconds = 0.0);
+        r
+    }
+
+    #[test]
+    fn ttgo_candidates_beat_a_single_uniform_point_and_runs_repeat() {
+        let (cost, model) = himmelblau();
+        let problem = BenchProblem {
+            label: "himmelblau",
+            model: &model,
+            cost: &cost,
+            maximized: false,
+        };
+        let params = BenchParams {
+            cases: 3,
+            alphas: vec![0.0, 0.9],
+            samples: vec![1, 10],
+            ..BenchParams::default()
+        };
+        let report = run(&problem, &params).unwrap();
+        let shape: Vec<(Method, usize, Option<f64>)> = report
+            .rows
+            .iter()
+            .map(|r| (r.method, r.samples, r.alpha))
+            .collect();
+        assert_eq!(
+            shape,
+            [
+                (Method::Uniform, 1, None),
+                (Method::Ttgo, 1, Some(0.0)),
+                (Method::Ttgo, 1, Some(0.9)),
+                (Method::Uniform, 10, None),
+                (Method::Ttgo, 10, Some(0.0)),
+                (Method::Ttgo, 10, Some(0.9)),
+            ]
+        );
+        assert_eq!(report.threshold, DEFAULT_THRESHOLD);
+        for r in &report.rows {
+            assert_eq!(r.runs, 3);
+            assert!((0.0..=1.0).contains(&r.success_rate), "{r:?}");
+            assert!(r.mean_final_cost <= r.mean_initial_cost, "{r:?}");
+        }
+        // Ten samples of the model land in the basins of the four minima: every case is
+        // solved, and the candidates start lower than ten uniform points.
+        for r in &report.rows[4..] {
+            assert_eq!(r.best_success_rate, 1.0, "{r:?}");
+            assert!(
+                r.mean_initial_cost < report.rows[3].mean_initial_cost,
+                "{r:?}"
+            );
+        }
+        // The table: a caption, a header, a rule and one line per row.
+        let text = report.to_string();
+        assert_eq!(text.lines().count(), 3 + report.rows.len());
+        assert!(text.starts_with("himmelblau (d = 2, 0 task axes), 3 cases"));
+        assert!(text.contains("| uniform | - | 1 |"));
+        // Every draw is seeded: the same parameters give the same numbers.
+        let again = run(&problem, &params).unwrap();
+        assert_eq!(without_times(again), without_times(report));
+    }
+
+    #[test]
+    fn bad_parameters_are_errors_naming_the_parameter() {
+        let cases: [(BenchParams, &str); 6] = [
+            (
+                BenchParams {
+                    cases: 0,
+                    ..BenchParams::default()
+                },
+                "cases",
+            ),
+            (
+                BenchParams {
+                    refine_best: 0,
+                    ..BenchParams::default()
+                },
+                "refine_best",
+            ),
+            (
+                BenchParams {
+                    samples: vec![],
+                    ..BenchParams::default()
+                },
+                "samples",
+            ),
+            (
+                BenchParams {
+                    samples: vec![10, 0],
+                    ..BenchParams::default()
+                },
+                "samples",
+            ),
+            (
+                BenchParams {
+                    alphas: vec![1.0],
+                    ..BenchParams::default()
+                },
+                "alphas",
+            ),
+            (
+                BenchParams {
+                    threshold: Some(f64::NAN),
+                    ..BenchParams::default()
+                },
+                "threshold",
+            ),
+        ];
+        for (p, name) in cases {
+            match p.validate() {
+                Err(Error::InvalidParam { name: n, .. }) => assert_eq!(n, name),
+                other => panic!("{p:?}: {other:?}"),
+            }
+        }
+        assert!(BenchParams::default().validate().is_ok());
+    }
+}
