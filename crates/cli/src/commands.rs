@@ -13,7 +13,7 @@ use tensortrain::func::BatchFn;
 use tensortrain::io::{self, Model};
 use tensortrain::testfns;
 use tensortrain::{Axis, Domain, Interp};
-use tt_cli::expr::Expr;
+use tensortrain::func::expr::Expr;
 
 /// `println!` that treats a closed stdout (e.g. `tt info m.ttm | head`) as a normal end of
 /// output instead of a panic.

@@ -19,7 +19,7 @@ use tensortrain::ttgo::pipeline::{
     BuildParams, QueryParams, SearchMethod, Solution, Transform, TtgoModel,
 };
 use tensortrain::Interp;
-use tt_cli::expr::Expr;
+use tensortrain::func::expr::Expr;
 
 // ---------------------------------------------------------------------------------------
 // tt sample

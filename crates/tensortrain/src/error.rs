@@ -50,6 +50,10 @@ pub enum Error {
     /// A computation would need more memory than allowed.
     #[error("too large: {0}")]
     TooLarge(String),
+    /// A source string is not a valid expression ([`crate::func::expr`]); the message shows
+    /// the source with a caret under the offending character.
+    #[error("invalid expression: {0}")]
+    Expr(#[from] crate::func::expr::ParseError),
 }
 
 struct PointSuffix<'a>(&'a Option<Vec<f64>>);

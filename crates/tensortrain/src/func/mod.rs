@@ -7,11 +7,14 @@
 //!   them to a GPU); or wrap a per-point closure in [`PointFn`], which evaluates batches in
 //!   parallel with rayon.
 //! - [`OnGrid`] joins a [`BatchFn`] and a [`Domain`] into a [`TensorFn`].
+//! - [`expr`]: arithmetic expressions of `x0 .. x{d-1}` parsed from text, compiled and
+//!   evaluated over whole batches; an [`expr::Expr`] is a [`BatchFn`].
 //!
 //! Counting, caching and the non-finite check are wrappers around these traits (see
 //! [`Cached`]), never inside the algorithms.
 
 mod cached;
+pub mod expr;
 
 pub use cached::{Cached, EvalStats};
 

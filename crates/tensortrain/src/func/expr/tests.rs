@@ -1,5 +1,5 @@
 use super::*;
-use tensortrain::func::BatchFn;
+use crate::func::BatchFn;
 
 fn eval(src: &str, x: &[f64]) -> f64 {
     Expr::parse(src, x.len())
@@ -337,7 +337,7 @@ fn implements_batch_fn() {
 }
 
 /// Timing against hand-written closures; run with
-/// `cargo test --release -p tt-cli expr::tests::bench -- --ignored --nocapture`.
+/// `cargo test --release -p tensortrain func::expr::tests::bench -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn bench_against_closures() {

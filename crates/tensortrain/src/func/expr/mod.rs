@@ -1,4 +1,5 @@
-//! Arithmetic expressions of `x0 .. x{D-1}`, parsed once and evaluated over whole batches.
+//! Arithmetic expressions of `x0 .. x{D-1}`, parsed once and evaluated over whole batches:
+//! the language of `tt cross --expr`, of cost and scene files and of the Python bindings.
 //!
 //! # Syntax
 //!
@@ -37,15 +38,35 @@
 //! # Examples
 //!
 //! ```
-//! use tt_cli::expr::Expr;
-//! let f = Expr::parse("exp(-(x0^2 + x1^2))", 2).unwrap();
+//! use tensortrain::func::expr::Expr;
+//! let f = Expr::parse("exp(-(x0^2 + x1^2))", 2)?;
 //! let mut out = [0.0; 2];
 //! f.eval_batch(&[0.0, 0.0, 1.0, 1.0], &mut out);
 //! assert_eq!(out, [1.0, (-2.0f64).exp()]);
+//! # Ok::<(), tensortrain::Error>(())
+//! ```
+//!
+//! An expression is a [`BatchFn`], so cross approximation and TTGO take it like any other
+//! function, and a [`ParseError`] converts into [`crate::Error::Expr`] with `?`:
+//!
+//! ```
+//! use tensortrain::cross::{cross_on_domain, CrossParams};
+//! use tensortrain::func::expr::Expr;
+//! use tensortrain::Domain;
+//!
+//! let f = Expr::parse("x0 * x1 + x2", 3)?;
+//! let domain = Domain::uniform(3, -1.0, 1.0, 16)?;
+//! let (tt, _report) = cross_on_domain(&domain, &f, &CrossParams::default(), None)?;
+//! assert_eq!(tt.max_rank(), 2);
+//!
+//! let err = Expr::parse("x0 +", 1).unwrap_err();
+//! assert!(matches!(tensortrain::Error::from(err), tensortrain::Error::Expr(_)));
+//! # Ok::<(), tensortrain::Error>(())
 //! ```
 
 mod program;
 
+use crate::func::BatchFn;
 use program::{BinOp, Node, Program, UnOp};
 use std::fmt;
 
@@ -221,13 +242,13 @@ impl fmt::Display for Expr {
     }
 }
 
-impl tensortrain::func::BatchFn for Expr {
+impl BatchFn for Expr {
     fn ndim(&self) -> usize {
         self.ndim
     }
-    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> tensortrain::Result<()> {
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> crate::Result<()> {
         if out.len().checked_mul(self.ndim) != Some(x.len()) {
-            return Err(tensortrain::Error::shape(format!(
+            return Err(crate::Error::shape(format!(
                 "a batch of {} rows of {} variables needs {} inputs, got {}",
                 out.len(),
                 self.ndim,
