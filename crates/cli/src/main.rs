@@ -1,44 +1,161 @@
 //! `tt`: the command-line tool for tensor-train methods.
 //!
-//! Exit codes: 0 success, 1 a failure while running (unreadable file, non-finite function
-//! value, numerical failure), 2 bad usage or invalid arguments.
+//! Exit codes, decided here and nowhere else: 0 success (or stdout closed by its reader),
+//! 1 a failure while running (unreadable file, non-finite function value, numerical
+//! failure), 2 bad usage or invalid arguments (clap's own usage errors are 2 as well).
+//!
+//! Layout: `main` parses and dispatches to one module per subcommand in [`cmd`]; those use
+//! only the shared [`common`] module and the figures of [`plot`].
 
-mod args;
-#[macro_use]
-mod commands;
-mod ergodic;
-mod ergodic_compare;
+mod cmd;
+mod common;
 #[allow(dead_code)] // parts of the figure API are used by later commands only
 mod plot;
 
-mod progress;
-mod ttgo_bench;
-mod ttgo_cmd;
-
-use clap::Parser;
+use clap::{Parser, Subcommand};
+use common::{StdoutClosed, UsageError};
 use std::process::ExitCode;
 
-fn main() -> ExitCode {
-    let cli = args::Cli::parse();
-    match commands::run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            let code = if e.downcast_ref::<commands::UsageError>().is_some() {
-                2
-            } else {
-                1
-            };
-            // Print the context chain, skipping a cause already spelled out by its parent
-            // (library errors include their source in their own message).
-            let mut msg = e.to_string();
-            for cause in e.chain().skip(1) {
-                let c = cause.to_string();
-                if !msg.contains(&c) {
-                    msg = format!("{msg}: {c}");
-                }
-            }
-            eprintln!("error: {msg}");
-            ExitCode::from(code)
+/// Tensor-train methods: approximate, inspect, evaluate, compress and convert TT models.
+#[derive(Parser, Debug)]
+#[command(name = "tt", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Approximate a built-in test function or an expression by TT-cross and save the model.
+    Cross(cmd::cross::CrossArgs),
+    /// Run cross on a built-in default problem (a 10-D Gaussian mixture) and print the report.
+    Demo(cmd::demo::DemoArgs),
+    /// Show a model's dimensions, modes, ranks, parameter count, norm and axes.
+    Info(cmd::info::InfoArgs),
+    /// Evaluate a model at points or multi-indices.
+    Eval(cmd::eval::EvalArgs),
+    /// Compress a model by TT-rounding to a relative accuracy and/or a maximum rank.
+    Round(cmd::round::RoundArgs),
+    /// Convert between the native model format (.ttm) and numpy's .npz, by extension.
+    Convert(cmd::convert::ConvertArgs),
+    /// List the built-in test functions with their standard domains and known optima.
+    Functions(cmd::functions::FunctionsArgs),
+    /// Draw samples from a model's TT distribution (Pr ∝ P^2, or Pr ∝ P with --linear).
+    Sample(cmd::sample::SampleArgs),
+    /// TTGO: build (or load) a model of a cost, condition on a task, return the best solutions.
+    Optimize(cmd::optimize::OptimizeArgs),
+    /// Plot TTGO samples over the cost contours of a 2-D slice, one panel per alpha (PNG+SVG).
+    Plot(cmd::plot::PlotArgs),
+    /// Deterministic top-k search (largest |P|) or the extrema of a model (Algorithm 5).
+    Search(cmd::search::SearchArgs),
+    /// Appendix B.1: TTGO against uniform initialization with the same local solver.
+    Benchmark(cmd::benchmark::BenchmarkArgs),
+    /// Ergodic exploration with TT (thesis chapter 3): run, bench, compare.
+    Ergodic(cmd::ergodic::ErgodicArgs),
+}
+
+fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Cross(a) => cmd::cross::run(a),
+        Command::Demo(a) => cmd::demo::run(a),
+        Command::Info(a) => cmd::info::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
+        Command::Round(a) => cmd::round::run(a),
+        Command::Convert(a) => cmd::convert::run(a),
+        Command::Functions(a) => cmd::functions::run(a),
+        Command::Sample(a) => cmd::sample::run(a),
+        Command::Optimize(a) => cmd::optimize::run(a),
+        Command::Plot(a) => cmd::plot::run(a),
+        Command::Search(a) => cmd::search::run(a),
+        Command::Benchmark(a) => cmd::benchmark::run(a),
+        Command::Ergodic(a) => cmd::ergodic::run(a),
+    }
+}
+
+/// What an error means for the exit code.
+#[derive(Debug, PartialEq, Eq)]
+enum Outcome {
+    /// The reader closed stdout: a normal end of output, exit 0 without a message.
+    StdoutClosed,
+    /// Bad usage: exit 2.
+    Usage,
+    /// A failure while running: exit 1.
+    Failure,
+}
+
+fn outcome(e: &anyhow::Error) -> Outcome {
+    for cause in e.chain() {
+        let broken_pipe = cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe);
+        if cause.is::<StdoutClosed>() || broken_pipe {
+            return Outcome::StdoutClosed;
         }
+        if cause.is::<UsageError>() {
+            return Outcome::Usage;
+        }
+    }
+    Outcome::Failure
+}
+
+/// The context chain in one line, skipping a cause already spelled out by its parent
+/// (library errors include their source in their own message).
+fn message(e: &anyhow::Error) -> String {
+    let mut msg = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.contains(&c) {
+            msg = format!("{msg}: {c}");
+        }
+    }
+    msg
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => match outcome(&e) {
+            Outcome::StdoutClosed => ExitCode::SUCCESS,
+            Outcome::Usage => {
+                eprintln!("error: {}", message(&e));
+                ExitCode::from(2)
+            }
+            Outcome::Failure => {
+                eprintln!("error: {}", message(&e));
+                ExitCode::from(1)
+            }
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use anyhow::Context;
+
+    #[test]
+    fn exit_outcomes_follow_the_error_chain() {
+        let usage = common::usage("--dim must be at least 1");
+        assert_eq!(outcome(&usage), Outcome::Usage);
+        assert_eq!(outcome(&usage.context("while parsing")), Outcome::Usage);
+        let io = anyhow::Error::new(std::io::Error::other("disk full"));
+        assert_eq!(outcome(&io), Outcome::Failure);
+        let pipe = anyhow::Error::new(std::io::Error::from(std::io::ErrorKind::BrokenPipe));
+        assert_eq!(outcome(&pipe), Outcome::StdoutClosed);
+        assert_eq!(
+            outcome(&anyhow::Error::new(StdoutClosed)),
+            Outcome::StdoutClosed
+        );
+        let lib = common::lib_err(tensortrain::Error::Format("bad magic".into()));
+        assert_eq!(outcome(&lib), Outcome::Failure);
+        let r: anyhow::Result<()> = Err(std::io::Error::other("x")).context("cannot read 'm'");
+        assert_eq!(message(&r.unwrap_err()), "cannot read 'm': x");
+    }
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
     }
 }

@@ -6,6 +6,7 @@ use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use tensortrain::cross::{CrossEvent, Observer};
 
+/// A progress bar over the sweeps of a cross, drawn on stderr when it is a terminal.
 pub struct Bar {
     bar: ProgressBar,
     rank: usize,
@@ -13,6 +14,7 @@ pub struct Bar {
 }
 
 impl Bar {
+    /// A bar of `max_sweeps` steps.
     pub fn new(max_sweeps: usize) -> Self {
         let bar = ProgressBar::with_draw_target(
             Some(max_sweeps as u64),
@@ -33,6 +35,7 @@ impl Bar {
             error: f64::NAN,
         }
     }
+    /// Remove the bar from the terminal.
     pub fn finish(&self) {
         self.bar.finish_and_clear();
     }

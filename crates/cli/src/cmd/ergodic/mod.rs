@@ -2,7 +2,9 @@
 //! the trajectory, the metric and plots; `bench` the control step and pre-processing (Table
 //! 3.1). The nested subcommand enum is meant to grow (`compare` comes next).
 
-use crate::commands::{load_model, UsageError};
+mod compare;
+
+use crate::common::{load_model, rob_err, usage};
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
@@ -36,7 +38,7 @@ pub enum ErgodicCommand {
     Bench(BenchArgs),
     /// Compare ergodic, sampling-based and spiral exploration on random GMM targets (thesis
     /// Table 3.2 and Figure 3.6).
-    Compare(crate::ergodic_compare::CompareArgs),
+    Compare(compare::CompareArgs),
 }
 
 #[derive(Args, Debug)]
@@ -124,26 +126,11 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
-fn usage(msg: impl Into<String>) -> anyhow::Error {
-    anyhow::Error::new(UsageError(msg.into()))
-}
-
-/// Errors of the caller's arguments are usage errors (exit code 2).
-fn rob_err(e: robotics::Error) -> anyhow::Error {
-    match e {
-        robotics::Error::InvalidParam { .. } | robotics::Error::Shape(_) => usage(e.to_string()),
-        robotics::Error::Tt(
-            ref t @ (tensortrain::Error::InvalidParam { .. } | tensortrain::Error::Shape(_)),
-        ) => usage(t.to_string()),
-        other => anyhow::Error::new(other),
-    }
-}
-
 pub fn run(a: ErgodicArgs) -> Result<()> {
     match a.command {
         ErgodicCommand::Run(r) => cmd_run(r),
         ErgodicCommand::Bench(b) => cmd_bench(b),
-        ErgodicCommand::Compare(c) => crate::ergodic_compare::run_compare(&c),
+        ErgodicCommand::Compare(c) => compare::run_compare(&c),
     }
 }
 

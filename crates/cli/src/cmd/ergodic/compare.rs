@@ -7,7 +7,7 @@
 //! `--plot PATH`, also runs the repeated-reset experiment and writes the cumulative average
 //! time curves (Figure 3.6).
 
-use crate::commands::UsageError;
+use crate::common::UsageError;
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::Context as _;
 use robotics::explore::{

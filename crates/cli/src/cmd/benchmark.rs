@@ -1,0 +1,118 @@
+//! `tt benchmark`: the comparison of appendix B.1 ([`robotics::ttgo_bench`]), TTGO against
+//! uniform initialization with the same local solver. Parses the arguments, sets up the
+//! problem, prints the library's table (and with `--json` its rows).
+
+use crate::common::problem::{setup, ProblemArgs};
+use crate::common::{outln, parse_list, rob_err, usage};
+use anyhow::Result;
+use clap::Args;
+use robotics::ttgo_bench::{self, BenchParams, BenchProblem};
+use serde_json::json;
+
+/// Arguments of `tt benchmark`.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct BenchmarkArgs {
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// Number of test cases (random task values, or repeated seeds without task axes).
+    #[arg(long, default_value_t = ttgo_bench::DEFAULT_CASES)]
+    pub cases: usize,
+    /// Sample priorities to compare.
+    #[arg(long, default_value = "0,0.5,0.75,0.9")]
+    pub alphas: String,
+    /// Numbers of samples N to compare.
+    #[arg(long, default_value = "1,10,100,1000")]
+    pub samples: String,
+    /// Refine the best this many candidates of each run (min(N, this)).
+    #[arg(long, default_value_t = ttgo_bench::DEFAULT_REFINE_BEST)]
+    pub refine_best: usize,
+    /// A refined solution is a success when its cost is below this (default: 1e-3 above the
+    /// known optimum for the B.1 costs; for densities, 99% of the global maximum).
+    #[arg(long)]
+    pub threshold: Option<f64>,
+    /// Seed of the task values and the samples.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn params(a: &BenchmarkArgs) -> Result<BenchParams> {
+    let alphas: Vec<f64> = parse_list(&a.alphas, "--alphas")?;
+    let ns: Vec<f64> = parse_list(&a.samples, "--samples")?;
+    if ns
+        .iter()
+        .any(|&n| n < 1.0 || n.fract() != 0.0 || n > usize::MAX as f64)
+    {
+        return Err(usage(
+            "--samples: give positive integers, e.g. 1,10,100,1000",
+        ));
+    }
+    let p = BenchParams {
+        cases: a.cases,
+        alphas,
+        samples: ns.iter().map(|&n| n as usize).collect(),
+        refine_best: a.refine_best,
+        threshold: a.threshold,
+        seed: a.seed,
+    };
+    p.validate().map_err(rob_err)?;
+    Ok(p)
+}
+
+/// Runs `tt benchmark`.
+///
+/// # Errors
+/// Usage errors for bad arguments (checked before the model is built); the build's and the
+/// queries' errors.
+pub fn run(a: BenchmarkArgs) -> Result<()> {
+    let params = params(&a)?;
+    let prob = setup(&a.problem, a.json)?;
+    let report = ttgo_bench::run(
+        &BenchProblem {
+            label: &prob.label,
+            model: &prob.model,
+            cost: &prob.cost,
+            maximized: prob.is_density,
+        },
+        &params,
+    )
+    .map_err(rob_err)?;
+    for line in report.to_string().lines() {
+        outln!("{line}");
+    }
+    if a.json {
+        let recs: Vec<_> = report
+            .rows
+            .iter()
+            .map(|r| {
+                json!({
+                    "success_rate": r.success_rate,
+                    "best_success_rate": r.best_success_rate,
+                    "mean_initial_cost": r.mean_initial_cost,
+                    "mean_final_cost": r.mean_final_cost,
+                    "mean_query_seconds": r.mean_query_seconds,
+                    "method": r.method.name(),
+                    "samples": r.samples,
+                    "alpha": r.alpha,
+                })
+            })
+            .collect();
+        outln!(
+            "{}",
+            json!({
+                "function": report.function,
+                "ndim": report.ndim,
+                "task_dims": report.task_dims,
+                "cases": report.cases,
+                "threshold": report.threshold,
+                "build_seconds": prob.build_seconds,
+                "ranks": prob.model.tt().ranks(),
+                "results": recs,
+            })
+        );
+    }
+    Ok(())
+}

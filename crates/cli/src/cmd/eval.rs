@@ -1,0 +1,176 @@
+//! `tt eval`: evaluate a model at points or multi-indices.
+
+use crate::common::{has_ext, lib_err, load_model, outln, usage};
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use tensortrain::io;
+use tensortrain::Interp;
+
+/// `--interp`.
+#[derive(Copy, Clone, Debug, ValueEnum)]
+pub enum InterpArg {
+    /// Nearest grid node.
+    Nearest,
+    /// Piecewise linear.
+    Linear,
+    /// Cubic Catmull-Rom.
+    Cubic,
+}
+
+/// Arguments of `tt eval`.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct EvalArgs {
+    /// Model file (.ttm or .npz).
+    pub model: PathBuf,
+    /// Points as "x0,x1,..;x0,x1,.." (semicolon between points).
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["indices", "input"])]
+    pub points: Option<String>,
+    /// Multi-indices as "i0,i1,..;i0,i1,..".
+    #[arg(long, conflicts_with = "input")]
+    pub indices: Option<String>,
+    /// A .npy or .csv file with one point (or multi-index, with --as-indices) per row.
+    #[arg(long)]
+    pub input: Option<PathBuf>,
+    /// Read --input rows as multi-indices instead of points.
+    #[arg(long, requires = "input")]
+    pub as_indices: bool,
+    /// Interpolation along continuous axes.
+    #[arg(long, value_enum, default_value = "linear")]
+    pub interp: InterpArg,
+    /// Write the values to a .npy or .csv file instead of stdout.
+    #[arg(long, short = 'o')]
+    pub output: Option<PathBuf>,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parse "a,b,c;d,e,f" into rows.
+fn parse_rows<T: std::str::FromStr>(s: &str, what: &str) -> Result<Vec<Vec<T>>> {
+    s.split(';')
+        .filter(|r| !r.trim().is_empty())
+        .enumerate()
+        .map(|(i, row)| {
+            row.split(',')
+                .map(|v| {
+                    v.trim().parse::<T>().map_err(|_| {
+                        usage(format!(
+                            "{what}: row {i}: '{}' is not a valid number",
+                            v.trim()
+                        ))
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn flatten_rows<T: Copy>(rows: Vec<Vec<T>>, d: usize, what: &str) -> Result<Vec<T>> {
+    let mut out = Vec::with_capacity(rows.len() * d);
+    for (i, r) in rows.iter().enumerate() {
+        if r.len() != d {
+            return Err(usage(format!(
+                "{what}: row {i} has {} values but the model has {d} axes",
+                r.len()
+            )));
+        }
+        out.extend_from_slice(r);
+    }
+    Ok(out)
+}
+
+fn read_table(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
+    if has_ext(path, "npy") {
+        let (shape, data) =
+            io::npy::read_npy(path).with_context(|| format!("cannot read '{}'", path.display()))?;
+        match shape.len() {
+            1 => Ok((shape[0], 1, data)),
+            2 => Ok((shape[0], shape[1], data)),
+            n => bail!(
+                "'{}' holds a {n}-dimensional array; give a 2-D (rows x D) array",
+                path.display()
+            ),
+        }
+    } else {
+        io::csv::read_csv(path).with_context(|| format!("cannot read '{}'", path.display()))
+    }
+}
+
+/// Runs `tt eval`.
+///
+/// # Errors
+/// Usage errors for malformed points, indices or tables; the files' errors.
+pub fn run(a: EvalArgs) -> Result<()> {
+    let m = load_model(&a.model)?;
+    let d = m.tt.ndim();
+    let interp = match a.interp {
+        InterpArg::Nearest => Interp::Nearest,
+        InterpArg::Linear => Interp::Linear,
+        InterpArg::Cubic => Interp::Cubic,
+    };
+    let (values, rows) = if let Some(s) = &a.indices {
+        let idx = flatten_rows(parse_rows::<usize>(s, "--indices")?, d, "--indices")?;
+        (m.tt.try_eval_batch(&idx).map_err(lib_err)?, idx.len() / d)
+    } else if let Some(s) = &a.points {
+        let x = flatten_rows(parse_rows::<f64>(s, "--points")?, d, "--points")?;
+        (
+            m.tt.eval_points(&m.domain, &x, interp).map_err(lib_err)?,
+            x.len() / d,
+        )
+    } else if let Some(p) = &a.input {
+        let (rows, cols, data) = read_table(p)?;
+        if cols != d {
+            return Err(usage(format!(
+                "'{}' has {cols} columns but the model has {d} axes",
+                p.display()
+            )));
+        }
+        if a.as_indices {
+            let idx = data
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    if v >= 0.0 && v.fract() == 0.0 && v < usize::MAX as f64 {
+                        Ok(v as usize)
+                    } else {
+                        Err(usage(format!(
+                            "row {} column {}: {v} is not a valid index",
+                            i / d,
+                            i % d
+                        )))
+                    }
+                })
+                .collect::<Result<Vec<_>>>()?;
+            (m.tt.try_eval_batch(&idx).map_err(lib_err)?, rows)
+        } else {
+            (
+                m.tt.eval_points(&m.domain, &data, interp)
+                    .map_err(lib_err)?,
+                rows,
+            )
+        }
+    } else {
+        return Err(usage("give --points, --indices or --input"));
+    };
+    if let Some(out) = &a.output {
+        if has_ext(out, "npy") {
+            io::npy::write_npy_f64(out, &[rows], &values)
+        } else {
+            let text: String = values.iter().map(|v| format!("{v:e}\n")).collect();
+            std::fs::write(out, text).map_err(tensortrain::Error::from)
+        }
+        .with_context(|| format!("cannot write '{}'", out.display()))?;
+        outln!("wrote {} values to {}", values.len(), out.display());
+    } else if !a.json {
+        for v in &values {
+            outln!("{v:e}");
+        }
+    }
+    if a.json {
+        outln!("{}", json!({ "values": values }));
+    }
+    Ok(())
+}

@@ -1,0 +1,124 @@
+//! `tt optimize`: TTGO. Build (or load) a model of a cost, condition on a task, return the
+//! best solutions.
+
+use crate::common::problem::{parse_task, setup, ProblemArgs};
+use crate::common::{lib_err, outln};
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod, Solution};
+
+/// Arguments of `tt optimize`.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct OptimizeArgs {
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// Task values v1,..,vK (K = --task-dims).
+    #[arg(long, allow_hyphen_values = true)]
+    pub task: Option<String>,
+    /// Prioritized sampling with priority A in [0, 1) (with --samples).
+    #[arg(long, conflicts_with = "top_k")]
+    pub alpha: Option<f64>,
+    /// Number of samples for prioritized sampling.
+    #[arg(long, conflicts_with = "top_k")]
+    pub samples: Option<usize>,
+    /// Deterministic top-k search (Algorithm 5) for K candidates (the default, K = 10).
+    #[arg(long)]
+    pub top_k: Option<usize>,
+    /// Beam width of the top-k search.
+    #[arg(long, default_value_t = 100)]
+    pub beam: usize,
+    /// Number of solutions to keep and refine.
+    #[arg(long)]
+    pub keep: Option<usize>,
+    /// Do not refine the candidates with the local solver.
+    #[arg(long)]
+    pub no_refine: bool,
+    /// Return one solution per distinct mode: drop solutions within this distance (box
+    /// scaled to [0, 1] per axis, max-norm) of a better one.
+    #[arg(long)]
+    pub diversity: Option<f64>,
+    /// Seed of the sampling.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn query_params(a: &OptimizeArgs) -> QueryParams {
+    let (beam, seed) = (a.beam, a.seed);
+    let search = match (a.alpha, a.samples, a.top_k) {
+        (_, _, Some(k)) => SearchMethod::TopK {
+            k,
+            beam: beam.max(k),
+        },
+        (None, None, None) => SearchMethod::TopK {
+            k: 10,
+            beam: beam.max(10),
+        },
+        (a, n, None) => SearchMethod::Sample {
+            alpha: a.unwrap_or(0.0),
+            samples: n.unwrap_or(100),
+            seed,
+        },
+    };
+    let keep = a.keep.unwrap_or(match search {
+        SearchMethod::TopK { k, .. } => k,
+        SearchMethod::Sample { samples, .. } => samples.min(10),
+    });
+    QueryParams::default()
+        .search(search)
+        .keep(keep)
+        .refine(!a.no_refine)
+        .diversity(a.diversity)
+}
+
+/// Runs `tt optimize`.
+///
+/// # Errors
+/// Usage errors for bad arguments; the build's, the query's and the files' errors.
+pub fn run(a: OptimizeArgs) -> Result<()> {
+    let task = parse_task(&a.task, a.problem.task_dims)?;
+    let qp = query_params(&a);
+    let prob = setup(&a.problem, a.json)?;
+    let report = prob.model.query(&task, &prob.cost, &qp).map_err(lib_err)?;
+    let sign = prob.cost.sign();
+    outln!("{}: {}", prob.label, report);
+    for (i, s) in report.solutions.iter().enumerate() {
+        outln!(
+            "{:>3}  {} = {:.6e}  (candidate {:.6e})  x = [{}]",
+            i + 1,
+            if prob.is_density { "density" } else { "cost" },
+            sign * s.cost,
+            sign * s.initial_cost,
+            s.x.iter()
+                .map(|v| format!("{v:.6}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if a.json {
+        let sol = |s: &Solution| json!({"x": s.x, "cost": s.cost, "initial_x": s.initial_x, "initial_cost": s.initial_cost});
+        outln!(
+            "{}",
+            json!({
+                "function": prob.label,
+                "task": task,
+                "solutions": report.solutions.iter().map(sol).collect::<Vec<_>>(),
+                "candidates": report.candidates,
+                "build_seconds": if prob.built { prob.build_seconds } else { 0.0 },
+                "load_seconds": if prob.built { 0.0 } else { prob.build_seconds },
+                "query_seconds": report.seconds,
+                "condition_seconds": report.condition_seconds,
+                "search_seconds": report.search_seconds,
+                "rescore_seconds": report.rescore_seconds,
+                "refine_seconds": report.refine_seconds,
+                "ranks": prob.model.tt().ranks(),
+                "modes": prob.model.tt().modes(),
+            })
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,179 @@
+//! `tt plot`: TTGO samples over the cost contours of a 2-D slice, one panel per sample
+//! priority (PNG + SVG).
+
+use crate::common::problem::{parse_task, setup, ProblemArgs};
+use crate::common::{lib_err, outln, parse_list, usage};
+use crate::plot::{self, Figure, PALETTE};
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+use std::path::PathBuf;
+use tensortrain::func::BatchFn;
+use tensortrain::sample::{SampleParams, TtDistribution};
+use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod};
+use tensortrain::Interp;
+
+/// Arguments of `tt plot`.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct PlotArgs {
+    #[command(flatten)]
+    pub problem: ProblemArgs,
+    /// Task values v1,..,vK (K = --task-dims).
+    #[arg(long, allow_hyphen_values = true)]
+    pub task: Option<String>,
+    /// One panel per sample priority.
+    #[arg(long, default_value = "0,0.5,0.75,0.9")]
+    pub alphas: String,
+    /// Samples per panel.
+    #[arg(long, default_value_t = 1000)]
+    pub samples: usize,
+    /// The two decision axes to show (0-based among the decision variables).
+    #[arg(long, default_value = "0,1")]
+    pub axes: String,
+    /// Contour resolution per axis.
+    #[arg(long, default_value_t = 120)]
+    pub resolution: usize,
+    /// Seed of the sampling.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output path: writes PATH.svg and PATH.png.
+    #[arg(long, short = 'o')]
+    pub output: PathBuf,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `tt plot`.
+///
+/// # Errors
+/// Usage errors for bad arguments; the build's, the sampling's and the files' errors.
+pub fn run(a: PlotArgs) -> Result<()> {
+    let task = parse_task(&a.task, a.problem.task_dims)?;
+    let alphas: Vec<f64> = parse_list(&a.alphas, "--alphas")?;
+    let axes: Vec<f64> = parse_list(&a.axes, "--axes")?;
+    let prob = setup(&a.problem, a.json)?;
+    let k = prob.model.task_dims();
+    let m = prob.model.decision_dims();
+    if axes.len() != 2
+        || axes
+            .iter()
+            .any(|&v| v < 0.0 || v.fract() != 0.0 || v as usize >= m)
+    {
+        return Err(usage(format!(
+            "--axes needs two distinct decision-axis numbers in 0..{m}, got '{}'",
+            a.axes
+        )));
+    }
+    let (ax, ay) = (axes[0] as usize, axes[1] as usize);
+    if ax == ay && m > 1 {
+        return Err(usage("--axes: the two axes must differ"));
+    }
+    if !(2..=1000).contains(&a.resolution) {
+        return Err(usage("--resolution must be in 2..=1000"));
+    }
+    // The slice through the best solution for the other decision axes.
+    let best = prob
+        .model
+        .query(
+            &task,
+            &prob.cost,
+            &QueryParams::default()
+                .search(SearchMethod::TopK { k: 1, beam: 100 })
+                .keep(1),
+        )
+        .map_err(lib_err)?;
+    let x_best = best
+        .solutions
+        .first()
+        .map(|s| s.x.clone())
+        .unwrap_or(vec![0.0; m]);
+    let dom = prob.model.domain();
+    let (xlo, xhi) = dom.axis(k + ax).bounds();
+    let (ylo, yhi) = dom.axis(k + ay).bounds();
+    let res = a.resolution;
+    let mut pts = Vec::with_capacity(res * res * (k + m));
+    for iy in 0..res {
+        for ix in 0..res {
+            pts.extend_from_slice(&task);
+            let mut x = x_best.clone();
+            x[ax] = xlo + (xhi - xlo) * (ix as f64 + 0.5) / res as f64;
+            if m > 1 {
+                x[ay] = ylo + (yhi - ylo) * (iy as f64 + 0.5) / res as f64;
+            }
+            pts.extend_from_slice(&x);
+        }
+    }
+    let mut vals = vec![0.0; res * res];
+    prob.cost.eval_points(&pts, &mut vals).map_err(lib_err)?;
+    let (cond, cdom) = prob
+        .model
+        .condition(&task, Interp::Linear)
+        .map_err(lib_err)?;
+    let dist = TtDistribution::squared_right_orthogonal(&cond).map_err(lib_err)?;
+    let mut figs = Vec::new();
+    let mut counts = Vec::new();
+    for &alpha in &alphas {
+        let params = SampleParams::default()
+            .alpha(alpha)
+            .seed(a.seed)
+            .spread(true);
+        let s = dist
+            .sample_points(&cdom, a.samples, &params)
+            .map_err(lib_err)?;
+        let xs: Vec<f64> = s.chunks(m).map(|r| r[ax]).collect();
+        let ys: Vec<f64> = s
+            .chunks(m)
+            .map(|r| if m > 1 { r[ay] } else { 0.0 })
+            .collect();
+        let title = if task.is_empty() {
+            format!("{}: alpha = {alpha}", prob.label)
+        } else {
+            format!(
+                "{}: task ({}), alpha = {alpha}",
+                prob.label,
+                task.iter()
+                    .map(|v| format!("{v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        let mut f = Figure::new(&title, &format!("x{}", k + ax), &format!("x{}", k + ay))
+            .x_range(xlo, xhi)
+            .y_range(ylo, yhi);
+        // Cost contours: dark = low cost (thesis figures B.1-B.5); for densities dark = high.
+        let shown: Vec<f64> = if prob.is_density {
+            vals.clone()
+        } else {
+            vals.iter().map(|v| (1.0 + v.max(0.0)).ln()).collect()
+        };
+        f.heatmap(&shown, res, res, (xlo, xhi), (ylo, yhi), true);
+        f.scatter(&xs, &ys, PALETTE[0], 1.6, "samples");
+        f.scatter(
+            &[x_best[ax]],
+            &[if m > 1 { x_best[ay] } else { 0.0 }],
+            PALETTE[3],
+            4.0,
+            "best",
+        );
+        figs.push(f);
+        counts.push(s.len() / m);
+    }
+    let written = plot::save(&figs, 2, &a.output)?;
+    for w in &written {
+        outln!("wrote {}", w.display());
+    }
+    if a.json {
+        outln!(
+            "{}",
+            json!({
+                "files": written.iter().map(|w| w.display().to_string()).collect::<Vec<_>>(),
+                "alphas": alphas,
+                "samples": counts,
+                "best": x_best,
+            })
+        );
+    }
+    Ok(())
+}

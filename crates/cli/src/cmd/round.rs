@@ -1,0 +1,74 @@
+//! `tt round`: compress a model by TT-rounding to a relative accuracy and/or a maximum rank.
+
+use crate::common::{lib_err, load_model, outln, save_model};
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+use tensortrain::io::Model;
+
+/// Arguments of `tt round`.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct RoundArgs {
+    /// Model file (.ttm or .npz).
+    pub model: PathBuf,
+    /// Relative Frobenius accuracy.
+    #[arg(long, default_value_t = 1e-10)]
+    pub tol: f64,
+    /// Largest rank after rounding.
+    #[arg(long)]
+    pub max_rank: Option<usize>,
+    /// Where to write the rounded model.
+    #[arg(long, short = 'o')]
+    pub output: PathBuf,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `tt round`.
+///
+/// # Errors
+/// Usage errors for bad parameters; the model files' errors.
+pub fn run(a: RoundArgs) -> Result<()> {
+    let m = load_model(&a.model)?;
+    let start = Instant::now();
+    let before = m.tt.ranks().to_vec();
+    let rounded =
+        m.tt.round(a.tol, a.max_rank.unwrap_or(usize::MAX))
+            .map_err(lib_err)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let rel_change = {
+        let diff = rounded.sub(&m.tt).map_err(lib_err)?;
+        let n = m.tt.norm();
+        if n > 0.0 {
+            diff.norm() / n
+        } else {
+            0.0
+        }
+    };
+    outln!("ranks {:?} -> {:?}", before, rounded.ranks());
+    outln!(
+        "parameters {} -> {}; relative change {rel_change:.3e}; {seconds:.4} s",
+        m.tt.num_params(),
+        rounded.num_params()
+    );
+    let out = Model::new(rounded, m.domain).map_err(lib_err)?;
+    save_model(&out, &a.output)?;
+    outln!("wrote {}", a.output.display());
+    if a.json {
+        outln!(
+            "{}",
+            json!({
+                "ranks_before": before,
+                "ranks": out.tt.ranks(),
+                "parameters": out.tt.num_params(),
+                "relative_change": rel_change,
+                "seconds": seconds,
+            })
+        );
+    }
+    Ok(())
+}

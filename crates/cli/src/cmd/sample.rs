@@ -1,0 +1,115 @@
+//! `tt sample`: draw samples from a model's TT distribution (Pr ∝ P^2, or Pr ∝ P).
+
+use crate::common::{lib_err, load_model, outln, write_table};
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+use tensortrain::io;
+use tensortrain::sample::{DensityKind, SampleParams, TtDistribution};
+
+/// Arguments of `tt sample`.
+#[derive(Args, Debug)]
+pub struct SampleArgs {
+    /// Model file (.ttm or .npz).
+    pub model: PathBuf,
+    /// Number of samples N.
+    #[arg(long, short = 'n')]
+    pub count: usize,
+    /// Sample priority in [0, 1): 0 is exact sampling, near 1 concentrates on the modes.
+    #[arg(long, default_value_t = 0.0)]
+    pub alpha: f64,
+    /// Seed (the same seed gives the same samples on any machine and thread count).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write int64 multi-indices of shape (N, D) instead of float64 points.
+    #[arg(long)]
+    pub indices: bool,
+    /// Sample Pr ∝ P (the model must be nonnegative) instead of Pr ∝ P^2.
+    #[arg(long)]
+    pub linear: bool,
+    /// Spread samples uniformly within the grid cell of their node on continuous axes.
+    #[arg(long, conflicts_with = "indices")]
+    pub spread: bool,
+    /// Output file (.npy or .csv).
+    #[arg(long, short = 'o')]
+    pub output: PathBuf,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `tt sample`.
+///
+/// # Errors
+/// Usage errors for bad parameters or a model that is not a density for `--linear`; the
+/// files' errors.
+pub fn run(a: SampleArgs) -> Result<()> {
+    let m = load_model(&a.model)?;
+    let kind = if a.linear {
+        DensityKind::Linear
+    } else {
+        DensityKind::Squared
+    };
+    let start = Instant::now();
+    let dist = TtDistribution::new(&m.tt, kind).map_err(lib_err)?;
+    let params = SampleParams::default()
+        .alpha(a.alpha)
+        .seed(a.seed)
+        .spread(a.spread);
+    let d = m.tt.ndim();
+    let written;
+    // Preparing the distribution and drawing; writing the file is not included.
+    let seconds;
+    if a.indices {
+        let idx = dist.sample(a.count, &params).map_err(lib_err)?;
+        seconds = start.elapsed().as_secs_f64();
+        let data: Vec<i64> = idx.iter().map(|&i| i as i64).collect();
+        write_table(
+            &a.output,
+            d,
+            &data,
+            |v| v.to_string(),
+            || io::npy::write_npy_i64(&a.output, &[a.count, d], &data),
+        )?;
+        written = data.len();
+    } else {
+        let x = dist
+            .sample_points(&m.domain, a.count, &params)
+            .map_err(lib_err)?;
+        seconds = start.elapsed().as_secs_f64();
+        write_table(
+            &a.output,
+            d,
+            &x,
+            |v| format!("{v:e}"),
+            || io::npy::write_npy_f64(&a.output, &[a.count, d], &x),
+        )?;
+        written = x.len();
+    }
+    outln!(
+        "drew {} samples of Pr ∝ {} (alpha {}) in {:.3} s; wrote {} values to {}",
+        a.count,
+        if a.linear { "P" } else { "P^2" },
+        a.alpha,
+        seconds,
+        written,
+        a.output.display()
+    );
+    if a.json {
+        outln!(
+            "{}",
+            json!({
+                "count": a.count,
+                "ndim": d,
+                "alpha": a.alpha,
+                "density": if a.linear { "P" } else { "P^2" },
+                "log_normalizer": dist.log_normalizer(),
+                "output": a.output.display().to_string(),
+                "seconds": seconds,
+            })
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,137 @@
+//! A cross job: approximate a function on a domain by TT-cross, save the model, print the
+//! report (and optionally plot the convergence). `tt cross` and `tt demo` run it.
+
+use super::error::lib_err;
+use super::model::save_model;
+use super::output::outln;
+use super::progress::Bar;
+use crate::plot;
+use anyhow::Result;
+use serde_json::json;
+use std::path::Path;
+use std::time::Instant;
+use tensortrain::cross::{self, CrossParams, StopReason};
+use tensortrain::func::BatchFn;
+use tensortrain::io::Model;
+use tensortrain::Domain;
+
+/// What to approximate, with what, and where the results go.
+pub struct CrossJob<'a> {
+    /// The function.
+    pub f: &'a dyn BatchFn,
+    /// Its name in the output.
+    pub label: String,
+    /// The grid.
+    pub domain: Domain,
+    /// Cross parameters.
+    pub params: CrossParams,
+    /// The model file to write.
+    pub output: &'a Path,
+    /// Where to plot the convergence history, if anywhere.
+    pub plot: Option<&'a Path>,
+    /// Print one JSON object as the last line of stdout.
+    pub json: bool,
+}
+
+/// The name of a stop reason in the output.
+pub fn stop_name(s: StopReason) -> &'static str {
+    match s {
+        StopReason::Converged => "converged",
+        StopReason::Stalled => "stalled",
+        StopReason::MaxRank => "max_rank",
+        StopReason::MaxSweeps => "max_sweeps",
+        StopReason::MaxEvals => "max_evals",
+        StopReason::Observer => "observer",
+        #[allow(unreachable_patterns)]
+        _ => "other",
+    }
+}
+
+/// Runs the job.
+///
+/// # Errors
+/// The cross's errors (usage errors for bad parameters), the model file's.
+pub fn run_cross(job: CrossJob<'_>) -> Result<()> {
+    let start = Instant::now();
+    let mut bar = Bar::new(job.params.max_sweeps);
+    let result = cross::cross_on_domain(&job.domain, job.f, &job.params, Some(&mut bar));
+    bar.finish();
+    let (tt, report) = result.map_err(lib_err)?;
+    if report.sweeps == 0 {
+        eprintln!(
+            "warning: the evaluation budget ({} evaluations) ran out before the first sweep \
+             finished, so the model is zero; raise --max-evals",
+            report.evals
+        );
+    }
+    let model = Model::new(tt, job.domain).map_err(lib_err)?;
+    save_model(&model, job.output)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let tt = &model.tt;
+    outln!(
+        "{}: d = {}, ranks {:?}, {} parameters",
+        job.label,
+        tt.ndim(),
+        tt.ranks(),
+        tt.num_params()
+    );
+    outln!(
+        "stop: {} after {} sweeps; {} evaluations ({} cache hits); validation error {:.3e}; {:.3} s",
+        stop_name(report.stop),
+        report.sweeps,
+        report.evals,
+        report.cache_hits,
+        report.validation_error,
+        report.seconds
+    );
+    outln!("wrote {}", job.output.display());
+    if let Some(path) = job.plot {
+        let pts: Vec<plot::Point> = report
+            .history
+            .iter()
+            .map(|h| plot::Point {
+                x: h.evals as f64,
+                y: h.validation_error,
+                label: format!("r={}", h.max_rank),
+            })
+            .collect();
+        let svg = plot::log_line_chart(
+            &format!("TT-cross of {}", job.label),
+            "function evaluations",
+            "relative validation error",
+            &pts,
+        );
+        for written in plot::save_svg(&svg, path)? {
+            outln!("wrote {}", written.display());
+        }
+    }
+    if job.json {
+        let v = json!({
+            "function": job.label,
+            "output": job.output.display().to_string(),
+            "ndim": tt.ndim(),
+            "modes": tt.modes(),
+            "evals": report.evals,
+            "cache_hits": report.cache_hits,
+            "sweeps": report.sweeps,
+            "ranks": report.ranks,
+            "max_rank": tt.max_rank(),
+            "parameters": tt.num_params(),
+            "validation_error": report.validation_error,
+            "stop": stop_name(report.stop),
+            "seconds": report.seconds,
+            "total_seconds": seconds,
+            "history": report.history.iter().map(|h| json!({
+                "sweep": h.sweep,
+                "validation_error": h.validation_error,
+                "change": h.change,
+                "max_rank": h.max_rank,
+                "pivots_added": h.pivots_added,
+                "evals": h.evals,
+                "seconds": h.seconds,
+            })).collect::<Vec<_>>(),
+        });
+        outln!("{v}");
+    }
+    Ok(())
+}

@@ -1,0 +1,142 @@
+//! Domain arguments: `--bounds LO:HI` and `--grid N` (once for every axis or once per axis),
+//! `--axis KIND`, and comma-separated lists.
+
+use super::error::{lib_err, usage};
+use anyhow::Result;
+use clap::ValueEnum;
+use tensortrain::{Axis, Domain};
+
+/// The kind of grid on every axis (`--axis`).
+#[derive(Copy, Clone, Debug, ValueEnum)]
+pub enum AxisKindArg {
+    /// Equispaced nodes including both ends.
+    Uniform,
+    /// Chebyshev points of the first kind.
+    Chebyshev,
+    /// Gauss-Legendre nodes.
+    GaussLegendre,
+}
+
+/// A comma-separated list of numbers (empty items are skipped).
+///
+/// # Errors
+/// A usage error naming `name` and the item that is not a number.
+pub fn parse_list<T: std::str::FromStr>(s: &str, name: &str) -> Result<Vec<T>> {
+    s.split(',')
+        .filter(|t| !t.trim().is_empty())
+        .map(|t| {
+            t.trim()
+                .parse::<T>()
+                .map_err(|_| usage(format!("{name}: '{}' is not a number (in '{s}')", t.trim())))
+        })
+        .collect()
+}
+
+fn parse_bounds(s: &str) -> Result<(f64, f64)> {
+    let (lo, hi) = s
+        .split_once(':')
+        .ok_or_else(|| usage(format!("--bounds expects LO:HI, got '{s}'")))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .map_err(|_| usage(format!("--bounds: '{v}' is not a number (in '{s}')")))
+    };
+    let (lo, hi) = (p(lo)?, p(hi)?);
+    if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
+        return Err(usage(format!(
+            "--bounds {s}: need finite LO < HI (swap them if inverted)"
+        )));
+    }
+    Ok((lo, hi))
+}
+
+/// Per-axis values from an option given once (all axes) or `dim` times.
+fn per_axis<T: Clone>(
+    vals: &[T],
+    dim: usize,
+    name: &str,
+    default: impl Fn(usize) -> T,
+) -> Result<Vec<T>> {
+    match vals.len() {
+        0 => Ok((0..dim).map(default).collect()),
+        1 => Ok(vec![vals[0].clone(); dim]),
+        n if n == dim => Ok(vals.to_vec()),
+        n => Err(usage(format!(
+            "{name} given {n} times: give it once (all axes) or --dim = {dim} times (one per axis)"
+        ))),
+    }
+}
+
+/// The domain of `dim` axes of `kind` that `--bounds` and `--grid` describe, with
+/// `default_bounds` (one per axis) and `default_grid` nodes where they are not given.
+///
+/// # Errors
+/// Usage errors for malformed or inconsistent bounds and grids.
+pub fn build_domain(
+    dim: usize,
+    bounds: &[String],
+    grid: &[usize],
+    kind: AxisKindArg,
+    default_bounds: &[(f64, f64)],
+    default_grid: usize,
+) -> Result<Domain> {
+    let parsed: Vec<(f64, f64)> = bounds
+        .iter()
+        .map(|s| parse_bounds(s))
+        .collect::<Result<_>>()?;
+    let bounds = per_axis(&parsed, dim, "--bounds", |k| default_bounds[k])?;
+    let grid = per_axis(grid, dim, "--grid", |_| default_grid)?;
+    let axes = bounds
+        .iter()
+        .zip(&grid)
+        .map(|(&(lo, hi), &n)| match kind {
+            AxisKindArg::Uniform => Axis::uniform(lo, hi, n),
+            AxisKindArg::Chebyshev => Axis::chebyshev(lo, hi, n),
+            AxisKindArg::GaussLegendre => Axis::gauss_legendre(lo, hi, n),
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(lib_err)?;
+    Domain::new(axes).map_err(lib_err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::common::UsageError;
+
+    fn usage_msg(r: Result<impl std::fmt::Debug>) -> String {
+        let e = r.unwrap_err();
+        assert!(e.downcast_ref::<UsageError>().is_some(), "{e}");
+        e.to_string()
+    }
+
+    #[test]
+    fn bounds_and_grids_once_or_per_axis() {
+        let b = [String::from("0:1")];
+        let d = build_domain(3, &b, &[5], AxisKindArg::Uniform, &[(-1.0, 1.0); 3], 9).unwrap();
+        assert_eq!(d.modes(), vec![5; 3]);
+        assert_eq!(d.axis(2).bounds(), (0.0, 1.0));
+        let b: Vec<String> = ["0:1", "-2:2"].iter().map(|s| s.to_string()).collect();
+        let d = build_domain(2, &b, &[], AxisKindArg::Chebyshev, &[(0.0, 1.0); 2], 7).unwrap();
+        assert_eq!(d.modes(), vec![7, 7]);
+        assert_eq!(d.axis(1).bounds(), (-2.0, 2.0));
+        let dflt = build_domain(2, &[], &[], AxisKindArg::Uniform, &[(3.0, 4.0); 2], 4).unwrap();
+        assert_eq!(dflt.axis(0).bounds(), (3.0, 4.0));
+    }
+
+    #[test]
+    fn bad_bounds_grids_and_lists_are_usage_errors() {
+        let one = |s: &str| vec![s.to_string()];
+        let u = AxisKindArg::Uniform;
+        let def = [(0.0, 1.0); 2];
+        assert!(usage_msg(build_domain(2, &one("1:-1"), &[], u, &def, 4)).contains("LO < HI"));
+        assert!(usage_msg(build_domain(2, &one("1"), &[], u, &def, 4)).contains("LO:HI"));
+        assert!(usage_msg(build_domain(2, &one("a:1"), &[], u, &def, 4)).contains("'a'"));
+        assert!(usage_msg(build_domain(2, &[], &[3, 4, 5], u, &def, 4)).contains("--grid"));
+        assert_eq!(
+            parse_list::<f64>("1, 2,,3", "--x").unwrap(),
+            [1.0, 2.0, 3.0]
+        );
+        assert!(usage_msg(parse_list::<f64>("1,b", "--x")).contains("--x: 'b'"));
+    }
+}

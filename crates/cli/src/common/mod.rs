@@ -1,0 +1,18 @@
+//! What the subcommands share, and nothing else: domain arguments, model files, output,
+//! error classification, the progress bar, and the two pieces of work that several commands
+//! run (a cross job, a TTGO problem). Nothing here depends on a subcommand or on the
+//! dispatcher, so the binary's modules form a tree: `main` -> `cmd::*` -> `common`.
+
+pub mod cross_job;
+pub mod domain;
+pub mod error;
+pub mod model;
+pub mod output;
+pub mod problem;
+pub mod progress;
+
+pub use domain::{build_domain, parse_list, AxisKindArg};
+pub use error::{lib_err, rob_err, usage, StdoutClosed, UsageError};
+pub use model::{has_ext, load_model, save_model};
+pub(crate) use output::outln;
+pub use output::write_table;
