@@ -560,3 +560,131 @@ fn ttgo_bad_input_is_a_clear_usage_error() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Exit codes are decided in one place: bad usage is 2 and a failure while running is 1, for
+/// every subcommand, whether clap or the command itself finds the problem.
+#[test]
+fn exit_codes_are_two_for_usage_and_one_for_failures_everywhere() {
+    let dir = tmpdir("exit-codes");
+    let good = dir.join("good.ttm");
+    ok(&tt(&[
+        "cross",
+        "-e",
+        "x0 * x1",
+        "--dim",
+        "2",
+        "--grid",
+        "8",
+        "-o",
+        p(&good),
+    ]));
+    let corrupt = dir.join("corrupt.ttm");
+    std::fs::write(&corrupt, b"TTM\0 truncated").unwrap();
+    let out_npy = dir.join("out.npy");
+    let code = |args: &[&str]| {
+        let out = tt(args);
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        (out.status.code(), err)
+    };
+    // Usage errors (2): from clap, from argument checks, from the library's parameter checks.
+    for args in [
+        &["info"][..],
+        &["eval", p(&good), "--points", "0.1,zz"][..],
+        &["eval", p(&good), "--points", "0.1,0.2,0.3"][..],
+        &["round", p(&good), "--tol", "-1", "-o", p(&out_npy)][..],
+        &["convert", p(&good), p(&dir.join("x.txt"))][..],
+        &[
+            "sample",
+            p(&good),
+            "--count",
+            "5",
+            "--alpha",
+            "2",
+            "-o",
+            p(&out_npy),
+        ][..],
+        &["search", p(&good), "--top-k", "0"][..],
+        &[
+            "optimize",
+            "-f",
+            "himmelblau",
+            "--dim",
+            "2",
+            "--task-dims",
+            "2",
+        ][..],
+        &[
+            "benchmark",
+            "-f",
+            "himmelblau",
+            "--dim",
+            "2",
+            "--cases",
+            "0",
+        ][..],
+        &[
+            "benchmark",
+            "-f",
+            "himmelblau",
+            "--dim",
+            "2",
+            "--samples",
+            ",",
+        ][..],
+        &[
+            "benchmark",
+            "-f",
+            "himmelblau",
+            "--dim",
+            "2",
+            "--threshold",
+            "nan",
+        ][..],
+        &["ergodic", "run", "--dim", "0"][..],
+    ] {
+        let (c, err) = code(args);
+        assert_eq!(c, Some(2), "{args:?}: {err}");
+        assert!(err.contains("error"), "{args:?}: {err}");
+    }
+    // Failures while running (1): unreadable or corrupt model files.
+    for model in [&corrupt, &dir.join("missing.ttm")] {
+        for args in [
+            &["info", p(model)][..],
+            &["eval", p(model), "--points", "0.1,0.2"][..],
+            &["round", p(model), "-o", p(&out_npy)][..],
+            &["convert", p(model), p(&dir.join("y.npz"))][..],
+            &["sample", p(model), "--count", "5", "-o", p(&out_npy)][..],
+            &["search", p(model)][..],
+            &[
+                "optimize",
+                "-e",
+                "x0 + x1",
+                "--dim",
+                "2",
+                "--model",
+                p(model),
+            ][..],
+            &["ergodic", "run", "--model", p(model), "--steps", "1"][..],
+        ] {
+            let (c, err) = code(args);
+            assert_eq!(c, Some(1), "{args:?}: {err}");
+            assert!(err.contains("cannot read"), "{args:?}: {err}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn gmm_modes_is_a_registered_function_with_its_optimum() {
+    let out = tt(&["functions", "--dim", "3", "--json"]);
+    ok(&out);
+    let j = last_json(&out);
+    let f = j["functions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["name"] == "gmm-modes")
+        .expect("gmm-modes listed");
+    assert_eq!(f["argmin"], serde_json::json!([0.5, 0.5, 0.5]));
+    assert_eq!(f["minimum"], serde_json::json!(0.0));
+}
