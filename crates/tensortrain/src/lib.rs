@@ -40,7 +40,8 @@
 //! - [`tt`]: storage, evaluation, algebra, orthogonalization, rounding, TT-SVD.
 //! - [`linalg`]: faer wrappers, truncation rule, maxvol.
 //! - [`domain`]: axes, nodes and weights, interpolation, refinement.
-//! - [`func`]: the batched black-box traits and their adapters.
+//! - [`func`]: the batched black-box traits and their adapters; [`func::expr`], the
+//!   expression language (`"exp(-(x0^2 + x1^2))"`) parsed and evaluated in batches.
 //! - [`cross`]: TT-cross approximation.
 //! - [`sample`]: TT distributions: marginals, sampling, conditioning.
 //! - [`ttgo`]: global optimization over a TT: top-k search, optima, local refinement, pipeline.
@@ -72,5 +73,8 @@ mod send_sync {
         assert_send_sync::<crate::TensorTrain>();
         assert_send_sync::<crate::Domain>();
         assert_send_sync::<crate::Error>();
+        assert_send_sync::<crate::func::expr::Expr>();
+        assert_send_sync::<crate::testfns::GmmModes>();
+        assert_send_sync::<crate::ttgo::local::BatchObjective<crate::func::expr::Expr>>();
     }
 }

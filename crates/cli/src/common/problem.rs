@@ -114,27 +114,34 @@ pub struct Problem {
     pub built: bool,
 }
 
-/// The function of `--function` or `--expr`: the function, its default bounds, whether it
-/// is a density, and its preferred transform.
-type Function = (
-    Box<dyn BatchFn + Send>,
-    Vec<(f64, f64)>,
-    bool,
-    TransformKind,
-);
+/// The function of `--function` or `--expr`, and what the library says about it.
+struct Function {
+    f: Box<dyn BatchFn + Send>,
+    label: String,
+    default_bounds: Vec<(f64, f64)>,
+    is_density: bool,
+    preferred: TransformKind,
+}
 
-fn function(p: &ProblemArgs) -> Result<(Function, String)> {
+fn function(p: &ProblemArgs) -> Result<Function> {
     if let Some(name) = &p.function {
         let f = testfns::by_name(name, p.dim).map_err(lib_err)?;
-        let (bounds, density, transform) = (f.bounds(), f.is_density(), f.preferred_transform());
-        Ok(((Box::new(f), bounds, density, transform), name.clone()))
+        Ok(Function {
+            default_bounds: f.bounds(),
+            is_density: f.is_density(),
+            preferred: f.preferred_transform(),
+            f: Box::new(f),
+            label: name.clone(),
+        })
     } else if let Some(src) = &p.expr {
         let e = Expr::parse(src, p.dim).map_err(|e| usage(format!("--expr: {e}")))?;
-        let bounds = vec![(-1.0, 1.0); p.dim];
-        Ok((
-            (Box::new(e), bounds, false, TransformKind::ExpNegSquared),
-            src.clone(),
-        ))
+        Ok(Function {
+            f: Box::new(e),
+            label: src.clone(),
+            default_bounds: vec![(-1.0, 1.0); p.dim],
+            is_density: false,
+            preferred: TransformKind::ExpNegSquared,
+        })
     } else {
         Err(usage("give --function NAME or --expr COST"))
     }
@@ -156,7 +163,13 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
             p.task_dims, p.dim
         )));
     }
-    let ((f, default_bounds, is_density, preferred), label) = function(p)?;
+    let Function {
+        f,
+        label,
+        default_bounds,
+        is_density,
+        preferred,
+    } = function(p)?;
     let coarse = build_domain(
         p.dim,
         &p.bounds,
