@@ -7,11 +7,14 @@
 //!   them to a GPU); or wrap a per-point closure in [`PointFn`], which evaluates batches in
 //!   parallel with rayon.
 //! - [`OnGrid`] joins a [`BatchFn`] and a [`Domain`] into a [`TensorFn`].
+//! - [`expr`]: arithmetic expressions of `x0 .. x{d-1}` parsed from text, compiled and
+//!   evaluated over whole batches; an [`expr::Expr`] is a [`BatchFn`].
 //!
 //! Counting, caching and the non-finite check are wrappers around these traits (see
 //! [`Cached`]), never inside the algorithms.
 
 mod cached;
+pub mod expr;
 
 pub use cached::{Cached, EvalStats};
 
@@ -46,6 +49,29 @@ pub trait BatchFn: Sync {
     /// # Errors
     /// Whatever the user's function reports.
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()>;
+}
+
+/// A boxed function is the function (so `Box<dyn BatchFn + Send>` and
+/// `Box<dyn TestFunction>` go wherever a `BatchFn` does).
+///
+/// [`TestFunction`]: crate::testfns::TestFunction
+impl<F: BatchFn + ?Sized> BatchFn for Box<F> {
+    fn ndim(&self) -> usize {
+        (**self).ndim()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        (**self).eval_points(x, out)
+    }
+}
+
+/// A borrowed function is the function.
+impl<F: BatchFn + ?Sized> BatchFn for &F {
+    fn ndim(&self) -> usize {
+        (**self).ndim()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        (**self).eval_points(x, out)
+    }
 }
 
 /// A per-point closure `f(&[f64]) -> f64`, evaluated over batches in parallel.
