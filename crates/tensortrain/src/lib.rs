@@ -53,6 +53,24 @@
 
 #![warn(missing_docs)]
 
+/// Chaining setters for a parameter struct: `setters!(CrossParams { tolerance: f64, ... })`
+/// writes `pub fn tolerance(mut self, v: f64) -> Self` for each field, documented as a link
+/// to the field (whose docs say what it means and what it allows; `validate` checks it).
+macro_rules! setters {
+    ($ty:ident { $($name:ident: $t:ty),* $(,)? }) => {
+        impl $ty {
+            $(
+                #[doc = concat!("Sets [`", stringify!($ty), "::", stringify!($name), "`].")]
+                #[must_use]
+                pub fn $name(mut self, v: $t) -> Self {
+                    self.$name = v;
+                    self
+                }
+            )*
+        }
+    };
+}
+
 pub mod cross;
 pub mod domain;
 mod error;

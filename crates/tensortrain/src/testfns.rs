@@ -188,15 +188,6 @@ pub fn by_name(name: &str, d: usize) -> Result<Box<dyn TestFunction>> {
     })
 }
 
-/// Evaluate `f` on every row of a row-major batch (parallel for long batches; each value
-/// depends only on its row, so results do not depend on the thread count).
-pub(crate) fn eval_rows<F>(d: usize, x: &[f64], out: &mut [f64], f: F) -> Result<()>
-where
-    F: Fn(&[f64]) -> f64 + Sync,
-{
-    crate::func::map_rows(d, x, out, f)
-}
-
 /// `Err` unless `d >= min`.
 pub(crate) fn check_dim(name: &'static str, d: usize, min: usize) -> Result<()> {
     if d < min || d > MAX_DIM {
@@ -223,7 +214,7 @@ macro_rules! analytic {
                 self.d
             }
             fn eval_points(&self, x: &[f64], out: &mut [f64]) -> $crate::error::Result<()> {
-                $crate::testfns::eval_rows(self.d, x, out, |p| self.value(p))
+                $crate::func::map_rows(self.d, x, out, |p| self.value(p))
             }
         }
         impl $crate::testfns::TestFunction for $t {

@@ -28,7 +28,6 @@ pub use em::{fit_em, EmParams, EmReport, EmStop};
 use crate::error::{Error, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use tensortrain::func::BatchFn;
 
 /// Tolerance on `|sum of weights - 1|` for `K` components: `4 K f32::EPSILON`, so weights that
@@ -348,9 +347,6 @@ impl Gmm {
     }
 }
 
-/// Rows per rayon task in [`BatchFn::eval_points`].
-const PAR_CHUNK: usize = 256;
-
 impl BatchFn for Gmm {
     fn ndim(&self) -> usize {
         self.dim
@@ -359,23 +355,13 @@ impl BatchFn for Gmm {
     /// on its row, so the result does not depend on the thread count).
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> tensortrain::Result<()> {
         let d = self.dim;
-        if x.len() != out.len() * d {
-            return Err(tensortrain::Error::shape(format!(
-                "a batch of {} rows of {d} variables needs {} inputs, got {}",
-                out.len(),
-                out.len() * d,
-                x.len()
-            )));
-        }
-        out.par_chunks_mut(PAR_CHUNK)
-            .zip(x.par_chunks(PAR_CHUNK * d))
-            .for_each(|(o, rows)| {
-                let mut scratch = vec![0.0; d];
-                for (v, row) in o.iter_mut().zip(rows.chunks_exact(d)) {
-                    *v = self.log_density_with(row, &mut scratch).exp();
-                }
-            });
-        Ok(())
+        tensortrain::func::map_rows_with(
+            d,
+            x,
+            out,
+            || vec![0.0; d],
+            |row, z| self.log_density_with(row, z).exp(),
+        )
     }
 }
 

@@ -151,55 +151,7 @@ impl Default for CrossParams {
     }
 }
 
-macro_rules! setter {
-    ($(#[$m:meta])* $name:ident: $t:ty) => {
-        $(#[$m])*
-        #[must_use]
-        pub fn $name(mut self, v: $t) -> Self {
-            self.$name = v;
-            self
-        }
-    };
-}
-
 impl CrossParams {
-    setter!(/// Set [`CrossParams::tolerance`].
-        tolerance: f64);
-    setter!(/// Set [`CrossParams::max_rank`].
-        max_rank: usize);
-    setter!(/// Set [`CrossParams::max_sweeps`].
-        max_sweeps: usize);
-    setter!(/// Set [`CrossParams::max_evals`].
-        max_evals: usize);
-    setter!(/// Set [`CrossParams::method`].
-        method: Method);
-    setter!(/// Set [`CrossParams::seed`].
-        seed: u64);
-    setter!(/// Set [`CrossParams::init_pivots`].
-        init_pivots: Vec<Vec<usize>>);
-    setter!(/// Set [`CrossParams::extra_validation`].
-        extra_validation: Vec<Vec<usize>>);
-    setter!(/// Set [`CrossParams::start_pivots`].
-        start_pivots: Option<usize>);
-    setter!(/// Set [`CrossParams::validation_size`].
-        validation_size: usize);
-    setter!(/// Set [`CrossParams::kick_rank`].
-        kick_rank: usize);
-    setter!(/// Set [`CrossParams::stall_tolerance`].
-        stall_tolerance: f64);
-    setter!(/// Set [`CrossParams::stall_sweeps`].
-        stall_sweeps: usize);
-    setter!(/// Set [`CrossParams::rank_tolerance`].
-        rank_tolerance: Option<f64>);
-    setter!(/// Set [`CrossParams::search_starts`].
-        search_starts: usize);
-    setter!(/// Set [`CrossParams::search_candidates`].
-        search_candidates: usize);
-    setter!(/// Set [`CrossParams::warm_start`].
-        warm_start: Option<WarmStart>);
-    setter!(/// Set [`CrossParams::max_memory`].
-        max_memory: Option<usize>);
-
     /// The memory budget in effect: [`CrossParams::max_memory`] or the process-wide limit.
     pub fn memory_budget(&self) -> usize {
         self.max_memory.unwrap_or_else(memory::limit)
@@ -350,3 +302,24 @@ impl CrossParams {
             .unwrap_or(self.tolerance / (2.0 * (d.max(2) - 1) as f64))
     }
 }
+
+setters!(CrossParams {
+    tolerance: f64,
+    max_rank: usize,
+    max_sweeps: usize,
+    max_evals: usize,
+    method: Method,
+    seed: u64,
+    init_pivots: Vec<Vec<usize>>,
+    extra_validation: Vec<Vec<usize>>,
+    start_pivots: Option<usize>,
+    validation_size: usize,
+    kick_rank: usize,
+    stall_tolerance: f64,
+    stall_sweeps: usize,
+    rank_tolerance: Option<f64>,
+    search_starts: usize,
+    search_candidates: usize,
+    warm_start: Option<WarmStart>,
+    max_memory: Option<usize>,
+});

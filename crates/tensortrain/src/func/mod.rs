@@ -242,42 +242,129 @@ impl TensorFn for DenseFn<'_> {
 }
 
 /// `out[t] = f(row t of x)` for a row-major batch `x` of rows of length `d`, in parallel over
-/// chunks of [`PAR_CHUNK`] rows for long batches. Each value depends only on its row, so the
-/// result does not depend on the thread count.
+/// chunks of 64 rows for long batches: the one helper every per-row [`BatchFn`]
+/// and [`TensorFn`] of the workspace evaluates with. Each value depends only on its row, so
+/// the result does not depend on the thread count.
 ///
 /// # Errors
 /// [`Error::Shape`] if `x.len() != out.len() * d`.
-pub(crate) fn map_rows<T, F>(d: usize, x: &[T], out: &mut [f64], f: F) -> Result<()>
+///
+/// # Examples
+/// ```
+/// let mut out = [0.0; 2];
+/// tensortrain::func::map_rows(2, &[1.0, 2.0, 3.0, 4.0], &mut out, |r| r[0] * r[1]).unwrap();
+/// assert_eq!(out, [2.0, 12.0]);
+/// ```
+pub fn map_rows<T, F>(d: usize, x: &[T], out: &mut [f64], f: F) -> Result<()>
 where
     T: Sync,
     F: Fn(&[T]) -> f64 + Sync,
+{
+    map_rows_with(d, x, out, || (), |row, _| f(row))
+}
+
+/// [`map_rows`] with per-thread scratch: `init` makes one scratch value per rayon task (not
+/// per row), `f(row, &mut scratch)` computes a value. For functions that need a work vector
+/// (a Cholesky solve, a forward-kinematics chain) without allocating per row.
+///
+/// # Errors
+/// [`Error::Shape`] if `x.len() != out.len() * d`.
+pub fn map_rows_with<T, S, I, F>(d: usize, x: &[T], out: &mut [f64], init: I, f: F) -> Result<()>
+where
+    T: Sync,
+    I: Fn() -> S + Sync,
+    F: Fn(&[T], &mut S) -> f64 + Sync,
 {
     check_batch(x.len(), out.len(), d)?;
     if d == 0 {
         return Ok(());
     }
     if out.len() <= PAR_CHUNK {
+        let mut s = init();
         for (o, row) in out.iter_mut().zip(x.chunks_exact(d)) {
-            *o = f(row);
+            *o = f(row, &mut s);
         }
     } else {
         out.par_chunks_mut(PAR_CHUNK)
             .zip(x.par_chunks(PAR_CHUNK * d))
-            .for_each(|(o, rows)| {
+            .for_each_init(&init, |s, (o, rows)| {
                 for (v, row) in o.iter_mut().zip(rows.chunks_exact(d)) {
-                    *v = f(row);
+                    *v = f(row, s);
                 }
             });
     }
     Ok(())
 }
 
-fn check_batch(inputs: usize, outputs: usize, d: usize) -> Result<()> {
-    if inputs != outputs * d {
+/// Check that a batch of `outputs` rows of `d` variables has `outputs * d` inputs.
+///
+/// # Errors
+/// [`Error::Shape`] naming both counts.
+pub fn check_batch(inputs: usize, outputs: usize, d: usize) -> Result<()> {
+    if outputs.checked_mul(d) != Some(inputs) {
         return Err(Error::shape(format!(
             "a batch of {outputs} rows of {d} variables needs {} inputs, got {inputs}",
-            outputs * d
+            outputs.saturating_mul(d)
         )));
     }
     Ok(())
+}
+
+/// A map applied to every value of a function: what [`MapValues`] applies.
+///
+/// Closures `Fn(f64) -> f64 + Sync` are maps; named types (a sign, a transform) implement it
+/// to be stored in public structs.
+pub trait ValueMap: Sync {
+    /// The mapped value.
+    fn map(&self, v: f64) -> f64;
+}
+
+impl<G: Fn(f64) -> f64 + Sync> ValueMap for G {
+    fn map(&self, v: f64) -> f64 {
+        self(v)
+    }
+}
+
+/// `g(f(x))` for a [`BatchFn`] `f` and a [`ValueMap`] `g`: the one output-mapping adapter (a
+/// sign, a cost-to-density transform, `exp(-s C^p)`).
+///
+/// ```
+/// use tensortrain::func::{BatchFn, MapValues, PointFn};
+/// let f = MapValues::new(PointFn::new(1, |x: &[f64]| x[0]), |v: f64| -2.0 * v);
+/// let mut out = [0.0; 2];
+/// f.eval_points(&[1.0, 3.0], &mut out).unwrap();
+/// assert_eq!(out, [-2.0, -6.0]);
+/// ```
+#[derive(Clone, Debug)]
+pub struct MapValues<F, G> {
+    f: F,
+    g: G,
+}
+
+impl<F: BatchFn, G: ValueMap> MapValues<F, G> {
+    /// `g` after `f`.
+    pub fn new(f: F, g: G) -> Self {
+        MapValues { f, g }
+    }
+    /// The inner function.
+    pub fn inner(&self) -> &F {
+        &self.f
+    }
+    /// The map.
+    pub fn map(&self) -> &G {
+        &self.g
+    }
+}
+
+impl<F: BatchFn, G: ValueMap> BatchFn for MapValues<F, G> {
+    fn ndim(&self) -> usize {
+        self.f.ndim()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+        self.f.eval_points(x, out)?;
+        for v in out.iter_mut() {
+            *v = self.g.map(*v);
+        }
+        Ok(())
+    }
 }

@@ -43,22 +43,6 @@ impl Default for SampleParams {
 }
 
 impl SampleParams {
-    /// Set the sample priority `alpha` (see the field).
-    pub fn alpha(mut self, alpha: f64) -> Self {
-        self.alpha = alpha;
-        self
-    }
-    /// Set the seed.
-    pub fn seed(mut self, seed: u64) -> Self {
-        self.seed = seed;
-        self
-    }
-    /// Set whether continuous-axis points are spread over their cells.
-    pub fn spread(mut self, spread: bool) -> Self {
-        self.spread = spread;
-        self
-    }
-
     /// Check the parameters.
     ///
     /// # Errors
@@ -76,3 +60,9 @@ impl SampleParams {
         Ok(())
     }
 }
+
+setters!(SampleParams {
+    alpha: f64,
+    seed: u64,
+    spread: bool,
+});

@@ -13,10 +13,9 @@
 
 use super::{check_dim, TestFunction};
 use crate::error::{Error, Result};
-use crate::func::BatchFn;
+use crate::func::{map_rows_with, BatchFn};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 
 /// Default half-width of the standard box, in standard deviations per axis.
 const BOX_SIGMAS: f64 = 5.0;
@@ -217,43 +216,19 @@ pub(crate) fn cholesky(a: &[f64], d: usize) -> Result<Vec<f64>> {
     Ok(l)
 }
 
-/// Rows per rayon task for long batches of densities.
-const CHUNK: usize = 64;
-
-/// Evaluate `f(point, scratch)` over a batch with per-chunk scratch of length `d`.
-fn eval_with_scratch<F>(d: usize, x: &[f64], out: &mut [f64], f: F) -> Result<()>
-where
-    F: Fn(&[f64], &mut [f64]) -> f64 + Sync,
-{
-    if x.len() != out.len() * d {
-        return Err(Error::shape(format!(
-            "a batch of {} rows of {d} variables needs {} inputs, got {}",
-            out.len(),
-            out.len() * d,
-            x.len()
-        )));
-    }
-    out.par_chunks_mut(CHUNK)
-        .zip(x.par_chunks(CHUNK * d))
-        .for_each_init(
-            || vec![0.0; d],
-            |z, (o, xs)| {
-                for (v, p) in o.iter_mut().zip(xs.chunks_exact(d)) {
-                    *v = f(p, z);
-                }
-            },
-        );
-    Ok(())
-}
-
 impl BatchFn for Gaussian {
     fn ndim(&self) -> usize {
         self.mean.len()
     }
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        eval_with_scratch(self.mean.len(), x, out, |p, z| {
-            self.log_density_with(p, z).exp()
-        })
+        let d = self.mean.len();
+        map_rows_with(
+            d,
+            x,
+            out,
+            || vec![0.0; d],
+            |p, z| self.log_density_with(p, z).exp(),
+        )
     }
 }
 
@@ -443,7 +418,8 @@ impl BatchFn for Gmm {
         self.bounds.len()
     }
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        eval_with_scratch(self.ndim(), x, out, |p, z| self.value_with(p, z))
+        let d = self.ndim();
+        map_rows_with(d, x, out, || vec![0.0; d], |p, z| self.value_with(p, z))
     }
 }
 

@@ -127,7 +127,7 @@ impl BatchFn for SeparableProduct {
         self.factors.len()
     }
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        super::eval_rows(self.factors.len(), x, out, |p| self.value(p))
+        crate::func::map_rows(self.factors.len(), x, out, |p| self.value(p))
     }
 }
 
@@ -234,7 +234,7 @@ impl BatchFn for SumOfTerms {
         self.terms.len()
     }
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        super::eval_rows(self.terms.len(), x, out, |p| self.value(p))
+        crate::func::map_rows(self.terms.len(), x, out, |p| self.value(p))
     }
 }
 
@@ -349,7 +349,7 @@ impl BatchFn for TrigOfSum {
         self.d
     }
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        super::eval_rows(self.d, x, out, |p| self.value(p))
+        crate::func::map_rows(self.d, x, out, |p| self.value(p))
     }
 }
 

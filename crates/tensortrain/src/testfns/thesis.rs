@@ -233,9 +233,19 @@ analytic!(Sinusoid);
 /// Its maximizers are the cost's minimizers; as a [`TestFunction`] it keeps the cost's name
 /// and bounds and reports no minimum (it is a density).
 pub struct NegExp<F> {
-    cost: F,
+    inner: crate::func::MapValues<F, NegExpMap>,
+}
+
+/// `v -> exp(-scale v^power)`.
+struct NegExpMap {
     scale: f64,
     power: i32,
+}
+
+impl crate::func::ValueMap for NegExpMap {
+    fn map(&self, v: f64) -> f64 {
+        (-self.scale * v.powi(self.power)).exp()
+    }
 }
 impl<F: BatchFn> NegExp<F> {
     /// Wrap `cost`.
@@ -255,31 +265,29 @@ impl<F: BatchFn> NegExp<F> {
                 format!("must be 1 or 2, got {power}"),
             ));
         }
-        Ok(NegExp { cost, scale, power })
+        Ok(NegExp {
+            inner: crate::func::MapValues::new(cost, NegExpMap { scale, power }),
+        })
     }
     /// The wrapped cost.
     pub fn cost(&self) -> &F {
-        &self.cost
+        self.inner.inner()
     }
 }
 impl<F: BatchFn> BatchFn for NegExp<F> {
     fn ndim(&self) -> usize {
-        self.cost.ndim()
+        self.inner.ndim()
     }
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        self.cost.eval_points(x, out)?;
-        for v in out.iter_mut() {
-            *v = (-self.scale * v.powi(self.power)).exp();
-        }
-        Ok(())
+        self.inner.eval_points(x, out)
     }
 }
 impl<F: TestFunction> TestFunction for NegExp<F> {
     fn name(&self) -> &str {
-        self.cost.name()
+        self.cost().name()
     }
     fn bounds(&self) -> Vec<(f64, f64)> {
-        self.cost.bounds()
+        self.cost().bounds()
     }
     fn optimum(&self) -> Option<(Vec<f64>, f64)> {
         None

@@ -247,15 +247,7 @@ impl BatchFn for Expr {
         self.ndim
     }
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> crate::Result<()> {
-        if out.len().checked_mul(self.ndim) != Some(x.len()) {
-            return Err(crate::Error::shape(format!(
-                "a batch of {} rows of {} variables needs {} inputs, got {}",
-                out.len(),
-                self.ndim,
-                out.len().saturating_mul(self.ndim),
-                x.len()
-            )));
-        }
+        crate::func::check_batch(x.len(), out.len(), self.ndim)?;
         self.eval_batch(x, out);
         Ok(())
     }

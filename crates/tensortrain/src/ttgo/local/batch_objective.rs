@@ -5,7 +5,7 @@ use super::fd::FiniteDiff;
 use super::objective::Objective;
 use super::validate_bounds;
 use crate::error::{Error, Result};
-use crate::func::BatchFn;
+use crate::func::{BatchFn, MapValues, ValueMap};
 
 /// A [`BatchFn`] `f` seen as a cost to minimize inside the box `lower <= x <= upper`:
 /// `C = f` ([`BatchObjective::minimize`]) or `C = -f` ([`BatchObjective::maximize`], for a
@@ -33,10 +33,18 @@ use crate::func::BatchFn;
 /// # Ok::<(), tensortrain::Error>(())
 /// ```
 pub struct BatchObjective<F> {
-    f: F,
-    sign: f64,
+    f: MapValues<F, Sign>,
     lower: Vec<f64>,
     upper: Vec<f64>,
+}
+
+/// Multiplication by `±1`.
+struct Sign(f64);
+
+impl ValueMap for Sign {
+    fn map(&self, v: f64) -> f64 {
+        self.0 * v
+    }
 }
 
 impl<F: BatchFn> BatchObjective<F> {
@@ -68,8 +76,7 @@ impl<F: BatchFn> BatchObjective<F> {
         }
         validate_bounds(&lower, &upper)?;
         Ok(BatchObjective {
-            f,
-            sign,
+            f: MapValues::new(f, Sign(sign)),
             lower,
             upper,
         })
@@ -77,12 +84,12 @@ impl<F: BatchFn> BatchObjective<F> {
 
     /// `1.0` when minimizing `f`, `-1.0` when maximizing it (the cost is `sign * f`).
     pub fn sign(&self) -> f64 {
-        self.sign
+        self.f.map().0
     }
 
     /// Whether the cost is `-f`.
     pub fn is_maximized(&self) -> bool {
-        self.sign < 0.0
+        self.sign() < 0.0
     }
 
     /// Lower bounds of the box.
@@ -97,14 +104,14 @@ impl<F: BatchFn> BatchObjective<F> {
 
     /// The wrapped function (unsigned).
     pub fn inner(&self) -> &F {
-        &self.f
+        self.f.inner()
     }
 
     /// The cost at one point, NaN if `f` fails there.
     fn point(&self, x: &[f64]) -> f64 {
         let mut out = [0.0];
         match self.f.eval_points(x, &mut out) {
-            Ok(()) => self.sign * out[0],
+            Ok(()) => out[0],
             Err(_) => f64::NAN,
         }
     }
@@ -116,11 +123,7 @@ impl<F: BatchFn> BatchFn for BatchObjective<F> {
     }
     /// The signed cost `sign * f` of every row.
     fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        self.f.eval_points(x, out)?;
-        for v in out.iter_mut() {
-            *v *= self.sign;
-        }
-        Ok(())
+        self.f.eval_points(x, out)
     }
 }
 

@@ -56,32 +56,6 @@ impl Default for LocalParams {
 }
 
 impl LocalParams {
-    /// Set [`LocalParams::max_iters`].
-    pub fn max_iters(mut self, v: usize) -> Self {
-        self.max_iters = v;
-        self
-    }
-    /// Set [`LocalParams::grad_tol`].
-    pub fn grad_tol(mut self, v: f64) -> Self {
-        self.grad_tol = v;
-        self
-    }
-    /// Set [`LocalParams::f_tol`].
-    pub fn f_tol(mut self, v: f64) -> Self {
-        self.f_tol = v;
-        self
-    }
-    /// Set [`LocalParams::memory`].
-    pub fn memory(mut self, v: usize) -> Self {
-        self.memory = v;
-        self
-    }
-    /// Set [`LocalParams::max_evals`].
-    pub fn max_evals(mut self, v: usize) -> Self {
-        self.max_evals = v;
-        self
-    }
-
     /// Check every field against its documented range.
     ///
     /// # Errors
@@ -172,3 +146,11 @@ impl fmt::Display for LocalReport {
         )
     }
 }
+
+setters!(LocalParams {
+    max_iters: usize,
+    grad_tol: f64,
+    f_tol: f64,
+    memory: usize,
+    max_evals: usize,
+});

@@ -137,52 +137,6 @@ impl Default for BuildParams {
 }
 
 impl BuildParams {
-    /// Sets [`BuildParams::task_dims`].
-    pub fn task_dims(mut self, k: usize) -> Self {
-        self.task_dims = k;
-        self
-    }
-    /// Sets [`BuildParams::transform`].
-    pub fn transform(mut self, t: Transform) -> Self {
-        self.transform = t;
-        self
-    }
-    /// Sets [`BuildParams::cross`].
-    pub fn cross(mut self, c: CrossParams) -> Self {
-        self.cross = c;
-        self
-    }
-    /// Sets [`BuildParams::tolerance`].
-    pub fn tolerance(mut self, t: f64) -> Self {
-        self.tolerance = t;
-        self
-    }
-    /// Sets [`BuildParams::max_rounds`].
-    pub fn max_rounds(mut self, n: usize) -> Self {
-        self.max_rounds = n;
-        self
-    }
-    /// Sets [`BuildParams::fine_nodes`].
-    pub fn fine_nodes(mut self, n: Option<usize>) -> Self {
-        self.fine_nodes = n;
-        self
-    }
-    /// Sets [`BuildParams::refine_interp`].
-    pub fn refine_interp(mut self, i: Interp) -> Self {
-        self.refine_interp = i;
-        self
-    }
-    /// Sets [`BuildParams::seed_starts`] (0: no pivot seeding).
-    pub fn seed_starts(mut self, n: usize) -> Self {
-        self.seed_starts = n;
-        self
-    }
-    /// Sets [`BuildParams::normalize`].
-    pub fn normalize(mut self, on: bool) -> Self {
-        self.normalize = on;
-        self
-    }
-
     fn validate(&self, d: usize) -> Result<()> {
         check_task_dims(self.task_dims, d)?;
         self.transform.validate()?;
@@ -348,7 +302,7 @@ impl TtgoModel {
         params.cross.validate(&coarse.modes())?;
         let seeds = survey(cost, coarse, params)?;
         let (resolved, notes) = params.transform.resolve(&seeds)?;
-        let density = Density::new(cost, &resolved);
+        let density = Density::new(cost, resolved.clone());
         let mut cross_params = params.cross.clone();
         cross_params
             .extra_validation
@@ -597,3 +551,15 @@ fn check_model(
     let err = if den > 0.0 { (num / den).sqrt() } else { 1.0 };
     Ok((err, idx))
 }
+
+setters!(BuildParams {
+    task_dims: usize,
+    transform: Transform,
+    cross: CrossParams,
+    tolerance: f64,
+    max_rounds: usize,
+    fine_nodes: Option<usize>,
+    refine_interp: Interp,
+    seed_starts: usize,
+    normalize: bool,
+});

@@ -134,42 +134,6 @@ impl Default for QueryParams {
 }
 
 impl QueryParams {
-    /// Sets [`QueryParams::search`].
-    pub fn search(mut self, s: SearchMethod) -> Self {
-        self.search = s;
-        self
-    }
-    /// Sets [`QueryParams::keep`].
-    pub fn keep(mut self, k: usize) -> Self {
-        self.keep = k;
-        self
-    }
-    /// Sets [`QueryParams::explore_samples`].
-    pub fn explore_samples(mut self, n: usize) -> Self {
-        self.explore_samples = n;
-        self
-    }
-    /// Sets [`QueryParams::seed`].
-    pub fn seed(mut self, s: u64) -> Self {
-        self.seed = s;
-        self
-    }
-    /// Sets [`QueryParams::select`].
-    pub fn select(mut self, s: Selection) -> Self {
-        self.select = s;
-        self
-    }
-    /// Sets [`QueryParams::refine`].
-    pub fn refine(mut self, on: bool) -> Self {
-        self.refine = on;
-        self
-    }
-    /// Sets [`QueryParams::diversity`].
-    pub fn diversity(mut self, radius: Option<f64>) -> Self {
-        self.diversity = radius;
-        self
-    }
-
     fn validate(&self) -> Result<()> {
         match self.search {
             SearchMethod::Sample { alpha, samples, .. } => {
@@ -565,3 +529,13 @@ fn within(a: &[f64], b: &[f64], scale: &[f64], radius: f64) -> bool {
         .zip(scale)
         .all(|((x, y), w)| ((x - y) * w).abs() <= radius)
 }
+
+setters!(QueryParams {
+    search: SearchMethod,
+    keep: usize,
+    explore_samples: usize,
+    seed: u64,
+    select: Selection,
+    refine: bool,
+    diversity: Option<f64>,
+});

@@ -3,7 +3,7 @@
 
 use super::survey::Survey;
 use crate::error::{Error, Result};
-use crate::func::BatchFn;
+use crate::func::{BatchFn, MapValues};
 use std::fmt;
 use std::sync::Arc;
 
@@ -231,31 +231,14 @@ impl Resolved {
     }
 }
 
+impl crate::func::ValueMap for Resolved {
+    fn map(&self, v: f64) -> f64 {
+        self.apply(v)
+    }
+}
+
 /// A cost seen through a [`Resolved`] transform: the density that cross approximates.
-pub struct Density<'a> {
-    cost: &'a dyn BatchFn,
-    transform: &'a Resolved,
-}
-
-impl<'a> Density<'a> {
-    /// `transform(cost(x))`.
-    pub fn new(cost: &'a dyn BatchFn, transform: &'a Resolved) -> Self {
-        Density { cost, transform }
-    }
-}
-
-impl BatchFn for Density<'_> {
-    fn ndim(&self) -> usize {
-        self.cost.ndim()
-    }
-    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        self.cost.eval_points(x, out)?;
-        for v in out.iter_mut() {
-            *v = self.transform.apply(*v);
-        }
-        Ok(())
-    }
-}
+pub type Density<'a> = MapValues<&'a dyn BatchFn, Resolved>;
 
 /// Four significant digits, without a trailing exponent for ordinary magnitudes.
 pub(crate) fn fmt_num(v: f64) -> String {

@@ -60,31 +60,7 @@ impl Default for SearchParams {
     }
 }
 
-macro_rules! setter {
-    ($(#[$m:meta])* $name:ident: $t:ty) => {
-        $(#[$m])*
-        #[must_use]
-        pub fn $name(mut self, v: $t) -> Self {
-            self.$name = v;
-            self
-        }
-    };
-}
-
 impl SearchParams {
-    setter!(/// Set [`SearchParams::beam`].
-        beam: usize);
-    setter!(/// Set [`SearchParams::top_k`].
-        top_k: usize);
-    setter!(/// Set [`SearchParams::sweeps`].
-        sweeps: usize);
-    setter!(/// Set [`SearchParams::peak_epsilon`].
-        peak_epsilon: f64);
-    setter!(/// Set [`SearchParams::continuous`].
-        continuous: Option<Vec<bool>>);
-    setter!(/// Set [`SearchParams::coordinate_sweeps`].
-        coordinate_sweeps: usize);
-
     /// Whether axis `k` gets the local-peak priority.
     pub(crate) fn is_continuous(&self, k: usize) -> bool {
         self.continuous.as_ref().is_none_or(|c| c[k])
@@ -127,3 +103,12 @@ impl SearchParams {
         Ok(())
     }
 }
+
+setters!(SearchParams {
+    beam: usize,
+    top_k: usize,
+    sweeps: usize,
+    peak_epsilon: f64,
+    continuous: Option<Vec<bool>>,
+    coordinate_sweeps: usize,
+});
