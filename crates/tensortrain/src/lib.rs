@@ -44,11 +44,14 @@
 //! - [`cross`]: TT-cross approximation.
 //! - [`sample`]: TT distributions: marginals, sampling, conditioning.
 //! - [`ttgo`]: global optimization over a TT: top-k search, optima, local refinement, pipeline.
+//! - [`autodiff`]: forward-mode dual numbers and the [`autodiff::Real`] scalar trait, for
+//!   gradients and Jacobians of functions written once over `f64` and [`autodiff::Dual`].
 //! - [`io`]: model files and `.npz` exchange.
 //! - [`testfns`]: analytic test functions with known structure and optima.
 
 #![warn(missing_docs)]
 
+pub mod autodiff;
 pub mod cross;
 pub mod domain;
 mod error;

@@ -5,7 +5,8 @@
 //! - [`hier`]: hierarchical models, part by part, combined with TT algebra (4.4).
 //! - [`pipeline`]: the offline/online TTGO pipeline (4.4): build, refine, normalize, query.
 //! - [`local`]: bounded gradient-based local refinement (the solver the pipeline polishes
-//!   candidates with), forward-mode dual numbers and finite differences.
+//!   candidates with) and its gradient adapters: forward-mode dual numbers
+//!   ([`crate::autodiff`]) and finite differences.
 
 pub mod hier;
 pub mod local;

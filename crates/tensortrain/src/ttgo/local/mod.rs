@@ -4,7 +4,8 @@
 //!
 //! - [`minimize_box`] (one start) and [`minimize_many`] (many starts, in parallel).
 //! - [`Objective`]: value and gradient. Adapters: [`WithGradient`] (your gradient),
-//!   [`DualFn`] (forward-mode [`Dual`] numbers; write the cost once, generic over [`Real`]),
+//!   [`DualFn`] (forward-mode [`Dual`] numbers from [`crate::autodiff`]; write the cost
+//!   once, generic over [`Real`]),
 //!   [`FiniteDiff`] (finite differences that stay inside the box).
 //!
 //! # Method
@@ -90,7 +91,6 @@
 //! # Ok::<(), tensortrain::Error>(())
 //! ```
 
-mod dual;
 mod fd;
 mod lbfgsb;
 mod objective;
@@ -98,7 +98,9 @@ mod params;
 #[cfg(test)]
 mod tests;
 
-pub use dual::{Dual, Real};
+/// Forward-mode dual numbers moved to [`crate::autodiff`]; these names stay here for one
+/// release so that code written against `ttgo::local` keeps compiling.
+pub use crate::autodiff::{Dual, Real};
 pub use fd::FiniteDiff;
 pub use objective::{DualFn, Objective, WithGradient};
 pub use params::{

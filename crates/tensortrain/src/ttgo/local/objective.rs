@@ -2,7 +2,7 @@
 //! [`WithGradient`] (user gradient), [`DualFn`] (forward-mode dual numbers); finite
 //! differences are in [`super::FiniteDiff`].
 
-use super::dual::Dual;
+use crate::autodiff::Dual;
 use std::cell::RefCell;
 
 /// A smooth function of `ndim` real variables with its gradient, as the local solver sees it.
@@ -76,7 +76,8 @@ thread_local! {
 ///
 /// Usually both closures come from one generic function:
 /// ```
-/// use tensortrain::ttgo::local::{Dual, DualFn, Objective, Real};
+/// use tensortrain::autodiff::{Dual, Real};
+/// use tensortrain::ttgo::local::{DualFn, Objective};
 /// fn cost<T: Real>(x: &[T]) -> T {
 ///     x.iter().fold(T::from_f64(0.0), |acc, &v| acc + v.sin() * v)
 /// }

@@ -1,10 +1,11 @@
 //! Tests of the local solver and its adapters.
 
-mod dual;
+mod fd;
 mod solver;
 mod timing;
 
 use super::*;
+use crate::autodiff::{Dual, Real};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -95,5 +96,4 @@ fn public_types_are_send_sync() {
     assert_send_sync::<LocalParams>();
     assert_send_sync::<LocalReport>();
     assert_send_sync::<LocalStop>();
-    assert_send_sync::<Dual>();
 }

@@ -1,7 +1,11 @@
-//! Dual numbers against analytic derivatives; finite differences against dual numbers.
+//! Dual numbers against analytic derivatives and central differences at random points; the
+//! values against std, bit for bit; the conventions at non-differentiable points.
 
-use super::super::*;
-use std::sync::atomic::{AtomicBool, Ordering};
+mod random;
+
+use super::*;
+
+const EPS: f64 = f64::EPSILON;
 
 /// Relative agreement to a few ulps: each elementary function is correctly rounded to
 /// about 1 ulp and the derivative formula adds a couple more roundings.
@@ -119,124 +123,110 @@ fn real_trait_gives_same_values_on_both_types() {
     assert_eq!(<f64 as Real>::from_f64(2.0).value(), 2.0);
 }
 
-/// `f(x) = sum_i sin(x_i) + x_0 x_1^2`: `|d^3 f / dx_i^3| <= 1` along every coordinate.
-fn fd_fixture<T: Real>(x: &[T]) -> T {
-    let mut s = x[0] * x[1] * x[1];
-    for &v in x {
-        s += v.sin();
-    }
-    s
+#[test]
+fn dual_is_send_sync() {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<Dual>();
 }
 
-/// Error bound for coordinate `i` of the gradient of [`fd_fixture`] (`M3 = 1`), with
-/// `e_f = 4 d EPS max|f|` the error of one evaluation: central `h^2 / 6 + e_f / h`,
-/// one-sided (step `h` shrunk to half the room when needed) `h^2 + 4 e_f / h`.
-fn fd_tolerance(x: &[f64], lo: &[f64], hi: &[f64], i: usize, fmax: f64) -> f64 {
-    let e_f = 4.0 * x.len() as f64 * f64::EPSILON * fmax;
-    let h = f64::EPSILON.cbrt() * x[i].abs().max(1.0);
-    let (down, up) = (x[i] - lo[i], hi[i] - x[i]);
-    if down >= h && up >= h {
-        h * h / 6.0 + e_f / h
-    } else {
-        let h = h.min(0.5 * down.max(up));
-        h * h + 4.0 * e_f / h
+// ---- the documented conventions ----
+
+#[test]
+fn min_max_ties_take_the_first_operand_and_nan_loses() {
+    let (x, y) = (Dual::new(0.5, 2.0), Dual::new(0.5, -3.0));
+    assert_eq!((x.min(y), y.min(x)), (x, y));
+    assert_eq!((x.max(y), y.max(x)), (x, y));
+    let nan = Dual::new(f64::NAN, 1.0);
+    for (got, std) in [
+        (nan.min(x), f64::NAN.min(0.5)),
+        (x.min(nan), 0.5f64.min(f64::NAN)),
+        (nan.max(x), f64::NAN.max(0.5)),
+        (x.max(nan), 0.5f64.max(f64::NAN)),
+    ] {
+        assert_eq!(got, x);
+        assert_eq!(std, 0.5);
     }
 }
 
 #[test]
-fn finite_diff_matches_dual_inside_and_at_bounds() {
-    let d = 5;
-    // Coordinate 3 has a box narrower than two steps (shrunk steps); 4 is frozen.
-    let lo = [-1.0, 0.0, -2.0, 0.5, 0.25];
-    let hi = [1.0, 2.0, 2.0, 0.5 + 4e-6, 0.25];
-    let outside = AtomicBool::new(false);
-    let f = |x: &[f64]| {
-        if x.iter()
-            .zip(lo.iter().zip(&hi))
-            .any(|(v, (l, h))| v < l || v > h)
-        {
-            outside.store(true, Ordering::Relaxed);
-        }
-        fd_fixture(x)
-    };
-    let fd = FiniteDiff::new(d, f).with_bounds(&lo, &hi).unwrap();
-    let exact = DualFn::new(d, fd_fixture::<f64>, fd_fixture::<Dual>);
-    let points = [
-        [0.3, 1.0, 0.0, 0.5 + 1e-6, 0.25], // central on 0..3
-        [-1.0, 2.0, 2.0, 0.5, 0.25],       // corner: one-sided
-        [1.0 - 1e-7, 1e-9, -2.0 + 3e-6, 0.5 + 4e-6, 0.25], // less than a step of room
-    ];
-    for x in &points {
-        let (mut g_fd, mut g_ex) = (vec![0.0; d], vec![0.0; d]);
-        let f_fd = fd.value_grad(x, &mut g_fd);
-        let f_ex = exact.value_grad(x, &mut g_ex);
-        assert_eq!(f_fd, f_ex);
-        for i in 0..4 {
-            let tol = fd_tolerance(x, &lo, &hi, i, 8.0);
-            assert!(
-                (g_fd[i] - g_ex[i]).abs() <= tol,
-                "x {x:?} coordinate {i}: fd {} exact {} tol {tol:e}",
-                g_fd[i],
-                g_ex[i]
-            );
-        }
+fn clamp_passes_the_derivative_on_the_closed_interval_only() {
+    let c = |v: f64| Dual::new(v, 2.0).clamp(-0.5, 0.8);
+    assert_eq!(c(-0.5), Dual::new(-0.5, 2.0));
+    assert_eq!(c(0.8), Dual::new(0.8, 2.0));
+    assert_eq!(c(0.1), Dual::new(0.1, 2.0));
+    assert_eq!(c(0.8 + 1e-12), Dual::new(0.8, 0.0));
+    assert_eq!(c(-7.0), Dual::new(-0.5, 0.0));
+    assert!(c(f64::NAN).v.is_nan());
+}
+
+#[test]
+#[should_panic(expected = "min > max")]
+fn clamp_with_inverted_bounds_panics_as_std_does() {
+    Dual::variable(0.0).clamp(1.0, 0.0);
+}
+
+#[test]
+fn asin_acos_at_the_ends_have_finite_values_and_infinite_slopes() {
+    for s in [1.0f64, -1.0] {
+        let (a, c) = (Dual::variable(s).asin(), Dual::variable(s).acos());
+        assert_eq!((a.v, c.v), (s.asin(), s.acos()));
+        assert!(a.v.is_finite() && c.v.is_finite());
+        assert_eq!((a.d, c.d), (f64::INFINITY, f64::NEG_INFINITY));
+        // Unseeded: no 0 * inf.
+        assert_eq!(Dual::constant(s).asin().d, 0.0);
+        assert_eq!(Dual::constant(s).acos().d, 0.0);
+        // Just outside: NaN, as the value.
+        let o = Dual::variable(s * (1.0 + EPS)).acos();
+        assert!(o.v.is_nan() && o.d.is_nan());
+        // A cosine that rounding pushed past 1: clamp first, and the slope is 0.
+        let k = Dual::variable(s * (1.0 + EPS)).clamp(-1.0, 1.0).acos();
+        assert_eq!(k, Dual::constant(s.acos()));
+    }
+    assert_eq!(Dual::variable(0.0).sqrt().d, f64::INFINITY);
+}
+
+#[test]
+fn abs_signum_and_the_origin_of_atan2_and_hypot() {
+    for z in [0.0f64, -0.0] {
+        let a = Dual::new(z, 3.0).abs();
+        assert_eq!((a.v.to_bits(), a.d), (0.0f64.to_bits(), 3.0), "abs({z})");
         assert_eq!(
-            g_fd[4], 0.0,
-            "a frozen coordinate has no room for a difference"
+            Dual::new(-z - 1.0, 3.0).abs(),
+            Dual::new(z.abs() + 1.0, -3.0)
         );
     }
-    assert!(
-        !outside.load(Ordering::Relaxed),
-        "FiniteDiff evaluated outside the box"
-    );
-}
-
-#[test]
-fn finite_diff_unbounded_is_central() {
-    let fd = FiniteDiff::new(2, fd_fixture::<f64>);
-    let exact = DualFn::new(2, fd_fixture::<f64>, fd_fixture::<Dual>);
-    let x = [2.5, -3.0];
-    let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
-    fd.value_grad(&x, &mut a);
-    exact.value_grad(&x, &mut b);
-    // Central truncation h^2 M3 / 6 with h = cbrt(EPS) |x_i|, plus rounding.
-    let h = f64::EPSILON.cbrt() * 3.0;
-    let tol = h * h / 6.0 + 2.0 * 8.0 * f64::EPSILON * 30.0 / h;
-    for i in 0..2 {
-        assert!((a[i] - b[i]).abs() <= tol, "{i}: {} vs {}", a[i], b[i]);
+    for v in [-2.0f64, -0.0, 0.0, 3.0, f64::INFINITY] {
+        let s = Dual::new(v, 5.0).signum();
+        assert_eq!(
+            (s.v.to_bits(), s.d),
+            (v.signum().to_bits(), 0.0),
+            "signum({v})"
+        );
+    }
+    assert!(Dual::new(f64::NAN, 1.0).signum().v.is_nan());
+    for (y, x) in [(0.0f64, 0.0f64), (0.0, -0.0), (-0.0, -0.0)] {
+        let (dy, dx) = (Dual::new(y, 1.0), Dual::new(x, -2.0));
+        let t = dy.atan2(dx);
+        assert_eq!((t.v.to_bits(), t.d), (y.atan2(x).to_bits(), 0.0));
+        assert_eq!(dy.hypot(dx), Dual::constant(0.0));
     }
 }
 
 #[test]
-fn finite_diff_rejects_bad_bounds() {
-    let f = |x: &[f64]| x[0];
-    assert!(matches!(
-        FiniteDiff::new(1, f).with_bounds(&[0.0, 1.0], &[1.0]),
-        Err(crate::Error::Shape(_))
-    ));
-    assert!(matches!(
-        FiniteDiff::new(1, f).with_bounds(&[2.0], &[1.0]),
-        Err(crate::Error::InvalidParam { name: "lower", .. })
-    ));
-    assert!(FiniteDiff::new(1, f)
-        .with_bounds(&[f64::NAN], &[1.0])
-        .is_err());
-}
-
-#[test]
-fn dual_fn_nested_call_does_not_panic() {
-    // The inner objective borrows the same thread-local buffer: it must fall back.
-    let inner = DualFn::new(1, |x: &[f64]| x[0] * x[0], |x: &[Dual]| x[0] * x[0]);
-    let outer = DualFn::new(
-        1,
-        |x: &[f64]| x[0],
-        |x: &[Dual]| {
-            let mut g = [0.0];
-            inner.value_grad(&[x[0].v], &mut g);
-            x[0] * g[0]
-        },
-    );
-    let mut g = [0.0];
-    let f = outer.value_grad(&[3.0], &mut g);
-    assert_eq!((f, g[0]), (18.0, 6.0));
+fn powers_at_the_extremes() {
+    // `n - 1` would overflow for i32::MIN.
+    let p = Dual::variable(1.0).powi(i32::MIN);
+    assert_eq!(p, Dual::new(1.0, i32::MIN as f64));
+    // 2^(n-1) underflows to 0 and 0.5^(n-1) overflows: an exponent that wrapped to
+    // i32::MAX would swap the two.
+    assert_eq!(Dual::variable(2.0).powi(i32::MIN), Dual::new(0.0, 0.0));
+    let r = Dual::variable(0.5).powi(i32::MIN);
+    assert_eq!(r, Dual::new(f64::INFINITY, f64::NEG_INFINITY));
+    let q = Dual::variable(-1.0).powi(i32::MAX);
+    assert_eq!(q, Dual::new(-1.0, i32::MAX as f64));
+    // x^0 = 1 is a constant everywhere, as f64 defines it.
+    for v in [0.0, -2.0, f64::NAN, f64::INFINITY] {
+        assert_eq!(Dual::variable(v).powi(0), Dual::constant(v.powi(0)));
+        assert_eq!(Dual::variable(v).powf(0.0), Dual::constant(v.powf(0.0)));
+    }
 }
