@@ -59,6 +59,8 @@ pub mod func;
 pub mod io;
 pub mod linalg;
 pub mod sample;
+#[cfg(test)]
+mod test_util;
 pub mod testfns;
 pub mod tt;
 pub mod ttgo;

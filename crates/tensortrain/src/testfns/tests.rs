@@ -1,6 +1,7 @@
 use super::*;
 use crate::domain::{Axis, Domain};
 use crate::linalg::svd_thin;
+use crate::test_util::{bits, in_pool};
 use faer::MatRef;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -99,11 +100,13 @@ fn batch_equals_per_point_and_threads_do_not_matter() {
     for &name in NAMES {
         let d = *valid_dims(name).last().unwrap();
         let f = by_name(name, d).unwrap();
+        // 1200 rows: many parallel chunks, split differently by 1 and 2 threads.
         let x = random_in(&f.bounds(), 1200, 5);
-        let batch = eval(f.as_ref(), &x);
-        assert_eq!(batch, eval(f.as_ref(), &x), "{name}");
+        let batch = in_pool(1, || eval(f.as_ref(), &x));
+        let two = in_pool(2, || eval(f.as_ref(), &x));
+        assert_eq!(bits(&batch), bits(&two), "{name}");
         for (p, v) in x.chunks_exact(d).zip(&batch).step_by(13) {
-            assert_eq!(eval(f.as_ref(), p)[0], *v, "{name}");
+            assert_eq!(eval(f.as_ref(), p)[0].to_bits(), v.to_bits(), "{name}");
         }
         let mut out = vec![0.0; 3];
         assert!(f.eval_points(&x[..3 * d + 1], &mut out).is_err(), "{name}");
