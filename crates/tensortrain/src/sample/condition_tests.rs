@@ -2,6 +2,7 @@
 
 use super::dist::unravel;
 use super::*;
+use crate::test_util::{bits, in_pool};
 use crate::{Axis, Domain, Error, Interp, TensorTrain};
 use rand::{Rng, SeedableRng};
 
@@ -198,18 +199,10 @@ fn conditioned_batch_is_deterministic_across_thread_counts() {
         .flat_map(|_| [rng.random_range(0..3), rng.random_range(0..4)])
         .collect();
     let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let b = ConditionedBatch::new(&tt, &dom, &axes, &values, Interp::Linear).unwrap();
-                b.eval(&idx)
-                    .unwrap()
-                    .iter()
-                    .map(|v| v.to_bits())
-                    .collect::<Vec<_>>()
-            })
+        in_pool(threads, || {
+            let b = ConditionedBatch::new(&tt, &dom, &axes, &values, Interp::Linear).unwrap();
+            bits(&b.eval(&idx).unwrap())
+        })
     };
     assert_eq!(run(1), run(2));
 }

@@ -2,6 +2,7 @@
 
 use super::dist::unravel;
 use super::*;
+use crate::test_util::{bits, in_pool};
 use crate::tt::Core;
 use crate::{Axis, Domain, Error, TensorTrain};
 
@@ -301,14 +302,6 @@ fn marginal_rejects_bad_axes() {
     }
 }
 
-fn run_in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
-
 #[test]
 fn sampling_is_deterministic_across_thread_counts() {
     let dom = Domain::uniform(4, -1.0, 1.0, 6).unwrap();
@@ -320,15 +313,12 @@ fn sampling_is_deterministic_across_thread_counts() {
         let dist = TtDistribution::new(&tt, kind).unwrap();
         let params = SampleParams::default().seed(42).alpha(0.2).spread(true);
         let count = 5 * SAMPLE_CHUNK + 17;
-        let a = run_in_pool(1, || dist.sample(count, &params).unwrap());
-        let b = run_in_pool(2, || dist.sample(count, &params).unwrap());
+        let a = in_pool(1, || dist.sample(count, &params).unwrap());
+        let b = in_pool(2, || dist.sample(count, &params).unwrap());
         assert_eq!(a, b);
-        let pa = run_in_pool(1, || dist.sample_points(&dom, count, &params).unwrap());
-        let pb = run_in_pool(2, || dist.sample_points(&dom, count, &params).unwrap());
-        assert_eq!(
-            pa.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-            pb.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-        );
+        let pa = in_pool(1, || dist.sample_points(&dom, count, &params).unwrap());
+        let pb = in_pool(2, || dist.sample_points(&dom, count, &params).unwrap());
+        assert_eq!(bits(&pa), bits(&pb));
         let other = dist.sample(count, &params.seed(43)).unwrap();
         assert_ne!(a, other);
     }

@@ -1,6 +1,7 @@
 //! Interpolation, batch evaluation at points and refinement.
 
 use super::super::*;
+use crate::test_util::{bits, in_pool};
 use crate::tt::{Core, TensorTrain};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -211,15 +212,19 @@ fn convergence_orders_on_a_smooth_function() {
 }
 
 #[test]
-fn batch_equals_single_points_and_is_deterministic() {
+fn batch_equals_single_points_and_threads_do_not_matter() {
     let dom = mixed_domain();
     let tt = random_tt(&dom, 5);
-    let x = random_points(&dom, 1500, 9);
+    // Two and a half parallel chunks: split between 1 and 2 threads differently.
+    let len = 5 * crate::tt::kernels::chunk_len(tt.max_rank()) / 2;
+    let x = random_points(&dom, len, 9);
     for s in SCHEMES {
-        let v = tt.eval_points(&dom, &x, s).unwrap();
-        assert_eq!(v, tt.eval_points(&dom, &x, s).unwrap());
+        let v = in_pool(1, || tt.eval_points(&dom, &x, s).unwrap());
+        let two = in_pool(2, || tt.eval_points(&dom, &x, s).unwrap());
+        assert_eq!(bits(&v), bits(&two), "{s:?}");
         for (p, val) in x.chunks_exact(dom.ndim()).zip(&v).step_by(37) {
-            assert_eq!(*val, tt.eval_point(&dom, p, s).unwrap());
+            let one = tt.eval_point(&dom, p, s).unwrap();
+            assert_eq!(val.to_bits(), one.to_bits(), "{s:?} at {p:?}");
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The solver: known optima, KKT conditions, frozen variables, budgets, stop reasons, errors.
 
 use super::*;
+use crate::test_util::in_pool;
 use crate::Error;
 use rand::{Rng, SeedableRng};
 
@@ -275,15 +276,19 @@ fn runs_are_deterministic() {
 }
 
 #[test]
-fn minimize_many_equals_sequential_runs() {
+fn minimize_many_equals_sequential_runs_with_1_and_2_threads() {
     let d = 5;
     let obj = rosen_obj(d);
     let (lo, hi) = (vec![-2.0; d], vec![1.5; d]);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let starts: Vec<f64> = (0..16 * d).map(|_| rng.random_range(-2.5..2.5)).collect();
     let p = LocalParams::default().max_iters(200);
-    let many = minimize_many(&obj, &starts, &lo, &hi, &p).unwrap();
+    let many = in_pool(2, || minimize_many(&obj, &starts, &lo, &hi, &p).unwrap());
     assert_eq!(many.len(), 16);
+    assert_eq!(
+        in_pool(1, || minimize_many(&obj, &starts, &lo, &hi, &p).unwrap()),
+        many
+    );
     for (row, r) in starts.chunks(d).zip(&many) {
         assert_eq!(r, &minimize_box(&obj, row, &lo, &hi, &p).unwrap());
     }
