@@ -1,4 +1,5 @@
 use super::*;
+use crate::Interp;
 use proptest::prelude::*;
 
 /// A model on one axis of every kind, with ranks > 1.
@@ -14,26 +15,101 @@ fn mixed_model() -> Model {
     Model::new(tt, dom).unwrap()
 }
 
-/// `mixed_model` plus a Gauss-Legendre axis, or `None` while `gauss_legendre` is a stub.
-fn model_with_gauss_legendre() -> Option<Model> {
-    if std::panic::catch_unwind(|| crate::domain::gauss_legendre(2)).is_err() {
-        eprintln!("skipped: gauss_legendre is not implemented yet");
-        return None;
-    }
+/// `mixed_model` plus a Gauss-Legendre axis at position 2.
+fn model_with_gauss_legendre() -> Model {
     let mut axes = mixed_model().domain.axes().to_vec();
     axes.insert(2, Axis::gauss_legendre(-3.0, 3.0, 5).unwrap());
     let dom = Domain::new(axes).unwrap();
     let tt = TensorTrain::random(&dom.modes(), &[2, 3, 2, 2], 43).unwrap();
-    Some(Model::new(tt, dom).unwrap())
+    Model::new(tt, dom).unwrap()
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// `got` is `want` bit for bit: every axis's kind, bounds, size, nodes and weights, the
+/// cores, the metadata, and the values at every grid point and between the nodes.
+fn assert_same_model(got: &Model, want: &Model, how: &str) {
+    let (ga, wa) = (got.domain.axes(), want.domain.axes());
+    assert_eq!(ga.len(), wa.len(), "{how}: axis count");
+    for (k, (g, w)) in ga.iter().zip(wa).enumerate() {
+        assert_eq!(
+            std::mem::discriminant(g),
+            std::mem::discriminant(w),
+            "{how}: kind of axis {k}: {g:?} vs {w:?}"
+        );
+        let (gb, wb) = (g.bounds(), w.bounds());
+        assert_eq!(
+            (gb.0.to_bits(), gb.1.to_bits(), g.len()),
+            (wb.0.to_bits(), wb.1.to_bits(), w.len()),
+            "{how}: bounds and size of axis {k}"
+        );
+        assert_eq!(
+            bits(got.domain.nodes(k)),
+            bits(want.domain.nodes(k)),
+            "{how}: nodes {k}"
+        );
+        assert_eq!(bits(&g.weights()), bits(&w.weights()), "{how}: weights {k}");
+    }
+    assert_eq!(
+        (got.tt.modes(), got.tt.ranks()),
+        (want.tt.modes(), want.tt.ranks()),
+        "{how}"
+    );
+    assert_eq!(bits(got.tt.data()), bits(want.tt.data()), "{how}: cores");
+    assert_eq!(got.metadata, want.metadata, "{how}: metadata");
+    let full = |m: &Model| bits(&m.tt.full().unwrap());
+    assert_eq!(full(got), full(want), "{how}: values at the nodes");
+    // Between the nodes the values depend on the nodes too (cubic interpolation).
+    let x: Vec<f64> = (0..40)
+        .flat_map(|t| {
+            want.domain.axes().iter().map(move |a| {
+                let (lo, hi) = a.bounds();
+                if a.is_discrete() {
+                    (t % a.len()) as f64
+                } else {
+                    lo + (hi - lo) * ((t as f64 + 0.5) / 40.0)
+                }
+            })
+        })
+        .collect();
+    let at = |m: &Model| bits(&m.tt.eval_points(&m.domain, &x, Interp::Cubic).unwrap());
+    assert_eq!(at(got), at(want), "{how}: values between the nodes");
 }
 
 #[test]
 fn gauss_legendre_axes_round_trip() {
-    let Some(m) = model_with_gauss_legendre() else {
-        return;
-    };
-    assert_eq!(from_bytes(&to_bytes(&m)).unwrap(), m);
-    assert_eq!(from_npz_bytes(&to_npz_bytes(&m).unwrap()).unwrap(), m);
+    let m = model_with_gauss_legendre();
+    // The fixture really has a Gauss-Legendre axis, with the 5-point rule's nodes
+    // 0, ±sqrt(5 ∓ 2 sqrt(10 / 7)) / 3 scaled to [-3, 3] (to a few ulps of 3).
+    assert_eq!(
+        m.domain.axis(2),
+        &Axis::GaussLegendre {
+            lo: -3.0,
+            hi: 3.0,
+            n: 5
+        }
+    );
+    let (a, b) = (
+        (5.0 - 2.0 * (10.0f64 / 7.0).sqrt()).sqrt(),
+        (5.0 + 2.0 * (10.0f64 / 7.0).sqrt()).sqrt(),
+    );
+    let want = [-b, -a, 0.0, a, b];
+    for (got, w) in m.domain.nodes(2).iter().zip(want) {
+        assert!((got - w).abs() <= 8.0 * f64::EPSILON * 3.0, "{got} vs {w}");
+    }
+    assert_same_model(&from_bytes(&to_bytes(&m)).unwrap(), &m, "model file");
+    assert_same_model(
+        &from_npz_bytes(&to_npz_bytes(&m).unwrap()).unwrap(),
+        &m,
+        "npz",
+    );
+    let dir = temp_dir("gauss-legendre");
+    let path = dir.join("m.ttm");
+    save(&m, &path).unwrap();
+    assert_same_model(&load(&path).unwrap(), &m, "saved file");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A small model for exhaustive corruption tests.
