@@ -1,4 +1,5 @@
 use super::*;
+use crate::test_util::bits;
 use crate::Interp;
 use proptest::prelude::*;
 
@@ -22,10 +23,6 @@ fn model_with_gauss_legendre() -> Model {
     let dom = Domain::new(axes).unwrap();
     let tt = TensorTrain::random(&dom.modes(), &[2, 3, 2, 2], 43).unwrap();
     Model::new(tt, dom).unwrap()
-}
-
-fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
 }
 
 /// `got` is `want` bit for bit: every axis's kind, bounds, size, nodes and weights, the
