@@ -47,6 +47,8 @@
 //! - [`ttgo`]: global optimization over a TT: top-k search, optima, local refinement, pipeline.
 //! - [`model`]: [`TtFunction`], a TT on its domain: the one model type (evaluate, integrate,
 //!   condition, search, sample, save).
+//! - [`autodiff`]: forward-mode dual numbers and the [`autodiff::Real`] scalar trait, for
+//!   gradients and Jacobians of functions written once over `f64` and [`autodiff::Dual`].
 //! - [`io`]: model files and `.npz` exchange.
 //! - [`memory`]: the memory limit that user-sized allocations are checked against.
 //! - [`testfns`]: analytic test functions with known structure and optima.
@@ -71,6 +73,7 @@ macro_rules! setters {
     };
 }
 
+pub mod autodiff;
 pub mod cross;
 pub mod domain;
 mod error;
@@ -80,6 +83,8 @@ pub mod linalg;
 pub mod memory;
 pub mod model;
 pub mod sample;
+#[cfg(test)]
+mod test_util;
 pub mod testfns;
 pub mod tt;
 pub mod ttgo;

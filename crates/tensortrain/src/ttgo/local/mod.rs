@@ -4,9 +4,10 @@
 //!
 //! - [`minimize_box`] (one start) and [`minimize_many`] (many starts, in parallel).
 //! - [`Objective`]: value and gradient. Adapters: [`WithGradient`] (your gradient),
-//!   [`DualFn`] (forward-mode [`Dual`] numbers; write the cost once, generic over [`Real`]),
-//!   [`FiniteDiff`] (finite differences that stay inside the box), [`BatchObjective`] (a
-//!   batched black box, minimized or maximized, with those differences).
+//!   [`DualFn`] (forward-mode [`Dual`] numbers from [`crate::autodiff`]; write the cost
+//!   once, generic over [`Real`]), [`FiniteDiff`] (finite differences that stay inside the
+//!   box), [`BatchObjective`] (a batched black box, minimized or maximized, with those
+//!   differences).
 //!
 //! # Method
 //!
@@ -92,7 +93,6 @@
 //! ```
 
 mod batch_objective;
-mod dual;
 mod fd;
 mod lbfgsb;
 mod objective;
@@ -100,8 +100,10 @@ mod params;
 #[cfg(test)]
 mod tests;
 
+/// Forward-mode dual numbers moved to [`crate::autodiff`]; these names stay here for one
+/// release so that code written against `ttgo::local` keeps compiling.
+pub use crate::autodiff::{Dual, Real};
 pub use batch_objective::BatchObjective;
-pub use dual::{Dual, Real};
 pub use fd::FiniteDiff;
 pub use objective::{DualFn, Objective, WithGradient};
 pub use params::{
