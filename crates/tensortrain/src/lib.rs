@@ -52,6 +52,11 @@
 //! - [`io`]: model files and `.npz` exchange.
 //! - [`memory`]: the memory limit that user-sized allocations are checked against.
 //! - [`testfns`]: analytic test functions with known structure and optima.
+//!
+//! Unit tests sit in a `tests` child of the module they test, in every crate of the
+//! workspace: an inline `mod tests { .. }` when short, else `tests.rs` beside the module
+//! (`foo.rs` + `foo/tests.rs`, `foo/mod.rs` + `foo/tests.rs`), split into `foo/tests/mod.rs`
+//! plus topic files when it outgrows one file. Helpers shared by tests are in `test_util`.
 
 #![warn(missing_docs)]
 

@@ -495,5 +495,4 @@ mod avx {
 }
 
 #[cfg(test)]
-#[path = "householder_tests.rs"]
 mod tests;

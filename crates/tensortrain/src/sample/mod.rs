@@ -64,6 +64,4 @@ pub use draw::SAMPLE_CHUNK;
 pub use params::{SampleParams, DEFAULT_ALPHA, DEFAULT_SEED, DEFAULT_SPREAD};
 
 #[cfg(test)]
-mod condition_tests;
-#[cfg(test)]
 mod tests;

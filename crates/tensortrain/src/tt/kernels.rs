@@ -397,5 +397,4 @@ mod avx2 {
 }
 
 #[cfg(test)]
-#[path = "kernels_tests.rs"]
 mod tests;

@@ -493,8 +493,4 @@ pub(crate) fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
 }
 
 #[cfg(test)]
-mod algebra_tests;
-#[cfg(test)]
-mod round_tests;
-#[cfg(test)]
 mod tests;

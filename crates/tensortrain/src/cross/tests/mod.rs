@@ -418,7 +418,7 @@ fn non_finite_names_index_and_point() {
 }
 
 fn bits(tt: &TensorTrain) -> Vec<u64> {
-    tt.data().iter().map(|v| v.to_bits()).collect()
+    crate::test_util::bits(tt.data())
 }
 
 #[test]
@@ -429,13 +429,9 @@ fn deterministic_with_and_without_threads() {
             .tolerance(1e-7)
             .seed(42)
             .method(method);
-        let (a, ra) = cross(&f, &p, None).unwrap();
-        let (b, _) = cross(&f, &p, None).unwrap();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        let (c, rc) = pool.install(|| cross(&f, &p, None)).unwrap();
+        let (a, ra) = crate::test_util::in_pool(1, || cross(&f, &p, None)).unwrap();
+        let (b, _) = crate::test_util::in_pool(1, || cross(&f, &p, None)).unwrap();
+        let (c, rc) = crate::test_util::in_pool(2, || cross(&f, &p, None)).unwrap();
         assert_eq!(bits(&a), bits(&b));
         assert_eq!(bits(&a), bits(&c));
         assert_eq!((ra.evals, ra.cache_hits), (rc.evals, rc.cache_hits));

@@ -55,3 +55,6 @@ fn random_is_deterministic() {
     assert_ne!(a, c);
     a.check_invariants().unwrap();
 }
+
+mod algebra;
+mod round;

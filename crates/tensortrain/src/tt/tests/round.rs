@@ -1,6 +1,6 @@
 //! Orthogonalization, rounding and TT-SVD: dense references, exact-rank fixtures, bounds.
 
-use super::algebra_tests::{dense_norm, entry_tol, max_diff, pair_strategy, tt_strategy, EPS};
+use super::algebra::{dense_norm, entry_tol, max_diff, pair_strategy, tt_strategy, EPS};
 use super::*;
 use proptest::prelude::*;
 

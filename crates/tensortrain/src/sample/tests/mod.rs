@@ -506,3 +506,5 @@ fn prepared_squared_distribution_equals_the_general_one() {
     let wrong = TtDistribution::squared_right_orthogonal(&raw).unwrap();
     assert!((wrong.log_normalizer() - z).abs() > 1e-6);
 }
+
+mod condition;

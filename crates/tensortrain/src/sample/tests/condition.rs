@@ -1,7 +1,7 @@
 //! Tests of conditioning: against dense slicing, `eval_points`, and row-by-row conditioning.
 
-use super::dist::unravel;
 use super::*;
+use crate::sample::dist::unravel;
 use crate::test_util::{bits, in_pool};
 use crate::{Axis, Domain, Error, Interp, TensorTrain};
 use rand::{Rng, SeedableRng};
