@@ -68,6 +68,14 @@ pub trait TestFunction: BatchFn + Send {
             TransformKind::ExpNegSquared
         }
     }
+    /// The scale `beta` to use with [`TestFunction::preferred_transform`], when the function
+    /// has a natural one; `None` (the default) lets the TTGO build choose it from the cost's
+    /// scale. [`GmmModes`] is `-ln` of a mixture, and `exp(-1 C)` is exactly that mixture: a
+    /// sum of separable Gaussians, of TT rank at most its number of components, where any
+    /// other power of the mixture has a high rank.
+    fn preferred_beta(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// A cost-to-density transform without its scale: what a [`TestFunction`] prefers, turned
@@ -203,12 +211,15 @@ pub(crate) fn check_dim(name: &'static str, d: usize, min: usize) -> Result<()> 
 /// methods `value(&self, &[f64]) -> f64`, `std_bounds(&self) -> Vec<(f64, f64)>` and
 /// `known_optimum(&self) -> Option<(Vec<f64>, f64)>`, and a constant `NAME`; a cost to
 /// minimize, with the preferred transform given as a second argument (default
-/// `exp(-beta C^2)`).
+/// `exp(-beta C^2)`) and its preferred scale as a third (default `None`).
 macro_rules! analytic {
     ($t:ty) => {
         $crate::testfns::analytic!($t, $crate::testfns::TransformKind::ExpNegSquared);
     };
     ($t:ty, $transform:expr) => {
+        $crate::testfns::analytic!($t, $transform, None);
+    };
+    ($t:ty, $transform:expr, $beta:expr) => {
         impl $crate::func::BatchFn for $t {
             fn ndim(&self) -> usize {
                 self.d
@@ -229,6 +240,9 @@ macro_rules! analytic {
             }
             fn preferred_transform(&self) -> $crate::testfns::TransformKind {
                 $transform
+            }
+            fn preferred_beta(&self) -> Option<f64> {
+                $beta
             }
         }
     };

@@ -122,6 +122,7 @@ struct Function {
     default_bounds: Vec<(f64, f64)>,
     is_density: bool,
     preferred: TransformKind,
+    preferred_beta: Option<f64>,
 }
 
 fn function(p: &ProblemArgs) -> Result<Function> {
@@ -131,6 +132,7 @@ fn function(p: &ProblemArgs) -> Result<Function> {
             default_bounds: f.bounds(),
             is_density: f.is_density(),
             preferred: f.preferred_transform(),
+            preferred_beta: f.preferred_beta(),
             f: Box::new(f),
             label: name.clone(),
         })
@@ -142,6 +144,7 @@ fn function(p: &ProblemArgs) -> Result<Function> {
             default_bounds: vec![(-1.0, 1.0); p.dim],
             is_density: false,
             preferred: TransformKind::ExpNegSquared,
+            preferred_beta: None,
         })
     } else {
         Err(usage("give --function NAME or --expr COST"))
@@ -170,6 +173,7 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         default_bounds,
         is_density,
         preferred,
+        preferred_beta,
     } = function(p)?;
     let coarse = build_domain(
         p.dim,
@@ -230,10 +234,16 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         } else {
             p.transform.map_or(preferred, TransformArg::kind)
         };
+        // The function's own scale goes with its own transform only.
+        let beta = p.beta.or(if kind == preferred {
+            preferred_beta
+        } else {
+            None
+        });
         let params = BuildParams::default()
             .task_dims(p.task_dims)
             .seed_starts(p.seed_starts)
-            .transform(kind.with_beta(p.beta))
+            .transform(kind.with_beta(beta))
             .cross(cross.clone())
             .fine_nodes(if p.fine_grid == 0 {
                 None

@@ -129,7 +129,7 @@ impl GmmModes {
         Some((x, v))
     }
 }
-analytic!(GmmModes, TransformKind::ExpNeg);
+analytic!(GmmModes, TransformKind::ExpNeg, Some(1.0));
 
 fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(u, v)| (u - v) * (u - v)).sum()

@@ -47,10 +47,11 @@ mod transform;
 
 pub use transform::{Density, Resolved, Transform, AUTO_BETA_LOG, MAX_LOG_DENSITY};
 
-/// Solutions closer than this (box-normalized, max-norm) count as the same point: the local
-/// solver stops within about `1e-8` of a minimizer, so two runs converging to one minimum
-/// differ by less.
-pub const DEDUP_RADIUS: f64 = 1e-6;
+/// Refined solutions closer than this (box-normalized, max-norm) count as one: 0.1% of each
+/// axis. The local solver stops within about `1e-8` of a well-conditioned minimizer, but in a
+/// flat valley (a 30-D Rosenbrock) runs from different candidates stop up to `1e-4` apart
+/// along it; minima closer than 0.1% of the box are one solution for any practical purpose.
+pub const DEDUP_RADIUS: f64 = 1e-3;
 
 /// Default number of nodes per resizable axis after refinement.
 pub const DEFAULT_FINE_NODES: usize = 500;
@@ -329,10 +330,11 @@ impl TtgoModel {
             let seed = params.cross.seed.wrapping_add(rounds as u64);
             let (err, idx) = check_model(&tt, coarse, &density, params.check_samples, seed)?;
             cross_evals += params.check_samples;
-            if err <= params.tolerance
-                || rounds >= params.max_rounds
-                || report.stop == crate::cross::StopReason::MaxEvals
-            {
+            // A rerun adds pivots where the model is wrong, which helps a cross that stopped
+            // short of its rank cap; one that hit the cap or the budget cannot do better.
+            let capped = tt.max_rank() >= cross_params.max_rank
+                || report.stop == crate::cross::StopReason::MaxEvals;
+            if err <= params.tolerance || rounds >= params.max_rounds || capped {
                 break (tt, report, err);
             }
             // Where the model is wrong and the mass is: validate there, pivot there, and
@@ -384,6 +386,21 @@ impl TtgoModel {
         } else {
             // Scale only: the largest value becomes 1.
             tt = tt.scale(1.0 / range.1);
+        }
+        let mut notes = notes;
+        if model_error > params.tolerance {
+            notes.push(format!(
+                "the model did not reach its tolerance ({} where the density is high, target \
+                 {}) at ranks up to {}: the density may be too flat or too sharp for that \
+                 rank. Queries still refine their candidates on the true cost, but consider \
+                 a higher --max-rank, or another --beta (now {}): smaller for broader modes \
+                 (lower rank when the modes move with the task), larger for sharp, separated \
+                 modes",
+                pct(model_error),
+                pct(params.tolerance),
+                cross_report.ranks.iter().max().copied().unwrap_or(1),
+                fmt_num(resolved.beta())
+            ));
         }
         let f = TtFunction::new(tt, domain)?
             .with_meta(META_TRANSFORM, resolved.describe())?
