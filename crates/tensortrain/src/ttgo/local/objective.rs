@@ -3,7 +3,6 @@
 //! differences are in [`super::FiniteDiff`].
 
 use crate::autodiff::Dual;
-use std::cell::RefCell;
 
 /// A smooth function of `ndim` real variables with its gradient, as the local solver sees it.
 ///
@@ -65,10 +64,9 @@ where
     }
 }
 
-thread_local! {
-    /// Per-thread dual inputs of [`DualFn::value_grad`], so that a call does not allocate.
-    static DUAL_SCRATCH: RefCell<Vec<Dual>> = const { RefCell::new(Vec::new()) };
-}
+/// Up to this many variables the dual inputs of [`DualFn::value_grad`] live on the stack
+/// (1 KiB), so a call does not allocate; beyond it they are one heap vector per call.
+const STACK_DUALS: usize = 64;
 
 /// Gradient by forward-mode dual numbers: `f_dual` is evaluated `ndim` times, once per
 /// coordinate seeded with derivative 1. Exact to rounding, `ndim` times the cost of `f`
@@ -88,8 +86,8 @@ thread_local! {
 /// assert_eq!(f, cost(&[0.5, 1.0]));
 /// ```
 ///
-/// The dual inputs live in a per-thread buffer, reused across calls (a nested call on the
-/// same thread, from inside `f_dual`, falls back to a fresh allocation).
+/// The dual inputs live on the stack for up to 64 variables (no allocation), in one vector per
+/// call beyond that.
 pub struct DualFn<F, G> {
     ndim: usize,
     f: F,
@@ -106,9 +104,10 @@ where
         DualFn { ndim, f, f_dual }
     }
 
-    fn passes(&self, x: &[f64], grad: &mut [f64], buf: &mut Vec<Dual>) -> f64 {
-        buf.clear();
-        buf.extend(x.iter().map(|&v| Dual::constant(v)));
+    fn passes(&self, x: &[f64], grad: &mut [f64], buf: &mut [Dual]) -> f64 {
+        for (b, &v) in buf.iter_mut().zip(x) {
+            *b = Dual::constant(v);
+        }
         if x.is_empty() {
             return (self.f)(x);
         }
@@ -138,9 +137,11 @@ where
         (self.f)(x)
     }
     fn value_grad(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        DUAL_SCRATCH.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut buf) => self.passes(x, grad, &mut buf),
-            Err(_) => self.passes(x, grad, &mut Vec::with_capacity(x.len())),
-        })
+        if x.len() <= STACK_DUALS {
+            let mut buf = [Dual::constant(0.0); STACK_DUALS];
+            self.passes(x, grad, &mut buf[..x.len()])
+        } else {
+            self.passes(x, grad, &mut vec![Dual::constant(0.0); x.len()])
+        }
     }
 }
