@@ -50,6 +50,26 @@ pub trait TestFunction: BatchFn + Send {
     fn bounds(&self) -> Vec<(f64, f64)>;
     /// Known global minimizer and minimum value, if known.
     fn optimum(&self) -> Option<(Vec<f64>, f64)>;
+    /// Number of leading variables that are task parameters rather than decision variables
+    /// (thesis B.1): 0 unless the function says otherwise; 2 for [`RosenbrockTask`] and
+    /// [`HimmelblauTask`], whose task `(a, b)` is `(x0, x1)`.
+    fn task_dims(&self) -> usize {
+        0
+    }
+    /// What is known about the global optimum, in a form to show a person: by default
+    /// [`TestFunction::optimum`] as a [`KnownOptimum::Minimum`] (or
+    /// [`KnownOptimum::Unknown`]); a density reports its maximum, a task-parameterized cost
+    /// the rule its minimizers follow.
+    fn global_optimum(&self) -> KnownOptimum {
+        match self.optimum() {
+            Some((x, value)) => KnownOptimum::Minimum {
+                x,
+                value,
+                note: None,
+            },
+            None => KnownOptimum::Unknown,
+        }
+    }
     /// Whether the values are a density `P >= 0` to be maximized (an optimizer minimizes
     /// the cost `-P`) rather than a cost to be minimized. `false` unless the function says
     /// otherwise; `true` for [`Gaussian`], [`Gmm`] and [`NegExp`].
@@ -68,6 +88,37 @@ pub trait TestFunction: BatchFn + Send {
             TransformKind::ExpNegSquared
         }
     }
+}
+
+/// What is known about a test function's global optimum ([`TestFunction::global_optimum`]).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum KnownOptimum {
+    /// A cost's global minimum `value`, attained at `x`; where the minimizer is not unique,
+    /// `x` is one of them and `note` says where the others are.
+    Minimum {
+        /// A global minimizer.
+        x: Vec<f64>,
+        /// The minimum.
+        value: f64,
+        /// Where the other minimizers are, if there are others.
+        note: Option<&'static str>,
+    },
+    /// A density's global maximum `value`, attained at `x`.
+    Maximum {
+        /// The maximizer.
+        x: Vec<f64>,
+        /// The maximum.
+        value: f64,
+    },
+    /// The optimum depends on the task variables ([`TestFunction::task_dims`]); `rule` says
+    /// where it lies in terms of them.
+    TaskDependent {
+        /// The minimum and its minimizers as a function of the task, in words.
+        rule: &'static str,
+    },
+    /// Not known in closed form (a random mixture, a fixture without a tracked optimum).
+    Unknown,
 }
 
 /// A cost-to-density transform without its scale: what a [`TestFunction`] prefers, turned
@@ -212,12 +263,15 @@ pub(crate) fn check_dim(name: &'static str, d: usize, min: usize) -> Result<()> 
 /// methods `value(&self, &[f64]) -> f64`, `std_bounds(&self) -> Vec<(f64, f64)>` and
 /// `known_optimum(&self) -> Option<(Vec<f64>, f64)>`, and a constant `NAME`; a cost to
 /// minimize, with the preferred transform given as a second argument (default
-/// `exp(-beta C^2)`).
+/// `exp(-beta C^2)`) and further trait items in braces as a third.
 macro_rules! analytic {
     ($t:ty) => {
         $crate::testfns::analytic!($t, $crate::testfns::TransformKind::ExpNegSquared);
     };
     ($t:ty, $transform:expr) => {
+        $crate::testfns::analytic!($t, $transform, {});
+    };
+    ($t:ty, $transform:expr, { $($extra:tt)* }) => {
         impl $crate::func::BatchFn for $t {
             fn ndim(&self) -> usize {
                 self.d
@@ -239,6 +293,7 @@ macro_rules! analytic {
             fn preferred_transform(&self) -> $crate::testfns::TransformKind {
                 $transform
             }
+            $($extra)*
         }
     };
 }

@@ -11,7 +11,7 @@
 //! integral is smaller by the mass outside, which is below `1e-6` per component when the box
 //! reaches 5 standard deviations beyond each mean on every axis (the default bounds).
 
-use super::{check_dim, TestFunction};
+use super::{check_dim, KnownOptimum, TestFunction};
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
 use rand::{Rng, SeedableRng};
@@ -267,6 +267,13 @@ impl TestFunction for Gaussian {
     /// A density has no minimum of interest: `None`.
     fn optimum(&self) -> Option<(Vec<f64>, f64)> {
         None
+    }
+    /// The maximum, at the mean.
+    fn global_optimum(&self) -> KnownOptimum {
+        KnownOptimum::Maximum {
+            x: self.mean.clone(),
+            value: self.value(&self.mean),
+        }
     }
     /// A density: maximized.
     fn is_density(&self) -> bool {

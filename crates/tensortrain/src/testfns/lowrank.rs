@@ -12,7 +12,7 @@
 //! `standard` fixtures on every such grid) and `to_tt(&Domain)`, the exact TT on the nodes.
 
 use super::check_dim;
-use super::TestFunction;
+use super::{KnownOptimum, TestFunction};
 use crate::domain::Domain;
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
@@ -374,5 +374,18 @@ impl TestFunction for TrigOfSum {
         };
         let xi = target / (self.freq * self.d as f64);
         (xi.abs() <= 2.0).then(|| (vec![xi; self.d], -1.0))
+    }
+    /// [`TestFunction::optimum`], noting that the minimum is attained on hyperplanes.
+    fn global_optimum(&self) -> KnownOptimum {
+        match self.optimum() {
+            Some((x, value)) => KnownOptimum::Minimum {
+                x,
+                value,
+                note: Some(
+                    "the minimizers form hyperplanes on which the sum of the variables is constant",
+                ),
+            },
+            None => KnownOptimum::Unknown,
+        }
     }
 }

@@ -405,3 +405,54 @@ fn densities_and_preferred_transforms_are_properties_of_the_functions() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn every_function_says_what_its_optimum_is_and_which_axes_are_tasks() {
+    for name in NAMES {
+        for d in valid_dims(name) {
+            let f = by_name(name, d).unwrap();
+            let task = f.task_dims();
+            assert_eq!(task, if name.ends_with("-task") { 2 } else { 0 }, "{name}");
+            match f.global_optimum() {
+                KnownOptimum::Minimum { x, value, .. } => {
+                    assert!(!f.is_density(), "{name}: a density reports a maximum");
+                    assert_eq!(x.len(), d, "{name}");
+                    assert_eq!(Some((x, value)), f.optimum(), "{name}");
+                }
+                KnownOptimum::Maximum { x, value } => {
+                    assert!(f.is_density(), "{name}");
+                    let v = eval(f.as_ref(), &x)[0];
+                    assert!((v - value).abs() <= 1e-12 * value, "{name}: {v} vs {value}");
+                    // No random point is higher.
+                    let pts = random_in(&f.bounds(), 200, 5);
+                    assert!(eval(f.as_ref(), &pts).iter().all(|&p| p <= value), "{name}");
+                }
+                KnownOptimum::TaskDependent { rule } => {
+                    assert!(task > 0 && rule.contains("task"), "{name}: {rule}");
+                }
+                KnownOptimum::Unknown => {
+                    assert!(f.optimum().is_none(), "{name}");
+                }
+            }
+        }
+    }
+    // The standard normal density peaks at its mean with (2 pi)^(-d/2).
+    let g = by_name("gaussian", 2).unwrap();
+    let KnownOptimum::Maximum { x, value } = g.global_optimum() else {
+        panic!("the gaussian's maximum is known")
+    };
+    assert_eq!(x, vec![0.0, 0.0]);
+    assert!((value - 1.0 / std::f64::consts::TAU).abs() < 1e-15);
+    // The task forms' bounds differ between task and decision axes.
+    let r = by_name("rosenbrock-task", 6).unwrap();
+    assert_eq!(&r.bounds()[..3], &[(-1.5, 1.5), (50.0, 150.0), (-2.0, 2.0)]);
+    // A density of a cost with a known minimum peaks at the cost's minimizer.
+    let p = NegExp::new(Rosenbrock::new(2, 1.0, 100.0).unwrap(), 1.0, 2).unwrap();
+    assert_eq!(
+        p.global_optimum(),
+        KnownOptimum::Maximum {
+            x: vec![1.0, 1.0],
+            value: 1.0
+        }
+    );
+}

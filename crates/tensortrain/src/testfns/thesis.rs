@@ -8,7 +8,7 @@
 //! densities are printed both as `exp(-C)` and `exp(-C^2)`; [`NegExp`] offers both
 //! (`power` 1 or 2) with a scale.
 
-use super::{analytic, check_dim, TestFunction};
+use super::{analytic, check_dim, KnownOptimum, TestFunction};
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
 use std::f64::consts::PI;
@@ -106,7 +106,16 @@ impl RosenbrockTask {
         Some((x, 0.0))
     }
 }
-analytic!(RosenbrockTask);
+analytic!(RosenbrockTask, super::TransformKind::ExpNegSquared, {
+    fn task_dims(&self) -> usize {
+        2
+    }
+    fn global_optimum(&self) -> KnownOptimum {
+        KnownOptimum::TaskDependent {
+            rule: "minimum 0 at (x2, x3, ..) = (a, a^2, .., a, a^2) for the task (a, b) = (x0, x1)",
+        }
+    }
+});
 
 /// Himmelblau with parameters `(a, b)`: `(y_1^2 + y_2 - a)^2 + (y_1 + y_2^2 - b)^2` on
 /// `[-5, 5]^2`. The classical `(a, b) = (11, 7)` has four global minima with value 0, one at
@@ -151,7 +160,20 @@ impl Himmelblau {
         (self.a == 11.0 && self.b == 7.0).then(|| (vec![3.0, 2.0], 0.0))
     }
 }
-analytic!(Himmelblau, super::TransformKind::ExpNeg);
+analytic!(Himmelblau, super::TransformKind::ExpNeg, {
+    fn global_optimum(&self) -> KnownOptimum {
+        match self.known_optimum() {
+            Some((x, value)) => KnownOptimum::Minimum {
+                x,
+                value,
+                note: Some(
+                    "one of four: also near (-2.805, 3.131), (-3.779, -3.283), (3.584, -1.848)",
+                ),
+            },
+            None => KnownOptimum::Unknown,
+        }
+    }
+});
 
 fn himmelblau(a: f64, b: f64, y1: f64, y2: f64) -> f64 {
     (y1 * y1 + y2 - a).powi(2) + (y1 + y2 * y2 - b).powi(2)
@@ -190,7 +212,17 @@ impl HimmelblauTask {
         Some((vec![11.0, 7.0, 3.0, 2.0], 0.0))
     }
 }
-analytic!(HimmelblauTask, super::TransformKind::ExpNeg);
+analytic!(HimmelblauTask, super::TransformKind::ExpNeg, {
+    fn task_dims(&self) -> usize {
+        2
+    }
+    fn global_optimum(&self) -> KnownOptimum {
+        KnownOptimum::TaskDependent {
+            rule: "minimum 0 where x2^2 + x3 = a and x2 + x3^2 = b for the task (a, b) = \
+                   (x0, x1), if both can hold (up to four points; (3, 2) and three more for (11, 7))",
+        }
+    }
+});
 
 /// The sinusoid of thesis B.1: cost `C(x) = 1 - 0.5 (1 + sin(4 pi |x| / sqrt(d)))` on
 /// `[-2, 2]^d`, density `P = 1 - C` ([`Sinusoid::density`]). The minimum 0 is attained on
@@ -227,7 +259,15 @@ impl Sinusoid {
         Some((vec![0.125; self.d], 0.0))
     }
 }
-analytic!(Sinusoid);
+analytic!(Sinusoid, super::TransformKind::ExpNegSquared, {
+    fn global_optimum(&self) -> KnownOptimum {
+        KnownOptimum::Minimum {
+            x: vec![0.125; self.d],
+            value: 0.0,
+            note: Some("attained on the spheres |x| = sqrt(d) (1/8 + m/2), m = 0, 1, .."),
+        }
+    }
+});
 
 /// The density `exp(-scale * c(x)^power)` of a cost `c` (thesis 4 and B.1), `power` 1 or 2.
 /// Its maximizers are the cost's minimizers; as a [`TestFunction`] it keeps the cost's name
@@ -283,6 +323,16 @@ impl<F: TestFunction> TestFunction for NegExp<F> {
     }
     fn optimum(&self) -> Option<(Vec<f64>, f64)> {
         None
+    }
+    /// The maximum `exp(-scale c_min^power)` at the cost's minimizer, where that is known.
+    fn global_optimum(&self) -> KnownOptimum {
+        match self.cost.optimum() {
+            Some((x, c)) => KnownOptimum::Maximum {
+                x,
+                value: (-self.scale * c.powi(self.power)).exp(),
+            },
+            None => KnownOptimum::Unknown,
+        }
     }
     /// `exp(-scale c^power)` is a density.
     fn is_density(&self) -> bool {
