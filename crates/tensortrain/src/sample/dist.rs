@@ -253,8 +253,9 @@ impl TtDistribution {
                     "tt",
                     format!(
                         "not nonnegative: the marginal of axis {k} at index {i} is {v:e} \
-                         (relative to its largest value {m:e}); use DensityKind::Squared or \
-                         a larger tolerance"
+                         (its largest value is {m:e}): the TT takes negative values, so it is \
+                         no density for linear sampling; sample its square instead \
+                         (DensityKind::Squared), which any TT supports"
                     ),
                 ));
             }
@@ -282,7 +283,9 @@ impl TtDistribution {
                     "tt",
                     format!(
                         "not nonnegative: the entry at {idx:?} is {:e} times the largest \
-                         entry; use DensityKind::Squared or a larger tolerance",
+                         entry: the TT takes negative values, so it is no density for \
+                         linear sampling; sample its square instead (DensityKind::Squared), \
+                         which any TT supports",
                         full[p] / mx
                     ),
                 ));

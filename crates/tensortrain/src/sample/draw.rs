@@ -220,7 +220,9 @@ impl TtDistribution {
                     "tt",
                     format!(
                         "not nonnegative: a conditional mass on axis {k} (index {i}) is {:e} \
-                         times the largest; use DensityKind::Squared or a larger tolerance",
+                         times the largest: the TT takes negative values, so it is no density \
+                         for linear sampling; sample its square instead (DensityKind::Squared), \
+                         which any TT supports",
                         p[i] / pmax
                     ),
                 ));
