@@ -3,10 +3,10 @@
 //! problem, prints the library's table (and with `--json` its rows).
 
 use crate::common::problem::{setup, ProblemArgs};
-use crate::common::{outln, parse_list, rob_err, usage};
+use crate::common::{count_as, num, outln, parse_list, rob_err, usage};
 use anyhow::Result;
 use clap::Args;
-use robotics::ttgo_bench::{self, BenchParams, BenchProblem};
+use robotics::ttgo_bench::{self, BenchParams, BenchProblem, BenchReport};
 use serde_json::json;
 
 /// Arguments of `tt benchmark`.
@@ -62,6 +62,56 @@ fn params(a: &BenchmarkArgs) -> Result<BenchParams> {
     Ok(p)
 }
 
+/// The report as a markdown table (numbers to four significant digits), with what the
+/// columns mean under it.
+fn print_table(r: &BenchReport) -> Result<()> {
+    let (sign, what) = if r.maximized {
+        (-1.0, "value")
+    } else {
+        (1.0, "cost")
+    };
+    outln!(
+        "{} (d = {}, {}), {}; success: {what} {} {}; the best {} of the N candidates refined",
+        r.function,
+        r.ndim,
+        count_as(r.task_dims, "task axis", "task axes"),
+        count_as(r.cases, "case", "cases"),
+        if r.maximized { ">=" } else { "<=" },
+        num(sign * r.threshold),
+        r.refine_best
+    );
+    outln!("| method | alpha | N | success (refined) | success (best) | c_i | c_f | ms/query |");
+    outln!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    for row in &r.rows {
+        outln!(
+            "| {} | {} | {} | {:.2} | {:.2} | {} | {} | {} |",
+            row.method,
+            row.alpha.map_or("-".to_string(), num),
+            row.samples,
+            row.success_rate,
+            row.best_success_rate,
+            num(sign * row.mean_initial_cost),
+            num(sign * row.mean_final_cost),
+            num(1e3 * row.mean_query_seconds)
+        );
+    }
+    outln!("");
+    outln!(
+        "method: uniform = N random points of the decision box; ttgo = N samples of the TTGO \
+         model with priority alpha (0: exact sampling, near 1: concentrated on the modes)"
+    );
+    outln!(
+        "success (refined): fraction of all refined candidates that end as successes; \
+         success (best): fraction of cases whose best solution is a success"
+    );
+    outln!(
+        "c_i, c_f: mean {what} of the best candidate before refinement (c_i) and of the best \
+         solution after it (c_f); ms/query: mean milliseconds per query (drawing, re-scoring, \
+         refinement)"
+    );
+    Ok(())
+}
+
 /// Runs `tt benchmark`.
 ///
 /// # Errors
@@ -80,9 +130,7 @@ pub fn run(a: BenchmarkArgs) -> Result<()> {
         &params,
     )
     .map_err(rob_err)?;
-    for line in report.to_string().lines() {
-        outln!("{line}");
-    }
+    print_table(&report)?;
     if a.json {
         let recs: Vec<_> = report
             .rows

@@ -1,6 +1,6 @@
 //! `tt eval`: evaluate a model at points or multi-indices.
 
-use crate::common::{has_ext, lib_err, load_model, outln, usage};
+use crate::common::{has_ext, lib_err, load_model, num_full, outln, usage};
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use serde_json::json;
@@ -40,7 +40,8 @@ pub struct EvalArgs {
     /// Interpolation along continuous axes.
     #[arg(long, value_enum, default_value = "linear")]
     pub interp: InterpArg,
-    /// Write the values to a .npy or .csv file instead of stdout.
+    /// Write the values to a .npy or .csv file instead of stdout (full precision; stdout shows
+    /// six significant digits, --json all of them).
     #[arg(long, short = 'o')]
     pub output: Option<PathBuf>,
     /// Print one JSON object as the last line of stdout.
@@ -168,8 +169,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
         .with_context(|| format!("cannot write '{}'", out.display()))?;
         outln!("wrote {} values to {}", values.len(), out.display());
     } else if !a.json {
-        for v in &values {
-            outln!("{v:e}");
+        for &v in &values {
+            outln!("{}", num_full(v));
         }
     }
     if a.json {

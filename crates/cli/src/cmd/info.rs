@@ -1,6 +1,6 @@
 //! `tt info`: a model's dimensions, modes, ranks, parameter count, norm and axes.
 
-use crate::common::{load_model, outln};
+use crate::common::{load_model, num_full, outln};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -32,12 +32,15 @@ fn axis_json(a: &Axis) -> serde_json::Value {
 }
 
 fn axis_text(a: &Axis) -> String {
+    let b = |lo: f64, hi: f64| format!("[{}, {}]", num_full(lo), num_full(hi));
     match a {
-        Axis::Uniform { lo, hi, n } => format!("uniform [{lo}, {hi}] x {n}"),
-        Axis::Chebyshev { lo, hi, n } => format!("chebyshev [{lo}, {hi}] x {n}"),
-        Axis::GaussLegendre { lo, hi, n } => format!("gauss-legendre [{lo}, {hi}] x {n}"),
-        Axis::Points(p) => format!("points [{}, {}] x {}", p[0], p[p.len() - 1], p.len()),
-        Axis::Discrete(k) => format!("discrete {k}"),
+        Axis::Uniform { lo, hi, n } => format!("uniform {}, {n} nodes", b(*lo, *hi)),
+        Axis::Chebyshev { lo, hi, n } => format!("chebyshev {}, {n} nodes", b(*lo, *hi)),
+        Axis::GaussLegendre { lo, hi, n } => {
+            format!("gauss-legendre {}, {n} nodes", b(*lo, *hi))
+        }
+        Axis::Points(p) => format!("points {}, {} nodes", b(p[0], p[p.len() - 1]), p.len()),
+        Axis::Discrete(k) => format!("discrete, {k} values"),
     }
 }
 
@@ -54,7 +57,7 @@ pub fn run(a: InfoArgs) -> Result<()> {
     outln!("modes: {:?}", tt.modes());
     outln!("ranks: {:?} (max {})", tt.ranks(), tt.max_rank());
     outln!("parameters: {}", tt.num_params());
-    outln!("norm: {norm:.6e}");
+    outln!("norm: {}", num_full(norm));
     for (k, ax) in m.domain().axes().iter().enumerate() {
         outln!("axis {k}: {}", axis_text(ax));
     }

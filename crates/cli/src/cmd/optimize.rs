@@ -1,8 +1,9 @@
 //! `tt optimize`: TTGO. Build (or load) a model of a cost, condition on a task, return the
 //! best solutions.
 
+use crate::common::output::DIGITS_FULL;
 use crate::common::problem::{parse_task, setup, ProblemArgs};
-use crate::common::{lib_err, outln};
+use crate::common::{count, duration, lib_err, num_full, nums, outln};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -79,18 +80,30 @@ pub fn run(a: OptimizeArgs) -> Result<()> {
     let prob = setup(&a.problem, a.json)?;
     let report = prob.model.query(&task, &prob.cost, &qp).map_err(lib_err)?;
     let sign = prob.cost.sign();
-    outln!("{}: {}", prob.label, report);
+    let what = if prob.is_density { "density" } else { "cost" };
+    outln!(
+        "{}: {} from {}; best {what} {}; query {} (condition {}, search {}, re-score {}, \
+         refine {})",
+        prob.label,
+        count(report.solutions.len(), "solution"),
+        count(report.candidates, "candidate"),
+        report
+            .solutions
+            .first()
+            .map_or("-".to_string(), |s| num_full(sign * s.cost)),
+        duration(report.seconds),
+        duration(report.condition_seconds),
+        duration(report.search_seconds),
+        duration(report.rescore_seconds),
+        duration(report.refine_seconds),
+    );
     for (i, s) in report.solutions.iter().enumerate() {
         outln!(
-            "{:>3}  {} = {:.6e}  (candidate {:.6e})  x = [{}]",
+            "{:>3}  {what} {:<12}  x = {}  (before refinement: {what} {})",
             i + 1,
-            if prob.is_density { "density" } else { "cost" },
-            sign * s.cost,
-            sign * s.initial_cost,
-            s.x.iter()
-                .map(|v| format!("{v:.6}"))
-                .collect::<Vec<_>>()
-                .join(", ")
+            num_full(sign * s.cost),
+            nums(&s.x, DIGITS_FULL),
+            num_full(sign * s.initial_cost),
         );
     }
     if a.json {

@@ -1,6 +1,6 @@
 //! `tt round`: compress a model by TT-rounding to a relative accuracy and/or a maximum rank.
 
-use crate::common::{lib_err, load_model, outln, save_model};
+use crate::common::{duration, lib_err, load_model, num, outln, save_model};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -51,9 +51,11 @@ pub fn run(a: RoundArgs) -> Result<()> {
     };
     outln!("ranks {:?} -> {:?}", before, rounded.ranks());
     outln!(
-        "parameters {} -> {}; relative change {rel_change:.3e}; {seconds:.4} s",
+        "parameters {} -> {}; relative change {}; in {}",
         m.tt().num_params(),
-        rounded.num_params()
+        rounded.num_params(),
+        num(rel_change),
+        duration(seconds)
     );
     let out = m.with_tt(rounded).map_err(lib_err)?;
     save_model(&out, &a.output)?;

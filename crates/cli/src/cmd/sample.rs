@@ -1,6 +1,6 @@
 //! `tt sample`: draw samples from a model's TT distribution (Pr ∝ P^2, or Pr ∝ P).
 
-use crate::common::{lib_err, load_model, outln, write_table};
+use crate::common::{count, duration, lib_err, load_model, num, outln, usage, write_table};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -26,7 +26,8 @@ pub struct SampleArgs {
     /// Write int64 multi-indices of shape (N, D) instead of float64 points.
     #[arg(long)]
     pub indices: bool,
-    /// Sample Pr ∝ P (the model must be nonnegative) instead of Pr ∝ P^2.
+    /// Sample Pr ∝ P instead of Pr ∝ P^2 (the model must have no negative values, e.g. a
+    /// density; Pr ∝ P^2 works for any model).
     #[arg(long)]
     pub linear: bool,
     /// Spread samples uniformly within the grid cell of their node on continuous axes.
@@ -53,7 +54,23 @@ pub fn run(a: SampleArgs) -> Result<()> {
         DensityKind::Squared
     };
     let start = Instant::now();
-    let dist = TtDistribution::new(m.tt(), kind).map_err(lib_err)?;
+    // With --linear, a model with negative values is the user's choice of flag to undo, said
+    // in the CLI's words rather than the library's.
+    let err = |e: tensortrain::Error| match e {
+        tensortrain::Error::InvalidParam { name: "tt", reason }
+            if a.linear && reason.contains("negative") =>
+        {
+            usage(format!(
+                "--linear samples Pr ∝ P, which needs a model without negative values, but '{}' \
+                 takes negative values (`tt search {} --extrema` shows its minimum); drop \
+                 --linear to sample Pr ∝ P^2, which works for any model",
+                a.model.display(),
+                a.model.display()
+            ))
+        }
+        e => lib_err(e),
+    };
+    let dist = TtDistribution::new(m.tt(), kind).map_err(err)?;
     let params = SampleParams::default()
         .alpha(a.alpha)
         .seed(a.seed)
@@ -63,7 +80,7 @@ pub fn run(a: SampleArgs) -> Result<()> {
     // Preparing the distribution and drawing; writing the file is not included.
     let seconds;
     if a.indices {
-        let idx = dist.sample(a.count, &params).map_err(lib_err)?;
+        let idx = dist.sample(a.count, &params).map_err(err)?;
         seconds = start.elapsed().as_secs_f64();
         let data: Vec<i64> = idx.iter().map(|&i| i as i64).collect();
         write_table(
@@ -77,7 +94,7 @@ pub fn run(a: SampleArgs) -> Result<()> {
     } else {
         let x = dist
             .sample_points(m.domain(), a.count, &params)
-            .map_err(lib_err)?;
+            .map_err(err)?;
         seconds = start.elapsed().as_secs_f64();
         write_table(
             &a.output,
@@ -89,12 +106,14 @@ pub fn run(a: SampleArgs) -> Result<()> {
         written = x.len();
     }
     outln!(
-        "drew {} samples of Pr ∝ {} (alpha {}) in {:.3} s; wrote {} values to {}",
-        a.count,
+        "drew {} of Pr ∝ {} (alpha {}) in {}; wrote {} ({} x {}) to {}",
+        count(a.count, "sample"),
         if a.linear { "P" } else { "P^2" },
-        a.alpha,
-        seconds,
-        written,
+        num(a.alpha),
+        duration(seconds),
+        if a.indices { "multi-indices" } else { "points" },
+        written / d.max(1),
+        d,
         a.output.display()
     );
     if a.json {

@@ -1,7 +1,8 @@
 //! `tt search`: deterministic top-k search (largest |P|) or the extrema of a model
 //! (Algorithm 5).
 
-use crate::common::{lib_err, load_model, outln, usage};
+use crate::common::output::DIGITS_FULL;
+use crate::common::{duration, lib_err, load_model, num_full, nums, outln, usage};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -47,13 +48,16 @@ pub fn run(a: SearchArgs) -> Result<()> {
         let e = extrema(m.tt(), &sp).map_err(lib_err)?;
         let seconds = start.elapsed().as_secs_f64();
         outln!(
-            "min P = {:.6e} at {:?}\nmax P = {:.6e} at {:?}\n({:.4} s)",
-            e.min.value,
-            m.domain().point(&e.min.idx),
-            e.max.value,
-            m.domain().point(&e.max.idx),
-            seconds
+            "min P = {} at x = {}",
+            num_full(e.min.value),
+            nums(&m.domain().point(&e.min.idx), DIGITS_FULL)
         );
+        outln!(
+            "max P = {} at x = {}",
+            num_full(e.max.value),
+            nums(&m.domain().point(&e.max.idx), DIGITS_FULL)
+        );
+        outln!("(found in {})", duration(seconds));
         if a.json {
             outln!(
                 "{}",
@@ -69,13 +73,13 @@ pub fn run(a: SearchArgs) -> Result<()> {
         let seconds = start.elapsed().as_secs_f64();
         for (i, c) in c.iter().enumerate() {
             outln!(
-                "{:>3}  P = {:.6e}  x = {:?}",
+                "{:>3}  P = {:<12}  x = {}",
                 i + 1,
-                c.value,
-                m.domain().point(&c.idx)
+                num_full(c.value),
+                nums(&m.domain().point(&c.idx), DIGITS_FULL)
             );
         }
-        outln!("({:.4} s)", seconds);
+        outln!("(found in {})", duration(seconds));
         if a.json {
             outln!(
                 "{}",

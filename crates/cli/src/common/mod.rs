@@ -15,4 +15,4 @@ pub use domain::{build_domain, parse_list, AxisKindArg};
 pub use error::{lib_err, rob_err, usage, StdoutClosed, UsageError};
 pub use model::{has_ext, load_model, save_model};
 pub(crate) use output::outln;
-pub use output::write_table;
+pub use output::{count, count_as, duration, num, num_full, num_sig, nums, write_table};

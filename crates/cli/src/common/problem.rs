@@ -245,7 +245,7 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         bar.finish();
         let (model, report) = r.map_err(lib_err)?;
         if !json {
-            outln!("built: {report}");
+            outln!("{report}");
         }
         (model, true)
     };

@@ -7,7 +7,7 @@
 //! `--plot PATH`, also runs the repeated-reset experiment and writes the cumulative average
 //! time curves (Figure 3.6).
 
-use crate::common::UsageError;
+use crate::common::{count, outln, UsageError};
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::Context as _;
 use robotics::explore::{
@@ -57,6 +57,13 @@ pub struct CompareArgs {
     #[arg(long, value_name = "PATH")]
     pub plot: Option<std::path::PathBuf>,
 }
+
+/// What the columns of the table mean (printed under it).
+const COMPARE_LEGEND: [&str; 3] = [
+    "rate: successes / trials (a success reaches the target within the time limit)",
+    "mean time: simulated seconds to reach the target, over the successful trials",
+    "censored: mean over all trials, a failure counting as the time limit",
+];
 
 fn usage_or(e: robotics::Error) -> anyhow::Error {
     match e {
@@ -131,7 +138,13 @@ pub fn report_json(r: &CompareReport) -> serde_json::Value {
 pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     let p = params_from(args)?;
     let report = compare(&p).map_err(usage_or)?;
-    print!("{report}");
+    for line in report.to_string().lines() {
+        outln!("{line}");
+    }
+    outln!("");
+    for line in COMPARE_LEGEND {
+        outln!("{line}");
+    }
     if let Some(path) = &args.plot {
         let curves = cumulative_curves(&CurveParams {
             base: p.clone(),
@@ -139,25 +152,26 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
             resample_target: args.resample_target,
         })
         .map_err(usage_or)?;
-        print_curves(&curves);
+        print_curves(&curves)?;
         write_curve_plot(&curves, path)
             .with_context(|| format!("writing the plot to {}", path.display()))?;
     }
     if args.json {
-        println!("{}", report_json(&report));
+        outln!("{}", report_json(&report));
     }
     Ok(())
 }
 
-fn print_curves(c: &CurveReport) {
-    println!(
-        "cumulative average time to the target (s) after c hits, mean over {} runs:",
-        c.total_runs
+fn print_curves(c: &CurveReport) -> anyhow::Result<()> {
+    outln!(
+        "cumulative average time to the target (s) after 1, 2, .. hits, mean over {}:",
+        count(c.total_runs, "run")
     );
     for curve in &c.curves {
         let vals: Vec<String> = curve.mean.iter().map(|v| format!("{v:.1}")).collect();
-        println!("  {:<20} {}", curve.strategy, vals.join(" "));
+        outln!("  {:<20} {}", curve.strategy, vals.join(" "));
     }
+    Ok(())
 }
 
 /// Writes the curves (x: reset count, y: cumulative average time) as `PATH.svg` and
@@ -174,7 +188,7 @@ fn write_curve_plot(c: &CurveReport, path: &std::path::Path) -> anyhow::Result<(
         fig.line(&xs, &k.mean, PALETTE[j % PALETTE.len()], &k.strategy);
     }
     for p in plot::save(&[fig], 1, path)? {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
     Ok(())
 }
