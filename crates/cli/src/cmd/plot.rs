@@ -2,8 +2,8 @@
 //! priority (PNG + SVG).
 
 use crate::common::problem::{parse_task, setup, ProblemArgs};
-use crate::common::{lib_err, outln, parse_list, usage};
-use crate::plot::{self, Figure, PALETTE};
+use crate::common::{lib_err, num, outln, parse_list, usage};
+use crate::plot::{self, Color, Figure, Marker, MarkerStyle, Shading};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -12,6 +12,12 @@ use tensortrain::func::BatchFn;
 use tensortrain::sample::{DensityKind, SampleParams};
 use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod};
 use tensortrain::Interp;
+
+/// The samples' colour: warm, to stand out on the blue low-cost regions where they gather.
+const SAMPLES: Color = Color(240, 100, 10);
+
+/// The best solution's colour (a star with a black outline).
+const BEST: Color = Color(255, 215, 0);
 
 /// Arguments of `tt plot`.
 #[derive(Args, Debug)]
@@ -128,35 +134,45 @@ pub fn run(a: PlotArgs) -> Result<()> {
             .chunks(m)
             .map(|r| if m > 1 { r[ay] } else { 0.0 })
             .collect();
+        let alpha_text = format!("alpha = {}", num(alpha));
         let title = if task.is_empty() {
-            format!("{}: alpha = {alpha}", prob.label)
+            format!("{}: {alpha_text}", prob.label)
         } else {
-            format!(
-                "{}: task ({}), alpha = {alpha}",
-                prob.label,
-                task.iter()
-                    .map(|v| format!("{v}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
+            let t: Vec<String> = task.iter().map(|&v| num(v)).collect();
+            format!("{}: task ({}), {alpha_text}", prob.label, t.join(", "))
         };
         let mut f = Figure::new(&title, &format!("x{}", k + ax), &format!("x{}", k + ay))
+            .size(600.0, 470.0)
             .x_range(xlo, xhi)
             .y_range(ylo, yhi);
-        // Cost contours: dark = low cost (thesis figures B.1-B.5); for densities dark = high.
-        let shown: Vec<f64> = if prob.is_density {
-            vals.clone()
+        // One convention in every plot: dark where the density is high (low cost, as in
+        // thesis figures B.1-B.5, or a high value of a density).
+        if prob.is_density {
+            let dens: Vec<f64> = vals.iter().map(|v| -v).collect();
+            f.heatmap(
+                &dens,
+                res,
+                res,
+                (xlo, xhi),
+                (ylo, yhi),
+                Shading::density("density (dark: high)"),
+            );
         } else {
-            vals.iter().map(|v| (1.0 + v.max(0.0)).ln()).collect()
-        };
-        f.heatmap(&shown, res, res, (xlo, xhi), (ylo, yhi), true);
-        f.scatter(&xs, &ys, PALETTE[0], 1.6, "samples");
-        f.scatter(
+            f.heatmap(
+                &vals,
+                res,
+                res,
+                (xlo, xhi),
+                (ylo, yhi),
+                Shading::cost("cost, log scale (dark: low)"),
+            );
+        }
+        f.scatter(&xs, &ys, SAMPLES, 1.7, &format!("{} samples", s.len() / m));
+        f.markers(
             &[x_best[ax]],
             &[if m > 1 { x_best[ay] } else { 0.0 }],
-            PALETTE[3],
-            4.0,
-            "best",
+            MarkerStyle::highlight(Marker::Star, BEST),
+            "best solution",
         );
         figs.push(f);
         counts.push(s.len() / m);

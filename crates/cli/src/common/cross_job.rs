@@ -3,7 +3,7 @@
 
 use super::error::lib_err;
 use super::model::save_model;
-use super::output::outln;
+use super::output::{count, count_as, duration, num, outln};
 use super::progress::Bar;
 use crate::plot;
 use anyhow::Result;
@@ -47,6 +47,20 @@ pub fn stop_name(s: StopReason) -> &'static str {
     }
 }
 
+/// A stop reason in words, for the human-readable report.
+pub fn stop_words(s: StopReason) -> &'static str {
+    match s {
+        StopReason::Converged => "converged",
+        StopReason::Stalled => "stalled (the error stopped improving)",
+        StopReason::MaxRank => "stopped at the rank limit (--max-rank)",
+        StopReason::MaxSweeps => "stopped at the sweep limit (--max-sweeps)",
+        StopReason::MaxEvals => "stopped: the evaluation budget ran out (--max-evals)",
+        StopReason::Observer => "stopped on request",
+        #[allow(unreachable_patterns)]
+        _ => "stopped",
+    }
+}
+
 /// Runs the job.
 ///
 /// # Errors
@@ -75,33 +89,36 @@ pub fn run_cross(job: CrossJob<'_>) -> Result<()> {
         tt.ranks(),
         tt.num_params()
     );
+    let outcome = format!(
+        "{} after {}",
+        stop_words(report.stop),
+        count(report.sweeps, "sweep")
+    );
     outln!(
-        "stop: {} after {} sweeps; {} evaluations ({} cache hits); validation error {:.3e}; {:.3} s",
-        stop_name(report.stop),
-        report.sweeps,
-        report.evals,
+        "{outcome}: validation error {} (target {}); {} ({} from the cache) in {}",
+        num(report.validation_error),
+        num(job.params.tolerance),
+        count_as(report.evals, "function evaluation", "function evaluations"),
         report.cache_hits,
-        report.validation_error,
-        report.seconds
+        duration(report.seconds)
     );
     outln!("wrote {}", job.output.display());
     if let Some(path) = job.plot {
-        let pts: Vec<plot::Point> = report
+        let sweeps: Vec<plot::SweepPoint> = report
             .history
             .iter()
-            .map(|h| plot::Point {
-                x: h.evals as f64,
-                y: h.validation_error,
-                label: format!("r={}", h.max_rank),
+            .map(|h| plot::SweepPoint {
+                evals: h.evals as f64,
+                error: h.validation_error,
+                max_rank: h.max_rank,
             })
             .collect();
-        let svg = plot::log_line_chart(
-            &format!("TT-cross of {}", job.label),
-            "function evaluations",
-            "relative validation error",
-            &pts,
+        let fig = plot::convergence_chart(
+            &format!("TT-cross of {}: {outcome}", job.label),
+            &sweeps,
+            job.params.tolerance,
         );
-        for written in plot::save_svg(&svg, path)? {
+        for written in plot::save(&[fig], 1, path)? {
             outln!("wrote {}", written.display());
         }
     }

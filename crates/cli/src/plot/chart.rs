@@ -1,145 +1,64 @@
-//! The convergence chart of `tt cross --plot`: a line chart with a logarithmic y axis.
+//! The convergence chart of `tt cross --plot`: the validation error after each sweep
+//! against the evaluations spent, on a logarithmic axis, with the target tolerance.
 
-use std::fmt::Write as _;
+use super::figure::{Color, Figure, MarkerStyle, Stroke, PALETTE};
 
-/// One series point.
-pub struct Point {
-    pub x: f64,
-    pub y: f64,
-    pub label: String,
+/// One sweep of a cross.
+pub struct SweepPoint {
+    /// Function evaluations so far.
+    pub evals: f64,
+    /// Relative validation error after the sweep.
+    pub error: f64,
+    /// Largest rank after the sweep.
+    pub max_rank: usize,
 }
 
-/// A line chart with a logarithmic y axis: `points` joined in order, each marked and labelled.
-pub fn log_line_chart(title: &str, x_label: &str, y_label: &str, points: &[Point]) -> String {
-    let (w, h) = (720.0, 440.0);
-    let (ml, mr, mt, mb) = (80.0, 30.0, 40.0, 60.0);
-    let pw = w - ml - mr;
-    let ph = h - mt - mb;
-    let finite: Vec<&Point> = points
+/// The chart: one marker per sweep (labelled with its number and rank), joined in order, and
+/// the target tolerance as a dashed line, so that even a single sweep reads as "this far
+/// below (or above) the target".
+pub fn convergence_chart(title: &str, sweeps: &[SweepPoint], tolerance: f64) -> Figure {
+    let xs: Vec<f64> = sweeps.iter().map(|p| p.evals).collect();
+    let ys: Vec<f64> = sweeps.iter().map(|p| p.error).collect();
+    let xmax = xs
         .iter()
-        .filter(|p| p.x.is_finite() && p.y.is_finite() && p.y > 0.0)
-        .collect();
-    let mut s = String::new();
-    let _ = write!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let mut fig = Figure::new(title, "function evaluations", "relative validation error")
+        .size(720.0, 460.0)
+        .log_y(true)
+        .x_range(0.0, if xmax > 0.0 { 1.08 * xmax } else { 1.0 });
+    let blue = PALETTE[0];
+    fig.line(&xs, &ys, blue, "");
+    fig.markers(
+        &xs,
+        &ys,
+        MarkerStyle {
+            opacity: 1.0,
+            outline: Some(Color(255, 255, 255)),
+            ..MarkerStyle::dots(blue, 4.5)
+        },
+        "validation error after each sweep",
     );
-    let _ = write!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-    let _ = write!(
-        s,
-        r#"<text x="{}" y="24" text-anchor="middle" font-size="15">{}</text>"#,
-        w / 2.0,
-        escape(title)
-    );
-    if finite.is_empty() {
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="{}" text-anchor="middle">no data</text></svg>"#,
-            w / 2.0,
-            h / 2.0
-        );
-        return s;
-    }
-    let xmin = finite
-        .iter()
-        .map(|p| p.x)
-        .fold(f64::INFINITY, f64::min)
-        .min(0.0);
-    let xmax = finite.iter().map(|p| p.x).fold(f64::NEG_INFINITY, f64::max);
-    let xmax = if xmax > xmin { xmax } else { xmin + 1.0 };
-    let ly: Vec<f64> = finite.iter().map(|p| p.y.log10()).collect();
-    let ymin = ly.iter().copied().fold(f64::INFINITY, f64::min).floor();
-    let ymax = ly.iter().copied().fold(f64::NEG_INFINITY, f64::max).ceil();
-    let ymax = if ymax > ymin { ymax } else { ymin + 1.0 };
-    let px = |x: f64| ml + (x - xmin) / (xmax - xmin) * pw;
-    let py = |l: f64| mt + (ymax - l) / (ymax - ymin) * ph;
-    // Axes and grid.
-    let _ = write!(
-        s,
-        r#"<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
-    );
-    let step = ((ymax - ymin) / 8.0).ceil().max(1.0);
-    let mut e = ymin;
-    while e <= ymax + 1e-9 {
-        let y = py(e);
-        let _ = write!(
-            s,
-            r##"<line x1="{ml}" y1="{y}" x2="{}" y2="{y}" stroke="#ddd"/><text x="{}" y="{}" text-anchor="end">1e{}</text>"##,
-            ml + pw,
-            ml - 6.0,
-            y + 4.0,
-            e as i64
-        );
-        e += step;
-    }
-    for t in 0..=5 {
-        let xv = xmin + (xmax - xmin) * f64::from(t) / 5.0;
-        let x = px(xv);
-        let _ = write!(
-            s,
-            r#"<text x="{x}" y="{}" text-anchor="middle">{}</text>"#,
-            mt + ph + 18.0,
-            short(xv)
+    if tolerance.is_finite() && tolerance > 0.0 {
+        fig.hline(
+            tolerance,
+            Stroke::dashed(PALETTE[3]),
+            &format!("target (--tol {})", super::axis::tick_label(tolerance)),
         );
     }
-    let _ = write!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-        ml + pw / 2.0,
-        h - 16.0,
-        escape(x_label)
-    );
-    let _ = write!(
-        s,
-        r#"<text transform="translate(18 {}) rotate(-90)" text-anchor="middle">{}</text>"#,
-        mt + ph / 2.0,
-        escape(y_label)
-    );
-    // Series.
-    let path: Vec<String> = finite
-        .iter()
-        .zip(&ly)
-        .map(|(p, &l)| format!("{:.1},{:.1}", px(p.x), py(l)))
-        .collect();
-    let _ = write!(
-        s,
-        r##"<polyline points="{}" fill="none" stroke="#1f77b4" stroke-width="2"/>"##,
-        path.join(" ")
-    );
-    for (p, &l) in finite.iter().zip(&ly) {
-        let (x, y) = (px(p.x), py(l));
-        // Labels near the right edge go to the left of their marker.
-        let (tx, anchor) = if x > ml + pw - 50.0 {
-            (x - 6.0, "end")
-        } else {
-            (x + 6.0, "start")
-        };
-        let _ = write!(
-            s,
-            r##"<circle cx="{x:.1}" cy="{y:.1}" r="4" fill="#1f77b4"/><text x="{tx:.1}" y="{:.1}" font-size="10" text-anchor="{anchor}">{}</text>"##,
-            y - 6.0,
-            escape(&p.label)
-        );
+    // Label every sweep when there are few, otherwise about eight of them and the last.
+    let every = sweeps.len().div_ceil(8).max(1);
+    for (i, p) in sweeps.iter().enumerate() {
+        if i % every == 0 || i + 1 == sweeps.len() {
+            fig.note(
+                p.evals,
+                p.error,
+                &format!("sweep {}, rank {}", i + 1, p.max_rank),
+            );
+        }
     }
-    s.push_str("</svg>\n");
-    s
-}
-
-fn short(v: f64) -> String {
-    let a = v.abs();
-    if a >= 1e6 {
-        format!("{:.1}M", v / 1e6)
-    } else if a >= 1e3 {
-        format!("{:.0}k", v / 1e3)
-    } else {
-        format!("{v:.0}")
-    }
-}
-
-pub(crate) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    fig
 }
 
 #[cfg(test)]
@@ -147,29 +66,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn chart_is_well_formed_svg() {
-        let pts = vec![
-            Point {
-                x: 100.0,
-                y: 1e-2,
-                label: "r=2".into(),
-            },
-            Point {
-                x: 900.0,
-                y: 1e-7,
-                label: "r=4".into(),
-            },
-            Point {
-                x: 1500.0,
-                y: f64::NAN,
-                label: "skip".into(),
-            },
-        ];
-        let s = log_line_chart("a <b>", "evals", "error", &pts);
-        assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>"));
-        assert!(s.contains("a &lt;b&gt;"));
-        assert_eq!(s.matches("<circle").count(), 2);
-        let empty = log_line_chart("t", "x", "y", &[]);
-        assert!(empty.contains("no data"));
+    fn one_sweep_is_a_marker_against_the_target() {
+        let fig = convergence_chart(
+            "TT-cross of f: converged after 1 sweep",
+            &[SweepPoint {
+                evals: 13690.0,
+                error: 7e-14,
+                max_rank: 3,
+            }],
+            1e-8,
+        );
+        let svg = super::super::render::document(&[fig], 1).svg;
+        assert!(svg.contains("1 sweep") && svg.contains("sweep 1, rank 3"));
+        assert!(svg.contains("target (--tol 1e-8)"));
+        assert!(svg.contains("stroke-dasharray"));
+        // The axis spans the point and the target: 10^-14 .. 10^-8.
+        assert!(svg.contains("10⁻¹⁴") && svg.contains("10⁻⁸"));
     }
 }

@@ -1,14 +1,13 @@
-//! [`Figure`]: one set of axes with heatmap, line and scatter layers, written as SVG.
-
-use super::chart::escape;
-use std::fmt::Write as _;
+//! [`Figure`]: one set of axes with heatmap, line, marker and reference-line layers. The SVG
+//! writer is [`super::render`].
 
 /// An RGB colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Color(pub u8, pub u8, pub u8);
 
 impl Color {
-    fn hex(self) -> String {
+    /// `#rrggbb`.
+    pub(crate) fn hex(self) -> String {
         format!("#{:02x}{:02x}{:02x}", self.0, self.1, self.2)
     }
 }
@@ -27,48 +26,177 @@ pub const PALETTE: [Color; 10] = [
     Color(23, 190, 207),
 ];
 
-enum Layer {
+/// Black, for outlines and text.
+pub const BLACK: Color = Color(0, 0, 0);
+
+/// White, for outlines on dark backgrounds.
+pub const WHITE: Color = Color(255, 255, 255);
+
+/// The shape of a point marker.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Marker {
+    /// A filled disc.
+    Circle,
+    /// A five-pointed star: the marker of a best solution.
+    Star,
+    /// A diamond: the marker of a start point.
+    Diamond,
+}
+
+/// How markers are drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MarkerStyle {
+    /// The shape.
+    pub shape: Marker,
+    /// Fill colour.
+    pub color: Color,
+    /// Radius in pixels (of the circumscribed circle for stars and diamonds).
+    pub size: f64,
+    /// Fill opacity in [0, 1].
+    pub opacity: f64,
+    /// Outline colour, if any (1 px).
+    pub outline: Option<Color>,
+}
+
+impl MarkerStyle {
+    /// Small semi-transparent dots for many samples.
+    pub fn dots(color: Color, size: f64) -> Self {
+        MarkerStyle {
+            shape: Marker::Circle,
+            color,
+            size,
+            opacity: 0.75,
+            outline: None,
+        }
+    }
+
+    /// A large outlined marker that stands out on any background.
+    pub fn highlight(shape: Marker, color: Color) -> Self {
+        MarkerStyle {
+            shape,
+            color,
+            size: 9.0,
+            opacity: 1.0,
+            outline: Some(BLACK),
+        }
+    }
+}
+
+/// How a line is drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stroke {
+    /// Colour.
+    pub color: Color,
+    /// Width in pixels.
+    pub width: f64,
+    /// Opacity in [0, 1].
+    pub opacity: f64,
+    /// Dashed instead of solid.
+    pub dashed: bool,
+}
+
+impl Stroke {
+    /// A solid line of 1.8 px.
+    pub fn solid(color: Color) -> Self {
+        Stroke {
+            color,
+            width: 1.8,
+            opacity: 1.0,
+            dashed: false,
+        }
+    }
+
+    /// A dashed line of 1.4 px (reference lines).
+    pub fn dashed(color: Color) -> Self {
+        Stroke {
+            color,
+            width: 1.4,
+            opacity: 1.0,
+            dashed: true,
+        }
+    }
+}
+
+/// How a heatmap's values map to colours: one colour ramp everywhere (viridis, dark to
+/// light), with the end that is dark chosen so that dark always means "where the density is
+/// high": low cost, or high density. A colour bar beside the axes shows the mapping.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shading {
+    /// What the colour shows, written beside the colour bar.
+    pub label: String,
+    /// Colours follow `ln(1 + v - min v)` (costs spanning decades) instead of `v`.
+    pub log: bool,
+    /// High values are dark (densities) instead of low values (costs).
+    pub dark_high: bool,
+}
+
+impl Shading {
+    /// A cost: dark is low, on a logarithmic scale above the smallest value.
+    pub fn cost(label: &str) -> Self {
+        Shading {
+            label: label.to_string(),
+            log: true,
+            dark_high: false,
+        }
+    }
+
+    /// A density: dark is high, on a linear scale.
+    pub fn density(label: &str) -> Self {
+        Shading {
+            label: label.to_string(),
+            log: false,
+            dark_high: true,
+        }
+    }
+}
+
+pub(crate) enum Layer {
     Heatmap {
         values: Vec<f64>,
         nx: usize,
         ny: usize,
         x: (f64, f64),
         y: (f64, f64),
-        dark_low: bool,
+        shading: Shading,
     },
     Line {
         xs: Vec<f64>,
         ys: Vec<f64>,
-        color: Color,
-        width: f64,
+        stroke: Stroke,
         label: String,
     },
-    Scatter {
+    Markers {
         xs: Vec<f64>,
         ys: Vec<f64>,
-        color: Color,
-        radius: f64,
+        style: MarkerStyle,
         label: String,
+    },
+    HLine {
+        y: f64,
+        stroke: Stroke,
+        label: String,
+    },
+    Text {
+        x: f64,
+        y: f64,
+        text: String,
     },
 }
 
 /// One set of axes. Build it with the chaining methods, add layers, then [`super::save`] it.
+/// Labelled layers get a legend above the axes, outside the data; a heatmap gets a colour
+/// bar on the right.
 pub struct Figure {
-    title: String,
-    x_label: String,
-    y_label: String,
-    width: f64,
-    height: f64,
-    x_range: Option<(f64, f64)>,
-    y_range: Option<(f64, f64)>,
-    log_y: bool,
-    layers: Vec<Layer>,
+    pub(crate) title: String,
+    pub(crate) x_label: String,
+    pub(crate) y_label: String,
+    pub(crate) width: f64,
+    pub(crate) height: f64,
+    pub(crate) x_range: Option<(f64, f64)>,
+    pub(crate) y_range: Option<(f64, f64)>,
+    pub(crate) log_y: bool,
+    pub(crate) layers: Vec<Layer>,
 }
-
-const MARGIN_LEFT: f64 = 70.0;
-const MARGIN_RIGHT: f64 = 20.0;
-const MARGIN_TOP: f64 = 36.0;
-const MARGIN_BOTTOM: f64 = 50.0;
 
 impl Figure {
     /// An empty figure of 520 x 440 pixels.
@@ -111,10 +239,10 @@ impl Figure {
         self
     }
 
-    /// A filled grid of `nx x ny` cells over `x` x `y`; `values` is row-major with the y index
-    /// slowest (`values[iy * nx + ix]`). With `dark_low`, low values are dark (cost contours,
-    /// like the thesis's figures); otherwise high values are dark (densities). Non-finite cells
-    /// are left blank.
+    /// A smoothly shaded grid of `nx x ny` values over `x` x `y`; `values` is row-major with
+    /// the y index slowest (`values[iy * nx + ix]`, iy = 0 at `y.0`), the value of each cell
+    /// at its centre. Non-finite cells are left blank. The colours follow `shading`, which
+    /// also labels the colour bar.
     pub fn heatmap(
         &mut self,
         values: &[f64],
@@ -122,7 +250,7 @@ impl Figure {
         ny: usize,
         x: (f64, f64),
         y: (f64, f64),
-        dark_low: bool,
+        shading: Shading,
     ) -> &mut Self {
         if nx > 0 && ny > 0 && values.len() == nx * ny {
             self.layers.push(Layer::Heatmap {
@@ -131,25 +259,35 @@ impl Figure {
                 ny,
                 x,
                 y,
-                dark_low,
+                shading,
             });
         }
         self
     }
 
-    /// A polyline through the points in order; non-finite points break the line.
+    /// A solid polyline through the points in order; non-finite points break the line.
     pub fn line(&mut self, xs: &[f64], ys: &[f64], color: Color, label: &str) -> &mut Self {
+        self.line_styled(xs, ys, Stroke::solid(color), label)
+    }
+
+    /// [`Figure::line`] with a chosen stroke.
+    pub fn line_styled(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        stroke: Stroke,
+        label: &str,
+    ) -> &mut Self {
         self.layers.push(Layer::Line {
             xs: xs.to_vec(),
             ys: ys.to_vec(),
-            color,
-            width: 1.8,
+            stroke,
             label: label.to_string(),
         });
         self
     }
 
-    /// Dots of the given radius in pixels.
+    /// Semi-transparent dots of the given radius in pixels.
     pub fn scatter(
         &mut self,
         xs: &[f64],
@@ -158,17 +296,49 @@ impl Figure {
         radius: f64,
         label: &str,
     ) -> &mut Self {
-        self.layers.push(Layer::Scatter {
+        self.markers(xs, ys, MarkerStyle::dots(color, radius), label)
+    }
+
+    /// Markers at the points.
+    pub fn markers(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        style: MarkerStyle,
+        label: &str,
+    ) -> &mut Self {
+        self.layers.push(Layer::Markers {
             xs: xs.to_vec(),
             ys: ys.to_vec(),
-            color,
-            radius,
+            style,
             label: label.to_string(),
         });
         self
     }
 
-    fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+    /// A horizontal reference line across the axes at `y`.
+    pub fn hline(&mut self, y: f64, stroke: Stroke, label: &str) -> &mut Self {
+        self.layers.push(Layer::HLine {
+            y,
+            stroke,
+            label: label.to_string(),
+        });
+        self
+    }
+
+    /// A small note next to the point (`x`, `y`): above and to the right, or to the left
+    /// near the right edge.
+    pub fn note(&mut self, x: f64, y: f64, text: &str) -> &mut Self {
+        self.layers.push(Layer::Text {
+            x,
+            y,
+            text: text.to_string(),
+        });
+        self
+    }
+
+    /// The data ranges of the axes, in axis units (log10 of y on a logarithmic axis).
+    pub(crate) fn ranges(&self) -> ((f64, f64), (f64, f64)) {
         let mut xr = (f64::INFINITY, f64::NEG_INFINITY);
         let mut yr = (f64::INFINITY, f64::NEG_INFINITY);
         let grow = |r: &mut (f64, f64), v: f64| {
@@ -177,23 +347,32 @@ impl Figure {
                 r.1 = r.1.max(v);
             }
         };
+        let ty = |b: f64| if self.log_y { b.log10() } else { b };
+        let usable = |b: f64| b.is_finite() && !(self.log_y && b <= 0.0);
+        let mut has_heat = false;
         for l in &self.layers {
             match l {
                 Layer::Heatmap { x, y, .. } => {
+                    has_heat = true;
                     grow(&mut xr, x.0);
                     grow(&mut xr, x.1);
                     grow(&mut yr, y.0);
                     grow(&mut yr, y.1);
                 }
-                Layer::Line { xs, ys, .. } | Layer::Scatter { xs, ys, .. } => {
+                Layer::Line { xs, ys, .. } | Layer::Markers { xs, ys, .. } => {
                     for (&a, &b) in xs.iter().zip(ys) {
-                        if !a.is_finite() || !b.is_finite() || (self.log_y && b <= 0.0) {
-                            continue;
+                        if a.is_finite() && usable(b) {
+                            grow(&mut xr, a);
+                            grow(&mut yr, ty(b));
                         }
-                        grow(&mut xr, a);
-                        grow(&mut yr, if self.log_y { b.log10() } else { b });
                     }
                 }
+                Layer::HLine { y, .. } => {
+                    if usable(*y) {
+                        grow(&mut yr, ty(*y));
+                    }
+                }
+                Layer::Text { .. } => {}
             }
         }
         let fix = |r: (f64, f64)| {
@@ -212,329 +391,18 @@ impl Figure {
             None => {
                 let r = fix(yr);
                 if self.log_y {
-                    (r.0.floor(), r.1.ceil().max(r.0.floor() + 1.0))
+                    // Whole decades, with a little room when a point sits on one.
+                    let lo = (r.0 - 0.05).floor();
+                    let hi = (r.1 + 0.05).ceil();
+                    (lo, hi.max(lo + 1.0))
+                } else if has_heat {
+                    r
                 } else {
                     let pad = 0.04 * (r.1 - r.0);
-                    let has_heat = self
-                        .layers
-                        .iter()
-                        .any(|l| matches!(l, Layer::Heatmap { .. }));
-                    if has_heat {
-                        r
-                    } else {
-                        (r.0 - pad, r.1 + pad)
-                    }
+                    (r.0 - pad, r.1 + pad)
                 }
             }
         };
         (fix(xr), fix(yr))
-    }
-
-    /// The figure as a standalone SVG element at offset (`ox`, `oy`).
-    pub(crate) fn svg_at(&self, ox: f64, oy: f64) -> String {
-        let (w, h) = (self.width, self.height);
-        let pw = w - MARGIN_LEFT - MARGIN_RIGHT;
-        let ph = h - MARGIN_TOP - MARGIN_BOTTOM;
-        let ((x0, x1), (y0, y1)) = self.ranges();
-        let px = |x: f64| MARGIN_LEFT + (x - x0) / (x1 - x0) * pw;
-        let py = |y: f64| MARGIN_TOP + (y1 - y) / (y1 - y0) * ph;
-        let ty = |y: f64| if self.log_y { y.log10() } else { y };
-        let mut s = String::new();
-        let _ = write!(
-            s,
-            r#"<svg x="{ox}" y="{oy}" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="DejaVu Sans, Arial, sans-serif" font-size="12">"#
-        );
-        let _ = write!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="22" text-anchor="middle" font-size="14">{}</text>"#,
-            w / 2.0,
-            escape(&self.title)
-        );
-        let _ = write!(
-            s,
-            r#"<clipPath id="c{}"><rect x="{MARGIN_LEFT}" y="{MARGIN_TOP}" width="{pw}" height="{ph}"/></clipPath><g clip-path="url(#c{})">"#,
-            clip_id(ox, oy),
-            clip_id(ox, oy)
-        );
-        let mut legend: Vec<(Color, String)> = Vec::new();
-        for l in &self.layers {
-            match l {
-                Layer::Heatmap {
-                    values,
-                    nx,
-                    ny,
-                    x,
-                    y,
-                    dark_low,
-                } => {
-                    let finite = values.iter().copied().filter(|v| v.is_finite());
-                    let lo = finite.clone().fold(f64::INFINITY, f64::min);
-                    let hi = finite.fold(f64::NEG_INFINITY, f64::max);
-                    let span = if hi > lo { hi - lo } else { 1.0 };
-                    let cw = (x.1 - x.0) / *nx as f64;
-                    let chh = (y.1 - y.0) / *ny as f64;
-                    for iy in 0..*ny {
-                        for ix in 0..*nx {
-                            let v = values[iy * nx + ix];
-                            if !v.is_finite() {
-                                continue;
-                            }
-                            let t = (v - lo) / span;
-                            let t = if *dark_low { t } else { 1.0 - t };
-                            let c = shade(t);
-                            let xa = px(x.0 + cw * ix as f64);
-                            let xb = px(x.0 + cw * (ix + 1) as f64);
-                            let ya = py(y.0 + chh * (iy + 1) as f64);
-                            let yb = py(y.0 + chh * iy as f64);
-                            let _ = write!(
-                                s,
-                                r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{}"/>"#,
-                                xa,
-                                ya,
-                                (xb - xa) + 0.4,
-                                (yb - ya) + 0.4,
-                                c.hex()
-                            );
-                        }
-                    }
-                }
-                Layer::Line {
-                    xs,
-                    ys,
-                    color,
-                    width,
-                    label,
-                } => {
-                    let mut seg: Vec<String> = Vec::new();
-                    let flush = |s: &mut String, seg: &mut Vec<String>| {
-                        if seg.len() > 1 {
-                            let _ = write!(
-                                s,
-                                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{width}"/>"#,
-                                seg.join(" "),
-                                color.hex()
-                            );
-                        }
-                        seg.clear();
-                    };
-                    for (&a, &b) in xs.iter().zip(ys) {
-                        if a.is_finite() && b.is_finite() && !(self.log_y && b <= 0.0) {
-                            seg.push(format!("{:.2},{:.2}", px(a), py(ty(b))));
-                        } else {
-                            flush(&mut s, &mut seg);
-                        }
-                    }
-                    flush(&mut s, &mut seg);
-                    if !label.is_empty() {
-                        legend.push((*color, label.clone()));
-                    }
-                }
-                Layer::Scatter {
-                    xs,
-                    ys,
-                    color,
-                    radius,
-                    label,
-                } => {
-                    let _ = write!(s, r#"<g fill="{}" fill-opacity="0.8">"#, color.hex());
-                    for (&a, &b) in xs.iter().zip(ys) {
-                        if a.is_finite() && b.is_finite() && !(self.log_y && b <= 0.0) {
-                            let _ = write!(
-                                s,
-                                r#"<circle cx="{:.2}" cy="{:.2}" r="{radius}"/>"#,
-                                px(a),
-                                py(ty(b))
-                            );
-                        }
-                    }
-                    s.push_str("</g>");
-                    if !label.is_empty() {
-                        legend.push((*color, label.clone()));
-                    }
-                }
-            }
-        }
-        s.push_str("</g>");
-        // Frame, ticks and labels.
-        let _ = write!(
-            s,
-            r#"<rect x="{MARGIN_LEFT}" y="{MARGIN_TOP}" width="{pw}" height="{ph}" fill="none" stroke="black"/>"#
-        );
-        for v in ticks(x0, x1) {
-            let x = px(v);
-            let _ = write!(
-                s,
-                r#"<line x1="{x:.2}" y1="{}" x2="{x:.2}" y2="{}" stroke="black"/><text x="{x:.2}" y="{}" text-anchor="middle">{}</text>"#,
-                MARGIN_TOP + ph,
-                MARGIN_TOP + ph + 5.0,
-                MARGIN_TOP + ph + 18.0,
-                tick_label(v, false)
-            );
-        }
-        for v in ticks(y0, y1) {
-            let y = py(v);
-            let _ = write!(
-                s,
-                r#"<line x1="{}" y1="{y:.2}" x2="{MARGIN_LEFT}" y2="{y:.2}" stroke="black"/><text x="{}" y="{:.2}" text-anchor="end">{}</text>"#,
-                MARGIN_LEFT - 5.0,
-                MARGIN_LEFT - 7.0,
-                y + 4.0,
-                tick_label(v, self.log_y)
-            );
-        }
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-            MARGIN_LEFT + pw / 2.0,
-            h - 12.0,
-            escape(&self.x_label)
-        );
-        let _ = write!(
-            s,
-            r#"<text transform="translate(16 {}) rotate(-90)" text-anchor="middle">{}</text>"#,
-            MARGIN_TOP + ph / 2.0,
-            escape(&self.y_label)
-        );
-        for (i, (c, label)) in legend.iter().enumerate() {
-            let y = MARGIN_TOP + 14.0 + 16.0 * i as f64;
-            let x = MARGIN_LEFT + pw - 8.0;
-            let _ = write!(
-                s,
-                r#"<rect x="{}" y="{}" width="10" height="10" fill="{}"/><text x="{}" y="{}" text-anchor="end" font-size="11">{}</text>"#,
-                x,
-                y - 9.0,
-                c.hex(),
-                x - 4.0,
-                y,
-                escape(label)
-            );
-        }
-        s.push_str("</svg>");
-        s
-    }
-}
-
-fn clip_id(ox: f64, oy: f64) -> String {
-    format!("{}_{}", ox as i64, oy as i64)
-}
-
-/// The panels of `figures`, `columns` per row, as one SVG document.
-pub(crate) fn panels_svg(figures: &[Figure], columns: usize) -> String {
-    let columns = columns.min(figures.len()).max(1);
-    let rows = figures.len().div_ceil(columns).max(1);
-    let cw = figures.iter().map(|f| f.width).fold(160.0, f64::max);
-    let ch = figures.iter().map(|f| f.height).fold(120.0, f64::max);
-    let (w, h) = (cw * columns as f64, ch * rows as f64);
-    let mut s = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}"><rect width="{w}" height="{h}" fill="white"/>"#
-    );
-    for (i, f) in figures.iter().enumerate() {
-        let (r, c) = (i / columns, i % columns);
-        s.push_str(&f.svg_at(c as f64 * cw, r as f64 * ch));
-    }
-    s.push_str("</svg>\n");
-    s
-}
-
-/// A perceptually ordered dark-to-light ramp (viridis-like), `t` in [0, 1].
-fn shade(t: f64) -> Color {
-    const STOPS: [(f64, f64, f64); 5] = [
-        (68.0, 1.0, 84.0),
-        (59.0, 82.0, 139.0),
-        (33.0, 145.0, 140.0),
-        (94.0, 201.0, 98.0),
-        (253.0, 231.0, 37.0),
-    ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let u = t * (STOPS.len() - 1) as f64;
-    let i = (u.floor() as usize).min(STOPS.len() - 2);
-    let f = u - i as f64;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    let mix = |p: f64, q: f64| (p + (q - p) * f).round() as u8;
-    Color(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
-}
-
-/// About six round tick values covering [lo, hi].
-fn ticks(lo: f64, hi: f64) -> Vec<f64> {
-    let span = hi - lo;
-    if span.is_nan() || span <= 0.0 || !span.is_finite() {
-        return vec![lo];
-    }
-    let raw = span / 5.0;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| span / s <= 6.5)
-        .unwrap_or(10.0 * mag);
-    let first = (lo / step).ceil() * step;
-    let mut out = Vec::new();
-    for k in 0..20 {
-        let v = first + step * f64::from(k);
-        if v > hi + 1e-9 * span {
-            break;
-        }
-        out.push(if v.abs() < 1e-12 * span { 0.0 } else { v });
-    }
-    out
-}
-
-fn tick_label(v: f64, log: bool) -> String {
-    if log {
-        return format!("1e{}", v.round() as i64);
-    }
-    let a = v.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        format!("{v:.1e}")
-    } else {
-        let s = format!("{v:.3}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        if s == "-0" {
-            "0".to_string()
-        } else {
-            s.to_string()
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn panels_render_to_svg_and_png() {
-        let mut a = Figure::new("cost <x>", "x1", "x2");
-        let vals: Vec<f64> = (0..100)
-            .map(|i| f64::from(i % 10) + f64::from(i / 10))
-            .collect();
-        a.heatmap(&vals, 10, 10, (-1.0, 1.0), (-2.0, 2.0), true);
-        a.scatter(&[0.0, 0.5], &[0.0, 1.0], PALETTE[0], 2.0, "samples");
-        let mut b = Figure::new("metric", "t", "e").log_y(true);
-        b.line(&[0.0, 1.0, 2.0], &[1.0, 0.1, 0.0], PALETTE[1], "");
-        let svg = panels_svg(&[a, b], 2);
-        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-        assert!(svg.contains("cost &lt;x&gt;"));
-        assert_eq!(svg.matches("<circle").count(), 2);
-        let png = super::super::svg_to_png(&svg).unwrap();
-        assert_eq!(&png[1..4], b"PNG");
-    }
-
-    #[test]
-    fn ticks_are_round_and_cover_the_range() {
-        let t = ticks(0.0, 1.0);
-        assert_eq!(t.len(), 6);
-        assert!(t
-            .iter()
-            .enumerate()
-            .all(|(i, v)| (v - 0.2 * i as f64).abs() < 1e-12));
-        let t = ticks(-2.0, 2.0);
-        assert!(t.contains(&0.0) && t.len() >= 3);
-        assert_eq!(tick_label(0.25, false), "0.25");
-        assert_eq!(tick_label(-3.0, true), "1e-3");
     }
 }

@@ -4,8 +4,8 @@
 
 mod compare;
 
-use crate::common::{load_model, rob_err, usage};
-use crate::plot::{self, Figure, PALETTE};
+use crate::common::{count, count_as, duration, load_model, num, rob_err, usage};
+use crate::plot::{self, Figure, Marker, MarkerStyle, Shading, Stroke, PALETTE, WHITE};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -299,20 +299,25 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "ergodic run: d = {d}, K = {}, {} steps of {} s",
-        a.basis, a.steps, a.dt
+        "ergodic run: d = {d}, K = {} basis functions per axis, {} of {} ({} of simulated time)",
+        a.basis,
+        count(a.steps, "step"),
+        duration(a.dt),
+        duration(a.steps as f64 * a.dt)
     )?;
     writeln!(
         out,
-        "  coefficients: ranks {:?}, {} density evaluations; pre-processing {pre:.3} s",
+        "  coefficients: ranks {:?} from {}; pre-processing {}",
         coeffs.tt().ranks(),
-        rep.evals
+        count_as(rep.evals, "density evaluation", "density evaluations"),
+        duration(pre)
     )?;
     writeln!(
         out,
-        "  metric: {:.4e} -> {last:.4e}; mean step {:.2e} s",
-        metric.first().copied().unwrap_or(f64::NAN),
-        step_time / a.steps.max(1) as f64
+        "  ergodic metric: {} -> {}; mean control step {}",
+        num(metric.first().copied().unwrap_or(f64::NAN)),
+        num(last),
+        duration(step_time / a.steps.max(1) as f64)
     )?;
     for w in &written {
         writeln!(out, "  wrote {}", w.display())?;
@@ -360,17 +365,21 @@ fn plot_run(
         (0..d / 2).map(|p| (2 * p, 2 * p + 1)).collect()
     };
     for &(i, j) in &pairs {
-        let title = if d == 2 {
-            "trajectory over the density".to_string()
+        let title = if d == 1 {
+            "trajectory over time".to_string()
+        } else if d == 2 {
+            "trajectory over the target density".to_string()
         } else {
             format!("trajectory, axes {i} and {j}")
         };
-        let mut f = Figure::new(
-            &title,
-            &format!("x{i}"),
-            if d == 1 { "time step" } else { "" },
-        )
-        .x_range(lo[i], hi[i]);
+        let y_label = if d == 1 {
+            "time step".to_string()
+        } else {
+            format!("x{j}")
+        };
+        let mut f = Figure::new(&title, &format!("x{i}"), &y_label)
+            .size(560.0, 470.0)
+            .x_range(lo[i], hi[i]);
         if d == 2 {
             let n = 100;
             let mut pts = Vec::with_capacity(n * n * 2);
@@ -382,7 +391,14 @@ fn plot_run(
             }
             let mut vals = vec![0.0; n * n];
             density.eval_points(&pts, &mut vals)?;
-            f.heatmap(&vals, n, n, (lo[0], hi[0]), (lo[1], hi[1]), false);
+            f.heatmap(
+                &vals,
+                n,
+                n,
+                (lo[0], hi[0]),
+                (lo[1], hi[1]),
+                Shading::density("target density (dark: high)"),
+            );
         }
         let xs: Vec<f64> = states.chunks(sl).map(|r| r[i]).collect();
         let ys: Vec<f64> = if d == 1 {
@@ -392,27 +408,79 @@ fn plot_run(
         };
         let f = if d == 1 { f } else { f.y_range(lo[j], hi[j]) };
         let mut f = f;
-        f.line(&xs, &ys, PALETTE[3], "trajectory");
-        f.scatter(&xs[..1], &ys[..1], PALETTE[2], 4.0, "start");
+        f.line_styled(
+            &xs,
+            &ys,
+            // Thin over the density, so that it shows through; bolder on blank axes.
+            Stroke {
+                width: if d == 2 { 0.6 } else { 1.0 },
+                opacity: if d == 2 { 0.6 } else { 0.9 },
+                ..Stroke::solid(PALETTE[3])
+            },
+            "trajectory",
+        );
+        f.markers(
+            &xs[..1],
+            &ys[..1],
+            MarkerStyle::highlight(Marker::Diamond, WHITE),
+            "start",
+        );
         figs.push(f);
     }
     let mut written = plot::save(&figs, figs.len().min(3), &with_suffix(prefix, "trajectory"))?;
     let ts: Vec<f64> = msteps.iter().map(|&t| t as f64 * dt).collect();
-    let mut f = Figure::new("ergodic metric", "time (s)", "metric").log_y(true);
-    f.line(&ts, metric, PALETTE[0], "TT controller");
+    let mut f = Figure::new(
+        "ergodic metric of the TT controller",
+        "time (s)",
+        "ergodic metric",
+    )
+    .size(560.0, 420.0)
+    .log_y(true);
+    f.line(&ts, metric, PALETTE[0], "");
     written.extend(plot::save(&[f], 1, &with_suffix(prefix, "metric"))?);
     Ok(written)
 }
+
+/// What the columns of `tt ergodic bench` mean (printed under the table).
+const BENCH_LEGEND: [&str; 6] = [
+    "d: dimension of the exploration box [0, 1]^d",
+    "step median, step mean: time of one TT control step (the mean includes the periodic \
+     roundings of W(t))",
+    "pre-processing: cross of the density, its Fourier coefficients, the weights and the \
+     controller set-up",
+    "#Lambda, #W_hat, #W(t): numbers stored for the weights, the density's coefficients and \
+     the running statistics in TT form (K^d each without TT)",
+    "naive step: one control step with the dense K^d tensors (timed where K^d <= 1e6, \
+     '-' otherwise)",
+    "(times are wall-clock on this machine; --json gives them in seconds)",
+];
 
 fn cmd_bench(a: BenchArgs) -> Result<()> {
     let p = params(1.0, 0.01, a.max_rank, a.round_period, None);
     let mut records = Vec::new();
     let mut out = std::io::stdout().lock();
-    writeln!(out, "ergodic bench: K = {}, {} components of variance {TABLE_VARIANCE}, W(t) rank cap {} + {} (round every {} steps)", a.basis, a.components, a.max_rank, a.round_period, a.round_period)?;
     writeln!(
         out,
-        "{:>3} {:>12} {:>12} {:>12} {:>10} {:>10} {:>10} {:>12}",
-        "d", "step (s)", "mean (s)", "pre (s)", "#Lambda", "#W_hat", "#W(t)", "naive (s)"
+        "ergodic bench: K = {} basis functions per axis, {} of variance {}, W(t) rank cap {} + {} \
+         (rounded every {})",
+        a.basis,
+        count(a.components, "component"),
+        num(TABLE_VARIANCE),
+        a.max_rank,
+        a.round_period,
+        count(a.round_period, "step")
+    )?;
+    writeln!(
+        out,
+        "{:>3} {:>12} {:>12} {:>15} {:>10} {:>10} {:>10} {:>12}",
+        "d",
+        "step median",
+        "step mean",
+        "pre-processing",
+        "#Lambda",
+        "#W_hat",
+        "#W(t)",
+        "naive step"
     )?;
     for &d in &a.dims {
         let spec = BenchSpec {
@@ -427,16 +495,15 @@ fn cmd_bench(a: BenchArgs) -> Result<()> {
         let r = bench_dim(&spec).map_err(rob_err)?;
         writeln!(
             out,
-            "{:>3} {:>12.3e} {:>12.3e} {:>12.3e} {:>10} {:>10} {:>10} {:>12}",
+            "{:>3} {:>12} {:>12} {:>15} {:>10} {:>10} {:>10} {:>12}",
             d,
-            r.step_seconds,
-            r.step_mean_seconds,
-            r.preprocess_seconds,
+            duration(r.step_seconds),
+            duration(r.step_mean_seconds),
+            duration(r.preprocess_seconds),
             r.parameters.weights,
             r.parameters.coefficients,
             r.parameters.statistics,
-            r.naive_step_seconds
-                .map_or("-".to_string(), |s| format!("{s:.3e}"))
+            r.naive_step_seconds.map_or("-".to_string(), duration)
         )?;
         records.push(json!({
             "dim": d,
@@ -458,6 +525,10 @@ fn cmd_bench(a: BenchArgs) -> Result<()> {
             "naive_step_seconds": r.naive_step_seconds,
             "metric": r.metric,
         }));
+    }
+    writeln!(out)?;
+    for line in BENCH_LEGEND {
+        writeln!(out, "{line}")?;
     }
     if a.json {
         let j = json!({
