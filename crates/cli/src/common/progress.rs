@@ -1,6 +1,7 @@
 //! Progress bar for cross: an [`Observer`] that draws on stderr, hidden when stderr is not a
 //! terminal.
 
+use super::output::num;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -56,7 +57,8 @@ impl Observer for Bar {
                 self.rank = rmax;
                 self.error = *validation_error;
                 self.bar.set_message(format!(
-                    "max rank {rmax}, {evals} evals, validation error {validation_error:.2e}"
+                    "max rank {rmax}, {evals} evaluations, validation error {}",
+                    num(*validation_error)
                 ));
             }
             CrossEvent::Batch { evals, .. } => {
@@ -64,10 +66,10 @@ impl Observer for Bar {
                 let err = if self.error.is_nan() {
                     "pending".to_string()
                 } else {
-                    format!("{:.2e}", self.error)
+                    num(self.error)
                 };
                 self.bar.set_message(format!(
-                    "max rank {}, {evals} evals, validation error {err}",
+                    "max rank {}, {evals} evaluations, validation error {err}",
                     self.rank
                 ));
             }

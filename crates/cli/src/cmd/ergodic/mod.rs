@@ -248,7 +248,7 @@ fn cmd_run(a: RunArgs) -> Result<()> {
             msteps.push(t);
             metric.push(m);
             bar.set_position(t as u64);
-            bar.set_message(format!("metric {m:.3e}"));
+            bar.set_message(format!("ergodic metric {}", num(m)));
         }
     }
     bar.finish_and_clear();
