@@ -252,8 +252,11 @@ fn pct(r: f64) -> String {
         format!("{p:.0}%")
     } else if p.abs() >= 1.0 {
         format!("{p:.1}%")
+    } else if p.abs() >= 1e-3 {
+        let digits = (1 - p.abs().log10().floor() as i32).max(0) as usize;
+        format!("{p:.digits$}%")
     } else {
-        format!("{}%", fmt_num(p))
+        format!("{p:.1e}%")
     }
 }
 
