@@ -1,11 +1,14 @@
 //! Counting, caching, budgeting and finiteness checking around a [`TensorFn`].
 //!
 //! [`Cached`] keeps every value it has computed in a hash map keyed by the multi-index
-//! (packed into 1, 2, 4 or 8 bytes per axis, whichever fits the largest mode; hashed with an
-//! Fx-style multiply-rotate hasher). A batch request is split into hits, served from the map,
-//! and the *distinct* new multi-indices, which go to the user's function in one
-//! [`TensorFn::eval_idx`] call. `evals` counts those distinct new indices, `cache_hits` the
-//! requests served from the map (repeats inside one batch included).
+//! (packed into 1, 2, 4 or 8 bytes per axis, whichever fits the largest mode; stored inline
+//! in the table up to [`INLINE_KEY`] bytes, so a cache of short keys makes no allocation per
+//! value; hashed with an Fx-style multiply-rotate hasher). A batch request is split into
+//! hits, served from the map, and the *distinct* new multi-indices, which go to the user's
+//! function in one [`TensorFn::eval_idx`] call. `evals` counts those distinct new indices,
+//! `cache_hits` the requests served from the map (repeats inside one batch included). New
+//! values enter the map in the order they were requested, never in the bucket order of
+//! another map with the same unseeded hasher, which fills a smaller table in long runs.
 //!
 //! # Memory
 //!
@@ -21,8 +24,9 @@
 
 use super::TensorFn;
 use crate::error::{Error, Result};
+use std::borrow::Borrow;
 use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::{BuildHasherDefault, Hash, Hasher};
 
 /// Evaluation statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -78,6 +82,63 @@ impl Hasher for FxHasher {
 
 type FxBuild = BuildHasherDefault<FxHasher>;
 
+/// Longest packed multi-index stored inline in the table (22 axes of up to 256 nodes, 11 of
+/// up to 65536, 5 of more). A key of its own allocation costs a heap block per cached value:
+/// at ten million values the allocator's bookkeeping (allocating them, and freeing them when
+/// the cache is dropped) took longer than the cross itself.
+const INLINE_KEY: usize = 22;
+
+/// A packed multi-index, inline up to [`INLINE_KEY`] bytes. It hashes and compares as its
+/// bytes, so the maps can be searched with a `&[u8]`.
+#[derive(Clone)]
+enum Key {
+    Inline { len: u8, bytes: [u8; INLINE_KEY] },
+    Boxed(Box<[u8]>),
+}
+
+impl Key {
+    fn new(s: &[u8]) -> Self {
+        if s.len() <= INLINE_KEY {
+            let mut bytes = [0u8; INLINE_KEY];
+            bytes[..s.len()].copy_from_slice(s);
+            Key::Inline {
+                len: s.len() as u8,
+                bytes,
+            }
+        } else {
+            Key::Boxed(s.into())
+        }
+    }
+
+    fn as_slice(&self) -> &[u8] {
+        match self {
+            Key::Inline { len, bytes } => &bytes[..*len as usize],
+            Key::Boxed(b) => b,
+        }
+    }
+}
+
+impl Borrow<[u8]> for Key {
+    fn borrow(&self) -> &[u8] {
+        self.as_slice()
+    }
+}
+
+impl PartialEq for Key {
+    fn eq(&self, other: &Self) -> bool {
+        self.as_slice() == other.as_slice()
+    }
+}
+
+impl Eq for Key {}
+
+impl Hash for Key {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        // As `[u8]` hashes, which `Borrow<[u8]>` requires.
+        self.as_slice().hash(state);
+    }
+}
+
 /// A caching, counting, budgeted wrapper around a [`TensorFn`].
 ///
 /// # Examples
@@ -95,9 +156,9 @@ pub struct Cached<'a, F: ?Sized> {
     ndim: usize,
     width: usize,
     /// The young generation (every new value goes here).
-    map: HashMap<Box<[u8]>, f64, FxBuild>,
+    map: HashMap<Key, f64, FxBuild>,
     /// The old generation (empty until the first eviction).
-    old: HashMap<Box<[u8]>, f64, FxBuild>,
+    old: HashMap<Key, f64, FxBuild>,
     stats: EvalStats,
     max_evals: usize,
     /// Byte budget of both generations together (`usize::MAX`: none).
@@ -105,10 +166,14 @@ pub struct Cached<'a, F: ?Sized> {
     key: Vec<u8>,
 }
 
-/// Bytes of one key allocation of `len` bytes, as a typical allocator rounds it (16-byte
-/// granules with an 8-byte header, 32 bytes at least).
+/// Bytes of the heap allocation of a key of `len` bytes: none inline, otherwise as a typical
+/// allocator rounds it (16-byte granules with an 8-byte header, 32 bytes at least).
 fn key_alloc_bytes(len: usize) -> usize {
-    ((len + 8).div_ceil(16) * 16).max(32)
+    if len <= INLINE_KEY {
+        0
+    } else {
+        ((len + 8).div_ceil(16) * 16).max(32)
+    }
 }
 
 /// Bytes of the table of a map with this capacity: one slot (boxed key and value) and one
@@ -119,7 +184,7 @@ fn table_bytes(capacity: usize) -> usize {
         return 0;
     }
     let buckets = (capacity * 8 / 7).next_power_of_two();
-    buckets * (std::mem::size_of::<(Box<[u8]>, f64)>() + 1)
+    buckets * (std::mem::size_of::<(Key, f64)>() + 1)
 }
 
 impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
@@ -170,7 +235,7 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
 
     /// Estimated bytes per cached value (slot, control byte and key allocation), for budgets.
     pub fn bytes_per_entry(&self) -> usize {
-        2 * (std::mem::size_of::<(Box<[u8]>, f64)>() + 1) + key_alloc_bytes(self.ndim * self.width)
+        2 * (std::mem::size_of::<(Key, f64)>() + 1) + key_alloc_bytes(self.ndim * self.width)
     }
 
     /// Drop the old generation when the young one has used its half of the budget.
@@ -203,14 +268,14 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
 
     /// Number of distinct indices in `idx` (row-major, `len x d`) not yet in the cache.
     pub fn count_new(&mut self, idx: &[usize]) -> usize {
-        let mut seen: HashMap<Box<[u8]>, (), FxBuild> = HashMap::default();
+        let mut seen: HashMap<Key, (), FxBuild> = HashMap::default();
         let mut key = std::mem::take(&mut self.key);
         let mut n = 0;
         for row in idx.chunks_exact(self.ndim.max(1)) {
             self.pack(row, &mut key);
             if !self.map.contains_key(key.as_slice())
                 && !self.old.contains_key(key.as_slice())
-                && seen.insert(key.clone().into(), ()).is_none()
+                && seen.insert(Key::new(&key), ()).is_none()
             {
                 n += 1;
             }
@@ -246,33 +311,45 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
                 idx.len()
             )));
         }
-        let mut key = std::mem::take(&mut self.key);
+        // Every row's key, packed once into one buffer: the lookups below borrow from it, and
+        // only the keys of new values are copied into allocations of their own.
+        let kw = d * self.width;
+        let mut keys = std::mem::take(&mut self.key);
+        keys.clear();
+        keys.reserve(out.len() * kw);
+        for row in idx.chunks_exact(d.max(1)).take(out.len()) {
+            for &i in row {
+                keys.extend_from_slice(&(i as u64).to_le_bytes()[..self.width]);
+            }
+        }
+        let key_of = |t: usize| &keys[t * kw..(t + 1) * kw];
         // Rows to compute, by first occurrence; `slot[t]` says where row t's value comes from.
         let mut new_rows: Vec<usize> = Vec::new();
-        let mut pending: HashMap<Box<[u8]>, usize, FxBuild> = HashMap::default();
+        let mut pending: HashMap<&[u8], usize, FxBuild> = HashMap::default();
         let mut slot: Vec<usize> = vec![usize::MAX; out.len()];
         let mut hits = 0usize;
-        for (t, row) in idx.chunks_exact(d.max(1)).enumerate().take(out.len()) {
-            self.pack(row, &mut key);
-            if let Some(&v) = self.map.get(key.as_slice()) {
-                out[t] = v;
+        for (t, o) in out.iter_mut().enumerate() {
+            let key = key_of(t);
+            if let Some(&v) = self.map.get(key) {
+                *o = v;
                 hits += 1;
-            } else if let Some(v) = self.old.remove(key.as_slice()) {
+            } else if let Some(v) = self.old.remove(key) {
                 // In use again: back to the young generation.
-                self.map.insert(key.clone().into_boxed_slice(), v);
-                out[t] = v;
+                self.map.insert(Key::new(key), v);
+                *o = v;
                 hits += 1;
-            } else if let Some(&p) = pending.get(key.as_slice()) {
+            } else if let Some(&p) = pending.get(key) {
                 slot[t] = p;
                 hits += 1;
             } else {
-                pending.insert(key.clone().into_boxed_slice(), new_rows.len());
+                pending.insert(key, new_rows.len());
                 slot[t] = new_rows.len();
                 new_rows.push(t);
             }
         }
-        self.key = key;
+        drop(pending);
         if new_rows.len() > self.remaining() {
+            self.key = keys;
             return Ok(false);
         }
         if !new_rows.is_empty() {
@@ -284,14 +361,20 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
             self.f.eval_idx(&batch, &mut vals)?;
             if let Some(p) = vals.iter().position(|v| !v.is_finite()) {
                 let bad = &batch[p * d..(p + 1) * d];
+                self.key = keys;
                 return Err(Error::NonFinite {
                     idx: bad.to_vec(),
                     x: self.f.point_of(bad),
                     value: vals[p],
                 });
             }
-            for (key, p) in pending {
-                self.map.insert(key, vals[p]);
+            // In request order, not in the iteration order of a hash map: inserting a map's
+            // entries in its own bucket order into a smaller map with the same (unseeded)
+            // hasher fills the new table in runs and makes every probe sequence long, which
+            // was quadratic in practice (a 1e6-node 2-D grid took a minute instead of seconds).
+            self.map.reserve(new_rows.len());
+            for (&t, &v) in new_rows.iter().zip(&vals) {
+                self.map.insert(Key::new(key_of(t)), v);
             }
             self.maybe_evict();
             for (o, &s) in out.iter_mut().zip(&slot) {
@@ -300,8 +383,55 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
                 }
             }
         }
+        self.key = keys;
         self.stats.evals += new_rows.len();
         self.stats.cache_hits += hits;
         Ok(true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::func::IdxFn;
+
+    /// Short keys live in the table, long ones in allocations of their own; both must find
+    /// their values, count repeats inside a batch as hits, and serve later batches.
+    #[test]
+    fn inline_and_boxed_keys_cache_alike() {
+        for d in [2, INLINE_KEY, INLINE_KEY + 1, 40] {
+            let value = |i: &[usize]| {
+                i.iter()
+                    .enumerate()
+                    .map(|(k, &v)| (k + 1) * v)
+                    .sum::<usize>() as f64
+            };
+            let f = IdxFn::new(vec![300; d], value);
+            let mut c = Cached::new(&f);
+            let row = |v: usize| (0..d).map(|k| (v + k) % 300).collect::<Vec<_>>();
+            let truth = |v: usize| value(&row(v));
+            let batch: Vec<usize> = [1, 2, 1, 299].iter().flat_map(|&v| row(v)).collect();
+            let mut out = [0.0; 4];
+            assert!(c.eval(&batch, &mut out).unwrap());
+            assert_eq!(out, [truth(1), truth(2), truth(1), truth(299)], "d = {d}");
+            assert_eq!((c.stats().evals, c.stats().cache_hits), (3, 1), "d = {d}");
+            let again: Vec<usize> = [299, 3].iter().flat_map(|&v| row(v)).collect();
+            let mut out = [0.0; 2];
+            assert!(c.eval(&again, &mut out).unwrap());
+            assert_eq!(out, [truth(299), truth(3)], "d = {d}");
+            assert_eq!((c.stats().evals, c.stats().cache_hits), (4, 2), "d = {d}");
+        }
+    }
+
+    #[test]
+    fn inline_keys_cost_no_allocation_in_the_estimate() {
+        assert_eq!(key_alloc_bytes(INLINE_KEY), 0);
+        assert_eq!(key_alloc_bytes(INLINE_KEY + 1), 32);
+        let f = IdxFn::new(vec![4; 3], |_: &[usize]| 1.0);
+        let c = Cached::new(&f);
+        assert_eq!(
+            c.bytes_per_entry(),
+            2 * (std::mem::size_of::<(Key, f64)>() + 1)
+        );
     }
 }
