@@ -5,7 +5,9 @@
 //!
 //! The limit is process-wide ([`limit`], [`set_limit`]); its default is
 //! [`DEFAULT_RAM_FRACTION`] of the machine's physical memory (read from `/proc/meminfo` on
-//! Linux; [`FALLBACK_LIMIT`] where that is not available). Algorithms with a budget of their
+//! Linux; [`FALLBACK_LIMIT`] where that is not available), or of the process's address-space
+//! limit (`ulimit -v`) where that is smaller: an allocation above that limit fails, however
+//! much memory the machine has. Algorithms with a budget of their
 //! own (such as [`crate::cross::CrossParams::max_memory`]) use it in place of the global one.
 
 use crate::error::{Error, Result};
@@ -33,11 +35,37 @@ pub fn physical_memory() -> Option<usize> {
     })
 }
 
-/// The default limit: [`DEFAULT_RAM_FRACTION`] of [`physical_memory`], or [`FALLBACK_LIMIT`].
-pub fn default_limit() -> usize {
-    physical_memory().map_or(FALLBACK_LIMIT, |b| {
-        (b as f64 * DEFAULT_RAM_FRACTION) as usize
+/// The soft address-space limit of this process in bytes (`ulimit -v`, the `Max address
+/// space` line of `/proc/self/limits`, read once), when there is one.
+pub fn address_space_limit() -> Option<usize> {
+    static AS: OnceLock<Option<usize>> = OnceLock::new();
+    *AS.get_or_init(|| {
+        let text = std::fs::read_to_string("/proc/self/limits").ok()?;
+        parse_address_space_limit(&text)
     })
+}
+
+fn parse_address_space_limit(limits: &str) -> Option<usize> {
+    let line = limits
+        .lines()
+        .find(|l| l.starts_with("Max address space"))?;
+    line["Max address space".len()..]
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// The default limit: [`DEFAULT_RAM_FRACTION`] of the smaller of [`physical_memory`] and
+/// [`address_space_limit`] (the address space also holds the program, its thread stacks and
+/// the allocator's reserves), or of [`FALLBACK_LIMIT`] when neither is known.
+pub fn default_limit() -> usize {
+    let cap = match (physical_memory(), address_space_limit()) {
+        (Some(a), Some(b)) => a.min(b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => return FALLBACK_LIMIT,
+    };
+    ((cap as f64 * DEFAULT_RAM_FRACTION) as usize).max(1)
 }
 
 /// The process-wide limit in bytes.
@@ -197,5 +225,23 @@ mod tests {
         if let Some(ram) = physical_memory() {
             assert!(l <= ram);
         }
+        if let Some(vm) = address_space_limit() {
+            assert!(l <= vm);
+        }
+    }
+
+    #[test]
+    fn the_address_space_limit_is_read_from_proc_limits() {
+        let unlimited =
+            "Limit                     Soft Limit           Hard Limit           Units\n\
+            Max stack size            8388608              unlimited            bytes\n\
+            Max address space         unlimited            unlimited            bytes\n";
+        assert_eq!(parse_address_space_limit(unlimited), None);
+        let limited = "Max address space         8192000000           unlimited            bytes\n";
+        assert_eq!(parse_address_space_limit(limited), Some(8_192_000_000));
+        assert_eq!(
+            parse_address_space_limit("Max open files 1024 1024 files"),
+            None
+        );
     }
 }
