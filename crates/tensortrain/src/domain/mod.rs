@@ -5,7 +5,7 @@
 //! - [`Axis::Chebyshev`]: `n` Chebyshev points of the first kind mapped to `[lo, hi]`,
 //!   in increasing order;
 //! - [`Axis::GaussLegendre`]: `n` Gauss-Legendre nodes on `[lo, hi]`, increasing, with
-//!   quadrature weights (see [`gauss_legendre`]);
+//!   quadrature weights (see [`gauss_legendre`]; at most [`MAX_GAUSS_LEGENDRE_NODES`]);
 //! - [`Axis::Points`]: explicit strictly increasing nodes;
 //! - [`Axis::Discrete`]: `k` unordered categories `0..k` (never interpolated).
 //!
@@ -21,9 +21,15 @@ pub use interp::{axis_stencil, Interp, InterpWeights};
 pub use quadrature::gauss_legendre;
 
 use crate::error::{Error, Result};
+use crate::memory;
 
 /// Largest number of nodes on one axis (guards absurd sizes from user input).
 pub const MAX_AXIS_NODES: usize = 1 << 24;
+
+/// Largest number of nodes on a Gauss-Legendre axis: its rule costs `O(n^2)` to compute
+/// ([`gauss_legendre`]; about half a second at this size, a minute at 10^5 nodes, and its
+/// accuracy is documented up to several thousand nodes).
+pub const MAX_GAUSS_LEGENDRE_NODES: usize = 1 << 13;
 
 /// One axis of a [`Domain`].
 #[derive(Clone, Debug, PartialEq)]
@@ -46,7 +52,7 @@ pub enum Axis {
         /// Number of nodes.
         n: usize,
     },
-    /// Gauss-Legendre nodes on `[lo, hi]`, increasing.
+    /// Gauss-Legendre nodes on `[lo, hi]`, increasing (at most [`MAX_GAUSS_LEGENDRE_NODES`]).
     GaussLegendre {
         /// Lower bound.
         lo: f64,
@@ -128,6 +134,16 @@ impl Axis {
             | Axis::Chebyshev { lo, hi, n }
             | Axis::GaussLegendre { lo, hi, n } => {
                 check_n(*n)?;
+                if matches!(self, Axis::GaussLegendre { .. }) && *n > MAX_GAUSS_LEGENDRE_NODES {
+                    return Err(Error::param(
+                        "grid",
+                        format!(
+                            "a Gauss-Legendre axis takes at most {MAX_GAUSS_LEGENDRE_NODES} \
+                             nodes (its rule costs O(n^2) to compute), got {n}; use a uniform \
+                             or Chebyshev axis for finer grids"
+                        ),
+                    ));
+                }
                 if !lo.is_finite() || !hi.is_finite() {
                     return Err(Error::param(
                         "bounds",
@@ -138,6 +154,16 @@ impl Axis {
                     return Err(Error::param(
                         "bounds",
                         format!("lower bound must be below upper bound, got [{lo}, {hi}]"),
+                    ));
+                }
+                // The nodes are computed from `lo + hi` and `(hi - lo) i`: both must be finite.
+                if !((hi - lo) * (*n as f64)).is_finite() || !(lo + hi).is_finite() {
+                    return Err(Error::param(
+                        "bounds",
+                        format!(
+                            "[{lo}, {hi}] is too wide for {n} nodes: the node coordinates \
+                             overflow f64"
+                        ),
                     ));
                 }
                 Ok(())
@@ -314,7 +340,9 @@ impl Domain {
     /// A domain from validated axes.
     ///
     /// # Errors
-    /// [`Error::InvalidParam`] if there are no axes or an axis is invalid.
+    /// [`Error::InvalidParam`] if there are no axes or an axis is invalid; [`Error::TooLarge`]
+    /// (`grid`) if the node coordinates it keeps (8 bytes per node) exceed
+    /// [`memory::limit`].
     pub fn new(axes: Vec<Axis>) -> Result<Self> {
         if axes.is_empty() {
             return Err(Error::param("dim", "a domain needs at least one axis"));
@@ -322,6 +350,8 @@ impl Domain {
         for a in &axes {
             a.validate()?;
         }
+        let total = axes.iter().fold(0usize, |t, a| t.saturating_add(a.len()));
+        memory::check("grid", memory::bytes(&[total, std::mem::size_of::<f64>()]))?;
         let nodes = axes.iter().map(Axis::nodes).collect();
         Ok(Domain { axes, nodes })
     }

@@ -7,6 +7,7 @@
 use super::interp::axis_stencil;
 use super::{Axis, Domain, Interp};
 use crate::error::{Error, Result};
+use crate::memory;
 use crate::tt::{Core, TensorTrain};
 
 impl Domain {
@@ -86,7 +87,8 @@ impl TensorTrain {
     ///
     /// # Errors
     /// [`Error::Shape`] if the TT does not match `domain`, or `new_domain` is incompatible
-    /// (the message names the axis).
+    /// (the message names the axis); [`Error::TooLarge`] (`new_domain`) if the refined cores
+    /// exceed [`memory::limit`].
     pub fn refine(&self, domain: &Domain, new_domain: &Domain, interp: Interp) -> Result<Self> {
         self.check_domain(domain)?;
         if new_domain.ndim() != domain.ndim() {
@@ -96,6 +98,11 @@ impl TensorTrain {
                 domain.ndim()
             )));
         }
+        let entries = (0..self.ndim()).fold(0usize, |t, k| {
+            let c = self.core(k);
+            t.saturating_add(memory::bytes(&[c.r0, new_domain.axis(k).len(), c.r1]))
+        });
+        memory::check("new_domain", memory::bytes(&[entries, 8]))?;
         let mut cores = Vec::with_capacity(self.ndim());
         for k in 0..self.ndim() {
             let (old, new) = (domain.axis(k), new_domain.axis(k));

@@ -17,6 +17,39 @@ fn bad_bounds_are_rejected() {
     assert!(Domain::new(vec![]).is_err());
 }
 
+#[test]
+fn issue_10_bounds_too_wide_for_f64_nodes_are_rejected() {
+    // (hi - lo) * i overflowed: every node past the middle was infinite.
+    let e = Axis::uniform(1e308, 1.7e308, 64).unwrap_err().to_string();
+    assert!(e.contains("`bounds`") && e.contains("overflow"), "{e}");
+    assert!(Axis::chebyshev(-1e308, 1e308, 8).is_err());
+    let wide = Axis::uniform(-1e300, 1e300, 64).unwrap();
+    assert!(wide.nodes().iter().all(|x| x.is_finite()));
+}
+
+#[test]
+fn issue_10_gauss_legendre_axes_are_capped_before_their_quadratic_rule() {
+    let e = Axis::gauss_legendre(0.0, 1.0, MAX_GAUSS_LEGENDRE_NODES + 1)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`grid`") && e.contains("uniform or Chebyshev"),
+        "{e}"
+    );
+    assert!(Axis::uniform(0.0, 1.0, MAX_GAUSS_LEGENDRE_NODES + 1).is_ok());
+}
+
+#[test]
+fn issue_10_a_domain_whose_nodes_exceed_the_memory_limit_is_an_error_before_allocating() {
+    // 10^5 axes of 2^24 nodes: 13 TB of coordinates, far above any machine's limit.
+    let axes = vec![Axis::uniform(0.0, 1.0, MAX_AXIS_NODES).unwrap(); 100_000];
+    let e = Domain::new(axes).unwrap_err();
+    assert!(
+        matches!(e, Error::TooLarge(_)) && e.to_string().contains("`grid`"),
+        "{e}"
+    );
+}
+
 mod interp;
 
 /// Exact integral of t^k over [-1, 1].

@@ -418,3 +418,17 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn issue_10_refining_to_cores_beyond_the_memory_limit_is_an_error_before_allocating() {
+    // Ranks of 2^16 on two 2-node axes refined to 2^20 nodes each: 1 TiB of cores.
+    let r = 1 << 16;
+    let tt = TensorTrain::from_cores(vec![Core::zeros(1, 2, r), Core::zeros(r, 2, 1)]).unwrap();
+    let dom = Domain::uniform(2, 0.0, 1.0, 2).unwrap();
+    let fine = dom.with_modes(&[1 << 20, 1 << 20]).unwrap();
+    let e = tt.refine(&dom, &fine, Interp::Linear).unwrap_err();
+    assert!(
+        matches!(e, Error::TooLarge(_)) && e.to_string().contains("`new_domain`"),
+        "{e}"
+    );
+}
