@@ -10,6 +10,7 @@ use super::params::SampleParams;
 use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
 use crate::linalg::clear_avx_upper;
+use crate::memory;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rand::{Rng, SeedableRng};
@@ -51,7 +52,9 @@ impl TtDistribution {
     /// # Errors
     /// [`Error::InvalidParam`] for bad parameters or `count == 0`; for a linear density, a
     /// conditional mass below `-tol` times its largest value (the TT is not nonnegative there;
-    /// the message names the axis); [`Error::Linalg`] if a conditional has no positive mass.
+    /// the message names the axis); [`Error::Linalg`] if a conditional has no positive mass;
+    /// [`Error::TooLarge`] (`count`) if the samples would not fit [`memory::limit`], (`grid`)
+    /// if the chunks' workspaces (`m n_k r_k` numbers each, see above) would not.
     pub fn sample(&self, count: usize, params: &SampleParams) -> Result<Vec<usize>> {
         params.validate()?;
         if count == 0 {
@@ -61,6 +64,17 @@ impl TtDistribution {
             ));
         }
         let d = self.ndim();
+        memory::check("count", memory::bytes(&[count, d, 8]))?;
+        // Every chunk in flight holds `Phi right(G_k)` for its samples, `m n_k r_k` numbers
+        // at the largest axis, and their conditionals (`m n_k`).
+        let m = count.min(SAMPLE_CHUNK);
+        let in_flight = rayon::current_num_threads().clamp(1, count.div_ceil(SAMPLE_CHUNK));
+        let tt = self.normalized_tt();
+        let chunk = (0..d)
+            .map(|k| memory::bytes(&[m, tt.modes()[k], tt.ranks()[k + 1].saturating_add(1), 8]))
+            .max()
+            .unwrap_or(0);
+        memory::check("grid", memory::bytes(&[chunk, in_flight]))?;
         let mut out = vec![0usize; count * d];
         out.par_chunks_mut(SAMPLE_CHUNK * d)
             .enumerate()
@@ -88,6 +102,8 @@ impl TtDistribution {
         params: &SampleParams,
     ) -> Result<Vec<f64>> {
         let d = self.ndim();
+        // The indices and the points, 8 bytes each.
+        memory::check("count", memory::bytes(&[count, d, 16]))?;
         if domain.modes() != self.modes() {
             return Err(Error::shape(format!(
                 "the distribution has modes {:?} but the domain has {:?}",

@@ -155,6 +155,22 @@ fn exact_sampling_fits_dense_distribution() {
 }
 
 #[test]
+fn issue_10_absurd_sample_counts_are_an_error_before_allocating() {
+    let (tt, kind) = fixtures().remove(0);
+    let dist = TtDistribution::new(&tt, kind).unwrap();
+    let p = SampleParams::default();
+    let e = dist.sample(usize::MAX / 2, &p).unwrap_err();
+    assert!(
+        matches!(e, Error::TooLarge(_)) && e.to_string().contains("`count`"),
+        "{e}"
+    );
+    let axes = MODES.iter().map(|&n| Axis::uniform(0.0, 1.0, n).unwrap());
+    let dom = Domain::new(axes.collect()).unwrap();
+    let e = dist.sample_points(&dom, usize::MAX / 2, &p).unwrap_err();
+    assert!(matches!(e, Error::TooLarge(_)), "{e}");
+}
+
+#[test]
 fn prioritized_sampling_fits_dense_product_of_conditionals() {
     for (tt, kind) in fixtures() {
         let dist = TtDistribution::new(&tt, kind).unwrap();

@@ -370,7 +370,8 @@ impl Gmm {
     /// `[0.5, 1.5]`, normalized to sum to 1 (so the integral over `R^d` is 1).
     ///
     /// # Errors
-    /// [`Error::InvalidParam`] for `d == 0`, no components, bad `sigma` or bounds.
+    /// [`Error::InvalidParam`] for `d == 0`, no components, bad `sigma` or bounds;
+    /// [`Error::TooLarge`] (`components`) if the mixture would not fit [`crate::memory::limit`].
     pub fn random(
         d: usize,
         components: usize,
@@ -386,6 +387,12 @@ impl Gmm {
             ));
         }
         check_box(bounds.0, bounds.1)?;
+        // Per component: the mean drawn here, and in the mixture its mean, box (2 d) and
+        // weight, with the vectors' headers and the covariance: about 4 d + 16 words.
+        crate::memory::check(
+            "components",
+            crate::memory::bytes(&[components, d.saturating_mul(4).saturating_add(16), 8]),
+        )?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let means: Vec<Vec<f64>> = (0..components)
             .map(|_| {

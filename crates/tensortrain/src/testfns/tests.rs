@@ -367,6 +367,12 @@ fn bad_density_parameters_are_errors() {
     .is_err());
     assert!(Gmm::random(2, 0, 0.3, (-1.0, 1.0), 0).is_err());
     assert!(Gmm::random(2, 2, 0.3, (1.0, -1.0), 0).is_err());
+    // issue 10: a billion components is an error before allocating, not an abort.
+    let e = Gmm::random(2, usize::MAX / 4, 0.3, (-1.0, 1.0), 0).unwrap_err();
+    assert!(
+        matches!(e, crate::Error::TooLarge(_)) && e.to_string().contains("`components`"),
+        "{e}"
+    );
 }
 
 #[test]

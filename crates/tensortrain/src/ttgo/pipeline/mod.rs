@@ -29,11 +29,12 @@
 //! sorted by cost; with [`QueryParams::diversity`], one solution per distinct mode.
 
 use super::optima::extrema;
-use super::search::SearchParams;
+use super::search::{self, SearchParams};
 use crate::cross::{cross_on_domain, CrossParams, CrossReport, Observer, WarmStart};
 use crate::domain::{Axis, Domain, Interp};
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
+use crate::memory;
 use crate::model::TtFunction;
 use crate::sample::{SampleParams, TtDistribution};
 use crate::tt::TensorTrain;
@@ -93,7 +94,8 @@ pub struct BuildParams {
     /// Cross runs at most (`>= 1`).
     pub max_rounds: usize,
     /// Nodes per resizable axis after refinement (`None`: keep the coarse grid). Axes that
-    /// already have at least this many nodes are kept.
+    /// already have at least this many nodes are kept. The refined model, about four times
+    /// its size while it is normalized, must fit [`memory::limit`] ([`Error::TooLarge`]).
     pub fine_nodes: Option<usize>,
     /// Interpolation used to refine the cores.
     pub refine_interp: Interp,
@@ -403,6 +405,18 @@ impl TtgoModel {
                 })
                 .collect();
             if modes != coarse.modes() {
+                // The refined TT, and while its extrema are found its right-orthogonal copy,
+                // the QR factors of its largest core (about four times its entries) and the
+                // search's beam over the fine axes.
+                let r = tt.ranks();
+                let entries = modes.iter().enumerate().fold(0usize, |t, (k, &n)| {
+                    t.saturating_add(memory::bytes(&[r[k], n, r[k + 1]]))
+                });
+                let beam = search::beam::workspace_bytes(&modes, r, 0, params.extrema_beam);
+                memory::check(
+                    "fine_nodes",
+                    memory::bytes(&[entries, 8, 4]).saturating_add(beam),
+                )?;
                 let fine = coarse.with_modes(&modes)?;
                 tt = tt.refine(coarse, &fine, params.refine_interp)?;
                 domain = fine;

@@ -170,7 +170,12 @@ impl QueryParams {
         self
     }
 
-    fn validate(&self) -> Result<()> {
+    /// Check the parameters (a query checks them before it starts; call this to check them
+    /// before the model is built).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] naming the first parameter out of its range.
+    pub fn validate(&self) -> Result<()> {
         match self.search {
             SearchMethod::Sample { alpha, samples, .. } => {
                 if !(0.0..1.0).contains(&alpha) {
@@ -459,7 +464,7 @@ impl TtgoModel {
         let order = match params.select {
             Selection::Best => order.into_iter().take(params.keep).collect::<Vec<_>>(),
             Selection::Diverse { radius } => {
-                let mut chosen: Vec<usize> = Vec::with_capacity(params.keep);
+                let mut chosen: Vec<usize> = Vec::with_capacity(params.keep.min(count));
                 for c in order {
                     if chosen.len() == params.keep {
                         break;

@@ -3,6 +3,7 @@
 use super::prepared::PreparedTt;
 use super::{SearchParams, SearchWorkspace};
 use crate::linalg::clear_avx_upper;
+use crate::memory;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use std::cmp::Ordering;
@@ -37,6 +38,25 @@ impl Ord for Entry {
     fn cmp(&self, o: &Self) -> Ordering {
         o.pri.total_cmp(&self.pri).then(self.ord.cmp(&o.ord))
     }
+}
+
+/// Bytes of the beam's buffers over axes `start..` of a TT with these modes and ranks: at
+/// each axis `k` the row vectors and masses of all children of the beam, `b n_k (r_{k+1} +
+/// 1)` numbers, with `b` at most `beam` and at most the number of prefixes so far.
+pub(crate) fn workspace_bytes(
+    modes: &[usize],
+    ranks: &[usize],
+    start: usize,
+    beam: usize,
+) -> usize {
+    let mut b = 1usize;
+    let mut most = 0usize;
+    for k in start..modes.len() {
+        let n = modes[k];
+        most = most.max(memory::bytes(&[b, n, ranks[k + 1].saturating_add(1), 8]));
+        b = b.saturating_mul(n).min(beam);
+    }
+    most
 }
 
 /// Run the beam over axes `start..d` from the left state `left` (length `r_start`). On return

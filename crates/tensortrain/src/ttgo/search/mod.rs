@@ -76,6 +76,7 @@ pub use params::{
 pub use prepared::PreparedTt;
 
 use crate::error::{Error, Result};
+use crate::memory;
 use crate::TensorTrain;
 use prepared::{left_step, with_exp};
 use std::collections::BinaryHeap;
@@ -170,7 +171,8 @@ pub fn top_k_prepared(
 ///
 /// # Errors
 /// [`Error::InvalidParam`] for parameters outside their ranges; [`Error::Shape`] if the
-/// prefix is as long as the TT or holds an out-of-range index.
+/// prefix is as long as the TT or holds an out-of-range index; [`Error::TooLarge`] (`beam`)
+/// if the beam's buffers (`beam n r` numbers for the largest axis) exceed [`memory::limit`].
 pub fn top_k_conditioned(
     p: &PreparedTt,
     prefix: &[usize],
@@ -186,6 +188,11 @@ pub fn top_k_conditioned(
         )));
     }
     params.validate(d - prefix.len())?;
+    let tt = p.tt();
+    memory::check(
+        "beam",
+        beam::workspace_bytes(tt.modes(), tt.ranks(), prefix.len(), params.beam),
+    )?;
     let left = p.left_vector(prefix)?;
     Ok(search_from(p, prefix.len(), &left, params, ws))
 }
