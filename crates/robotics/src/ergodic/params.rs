@@ -95,14 +95,19 @@ impl ErgodicParams {
                 ),
             ));
         }
-        if self.max_rank == 0
-            || self.round_period == 0
-            || self.max_rank + self.round_period > MAX_BUFFER_RANK
-        {
+        for (name, v) in [
+            ("max_rank", self.max_rank),
+            ("round_period", self.round_period),
+        ] {
+            if v == 0 {
+                return Err(Error::param(name, "must be >= 1, got 0"));
+            }
+        }
+        if self.max_rank.saturating_add(self.round_period) > MAX_BUFFER_RANK {
             return Err(Error::param(
                 "max_rank",
                 format!(
-                    "need max_rank >= 1, round_period >= 1 and max_rank + round_period <= {MAX_BUFFER_RANK}, got {} and {}",
+                    "need max_rank + round_period <= {MAX_BUFFER_RANK}, got {} + {}",
                     self.max_rank, self.round_period
                 ),
             ));
