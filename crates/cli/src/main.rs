@@ -20,8 +20,42 @@ use std::process::ExitCode;
 #[derive(Parser, Debug)]
 #[command(name = "tt", version, about, long_about = None, propagate_version = true)]
 struct Cli {
+    /// Memory limit (see `--help`).
+    #[arg(
+        long,
+        global = true,
+        value_name = "SIZE",
+        value_parser = parse_memory,
+        help = memory_help(false),
+        long_help = memory_help(true)
+    )]
+    max_memory: Option<usize>,
     #[command(subcommand)]
     command: Command,
+}
+
+/// The help of `--max-memory`, with this machine's default.
+fn memory_help(long: bool) -> String {
+    let default = tensortrain::memory::human(tensortrain::memory::default_limit());
+    let short = format!("Memory limit, e.g. 8G, 512M or bytes [default: {default}]");
+    if !long {
+        return short;
+    }
+    format!(
+        "{short}\n\nK, M, G and T are powers of 1024. Every size that comes from the arguments \
+         (grids, sample counts, validation sets, trajectories, the cross cache) is checked \
+         against the limit before it is allocated, and an error names the option to lower. \
+         The default is half of the physical memory, or of the address-space limit \
+         (`ulimit -v`) where that is smaller."
+    )
+}
+
+/// `--max-memory`: the library's size syntax, with its message.
+fn parse_memory(s: &str) -> Result<usize, String> {
+    tensortrain::memory::parse_size(s).map_err(|e| match e {
+        tensortrain::Error::InvalidParam { reason, .. } => reason,
+        e => e.to_string(),
+    })
 }
 
 #[derive(Subcommand, Debug)]
@@ -113,6 +147,9 @@ fn message(e: &anyhow::Error) -> String {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if cli.max_memory.is_some() {
+        tensortrain::memory::set_limit(cli.max_memory).expect("parse_size gives sizes >= 1");
+    }
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => match outcome(&e) {
