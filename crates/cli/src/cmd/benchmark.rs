@@ -2,12 +2,13 @@
 //! uniform initialization with the same local solver. Parses the arguments, sets up the
 //! problem, prints the library's table (and with `--json` its rows).
 
-use crate::common::problem::{setup, ProblemArgs};
-use crate::common::{outln, parse_list, rob_err, usage};
+use crate::common::problem::{model_grid_flag, setup, ProblemArgs};
+use crate::common::{lib_err, outln, parse_list, rob_err_as, usage, Flags};
 use anyhow::Result;
 use clap::Args;
 use robotics::ttgo_bench::{self, BenchParams, BenchProblem};
 use serde_json::json;
+use tensortrain::memory;
 
 /// Arguments of `tt benchmark`.
 #[derive(Args, Debug)]
@@ -39,6 +40,17 @@ pub struct BenchmarkArgs {
     pub json: bool,
 }
 
+/// The benchmark's names of its parameters and the flags that set them.
+const FLAGS: &Flags = &[
+    ("cases", "--cases"),
+    ("alphas", "--alphas"),
+    ("samples", "--samples"),
+    ("count", "--samples"),
+    ("alpha", "--alphas"),
+    ("refine_best", "--refine-best"),
+    ("threshold", "--threshold"),
+];
+
 fn params(a: &BenchmarkArgs) -> Result<BenchParams> {
     let alphas: Vec<f64> = parse_list(&a.alphas, "--alphas")?;
     let ns: Vec<f64> = parse_list(&a.samples, "--samples")?;
@@ -58,7 +70,16 @@ fn params(a: &BenchmarkArgs) -> Result<BenchParams> {
         threshold: a.threshold,
         seed: a.seed,
     };
-    p.validate().map_err(rob_err)?;
+    p.validate().map_err(|e| rob_err_as(e, FLAGS))?;
+    // Per sample of the largest query: as in `tt optimize`, its multi-index and point, the
+    // point with the task, its cost and rank.
+    let n = p.samples.iter().copied().max().unwrap_or(0);
+    let d = a.problem.dim;
+    memory::check(
+        "--samples",
+        memory::bytes(&[n, d.saturating_mul(4).saturating_add(5), 8]),
+    )
+    .map_err(lib_err)?;
     Ok(p)
 }
 
@@ -70,6 +91,7 @@ fn params(a: &BenchmarkArgs) -> Result<BenchParams> {
 pub fn run(a: BenchmarkArgs) -> Result<()> {
     let params = params(&a)?;
     let prob = setup(&a.problem, a.json)?;
+    let flags = [FLAGS, &[("grid", model_grid_flag(&a.problem))]].concat();
     let report = ttgo_bench::run(
         &BenchProblem {
             label: &prob.label,
@@ -79,7 +101,7 @@ pub fn run(a: BenchmarkArgs) -> Result<()> {
         },
         &params,
     )
-    .map_err(rob_err)?;
+    .map_err(|e| rob_err_as(e, &flags))?;
     for line in report.to_string().lines() {
         outln!("{line}");
     }

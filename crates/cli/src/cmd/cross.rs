@@ -2,7 +2,7 @@
 //! the model.
 
 use crate::common::cross_job::{run_cross, CrossJob};
-use crate::common::{build_domain, lib_err, usage, AxisKindArg};
+use crate::common::{build_domain, lib_err_as, usage, AxisKindArg, Flags};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -86,6 +86,19 @@ pub struct CrossArgs {
     pub json: bool,
 }
 
+/// The library's names of the cross parameters and the flags that set them.
+const FLAGS: &Flags = &[
+    ("validation_size", "--validation-size"),
+    ("kick_rank", "--kick-rank"),
+    ("start_pivots", "--start-pivots"),
+    ("max_rank", "--max-rank"),
+    ("max_sweeps", "--max-sweeps"),
+    ("max_evals", "--max-evals"),
+    ("tolerance", "--tol"),
+    ("grid", "--grid"),
+    ("dim", "--dim"),
+];
+
 fn cross_params(a: &CrossArgs) -> Result<CrossParams> {
     let mut p = CrossParams {
         tolerance: a.tol,
@@ -133,7 +146,7 @@ pub fn run(a: CrossArgs) -> Result<()> {
     }
     let params = cross_params(&a)?;
     if let Some(name) = &a.function {
-        let f = testfns::by_name(name, a.dim).map_err(lib_err)?;
+        let f = testfns::by_name(name, a.dim).map_err(|e| lib_err_as(e, FLAGS))?;
         let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &f.bounds(), 64)?;
         run_cross(CrossJob {
             f: f.as_ref(),
@@ -143,6 +156,7 @@ pub fn run(a: CrossArgs) -> Result<()> {
             output: &a.output,
             plot: a.plot.as_deref(),
             json: a.json,
+            flags: FLAGS,
         })
     } else {
         let src = a
@@ -166,6 +180,7 @@ pub fn run(a: CrossArgs) -> Result<()> {
             output: &a.output,
             plot: a.plot.as_deref(),
             json: a.json,
+            flags: FLAGS,
         })
     }
 }

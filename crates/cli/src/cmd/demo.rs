@@ -40,5 +40,6 @@ pub fn run(a: DemoArgs) -> Result<()> {
         output: &a.output,
         plot: None,
         json: a.json,
+        flags: &[],
     })
 }

@@ -69,6 +69,11 @@ fn parse_rows<T: std::str::FromStr>(s: &str, what: &str) -> Result<Vec<Vec<T>>> 
 }
 
 fn flatten_rows<T: Copy>(rows: Vec<Vec<T>>, d: usize, what: &str) -> Result<Vec<T>> {
+    if rows.is_empty() {
+        return Err(usage(format!(
+            "{what}: no rows given (values separated by ',', rows by ';', e.g. \"0.1,0.2;0.3,0.4\")"
+        )));
+    }
     let mut out = Vec::with_capacity(rows.len() * d);
     for (i, r) in rows.iter().enumerate() {
         if r.len() != d {
@@ -124,6 +129,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
         )
     } else if let Some(p) = &a.input {
         let (rows, cols, data) = read_table(p)?;
+        if rows == 0 {
+            return Err(usage(format!("'{}' holds no rows", p.display())));
+        }
         if cols != d {
             return Err(usage(format!(
                 "'{}' has {cols} columns but the model has {d} axes",

@@ -1,6 +1,6 @@
 //! `tt functions`: the built-in test functions with their standard domains and known optima.
 
-use crate::common::outln;
+use crate::common::{outln, usage};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -20,8 +20,11 @@ pub struct FunctionsArgs {
 /// Runs `tt functions`.
 ///
 /// # Errors
-/// Only a failure to write stdout.
+/// A usage error for `--dim 0`; a failure to write stdout.
 pub fn run(a: FunctionsArgs) -> Result<()> {
+    if a.dim == 0 {
+        return Err(usage("--dim must be at least 1"));
+    }
     let mut list = Vec::new();
     for name in testfns::NAMES {
         match testfns::by_name(name, a.dim) {

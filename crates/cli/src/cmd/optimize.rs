@@ -1,12 +1,15 @@
 //! `tt optimize`: TTGO. Build (or load) a model of a cost, condition on a task, return the
 //! best solutions.
 
-use crate::common::problem::{parse_task, setup, ProblemArgs};
-use crate::common::{lib_err, outln};
+use crate::common::problem::{model_grid_flag, parse_task, setup, ProblemArgs};
+use crate::common::{lib_err, lib_err_as, outln, usage, Flags};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
-use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod, Solution};
+use tensortrain::memory;
+use tensortrain::ttgo::pipeline::{
+    QueryParams, SearchMethod, Solution, DEFAULT_CANDIDATES, DEFAULT_QUERY_BEAM,
+};
 
 /// Arguments of `tt optimize`.
 #[derive(Args, Debug)]
@@ -23,12 +26,13 @@ pub struct OptimizeArgs {
     /// Number of samples for prioritized sampling.
     #[arg(long, conflicts_with = "top_k")]
     pub samples: Option<usize>,
-    /// Deterministic top-k search (Algorithm 5) for K candidates (the default, K = 10).
+    /// Deterministic top-k search (Algorithm 5) for K candidates (the default, K = 100).
     #[arg(long)]
     pub top_k: Option<usize>,
-    /// Beam width of the top-k search.
-    #[arg(long, default_value_t = 100)]
-    pub beam: usize,
+    /// Beam width of the top-k search, at least the number of candidates (default: 100, or
+    /// --top-k if larger).
+    #[arg(long, conflicts_with_all = ["alpha", "samples"])]
+    pub beam: Option<usize>,
     /// Number of solutions to keep and refine.
     #[arg(long)]
     pub keep: Option<usize>,
@@ -47,26 +51,67 @@ pub struct OptimizeArgs {
     pub json: bool,
 }
 
-fn query_params(a: &OptimizeArgs) -> QueryParams {
-    let (beam, seed) = (a.beam, a.seed);
+/// The library's names of the query parameters and the flags that set them.
+const FLAGS: &Flags = &[
+    ("k", "--top-k"),
+    ("beam", "--beam"),
+    ("alpha", "--alpha"),
+    ("samples", "--samples"),
+    ("count", "--samples"),
+    ("keep", "--keep"),
+    ("diversity", "--diversity"),
+];
+
+/// The beam: `--beam` if given (at least `k`), otherwise the default or `k` if larger.
+fn beam(a: &OptimizeArgs, k: usize) -> Result<usize> {
+    match a.beam {
+        Some(b) if b < k => Err(usage(format!(
+            "--beam {b} is below the {k} candidates of the top-k search ({}): give --beam {k} \
+             or more, or leave it out",
+            if a.top_k.is_some() {
+                "--top-k"
+            } else {
+                "the default --top-k"
+            }
+        ))),
+        Some(b) => Ok(b),
+        None => Ok(DEFAULT_QUERY_BEAM.max(k)),
+    }
+}
+
+fn query_params(a: &OptimizeArgs) -> Result<QueryParams> {
     let search = match (a.alpha, a.samples, a.top_k) {
         (_, _, Some(k)) => SearchMethod::TopK {
             k,
-            beam: beam.max(k),
+            beam: beam(a, k)?,
         },
-        (None, None, None) => QueryParams::default().search,
-        (a, n, None) => SearchMethod::Sample {
-            alpha: a.unwrap_or(0.0),
+        (None, None, None) => SearchMethod::TopK {
+            k: DEFAULT_CANDIDATES,
+            beam: beam(a, DEFAULT_CANDIDATES)?,
+        },
+        (alpha, n, None) => SearchMethod::Sample {
+            alpha: alpha.unwrap_or(0.0),
             samples: n.unwrap_or(100),
-            seed,
+            seed: a.seed,
         },
     };
     let keep = a.keep.unwrap_or(QueryParams::default().keep);
-    QueryParams::default()
+    let qp = QueryParams::default()
         .search(search)
         .keep(keep)
         .refine(!a.no_refine)
-        .diversity(a.diversity)
+        .diversity(a.diversity);
+    qp.validate().map_err(|e| lib_err_as(e, FLAGS))?;
+    if let SearchMethod::Sample { samples, .. } = qp.search {
+        // Per sample: its multi-index and point, the point with the task, its cost and rank.
+        let d = a.problem.dim;
+        memory::check(
+            "--samples",
+            memory::bytes(&[samples, d.saturating_mul(4).saturating_add(5), 8]),
+        )
+        .map_err(lib_err)?;
+    }
+    Ok(qp)
 }
 
 /// Runs `tt optimize`.
@@ -75,9 +120,13 @@ fn query_params(a: &OptimizeArgs) -> QueryParams {
 /// Usage errors for bad arguments; the build's, the query's and the files' errors.
 pub fn run(a: OptimizeArgs) -> Result<()> {
     let task = parse_task(&a.task, a.problem.task_dims)?;
-    let qp = query_params(&a);
+    let qp = query_params(&a)?;
     let prob = setup(&a.problem, a.json)?;
-    let report = prob.model.query(&task, &prob.cost, &qp).map_err(lib_err)?;
+    let flags = [FLAGS, &[("grid", model_grid_flag(&a.problem))]].concat();
+    let report = prob
+        .model
+        .query(&task, &prob.cost, &qp)
+        .map_err(|e| lib_err_as(e, &flags))?;
     let sign = prob.cost.sign();
     outln!("{}: {}", prob.label, report);
     for (i, s) in report.solutions.iter().enumerate() {

@@ -1,14 +1,15 @@
 //! `tt plot`: TTGO samples over the cost contours of a 2-D slice, one panel per sample
 //! priority (PNG + SVG).
 
-use crate::common::problem::{parse_task, setup, ProblemArgs};
-use crate::common::{lib_err, outln, parse_list, usage};
+use crate::common::problem::{model_grid_flag, parse_task, setup, ProblemArgs};
+use crate::common::{lib_err, lib_err_as, outln, parse_list, parse_nonempty_list, usage, Flags};
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use std::path::PathBuf;
 use tensortrain::func::BatchFn;
+use tensortrain::memory;
 use tensortrain::sample::{DensityKind, SampleParams};
 use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod};
 use tensortrain::Interp;
@@ -45,15 +46,39 @@ pub struct PlotArgs {
     pub json: bool,
 }
 
+/// The library's names of the sampling parameters and the flags that set them.
+const FLAGS: &Flags = &[("count", "--samples"), ("alpha", "--alphas")];
+
 /// Runs `tt plot`.
 ///
 /// # Errors
 /// Usage errors for bad arguments; the build's, the sampling's and the files' errors.
 pub fn run(a: PlotArgs) -> Result<()> {
     let task = parse_task(&a.task, a.problem.task_dims)?;
-    let alphas: Vec<f64> = parse_list(&a.alphas, "--alphas")?;
+    let alphas: Vec<f64> = parse_nonempty_list(&a.alphas, "--alphas")?;
+    for &alpha in &alphas {
+        SampleParams::default()
+            .alpha(alpha)
+            .validate()
+            .map_err(|e| lib_err_as(e, FLAGS))?;
+    }
+    if a.samples == 0 {
+        return Err(usage("--samples must be at least 1"));
+    }
+    // Per sample: its multi-index and point, the two coordinates drawn, and their marks in
+    // the SVG and PNG (about 10 words).
+    memory::check(
+        "--samples",
+        memory::bytes(&[
+            a.samples,
+            a.problem.dim.saturating_mul(2).saturating_add(10),
+            8,
+        ]),
+    )
+    .map_err(lib_err)?;
     let axes: Vec<f64> = parse_list(&a.axes, "--axes")?;
     let prob = setup(&a.problem, a.json)?;
+    let flags = [FLAGS, &[("grid", model_grid_flag(&a.problem))]].concat();
     let k = prob.model.task_dims();
     let m = prob.model.decision_dims();
     if axes.len() != 2
@@ -122,7 +147,7 @@ pub fn run(a: PlotArgs) -> Result<()> {
             .spread(true);
         let s = dist
             .sample_points(&cdom, a.samples, &params)
-            .map_err(lib_err)?;
+            .map_err(|e| lib_err_as(e, &flags))?;
         let xs: Vec<f64> = s.chunks(m).map(|r| r[ax]).collect();
         let ys: Vec<f64> = s
             .chunks(m)

@@ -1,13 +1,13 @@
 //! `tt sample`: draw samples from a model's TT distribution (Pr ∝ P^2, or Pr ∝ P).
 
-use crate::common::{lib_err, load_model, outln, write_table};
+use crate::common::{has_ext, lib_err, lib_err_as, load_model, outln, write_table, Flags};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
-use tensortrain::io;
 use tensortrain::sample::{DensityKind, SampleParams, TtDistribution};
+use tensortrain::{io, memory};
 
 /// Arguments of `tt sample`.
 #[derive(Args, Debug)]
@@ -40,6 +40,15 @@ pub struct SampleArgs {
     pub json: bool,
 }
 
+/// The library's names of the sampling parameters and the flags that set them.
+const FLAGS: &Flags = &[("count", "--count"), ("alpha", "--alpha")];
+
+/// Bytes per sampled value: the multi-index and the point (or its `int64` copy), and with a
+/// `.csv` output its text (a `{:e}` float is up to 24 characters and a comma).
+fn bytes_per_value(output: &std::path::Path) -> usize {
+    16 + if has_ext(output, "csv") { 25 } else { 0 }
+}
+
 /// Runs `tt sample`.
 ///
 /// # Errors
@@ -47,6 +56,12 @@ pub struct SampleArgs {
 /// files' errors.
 pub fn run(a: SampleArgs) -> Result<()> {
     let m = load_model(&a.model)?;
+    let d = m.tt().ndim();
+    memory::check(
+        "--count",
+        memory::bytes(&[a.count, d, bytes_per_value(&a.output)]),
+    )
+    .map_err(lib_err)?;
     let kind = if a.linear {
         DensityKind::Linear
     } else {
@@ -58,12 +73,13 @@ pub fn run(a: SampleArgs) -> Result<()> {
         .alpha(a.alpha)
         .seed(a.seed)
         .spread(a.spread);
-    let d = m.tt().ndim();
     let written;
     // Preparing the distribution and drawing; writing the file is not included.
     let seconds;
     if a.indices {
-        let idx = dist.sample(a.count, &params).map_err(lib_err)?;
+        let idx = dist
+            .sample(a.count, &params)
+            .map_err(|e| lib_err_as(e, FLAGS))?;
         seconds = start.elapsed().as_secs_f64();
         let data: Vec<i64> = idx.iter().map(|&i| i as i64).collect();
         write_table(
@@ -77,7 +93,7 @@ pub fn run(a: SampleArgs) -> Result<()> {
     } else {
         let x = dist
             .sample_points(m.domain(), a.count, &params)
-            .map_err(lib_err)?;
+            .map_err(|e| lib_err_as(e, FLAGS))?;
         seconds = start.elapsed().as_secs_f64();
         write_table(
             &a.output,

@@ -1,14 +1,14 @@
 //! `tt search`: deterministic top-k search (largest |P|) or the extrema of a model
 //! (Algorithm 5).
 
-use crate::common::{lib_err, load_model, outln, usage};
+use crate::common::{lib_err_as, load_model, outln, usage, Flags};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
 use tensortrain::ttgo::optima::extrema;
-use tensortrain::ttgo::search::{top_k, SearchParams};
+use tensortrain::ttgo::search::{top_k, SearchParams, DEFAULT_BEAM};
 
 /// Arguments of `tt search`.
 #[derive(Args, Debug)]
@@ -18,9 +18,10 @@ pub struct SearchArgs {
     /// Number of candidates to return (largest |P| first).
     #[arg(long, default_value_t = 1)]
     pub top_k: usize,
-    /// Beam width N of the search (Algorithm 5).
-    #[arg(long, default_value_t = 100)]
-    pub beam: usize,
+    /// Beam width N of the search (Algorithm 5), at least --top-k (default: 100, or --top-k
+    /// if larger).
+    #[arg(long)]
+    pub beam: Option<usize>,
     /// Find the minimum and the maximum of P (4.3.3) instead of the largest |P|.
     #[arg(long)]
     pub extrema: bool,
@@ -29,22 +30,39 @@ pub struct SearchArgs {
     pub json: bool,
 }
 
+/// The library's names of the search parameters and the flags that set them.
+const FLAGS: &Flags = &[("beam", "--beam"), ("top_k", "--top-k")];
+
 /// Runs `tt search`.
 ///
 /// # Errors
 /// Usage errors for bad parameters; the model file's errors.
 pub fn run(a: SearchArgs) -> Result<()> {
+    if a.top_k == 0 {
+        return Err(usage("--top-k must be at least 1"));
+    }
+    let beam = match a.beam {
+        Some(b) if b < a.top_k => {
+            return Err(usage(format!(
+                "--beam {b} is below --top-k {}: the search keeps at most --beam candidates; \
+                 give --beam {} or more, or leave it out",
+                a.top_k, a.top_k
+            )))
+        }
+        Some(b) => b,
+        None => DEFAULT_BEAM.max(a.top_k),
+    };
     let m = load_model(&a.model)?;
     let continuous: Vec<bool> = m.domain().axes().iter().map(|x| !x.is_discrete()).collect();
     let sp = SearchParams::default()
-        .beam(a.beam)
-        .top_k(a.top_k.min(a.beam).max(1))
+        .beam(beam)
+        .top_k(a.top_k)
         .continuous(Some(continuous));
     let cand =
         |idx: &[usize], value: f64| json!({"idx": idx, "x": m.domain().point(idx), "value": value});
     let start = Instant::now();
     if a.extrema {
-        let e = extrema(m.tt(), &sp).map_err(lib_err)?;
+        let e = extrema(m.tt(), &sp).map_err(|e| lib_err_as(e, FLAGS))?;
         let seconds = start.elapsed().as_secs_f64();
         outln!(
             "min P = {:.6e} at {:?}\nmax P = {:.6e} at {:?}\n({:.4} s)",
@@ -61,11 +79,7 @@ pub fn run(a: SearchArgs) -> Result<()> {
             );
         }
     } else {
-        if a.top_k == 0 {
-            return Err(usage("--top-k must be at least 1"));
-        }
-        let sp = sp.top_k(a.top_k).beam(a.beam.max(a.top_k));
-        let c = top_k(m.tt(), &sp).map_err(lib_err)?;
+        let c = top_k(m.tt(), &sp).map_err(|e| lib_err_as(e, FLAGS))?;
         let seconds = start.elapsed().as_secs_f64();
         for (i, c) in c.iter().enumerate() {
             outln!(

@@ -1,7 +1,7 @@
 //! A cross job: approximate a function on a domain by TT-cross, save the model, print the
 //! report (and optionally plot the convergence). `tt cross` and `tt demo` run it.
 
-use super::error::lib_err;
+use super::error::{lib_err, lib_err_as, Flags};
 use super::model::save_model;
 use super::output::outln;
 use super::progress::Bar;
@@ -31,6 +31,8 @@ pub struct CrossJob<'a> {
     pub plot: Option<&'a Path>,
     /// Print one JSON object as the last line of stdout.
     pub json: bool,
+    /// The flags behind the cross parameters, for error messages ([`lib_err_as`]).
+    pub flags: &'a Flags,
 }
 
 /// The name of a stop reason in the output.
@@ -56,7 +58,7 @@ pub fn run_cross(job: CrossJob<'_>) -> Result<()> {
     let mut bar = Bar::new(job.params.max_sweeps);
     let result = cross::cross_on_domain(&job.domain, job.f, &job.params, Some(&mut bar));
     bar.finish();
-    let (tt, report) = result.map_err(lib_err)?;
+    let (tt, report) = result.map_err(|e| lib_err_as(e, job.flags))?;
     if report.sweeps == 0 {
         eprintln!(
             "warning: the evaluation budget ({} evaluations) ran out before the first sweep \

@@ -1,7 +1,7 @@
 //! Domain arguments: `--bounds LO:HI` and `--grid N` (once for every axis or once per axis),
 //! `--axis KIND`, and comma-separated lists.
 
-use super::error::{lib_err, usage};
+use super::error::{lib_err_as, usage, Flags};
 use anyhow::Result;
 use clap::ValueEnum;
 use tensortrain::{Axis, Domain};
@@ -16,6 +16,9 @@ pub enum AxisKindArg {
     /// Gauss-Legendre nodes.
     GaussLegendre,
 }
+
+/// The library's names of the domain arguments.
+const DOMAIN_FLAGS: &Flags = &[("grid", "--grid"), ("bounds", "--bounds")];
 
 /// A comma-separated list of numbers (empty items are skipped).
 ///
@@ -48,6 +51,20 @@ fn parse_bounds(s: &str) -> Result<(f64, f64)> {
         )));
     }
     Ok((lo, hi))
+}
+
+/// As [`parse_list`], for a list that must not be empty.
+///
+/// # Errors
+/// As [`parse_list`]; a usage error naming `name` when `s` holds no number.
+pub fn parse_nonempty_list<T: std::str::FromStr>(s: &str, name: &str) -> Result<Vec<T>> {
+    let v = parse_list(s, name)?;
+    if v.is_empty() {
+        return Err(usage(format!(
+            "{name}: give at least one number, got '{s}'"
+        )));
+    }
+    Ok(v)
 }
 
 /// Per-axis values from an option given once (all axes) or `dim` times.
@@ -86,6 +103,13 @@ pub fn build_domain(
         .collect::<Result<_>>()?;
     let bounds = per_axis(&parsed, dim, "--bounds", |k| default_bounds[k])?;
     let grid = per_axis(grid, dim, "--grid", |_| default_grid)?;
+    if let Some(&n) = grid.iter().find(|&&n| n < 2) {
+        // One node would be a constant model that reports convergence after one evaluation.
+        return Err(usage(format!(
+            "--grid {n}: an axis needs at least 2 nodes (a uniform axis has a node at each \
+             end of its bounds)"
+        )));
+    }
     let axes = bounds
         .iter()
         .zip(&grid)
@@ -95,8 +119,8 @@ pub fn build_domain(
             AxisKindArg::GaussLegendre => Axis::gauss_legendre(lo, hi, n),
         })
         .collect::<Result<Vec<_>, _>>()
-        .map_err(lib_err)?;
-    Domain::new(axes).map_err(lib_err)
+        .map_err(|e| lib_err_as(e, DOMAIN_FLAGS))?;
+    Domain::new(axes).map_err(|e| lib_err_as(e, DOMAIN_FLAGS))
 }
 
 #[cfg(test)]
@@ -133,6 +157,23 @@ mod tests {
         assert!(usage_msg(build_domain(2, &one("1"), &[], u, &def, 4)).contains("LO:HI"));
         assert!(usage_msg(build_domain(2, &one("a:1"), &[], u, &def, 4)).contains("'a'"));
         assert!(usage_msg(build_domain(2, &[], &[3, 4, 5], u, &def, 4)).contains("--grid"));
+        // issue 10: one node, too many, a Gauss-Legendre rule too costly, bounds that overflow.
+        assert!(usage_msg(build_domain(2, &[], &[1], u, &def, 4)).contains("--grid 1"));
+        assert!(usage_msg(build_domain(2, &[], &[0, 4], u, &def, 4)).contains("--grid 0"));
+        let many = usage_msg(build_domain(2, &[], &[1 << 25], u, &def, 4));
+        assert!(many.contains("`--grid`"), "{many}");
+        let gl = AxisKindArg::GaussLegendre;
+        let gl = usage_msg(build_domain(1, &[], &[100_000], gl, &def, 4));
+        assert!(
+            gl.contains("`--grid`") && gl.contains("Gauss-Legendre"),
+            "{gl}"
+        );
+        let wide = usage_msg(build_domain(1, &one("1e308:1.7e308"), &[], u, &def, 4));
+        assert!(
+            wide.contains("`--bounds`") && wide.contains("overflow"),
+            "{wide}"
+        );
+        assert!(usage_msg(parse_nonempty_list::<f64>(" , ", "--alphas")).contains("--alphas"));
         assert_eq!(
             parse_list::<f64>("1, 2,,3", "--x").unwrap(),
             [1.0, 2.0, 3.0]

@@ -35,6 +35,31 @@ pub fn lib_err(e: tensortrain::Error) -> anyhow::Error {
     }
 }
 
+/// Pairs (library parameter, command-line flag) for [`lib_err_as`]: `("kick_rank",
+/// "--kick-rank")`.
+pub type Flags = [(&'static str, &'static str)];
+
+/// As [`lib_err`], naming the command's flags instead of the library's parameters: each
+/// parameter of `flags` that the message quotes (`` `kick_rank` ``) becomes its flag
+/// (`` `--kick-rank` ``), so that "lower `count`" reads "lower `--samples`" in `tt optimize`.
+pub fn lib_err_as(e: tensortrain::Error, flags: &Flags) -> anyhow::Error {
+    name_flags(lib_err(e), flags)
+}
+
+/// As [`lib_err_as`], for the robotics crate's errors.
+pub fn rob_err_as(e: robotics::Error, flags: &Flags) -> anyhow::Error {
+    name_flags(rob_err(e), flags)
+}
+
+fn name_flags(e: anyhow::Error, flags: &Flags) -> anyhow::Error {
+    match e.downcast::<UsageError>() {
+        Ok(UsageError(msg)) => usage(flags.iter().fold(msg, |m, (param, flag)| {
+            m.replace(&format!("`{param}`"), &format!("`{flag}`"))
+        })),
+        Err(other) => other,
+    }
+}
+
 /// As [`lib_err`], for the robotics crate's errors (which may wrap a library error).
 pub fn rob_err(e: robotics::Error) -> anyhow::Error {
     match e {
@@ -78,5 +103,29 @@ mod tests {
         assert!(!is_usage(&rob_err(
             tensortrain::Error::Linalg("bad".into()).into()
         )));
+    }
+
+    #[test]
+    fn library_parameters_are_named_by_their_flags() {
+        let flags = [("count", "--samples"), ("grid", "--grid")];
+        let big = tensortrain::memory::check_within("count", 2 << 30, 1 << 30).unwrap_err();
+        let e = lib_err_as(big, &flags);
+        assert!(is_usage(&e));
+        let msg = e.to_string();
+        assert!(
+            msg.contains("`--samples` needs about 2.0 GiB") && msg.contains("lower `--samples`"),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("1.0 GiB") && msg.contains("--max-memory"),
+            "{msg}"
+        );
+        // Only quoted names are replaced, and failures keep their type.
+        let e = lib_err_as(tensortrain::Error::param("grid_count", "gridded"), &flags);
+        assert!(e.to_string().contains("`grid_count`: gridded"), "{e}");
+        let io = lib_err_as(tensortrain::Error::Format("`count`".into()), &flags);
+        assert!(!is_usage(&io) && io.to_string().contains("`count`"));
+        let e = rob_err_as(robotics::Error::param("count", "bad"), &flags);
+        assert!(is_usage(&e) && e.to_string().contains("`--samples`"), "{e}");
     }
 }

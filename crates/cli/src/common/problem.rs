@@ -2,7 +2,7 @@
 //! built-in function or an expression) on its box, and the TTGO model of it, built or loaded.
 
 use super::domain::{build_domain, parse_list, AxisKindArg};
-use super::error::{lib_err, usage};
+use super::error::{lib_err, lib_err_as, usage, Flags};
 use super::model::load_model;
 use super::output::outln;
 use super::progress::Bar;
@@ -11,8 +11,10 @@ use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use std::time::Instant;
 use tensortrain::cross::CrossParams;
+use tensortrain::domain::MAX_AXIS_NODES;
 use tensortrain::func::expr::Expr;
 use tensortrain::func::BatchFn;
+use tensortrain::memory;
 use tensortrain::testfns::{self, TransformKind};
 use tensortrain::ttgo::local::BatchObjective;
 use tensortrain::ttgo::pipeline::{BuildParams, TtgoModel};
@@ -95,6 +97,41 @@ pub struct ProblemArgs {
     pub save: Option<PathBuf>,
 }
 
+/// The library's names of the build parameters and the flags that set them.
+const FLAGS: &Flags = &[
+    ("fine_nodes", "--fine-grid"),
+    ("new_domain", "--fine-grid"),
+    ("tolerance", "--tol"),
+    ("max_rank", "--max-rank"),
+    ("max_evals", "--max-evals"),
+    ("beta", "--beta"),
+    ("task_dims", "--task-dims"),
+    ("seed_starts", "--seed-starts"),
+    ("grid", "--grid"),
+    ("dim", "--dim"),
+];
+
+/// The flag that sets the grid of the model a query works on: `--fine-grid`, or `--grid`
+/// without refinement.
+pub fn model_grid_flag(p: &ProblemArgs) -> &'static str {
+    if p.fine_grid == 0 {
+        "--grid"
+    } else {
+        "--fine-grid"
+    }
+}
+
+/// `--fine-grid`: 0 (no refinement) or 2..=[`MAX_AXIS_NODES`] nodes whose coordinates fit
+/// the memory limit.
+fn check_fine_grid(n: usize, dim: usize) -> Result<()> {
+    if n == 1 || n > MAX_AXIS_NODES {
+        return Err(usage(format!(
+            "--fine-grid {n}: give 0 (no refinement) or 2 to {MAX_AXIS_NODES} nodes per axis"
+        )));
+    }
+    memory::check("--fine-grid", memory::bytes(&[n, dim, 8])).map_err(lib_err)
+}
+
 /// The cost over the full variable vector (signed: a density's cost is `-P`), with
 /// finite-difference gradients inside its box for the local solver.
 pub type Cost = BatchObjective<Box<dyn BatchFn + Send>>;
@@ -126,7 +163,7 @@ struct Function {
 
 fn function(p: &ProblemArgs) -> Result<Function> {
     if let Some(name) = &p.function {
-        let f = testfns::by_name(name, p.dim).map_err(lib_err)?;
+        let f = testfns::by_name(name, p.dim).map_err(|e| lib_err_as(e, FLAGS))?;
         Ok(Function {
             default_bounds: f.bounds(),
             is_density: f.is_density(),
@@ -164,6 +201,7 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
             p.task_dims, p.dim
         )));
     }
+    check_fine_grid(p.fine_grid, p.dim)?;
     let Function {
         f,
         label,
@@ -243,7 +281,7 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         let mut bar = Bar::new(cross.max_sweeps);
         let r = TtgoModel::build(&cost, &coarse, &params, &label, Some(&mut bar));
         bar.finish();
-        let (model, report) = r.map_err(lib_err)?;
+        let (model, report) = r.map_err(|e| lib_err_as(e, FLAGS))?;
         if !json {
             outln!("built: {report}");
         }

@@ -7,13 +7,14 @@
 //! `--plot PATH`, also runs the repeated-reset experiment and writes the cumulative average
 //! time curves (Figure 3.6).
 
-use crate::common::UsageError;
+use crate::common::{lib_err, rob_err_as, Flags, UsageError};
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::Context as _;
 use robotics::explore::{
     compare, cumulative_curves, CompareParams, CompareReport, CurveParams, CurveReport,
     StrategyKind,
 };
+use tensortrain::memory;
 
 /// Arguments of `tt ergodic compare`.
 #[derive(clap::Args, Debug, Clone)]
@@ -58,11 +59,42 @@ pub struct CompareArgs {
     pub plot: Option<std::path::PathBuf>,
 }
 
+/// The comparison's names of its parameters and the flags that set them.
+const FLAGS: &Flags = &[
+    ("dim", "--dim"),
+    ("gmms", "--gmms"),
+    ("gmms/trials", "--gmms/--trials"),
+    ("trials", "--trials"),
+    ("time_limit", "--time-limit"),
+    ("speed", "--speed"),
+    ("dt", "--dt"),
+    ("strategies", "--strategies"),
+    ("attempts", "--attempts"),
+];
+
 fn usage_or(e: robotics::Error) -> anyhow::Error {
     match e {
-        robotics::Error::InvalidParam { .. } => anyhow::Error::new(UsageError(e.to_string())),
+        robotics::Error::InvalidParam { .. } => rob_err_as(e, FLAGS),
         e => anyhow::Error::new(e),
     }
+}
+
+/// Checks the buffers of the comparison against the memory limit: per (mixture, target)
+/// pair, its place in the work list, a result per strategy and its copy in the strategy's
+/// record; with `--plot`, a curve of `--attempts` points per strategy.
+fn check_memory(args: &CompareArgs, strategies: usize) -> anyhow::Result<()> {
+    let pairs = memory::bytes(&[args.gmms, args.trials]);
+    let s = strategies.max(1);
+    memory::check(
+        "--trials",
+        memory::bytes(&[pairs, 40usize.saturating_add(memory::bytes(&[s, 32]))]),
+    )
+    .map_err(lib_err)?;
+    if args.plot.is_some() {
+        let curve = memory::bytes(&[args.attempts, 8]).saturating_add(24);
+        memory::check("--attempts", memory::bytes(&[pairs, s, curve])).map_err(lib_err)?;
+    }
+    Ok(())
 }
 
 /// The parameters `args` describe.
@@ -80,13 +112,25 @@ pub fn params_from(args: &CompareArgs) -> anyhow::Result<CompareParams> {
         ..CompareParams::thesis(args.dim)
     };
     if !args.strategies.is_empty() {
-        p.strategies = args
+        let names: Vec<&str> = args
             .strategies
+            .iter()
+            .map(|s| s.trim())
+            .filter(|s| !s.is_empty())
+            .collect();
+        if names.is_empty() {
+            return Err(anyhow::Error::new(UsageError(
+                "--strategies: give at least one of ergodic, sampling, spiral, \
+                 ellipsoidal-spirals"
+                    .into(),
+            )));
+        }
+        p.strategies = names
             .iter()
             .map(|s| {
                 StrategyKind::ALL
                     .into_iter()
-                    .find(|k| k.name() == s.trim())
+                    .find(|k| k.name() == *s)
                     .ok_or_else(|| {
                         anyhow::Error::new(UsageError(format!(
                             "unknown strategy `{s}` (known: ergodic, sampling, spiral, ellipsoidal-spirals)"
@@ -130,6 +174,7 @@ pub fn report_json(r: &CompareReport) -> serde_json::Value {
 /// A [`UsageError`] for invalid arguments; library and I/O errors otherwise.
 pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     let p = params_from(args)?;
+    check_memory(args, p.strategies.len())?;
     let report = compare(&p).map_err(usage_or)?;
     print!("{report}");
     if let Some(path) = &args.plot {

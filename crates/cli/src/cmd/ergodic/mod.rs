@@ -4,7 +4,7 @@
 
 mod compare;
 
-use crate::common::{load_model, rob_err, usage};
+use crate::common::{lib_err, load_model, rob_err_as, usage, Flags};
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
@@ -19,6 +19,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tensortrain::func::{BatchFn, FnBatch};
+use tensortrain::memory;
 use tensortrain::testfns::Gmm;
 use tensortrain::Interp;
 
@@ -154,6 +155,27 @@ fn params(
     }
 }
 
+/// The ergodic library's names of its parameters and the flags that set them.
+const FLAGS: &Flags = &[
+    ("round_period", "--round-period"),
+    ("max_rank", "--max-rank"),
+    ("u_max", "--u-max"),
+    ("dt", "--dt"),
+    ("damping", "--second-order"),
+    ("basis", "--basis"),
+    ("components", "--components"),
+    ("dim", "--dim"),
+    ("state", "--start"),
+];
+
+/// Bytes per step of `tt ergodic run` in `d` dimensions with `sl` state coordinates: the
+/// state kept for the files and plots, its line of the trajectory CSV (up to 24 characters
+/// per number), and with plots the trajectory's coordinates and marks in each panel.
+fn bytes_per_step(d: usize, sl: usize, plot: bool) -> usize {
+    let panels = (d / 2).max(1);
+    8 * sl + 24 * (sl + 2) + if plot { 40 * panels } else { 0 }
+}
+
 fn with_suffix(prefix: &Path, suffix: &str) -> PathBuf {
     let name = prefix
         .file_name()
@@ -163,6 +185,9 @@ fn with_suffix(prefix: &Path, suffix: &str) -> PathBuf {
 }
 
 fn cmd_run(a: RunArgs) -> Result<()> {
+    if a.steps == 0 {
+        return Err(usage("--steps must be at least 1"));
+    }
     let t0 = Instant::now();
     // The density and its box.
     let (density, basis): (Box<dyn BatchFn>, Basis) = match &a.model {
@@ -171,7 +196,7 @@ fn cmd_run(a: RunArgs) -> Result<()> {
             let d = model.domain().ndim();
             let (lo, hi): (Vec<f64>, Vec<f64>) =
                 model.domain().axes().iter().map(|ax| ax.bounds()).unzip();
-            let basis = Basis::new(lo, hi, a.basis).map_err(rob_err)?;
+            let basis = Basis::new(lo, hi, a.basis).map_err(|e| rob_err_as(e, FLAGS))?;
             let f = FnBatch::new(d, move |x: &[f64], out: &mut [f64]| {
                 let v = model.tt().eval_points(model.domain(), x, Interp::Linear)?;
                 // Interpolation can undershoot a little below zero next to zeros.
@@ -189,21 +214,27 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                     a.variance
                 )));
             }
-            let basis = Basis::cube(a.dim, 0.0, 1.0, a.basis).map_err(rob_err)?;
+            let basis = Basis::cube(a.dim, 0.0, 1.0, a.basis).map_err(|e| rob_err_as(e, FLAGS))?;
             let g = Gmm::random(a.dim, a.components, a.variance.sqrt(), (0.2, 0.8), a.seed)
-                .map_err(|e| rob_err(e.into()))?;
+                .map_err(|e| rob_err_as(e.into(), FLAGS))?;
             (Box::new(g), basis)
         }
     };
     let d = basis.ndim();
+    let p = params(a.u_max, a.dt, a.max_rank, a.round_period, a.second_order);
+    let sl = p.state_len(d);
+    memory::check(
+        "--steps",
+        memory::bytes(&[a.steps.saturating_add(1), bytes_per_step(d, sl, !a.no_plot)]),
+    )
+    .map_err(lib_err)?;
     let (coeffs, rep) = fourier_coefficients(
         density.as_ref(),
         &basis,
         &CoefficientParams::for_basis(a.basis),
     )
-    .map_err(rob_err)?;
-    let p = params(a.u_max, a.dt, a.max_rank, a.round_period, a.second_order);
-    let mut ctl = ErgodicController::new(&coeffs, &p).map_err(rob_err)?;
+    .map_err(|e| rob_err_as(e, FLAGS))?;
+    let mut ctl = ErgodicController::new(&coeffs, &p).map_err(|e| rob_err_as(e, FLAGS))?;
     let pre = t0.elapsed().as_secs_f64();
     let mut x: Vec<f64> = if a.start.is_empty() {
         (0..d)
@@ -217,7 +248,7 @@ fn cmd_run(a: RunArgs) -> Result<()> {
             a.start.len()
         )));
     };
-    x.resize(p.state_len(d), 0.0);
+    x.resize(sl, 0.0);
     let mut u = vec![0.0; d];
     let bar = ProgressBar::with_draw_target(
         Some(a.steps as u64),
@@ -239,7 +270,7 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     let mut step_time = 0.0;
     for t in 1..=a.steps {
         let s = Instant::now();
-        ctl.step(&x, &mut u).map_err(rob_err)?;
+        ctl.step(&x, &mut u).map_err(|e| rob_err_as(e, FLAGS))?;
         step_time += s.elapsed().as_secs_f64();
         ctl.advance(&mut x, &u);
         states.extend_from_slice(&x);
@@ -405,6 +436,12 @@ fn plot_run(
 }
 
 fn cmd_bench(a: BenchArgs) -> Result<()> {
+    if a.steps == 0 {
+        return Err(usage("--steps must be at least 1 (the timed TT steps)"));
+    }
+    // One time per timed step is kept for the statistics.
+    memory::check("--steps", memory::bytes(&[a.steps, 8])).map_err(lib_err)?;
+    memory::check("--naive-steps", memory::bytes(&[a.naive_steps, 8])).map_err(lib_err)?;
     let p = params(1.0, 0.01, a.max_rank, a.round_period, None);
     let mut records = Vec::new();
     let mut out = std::io::stdout().lock();
@@ -424,7 +461,7 @@ fn cmd_bench(a: BenchArgs) -> Result<()> {
             naive_steps: a.naive_steps,
             params: p.clone(),
         };
-        let r = bench_dim(&spec).map_err(rob_err)?;
+        let r = bench_dim(&spec).map_err(|e| rob_err_as(e, FLAGS))?;
         writeln!(
             out,
             "{:>3} {:>12.3e} {:>12.3e} {:>12.3e} {:>10} {:>10} {:>10} {:>12}",
