@@ -414,6 +414,16 @@ fn one_node_axes_beams_below_k_and_empty_lists_are_rejected() {
         (&["--alphas", "0,1"][..], "`--alphas`"),
         (&["--alphas", "nan"][..], "`--alphas`"),
         (&["--samples", "0"][..], "--samples"),
+        // The PNG renderer refuses a million shapes: --resolution 1000 always failed.
+        (&["--resolution", "1000"][..], "--resolution"),
+        (
+            &["--samples", "400000"][..],
+            "lower --resolution, --samples",
+        ),
+        (
+            &["--resolution", "1"][..],
+            "--resolution must be in 2..=1000",
+        ),
     ] {
         let a = plot(extra);
         let a: Vec<&str> = a.iter().map(String::as_str).collect();

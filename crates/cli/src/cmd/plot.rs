@@ -32,7 +32,8 @@ pub struct PlotArgs {
     /// The two decision axes to show (0-based among the decision variables).
     #[arg(long, default_value = "0,1")]
     pub axes: String,
-    /// Contour resolution per axis.
+    /// Contour resolution per axis (2..=1000; all panels together must stay below a million
+    /// contour cells and sample dots, what the PNG renderer accepts).
     #[arg(long, default_value_t = 120)]
     pub resolution: usize,
     /// Seed of the sampling.
@@ -48,6 +49,36 @@ pub struct PlotArgs {
 
 /// The library's names of the sampling parameters and the flags that set them.
 const FLAGS: &Flags = &[("count", "--samples"), ("alpha", "--alphas")];
+
+/// Most shapes the PNG renderer accepts in one SVG (usvg refuses more than a million
+/// elements).
+const MAX_SHAPES: usize = 1_000_000;
+
+/// Shapes of the axes, ticks, labels and legend of one panel, about.
+const PANEL_SHAPES: usize = 100;
+
+/// Checks `--resolution` and that the figure stays within [`MAX_SHAPES`]: per panel (one per
+/// alpha) a cell per contour pixel and a dot per sample.
+fn check_figure(a: &PlotArgs, panels: usize) -> Result<()> {
+    if !(2..=1000).contains(&a.resolution) {
+        return Err(usage("--resolution must be in 2..=1000"));
+    }
+    let per_panel = (a.resolution * a.resolution)
+        .saturating_add(a.samples)
+        .saturating_add(PANEL_SHAPES);
+    let shapes = per_panel.saturating_mul(panels);
+    if shapes > MAX_SHAPES {
+        return Err(usage(format!(
+            "{panels} panel{} (--alphas) of {}^2 contour cells (--resolution) and {} samples \
+             (--samples) are {shapes} shapes, more than the {MAX_SHAPES} the PNG renderer \
+             accepts: lower --resolution, --samples or the number of --alphas",
+            if panels == 1 { "" } else { "s" },
+            a.resolution,
+            a.samples
+        )));
+    }
+    Ok(())
+}
 
 /// Runs `tt plot`.
 ///
@@ -76,6 +107,7 @@ pub fn run(a: PlotArgs) -> Result<()> {
         ]),
     )
     .map_err(lib_err)?;
+    check_figure(&a, alphas.len())?;
     let axes: Vec<f64> = parse_list(&a.axes, "--axes")?;
     let prob = setup(&a.problem, a.json)?;
     let flags = [FLAGS, &[("grid", model_grid_flag(&a.problem))]].concat();
@@ -94,9 +126,6 @@ pub fn run(a: PlotArgs) -> Result<()> {
     let (ax, ay) = (axes[0] as usize, axes[1] as usize);
     if ax == ay && m > 1 {
         return Err(usage("--axes: the two axes must differ"));
-    }
-    if !(2..=1000).contains(&a.resolution) {
-        return Err(usage("--resolution must be in 2..=1000"));
     }
     // The slice through the best solution for the other decision axes.
     let best = prob
