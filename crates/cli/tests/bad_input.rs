@@ -261,6 +261,18 @@ fn absurd_counts_are_errors_before_allocating() {
     );
     run(
         &[
+            "benchmark",
+            "-f",
+            "himmelblau",
+            "--dim",
+            "2",
+            "--cases",
+            "1000000000000",
+        ],
+        &["`--cases` needs about"],
+    );
+    run(
+        &[
             "ergodic",
             "run",
             "--steps",

@@ -73,6 +73,12 @@ fn params(a: &BenchmarkArgs) -> Result<BenchParams> {
     p.validate().map_err(|e| rob_err_as(e, FLAGS))?;
     // Per sample of the largest query: as in `tt optimize`, its multi-index and point, the
     // point with the task, its cost and rank.
+    // Per case its task values (a vector: 3 words and one per task axis).
+    memory::check(
+        "--cases",
+        memory::bytes(&[p.cases, a.problem.task_dims.saturating_add(3), 8]),
+    )
+    .map_err(lib_err)?;
     let n = p.samples.iter().copied().max().unwrap_or(0);
     let d = a.problem.dim;
     memory::check(
