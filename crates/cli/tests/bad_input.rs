@@ -139,11 +139,15 @@ fn absurd_cross_sizes_are_errors_before_allocating() {
         &format!("{f} --method one-site --kick-rank 1000000000"),
         &["`--kick-rank`", "at most 100"],
     );
-    // The nodes of the domain itself, 30 x 2^24 x 8 bytes (with more memory, the first
-    // sampled matrix, 340 GiB: the 2-D case below checks that estimate).
+    // The first sampled matrix, checked before the domain computes its nodes; and where
+    // the grid is built first (tt optimize), the nodes themselves: 30 x 2^24 x 8 bytes.
     s.usage(
-        "cross -f rosenbrock --dim 30 --grid 16777216 -o {dir}/a.ttm --max-memory 1G",
-        &["`--grid` needs about 3.8 GiB", "--max-memory"],
+        "cross -f rosenbrock --dim 30 --grid 16777216 -o {dir}/a.ttm",
+        &["`--grid` needs about 340 GiB", "--max-memory"],
+    );
+    s.usage(
+        "optimize -e x0 --dim 30 --grid 16777216 --max-memory 1G",
+        &["`--grid` needs about 3.8 GiB", "1.0 GiB"],
     );
     // The 2-D case with 10^6 nodes runs (in seconds, since the cache inserts in request
     // order); below its memory it is an error at once.

@@ -2,7 +2,7 @@
 //! the model.
 
 use crate::common::cross_job::{run_cross, CrossJob};
-use crate::common::{build_domain, lib_err_as, usage, AxisKindArg, Flags};
+use crate::common::{build_domain, grid_sizes, lib_err_as, usage, AxisKindArg, Flags};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -86,6 +86,9 @@ pub struct CrossArgs {
     pub json: bool,
 }
 
+/// Nodes per axis without `--grid`.
+const DEFAULT_GRID: usize = 64;
+
 /// The library's names of the cross parameters and the flags that set them.
 const FLAGS: &Flags = &[
     ("validation_size", "--validation-size"),
@@ -145,9 +148,14 @@ pub fn run(a: CrossArgs) -> Result<()> {
         return Err(usage("--dim must be at least 1"));
     }
     let params = cross_params(&a)?;
+    // The parameters against the grid before the domain computes its nodes (30 axes of 2^24
+    // nodes are 4 GB of coordinates for a cross whose first matrix cannot fit).
+    params
+        .validate(&grid_sizes(a.dim, &a.grid, DEFAULT_GRID)?)
+        .map_err(|e| lib_err_as(e, FLAGS))?;
     if let Some(name) = &a.function {
         let f = testfns::by_name(name, a.dim).map_err(|e| lib_err_as(e, FLAGS))?;
-        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &f.bounds(), 64)?;
+        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &f.bounds(), DEFAULT_GRID)?;
         run_cross(CrossJob {
             f: f.as_ref(),
             label: name.clone(),
@@ -170,7 +178,7 @@ pub fn run(a: CrossArgs) -> Result<()> {
             &a.grid,
             a.axis,
             &vec![(-1.0, 1.0); a.dim],
-            64,
+            DEFAULT_GRID,
         )?;
         run_cross(CrossJob {
             f: &f,

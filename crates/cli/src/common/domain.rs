@@ -84,6 +84,22 @@ fn per_axis<T: Clone>(
     }
 }
 
+/// The node counts `--grid` gives `dim` axes (`default_grid` where it is not given).
+///
+/// # Errors
+/// A usage error for a count below 2 or a `--grid` given neither once nor `dim` times.
+pub fn grid_sizes(dim: usize, grid: &[usize], default_grid: usize) -> Result<Vec<usize>> {
+    let grid = per_axis(grid, dim, "--grid", |_| default_grid)?;
+    if let Some(&n) = grid.iter().find(|&&n| n < 2) {
+        // One node would be a constant model that reports convergence after one evaluation.
+        return Err(usage(format!(
+            "--grid {n}: an axis needs at least 2 nodes (a uniform axis has a node at each \
+             end of its bounds)"
+        )));
+    }
+    Ok(grid)
+}
+
 /// The domain of `dim` axes of `kind` that `--bounds` and `--grid` describe, with
 /// `default_bounds` (one per axis) and `default_grid` nodes where they are not given.
 ///
@@ -102,14 +118,7 @@ pub fn build_domain(
         .map(|s| parse_bounds(s))
         .collect::<Result<_>>()?;
     let bounds = per_axis(&parsed, dim, "--bounds", |k| default_bounds[k])?;
-    let grid = per_axis(grid, dim, "--grid", |_| default_grid)?;
-    if let Some(&n) = grid.iter().find(|&&n| n < 2) {
-        // One node would be a constant model that reports convergence after one evaluation.
-        return Err(usage(format!(
-            "--grid {n}: an axis needs at least 2 nodes (a uniform axis has a node at each \
-             end of its bounds)"
-        )));
-    }
+    let grid = grid_sizes(dim, grid, default_grid)?;
     let axes = bounds
         .iter()
         .zip(&grid)

@@ -11,7 +11,7 @@ pub mod output;
 pub mod problem;
 pub mod progress;
 
-pub use domain::{build_domain, parse_list, parse_nonempty_list, AxisKindArg};
+pub use domain::{build_domain, grid_sizes, parse_list, parse_nonempty_list, AxisKindArg};
 pub use error::{lib_err, lib_err_as, rob_err_as, usage, Flags, StdoutClosed, UsageError};
 pub use model::{has_ext, load_model, save_model};
 pub(crate) use output::outln;
