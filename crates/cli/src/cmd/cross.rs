@@ -2,7 +2,7 @@
 //! the model.
 
 use crate::common::cross_job::{run_cross, CrossJob};
-use crate::common::{build_domain, lib_err, usage, AxisKindArg};
+use crate::common::{build_domain, grid_sizes, lib_err_as, usage, AxisKindArg, Flags};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -86,6 +86,22 @@ pub struct CrossArgs {
     pub json: bool,
 }
 
+/// Nodes per axis without `--grid`.
+const DEFAULT_GRID: usize = 64;
+
+/// The library's names of the cross parameters and the flags that set them.
+const FLAGS: &Flags = &[
+    ("validation_size", "--validation-size"),
+    ("kick_rank", "--kick-rank"),
+    ("start_pivots", "--start-pivots"),
+    ("max_rank", "--max-rank"),
+    ("max_sweeps", "--max-sweeps"),
+    ("max_evals", "--max-evals"),
+    ("tolerance", "--tol"),
+    ("grid", "--grid"),
+    ("dim", "--dim"),
+];
+
 fn cross_params(a: &CrossArgs) -> Result<CrossParams> {
     let mut p = CrossParams {
         tolerance: a.tol,
@@ -132,9 +148,14 @@ pub fn run(a: CrossArgs) -> Result<()> {
         return Err(usage("--dim must be at least 1"));
     }
     let params = cross_params(&a)?;
+    // The parameters against the grid before the domain computes its nodes (30 axes of 2^24
+    // nodes are 4 GB of coordinates for a cross whose first matrix cannot fit).
+    params
+        .validate(&grid_sizes(a.dim, &a.grid, DEFAULT_GRID)?)
+        .map_err(|e| lib_err_as(e, FLAGS))?;
     if let Some(name) = &a.function {
-        let f = testfns::by_name(name, a.dim).map_err(lib_err)?;
-        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &f.bounds(), 64)?;
+        let f = testfns::by_name(name, a.dim).map_err(|e| lib_err_as(e, FLAGS))?;
+        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &f.bounds(), DEFAULT_GRID)?;
         run_cross(CrossJob {
             f: f.as_ref(),
             label: name.clone(),
@@ -143,6 +164,7 @@ pub fn run(a: CrossArgs) -> Result<()> {
             output: &a.output,
             plot: a.plot.as_deref(),
             json: a.json,
+            flags: FLAGS,
         })
     } else {
         let src = a
@@ -156,7 +178,7 @@ pub fn run(a: CrossArgs) -> Result<()> {
             &a.grid,
             a.axis,
             &vec![(-1.0, 1.0); a.dim],
-            64,
+            DEFAULT_GRID,
         )?;
         run_cross(CrossJob {
             f: &f,
@@ -166,6 +188,7 @@ pub fn run(a: CrossArgs) -> Result<()> {
             output: &a.output,
             plot: a.plot.as_deref(),
             json: a.json,
+            flags: FLAGS,
         })
     }
 }

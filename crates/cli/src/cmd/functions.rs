@@ -1,7 +1,7 @@
 //! `tt functions`: the built-in test functions with their standard domains and known optima.
 
 use crate::common::output::DIGITS_FULL;
-use crate::common::{num_full, num_sig, outln};
+use crate::common::{num_full, num_sig, outln, usage};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -86,8 +86,11 @@ pub fn optimum_text(f: &dyn TestFunction) -> (String, Option<String>) {
 /// Runs `tt functions`.
 ///
 /// # Errors
-/// Only a failure to write stdout.
+/// A usage error for `--dim 0`; a failure to write stdout.
 pub fn run(a: FunctionsArgs) -> Result<()> {
+    if a.dim == 0 {
+        return Err(usage("--dim must be at least 1"));
+    }
     let mut list = Vec::new();
     let mut rows: Vec<[String; 3]> = Vec::new();
     let mut notes: Vec<Option<String>> = Vec::new();

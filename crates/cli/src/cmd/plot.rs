@@ -1,14 +1,17 @@
 //! `tt plot`: TTGO samples over the cost contours of a 2-D slice, one panel per sample
 //! priority (PNG + SVG).
 
-use crate::common::problem::{parse_task, setup, ProblemArgs};
-use crate::common::{lib_err, num, outln, parse_list, usage};
+use crate::common::problem::{model_grid_flag, parse_task, setup, ProblemArgs};
+use crate::common::{
+    lib_err, lib_err_as, num, outln, parse_list, parse_nonempty_list, usage, Flags,
+};
 use crate::plot::{self, Color, Figure, Marker, MarkerStyle, Shading};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use std::path::PathBuf;
 use tensortrain::func::BatchFn;
+use tensortrain::memory;
 use tensortrain::sample::{DensityKind, SampleParams};
 use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod};
 use tensortrain::Interp;
@@ -37,7 +40,8 @@ pub struct PlotArgs {
     /// The two decision axes to show (0-based among the decision variables).
     #[arg(long, default_value = "0,1")]
     pub axes: String,
-    /// Contour resolution per axis.
+    /// Contour resolution per axis (2..=1000; all panels together must stay below a million
+    /// contour cells and sample dots, what the PNG renderer accepts).
     #[arg(long, default_value_t = 120)]
     pub resolution: usize,
     /// Seed of the sampling.
@@ -51,15 +55,70 @@ pub struct PlotArgs {
     pub json: bool,
 }
 
+/// The library's names of the sampling parameters and the flags that set them.
+const FLAGS: &Flags = &[("count", "--samples"), ("alpha", "--alphas")];
+
+/// Most shapes the PNG renderer accepts in one SVG (usvg refuses more than a million
+/// elements).
+const MAX_SHAPES: usize = 1_000_000;
+
+/// Shapes of the axes, ticks, labels and legend of one panel, about.
+const PANEL_SHAPES: usize = 100;
+
+/// Checks `--resolution` and that the figure stays within [`MAX_SHAPES`]: per panel (one per
+/// alpha) a cell per contour pixel and a dot per sample.
+fn check_figure(a: &PlotArgs, panels: usize) -> Result<()> {
+    if !(2..=1000).contains(&a.resolution) {
+        return Err(usage("--resolution must be in 2..=1000"));
+    }
+    let per_panel = (a.resolution * a.resolution)
+        .saturating_add(a.samples)
+        .saturating_add(PANEL_SHAPES);
+    let shapes = per_panel.saturating_mul(panels);
+    if shapes > MAX_SHAPES {
+        return Err(usage(format!(
+            "{panels} panel{} (--alphas) of {}^2 contour cells (--resolution) and {} samples \
+             (--samples) are {shapes} shapes, more than the {MAX_SHAPES} the PNG renderer \
+             accepts: lower --resolution, --samples or the number of --alphas",
+            if panels == 1 { "" } else { "s" },
+            a.resolution,
+            a.samples
+        )));
+    }
+    Ok(())
+}
+
 /// Runs `tt plot`.
 ///
 /// # Errors
 /// Usage errors for bad arguments; the build's, the sampling's and the files' errors.
 pub fn run(a: PlotArgs) -> Result<()> {
     let task = parse_task(&a.task, a.problem.task_dims)?;
-    let alphas: Vec<f64> = parse_list(&a.alphas, "--alphas")?;
+    let alphas: Vec<f64> = parse_nonempty_list(&a.alphas, "--alphas")?;
+    for &alpha in &alphas {
+        SampleParams::default()
+            .alpha(alpha)
+            .validate()
+            .map_err(|e| lib_err_as(e, FLAGS))?;
+    }
+    if a.samples == 0 {
+        return Err(usage("--samples must be at least 1"));
+    }
+    // Per sample: its multi-index and point, the two coordinates drawn, and their marks in
+    // the SVG and PNG (about 10 words).
+    memory::check(
+        "--samples",
+        memory::bytes(&[
+            a.samples,
+            a.problem.dim.saturating_mul(2).saturating_add(10),
+            8,
+        ]),
+    )
+    .map_err(lib_err)?;
+    check_figure(&a, alphas.len())?;
     let axes: Vec<f64> = parse_list(&a.axes, "--axes")?;
     let prob = setup(&a.problem, a.json)?;
+    let flags = [FLAGS, &[("grid", model_grid_flag(&a.problem))]].concat();
     let k = prob.model.task_dims();
     let m = prob.model.decision_dims();
     if axes.len() != 2
@@ -75,9 +134,6 @@ pub fn run(a: PlotArgs) -> Result<()> {
     let (ax, ay) = (axes[0] as usize, axes[1] as usize);
     if ax == ay && m > 1 {
         return Err(usage("--axes: the two axes must differ"));
-    }
-    if !(2..=1000).contains(&a.resolution) {
-        return Err(usage("--resolution must be in 2..=1000"));
     }
     // The slice through the best solution for the other decision axes.
     let best = prob
@@ -128,7 +184,7 @@ pub fn run(a: PlotArgs) -> Result<()> {
             .spread(true);
         let s = dist
             .sample_points(&cdom, a.samples, &params)
-            .map_err(lib_err)?;
+            .map_err(|e| lib_err_as(e, &flags))?;
         let xs: Vec<f64> = s.chunks(m).map(|r| r[ax]).collect();
         let ys: Vec<f64> = s
             .chunks(m)

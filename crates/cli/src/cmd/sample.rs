@@ -1,13 +1,16 @@
 //! `tt sample`: draw samples from a model's TT distribution (Pr ∝ P^2, or Pr ∝ P).
 
-use crate::common::{count, duration, lib_err, load_model, num, outln, usage, write_table};
+use crate::common::{
+    count, duration, has_ext, lib_err, lib_err_as, load_model, num, outln, usage, write_table,
+    Flags,
+};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
-use tensortrain::io;
 use tensortrain::sample::{DensityKind, SampleParams, TtDistribution};
+use tensortrain::{io, memory};
 
 /// Arguments of `tt sample`.
 #[derive(Args, Debug)]
@@ -41,6 +44,15 @@ pub struct SampleArgs {
     pub json: bool,
 }
 
+/// The library's names of the sampling parameters and the flags that set them.
+const FLAGS: &Flags = &[("count", "--count"), ("alpha", "--alpha")];
+
+/// Bytes per sampled value: the multi-index and the point (or its `int64` copy), and with a
+/// `.csv` output its text (a `{:e}` float is up to 24 characters and a comma).
+fn bytes_per_value(output: &std::path::Path) -> usize {
+    16 + if has_ext(output, "csv") { 25 } else { 0 }
+}
+
 /// Runs `tt sample`.
 ///
 /// # Errors
@@ -48,6 +60,12 @@ pub struct SampleArgs {
 /// files' errors.
 pub fn run(a: SampleArgs) -> Result<()> {
     let m = load_model(&a.model)?;
+    let d = m.tt().ndim();
+    memory::check(
+        "--count",
+        memory::bytes(&[a.count, d, bytes_per_value(&a.output)]),
+    )
+    .map_err(lib_err)?;
     let kind = if a.linear {
         DensityKind::Linear
     } else {
@@ -68,14 +86,13 @@ pub fn run(a: SampleArgs) -> Result<()> {
                 a.model.display()
             ))
         }
-        e => lib_err(e),
+        e => lib_err_as(e, FLAGS),
     };
     let dist = TtDistribution::new(m.tt(), kind).map_err(err)?;
     let params = SampleParams::default()
         .alpha(a.alpha)
         .seed(a.seed)
         .spread(a.spread);
-    let d = m.tt().ndim();
     let written;
     // Preparing the distribution and drawing; writing the file is not included.
     let seconds;
