@@ -90,6 +90,11 @@ pub struct CompareParams {
     pub start: Option<Vec<f64>>,
     /// Settings of the ergodic controller.
     pub ergodic: ErgodicStrategyParams,
+    /// The target radius that the spirals' pitch is chosen for, as a multiple of the true
+    /// radius ([`coverage_pitch`]): 1 tunes them to the target (what the thesis calls
+    /// "optimally choosing the spiral parameters"); 0.5 and 2 misjudge it by a factor of two
+    /// (a denser, slower sweep; a sparser one with gaps wider than the target).
+    pub spiral_radius_factor: f64,
 }
 
 impl CompareParams {
@@ -110,6 +115,7 @@ impl CompareParams {
             strategies: StrategyKind::ALL.to_vec(),
             start: None,
             ergodic: ErgodicStrategyParams::default(),
+            spiral_radius_factor: 1.0,
         }
     }
     fn sim(&self) -> SimParams {
@@ -136,6 +142,13 @@ impl CompareParams {
             ));
         }
         self.sim().validate()?;
+        let f = self.spiral_radius_factor;
+        if !(f.is_finite() && f > 0.0) {
+            return Err(Error::param(
+                "spiral_radius_factor",
+                format!("must be positive and finite, got {f}"),
+            ));
+        }
         if let Some(s) = &self.start {
             if s.len() != self.dim || !super::in_unit_box(s) {
                 return Err(Error::param(
@@ -156,7 +169,35 @@ impl CompareParams {
                 "none of them applies in this dimension",
             ));
         }
+        let spirals = kinds
+            .iter()
+            .any(|k| matches!(k, StrategyKind::Spiral | StrategyKind::EllipsoidalSpirals));
+        if spirals {
+            // A path of the unit box at spacing `pitch / 2` along turns `pitch` apart holds
+            // about `2 / pitch^d` waypoints (a mixture of ellipsoidal spirals about as many);
+            // refuse before allocating them per trial.
+            let pitch = self.spiral_pitch();
+            let points = 2.0 / pitch.powi(self.dim as i32);
+            if points > MAX_PATH_POINTS {
+                return Err(Error::param(
+                    "spiral_radius_factor",
+                    format!(
+                        "a spiral pitch of {pitch:.3e} needs about {points:.1e} waypoints, \
+                         more than {MAX_PATH_POINTS:.0e}: raise spiral_radius_factor or \
+                         target_fraction"
+                    ),
+                ));
+            }
+        }
         Ok(kinds)
+    }
+    /// The spirals' turn spacing: [`coverage_pitch`] for `spiral_radius_factor` times the
+    /// target radius.
+    pub fn spiral_pitch(&self) -> f64 {
+        coverage_pitch(
+            self.dim,
+            self.spiral_radius_factor * target_radius(self.dim, self.target_fraction),
+        )
     }
     fn start(&self) -> Vec<f64> {
         self.start
@@ -164,6 +205,10 @@ impl CompareParams {
             .unwrap_or_else(|| default_start(self.dim))
     }
 }
+
+/// Most waypoints a spiral may have, estimated as `2 / pitch^d` (`3 * 8` bytes each in 3-D:
+/// 24 MB per trial at the cap; the thesis's setups need under 10^4).
+pub const MAX_PATH_POINTS: f64 = 1e6;
 
 /// One strategy's row of Table 3.2.
 #[derive(Clone, Debug, Serialize)]
@@ -264,10 +309,9 @@ fn make_strategy(
     prep: &PreparedGmm,
     p: &CompareParams,
     start: &[f64],
-    radius: f64,
     seed: u64,
 ) -> Result<Box<dyn Strategy>> {
-    let pitch = coverage_pitch(p.dim, radius);
+    let pitch = p.spiral_pitch();
     let none = || Error::param("strategies", format!("{} does not apply here", kind.name()));
     Ok(match kind {
         StrategyKind::Ergodic => prep.ergodic.as_ref().ok_or_else(none)?.strategy()?,
@@ -309,7 +353,7 @@ pub fn compare(p: &CompareParams) -> Result<CompareReport> {
             kinds
                 .iter()
                 .map(|&k| {
-                    let mut s = make_strategy(k, prep, p, &start, radius, seed)?;
+                    let mut s = make_strategy(k, prep, p, &start, seed)?;
                     Ok(super::run_trial(s.as_mut(), &start, &target, &sim))
                 })
                 .collect::<Result<Vec<_>>>()
@@ -363,11 +407,18 @@ pub struct CurveParams {
 pub struct Curve {
     /// [`StrategyKind::name`].
     pub strategy: String,
-    /// `mean[c - 1]`: the mean over runs of `T_c / c` (cumulative time to the `c`-th hit over
-    /// `c`), over the runs that got `c` hits.
+    /// `mean[c - 1]`: the mean of `T_c / c` (cumulative time to the `c`-th hit over `c`) over
+    /// the runs whose first `c` attempts all hit (the thesis's "successful attempts").
     pub mean: Vec<f64>,
-    /// `runs[c - 1]`: how many runs got `c` hits.
+    /// `runs[c - 1]`: how many runs hit in each of their first `c` attempts.
     pub runs: Vec<usize>,
+    /// `mean_censored[c - 1]`: the mean over *all* runs of the cumulative time of the first
+    /// `c` attempts over `c`, a failed attempt counted as the time limit (no survivor bias:
+    /// `mean` drops the runs with hard targets as they fail, which alone lowers it).
+    pub mean_censored: Vec<f64>,
+    /// Per run (in order `gmm * trials + trial`), the hit time of each attempt (`None`: the
+    /// time limit passed, after which the system was put back at the start as after a hit).
+    pub times: Vec<Vec<Option<f64>>>,
 }
 
 /// What [`cumulative_curves`] returns.
@@ -379,15 +430,28 @@ pub struct CurveReport {
     pub total_runs: usize,
     /// One curve per strategy that ran.
     pub curves: Vec<Curve>,
+    /// Mean over runs of the straight-line time from the start to the boundary of the run's
+    /// first target, `max(|c - x_0| - R, 0) / speed`: the value that the thesis says the
+    /// ergodic curve converges to ("the time it takes to go from the initial state directly
+    /// to the target").
+    pub direct_time: f64,
 }
 
 /// The cumulative average time over repeated resets (Figure 3.6).
 ///
 /// Each run (one per `(gmm, trial)`) resets the strategy once, then repeats: start at the
 /// start state, explore until the target is hit (at most `time_limit` per attempt, else the run
-/// ends), record `T_c / c`, teleport back to the start *without* resetting the strategy (the
-/// ergodic controller keeps its history, as in the thesis) and, with `resample_target`, draw a
-/// new target.
+/// ends), record `T_c / c`, put the system back at the start and [`Strategy::restart`] the
+/// strategy (thesis 3.6.1: "as soon as the system reaches the boundary of the target region,
+/// we re-initialize it to the initial state") and, with `resample_target`, draw a new target.
+///
+/// `restart` keeps what a strategy has learnt and nothing else: the ergodic controller keeps
+/// its time-averaged statistics (so it knows that it never got inside the target: every
+/// attempt ended on its boundary), a path strategy starts its path over and a sampler draws a
+/// new sample. Keeping a path's place or a sampler's waypoint instead would send them
+/// straight back to the target (the waypoint after a hit is next to the target), a memory of
+/// the target that they do not have. The first attempt of every run is the trial of
+/// [`compare`] with the same `(gmm, trial)`: `mean[0]` is [`StrategyRecord::mean_time`].
 ///
 /// # Errors
 /// As [`compare`], and [`Error::InvalidParam`] for `attempts = 0`.
@@ -404,7 +468,7 @@ pub fn cumulative_curves(p: &CurveParams) -> Result<CurveReport> {
     let pairs: Vec<(usize, usize)> = (0..b.gmms)
         .flat_map(|g| (0..b.trials).map(move |t| (g, t)))
         .collect();
-    let runs: Vec<Vec<Vec<f64>>> = pairs
+    let runs: Vec<Vec<Vec<Option<f64>>>> = pairs
         .par_iter()
         .map(|&(g, t)| {
             let prep = &prepared[g];
@@ -414,32 +478,28 @@ pub fn cumulative_curves(p: &CurveParams) -> Result<CurveReport> {
                 .map(|&k| {
                     let mut rng = ChaCha8Rng::seed_from_u64(mix(b.seed, &[g as u64, t as u64, 1]));
                     let mut target = Target::sample(&prep.gmm, radius, &mut rng);
-                    let mut s = make_strategy(k, prep, b, &start, radius, seed)?;
+                    let mut s = make_strategy(k, prep, b, &start, seed)?;
                     s.reset(&start);
                     let mut stepper = Stepper::new(b.dim);
                     let mut state = start.clone();
-                    let mut total = 0.0;
-                    let mut curve = Vec::with_capacity(p.attempts);
-                    for c in 1..=p.attempts {
+                    let mut hits = Vec::with_capacity(p.attempts);
+                    for c in 0..p.attempts {
+                        if c > 0 {
+                            s.restart(&start);
+                        }
                         state.copy_from_slice(&start);
-                        match stepper.run_until_hit(
+                        hits.push(stepper.run_until_hit(
                             s.as_mut(),
                             &mut state,
                             &target,
                             &sim,
                             b.time_limit,
-                        ) {
-                            Some(t) => {
-                                total += t;
-                                curve.push(total / c as f64);
-                            }
-                            None => break,
-                        }
+                        ));
                         if p.resample_target {
                             target = Target::sample(&prep.gmm, radius, &mut rng);
                         }
                     }
-                    Ok(curve)
+                    Ok(hits)
                 })
                 .collect::<Result<Vec<_>>>()
         })
@@ -448,25 +508,59 @@ pub fn cumulative_curves(p: &CurveParams) -> Result<CurveReport> {
         .iter()
         .enumerate()
         .map(|(j, k)| {
-            let mut sum = vec![0.0; p.attempts];
-            let mut cnt = vec![0usize; p.attempts];
-            for r in &runs {
-                for (c, v) in r[j].iter().enumerate() {
-                    sum[c] += v;
-                    cnt[c] += 1;
-                }
-            }
-            let len = cnt.iter().take_while(|&&n| n > 0).count();
+            let times: Vec<Vec<Option<f64>>> = runs.iter().map(|r| r[j].clone()).collect();
+            let (mean, runs, mean_censored) = cumulative_means(&times, b.time_limit);
             Curve {
                 strategy: k.name().to_string(),
-                mean: (0..len).map(|c| sum[c] / cnt[c] as f64).collect(),
-                runs: cnt[..len].to_vec(),
+                mean,
+                runs,
+                mean_censored,
+                times,
             }
         })
         .collect();
+    let direct_time = pairs
+        .iter()
+        .map(|&(g, t)| {
+            let mut rng = ChaCha8Rng::seed_from_u64(mix(b.seed, &[g as u64, t as u64, 1]));
+            let target = Target::sample(&prepared[g].gmm, radius, &mut rng);
+            (super::dist2(&target.center, &start).sqrt() - radius).max(0.0) / b.speed
+        })
+        .sum::<f64>()
+        / pairs.len() as f64;
     Ok(CurveReport {
         dim: b.dim,
         total_runs: pairs.len(),
         curves,
+        direct_time,
     })
+}
+
+/// `(mean, runs, mean_censored)` of [`Curve`] from the attempt times of every run (all of
+/// the same length), summed in run order.
+pub(crate) fn cumulative_means(
+    times: &[Vec<Option<f64>>],
+    limit: f64,
+) -> (Vec<f64>, Vec<usize>, Vec<f64>) {
+    let attempts = times.first().map_or(0, Vec::len);
+    let mut sum = vec![0.0; attempts];
+    let mut cnt = vec![0usize; attempts];
+    let mut censored = vec![0.0; attempts];
+    for r in times {
+        let (mut total, mut all_hit) = (0.0, true);
+        for (c, t) in r.iter().enumerate() {
+            all_hit &= t.is_some();
+            total += t.unwrap_or(limit);
+            censored[c] += total / (c + 1) as f64;
+            if all_hit {
+                sum[c] += total / (c + 1) as f64;
+                cnt[c] += 1;
+            }
+        }
+    }
+    let len = cnt.iter().take_while(|&&n| n > 0).count();
+    let mean = (0..len).map(|c| sum[c] / cnt[c] as f64).collect();
+    cnt.truncate(len);
+    censored.iter_mut().for_each(|v| *v /= times.len() as f64);
+    (mean, cnt, censored)
 }

@@ -9,7 +9,8 @@
 //!
 //! Each trial gets a fresh controller ([`ErgodicPrepared::strategy`]) with `u_max = speed`
 //! and the simulation's `dt`; it reads the actual state at every step (closed loop), so a
-//! perturbed or teleported state is taken into account, and `reset` forgets the history.
+//! perturbed or teleported state is taken into account; `reset` forgets the history,
+//! `restart` (the system put back at the start within a run) keeps it.
 //!
 //! **Faces of the box.** The cosine basis satisfies Neumann conditions, so every
 //! `d/dx_i Phi_k` vanishes on the faces `x_i = 0` and `x_i = 1`: a state exactly on a face gets
@@ -143,6 +144,9 @@ impl Strategy for ErgodicStrategy {
     fn reset(&mut self, _start: &[f64]) {
         self.ctl.reset();
     }
+    /// Keeps the statistics `W(t)`: the controller remembers the regions it has visited (and
+    /// that it never got inside the target, where each attempt ended), as in the thesis.
+    fn restart(&mut self, _start: &[f64]) {}
     fn command(&mut self, state: &[f64], out: &mut [f64]) {
         // The harness keeps the state in the box, so the step cannot fail on its input; stay
         // put rather than panic if it ever does.

@@ -15,7 +15,8 @@
 //!
 //! # Strategies
 //! Everything that explores implements [`Strategy`]: `reset` at the start of a trial,
-//! `command` at every step with the *actual* state. See [`strategies`] for sampling-based
+//! `restart` when the system is put back at the start within a run (Figure 3.6), `command` at
+//! every step with the *actual* state. See [`strategies`] for sampling-based
 //! exploration, the Archimedean / cylindrical spiral and the mixture of ellipsoidal spirals,
 //! [`ergodic`] for the adapter over [`crate::ergodic`], [`compare()`] for Table 3.2 and the
 //! cumulative-average curves of Figure 3.6, and [`insertion`] for the simulated 6-D insertion.
@@ -46,9 +47,23 @@ pub const DEFAULT_TIME_LIMIT: f64 = 1000.0;
 pub const DEFAULT_TARGET_FRACTION: f64 = 0.005;
 
 /// An exploration strategy: a feedback law from the observed state to a velocity command.
+///
+/// Two ways to start again: [`Strategy::reset`] begins a new, independent trial (everything
+/// learnt is forgotten), [`Strategy::restart`] re-initializes the *system* to the start state
+/// in the middle of a run (the repeated attempts of Figure 3.6), where a strategy keeps
+/// only what it legitimately knows: its memory of the visited regions, not its place along a
+/// plan that happened to be next to the last target.
 pub trait Strategy: Send {
     /// Starts a new exploration from `start` (clears any memory of earlier trials).
     fn reset(&mut self, start: &[f64]);
+    /// The system was put back at `start` after reaching the target (thesis 3.6.1, Figure
+    /// 3.6). The default is [`Strategy::reset`]: a strategy without a memory of the visited
+    /// regions starts its search over. The ergodic controller keeps its time-averaged
+    /// statistics; the sampler keeps its random stream but drops the waypoint it was
+    /// tracking.
+    fn restart(&mut self, start: &[f64]) {
+        self.reset(start);
+    }
     /// Writes the velocity command for the observed `state` into `out` (same length).
     fn command(&mut self, state: &[f64], out: &mut [f64]);
 }

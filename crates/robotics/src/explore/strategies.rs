@@ -65,7 +65,8 @@ pub struct SamplingStrategy {
 }
 
 impl SamplingStrategy {
-    /// Tracks samples of `gmm` at `speed` with step `dt`; `reset` restarts the sample stream.
+    /// Tracks samples of `gmm` at `speed` with step `dt`; `reset` restarts the sample stream,
+    /// `restart` continues it with a new waypoint.
     pub fn new(gmm: Gmm, speed: f64, dt: f64, seed: u64) -> Self {
         let d = gmm.dim();
         SamplingStrategy {
@@ -92,6 +93,12 @@ impl SamplingStrategy {
 impl Strategy for SamplingStrategy {
     fn reset(&mut self, _start: &[f64]) {
         self.rng = ChaCha8Rng::seed_from_u64(self.seed);
+        self.fresh = true;
+    }
+    /// Draws a new sample from the continuing stream: the waypoint being tracked when the
+    /// target was hit lies just past the target, and heading there again from the start would
+    /// be a shortcut that no memoryless sampler has.
+    fn restart(&mut self, _start: &[f64]) {
         self.fresh = true;
     }
     fn command(&mut self, state: &[f64], out: &mut [f64]) {
@@ -243,6 +250,8 @@ impl PathStrategy {
     }
 }
 
+/// `restart` is `reset`: the path is followed again from its beginning (a sweep has no
+/// memory of where the target was, and its place along the path is next to the last target).
 impl Strategy for PathStrategy {
     fn reset(&mut self, _start: &[f64]) {
         self.cursor = 0;

@@ -1,6 +1,38 @@
 use super::strategies::coverage_pitch;
 use super::*;
 
+/// Runs `f` in a rayon pool of `threads` threads.
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+/// The same computation in pools of 1 and 2 threads gives the same bytes: `Debug` prints every
+/// `f64` in its shortest round-trip form, so equal strings mean equal bits.
+fn same_bytes_with_1_and_2_threads<T: std::fmt::Debug + Send>(
+    f: impl Fn() -> T + Send + Sync,
+) -> T {
+    let one = in_pool(1, &f);
+    let two = in_pool(2, &f);
+    assert_eq!(format!("{one:?}"), format!("{two:?}"));
+    one
+}
+
+/// Length of the polyline from `start` through row-major `points` (`d` columns).
+fn path_length(start: &[f64], points: &[f64]) -> f64 {
+    let d = start.len();
+    let mut prev = start;
+    let mut len = 0.0;
+    for p in points.chunks_exact(d) {
+        len += dist2(prev, p).sqrt();
+        prev = p;
+    }
+    len
+}
+
 #[test]
 fn ball_volumes_and_radii() {
     let pi = std::f64::consts::PI;
@@ -102,12 +134,35 @@ fn spirals_and_sampling_find_targets() {
     let start = default_start(2);
     let mut spiral = PathStrategy::spiral(&start, coverage_pitch(2, r), 0.1, 0.01).unwrap();
     assert!(run_trial(&mut spiral, &start, &target, &sim).is_some());
-    let mut es =
-        PathStrategy::ellipsoidal_spirals(&gmm, coverage_pitch(2, r), 2.5, 0.1, 0.01).unwrap();
-    let _ = run_trial(&mut es, &start, &target, &sim);
+    // A target centred within 2.5 std of a component lies in the region the ellipsoidal
+    // spirals sweep with coverage pitch, so one pass along the path finds it: within the time
+    // to travel the path at full speed, plus one step for the final approach.
+    let es = PathStrategy::ellipsoidal_spirals(&gmm, coverage_pitch(2, r), 2.5, 0.1, 0.01).unwrap();
+    let one_pass = path_length(&start, es.points()) / sim.speed + sim.dt;
+    let std = gmm.covariance(0)[0].sqrt();
+    let mut swept = 0;
+    for seed in 0..40 {
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+        let t = Target::sample(&gmm, r, &mut rng);
+        let near = (0..gmm.components()).any(|k| dist2(gmm.mean(k), &t.center).sqrt() < 2.5 * std);
+        if !near {
+            continue;
+        }
+        swept += 1;
+        let mut es =
+            PathStrategy::ellipsoidal_spirals(&gmm, coverage_pitch(2, r), 2.5, 0.1, 0.01).unwrap();
+        let hit = run_trial(&mut es, &start, &t, &sim);
+        assert!(
+            hit.is_some_and(|h| h <= one_pass),
+            "{t:?}: {hit:?}, one pass {one_pass} s"
+        );
+    }
+    // A 2-D sample falls within 2.5 std of its own component with probability 96%.
+    assert!(swept >= 30, "{swept}");
     let mut s = SamplingStrategy::new(gmm.clone(), 0.1, 0.01, 4);
     let a = run_trial(&mut s, &start, &target, &sim);
     let b = run_trial(&mut s, &start, &target, &sim);
+    assert!(a.is_some());
     assert_eq!(a, b, "reset restarts the sample stream");
     // 3-D paths stay in the box.
     let g3 = crate::gmm::Gmm::random(3, 6, 0.01, 1).unwrap();
@@ -135,11 +190,22 @@ fn small(dim: usize) -> CompareParams {
 #[test]
 fn compare_is_deterministic_and_well_formed() {
     let p = small(2);
-    let a = compare(&p).unwrap();
-    let b = compare(&p).unwrap();
+    // The ergodic controller's pre-processing (a parallel TT-cross) is in it too.
+    let with_ergodic = CompareParams {
+        gmms: 2,
+        trials: 2,
+        time_limit: 100.0,
+        strategies: StrategyKind::ALL.to_vec(),
+        ergodic: ErgodicStrategyParams {
+            basis: 6,
+            ..ErgodicStrategyParams::default()
+        },
+        ..small(2)
+    };
+    same_bytes_with_1_and_2_threads(|| compare(&with_ergodic).unwrap());
+    let a = same_bytes_with_1_and_2_threads(|| compare(&p).unwrap());
     assert_eq!(a.records.len(), 3);
-    for (x, y) in a.records.iter().zip(&b.records) {
-        assert_eq!(x.times, y.times);
+    for x in &a.records {
         assert_eq!(x.trials, 9);
         assert!((0.0..=1.0).contains(&x.success_rate));
         if let Some(t) = x.mean_time {
@@ -183,23 +249,286 @@ fn compare_errors() {
         ..small(6)
     })
     .is_err());
+    for f in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(compare(&CompareParams {
+            spiral_radius_factor: f,
+            ..small(2)
+        })
+        .is_err());
+    }
+    // A pitch so fine that the path would not fit in memory is refused before allocating.
+    let e = compare(&CompareParams {
+        spiral_radius_factor: 1e-3,
+        ..small(3)
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("waypoints"), "{e}");
 }
 
 #[test]
 fn cumulative_curves_are_averages() {
+    let base = CompareParams {
+        strategies: vec![StrategyKind::Sampling, StrategyKind::Spiral],
+        ..small(2)
+    };
     let p = CurveParams {
-        base: small(2),
+        base: base.clone(),
         attempts: 4,
         resample_target: false,
     };
-    let r = cumulative_curves(&p).unwrap();
+    let r = same_bytes_with_1_and_2_threads(|| cumulative_curves(&p).unwrap());
+    let first = compare(&base).unwrap();
     assert_eq!(r.total_runs, 9);
-    for c in &r.curves {
-        assert!(c.mean.len() <= 4);
+    for (c, rec) in r.curves.iter().zip(&first.records) {
+        assert_eq!(c.times.len(), 9);
+        assert!(c.times.iter().all(|t| t.len() == 4));
+        // The first attempt of every run is the trial of `compare`.
+        let firsts: Vec<Option<f64>> = c.times.iter().map(|t| t[0]).collect();
+        assert_eq!(firsts, rec.times, "{}", c.strategy);
+        // T_c / c recomputed here: over the runs whose first c attempts all hit, and over
+        // all runs with failures at the limit.
+        for k in 0..4 {
+            let prefix = |t: &[Option<f64>]| -> f64 {
+                t[..=k]
+                    .iter()
+                    .map(|v| v.unwrap_or(p.base.time_limit))
+                    .sum::<f64>()
+                    / (k + 1) as f64
+            };
+            let ok: Vec<f64> = c
+                .times
+                .iter()
+                .filter(|t| t[..=k].iter().all(Option::is_some))
+                .map(|t| prefix(t))
+                .collect();
+            let all = c.times.iter().map(|t| prefix(t)).sum::<f64>() / 9.0;
+            // Sums of at most 9 x 4 terms in another order: a few ulps of the largest.
+            let tol = 64.0 * f64::EPSILON * p.base.time_limit;
+            assert!(
+                (c.mean_censored[k] - all).abs() <= tol,
+                "{} {k}",
+                c.strategy
+            );
+            if ok.is_empty() {
+                assert!(c.mean.len() <= k);
+            } else {
+                assert_eq!(c.runs[k], ok.len());
+                let mean = ok.iter().sum::<f64>() / ok.len() as f64;
+                assert!((c.mean[k] - mean).abs() <= tol, "{} {k}", c.strategy);
+            }
+        }
         assert!(c.runs.windows(2).all(|w| w[0] >= w[1]));
-        assert!(c.mean.iter().all(|v| v.is_finite() && *v >= 0.0));
+        if rec.successes > 0 {
+            assert_eq!(c.mean[0], rec.mean_time.unwrap());
+        }
     }
+    assert!(r.direct_time > 0.0 && r.direct_time < 2f64.sqrt() / p.base.speed);
     assert!(cumulative_curves(&CurveParams { attempts: 0, ..p }).is_err());
+}
+
+/// Issue 10 (Figure 3.6): after the system is put back at the start, a baseline must not go
+/// straight back to the target. A spiral restarts its path, so every attempt takes exactly
+/// as long as the first (its curve is flat); a sampler draws a fresh sample, so its attempts
+/// are exchangeable. Before the fix the spiral kept its place next to the target and the
+/// sampler its last waypoint, and later attempts took a few seconds.
+#[test]
+fn issue10_restarted_baselines_do_not_return_to_the_target() {
+    let attempts = 5;
+    let p = CurveParams {
+        base: CompareParams {
+            gmms: 5,
+            trials: 8,
+            strategies: vec![StrategyKind::Sampling, StrategyKind::Spiral],
+            ..CompareParams::thesis(2)
+        },
+        attempts,
+        resample_target: false,
+    };
+    let r = cumulative_curves(&p).unwrap();
+    let (sampling, spiral) = (&r.curves[0], &r.curves[1]);
+    for t in &spiral.times {
+        assert!(t.iter().all(|v| *v == t[0]), "{t:?}");
+    }
+    // Rank test: if a run's attempts are exchangeable, its first attempt is strictly the
+    // longest with probability at most 1 / attempts (exactly that without ties; ties come
+    // from failures), so over n runs the count is at most Binomial(n, 1 / attempts). Accept
+    // unless it is in the upper 0.1% tail. Going straight back makes the first the longest
+    // in most runs.
+    let longest_first = sampling
+        .times
+        .iter()
+        .filter(|t| {
+            let a = |v: &Option<f64>| v.unwrap_or(f64::INFINITY);
+            t[1..].iter().all(|v| a(v) < a(&t[0]))
+        })
+        .count() as u64;
+    let n = sampling.times.len() as u64;
+    let (_, hi) = binomial_central_interval(n, 1.0 / attempts as f64, 2e-3);
+    assert!(
+        longest_first <= hi,
+        "the first attempt is the longest in {longest_first} of {n} runs (at most {hi})"
+    );
+}
+
+/// The restart of each strategy, one by one.
+#[test]
+fn restart_keeps_memory_but_not_the_place() {
+    let gmm = crate::gmm::Gmm::random(2, 6, 0.01, 1).unwrap();
+    let sim = SimParams::default();
+    let r = target_radius(2, 0.005);
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
+    let target = Target::sample(&gmm, r, &mut rng);
+    let start = default_start(2);
+    let again = |s: &mut dyn Strategy| {
+        s.restart(&start);
+        let mut state = start.clone();
+        Stepper::new(2).run_until_hit(s, &mut state, &target, &sim, sim.time_limit)
+    };
+    let mut spiral = PathStrategy::spiral(&start, coverage_pitch(2, r), 0.1, 0.01).unwrap();
+    let first = run_trial(&mut spiral, &start, &target, &sim);
+    assert!(first.is_some());
+    assert_eq!(again(&mut spiral), first);
+    // The sampler continues its stream: not a replay of the first attempt (that is `reset`).
+    let mut s = SamplingStrategy::new(gmm.clone(), 0.1, 0.01, 4);
+    let first = run_trial(&mut s, &start, &target, &sim);
+    assert!(first.is_some());
+    assert_ne!(again(&mut s), first);
+    // The ergodic controller keeps its statistics across a restart and drops them on reset.
+    let params = ErgodicStrategyParams {
+        basis: 6,
+        closed_form: true,
+        ..ErgodicStrategyParams::default()
+    };
+    let prep = ErgodicPrepared::new(&gmm, &params, 0.1, 0.01).unwrap();
+    let mut e = ErgodicStrategy::new(prep.controller().unwrap());
+    let hit = run_trial(&mut e, &start, &target, &sim).unwrap();
+    // One controller step per simulation step, the last one the step of the hit.
+    let steps = e.controller().steps();
+    assert!(steps > 0 && (steps - 1) as f64 * sim.dt <= hit && hit <= steps as f64 * sim.dt);
+    e.restart(&start);
+    assert_eq!(e.controller().steps(), steps);
+    e.reset(&start);
+    assert_eq!(e.controller().steps(), 0);
+}
+
+/// `ln C(n, k)`.
+fn ln_choose(n: u64, k: u64) -> f64 {
+    (1..=k).map(|i| ((n - k + i) as f64 / i as f64).ln()).sum()
+}
+
+/// The smallest interval `[lo, hi]` with `P(X < lo) <= alpha / 2` and `P(X > hi) <= alpha / 2`
+/// for `X ~ Binomial(n, p)`.
+fn binomial_central_interval(n: u64, p: f64, alpha: f64) -> (u64, u64) {
+    let pmf =
+        |k: u64| (ln_choose(n, k) + k as f64 * p.ln() + (n - k) as f64 * (1.0 - p).ln()).exp();
+    let (mut lo, mut below) = (0, 0.0);
+    while below + pmf(lo) <= alpha / 2.0 {
+        below += pmf(lo);
+        lo += 1;
+    }
+    let (mut hi, mut above) = (n, 0.0);
+    while above + pmf(hi) <= alpha / 2.0 {
+        above += pmf(hi);
+        hi -= 1;
+    }
+    (lo, hi)
+}
+
+/// Two-sided p-value of Fisher's exact test that `a` successes of `n` and `b` of `m` come from
+/// the same success probability: given the `a + b` successes, `a` is hypergeometric; sum the
+/// probabilities of the tables no more likely than the observed one.
+fn fisher_exact(a: u64, n: u64, b: u64, m: u64) -> f64 {
+    let total = a + b;
+    let prob = |k: u64| (ln_choose(n, k) + ln_choose(m, total - k) - ln_choose(n + m, total)).exp();
+    let observed = prob(a);
+    (total.saturating_sub(m)..=total.min(n))
+        .map(prob)
+        .filter(|&q| q <= observed * (1.0 + 1e-9))
+        .sum::<f64>()
+        .min(1.0)
+}
+
+/// `mean(y - x) / (sd(y - x) / sqrt(n))` of paired samples, failures counted at `limit` (a
+/// lower bound on the unknown time, so it understates the gap to a strategy that fails more).
+fn paired_z(x: &[Option<f64>], y: &[Option<f64>], limit: f64) -> f64 {
+    let d: Vec<f64> = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| b.unwrap_or(limit) - a.unwrap_or(limit))
+        .collect();
+    let n = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / n;
+    let var = d.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
+    mean / (var / n).sqrt()
+}
+
+#[test]
+fn statistics_helpers() {
+    // C(10, 3) = 120; Binomial(10, 1/2): P(X <= 1) = 11/1024, P(X <= 2) = 56/1024.
+    assert!((ln_choose(10, 3) - 120f64.ln()).abs() < 1e-13);
+    assert_eq!(binomial_central_interval(10, 0.5, 0.025), (2, 8));
+    assert_eq!(binomial_central_interval(10, 0.5, 0.02), (1, 9));
+    // Fisher: 3/3 against 0/3 has p = 2 / C(6, 3) = 0.1; identical tables have p = 1.
+    assert!((fisher_exact(3, 3, 0, 3) - 0.1).abs() < 1e-12);
+    assert!((fisher_exact(50, 100, 50, 100) - 1.0).abs() < 1e-9);
+}
+
+/// Table 3.2, 2-D, at the thesis's size (10 mixtures x 10 targets, seed 0): every strategy's
+/// success count agrees with the thesis's by Fisher's exact test at the 1% level (an exact
+/// test from the two counts of 100 trials, no tolerance to choose), and ergodic exploration
+/// is faster on average than GMM sampling, as in the thesis, by a paired z-test at the one-sided 1% level (z >= 2.33). Our tuned spirals are not slower than
+/// ergodic exploration (docs/ERGODIC_COMPARISON.md); with their pitch chosen for half the
+/// target radius (a radius misjudged by 2x, erring on the safe side) they are, and stay as
+/// successful as the thesis's; with the pitch for twice the radius they miss targets far
+/// more often than the thesis's spirals (Fisher p < 1%).
+#[test]
+fn table_3_2_success_and_ordering_in_2d() {
+    let p = CompareParams::thesis(2);
+    let r = compare(&p).unwrap();
+    // Thesis successes of 100: ergodic, sampling, spiral, ellipsoidal spirals.
+    let thesis = [100, 96, 100, 98];
+    for (rec, &t) in r.records.iter().zip(&thesis) {
+        assert_eq!(rec.trials, 100);
+        let pv = fisher_exact(rec.successes as u64, 100, t, 100);
+        assert!(
+            pv >= 0.01,
+            "{}: {} of 100 against {t}: p = {pv}",
+            rec.strategy,
+            rec.successes
+        );
+    }
+    let limit = p.time_limit;
+    let (ergodic, sampling) = (&r.records[0].times, &r.records[1].times);
+    let z = paired_z(ergodic, sampling, limit);
+    assert!(z >= 2.33, "ergodic vs sampling: z = {z}");
+    let spirals = |f: f64| {
+        compare(&CompareParams {
+            strategies: vec![StrategyKind::Spiral, StrategyKind::EllipsoidalSpirals],
+            spiral_radius_factor: f,
+            ..p.clone()
+        })
+        .unwrap()
+    };
+    let dense = spirals(0.5);
+    for (rec, &t) in dense.records.iter().zip(&thesis[2..]) {
+        let z = paired_z(ergodic, &rec.times, limit);
+        assert!(
+            z >= 2.33,
+            "ergodic vs {} at half the radius: z = {z}",
+            rec.strategy
+        );
+        assert!(fisher_exact(rec.successes as u64, 100, t, 100) >= 0.01);
+    }
+    let sparse = spirals(2.0);
+    for (rec, &t) in sparse.records.iter().zip(&thesis[2..]) {
+        let pv = fisher_exact(rec.successes as u64, 100, t, 100);
+        assert!(
+            pv < 0.01,
+            "{} at twice the radius: {} of 100, p = {pv}",
+            rec.strategy,
+            rec.successes
+        );
+    }
 }
 
 #[test]
@@ -216,16 +545,16 @@ fn ergodic_strategy_runs_in_compare_and_curves() {
         },
         ..CompareParams::thesis(2)
     };
-    let a = compare(&p).unwrap();
+    let a = same_bytes_with_1_and_2_threads(|| compare(&p).unwrap());
     assert_eq!(a.records[0].strategy, "ergodic");
-    assert_eq!(a.records[0].times, compare(&p).unwrap().records[0].times);
-    let c = cumulative_curves(&CurveParams {
+    let curves = CurveParams {
         base: p,
         attempts: 3,
         resample_target: true,
-    })
-    .unwrap();
+    };
+    let c = same_bytes_with_1_and_2_threads(|| cumulative_curves(&curves).unwrap());
     assert_eq!(c.curves.len(), 1);
+    assert_eq!(c.curves[0].times.len(), 2);
 }
 
 /// A state exactly on a face (the thesis's 3-D start) must not trap the controller there.
@@ -263,12 +592,10 @@ fn insertion_is_deterministic_and_well_formed() {
         },
         ..InsertionParams::default()
     };
-    let a = insertion(&p).unwrap();
-    let b = insertion(&p).unwrap();
+    let a = same_bytes_with_1_and_2_threads(|| insertion(&p).unwrap());
     let names: Vec<&str> = a.records.iter().map(|r| r.strategy.as_str()).collect();
     assert_eq!(names, ["closed-loop", "open-loop", "gmm-sampling"]);
-    for (x, y) in a.records.iter().zip(&b.records) {
-        assert_eq!(x.times, y.times);
+    for x in &a.records {
         assert_eq!(x.trials, 2);
     }
     assert!(insertion(&InsertionParams {
