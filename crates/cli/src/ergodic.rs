@@ -247,7 +247,9 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     let every = (a.steps / 200).max(1);
     let mut states = Vec::with_capacity((a.steps + 1) * x.len());
     states.extend_from_slice(&x);
-    let (mut msteps, mut metric) = (Vec::new(), Vec::new());
+    // The metric at t = 0 (W = Phi(x(0))), so that the start value does not depend on the
+    // recording interval, which depends on --steps.
+    let (mut msteps, mut metric) = (vec![0], vec![ctl.start_metric(&x).map_err(rob_err)?]);
     let t1 = Instant::now();
     let mut step_time = 0.0;
     for t in 1..=a.steps {
@@ -323,7 +325,7 @@ fn cmd_run(a: RunArgs) -> Result<()> {
     )?;
     writeln!(
         out,
-        "  metric: {:.4e} -> {last:.4e}; mean step {:.2e} s",
+        "  metric: {:.4e} at t = 0 -> {last:.4e}; mean step {:.2e} s",
         metric.first().copied().unwrap_or(f64::NAN),
         step_time / a.steps.max(1) as f64
     )?;
@@ -485,4 +487,49 @@ fn cmd_bench(a: BenchArgs) -> Result<()> {
         writeln!(out, "{j}")?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(clap::Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        args: RunArgs,
+    }
+
+    /// Issue 10: the reported start value is the metric at t = 0, whatever `--steps` is (it
+    /// was the first recorded sample, taken after `steps / 200` steps).
+    #[test]
+    fn issue10_run_start_metric_does_not_depend_on_steps() {
+        let dir = std::env::temp_dir().join(format!("tt-ergodic-run-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let first_row = |steps: &str| {
+            let out = dir.join(format!("s{steps}"));
+            let w = Wrap::parse_from([
+                "x",
+                "--steps",
+                steps,
+                "--no-plot",
+                "--out",
+                out.to_str().unwrap(),
+            ]);
+            cmd_run(w.args).unwrap();
+            let csv = std::fs::read_to_string(with_suffix(&out, "metric.csv")).unwrap();
+            let row: Vec<String> = csv
+                .lines()
+                .nth(1)
+                .unwrap()
+                .split(',')
+                .map(String::from)
+                .collect();
+            row
+        };
+        let (short, long) = (first_row("50"), first_row("2000"));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!((short[0].as_str(), short[1].as_str()), ("0", "0"));
+        assert_eq!(short, long);
+    }
 }

@@ -16,7 +16,8 @@ pub struct Trajectory {
     pub states: Vec<f64>,
     /// Commands row-major, `steps` rows of `d`.
     pub commands: Vec<f64>,
-    /// Steps (1-based, after that many updates of `W`) at which the metric was recorded.
+    /// Steps at which the metric was recorded: `0` (the start, see
+    /// [`ErgodicController::start_metric`]), then after that many updates of `W`.
     pub metric_steps: Vec<usize>,
     /// The ergodic metric at `metric_steps`.
     pub metric: Vec<f64>,
@@ -351,6 +352,28 @@ impl ErgodicController {
             .expect("same modes")
     }
 
+    /// The ergodic metric at `t = 0` for a trajectory starting at `state`, whatever the
+    /// controller has recorded so far: the time average `(1/t) int_0^t Phi(x(s)) ds` of a
+    /// trajectory that has just started tends to `Phi(x(0))`, so this is
+    /// `sum_k Lambda_k (Phi_k(x(0)) - c_k)^2`, which is also [`ErgodicController::metric`]
+    /// after the first step from a reset (the first update of `W` adds `Phi(x(0))`).
+    /// Allocates, not for the hot path.
+    ///
+    /// # Errors
+    /// As [`ErgodicController::step`] for a bad state.
+    pub fn start_metric(&self, state: &[f64]) -> Result<f64> {
+        let (d, n) = (self.basis.ndim(), self.basis.size());
+        check_state(&self.basis, &self.params, state, &vec![0.0; d])?;
+        let mut phi = vec![0.0; d * n];
+        let mut der = vec![0.0; n];
+        for (i, v) in phi.chunks_exact_mut(n).enumerate() {
+            self.basis.eval_with_derivative(i, state[i], v, &mut der);
+        }
+        let w = TensorTrain::from_parts(vec![n; d], vec![1; d + 1], phi)?;
+        let e = w.sub(&self.coeffs)?;
+        Ok(self.lam.hadamard(&e)?.dot(&e)?)
+    }
+
     /// Advance `state` by one step of the dynamics under `command` (clamped to the box).
     ///
     /// # Panics
@@ -364,8 +387,8 @@ impl ErgodicController {
         integrate(&self.basis, &self.params, state, command);
     }
 
-    /// Run `steps` closed-loop steps from `start`, recording the metric about 200 times
-    /// (every `max(steps / 200, 1)` steps and at the end).
+    /// Run `steps` closed-loop steps from `start`, recording the metric at the start and about
+    /// 200 times more (every `max(steps / 200, 1)` steps and at the end).
     ///
     /// # Errors
     /// As [`ErgodicController::step`] for a bad start.
@@ -373,8 +396,9 @@ impl ErgodicController {
         self.simulate_with(start, steps, (steps / 200).max(1))
     }
 
-    /// [`ErgodicController::simulate`] recording the metric every `metric_every` steps
-    /// (`0`: only at the end).
+    /// [`ErgodicController::simulate`] recording the metric at the start
+    /// ([`ErgodicController::start_metric`]), then every `metric_every` steps (`0`: only at
+    /// the end).
     ///
     /// # Errors
     /// As [`ErgodicController::step`] for a bad start.
@@ -393,8 +417,8 @@ impl ErgodicController {
             state_len: sl,
             states: Vec::with_capacity((steps + 1) * sl),
             commands: Vec::with_capacity(steps * d),
-            metric_steps: Vec::new(),
-            metric: Vec::new(),
+            metric_steps: vec![0],
+            metric: vec![self.start_metric(&x)?],
         };
         traj.states.extend_from_slice(&x);
         for t in 1..=steps {

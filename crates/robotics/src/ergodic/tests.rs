@@ -381,14 +381,28 @@ fn second_order_dynamics_cover_and_stay_inside() {
     }
 }
 
+/// The coefficients (a TT-cross over a parallel batch evaluation of the density) and a run
+/// give the same bytes in rayon pools of 1 and 2 threads.
 #[test]
 fn runs_are_deterministic() {
-    let (_, coeffs) = gmm2d();
     let run = || {
+        let (_, coeffs) = gmm2d();
         let mut ctl = ErgodicController::new(&coeffs, &ErgodicParams::default()).unwrap();
-        ctl.simulate(&[0.1, 0.2], 500).unwrap()
+        let traj = ctl.simulate(&[0.1, 0.2], 500).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        (
+            bits(coeffs.tt().data()),
+            bits(&traj.states),
+            bits(&traj.metric),
+        )
     };
-    assert_eq!(run(), run());
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    assert_eq!(pool(1).install(run), pool(2).install(run));
 }
 
 #[test]
@@ -529,4 +543,30 @@ fn metric_decreases_in_6d_with_the_default_rank_cap() {
     let traj = ctl.simulate_with(&[0.5; 6], 8000, 1000).unwrap();
     let (first, last) = (traj.metric[0], *traj.metric.last().unwrap());
     assert!(last < 0.2 * first, "6-D metric {:?}", traj.metric);
+}
+
+/// Issue 10: the metric at t = 0 is that of `W = Phi(x(0))`. `simulate` records it first
+/// whatever the number of steps and the recording interval (the first recorded sample used
+/// to be taken after `steps / 200` steps), it equals the metric after the first step, and it
+/// does not depend on what the controller has recorded since.
+#[test]
+fn issue10_metric_at_t0_does_not_depend_on_steps() {
+    let (_, coeffs) = gmm2d();
+    let start = [0.3, 0.7];
+    let mut ctl = ErgodicController::new(&coeffs, &ErgodicParams::default()).unwrap();
+    let short = ctl.simulate_with(&start, 10, 1).unwrap();
+    ctl.reset();
+    let long = ctl.simulate(&start, 4000).unwrap();
+    assert_eq!((short.metric_steps[0], long.metric_steps[0]), (0, 0));
+    assert_eq!(short.metric[0], long.metric[0]);
+    assert_eq!(ctl.start_metric(&start).unwrap(), short.metric[0]);
+    // After one step W holds Phi(x(0)) alone (scaled by D and back: a few ulps per entry of
+    // the K^2 = 100 terms).
+    assert_eq!(short.metric_steps[1], 1);
+    let tol = 16.0 * f64::EPSILON * 100.0 * short.metric[0];
+    assert!((short.metric[1] - short.metric[0]).abs() <= tol);
+    // The old "start" (the sample after 4000 / 200 steps) is another number.
+    assert_eq!(long.metric_steps[1], 20);
+    assert!(long.metric[1] < 0.9 * long.metric[0]);
+    assert!(ctl.start_metric(&[0.3]).is_err());
 }
