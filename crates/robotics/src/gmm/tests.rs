@@ -133,13 +133,23 @@ fn em_recovers_a_well_separated_mixture() {
             .unwrap();
         let w = truth.weights()[k];
         let nk = w * n as f64;
-        // Five standard errors of a weight, a mean coordinate and a covariance entry
-        // (Var of a sample variance ~ 2 s^4 / n).
+        // Five standard errors of a weight, a mean coordinate and a covariance entry: for
+        // normal data the sample covariance has Var(s_ab) = (S_aa S_bb + S_ab^2) / n_k (for a
+        // variance 2 S_aa^2 / n_k).
         assert!((fit.weights()[j] - w).abs() < 5.0 * (w * (1.0 - w) / n as f64).sqrt());
+        let cov = truth.covariance(k);
         for a in 0..2 {
-            let s2 = truth.covariance(k)[a * 2 + a];
+            let s2 = cov[a * 2 + a];
             assert!((fit.mean(j)[a] - mu[a]).abs() < 5.0 * (s2 / nk).sqrt());
-            assert!((fit.covariance(j)[a * 2 + a] - s2).abs() < 5.0 * (2.0 * s2 * s2 / nk).sqrt());
+            for b in 0..2 {
+                let se = ((cov[a * 2 + a] * cov[b * 2 + b] + cov[a * 2 + b].powi(2)) / nk).sqrt();
+                let got = fit.covariance(j)[a * 2 + b];
+                assert!(
+                    (got - cov[a * 2 + b]).abs() < 5.0 * se,
+                    "component {k}, entry ({a}, {b}): {got} vs {}",
+                    cov[a * 2 + b]
+                );
+            }
         }
     }
     // The fit is at least as likely as the truth (it maximizes the likelihood).
@@ -149,6 +159,48 @@ fn em_recovers_a_well_separated_mixture() {
         "{} < {ll_truth}",
         rep.log_likelihood
     );
+    // The reported value is the likelihood of the returned mixture.
+    assert_eq!(rep.log_likelihood, em::mean_log_likelihood(&fit, &pts));
+}
+
+/// Each EM iteration (without a prior) does not lower the likelihood. The run capped at `m`
+/// iterations is the first `m` iterations of the uncapped one (the same start, in the same
+/// order), so the capped runs trace the iterates. A mean of `n` log-densities is rounded to
+/// about `n EPS` of the mean absolute log-density; a drop beyond that is a real one.
+#[test]
+fn em_likelihood_never_decreases() {
+    let truth = example(2);
+    let n = 2000;
+    let pts = truth.sample(n, 5);
+    let run = |m| {
+        let p = EmParams {
+            max_iters: m,
+            tol: 0.0,
+            seed: 3,
+            ..EmParams::default()
+        };
+        fit_em(&pts, 2, 2, &p).unwrap()
+    };
+    let (mut prev, mut rises) = (f64::NEG_INFINITY, 0);
+    for m in 1..=40 {
+        let (g, rep) = run(m);
+        assert_eq!(rep.iters, m);
+        let scale = pts
+            .chunks_exact(2)
+            .map(|x| g.log_density(x).abs())
+            .sum::<f64>()
+            / n as f64;
+        let slack = 2.0 * n as f64 * f64::EPSILON * scale;
+        assert!(
+            rep.log_likelihood >= prev - slack,
+            "iteration {m}: {} < {prev}",
+            rep.log_likelihood
+        );
+        rises += usize::from(rep.log_likelihood > prev + slack);
+        prev = rep.log_likelihood;
+    }
+    // The start (k-means++) is not the optimum: the likelihood rises for a while.
+    assert!(rises >= 3, "{rises}");
 }
 
 #[test]
@@ -270,7 +322,34 @@ fn insertion_demonstrations_look_like_the_thesis() {
     )
     .unwrap();
     assert_eq!(g.components(), 8);
-    assert!(rep.log_likelihood.is_finite());
+    assert_eq!(rep.log_likelihood, em::mean_log_likelihood(&g, &u));
+    // Every covariance is a weighted sample covariance (positive semi-definite) plus the
+    // prior 5e-3 I, so removing all but a millionth of the prior leaves it positive definite;
+    // and the eight components fit the demonstrations better than one Gaussian with the same
+    // prior.
+    let mut l = vec![0.0; 36];
+    for k in 0..8 {
+        let mut c = g.covariance(k).to_vec();
+        (0..6).for_each(|i| c[i * 6 + i] -= (1.0 - 1e-6) * 5e-3);
+        assert!(cholesky(&c, 6, &mut l).is_ok(), "component {k}");
+    }
+    let one = fit_em(
+        &u,
+        6,
+        1,
+        &EmParams {
+            prior_variance: 5e-3,
+            ..EmParams::default()
+        },
+    )
+    .unwrap()
+    .1;
+    assert!(
+        rep.log_likelihood > one.log_likelihood,
+        "{} vs {}",
+        rep.log_likelihood,
+        one.log_likelihood
+    );
     let mut x = u[..6].to_vec();
     b.from_unit(&mut x);
     for (a, c) in x.iter().zip(&demo.points[..6]) {
