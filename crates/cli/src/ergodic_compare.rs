@@ -39,11 +39,18 @@ pub struct CompareArgs {
     /// Integration step, seconds.
     #[arg(long, default_value_t = 0.01)]
     pub dt: f64,
+    /// Target volume as a fraction of the box (Table 3.2: 0.005; Figure 3.6: 0.01 in 3-D).
+    #[arg(long, default_value_t = 0.005)]
+    pub target_fraction: f64,
+    /// The target radius the spirals' pitch is tuned to, as a multiple of the true radius
+    /// (1: tuned; 0.5 or 2: the radius misjudged by a factor of two).
+    #[arg(long, default_value_t = 1.0)]
+    pub spiral_radius_factor: f64,
     /// Strategies to run (comma separated: ergodic, sampling, spiral, ellipsoidal-spirals);
     /// all that apply by default.
     #[arg(long, value_delimiter = ',')]
     pub strategies: Vec<String>,
-    /// Successful attempts per run in the repeated-reset curves (with --plot).
+    /// Attempts per run in the repeated-reset curves (with --plot).
     #[arg(long, default_value_t = 10)]
     pub attempts: usize,
     /// Redraw the target after each hit in the repeated-reset curves (default: the same
@@ -77,6 +84,8 @@ pub fn params_from(args: &CompareArgs) -> anyhow::Result<CompareParams> {
         time_limit: args.time_limit,
         speed: args.speed,
         dt: args.dt,
+        target_fraction: args.target_fraction,
+        spiral_radius_factor: args.spiral_radius_factor,
         ..CompareParams::thesis(args.dim)
     };
     if !args.strategies.is_empty() {
@@ -151,13 +160,24 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
 
 fn print_curves(c: &CurveReport) {
     println!(
-        "cumulative average time to the target (s) after c hits, mean over {} runs:",
+        "cumulative average time to the target (s) after c hits, over the runs whose first c \
+         attempts all hit (of {}), then over all runs with failures at the limit:",
         c.total_runs
     );
     for curve in &c.curves {
         let vals: Vec<String> = curve.mean.iter().map(|v| format!("{v:.1}")).collect();
         println!("  {:<20} {}", curve.strategy, vals.join(" "));
+        let vals: Vec<String> = curve
+            .mean_censored
+            .iter()
+            .map(|v| format!("{v:.1}"))
+            .collect();
+        println!("  {:<20} {}", "  all runs", vals.join(" "));
     }
+    println!(
+        "  straight line from the start to the target: {:.1} s",
+        c.direct_time
+    );
 }
 
 /// Writes the curves (x: reset count, y: cumulative average time) as `PATH.svg` and
@@ -200,9 +220,14 @@ mod tests {
             "2",
             "--strategies",
             "sampling,spiral",
+            "--spiral-radius-factor",
+            "0.5",
+            "--target-fraction",
+            "0.01",
         ]);
         let p = params_from(&w.args).unwrap();
         assert_eq!((p.dim, p.gmms, p.trials), (3, 2, 10));
+        assert_eq!((p.spiral_radius_factor, p.target_fraction), (0.5, 0.01));
         assert_eq!(
             p.strategies,
             vec![StrategyKind::Sampling, StrategyKind::Spiral]
@@ -234,8 +259,13 @@ mod tests {
         run_compare(&w.args).unwrap();
         assert!(dir.join("curves.svg").exists() && dir.join("curves.png").exists());
         let _ = std::fs::remove_dir_all(&dir);
-        let bad = Wrap::parse_from(["x", "--dim", "0"]);
-        let e = run_compare(&bad.args).unwrap_err();
-        assert!(e.downcast_ref::<UsageError>().is_some());
+        for bad in [
+            &["x", "--dim", "0"][..],
+            &["x", "--spiral-radius-factor", "0"],
+            &["x", "--spiral-radius-factor", "0.001", "--dim", "3"],
+        ] {
+            let e = run_compare(&Wrap::parse_from(bad).args).unwrap_err();
+            assert!(e.downcast_ref::<UsageError>().is_some(), "{bad:?}: {e}");
+        }
     }
 }
