@@ -283,4 +283,6 @@ pub(crate) fn clamp_unit(x: &mut [f64]) {
 }
 
 #[cfg(test)]
+mod table_tests;
+#[cfg(test)]
 mod tests;
