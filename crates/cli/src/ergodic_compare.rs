@@ -11,7 +11,7 @@ use crate::commands::UsageError;
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::Context as _;
 use robotics::explore::{
-    compare, cumulative_curves, CompareParams, CompareReport, CurveParams, CurveReport,
+    compare, cumulative_curves, CompareParams, CompareReport, Curve, CurveParams, CurveReport,
     StrategyKind,
 };
 
@@ -180,20 +180,44 @@ fn print_curves(c: &CurveReport) {
     );
 }
 
-/// Writes the curves (x: reset count, y: cumulative average time) as `PATH.svg` and
-/// `PATH.png` with the CLI's figure API.
+/// Writes the curves (x: attempt count, y: cumulative average time) as `PATH.svg` and
+/// `PATH.png`: left over the runs whose first c attempts all hit (the thesis's definition),
+/// right over all runs with failures at the time limit; the straight-line time in grey.
 fn write_curve_plot(c: &CurveReport, path: &std::path::Path) -> anyhow::Result<()> {
-    let mut fig = Figure::new(
-        &format!("Cumulative average time to the target ({}-D)", c.dim),
-        "reset count (successful attempts)",
-        "cumulative average time (s)",
-    )
-    .size(640.0, 440.0);
-    for (j, k) in c.curves.iter().enumerate() {
-        let xs: Vec<f64> = (1..=k.mean.len()).map(|i| i as f64).collect();
-        fig.line(&xs, &k.mean, PALETTE[j % PALETTE.len()], &k.strategy);
-    }
-    for p in plot::save(&[fig], 1, path)? {
+    let panel = |title: &str, curve: &dyn Fn(&Curve) -> &[f64]| {
+        // Head room above the highest curve for the legend.
+        let top = c
+            .curves
+            .iter()
+            .flat_map(|k| curve(k).iter().copied())
+            .fold(c.direct_time, f64::max);
+        let mut fig = Figure::new(
+            &format!("{title} ({}-D)", c.dim),
+            "attempts c (reset count)",
+            "cumulative average time T_c / c (s)",
+        )
+        .size(560.0, 420.0)
+        .y_range(0.0, 1.4 * top.max(1.0));
+        let mut len = 1;
+        for (j, k) in c.curves.iter().enumerate() {
+            let ys = curve(k);
+            len = len.max(ys.len());
+            let xs: Vec<f64> = (1..=ys.len()).map(|i| i as f64).collect();
+            fig.line(&xs, ys, PALETTE[j % 7], &k.strategy);
+        }
+        fig.line(
+            &[1.0, len as f64],
+            &[c.direct_time; 2],
+            PALETTE[7],
+            "straight line",
+        );
+        fig
+    };
+    let figs = [
+        panel("Runs whose attempts all hit", &|k| &k.mean),
+        panel("All runs, failures at the limit", &|k| &k.mean_censored),
+    ];
+    for p in plot::save(&figs, 2, path)? {
         println!("wrote {}", p.display());
     }
     Ok(())
