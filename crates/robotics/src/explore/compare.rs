@@ -396,7 +396,7 @@ pub(crate) fn record(name: &str, times: Vec<Option<f64>>, limit: f64) -> Strateg
 pub struct CurveParams {
     /// The setup (mixtures, trials, speed, limit per attempt, strategies...).
     pub base: CompareParams,
-    /// Successful attempts per run (the x axis of Figure 3.6).
+    /// Attempts per run (the x axis of Figure 3.6).
     pub attempts: usize,
     /// Redraw the target after each hit (false: the thesis's Figure 3.6, the same target).
     pub resample_target: bool,
@@ -439,9 +439,9 @@ pub struct CurveReport {
 
 /// The cumulative average time over repeated resets (Figure 3.6).
 ///
-/// Each run (one per `(gmm, trial)`) resets the strategy once, then repeats: start at the
-/// start state, explore until the target is hit (at most `time_limit` per attempt, else the run
-/// ends), record `T_c / c`, put the system back at the start and [`Strategy::restart`] the
+/// Each run (one per `(gmm, trial)`) resets the strategy once, then makes `attempts` attempts:
+/// start at the start state, explore until the target is hit or `time_limit` passes, record
+/// the time, put the system back at the start and [`Strategy::restart`] the
 /// strategy (thesis 3.6.1: "as soon as the system reaches the boundary of the target region,
 /// we re-initialize it to the initial state") and, with `resample_target`, draw a new target.
 ///
