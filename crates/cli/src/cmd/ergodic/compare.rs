@@ -11,7 +11,7 @@ use crate::common::{count, lib_err, outln, rob_err_as, Flags, UsageError};
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::Context as _;
 use robotics::explore::{
-    compare, cumulative_curves, CompareParams, CompareReport, CurveParams, CurveReport,
+    compare, cumulative_curves, CompareParams, CompareReport, Curve, CurveParams, CurveReport,
     StrategyKind,
 };
 use tensortrain::memory;
@@ -40,11 +40,18 @@ pub struct CompareArgs {
     /// Integration step, seconds.
     #[arg(long, default_value_t = 0.01)]
     pub dt: f64,
+    /// Target volume as a fraction of the box (Table 3.2: 0.005; Figure 3.6: 0.01 in 3-D).
+    #[arg(long, default_value_t = 0.005)]
+    pub target_fraction: f64,
+    /// The target radius the spirals' pitch is tuned to, as a multiple of the true radius
+    /// (1: tuned; 0.5 or 2: the radius misjudged by a factor of two).
+    #[arg(long, default_value_t = 1.0)]
+    pub spiral_radius_factor: f64,
     /// Strategies to run (comma separated: ergodic, sampling, spiral, ellipsoidal-spirals);
     /// all that apply by default.
     #[arg(long, value_delimiter = ',')]
     pub strategies: Vec<String>,
-    /// Successful attempts per run in the repeated-reset curves (with --plot).
+    /// Attempts per run in the repeated-reset curves (with --plot).
     #[arg(long, default_value_t = 10)]
     pub attempts: usize,
     /// Redraw the target after each hit in the repeated-reset curves (default: the same
@@ -116,6 +123,8 @@ pub fn params_from(args: &CompareArgs) -> anyhow::Result<CompareParams> {
         time_limit: args.time_limit,
         speed: args.speed,
         dt: args.dt,
+        target_fraction: args.target_fraction,
+        spiral_radius_factor: args.spiral_radius_factor,
         ..CompareParams::thesis(args.dim)
     };
     if !args.strategies.is_empty() {
@@ -209,30 +218,65 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
 
 fn print_curves(c: &CurveReport) -> anyhow::Result<()> {
     outln!(
-        "cumulative average time to the target (s) after 1, 2, .. hits, mean over {}:",
+        "cumulative average time to the target (s) after c hits, over the runs whose first c \
+         attempts all hit (of {}), then over all runs with failures at the limit:",
         count(c.total_runs, "run")
     );
     for curve in &c.curves {
         let vals: Vec<String> = curve.mean.iter().map(|v| format!("{v:.1}")).collect();
         outln!("  {:<20} {}", curve.strategy, vals.join(" "));
+        let vals: Vec<String> = curve
+            .mean_censored
+            .iter()
+            .map(|v| format!("{v:.1}"))
+            .collect();
+        outln!("  {:<20} {}", "  all runs", vals.join(" "));
     }
+    outln!(
+        "  straight line from the start to the target: {:.1} s",
+        c.direct_time
+    );
     Ok(())
 }
 
-/// Writes the curves (x: reset count, y: cumulative average time) as `PATH.svg` and
-/// `PATH.png` with the CLI's figure API.
+/// Writes the curves (x: attempt count, y: cumulative average time) as `PATH.svg` and
+/// `PATH.png`: left over the runs whose first c attempts all hit (the thesis's definition),
+/// right over all runs with failures at the time limit; the straight-line time in grey.
 fn write_curve_plot(c: &CurveReport, path: &std::path::Path) -> anyhow::Result<()> {
-    let mut fig = Figure::new(
-        &format!("Cumulative average time to the target ({}-D)", c.dim),
-        "reset count (successful attempts)",
-        "cumulative average time (s)",
-    )
-    .size(640.0, 440.0);
-    for (j, k) in c.curves.iter().enumerate() {
-        let xs: Vec<f64> = (1..=k.mean.len()).map(|i| i as f64).collect();
-        fig.line(&xs, &k.mean, PALETTE[j % PALETTE.len()], &k.strategy);
-    }
-    for p in plot::save(&[fig], 1, path)? {
+    let panel = |title: &str, curve: &dyn Fn(&Curve) -> &[f64]| {
+        // Head room above the highest curve for the legend.
+        let top = c
+            .curves
+            .iter()
+            .flat_map(|k| curve(k).iter().copied())
+            .fold(c.direct_time, f64::max);
+        let mut fig = Figure::new(
+            &format!("{title} ({}-D)", c.dim),
+            "attempts c (reset count)",
+            "cumulative average time T_c / c (s)",
+        )
+        .size(560.0, 420.0)
+        .y_range(0.0, 1.4 * top.max(1.0));
+        let mut len = 1;
+        for (j, k) in c.curves.iter().enumerate() {
+            let ys = curve(k);
+            len = len.max(ys.len());
+            let xs: Vec<f64> = (1..=ys.len()).map(|i| i as f64).collect();
+            fig.line(&xs, ys, PALETTE[j % (PALETTE.len() - 1)], &k.strategy);
+        }
+        fig.line(
+            &[1.0, len as f64],
+            &[c.direct_time; 2],
+            PALETTE[PALETTE.len() - 1],
+            "straight line",
+        );
+        fig
+    };
+    let figs = [
+        panel("Runs whose attempts all hit", &|k| &k.mean),
+        panel("All runs, failures at the limit", &|k| &k.mean_censored),
+    ];
+    for p in plot::save(&figs, 2, path)? {
         outln!("wrote {}", p.display());
     }
     Ok(())
@@ -259,9 +303,14 @@ mod tests {
             "2",
             "--strategies",
             "sampling,spiral",
+            "--spiral-radius-factor",
+            "0.5",
+            "--target-fraction",
+            "0.01",
         ]);
         let p = params_from(&w.args).unwrap();
         assert_eq!((p.dim, p.gmms, p.trials), (3, 2, 10));
+        assert_eq!((p.spiral_radius_factor, p.target_fraction), (0.5, 0.01));
         assert_eq!(
             p.strategies,
             vec![StrategyKind::Sampling, StrategyKind::Spiral]
@@ -293,8 +342,13 @@ mod tests {
         run_compare(&w.args).unwrap();
         assert!(dir.join("curves.svg").exists() && dir.join("curves.png").exists());
         let _ = std::fs::remove_dir_all(&dir);
-        let bad = Wrap::parse_from(["x", "--dim", "0"]);
-        let e = run_compare(&bad.args).unwrap_err();
-        assert!(e.downcast_ref::<UsageError>().is_some());
+        for bad in [
+            &["x", "--dim", "0"][..],
+            &["x", "--spiral-radius-factor", "0"],
+            &["x", "--spiral-radius-factor", "0.001", "--dim", "3"],
+        ] {
+            let e = run_compare(&Wrap::parse_from(bad).args).unwrap_err();
+            assert!(e.downcast_ref::<UsageError>().is_some(), "{bad:?}: {e}");
+        }
     }
 }
