@@ -30,7 +30,7 @@
 
 use super::optima::extrema;
 use super::search::{self, SearchParams};
-use crate::cross::{cross_on_domain, CrossParams, CrossReport, Observer, WarmStart};
+use crate::cross::{CrossParams, CrossReport, Observer};
 use crate::domain::{Axis, Domain, Interp};
 use crate::error::{Error, Result};
 use crate::func::BatchFn;
@@ -43,10 +43,13 @@ use std::time::Instant;
 use survey::survey;
 use transform::fmt_num;
 
+mod fit;
 mod survey;
 mod transform;
 
-pub use transform::{Density, Resolved, Transform, AUTO_BETA_LOG, MAX_LOG_DENSITY};
+pub use transform::{
+    Density, Resolved, Transform, AUTO_BETA_LOG, MAX_LOG_DENSITY, META_BETA, META_KIND, META_OFFSET,
+};
 
 /// Refined solutions closer than this (box-normalized, max-norm) count as one: 0.1% of each
 /// axis. The local solver stops within about `1e-8` of a well-conditioned minimizer, but in a
@@ -273,6 +276,8 @@ fn pct(r: f64) -> String {
 pub struct TtgoModel {
     f: TtFunction,
     task_dims: usize,
+    /// The built-in transform of the build, when known (compares densities of solutions).
+    transform: Option<Resolved>,
 }
 
 /// Metadata key of the number of task axes.
@@ -294,7 +299,7 @@ impl TtgoModel {
         coarse: &Domain,
         params: &BuildParams,
         label: &str,
-        mut observer: Option<&mut dyn Observer>,
+        observer: Option<&mut dyn Observer>,
     ) -> Result<(TtgoModel, BuildReport)> {
         let start = Instant::now();
         let d = coarse.ndim();
@@ -307,52 +312,16 @@ impl TtgoModel {
         params.validate(d)?;
         params.cross.validate(&coarse.modes())?;
         let seeds = survey(cost, coarse, params)?;
-        let (resolved, notes) = params.transform.resolve(&seeds)?;
-        let density = Density::new(cost, resolved.clone());
-        let mut cross_params = params.cross.clone();
-        cross_params
-            .extra_validation
-            .extend(seeds.extra_validation.iter().cloned());
-        for p in &seeds.pivots {
-            if !cross_params.init_pivots.contains(p) {
-                cross_params.init_pivots.push(p.clone());
-            }
-        }
-        let mut rounds = 0;
-        let mut cross_evals = 0;
-        let (mut tt, cross_report, model_error) = loop {
-            rounds += 1;
-            let (tt, report) = cross_on_domain(
-                coarse,
-                &density,
-                &cross_params,
-                observer.as_mut().map(|o| &mut **o as &mut dyn Observer),
-            )?;
-            cross_evals += report.evals;
-            if params.check_samples == 0 {
-                break (tt, report, f64::NAN);
-            }
-            let seed = params.cross.seed.wrapping_add(rounds as u64);
-            let (err, idx) = check_model(&tt, coarse, &density, params.check_samples, seed)?;
-            cross_evals += params.check_samples;
-            // A rerun adds pivots where the model is wrong, which helps a cross that stopped
-            // short of its rank cap; one that hit the cap or the budget cannot do better.
-            let capped = tt.max_rank() >= cross_params.max_rank
-                || report.stop == crate::cross::StopReason::MaxEvals;
-            if err <= params.tolerance || rounds >= params.max_rounds || capped {
-                break (tt, report, err);
-            }
-            // Where the model is wrong and the mass is: validate there, pivot there, and
-            // go on from the pivots reached.
-            for row in idx.chunks_exact(d) {
-                cross_params.extra_validation.push(row.to_vec());
-                if !cross_params.init_pivots.iter().any(|p| p == row) {
-                    cross_params.init_pivots.push(row.to_vec());
-                }
-            }
-            cross_params.warm_start = Some(WarmStart::Pivots(report.pivots.clone()));
-            cross_params.max_evals = cross_params.max_evals.saturating_sub(report.evals).max(1);
-        };
+        let (seed_evals, seed_pivots) = (seeds.evals, seeds.pivots.len());
+        let fit::Fit {
+            mut tt,
+            report: cross_report,
+            model_error,
+            rounds,
+            cross_evals,
+            resolved,
+            notes,
+        } = fit::fit(cost, coarse, params, seeds, observer)?;
         let mut domain = coarse.clone();
         if let Some(n) = params.fine_nodes {
             let modes: Vec<usize> = coarse
@@ -419,7 +388,11 @@ impl TtgoModel {
                 fmt_num(resolved.beta())
             ));
         }
-        let f = TtFunction::new(tt, domain)?
+        let mut f = TtFunction::new(tt, domain)?;
+        for (k, v) in resolved.meta() {
+            f.set_meta(k, v)?;
+        }
+        let f = f
             .with_meta(META_TRANSFORM, resolved.describe())?
             .with_meta(META_LABEL, label)?;
         let model = TtgoModel::new(f, params.task_dims)?;
@@ -432,8 +405,8 @@ impl TtgoModel {
             notes,
             seconds: start.elapsed().as_secs_f64(),
             density_range: range,
-            seed_evals: seeds.evals,
-            seed_pivots: seeds.pivots.len(),
+            seed_evals,
+            seed_pivots,
         };
         Ok((model, report))
     }
@@ -448,7 +421,12 @@ impl TtgoModel {
         check_task_dims(task_dims, f.ndim())?;
         f.set_meta(META_TASK_DIMS, task_dims.to_string())?;
         f.orthogonalize_right();
-        Ok(TtgoModel { f, task_dims })
+        let transform = Resolved::from_meta(&f);
+        Ok(TtgoModel {
+            f,
+            task_dims,
+            transform,
+        })
     }
 
     /// A model from a function read from a file: the number of task axes comes from its
@@ -511,6 +489,10 @@ impl TtgoModel {
     /// The cost's label (empty when unknown).
     pub fn label(&self) -> &str {
         self.f.meta(META_LABEL).unwrap_or("")
+    }
+    /// The transform with its scale, when the model was built by [`TtgoModel::build`].
+    pub fn resolved_transform(&self) -> Option<&Resolved> {
+        self.transform.as_ref()
     }
     /// The transform's description (`given` when unknown).
     pub fn transform(&self) -> &str {

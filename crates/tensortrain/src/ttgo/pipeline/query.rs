@@ -67,6 +67,8 @@ pub enum Selection {
 pub const DEFAULT_CANDIDATES: usize = 100;
 /// Default beam of the top-k search.
 pub const DEFAULT_QUERY_BEAM: usize = 100;
+/// Default [`QueryParams::min_relative_density`]: `exp(-AUTO_BETA_LOG)`, about 0.7%.
+pub const DEFAULT_MIN_RELATIVE_DENSITY: f64 = 0.006_737_946_999_085_467;
 /// Default [`QueryParams::explore_samples`].
 pub const DEFAULT_EXPLORE_SAMPLES: usize = 100;
 /// Default [`QueryParams::keep`]: candidates refined.
@@ -108,6 +110,13 @@ pub struct QueryParams {
     /// Refined solutions closer than this radius (box-normalized, max-norm) to a better one
     /// are dropped; `None`: [`DEDUP_RADIUS`], i.e. only solutions that reached the same point.
     pub diversity: Option<f64>,
+    /// Refined solutions whose density is below this fraction of the best solution's are
+    /// dropped (they lie outside every mode: points of the flat background where the local
+    /// solver had nothing to descend). Default [`DEFAULT_MIN_RELATIVE_DENSITY`], the density
+    /// at a typical point of the box when `beta` was chosen from the cost's scale; 0 keeps
+    /// all. Needs the model's transform ([`TtgoModel::resolved_transform`]); without it
+    /// nothing is dropped.
+    pub min_relative_density: f64,
     /// Interpolation used to condition on task values between nodes.
     pub interp: Interp,
 }
@@ -126,6 +135,7 @@ impl Default for QueryParams {
                 radius: DEFAULT_SELECTION_RADIUS,
             },
             refine: true,
+            min_relative_density: DEFAULT_MIN_RELATIVE_DENSITY,
             local: LocalParams::default(),
             diversity: None,
             interp: Interp::Linear,
@@ -169,6 +179,12 @@ impl QueryParams {
         }
         if self.keep == 0 {
             return Err(Error::param("keep", "must keep at least one solution"));
+        }
+        if !(0.0..=1.0).contains(&self.min_relative_density) {
+            return Err(Error::param(
+                "min_relative_density",
+                format!("must be in [0, 1], got {}", self.min_relative_density),
+            ));
         }
         if let Selection::Diverse { radius } = self.select {
             if !(0.0..=1.0).contains(&radius) {
@@ -477,6 +493,14 @@ impl TtgoModel {
                 kept.push(s);
             }
         }
+        if let (Some(t), Some(best)) = (&self.transform, kept.first()) {
+            if params.min_relative_density > 0.0 {
+                let floor = params.min_relative_density.ln();
+                if let Some(top) = t.log_density(best.cost) {
+                    kept.retain(|s| t.log_density(s.cost).is_some_and(|l| l - top >= floor));
+                }
+            }
+        }
         Ok(Polished {
             solutions: kept,
             rescore_seconds,
@@ -543,4 +567,5 @@ setters!(QueryParams {
     select: Selection,
     refine: bool,
     diversity: Option<f64>,
+    min_relative_density: f64,
 });

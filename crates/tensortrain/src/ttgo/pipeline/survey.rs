@@ -15,6 +15,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Evaluation budget of each local run of the pivot seeding.
 const SEED_LOCAL_EVALS: usize = 20_000;
+/// Iteration cap of each local run of the pivot seeding.
+const SEED_LOCAL_ITERS: usize = 200;
 /// Validation points added around each seed pivot.
 const SEED_VALIDATION: usize = 64;
 /// Random points drawn for the cost's statistics when seeding is off.
@@ -81,48 +83,12 @@ pub(super) fn survey(cost: &dyn BatchFn, domain: &Domain, params: &BuildParams) 
         return Ok(out);
     }
     order.truncate(params.seed_starts);
-    let lower: Vec<f64> = (0..d).map(|k| domain.axis(k).bounds().0).collect();
-    let upper: Vec<f64> = (0..d)
-        .map(|k| match domain.axis(k) {
-            // Discrete coordinates are not polished.
-            Axis::Discrete(_) | Axis::Points(_) => domain.axis(k).bounds().0,
-            a => a.bounds().1,
-        })
-        .collect();
     let evals = AtomicUsize::new(n);
-    let point = |y: &[f64]| {
-        evals.fetch_add(1, Ordering::Relaxed);
-        let mut v = [0.0];
-        match cost.eval_points(y, &mut v) {
-            Ok(()) if v[0].is_finite() => v[0],
-            _ => f64::INFINITY,
-        }
-    };
-    let local = LocalParams::default().max_evals(SEED_LOCAL_EVALS);
     let polished: Vec<(Vec<usize>, f64)> = order
         .par_iter()
         .map(|&i| {
-            let mut x0 = x[i * d..(i + 1) * d].to_vec();
-            let mut value = c[i];
-            let mut lo = lower.clone();
-            let mut hi = upper.clone();
-            for k in 0..d {
-                if matches!(domain.axis(k), Axis::Discrete(_) | Axis::Points(_)) {
-                    lo[k] = x0[k];
-                    hi[k] = x0[k];
-                }
-            }
-            let obj = match FiniteDiff::new(d, &point).with_bounds(&lo, &hi) {
-                Ok(o) => o,
-                Err(_) => return (nearest_idx(domain, &x0), value),
-            };
-            if let Ok(r) = minimize_box(&obj, &x0, &lo, &hi, &local) {
-                if r.value.is_finite() && r.value <= value {
-                    x0 = r.x;
-                    value = r.value;
-                }
-            }
-            (nearest_idx(domain, &x0), value)
+            let (idx, value, _) = polish(cost, domain, &x[i * d..(i + 1) * d], c[i], &evals);
+            (idx, value)
         })
         .collect();
     for (p, v) in polished {
@@ -151,6 +117,55 @@ pub(super) fn survey(cost: &dyn BatchFn, domain: &Domain, params: &BuildParams) 
     }
     out.evals = evals.into_inner();
     Ok(out)
+}
+
+/// Polish `x0` (cost `c0`) by the local solver on the cost with finite differences, every
+/// continuous variable free inside the domain's box and discrete ones fixed: the nearest grid
+/// multi-index, the cost and the point reached (`x0` itself if the solver does not improve
+/// on it). Counts the cost's evaluations in `evals`.
+pub(super) fn polish(
+    cost: &dyn BatchFn,
+    domain: &Domain,
+    x0: &[f64],
+    c0: f64,
+    evals: &AtomicUsize,
+) -> (Vec<usize>, f64, Vec<f64>) {
+    let d = domain.ndim();
+    let point = |y: &[f64]| {
+        evals.fetch_add(1, Ordering::Relaxed);
+        let mut v = [0.0];
+        match cost.eval_points(y, &mut v) {
+            Ok(()) if v[0].is_finite() => v[0],
+            _ => f64::INFINITY,
+        }
+    };
+    let mut lo: Vec<f64> = (0..d).map(|k| domain.axis(k).bounds().0).collect();
+    let mut hi: Vec<f64> = (0..d).map(|k| domain.axis(k).bounds().1).collect();
+    for k in 0..d {
+        if matches!(domain.axis(k), Axis::Discrete(_) | Axis::Points(_)) {
+            // Discrete coordinates are not polished.
+            lo[k] = x0[k];
+            hi[k] = x0[k];
+        }
+    }
+    let mut x = x0.to_vec();
+    let mut value = c0;
+    // No gradient tolerance: its absolute scale would stop the solver at once on a cost whose
+    // values are tiny where it starts (the far tail of a narrow well); the relative decrease
+    // test and the budget end the run instead.
+    let local = LocalParams::default()
+        .grad_tol(0.0)
+        .max_iters(SEED_LOCAL_ITERS)
+        .max_evals(SEED_LOCAL_EVALS);
+    if let Ok(obj) = FiniteDiff::new(d, &point).with_bounds(&lo, &hi) {
+        if let Ok(r) = minimize_box(&obj, x0, &lo, &hi, &local) {
+            if r.value.is_finite() && r.value <= value {
+                x = r.x;
+                value = r.value;
+            }
+        }
+    }
+    (nearest_idx(domain, &x), value, x)
 }
 
 /// The multi-index of the grid node nearest to `x` on every axis (the stencil of

@@ -326,47 +326,44 @@ fn issue_10_default_query_finds_every_himmelblau_minimum_for_tasks_with_four() {
 
 #[test]
 fn issue_10_negative_costs_switch_the_transform_and_find_the_maximum() {
-    // The negative of a 6-D mixture of five narrow Gaussians: exp(-beta C^2) would peak
-    // where the mixture is 0, the build must notice and use exp(-beta (C - C_min)).
-    let d = 6;
-    let centers: Vec<Vec<f64>> = (0..5)
-        .map(|j| {
-            (0..d)
-                .map(|k| (((j * 3 + k * 5) % 7) as f64 / 7.0) * 1.4 - 0.7)
-                .collect()
-        })
-        .collect();
+    // The issue's case: minimize the negative of a 10-D mixture of five narrow Gaussians on
+    // a 64-node grid. exp(-beta C^2) would peak where the mixture is 0; the survey's random
+    // points see a mixture of about 1e-12 at best, so the scale must come from the cross.
+    let d = 10;
+    // The centres of the command-line reproduction (README of the issue's closing note).
+    let centers: Vec<Vec<f64>> = vec![
+        vec![
+            -0.31, 0.05, -0.16, 0.12, 0.15, -0.52, -0.58, 0.4, -0.29, -0.32,
+        ],
+        vec![0.59, -0.04, 0.4, -0.03, 0.17, -0.42, 0.16, 0.44, 0.03, 0.29],
+        vec![
+            0.21, -0.52, 0.31, 0.11, -0.24, -0.56, 0.44, -0.03, 0.26, 0.45,
+        ],
+        vec![
+            0.26, 0.51, -0.13, 0.36, -0.07, 0.52, 0.45, -0.48, -0.44, -0.34,
+        ],
+        vec![0.56, -0.08, 0.15, -0.24, 0.01, -0.14, -0.18, 0.1, 0.1, 0.49],
+    ];
     let heights = [1.0, 0.9, 0.8, 0.7, 0.6];
-    let mix = move |x: &[f64]| -> f64 {
-        centers
+    let top = centers[0].clone();
+    let cost = crate::func::PointFn::new(d, move |x: &[f64]| {
+        -centers
             .iter()
             .zip(&heights)
             .map(|(c, h)| {
                 h * (-c.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / 0.02).exp()
             })
-            .sum()
-    };
-    let top = (0..d)
-        .map(|k| (((k * 5) % 7) as f64 / 7.0) * 1.4 - 0.7)
-        .collect::<Vec<_>>();
-    let cost = crate::func::PointFn::new(d, move |x: &[f64]| -mix(x));
-    let dom = Domain::uniform(d, -1.0, 1.0, 48).unwrap();
-    let (m, report) = TtgoModel::build(
-        &cost,
-        &dom,
-        &BuildParams::default().fine_nodes(None),
-        "neg",
-        None,
-    )
-    .unwrap();
-    assert!(
-        report.transform.starts_with("exp(-") && report.transform.contains("(C - "),
-        "{report}"
-    );
+            .sum::<f64>()
+    });
+    let dom = Domain::uniform(d, -1.0, 1.0, 64).unwrap();
+    let params = BuildParams::default().fine_nodes(None);
+    let (m, report) = TtgoModel::build(&cost, &dom, &params, "neg", None).unwrap();
+    assert!(report.transform.contains("(C + "), "{report}");
     assert!(
         report.notes.iter().any(|n| n.contains("negative values")),
         "{report}"
     );
+    assert!(report.model_error <= DEFAULT_MODEL_TOLERANCE, "{report}");
     let obj = objective(&cost);
     let r = m.query(&[], &obj, &QueryParams::default()).unwrap();
     let best = &r.solutions[0];
@@ -374,6 +371,12 @@ fn issue_10_negative_costs_switch_the_transform_and_find_the_maximum() {
     assert!(
         best.x.iter().zip(&top).all(|(a, b)| (a - b).abs() < 1e-3),
         "{best:?}"
+    );
+    // Points of the flat background are not reported as solutions.
+    assert!(
+        r.solutions.iter().all(|s| s.cost < -0.1),
+        "{:?}",
+        r.solutions
     );
 }
 

@@ -14,6 +14,13 @@ use std::sync::Arc;
 /// above the cap of 60 and stalls at a validation error of 0.3; `beta = 5 / median` converges).
 pub const AUTO_BETA_LOG: f64 = 5.0;
 
+/// Metadata key of the transform's kind.
+pub const META_KIND: &str = "ttgo.kind";
+/// Metadata key of the transform's scale.
+pub const META_BETA: &str = "ttgo.beta";
+/// Metadata key of the transform's offset.
+pub const META_OFFSET: &str = "ttgo.offset";
+
 /// Largest exponent the density takes: a cost below every value the survey saw can raise
 /// `exp(-beta (C - C_min))` above 1, and this keeps it finite (the model then has a plateau
 /// of `exp(MAX_LOG_DENSITY)` there, which the search and the local solver still find).
@@ -173,6 +180,9 @@ impl Transform {
         let name = match (squared, offset == 0.0) {
             (true, _) => format!("exp(-{}*C^2)", fmt_num(beta)),
             (false, true) => format!("exp(-{}*C)", fmt_num(beta)),
+            (false, false) if offset < 0.0 => {
+                format!("exp(-{}*(C + {}))", fmt_num(beta), fmt_num(-offset))
+            }
             (false, false) => format!("exp(-{}*(C - {}))", fmt_num(beta), fmt_num(offset)),
         };
         Ok((
@@ -223,6 +233,57 @@ impl Resolved {
     /// A one-line description (`exp(-0.04*C)`), as model files record it.
     pub fn describe(&self) -> &str {
         &self.name
+    }
+
+    /// `ln P(c)` up to a constant, for the built-in kinds (`None` for a custom map): what
+    /// ratios of densities are computed from without underflow.
+    pub fn log_density(&self, c: f64) -> Option<f64> {
+        match self.kind {
+            Kind::Squared => Some(-self.beta * c * c),
+            Kind::Linear => Some(-self.beta * (c - self.offset)),
+            Kind::Custom(_) => None,
+        }
+    }
+
+    /// The parameters as metadata entries (`ttgo.kind`, `ttgo.beta`, `ttgo.offset`), so that a
+    /// saved model can compare densities of costs ([`Resolved::from_meta`]).
+    pub fn meta(&self) -> Vec<(&'static str, String)> {
+        let kind = match self.kind {
+            Kind::Squared => "exp-neg-squared",
+            Kind::Linear => "exp-neg",
+            Kind::Custom(_) => "custom",
+        };
+        vec![
+            (META_KIND, kind.to_string()),
+            (META_BETA, format!("{:e}", self.beta)),
+            (META_OFFSET, format!("{:e}", self.offset)),
+        ]
+    }
+
+    /// The built-in transform recorded by [`Resolved::meta`] (`None` for a custom map or a
+    /// model without the entries).
+    pub fn from_meta(f: &crate::model::TtFunction) -> Option<Resolved> {
+        let kind = match f.meta(META_KIND)? {
+            "exp-neg-squared" => Kind::Squared,
+            "exp-neg" => Kind::Linear,
+            _ => return None,
+        };
+        let beta: f64 = f.meta(META_BETA)?.parse().ok()?;
+        let offset: f64 = f.meta(META_OFFSET)?.parse().ok()?;
+        if !(beta.is_finite() && beta > 0.0 && offset.is_finite()) {
+            return None;
+        }
+        Some(Resolved {
+            kind,
+            beta,
+            offset,
+            name: f.meta(super::META_TRANSFORM).unwrap_or("").to_string(),
+        })
+    }
+
+    /// Whether this is `exp(-beta C^2)`.
+    pub fn is_squared(&self) -> bool {
+        matches!(self.kind, Kind::Squared)
     }
 
     /// The scale in use (1 for a custom map).
