@@ -3,74 +3,13 @@
 //! the size it is given (absurd sizes are checked against a memory estimate first, with
 //! `--max-memory` fixed so that the outcome does not depend on the machine).
 //!
-//! Command lines are written as one string split at whitespace (so expressions and paths
-//! in them have no spaces; `{m}` stands for a small model, `{dir}` for a scratch folder).
+//! Command lines are one string as in `common`: `{m}` stands for a small model, `{dir}` for
+//! the scratch folder.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-/// A scratch folder with a small 2-D model `m.ttm` (8 x 8 nodes on [-1, 1]^2).
-struct Scratch {
-    dir: PathBuf,
-}
-
-impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("tt-bad-input-{}-{name}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let s = Scratch { dir };
-        s.ok("cross -e x0*x1+1 --dim 2 --grid 8 -o {m}");
-        s
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.join(name)
-    }
-
-    fn run(&self, cmd: &str) -> (Output, String) {
-        let dir = self.dir.to_str().unwrap();
-        let line = cmd
-            .replace("{m}", &format!("{dir}/m.ttm"))
-            .replace("{dir}", dir);
-        let args: Vec<&str> = line.split_whitespace().collect();
-        let out = Command::new(env!("CARGO_BIN_EXE_tt"))
-            .args(&args)
-            .output()
-            .expect("run tt");
-        (out, line)
-    }
-
-    /// Runs `cmd`, expects exit code 2 and every needle in stderr.
-    fn usage(&self, cmd: &str, needles: &[&str]) {
-        let (out, line) = self.run(cmd);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{line}: {err}");
-        assert!(!err.contains("panicked"), "{line}: {err}");
-        for n in needles {
-            assert!(err.contains(n), "{line}: stderr lacks '{n}': {err}");
-        }
-    }
-
-    /// Runs `cmd`, expects success; returns stdout.
-    fn ok(&self, cmd: &str) -> String {
-        let (out, line) = self.run(cmd);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.success(), "{line}: {err}");
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    }
-
-    /// The last line of `cmd`'s stdout, as JSON.
-    fn json(&self, cmd: &str) -> serde_json::Value {
-        let out = self.ok(cmd);
-        serde_json::from_str(out.lines().last().unwrap()).unwrap()
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.dir).ok();
-    }
-}
+use common::Scratch;
+use std::path::Path;
 
 /// A float64 `.npy` of shape `(rows, cols)`.
 fn write_npy(path: &Path, rows: usize, cols: usize, data: &[f64]) {
@@ -91,7 +30,7 @@ fn write_npy(path: &Path, rows: usize, cols: usize, data: &[f64]) {
 
 #[test]
 fn max_memory_is_a_global_flag_that_bounds_every_size() {
-    let s = Scratch::new("max-memory");
+    let s = Scratch::with_model("max-memory");
     let help = s.ok("--help");
     assert!(
         help.contains("--max-memory") && help.contains("[default:"),
@@ -120,7 +59,7 @@ fn max_memory_is_a_global_flag_that_bounds_every_size() {
 
 #[test]
 fn absurd_cross_sizes_are_errors_before_allocating() {
-    let s = Scratch::new("cross");
+    let s = Scratch::with_model("cross");
     let f = "cross -f rosenbrock --dim 2 -o {dir}/a.ttm --max-memory 1G";
     // A capacity-overflow panic, then an abort.
     s.usage(
@@ -159,7 +98,7 @@ fn absurd_cross_sizes_are_errors_before_allocating() {
 
 #[test]
 fn absurd_counts_are_errors_before_allocating() {
-    let s = Scratch::new("counts");
+    let s = Scratch::with_model("counts");
     let g = "--max-memory 1G";
     let him = "-f himmelblau --dim 2";
     for (cmd, needle) in [
@@ -215,7 +154,7 @@ fn absurd_counts_are_errors_before_allocating() {
 
 #[test]
 fn one_node_axes_beams_below_k_and_empty_lists_are_rejected() {
-    let s = Scratch::new("lists");
+    let s = Scratch::with_model("lists");
     let opt = "optimize -f himmelblau --dim 2";
     s.usage(
         "cross -e x0*x1 --dim 2 --grid 1 -o {m}",
@@ -243,18 +182,18 @@ fn one_node_axes_beams_below_k_and_empty_lists_are_rejected() {
     assert!(s.json("search {m} --top-k 150 --json")["candidates"].is_array());
     // Empty lists, counts of zero, figures the renderer refuses (it takes a million shapes:
     // --resolution 1000 always failed after the build).
-    let plot = "plot -f himmelblau --dim 2 -o {dir}/p";
-    for (extra, needle) in [
-        ("--alphas ,", "--alphas: give at least one"),
-        ("--alphas 0,1", "`--alphas`"),
-        ("--alphas nan", "`--alphas`"),
-        ("--samples 0", "--samples"),
-        ("--resolution 1000", "--resolution"),
-        ("--samples 400000", "lower --resolution, --samples"),
-        ("--resolution 1", "--resolution must be in 2..=1000"),
-    ] {
-        s.usage(&format!("{plot} {extra}"), &[needle]);
-    }
+    s.usage_each(
+        "plot -f himmelblau --dim 2 -o {dir}/p",
+        &[
+            ("--alphas ,", "--alphas: give at least one"),
+            ("--alphas 0,1", "`--alphas`"),
+            ("--alphas nan", "`--alphas`"),
+            ("--samples 0", "--samples"),
+            ("--resolution 1000", "--resolution"),
+            ("--samples 400000", "lower --resolution, --samples"),
+            ("--resolution 1", "--resolution must be in 2..=1000"),
+        ],
+    );
     let bench = "benchmark -f himmelblau --dim 2";
     s.usage(&format!("{bench} --samples ,"), &["`--samples`"]);
     s.usage(&format!("{bench} --alphas ,"), &["`--alphas`"]);
@@ -268,7 +207,7 @@ fn one_node_axes_beams_below_k_and_empty_lists_are_rejected() {
 
 #[test]
 fn fine_grid_zero_means_no_refinement_and_other_sizes_are_checked() {
-    let s = Scratch::new("fine");
+    let s = Scratch::with_model("fine");
     let opt = "optimize -f himmelblau --dim 2";
     let j = s.json(&format!("{opt} --grid 30 --fine-grid 0 --json"));
     assert_eq!(j["modes"], serde_json::json!([30, 30]), "{j}");
@@ -291,7 +230,7 @@ fn fine_grid_zero_means_no_refinement_and_other_sizes_are_checked() {
 
 #[test]
 fn parameters_are_named_as_the_user_spells_them() {
-    let s = Scratch::new("names");
+    let s = Scratch::with_model("names");
     // It named `max_rank`.
     s.usage(
         "ergodic run --round-period 0 --steps 1 -o {dir}/e",
@@ -312,7 +251,7 @@ fn parameters_are_named_as_the_user_spells_them() {
 
 #[test]
 fn nan_points_are_named_with_their_row_and_column() {
-    let s = Scratch::new("nan");
+    let s = Scratch::with_model("nan");
     s.usage("eval {m} --points 0.1,nan", &["row 0", "axis 1", "NaN"]);
     std::fs::write(s.path("nan.csv"), "0.1,0.2\n0.3,nan\n").unwrap();
     s.usage(
@@ -337,7 +276,7 @@ fn nan_points_are_named_with_their_row_and_column() {
 
 #[test]
 fn bounds_and_grids_that_break_the_axes_are_rejected() {
-    let s = Scratch::new("axes");
+    let s = Scratch::with_model("axes");
     // The O(n^2) Gauss-Legendre rule took minutes at 10^5 nodes.
     s.usage(
         "cross -e x0 --dim 1 --axis gauss-legendre --grid 100000 -o {dir}/a.ttm",
