@@ -80,7 +80,7 @@ fn params(a: &BenchmarkArgs) -> Result<BenchParams> {
     )
     .map_err(lib_err)?;
     let n = p.samples.iter().copied().max().unwrap_or(0);
-    let d = a.problem.dim;
+    let d = a.problem.domain.dim;
     memory::check(
         "--samples",
         memory::bytes(&[n, d.saturating_mul(4).saturating_add(5), 8]),

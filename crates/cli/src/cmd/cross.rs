@@ -2,13 +2,11 @@
 //! the model.
 
 use crate::common::cross_job::{run_cross, CrossJob};
-use crate::common::{build_domain, grid_sizes, lib_err_as, usage, AxisKindArg, Flags};
+use crate::common::{function, lib_err_as, usage, AxisKindArg, DomainArgs, Flags};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use tensortrain::cross::{CrossParams, Method};
-use tensortrain::func::expr::Expr;
-use tensortrain::testfns;
 
 /// `--method`.
 #[derive(Copy, Clone, Debug, ValueEnum)]
@@ -34,16 +32,8 @@ pub struct CrossArgs {
     /// Expression in x0..x{D-1}, e.g. "exp(-(x0^2 + x1^2))".
     #[arg(long, short = 'e', allow_hyphen_values = true)]
     pub expr: Option<String>,
-    /// Number of variables D.
-    #[arg(long, short = 'd')]
-    pub dim: usize,
-    /// Bounds LO:HI, once for every axis or D times, one per axis (default: the test
-    /// function's standard domain, or -1:1 for expressions).
-    #[arg(long, allow_hyphen_values = true, value_name = "LO:HI")]
-    pub bounds: Vec<String>,
-    /// Grid nodes per axis, once for every axis or D times (a uniform axis includes both ends).
-    #[arg(long, value_name = "N")]
-    pub grid: Vec<usize>,
+    #[command(flatten)]
+    pub domain: DomainArgs,
     /// Kind of grid on every axis.
     #[arg(long, value_enum, default_value = "uniform")]
     pub axis: AxisKindArg,
@@ -144,51 +134,22 @@ fn cross_params(a: &CrossArgs) -> Result<CrossParams> {
 /// # Errors
 /// Usage errors for bad arguments; the cross's and the model file's errors.
 pub fn run(a: CrossArgs) -> Result<()> {
-    if a.dim == 0 {
-        return Err(usage("--dim must be at least 1"));
-    }
+    let dim = a.domain.ndim()?;
     let params = cross_params(&a)?;
     // The parameters against the grid before the domain computes its nodes (30 axes of 2^24
     // nodes are 4 GB of coordinates for a cross whose first matrix cannot fit).
     params
-        .validate(&grid_sizes(a.dim, &a.grid, DEFAULT_GRID)?)
+        .validate(&a.domain.grid_sizes(DEFAULT_GRID)?)
         .map_err(|e| lib_err_as(e, FLAGS))?;
-    if let Some(name) = &a.function {
-        let f = testfns::by_name(name, a.dim).map_err(|e| lib_err_as(e, FLAGS))?;
-        let domain = build_domain(a.dim, &a.bounds, &a.grid, a.axis, &f.bounds(), DEFAULT_GRID)?;
-        run_cross(CrossJob {
-            f: f.as_ref(),
-            label: name.clone(),
-            domain,
-            params,
-            output: &a.output,
-            plot: a.plot.as_deref(),
-            json: a.json,
-            flags: FLAGS,
-        })
-    } else {
-        let src = a
-            .expr
-            .as_deref()
-            .ok_or_else(|| usage("give --function or --expr"))?;
-        let f = Expr::parse(src, a.dim).map_err(|e| usage(format!("--expr: {e}")))?;
-        let domain = build_domain(
-            a.dim,
-            &a.bounds,
-            &a.grid,
-            a.axis,
-            &vec![(-1.0, 1.0); a.dim],
-            DEFAULT_GRID,
-        )?;
-        run_cross(CrossJob {
-            f: &f,
-            label: src.to_string(),
-            domain,
-            params,
-            output: &a.output,
-            plot: a.plot.as_deref(),
-            json: a.json,
-            flags: FLAGS,
-        })
-    }
+    let f = function(a.function.as_deref(), a.expr.as_deref(), dim, FLAGS)?;
+    run_cross(CrossJob {
+        f: f.f.as_ref(),
+        label: f.label,
+        domain: a.domain.domain(a.axis, &f.default_bounds, DEFAULT_GRID)?,
+        params,
+        output: &a.output,
+        plot: a.plot.as_deref(),
+        json: a.json,
+        flags: FLAGS,
+    })
 }

@@ -105,7 +105,7 @@ fn query_params(a: &OptimizeArgs) -> Result<QueryParams> {
     qp.validate().map_err(|e| lib_err_as(e, FLAGS))?;
     if let SearchMethod::Sample { samples, .. } = qp.search {
         // Per sample: its multi-index and point, the point with the task, its cost and rank.
-        let d = a.problem.dim;
+        let d = a.problem.domain.dim;
         memory::check(
             "--samples",
             memory::bytes(&[samples, d.saturating_mul(4).saturating_add(5), 8]),

@@ -110,7 +110,7 @@ pub fn run(a: PlotArgs) -> Result<()> {
         "--samples",
         memory::bytes(&[
             a.samples,
-            a.problem.dim.saturating_mul(2).saturating_add(10),
+            a.problem.domain.dim.saturating_mul(2).saturating_add(10),
             8,
         ]),
     )

@@ -1,10 +1,67 @@
-//! Domain arguments: `--bounds LO:HI` and `--grid N` (once for every axis or once per axis),
-//! `--axis KIND`, and comma-separated lists.
+//! Domain arguments: `--dim D`, `--bounds LO:HI` and `--grid N` (once for every axis or once
+//! per axis) as one [`DomainArgs`], `--axis KIND`, and comma-separated lists.
 
 use super::error::{lib_err_as, usage, Flags};
 use anyhow::Result;
-use clap::ValueEnum;
+use clap::{Args, ValueEnum};
 use tensortrain::{Axis, Domain};
+
+/// The box and the grid a function is approximated on, as `tt cross` and the TTGO commands
+/// take them (`#[command(flatten)]` into a command's arguments).
+#[derive(Args, Debug)]
+pub struct DomainArgs {
+    /// Number of variables D.
+    #[arg(long, short = 'd')]
+    pub dim: usize,
+    /// Bounds LO:HI, once for every axis or D times, one per axis (default: the function's
+    /// standard domain, or -1:1 for expressions).
+    #[arg(long, allow_hyphen_values = true, value_name = "LO:HI")]
+    pub bounds: Vec<String>,
+    /// Grid nodes per axis, once for every axis or D times (a uniform axis includes both ends).
+    #[arg(long, value_name = "N")]
+    pub grid: Vec<usize>,
+}
+
+impl DomainArgs {
+    /// `--dim`, checked.
+    ///
+    /// # Errors
+    /// A usage error for `--dim 0`.
+    pub fn ndim(&self) -> Result<usize> {
+        if self.dim == 0 {
+            return Err(usage("--dim must be at least 1"));
+        }
+        Ok(self.dim)
+    }
+
+    /// The node counts per axis ([`grid_sizes`]).
+    ///
+    /// # Errors
+    /// As [`grid_sizes`].
+    pub fn grid_sizes(&self, default_grid: usize) -> Result<Vec<usize>> {
+        grid_sizes(self.dim, &self.grid, default_grid)
+    }
+
+    /// The domain of axes of `kind` ([`build_domain`]).
+    ///
+    /// # Errors
+    /// As [`build_domain`].
+    pub fn domain(
+        &self,
+        kind: AxisKindArg,
+        default_bounds: &[(f64, f64)],
+        default_grid: usize,
+    ) -> Result<Domain> {
+        build_domain(
+            self.dim,
+            &self.bounds,
+            &self.grid,
+            kind,
+            default_bounds,
+            default_grid,
+        )
+    }
+}
 
 /// The kind of grid on every axis (`--axis`).
 #[derive(Copy, Clone, Debug, ValueEnum)]

@@ -1,8 +1,9 @@
 //! The TTGO problem that `tt optimize`, `tt plot` and `tt benchmark` share: a cost (a
 //! built-in function or an expression) on its box, and the TTGO model of it, built or loaded.
 
-use super::domain::{build_domain, parse_list, AxisKindArg};
+use super::domain::{parse_list, AxisKindArg, DomainArgs};
 use super::error::{lib_err, lib_err_as, usage, Flags};
+use super::function::{function, Function};
 use super::model::load_model;
 use super::output::outln;
 use super::progress::Bar;
@@ -12,10 +13,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 use tensortrain::cross::CrossParams;
 use tensortrain::domain::MAX_AXIS_NODES;
-use tensortrain::func::expr::Expr;
 use tensortrain::func::BatchFn;
 use tensortrain::memory;
-use tensortrain::testfns::{self, TransformKind};
+use tensortrain::testfns::TransformKind;
 use tensortrain::ttgo::local::BatchObjective;
 use tensortrain::ttgo::pipeline::{BuildParams, TtgoModel};
 
@@ -51,20 +51,14 @@ pub struct ProblemArgs {
     /// the task.
     #[arg(long, short = 'e', allow_hyphen_values = true)]
     pub expr: Option<String>,
-    /// Number of variables D (task and decision together).
-    #[arg(long, short = 'd')]
-    pub dim: usize,
-    /// Bounds LO:HI, once for every axis or D times (default: the function's standard
-    /// domain, or -1:1 for expressions).
-    #[arg(long, allow_hyphen_values = true, value_name = "LO:HI")]
-    pub bounds: Vec<String>,
-    /// Nodes per axis of the coarse grid that cross works on (once, or D times).
-    #[arg(long, value_name = "N")]
-    pub grid: Vec<usize>,
-    /// Nodes per axis after refinement by interpolation (0: no refinement).
+    // The box, and the coarse grid that cross works on.
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    /// Nodes per axis after refinement of the --grid model by interpolation (0: no
+    /// refinement).
     #[arg(long, default_value_t = 500)]
     pub fine_grid: usize,
-    /// Number of leading variables that are task parameters.
+    /// Number of leading variables (of the D of --dim) that are task parameters.
     #[arg(long, default_value_t = 0)]
     pub task_dims: usize,
     /// Cost-to-density transform (costs only; default: the function's preferred one,
@@ -96,6 +90,9 @@ pub struct ProblemArgs {
     #[arg(long)]
     pub save: Option<PathBuf>,
 }
+
+/// Nodes per axis of the coarse grid without `--grid`.
+const DEFAULT_GRID: usize = 100;
 
 /// The library's names of the build parameters and the flags that set them.
 const FLAGS: &Flags = &[
@@ -152,42 +149,6 @@ pub struct Problem {
     pub built: bool,
 }
 
-/// The function of `--function` or `--expr`, and what the library says about it.
-struct Function {
-    f: Box<dyn BatchFn + Send>,
-    label: String,
-    default_bounds: Vec<(f64, f64)>,
-    is_density: bool,
-    preferred: TransformKind,
-    preferred_beta: Option<f64>,
-}
-
-fn function(p: &ProblemArgs) -> Result<Function> {
-    if let Some(name) = &p.function {
-        let f = testfns::by_name(name, p.dim).map_err(|e| lib_err_as(e, FLAGS))?;
-        Ok(Function {
-            default_bounds: f.bounds(),
-            is_density: f.is_density(),
-            preferred: f.preferred_transform(),
-            preferred_beta: f.preferred_beta(),
-            f: Box::new(f),
-            label: name.clone(),
-        })
-    } else if let Some(src) = &p.expr {
-        let e = Expr::parse(src, p.dim).map_err(|e| usage(format!("--expr: {e}")))?;
-        Ok(Function {
-            f: Box::new(e),
-            label: src.clone(),
-            default_bounds: vec![(-1.0, 1.0); p.dim],
-            is_density: false,
-            preferred: TransformKind::ExpNegSquared,
-            preferred_beta: None,
-        })
-    } else {
-        Err(usage("give --function NAME or --expr COST"))
-    }
-}
-
 /// Checks the arguments, then builds the model (with a progress bar; prints its report
 /// unless `json`) or loads it, and saves it with `--save`.
 ///
@@ -195,16 +156,14 @@ fn function(p: &ProblemArgs) -> Result<Function> {
 /// Usage errors for bad arguments or a model file of another function; the build's and the
 /// files' errors.
 pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
-    if p.dim == 0 {
-        return Err(usage("--dim must be at least 1"));
-    }
-    if p.task_dims >= p.dim {
+    let dim = p.domain.ndim()?;
+    if p.task_dims >= dim {
         return Err(usage(format!(
-            "--task-dims {} leaves no decision variable: it must be below --dim {}",
-            p.task_dims, p.dim
+            "--task-dims {} leaves no decision variable: it must be below --dim {dim}",
+            p.task_dims
         )));
     }
-    check_fine_grid(p.fine_grid, p.dim)?;
+    check_fine_grid(p.fine_grid, dim)?;
     let Function {
         f,
         label,
@@ -212,15 +171,10 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
         is_density,
         preferred,
         preferred_beta,
-    } = function(p)?;
-    let coarse = build_domain(
-        p.dim,
-        &p.bounds,
-        &p.grid,
-        AxisKindArg::Uniform,
-        &default_bounds,
-        100,
-    )?;
+    } = function(p.function.as_deref(), p.expr.as_deref(), dim, FLAGS)?;
+    let coarse = p
+        .domain
+        .domain(AxisKindArg::Uniform, &default_bounds, DEFAULT_GRID)?;
     let lower: Vec<f64> = coarse.axes().iter().map(|a| a.bounds().0).collect();
     let upper: Vec<f64> = coarse.axes().iter().map(|a| a.bounds().1).collect();
     let cost = if is_density {
@@ -233,12 +187,11 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
     let (model, built) = if let Some(path) = &p.model {
         let m = load_model(path)?;
         let model = TtgoModel::from_function(m, Some(p.task_dims)).map_err(lib_err)?;
-        if model.domain().ndim() != p.dim {
+        if model.domain().ndim() != dim {
             return Err(usage(format!(
-                "the model in '{}' has {} axes, but --dim is {}",
+                "the model in '{}' has {} axes, but --dim is {dim}",
                 path.display(),
                 model.domain().ndim(),
-                p.dim
             )));
         }
         if !model.label().is_empty() && model.label() != label {
