@@ -11,6 +11,8 @@ pub mod model;
 pub mod output;
 pub mod problem;
 pub mod progress;
+#[cfg(test)]
+pub mod testing;
 
 pub use domain::{build_domain, parse_list, parse_nonempty_list, AxisKindArg, DomainArgs};
 pub use error::{lib_err, lib_err_as, rob_err_as, usage, Flags, StdoutClosed, UsageError};

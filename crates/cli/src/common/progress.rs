@@ -1,11 +1,29 @@
-//! Progress bar for cross: an [`Observer`] that draws on stderr, hidden when stderr is not a
-//! terminal.
+//! Progress bars on stderr, hidden when stderr is not a terminal: [`bar`] for any loop, and
+//! [`Bar`] for cross, an [`Observer`] of its sweeps.
 
 use super::output::num;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use tensortrain::cross::{CrossEvent, Observer};
+
+/// A progress bar of `len` steps drawn on stderr with `template` (indicatif's syntax) when
+/// stderr is a terminal, hidden otherwise.
+///
+/// # Panics
+/// If `template` is not a valid indicatif template (templates are literals in this crate).
+pub fn bar(len: usize, template: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(
+        Some(len as u64),
+        if std::io::stderr().is_terminal() {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
+    bar.set_style(ProgressStyle::with_template(template).expect("static template"));
+    bar
+}
 
 /// A progress bar over the sweeps of a cross, drawn on stderr when it is a terminal.
 pub struct Bar {
@@ -17,19 +35,11 @@ pub struct Bar {
 impl Bar {
     /// A bar of `max_sweeps` steps.
     pub fn new(max_sweeps: usize) -> Self {
-        let bar = ProgressBar::with_draw_target(
-            Some(max_sweeps as u64),
-            if std::io::stderr().is_terminal() {
-                ProgressDrawTarget::stderr()
-            } else {
-                ProgressDrawTarget::hidden()
-            },
+        let bar = bar(
+            max_sweeps,
+            "{spinner} sweep {pos}/{len} {wide_msg} [{elapsed}]",
         );
         bar.enable_steady_tick(std::time::Duration::from_millis(150));
-        bar.set_style(
-            ProgressStyle::with_template("{spinner} sweep {pos}/{len} {wide_msg} [{elapsed}]")
-                .expect("static template"),
-        );
         Bar {
             bar,
             rank: 1,

@@ -7,7 +7,7 @@
 //! `--plot PATH`, also runs the repeated-reset experiment and writes the cumulative average
 //! time curves (Figure 3.6).
 
-use crate::common::{count, lib_err, outln, rob_err_as, Flags, UsageError};
+use crate::common::{count, lib_err, outln, rob_err_as, usage, Flags};
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::Context as _;
 use robotics::explore::{
@@ -114,7 +114,7 @@ fn check_memory(args: &CompareArgs, strategies: usize) -> anyhow::Result<()> {
 /// The parameters `args` describe.
 ///
 /// # Errors
-/// A [`UsageError`] for an unknown strategy name.
+/// A [`UsageError`](crate::common::UsageError) for an unknown strategy name.
 pub fn params_from(args: &CompareArgs) -> anyhow::Result<CompareParams> {
     let mut p = CompareParams {
         gmms: args.gmms,
@@ -135,11 +135,10 @@ pub fn params_from(args: &CompareArgs) -> anyhow::Result<CompareParams> {
             .filter(|s| !s.is_empty())
             .collect();
         if names.is_empty() {
-            return Err(anyhow::Error::new(UsageError(
+            return Err(usage(
                 "--strategies: give at least one of ergodic, sampling, spiral, \
-                 ellipsoidal-spirals"
-                    .into(),
-            )));
+                 ellipsoidal-spirals",
+            ));
         }
         p.strategies = names
             .iter()
@@ -148,9 +147,10 @@ pub fn params_from(args: &CompareArgs) -> anyhow::Result<CompareParams> {
                     .into_iter()
                     .find(|k| k.name() == *s)
                     .ok_or_else(|| {
-                        anyhow::Error::new(UsageError(format!(
-                            "unknown strategy `{s}` (known: ergodic, sampling, spiral, ellipsoidal-spirals)"
-                        )))
+                        usage(format!(
+                            "unknown strategy `{s}` (known: ergodic, sampling, spiral, \
+                             ellipsoidal-spirals)"
+                        ))
                     })
             })
             .collect::<anyhow::Result<_>>()?;
@@ -187,10 +187,11 @@ pub fn report_json(r: &CompareReport) -> serde_json::Value {
 /// Runs `tt ergodic compare`.
 ///
 /// # Errors
-/// A [`UsageError`] for invalid arguments; library and I/O errors otherwise.
-pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
-    let p = params_from(args)?;
-    check_memory(args, p.strategies.len())?;
+/// A [`UsageError`](crate::common::UsageError) for invalid arguments; library and I/O errors
+/// otherwise.
+pub fn run(args: CompareArgs) -> anyhow::Result<()> {
+    let p = params_from(&args)?;
+    check_memory(&args, p.strategies.len())?;
     let report = compare(&p).map_err(usage_or)?;
     for line in report.to_string().lines() {
         outln!("{line}");
@@ -285,18 +286,12 @@ fn write_curve_plot(c: &CurveReport, path: &std::path::Path) -> anyhow::Result<(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser;
-
-    #[derive(clap::Parser)]
-    struct Wrap {
-        #[command(flatten)]
-        args: CompareArgs,
-    }
+    use crate::common::testing::parse;
+    use crate::common::UsageError;
 
     #[test]
     fn parses_and_builds_params() {
-        let w = Wrap::parse_from([
-            "x",
+        let args: CompareArgs = parse(&[
             "--dim",
             "3",
             "--gmms",
@@ -308,23 +303,22 @@ mod tests {
             "--target-fraction",
             "0.01",
         ]);
-        let p = params_from(&w.args).unwrap();
+        let p = params_from(&args).unwrap();
         assert_eq!((p.dim, p.gmms, p.trials), (3, 2, 10));
         assert_eq!((p.spiral_radius_factor, p.target_fraction), (0.5, 0.01));
         assert_eq!(
             p.strategies,
             vec![StrategyKind::Sampling, StrategyKind::Spiral]
         );
-        let bad = Wrap::parse_from(["x", "--strategies", "zigzag"]);
-        assert!(params_from(&bad.args).is_err());
+        let bad: CompareArgs = parse(&["--strategies", "zigzag"]);
+        assert!(params_from(&bad).is_err());
     }
 
     #[test]
     fn runs_and_plots() {
         let dir = std::env::temp_dir().join(format!("tt-ergodic-compare-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let w = Wrap::parse_from([
-            "x",
+        run(parse(&[
             "--gmms",
             "2",
             "--trials",
@@ -338,16 +332,16 @@ mod tests {
             "--json",
             "--plot",
             dir.join("curves").to_str().unwrap(),
-        ]);
-        run_compare(&w.args).unwrap();
+        ]))
+        .unwrap();
         assert!(dir.join("curves.svg").exists() && dir.join("curves.png").exists());
         let _ = std::fs::remove_dir_all(&dir);
         for bad in [
-            &["x", "--dim", "0"][..],
-            &["x", "--spiral-radius-factor", "0"],
-            &["x", "--spiral-radius-factor", "0.001", "--dim", "3"],
+            &["--dim", "0"][..],
+            &["--spiral-radius-factor", "0"],
+            &["--spiral-radius-factor", "0.001", "--dim", "3"],
         ] {
-            let e = run_compare(&Wrap::parse_from(bad).args).unwrap_err();
+            let e = run(parse(bad)).unwrap_err();
             assert!(e.downcast_ref::<UsageError>().is_some(), "{bad:?}: {e}");
         }
     }
