@@ -174,6 +174,24 @@ impl Basis {
         }
     }
 
+    /// [`Basis::eval_with_derivative`] on every axis at the point `x` (its first `ndim()`
+    /// coordinates): axis `i` fills `val[i K..(i + 1) K]` and `der[i K..(i + 1) K]`.
+    ///
+    /// # Panics
+    /// If `val` or `der` is not `ndim() * size()` long or `x` is shorter than `ndim()`.
+    pub fn eval_point_with_derivative(&self, x: &[f64], val: &mut [f64], der: &mut [f64]) {
+        let (d, n) = (self.ndim(), self.size);
+        assert_eq!(val.len(), d * n, "basis output length");
+        assert_eq!(der.len(), d * n, "basis derivative length");
+        for (i, (v, g)) in val
+            .chunks_exact_mut(n)
+            .zip(der.chunks_exact_mut(n))
+            .enumerate()
+        {
+            self.eval_with_derivative(i, x[i], v, g);
+        }
+    }
+
     /// Check a state: length `ndim()`, finite and inside the box.
     ///
     /// # Errors

@@ -3,7 +3,7 @@
 use super::basis::Basis;
 use super::coeffs::{weights_tt, Coefficients};
 use super::params::{check_state, command_from_gradient, integrate, ErgodicParams};
-use super::stats::{dot, left_transfer, right_transfer, Stats};
+use super::stats::{dot, Stats};
 use crate::Result;
 use tensortrain::TensorTrain;
 
@@ -220,14 +220,8 @@ impl ErgodicController {
     /// non-finite state or a position outside the box. Nothing is updated on error.
     pub fn step(&mut self, state: &[f64], command: &mut [f64]) -> Result<()> {
         check_state(&self.basis, &self.params, state, command)?;
-        let (d, n) = (self.basis.ndim(), self.basis.size());
-        for i in 0..d {
-            let (v, g) = (
-                &mut self.phi[i * n..(i + 1) * n],
-                &mut self.dphi[i * n..(i + 1) * n],
-            );
-            self.basis.eval_with_derivative(i, state[i], v, g);
-        }
+        self.basis
+            .eval_point_with_derivative(state, &mut self.phi, &mut self.dphi);
         if self.stats.full() {
             self.stats.round();
             self.since_round = 0;
@@ -247,17 +241,12 @@ impl ErgodicController {
     /// `phi`, `dphi`.
     fn gradient_into(&mut self) {
         let (d, n) = (self.basis.ndim(), self.basis.size());
-        let (ld, slot) = (self.stats.ld(), self.slot);
-        let rs = self.stats.ranks();
+        let slot = self.slot;
+        let pair = |k| self.stats.pair(k, self.lam_grad.core(k));
         self.lefts[0] = 1.0;
         for k in 0..d {
             let (a, b) = self.lefts.split_at_mut((k + 1) * slot);
-            left_transfer(
-                self.stats.core(k),
-                ld,
-                n,
-                (rs[k], rs[k + 1]),
-                self.lam_grad.core(k),
+            pair(k).left(
                 &a[k * slot..],
                 &self.phi[k * n..(k + 1) * n],
                 &mut self.scratch,
@@ -267,12 +256,7 @@ impl ErgodicController {
         self.rights[d * slot] = 1.0;
         for k in (0..d).rev() {
             let (a, b) = self.rights.split_at_mut((k + 1) * slot);
-            right_transfer(
-                self.stats.core(k),
-                ld,
-                n,
-                (rs[k], rs[k + 1]),
-                self.lam_grad.core(k),
+            pair(k).right(
                 &b[..slot],
                 &self.phi[k * n..(k + 1) * n],
                 &mut self.scratch,
@@ -280,13 +264,9 @@ impl ErgodicController {
             );
         }
         let inv = 1.0 / self.stats.count() as f64;
+        let rs = self.stats.ranks();
         for i in 0..d {
-            left_transfer(
-                self.stats.core(i),
-                ld,
-                n,
-                (rs[i], rs[i + 1]),
-                self.lam_grad.core(i),
+            pair(i).left(
                 &self.lefts[i * slot..],
                 &self.dphi[i * n..(i + 1) * n],
                 &mut self.scratch,
@@ -364,11 +344,9 @@ impl ErgodicController {
     pub fn start_metric(&self, state: &[f64]) -> Result<f64> {
         let (d, n) = (self.basis.ndim(), self.basis.size());
         check_state(&self.basis, &self.params, state, &vec![0.0; d])?;
-        let mut phi = vec![0.0; d * n];
-        let mut der = vec![0.0; n];
-        for (i, v) in phi.chunks_exact_mut(n).enumerate() {
-            self.basis.eval_with_derivative(i, state[i], v, &mut der);
-        }
+        let (mut phi, mut der) = (vec![0.0; d * n], vec![0.0; d * n]);
+        self.basis
+            .eval_point_with_derivative(state, &mut phi, &mut der);
         let w = TensorTrain::from_parts(vec![n; d], vec![1; d + 1], phi)?;
         let e = w.sub(&self.coeffs)?;
         Ok(self.lam.hadamard(&e)?.dot(&e)?)
@@ -379,11 +357,6 @@ impl ErgodicController {
     /// # Panics
     /// If the lengths do not fit the dynamics.
     pub fn advance(&self, state: &mut [f64], command: &[f64]) {
-        assert_eq!(
-            state.len(),
-            self.params.state_len(self.basis.ndim()),
-            "state length"
-        );
         integrate(&self.basis, &self.params, state, command);
     }
 

@@ -77,16 +77,20 @@ impl NaiveController {
     }
     /// The dense `W(t)` (C order).
     pub fn statistics(&self) -> Vec<f64> {
-        let inv = if self.count > 0 {
-            1.0 / self.count as f64
-        } else {
-            0.0
-        };
+        let inv = self.inv_count();
         self.sum.iter().map(|s| s * inv).collect()
     }
     /// Number of steps taken.
     pub fn steps(&self) -> usize {
         self.count
+    }
+    /// `1 / count` (0 before the first step: `W = 0`), which turns the running sum into `W`.
+    fn inv_count(&self) -> f64 {
+        if self.count > 0 {
+            1.0 / self.count as f64
+        } else {
+            0.0
+        }
     }
     /// Numbers stored per dense tensor (`K^d`).
     pub fn tensor_len(&self) -> usize {
@@ -100,13 +104,8 @@ impl NaiveController {
     pub fn step(&mut self, state: &[f64], command: &mut [f64]) -> Result<()> {
         check_state(&self.basis, &self.params, state, command)?;
         let (d, n) = (self.basis.ndim(), self.basis.size());
-        for i in 0..d {
-            let (v, g) = (
-                &mut self.phi[i * n..(i + 1) * n],
-                &mut self.dphi[i * n..(i + 1) * n],
-            );
-            self.basis.eval_with_derivative(i, state[i], v, g);
-        }
+        self.basis
+            .eval_point_with_derivative(state, &mut self.phi, &mut self.dphi);
         // Phi(x) as a dense outer product, built axis by axis in buf.
         self.buf[0] = 1.0;
         let mut len = 1;
@@ -158,11 +157,7 @@ impl NaiveController {
 
     /// The ergodic metric `sum_k Lambda_k (W_k - c_k)^2`, exactly.
     pub fn metric(&self) -> f64 {
-        let inv = if self.count > 0 {
-            1.0 / self.count as f64
-        } else {
-            0.0
-        };
+        let inv = self.inv_count();
         self.sum
             .iter()
             .zip(&self.coeffs)
@@ -176,11 +171,6 @@ impl NaiveController {
     /// # Panics
     /// If the lengths do not fit the dynamics.
     pub fn advance(&self, state: &mut [f64], command: &[f64]) {
-        assert_eq!(
-            state.len(),
-            self.params.state_len(self.basis.ndim()),
-            "state length"
-        );
         integrate(&self.basis, &self.params, state, command);
     }
 }

@@ -219,9 +219,13 @@ pub(crate) fn command_from_gradient(
 }
 
 /// One explicit step of the dynamics (semi-implicit Euler for second order), clamped to the
-/// box against rounding.
+/// box against rounding: what both controllers' `advance` do.
+///
+/// # Panics
+/// If the lengths do not fit the dynamics.
 pub(crate) fn integrate(basis: &Basis, params: &ErgodicParams, state: &mut [f64], command: &[f64]) {
     let d = basis.ndim();
+    assert_eq!(state.len(), params.state_len(d), "state length");
     let dt = params.dt;
     match params.dynamics {
         Dynamics::FirstOrder => {

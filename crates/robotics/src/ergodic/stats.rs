@@ -141,6 +141,16 @@ impl Stats {
         let b = self.blk();
         &self.cores[k * b..(k + 1) * b]
     }
+    /// Core `k` of `D (.) S` beside `lam`, core `k` of a weights TT, for the transfers.
+    pub(crate) fn pair<'a>(&'a self, k: usize, lam: tensortrain::CoreRef<'a>) -> CorePair<'a> {
+        CorePair {
+            s: self.core(k),
+            ld: self.ld,
+            n: self.n,
+            rs: (self.ranks[k], self.ranks[k + 1]),
+            lam,
+        }
+    }
 
     pub(crate) fn reset(&mut self) {
         self.cores.iter_mut().for_each(|v| *v = 0.0);
@@ -413,97 +423,93 @@ impl Stats {
     }
 }
 
-/// Left transfer through core `k` of `S` and core `lam` of the weights, contracted with
-/// `v` on the shared mode: `out[b' + rs1 a'] = sum_j v_j sum_{a, b} x[b + rs0 a]
-/// lam[a, j, a'] S[b, j, b']`. `y` is scratch of at least `rs1 * rl0`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn left_transfer(
-    s: &[f64],
+/// Core `k` of the stored `D (.) S` (a padded block with leading dimension `ld`, active part
+/// `rs.0 x n x rs.1`) beside core `k` of a weights TT `lam`: the two cores that every transfer
+/// of the control step contracts together ([`Stats::pair`]).
+#[derive(Clone, Copy)]
+pub(crate) struct CorePair<'a> {
+    s: &'a [f64],
     ld: usize,
     n: usize,
-    (rs0, rs1): (usize, usize),
-    lam: tensortrain::CoreRef<'_>,
-    x: &[f64],
-    v: &[f64],
-    y: &mut [f64],
-    out: &mut [f64],
-) {
-    let (rl0, rl1) = (lam.r0, lam.r1);
-    out[..rs1 * rl1].iter_mut().for_each(|o| *o = 0.0);
-    for j in 0..n {
-        let vj = v[j];
-        if vj == 0.0 {
-            continue;
-        }
-        for a in 0..rl0 {
-            let xa = &x[rs0 * a..rs0 * a + rs0];
-            for bp in 0..rs1 {
-                let col = &s[ld * (j + n * bp)..ld * (j + n * bp) + rs0];
-                y[bp + rs1 * a] = dot(col, xa);
+    rs: (usize, usize),
+    lam: tensortrain::CoreRef<'a>,
+}
+
+impl CorePair<'_> {
+    /// Left transfer, contracted with `v` on the shared mode: `out[b' + rs1 a'] = sum_j v_j
+    /// sum_{a, b} x[b + rs0 a] lam[a, j, a'] S[b, j, b']`. `y` is scratch of at least
+    /// `rs1 * rl0`.
+    pub(crate) fn left(&self, x: &[f64], v: &[f64], y: &mut [f64], out: &mut [f64]) {
+        let (s, ld, n, lam) = (self.s, self.ld, self.n, self.lam);
+        let (rs0, rs1) = self.rs;
+        let (rl0, rl1) = (lam.r0, lam.r1);
+        out[..rs1 * rl1].iter_mut().for_each(|o| *o = 0.0);
+        for j in 0..n {
+            let vj = v[j];
+            if vj == 0.0 {
+                continue;
             }
-        }
-        for ap in 0..rl1 {
             for a in 0..rl0 {
-                let f = vj * lam.data[a + rl0 * (j + n * ap)];
-                if f == 0.0 {
-                    continue;
+                let xa = &x[rs0 * a..rs0 * a + rs0];
+                for bp in 0..rs1 {
+                    let col = &s[ld * (j + n * bp)..ld * (j + n * bp) + rs0];
+                    y[bp + rs1 * a] = dot(col, xa);
                 }
-                let (src, dst) = (
-                    &y[rs1 * a..rs1 * a + rs1],
-                    &mut out[rs1 * ap..rs1 * ap + rs1],
-                );
-                for (o, s) in dst.iter_mut().zip(src) {
-                    *o += f * s;
+            }
+            for ap in 0..rl1 {
+                for a in 0..rl0 {
+                    let f = vj * lam.data[a + rl0 * (j + n * ap)];
+                    if f == 0.0 {
+                        continue;
+                    }
+                    let (src, dst) = (
+                        &y[rs1 * a..rs1 * a + rs1],
+                        &mut out[rs1 * ap..rs1 * ap + rs1],
+                    );
+                    for (o, s) in dst.iter_mut().zip(src) {
+                        *o += f * s;
+                    }
                 }
             }
         }
     }
-}
 
-/// Right transfer: `out[b + rs0 a] = sum_j v_j sum_{a', b'} lam[a, j, a'] S[b, j, b']
-/// r[b' + rs1 a']`. `z` is scratch of at least `rs1 * rl0`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn right_transfer(
-    s: &[f64],
-    ld: usize,
-    n: usize,
-    (rs0, rs1): (usize, usize),
-    lam: tensortrain::CoreRef<'_>,
-    r: &[f64],
-    v: &[f64],
-    z: &mut [f64],
-    out: &mut [f64],
-) {
-    let (rl0, rl1) = (lam.r0, lam.r1);
-    out[..rs0 * rl0].iter_mut().for_each(|o| *o = 0.0);
-    for j in 0..n {
-        let vj = v[j];
-        if vj == 0.0 {
-            continue;
-        }
-        for a in 0..rl0 {
-            let za = &mut z[rs1 * a..rs1 * a + rs1];
-            za.iter_mut().for_each(|o| *o = 0.0);
-            for ap in 0..rl1 {
-                let f = vj * lam.data[a + rl0 * (j + n * ap)];
-                if f == 0.0 {
-                    continue;
-                }
-                for (o, s) in za.iter_mut().zip(&r[rs1 * ap..rs1 * ap + rs1]) {
-                    *o += f * s;
+    /// Right transfer: `out[b + rs0 a] = sum_j v_j sum_{a', b'} lam[a, j, a'] S[b, j, b']
+    /// r[b' + rs1 a']`. `z` is scratch of at least `rs1 * rl0`.
+    pub(crate) fn right(&self, r: &[f64], v: &[f64], z: &mut [f64], out: &mut [f64]) {
+        let (s, ld, n, lam) = (self.s, self.ld, self.n, self.lam);
+        let (rs0, rs1) = self.rs;
+        let (rl0, rl1) = (lam.r0, lam.r1);
+        out[..rs0 * rl0].iter_mut().for_each(|o| *o = 0.0);
+        for j in 0..n {
+            let vj = v[j];
+            if vj == 0.0 {
+                continue;
+            }
+            for a in 0..rl0 {
+                let za = &mut z[rs1 * a..rs1 * a + rs1];
+                za.iter_mut().for_each(|o| *o = 0.0);
+                for ap in 0..rl1 {
+                    let f = vj * lam.data[a + rl0 * (j + n * ap)];
+                    if f == 0.0 {
+                        continue;
+                    }
+                    for (o, s) in za.iter_mut().zip(&r[rs1 * ap..rs1 * ap + rs1]) {
+                        *o += f * s;
+                    }
                 }
             }
-        }
-        for a in 0..rl0 {
-            let dst = &mut out[rs0 * a..rs0 * a + rs0];
-            for bp in 0..rs1 {
-                let f = z[bp + rs1 * a];
-                if f == 0.0 {
-                    continue;
-                }
-                let col = &s[ld * (j + n * bp)..ld * (j + n * bp) + rs0];
-                for (o, c) in dst.iter_mut().zip(col) {
-                    *o += f * c;
+            for a in 0..rl0 {
+                let dst = &mut out[rs0 * a..rs0 * a + rs0];
+                for bp in 0..rs1 {
+                    let f = z[bp + rs1 * a];
+                    if f == 0.0 {
+                        continue;
+                    }
+                    let col = &s[ld * (j + n * bp)..ld * (j + n * bp) + rs0];
+                    for (o, c) in dst.iter_mut().zip(col) {
+                        *o += f * c;
+                    }
                 }
             }
         }

@@ -58,6 +58,17 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 fn max_abs(a: &[f64]) -> f64 {
     a.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
+/// The Frobenius norm of `a - b`.
+fn frobenius_dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+fn frobenius(a: &[f64]) -> f64 {
+    a.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
 
 #[test]
 fn basis_is_orthonormal_and_derivative_matches() {
@@ -174,13 +185,7 @@ fn weights_tt_is_low_rank_and_accurate() {
         let tt = weights_tt(d, k, tol).unwrap();
         let dense = weights_dense(&basis).unwrap();
         let full = tt.full().unwrap();
-        let err: f64 = full
-            .iter()
-            .zip(&dense)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt();
-        let nrm: f64 = dense.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let (err, nrm) = (frobenius_dist(&full, &dense), frobenius(&dense));
         // Rounding to tol on top of a cross at tol / 10.
         assert!(err <= 1.2 * tol * nrm, "d={d}: {err} vs {}", tol * nrm);
         assert!(tt.max_rank() <= 6, "d={d}: ranks {:?}", tt.ranks());
@@ -260,13 +265,7 @@ fn stats_rounding_meets_tolerance_with_a_cap() {
     s.round();
     let got = s.average().full().unwrap();
     let want: Vec<f64> = dense.iter().map(|v| v / 30.0).collect();
-    let err: f64 = got
-        .iter()
-        .zip(&want)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        .sqrt();
-    let nrm: f64 = want.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let (err, nrm) = (frobenius_dist(&got, &want), frobenius(&want));
     assert!(err <= 1.01 * tol * nrm, "{err} vs {}", tol * nrm);
 }
 
@@ -479,47 +478,29 @@ fn bad_input_is_an_error() {
         Err(Error::Shape(_))
     ));
     assert_eq!(ctl.steps(), 0, "nothing is updated on error");
-    for bad in [
-        ErgodicParams {
-            u_max: 0.0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            dt: f64::INFINITY,
-            ..Default::default()
-        },
-        ErgodicParams {
-            dt: 0.6,
-            ..Default::default()
-        },
-        ErgodicParams {
-            max_rank: 0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            round_period: 0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            round_tol: 1.0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            weights_tol: 0.0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            dynamics: Dynamics::SecondOrder { damping: -1.0 },
-            ..Default::default()
-        },
+    // Each bad parameter is refused by name.
+    let bad = |edit: fn(&mut ErgodicParams)| {
+        let mut p = ErgodicParams::default();
+        edit(&mut p);
+        p
+    };
+    for (name, p) in [
+        ("u_max", bad(|p| p.u_max = 0.0)),
+        ("dt", bad(|p| p.dt = f64::INFINITY)),
+        ("dt", bad(|p| p.dt = 0.6)),
+        ("max_rank", bad(|p| p.max_rank = 0)),
+        ("round_period", bad(|p| p.round_period = 0)),
+        ("round_tol", bad(|p| p.round_tol = 1.0)),
+        ("weights_tol", bad(|p| p.weights_tol = 0.0)),
+        (
+            "damping",
+            bad(|p| p.dynamics = Dynamics::SecondOrder { damping: -1.0 }),
+        ),
     ] {
-        assert!(
-            matches!(
-                ErgodicController::new(&coeffs, &bad),
-                Err(Error::InvalidParam { .. })
-            ),
-            "{bad:?}"
-        );
+        match ErgodicController::new(&coeffs, &p) {
+            Err(Error::InvalidParam { name: got, .. }) => assert_eq!(got, name, "{p:?}"),
+            other => panic!("{p:?}: {other:?}"),
+        }
     }
 }
 
