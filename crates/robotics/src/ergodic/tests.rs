@@ -1,7 +1,7 @@
 use super::stats::Stats;
 use super::*;
 use crate::Error;
-use tensortrain::func::PointFn;
+use tensortrain::func::{BatchFn, PointFn};
 use tensortrain::testfns::{Gaussian, Gmm};
 
 fn unit(d: usize, k: usize) -> Basis {
@@ -408,30 +408,22 @@ fn runs_are_deterministic() {
 fn bad_input_is_an_error() {
     let basis = unit(2, 6);
     let p = CoefficientParams::for_basis(6);
+    // Negative somewhere, or zero everywhere: not a density.
     let neg = PointFn::new(2, |x: &[f64]| x[0] - 0.5);
-    let e = fourier_coefficients(&neg, &basis, &p).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::InvalidParam {
-                name: "density",
-                ..
-            }
-        ),
-        "{e}"
-    );
     let zero = PointFn::new(2, |_: &[f64]| 0.0);
-    let e = fourier_coefficients(&zero, &basis, &p).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::InvalidParam {
-                name: "density",
-                ..
-            }
-        ),
-        "{e}"
-    );
+    for f in [&neg as &dyn BatchFn, &zero] {
+        let e = fourier_coefficients(f, &basis, &p).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::InvalidParam {
+                    name: "density",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
     let nan = PointFn::new(2, |x: &[f64]| if x[0] > 0.5 { f64::NAN } else { 1.0 });
     assert!(fourier_coefficients(&nan, &basis, &p).is_err());
     let wrong_dim = PointFn::new(3, |_: &[f64]| 1.0);
@@ -440,25 +432,23 @@ fn bad_input_is_an_error() {
         Err(Error::Shape(_))
     ));
 
-    assert!(matches!(
-        Basis::cube(0, 0.0, 1.0, 6),
-        Err(Error::InvalidParam { name: "dim", .. })
-    ));
-    assert!(matches!(
-        Basis::cube(16, 0.0, 1.0, 6),
-        Err(Error::InvalidParam { name: "dim", .. })
-    ));
+    // Bad boxes and sizes, refused by name: (d, lo, hi, K).
+    for (d, lo, hi, k, name) in [
+        (0, 0.0, 1.0, 6, "dim"),
+        (16, 0.0, 1.0, 6, "dim"),
+        (2, 0.0, 1.0, 1, "basis"),
+        (2, 0.0, 1.0, 65, "basis"),
+        (2, 1.0, 1.0, 6, "bounds"),
+        (2, 0.0, f64::NAN, 6, "bounds"),
+    ] {
+        match Basis::cube(d, lo, hi, k) {
+            Err(Error::InvalidParam { name: got, .. }) => {
+                assert_eq!(got, name, "{d} {lo} {hi} {k}")
+            }
+            other => panic!("{d} {lo} {hi} {k}: {other:?}"),
+        }
+    }
     assert!(Basis::cube(15, 0.0, 1.0, 6).is_ok());
-    assert!(matches!(
-        Basis::cube(2, 0.0, 1.0, 1),
-        Err(Error::InvalidParam { name: "basis", .. })
-    ));
-    assert!(matches!(
-        Basis::cube(2, 0.0, 1.0, 65),
-        Err(Error::InvalidParam { name: "basis", .. })
-    ));
-    assert!(Basis::cube(2, 1.0, 1.0, 6).is_err());
-    assert!(Basis::cube(2, 0.0, f64::NAN, 6).is_err());
     assert!(weights_tt(16, 10, 1e-3).is_err());
 
     let (_, coeffs) = gmm2d();

@@ -328,6 +328,73 @@ fn make_strategy(
     })
 }
 
+/// What [`compare`] and [`cumulative_curves`] share: the strategies that apply, the mixtures
+/// prepared once, the target radius, the start, the simulation, and the `(gmm, trial)` pairs
+/// with their random streams. Both draw the targets and seed the strategies here, so the
+/// first attempt of every run of the curves is the trial of the comparison with that pair.
+struct Setup<'a> {
+    p: &'a CompareParams,
+    kinds: Vec<StrategyKind>,
+    prepared: Vec<PreparedGmm>,
+    radius: f64,
+    start: Vec<f64>,
+    sim: SimParams,
+    /// `(gmm, trial)` in report order `gmm * trials + trial`.
+    pairs: Vec<(usize, usize)>,
+}
+
+impl<'a> Setup<'a> {
+    fn new(p: &'a CompareParams) -> Result<Self> {
+        let kinds = p.validate()?;
+        let prepared = prepare(p, &kinds)?;
+        Ok(Setup {
+            radius: target_radius(p.dim, p.target_fraction),
+            start: p.start(),
+            sim: p.sim(),
+            pairs: (0..p.gmms)
+                .flat_map(|g| (0..p.trials).map(move |t| (g, t)))
+                .collect(),
+            p,
+            kinds,
+            prepared,
+        })
+    }
+
+    /// The target of pair `(g, t)`, and the rest of its stream for redrawing it.
+    fn target(&self, (g, t): (usize, usize)) -> (Target, ChaCha8Rng) {
+        let prep = &self.prepared[g];
+        let mut rng = ChaCha8Rng::seed_from_u64(mix(self.p.seed, &[g as u64, t as u64, 1]));
+        let target = Target::sample(&prep.gmm, self.radius, &mut rng);
+        (target, rng)
+    }
+
+    /// A fresh strategy `kind` for pair `(g, t)`, with that pair's seed.
+    fn strategy(&self, kind: StrategyKind, (g, t): (usize, usize)) -> Result<Box<dyn Strategy>> {
+        let seed = mix(self.p.seed, &[g as u64, t as u64, 2]);
+        make_strategy(kind, &self.prepared[g], self.p, &self.start, seed)
+    }
+
+    /// `run(pair, kind)` for every pair (in parallel) and strategy; per strategy, the results
+    /// in pair order.
+    fn per_strategy<T: Send>(
+        &self,
+        run: impl Fn((usize, usize), StrategyKind) -> Result<T> + Sync,
+    ) -> Result<Vec<Vec<T>>> {
+        let rows: Vec<Vec<T>> = self
+            .pairs
+            .par_iter()
+            .map(|&pair| self.kinds.iter().map(|&k| run(pair, k)).collect())
+            .collect::<Result<_>>()?;
+        let mut columns: Vec<Vec<T>> = self.kinds.iter().map(|_| Vec::new()).collect();
+        for row in rows {
+            for (column, v) in columns.iter_mut().zip(row) {
+                column.push(v);
+            }
+        }
+        Ok(columns)
+    }
+}
+
 /// Runs the comparison of Table 3.2 (see the module docs).
 ///
 /// # Errors
@@ -335,43 +402,28 @@ fn make_strategy(
 /// non-positive speed, step or limit, a start outside the box, no applicable strategy); errors
 /// of the ergodic controller's pre-processing.
 pub fn compare(p: &CompareParams) -> Result<CompareReport> {
-    let kinds = p.validate()?;
-    let prepared = prepare(p, &kinds)?;
-    let radius = target_radius(p.dim, p.target_fraction);
-    let start = p.start();
-    let sim = p.sim();
-    let pairs: Vec<(usize, usize)> = (0..p.gmms)
-        .flat_map(|g| (0..p.trials).map(move |t| (g, t)))
-        .collect();
-    let rows: Vec<Vec<Option<f64>>> = pairs
-        .par_iter()
-        .map(|&(g, t)| {
-            let prep = &prepared[g];
-            let mut rng = ChaCha8Rng::seed_from_u64(mix(p.seed, &[g as u64, t as u64, 1]));
-            let target = Target::sample(&prep.gmm, radius, &mut rng);
-            let seed = mix(p.seed, &[g as u64, t as u64, 2]);
-            kinds
-                .iter()
-                .map(|&k| {
-                    let mut s = make_strategy(k, prep, p, &start, seed)?;
-                    Ok(super::run_trial(s.as_mut(), &start, &target, &sim))
-                })
-                .collect::<Result<Vec<_>>>()
-        })
-        .collect::<Result<_>>()?;
-    let records = kinds
+    let s = Setup::new(p)?;
+    let times = s.per_strategy(|pair, kind| {
+        let (target, _) = s.target(pair);
+        let mut strategy = s.strategy(kind, pair)?;
+        Ok(super::run_trial(
+            strategy.as_mut(),
+            &s.start,
+            &target,
+            &s.sim,
+        ))
+    })?;
+    let records = s
+        .kinds
         .iter()
-        .enumerate()
-        .map(|(j, k)| {
-            let times: Vec<Option<f64>> = rows.iter().map(|r| r[j]).collect();
-            record(k.name(), times, p.time_limit)
-        })
+        .zip(times)
+        .map(|(k, times)| record(k.name(), times, p.time_limit))
         .collect();
     Ok(CompareReport {
         dim: p.dim,
         gmms: p.gmms,
         trials: p.trials,
-        target_radius: radius,
+        target_radius: s.radius,
         time_limit: p.time_limit,
         records,
     })
@@ -460,55 +512,37 @@ pub fn cumulative_curves(p: &CurveParams) -> Result<CurveReport> {
         return Err(Error::param("attempts", "must be at least 1"));
     }
     let b = &p.base;
-    let kinds = b.validate()?;
-    let prepared = prepare(b, &kinds)?;
-    let radius = target_radius(b.dim, b.target_fraction);
-    let start = b.start();
-    let sim = b.sim();
-    let pairs: Vec<(usize, usize)> = (0..b.gmms)
-        .flat_map(|g| (0..b.trials).map(move |t| (g, t)))
-        .collect();
-    let runs: Vec<Vec<Vec<Option<f64>>>> = pairs
-        .par_iter()
-        .map(|&(g, t)| {
-            let prep = &prepared[g];
-            let seed = mix(b.seed, &[g as u64, t as u64, 2]);
-            kinds
-                .iter()
-                .map(|&k| {
-                    let mut rng = ChaCha8Rng::seed_from_u64(mix(b.seed, &[g as u64, t as u64, 1]));
-                    let mut target = Target::sample(&prep.gmm, radius, &mut rng);
-                    let mut s = make_strategy(k, prep, b, &start, seed)?;
-                    s.reset(&start);
-                    let mut stepper = Stepper::new(b.dim);
-                    let mut state = start.clone();
-                    let mut hits = Vec::with_capacity(p.attempts);
-                    for c in 0..p.attempts {
-                        if c > 0 {
-                            s.restart(&start);
-                        }
-                        state.copy_from_slice(&start);
-                        hits.push(stepper.run_until_hit(
-                            s.as_mut(),
-                            &mut state,
-                            &target,
-                            &sim,
-                            b.time_limit,
-                        ));
-                        if p.resample_target {
-                            target = Target::sample(&prep.gmm, radius, &mut rng);
-                        }
-                    }
-                    Ok(hits)
-                })
-                .collect::<Result<Vec<_>>>()
-        })
-        .collect::<Result<_>>()?;
-    let curves = kinds
+    let s = Setup::new(b)?;
+    let runs = s.per_strategy(|pair, kind| {
+        let (mut target, mut rng) = s.target(pair);
+        let mut strategy = s.strategy(kind, pair)?;
+        strategy.reset(&s.start);
+        let mut stepper = Stepper::new(b.dim);
+        let mut state = s.start.clone();
+        let mut hits = Vec::with_capacity(p.attempts);
+        for c in 0..p.attempts {
+            if c > 0 {
+                strategy.restart(&s.start);
+            }
+            state.copy_from_slice(&s.start);
+            hits.push(stepper.run_until_hit(
+                strategy.as_mut(),
+                &mut state,
+                &target,
+                &s.sim,
+                b.time_limit,
+            ));
+            if p.resample_target {
+                target = Target::sample(&s.prepared[pair.0].gmm, s.radius, &mut rng);
+            }
+        }
+        Ok(hits)
+    })?;
+    let curves = s
+        .kinds
         .iter()
-        .enumerate()
-        .map(|(j, k)| {
-            let times: Vec<Vec<Option<f64>>> = runs.iter().map(|r| r[j].clone()).collect();
+        .zip(runs)
+        .map(|(k, times)| {
             let (mean, runs, mean_censored) = cumulative_means(&times, b.time_limit);
             Curve {
                 strategy: k.name().to_string(),
@@ -519,18 +553,18 @@ pub fn cumulative_curves(p: &CurveParams) -> Result<CurveReport> {
             }
         })
         .collect();
-    let direct_time = pairs
+    let direct_time = s
+        .pairs
         .iter()
-        .map(|&(g, t)| {
-            let mut rng = ChaCha8Rng::seed_from_u64(mix(b.seed, &[g as u64, t as u64, 1]));
-            let target = Target::sample(&prepared[g].gmm, radius, &mut rng);
-            (super::dist2(&target.center, &start).sqrt() - radius).max(0.0) / b.speed
+        .map(|&pair| {
+            let (target, _) = s.target(pair);
+            (super::dist2(&target.center, &s.start).sqrt() - s.radius).max(0.0) / b.speed
         })
         .sum::<f64>()
-        / pairs.len() as f64;
+        / s.pairs.len() as f64;
     Ok(CurveReport {
         dim: b.dim,
-        total_runs: pairs.len(),
+        total_runs: s.pairs.len(),
         curves,
         direct_time,
     })

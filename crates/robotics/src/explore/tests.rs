@@ -22,6 +22,29 @@ fn same_bytes_with_1_and_2_threads<T: std::fmt::Debug + Send>(
     one
 }
 
+/// A seeded random stream.
+fn rng(seed: u64) -> rand_chacha::ChaCha8Rng {
+    <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed)
+}
+
+/// The 2-D scene of the strategy tests: a mixture of six components, the default simulation,
+/// the target radius of Table 3.2, one target drawn from the mixture and the thesis's start.
+fn scene_2d() -> (crate::gmm::Gmm, SimParams, f64, Target, Vec<f64>) {
+    let gmm = crate::gmm::Gmm::random(2, 6, 0.01, 1).unwrap();
+    let r = target_radius(2, 0.005);
+    let target = Target::sample(&gmm, r, &mut rng(3));
+    (gmm, SimParams::default(), r, target, default_start(2))
+}
+
+/// A small ergodic controller from the closed-form coefficients of the mixture.
+fn small_ergodic() -> ErgodicStrategyParams {
+    ErgodicStrategyParams {
+        basis: 6,
+        closed_form: true,
+        ..ErgodicStrategyParams::default()
+    }
+}
+
 /// Length of the polyline from `start` through row-major `points` (`d` columns).
 fn path_length(start: &[f64], points: &[f64]) -> f64 {
     let d = start.len();
@@ -127,12 +150,7 @@ fn spiral_covers_the_square() {
 
 #[test]
 fn spirals_and_sampling_find_targets() {
-    let gmm = crate::gmm::Gmm::random(2, 6, 0.01, 1).unwrap();
-    let sim = SimParams::default();
-    let r = target_radius(2, 0.005);
-    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
-    let target = Target::sample(&gmm, r, &mut rng);
-    let start = default_start(2);
+    let (gmm, sim, r, target, start) = scene_2d();
     let mut spiral = PathStrategy::spiral(&start, coverage_pitch(2, r), 0.1, 0.01).unwrap();
     assert!(run_trial(&mut spiral, &start, &target, &sim).is_some());
     // A target centred within 2.5 std of a component lies in the region the ellipsoidal
@@ -143,8 +161,7 @@ fn spirals_and_sampling_find_targets() {
     let std = gmm.covariance(0)[0].sqrt();
     let mut swept = 0;
     for seed in 0..40 {
-        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
-        let t = Target::sample(&gmm, r, &mut rng);
+        let t = Target::sample(&gmm, r, &mut rng(seed));
         let near = (0..gmm.components()).any(|k| dist2(gmm.mean(k), &t.center).sqrt() < 2.5 * std);
         if !near {
             continue;
@@ -374,12 +391,7 @@ fn issue10_restarted_baselines_do_not_return_to_the_target() {
 /// The restart of each strategy, one by one.
 #[test]
 fn restart_keeps_memory_but_not_the_place() {
-    let gmm = crate::gmm::Gmm::random(2, 6, 0.01, 1).unwrap();
-    let sim = SimParams::default();
-    let r = target_radius(2, 0.005);
-    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
-    let target = Target::sample(&gmm, r, &mut rng);
-    let start = default_start(2);
+    let (gmm, sim, r, target, start) = scene_2d();
     let again = |s: &mut dyn Strategy| {
         s.restart(&start);
         let mut state = start.clone();
@@ -395,12 +407,7 @@ fn restart_keeps_memory_but_not_the_place() {
     assert!(first.is_some());
     assert_ne!(again(&mut s), first);
     // The ergodic controller keeps its statistics across a restart and drops them on reset.
-    let params = ErgodicStrategyParams {
-        basis: 6,
-        closed_form: true,
-        ..ErgodicStrategyParams::default()
-    };
-    let prep = ErgodicPrepared::new(&gmm, &params, 0.1, 0.01).unwrap();
+    let prep = ErgodicPrepared::new(&gmm, &small_ergodic(), 0.1, 0.01).unwrap();
     let mut e = ErgodicStrategy::new(prep.controller().unwrap());
     let hit = run_trial(&mut e, &start, &target, &sim).unwrap();
     // One controller step per simulation step, the last one the step of the hit.
@@ -419,11 +426,7 @@ fn ergodic_strategy_runs_in_compare_and_curves() {
         trials: 2,
         time_limit: 200.0,
         strategies: vec![StrategyKind::Ergodic],
-        ergodic: ErgodicStrategyParams {
-            basis: 6,
-            closed_form: true,
-            ..ErgodicStrategyParams::default()
-        },
+        ergodic: small_ergodic(),
         ..CompareParams::thesis(2)
     };
     let a = same_bytes_with_1_and_2_threads(|| compare(&p).unwrap());
@@ -442,12 +445,7 @@ fn ergodic_strategy_runs_in_compare_and_curves() {
 #[test]
 fn ergodic_strategy_leaves_a_face() {
     let gmm = crate::gmm::Gmm::isotropic(vec![1.0], vec![vec![0.5, 0.5, 0.5]], 0.01).unwrap();
-    let params = ErgodicStrategyParams {
-        basis: 6,
-        closed_form: true,
-        ..ErgodicStrategyParams::default()
-    };
-    let prep = ErgodicPrepared::new(&gmm, &params, 0.1, 0.01).unwrap();
+    let prep = ErgodicPrepared::new(&gmm, &small_ergodic(), 0.1, 0.01).unwrap();
     let mut s = prep.strategy().unwrap();
     let sim = SimParams::default();
     let target = Target {
