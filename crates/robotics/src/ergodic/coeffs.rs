@@ -328,11 +328,7 @@ pub fn dense_coefficients(density: &dyn BatchFn, basis: &Basis, nodes: usize) ->
     let mut pts = vec![0.0; m * d];
     let mut idx = vec![0usize; d];
     for p in 0..m {
-        let mut rest = p;
-        for i in (0..d).rev() {
-            idx[i] = rest % nodes;
-            rest /= nodes;
-        }
+        unravel(p, nodes, &mut idx);
         for i in 0..d {
             pts[p * d + i] = xs[i][idx[i]];
         }
@@ -343,20 +339,14 @@ pub fn dense_coefficients(density: &dyn BatchFn, basis: &Basis, nodes: usize) ->
     let mut mass = 0.0;
     let mut kidx = vec![0usize; d];
     for p in 0..m {
-        let mut rest = p;
+        unravel(p, nodes, &mut idx);
         let mut w = vals[p];
         for i in (0..d).rev() {
-            idx[i] = rest % nodes;
-            rest /= nodes;
             w *= ws[i][idx[i]];
         }
         mass += w;
         for (q, cq) in c.iter_mut().enumerate() {
-            let mut rest = q;
-            for i in (0..d).rev() {
-                kidx[i] = rest % kk;
-                rest /= kk;
-            }
+            unravel(q, kk, &mut kidx);
             let mut v = w;
             for i in 0..d {
                 v *= phi[i][idx[i] * kk + kidx[i]];
@@ -422,11 +412,7 @@ pub fn gmm_coefficients_dense(basis: &Basis, g: &MixtureParams<'_>) -> Result<Ve
     let mut kidx = vec![0usize; d];
     let mut t = vec![0.0; d];
     for (q, o) in out.iter_mut().enumerate() {
-        let mut rest = q;
-        for i in (0..d).rev() {
-            kidx[i] = rest % kk;
-            rest /= kk;
-        }
+        unravel(q, kk, &mut kidx);
         let mut scale = 1.0;
         for i in 0..d {
             scale *= basis.scale(i, kidx[i]);
@@ -540,6 +526,15 @@ pub fn weights_tt(d: usize, basis_size: usize, tol: f64) -> Result<TensorTrain> 
     Ok(tt.round(tol, usize::MAX)?)
 }
 
+/// The C-order multi-index of entry `flat` of an array over `{0..n-1}^d` (`d = idx.len()`),
+/// into `idx` (the last index runs fastest).
+fn unravel(mut flat: usize, n: usize, idx: &mut [usize]) {
+    for i in idx.iter_mut().rev() {
+        *i = flat % n;
+        flat /= n;
+    }
+}
+
 /// The weights as a dense C-order array over `{0..K-1}^d`.
 ///
 /// # Errors
@@ -551,11 +546,7 @@ pub fn weights_dense(basis: &Basis) -> Result<Vec<f64>> {
     let mut idx = vec![0usize; d];
     Ok((0..nk)
         .map(|q| {
-            let mut rest = q;
-            for i in (0..d).rev() {
-                idx[i] = rest % kk;
-                rest /= kk;
-            }
+            unravel(q, kk, &mut idx);
             weight(&idx)
         })
         .collect())
