@@ -9,15 +9,15 @@ Evaluations are counted inside the function wrappers of the peers, and taken fro
 report of `tt`.
 """
 
-import argparse
-import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
 
 import numpy as np
+
+from peers import (arg_parser, best_reported, best_time, read_cores, run_tt, tt_eval,
+                   write_cores, write_rows)
 
 SEED = 20261213
 
@@ -72,14 +72,6 @@ def problems(quick):
         dict(name="gmm5-30d", d=30, n=n, lo=-1.0, hi=1.0, tol=1e-6,
              fn=gmm(30, 5, 1.0, 7)),
     ]
-
-
-def tt_eval(cores, idx):
-    """Evaluate a TT given as (r0, n, r1) numpy cores at integer multi-indices (rows)."""
-    v = np.ones((idx.shape[0], 1))
-    for k, g in enumerate(cores):
-        v = np.einsum("sa,sab->sb", v, g[:, idx[:, k], :].transpose(1, 0, 2))
-    return v[:, 0]
 
 
 def tt_rel_diff(a, b):
@@ -149,23 +141,19 @@ def run_tntorch(p, nodes, test_idx, y_test):
                 max_rank=max(c.shape[2] for c in cores))
 
 
-def run_tt(p, tt_bin, test_idx, y_test, threads, tol):
+def run_cross(p, tt_bin, test_idx, y_test, threads, tol):
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "model.npz")
-        cmd = [tt_bin, "cross", "--expr", p["fn"][1], "--dim", str(p["d"]),
-               "--bounds", f"{p['lo']!r}:{p['hi']!r}", "--grid", str(p["n"]),
-               "--tol", str(tol), "--seed", "0", "--output", out, "--json"]
+        args = ["cross", "--expr", p["fn"][1], "--dim", str(p["d"]),
+                "--bounds", f"{p['lo']!r}:{p['hi']!r}", "--grid", str(p["n"]),
+                "--tol", str(tol), "--seed", "0", "--output", out, "--json"]
         env = dict(os.environ)
         if threads:
             env["RAYON_NUM_THREADS"] = str(threads)
         t0 = time.perf_counter()
-        res = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        rep = run_tt(tt_bin, args, env=env)
         secs = time.perf_counter() - t0
-        if res.returncode != 0:
-            raise RuntimeError(f"tt failed: {res.stderr}")
-        rep = json.loads(res.stdout.strip().splitlines()[-1])
-        z = np.load(out)
-        cores = [z[f"core_{k}"] for k in range(p["d"])]
+        cores = read_cores(out, p["d"])
     err = rel_err(y_test, tt_eval(cores, test_idx))
     return dict(method="tt", seconds=secs, evals=rep["evals"], error=err,
                 max_rank=rep["max_rank"], internal_seconds=rep["seconds"], tol=tol)
@@ -188,25 +176,16 @@ def run_rounding(tt_bin, quick, repeat):
         a = teneva.rand([n] * d, r, seed=1)
         b = teneva.rand([n] * d, r, seed=2)
         s = teneva.add(a, teneva.mul(1e-3, b))
-        best_t = np.inf
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            y = teneva.truncate(s, 1e-12, r)
-            best_t = min(best_t, time.perf_counter() - t0)
+        best_t, y = best_time(repeat, lambda: teneva.truncate(s, 1e-12, r))
         err_teneva = tt_rel_diff(s, y)
         with tempfile.TemporaryDirectory() as tmp:
             src = os.path.join(tmp, "s.npz")
             out = os.path.join(tmp, "y.npz")
-            np.savez(src, **{f"core_{k}": g for k, g in enumerate(s)})
-            best_o = np.inf
-            for _ in range(repeat):
-                res = subprocess.run([tt_bin, "round", src, "--tol", "1e-12", "--max-rank",
-                                      str(r), "--output", out, "--json"],
-                                     capture_output=True, text=True, check=True)
-                rep = json.loads(res.stdout.strip().splitlines()[-1])
-                best_o = min(best_o, rep["seconds"])
-            z = np.load(out)
-            ours = [z[f"core_{k}"] for k in range(d)]
+            write_cores(src, s)
+            best_o, _ = best_reported(repeat, lambda: run_tt(
+                tt_bin, ["round", src, "--tol", "1e-12", "--max-rank", str(r),
+                         "--output", out, "--json"]))
+            ours = read_cores(out, d)
         err_ours = tt_rel_diff(s, ours)
         case = f"d={d},n={n},r={r}"
         print(f"{case:<20}{best_t:>10.4f}{best_o:>10.4f}{best_t / best_o:>7.1f}x"
@@ -217,11 +196,7 @@ def run_rounding(tt_bin, quick, repeat):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--tt", required=True)
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--repeat", type=int, default=3, help="best wall time of this many runs")
-    ap.add_argument("--out", default=None, help="write the results as JSON here")
+    ap = arg_parser(repeat=3)
     ap.add_argument("--threads", type=int, default=None, help="RAYON_NUM_THREADS for tt")
     args = ap.parse_args()
     rows = []
@@ -255,7 +230,7 @@ def main():
         for tol in (p["tol"] * f for f in (1, 0.1, 0.01, 0.001)):
             ours = None
             for _ in range(args.repeat):
-                r = run_tt(p, args.tt, test_idx, y_test, args.threads, tol)
+                r = run_cross(p, args.tt, test_idx, y_test, args.threads, tol)
                 if ours is None or r["seconds"] < ours["seconds"]:
                     ours = r
             if ours["error"] <= target:
@@ -280,9 +255,7 @@ def main():
                   f"{fastest['seconds'] / ours['seconds']:.1f}x faster wall time, "
                   f"{ours['evals'] / max(fastest['evals'], 1):.2f}x the evaluations")
     rows.extend(run_rounding(args.tt, args.quick, args.repeat))
-    if args.out:
-        with open(args.out, "w") as fh:
-            json.dump(rows, fh, indent=1)
+    write_rows(args.out, rows)
 
 
 if __name__ == "__main__":

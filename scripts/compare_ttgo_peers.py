@@ -8,21 +8,12 @@ probability of the samples (both should agree within the Monte-Carlo error). opt
 return the largest |P| found; we report the value each finds and the time.
 """
 
-import argparse
-import json
 import os
-import subprocess
 import tempfile
-import time
 
 import numpy as np
 
-
-def tt_eval(cores, idx):
-    v = np.ones((idx.shape[0], 1))
-    for k, g in enumerate(cores):
-        v = np.einsum("sa,sab->sb", v, g[:, idx[:, k], :].transpose(1, 0, 2))
-    return v[:, 0]
+from peers import arg_parser, best_reported, best_time, run_tt, tt_eval, write_cores, write_rows
 
 
 class ScalarChoice:
@@ -41,13 +32,6 @@ class ScalarChoice:
         return getattr(self.g, name)
 
 
-def run(tt_bin, args, out_json=True):
-    res = subprocess.run([tt_bin] + args, capture_output=True, text=True)
-    if res.returncode != 0:
-        raise SystemExit(f"tt {' '.join(args)} failed: {res.stderr}")
-    return json.loads(res.stdout.strip().splitlines()[-1]) if out_json else None
-
-
 def sampling(tt_bin, repeat, quick):
     import teneva
 
@@ -57,23 +41,14 @@ def sampling(tt_bin, repeat, quick):
     with tempfile.TemporaryDirectory() as tmp:
         src = os.path.join(tmp, "p.npz")
         out = os.path.join(tmp, "s.npy")
-        np.savez(src, **{f"core_{k}": g for k, g in enumerate(y)})
-        best_o = np.inf
-        for _ in range(repeat):
-            rep = run(tt_bin, ["sample", src, "--count", str(m), "--indices", "--seed", "1",
-                               "--output", out, "--json"])
-            best_o = min(best_o, rep["seconds"])
+        write_cores(src, y)
+        best_o, _ = best_reported(repeat, lambda: run_tt(
+            tt_bin, ["sample", src, "--count", str(m), "--indices", "--seed", "1",
+                     "--output", out, "--json"]))
         ours = np.load(out)
-        best_s = np.inf
-        for _ in range(max(1, repeat // 2)):
-            t0 = time.perf_counter()
-            theirs = teneva.sample_square(y, m, unique=False, seed=ScalarChoice(1))
-            best_s = min(best_s, time.perf_counter() - t0)
-        best_p = np.inf
-        for _ in range(max(1, repeat // 2)):
-            t0 = time.perf_counter()
-            teneva.sample(y, m, seed=1)
-            best_p = min(best_p, time.perf_counter() - t0)
+        best_s, theirs = best_time(repeat // 2, lambda: teneva.sample_square(
+            y, m, unique=False, seed=ScalarChoice(1)))
+        best_p, _ = best_time(repeat // 2, lambda: teneva.sample(y, m, seed=1))
     lp_o = np.mean(np.log(tt_eval(y, ours) ** 2))
     lp_t = np.mean(np.log(tt_eval(y, np.asarray(theirs)) ** 2))
     flops = m * d * n * r * r * 2
@@ -99,16 +74,11 @@ def optima(tt_bin, repeat, quick):
         y = teneva.rand([n] * d, r, seed=2)
         with tempfile.TemporaryDirectory() as tmp:
             src = os.path.join(tmp, "p.npz")
-            np.savez(src, **{f"core_{j}": g for j, g in enumerate(y)})
-            best_o, rep = np.inf, None
-            for _ in range(repeat):
-                rep = run(tt_bin, ["search", src, "--extrema", "--beam", str(k), "--json"])
-                best_o = min(best_o, rep["seconds"])
-        best_t = np.inf
-        for _ in range(max(1, repeat // 2)):
-            t0 = time.perf_counter()
-            i_min, y_min, i_max, y_max = teneva.optima_tt(y, k)
-            best_t = min(best_t, time.perf_counter() - t0)
+            write_cores(src, y)
+            best_o, rep = best_reported(repeat, lambda: run_tt(
+                tt_bin, ["search", src, "--extrema", "--beam", str(k), "--json"]))
+        best_t, (i_min, y_min, i_max, y_max) = best_time(
+            repeat // 2, lambda: teneva.optima_tt(y, k))
         ours = max(abs(rep["min"]["value"]), abs(rep["max"]["value"]))
         theirs = max(abs(y_min), abs(y_max))
         print(f"optima (min and max), d={d}, n={n}, r={r}, beam {k}: tt {best_o:.4f} s, "
@@ -123,16 +93,8 @@ def optima(tt_bin, repeat, quick):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--tt", required=True)
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--out")
-    a = ap.parse_args()
-    rows = sampling(a.tt, a.repeat, a.quick) + optima(a.tt, a.repeat, a.quick)
-    if a.out:
-        with open(a.out, "w") as f:
-            json.dump(rows, f, indent=1)
+    a = arg_parser(repeat=5).parse_args()
+    write_rows(a.out, sampling(a.tt, a.repeat, a.quick) + optima(a.tt, a.repeat, a.quick))
 
 
 if __name__ == "__main__":
