@@ -31,7 +31,7 @@
 use super::compare::{mix, record, StrategyRecord};
 use super::ergodic::{ErgodicPrepared, ErgodicStrategyParams};
 use super::{
-    clamp_unit, limit_speed, target_radius, SamplingStrategy, SimParams, Strategy, Target,
+    clamp_unit, limit_speed, target_radius, SamplingStrategy, SimParams, Stepper, Strategy, Target,
 };
 use crate::error::{Error, Result};
 use crate::gmm::{
@@ -311,17 +311,11 @@ pub fn insertion(p: &InsertionParams) -> Result<InsertionReport> {
         s.reset(&start);
         let steps = (p.sim.time_limit / p.sim.dt).ceil() as usize + 1;
         let mut plan = Vec::with_capacity(steps * 6);
-        let mut x = start.clone();
-        let mut u = vec![0.0; 6];
-        plan.extend_from_slice(&x);
-        for _ in 1..steps {
-            s.command(&x, &mut u);
-            limit_speed(&mut u, p.sim.speed);
-            for (xi, ui) in x.iter_mut().zip(&u) {
-                *xi += ui * p.sim.dt;
-            }
-            clamp_unit(&mut x);
-            plan.extend_from_slice(&x);
+        plan.extend_from_slice(&start);
+        let mut stepper = Stepper::new(6);
+        for k in 1..steps {
+            stepper.step(s.as_mut(), &plan[(k - 1) * 6..k * 6], &p.sim);
+            plan.extend_from_slice(&stepper.next);
         }
         plan
     };
