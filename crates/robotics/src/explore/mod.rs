@@ -18,18 +18,17 @@
 //! `restart` when the system is put back at the start within a run (Figure 3.6), `command` at
 //! every step with the *actual* state. See [`strategies`] for sampling-based
 //! exploration, the Archimedean / cylindrical spiral and the mixture of ellipsoidal spirals,
-//! [`ergodic`] for the adapter over [`crate::ergodic`], [`compare()`] for Table 3.2 and the
-//! cumulative-average curves of Figure 3.6, and [`insertion`] for the simulated 6-D insertion.
+//! [`ergodic`] for the adapter over [`crate::ergodic`], [`compare()`] for Table 3.2, [`curves`] for
+//! the cumulative-average curves of Figure 3.6, and [`insertion`] for the simulated 6-D insertion.
 
 pub mod compare;
+pub mod curves;
 pub mod ergodic;
 pub mod insertion;
 pub mod strategies;
 
-pub use compare::{
-    compare, cumulative_curves, CompareParams, CompareReport, Curve, CurveParams, CurveReport,
-    StrategyKind, StrategyRecord,
-};
+pub use compare::{compare, CompareParams, CompareReport, StrategyKind, StrategyRecord};
+pub use curves::{cumulative_curves, Curve, CurveParams, CurveReport};
 pub use ergodic::{ErgodicPrepared, ErgodicStrategy, ErgodicStrategyParams};
 pub use strategies::{PathStrategy, SamplingStrategy};
 
