@@ -1,7 +1,8 @@
 //! `tt ergodic`: ergodic exploration with TT (thesis chapter 3), one module per nested
-//! subcommand: [`run`] a scenario and write the trajectory, the metric and plots; [`bench`] the
-//! control step and pre-processing (Table 3.1); [`compare`] exploration strategies (Table 3.2,
-//! Figure 3.6). They share only [`params`] (and [`crate::common`]).
+//! subcommand: [`run`](mod@run) a scenario and write the trajectory, the metric and plots;
+//! [`bench`](mod@bench) the control step and pre-processing (Table 3.1);
+//! [`compare`](mod@compare) exploration strategies (Table 3.2, Figure 3.6). They share only
+//! [`params`](mod@params) (and [`crate::common`]).
 
 mod bench;
 mod compare;
