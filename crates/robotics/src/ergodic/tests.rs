@@ -1,7 +1,7 @@
 use super::stats::Stats;
 use super::*;
 use crate::Error;
-use tensortrain::func::PointFn;
+use tensortrain::func::{BatchFn, PointFn};
 use tensortrain::testfns::{Gaussian, Gmm};
 
 fn unit(d: usize, k: usize) -> Basis {
@@ -57,6 +57,17 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 }
 fn max_abs(a: &[f64]) -> f64 {
     a.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+/// The Frobenius norm of `a - b`.
+fn frobenius_dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+fn frobenius(a: &[f64]) -> f64 {
+    a.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 #[test]
@@ -174,13 +185,7 @@ fn weights_tt_is_low_rank_and_accurate() {
         let tt = weights_tt(d, k, tol).unwrap();
         let dense = weights_dense(&basis).unwrap();
         let full = tt.full().unwrap();
-        let err: f64 = full
-            .iter()
-            .zip(&dense)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt();
-        let nrm: f64 = dense.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let (err, nrm) = (frobenius_dist(&full, &dense), frobenius(&dense));
         // Rounding to tol on top of a cross at tol / 10.
         assert!(err <= 1.2 * tol * nrm, "d={d}: {err} vs {}", tol * nrm);
         assert!(tt.max_rank() <= 6, "d={d}: ranks {:?}", tt.ranks());
@@ -260,13 +265,7 @@ fn stats_rounding_meets_tolerance_with_a_cap() {
     s.round();
     let got = s.average().full().unwrap();
     let want: Vec<f64> = dense.iter().map(|v| v / 30.0).collect();
-    let err: f64 = got
-        .iter()
-        .zip(&want)
-        .map(|(a, b)| (a - b) * (a - b))
-        .sum::<f64>()
-        .sqrt();
-    let nrm: f64 = want.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let (err, nrm) = (frobenius_dist(&got, &want), frobenius(&want));
     assert!(err <= 1.01 * tol * nrm, "{err} vs {}", tol * nrm);
 }
 
@@ -409,30 +408,22 @@ fn runs_are_deterministic() {
 fn bad_input_is_an_error() {
     let basis = unit(2, 6);
     let p = CoefficientParams::for_basis(6);
+    // Negative somewhere, or zero everywhere: not a density.
     let neg = PointFn::new(2, |x: &[f64]| x[0] - 0.5);
-    let e = fourier_coefficients(&neg, &basis, &p).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::InvalidParam {
-                name: "density",
-                ..
-            }
-        ),
-        "{e}"
-    );
     let zero = PointFn::new(2, |_: &[f64]| 0.0);
-    let e = fourier_coefficients(&zero, &basis, &p).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            Error::InvalidParam {
-                name: "density",
-                ..
-            }
-        ),
-        "{e}"
-    );
+    for f in [&neg as &dyn BatchFn, &zero] {
+        let e = fourier_coefficients(f, &basis, &p).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::InvalidParam {
+                    name: "density",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
     let nan = PointFn::new(2, |x: &[f64]| if x[0] > 0.5 { f64::NAN } else { 1.0 });
     assert!(fourier_coefficients(&nan, &basis, &p).is_err());
     let wrong_dim = PointFn::new(3, |_: &[f64]| 1.0);
@@ -441,25 +432,23 @@ fn bad_input_is_an_error() {
         Err(Error::Shape(_))
     ));
 
-    assert!(matches!(
-        Basis::cube(0, 0.0, 1.0, 6),
-        Err(Error::InvalidParam { name: "dim", .. })
-    ));
-    assert!(matches!(
-        Basis::cube(16, 0.0, 1.0, 6),
-        Err(Error::InvalidParam { name: "dim", .. })
-    ));
+    // Bad boxes and sizes, refused by name: (d, lo, hi, K).
+    for (d, lo, hi, k, name) in [
+        (0, 0.0, 1.0, 6, "dim"),
+        (16, 0.0, 1.0, 6, "dim"),
+        (2, 0.0, 1.0, 1, "basis"),
+        (2, 0.0, 1.0, 65, "basis"),
+        (2, 1.0, 1.0, 6, "bounds"),
+        (2, 0.0, f64::NAN, 6, "bounds"),
+    ] {
+        match Basis::cube(d, lo, hi, k) {
+            Err(Error::InvalidParam { name: got, .. }) => {
+                assert_eq!(got, name, "{d} {lo} {hi} {k}")
+            }
+            other => panic!("{d} {lo} {hi} {k}: {other:?}"),
+        }
+    }
     assert!(Basis::cube(15, 0.0, 1.0, 6).is_ok());
-    assert!(matches!(
-        Basis::cube(2, 0.0, 1.0, 1),
-        Err(Error::InvalidParam { name: "basis", .. })
-    ));
-    assert!(matches!(
-        Basis::cube(2, 0.0, 1.0, 65),
-        Err(Error::InvalidParam { name: "basis", .. })
-    ));
-    assert!(Basis::cube(2, 1.0, 1.0, 6).is_err());
-    assert!(Basis::cube(2, 0.0, f64::NAN, 6).is_err());
     assert!(weights_tt(16, 10, 1e-3).is_err());
 
     let (_, coeffs) = gmm2d();
@@ -479,47 +468,29 @@ fn bad_input_is_an_error() {
         Err(Error::Shape(_))
     ));
     assert_eq!(ctl.steps(), 0, "nothing is updated on error");
-    for bad in [
-        ErgodicParams {
-            u_max: 0.0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            dt: f64::INFINITY,
-            ..Default::default()
-        },
-        ErgodicParams {
-            dt: 0.6,
-            ..Default::default()
-        },
-        ErgodicParams {
-            max_rank: 0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            round_period: 0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            round_tol: 1.0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            weights_tol: 0.0,
-            ..Default::default()
-        },
-        ErgodicParams {
-            dynamics: Dynamics::SecondOrder { damping: -1.0 },
-            ..Default::default()
-        },
+    // Each bad parameter is refused by name.
+    let bad = |edit: fn(&mut ErgodicParams)| {
+        let mut p = ErgodicParams::default();
+        edit(&mut p);
+        p
+    };
+    for (name, p) in [
+        ("u_max", bad(|p| p.u_max = 0.0)),
+        ("dt", bad(|p| p.dt = f64::INFINITY)),
+        ("dt", bad(|p| p.dt = 0.6)),
+        ("max_rank", bad(|p| p.max_rank = 0)),
+        ("round_period", bad(|p| p.round_period = 0)),
+        ("round_tol", bad(|p| p.round_tol = 1.0)),
+        ("weights_tol", bad(|p| p.weights_tol = 0.0)),
+        (
+            "damping",
+            bad(|p| p.dynamics = Dynamics::SecondOrder { damping: -1.0 }),
+        ),
     ] {
-        assert!(
-            matches!(
-                ErgodicController::new(&coeffs, &bad),
-                Err(Error::InvalidParam { .. })
-            ),
-            "{bad:?}"
-        );
+        match ErgodicController::new(&coeffs, &p) {
+            Err(Error::InvalidParam { name: got, .. }) => assert_eq!(got, name, "{p:?}"),
+            other => panic!("{p:?}: {other:?}"),
+        }
     }
 }
 
