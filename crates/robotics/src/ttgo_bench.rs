@@ -27,7 +27,20 @@ use rand_chacha::ChaCha8Rng;
 use std::fmt;
 use std::time::Instant;
 use tensortrain::ttgo::local::Objective;
-use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod, Solution, TtgoModel};
+use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod, Selection, Solution, TtgoModel};
+
+/// The query protocol of appendix B.1, the same for TTGO and uniform candidates: exactly the
+/// `N` candidates drawn (no exploration samples added), the best `min(N, refine_best)` by
+/// true cost refined wherever they are, and every refined candidate counted (no merging of
+/// solutions, no filtering by density), so that the success rates count candidates as the
+/// thesis does.
+fn b1_query() -> QueryParams {
+    QueryParams::default()
+        .explore_samples(0)
+        .select(Selection::Best)
+        .diversity(Some(0.0))
+        .min_relative_density(0.0)
+}
 
 /// Default number of cases (task values).
 pub const DEFAULT_CASES: usize = 20;
@@ -344,7 +357,7 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
                 }
             }
             let t = Instant::now();
-            let qp = QueryParams::default().keep(keep);
+            let qp = b1_query().keep(keep);
             let p = model.polish(task, cost, &pts, &qp)?;
             uni.add(&p.solutions, threshold, t.elapsed().as_secs_f64());
         }
@@ -352,7 +365,7 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
         for &alpha in &params.alphas {
             let mut tt = Tally::default();
             for (c, task) in tasks.iter().enumerate() {
-                let qp = QueryParams::default()
+                let qp = b1_query()
                     .search(SearchMethod::Sample {
                         alpha,
                         samples: n,
