@@ -10,12 +10,12 @@ use robotics::ergodic::{
     NaiveController,
 };
 use std::hint::black_box;
-use tensortrain::testfns::Gmm;
+use tensortrain::gmm::Gmm;
 
 const K: usize = 10;
 
 fn setup(d: usize, c: usize) -> (Gmm, Basis, CoefficientParams) {
-    let g = Gmm::random(d, c, 0.005f64.sqrt(), (0.2, 0.8), 1).unwrap();
+    let g = Gmm::random_reference(d, c, 0.005, (0.2, 0.8), 1).unwrap();
     let basis = Basis::cube(d, 0.0, 1.0, K).unwrap();
     let mut p = CoefficientParams::for_basis(K);
     p.cross = p.cross.tolerance(1e-3);

@@ -26,9 +26,6 @@ pub enum Error {
         /// The tolerance on `|norm - 1|`.
         tol: f64,
     },
-    /// A matrix that must be symmetric positive definite (a covariance) is not.
-    #[error("not symmetric positive definite: {0}")]
-    NotPositiveDefinite(String),
     /// An error from the tensor-train library.
     #[error(transparent)]
     Tt(#[from] tensortrain::Error),

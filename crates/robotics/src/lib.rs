@@ -5,7 +5,7 @@
 //! - [`ergodic`]: spectral multiscale coverage (ergodic control) with TT Fourier coefficients
 //!   (thesis chapter 3, Algorithms 2-3).
 //! - [`quaternion`]: unit quaternions, log/exp maps on S^3, manifold means (thesis 3.4.2).
-//! - [`gmm`]: Gaussian mixture densities, EM fitting, demonstration sets (thesis 3.6.3).
+//! - [`gmm`]: the library's Gaussian mixtures, EM fitting, demonstration sets (thesis 3.6.3).
 //! - [`explore`]: exploration strategies and their comparison (thesis 3.6.1, Table 3.2).
 //! - [`ttgo_bench`]: TTGO against uniform initialization with the same local solver (thesis
 //!   appendix B.1).

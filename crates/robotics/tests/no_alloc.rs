@@ -6,7 +6,7 @@ use robotics::ergodic::{
 };
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use tensortrain::testfns::Gmm;
+use tensortrain::gmm::Gmm;
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
@@ -52,7 +52,7 @@ fn control_steps_do_not_allocate() {
         (4, Dynamics::SecondOrder { damping: 5.0 }),
         (6, Dynamics::FirstOrder),
     ] {
-        let gmm = Gmm::random(d, 3, 0.1, (0.3, 0.7), 5).unwrap();
+        let gmm = Gmm::random_reference(d, 3, 0.01, (0.3, 0.7), 5).unwrap();
         let basis = Basis::cube(d, 0.0, 1.0, 8).unwrap();
         let (coeffs, _) =
             fourier_coefficients(&gmm, &basis, &CoefficientParams::for_basis(8)).unwrap();

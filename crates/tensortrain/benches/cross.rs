@@ -15,7 +15,7 @@ use std::hint::black_box;
 use std::time::Duration;
 use tensortrain::cross::{cross_on_domain, CrossParams, Method};
 use tensortrain::func::{BatchFn, PointFn};
-use tensortrain::testfns::Gmm;
+use tensortrain::gmm::Gmm;
 use tensortrain::Domain;
 
 fn mixture(d: usize, r: usize, seed: u64) -> Gmm {

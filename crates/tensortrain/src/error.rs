@@ -38,6 +38,10 @@ pub enum Error {
     /// The user's function reported an error of its own.
     #[error("the function failed: {0}")]
     Function(String),
+    /// A matrix that must be symmetric positive definite (a covariance) is not; the message
+    /// names the matrix and the entry or pivot that fails.
+    #[error("not symmetric positive definite: {0}")]
+    NotPositiveDefinite(String),
     /// A dense linear-algebra routine failed even after its fallbacks.
     #[error("linear algebra failure: {0}")]
     Linalg(String),

@@ -43,6 +43,8 @@
 //! - [`func`]: the batched black-box traits and their adapters; [`func::expr`], the
 //!   expression language (`"exp(-(x0^2 + x1^2))"`) parsed and evaluated in batches.
 //! - [`cross`]: TT-cross approximation.
+//! - [`gmm`]: Gaussian densities and mixtures (full or isotropic covariances, log-sum-exp
+//!   log-densities, sampling, the thesis's random mixtures).
 //! - [`sample`]: TT distributions: marginals, sampling, conditioning.
 //! - [`ttgo`]: global optimization over a TT: top-k search, optima, local refinement, pipeline.
 //! - [`model`]: [`TtFunction`], a TT on its domain: the one model type (evaluate, integrate,
@@ -83,6 +85,7 @@ pub mod cross;
 pub mod domain;
 mod error;
 pub mod func;
+pub mod gmm;
 pub mod io;
 pub mod linalg;
 pub mod memory;
@@ -110,6 +113,7 @@ mod send_sync {
         assert_send_sync::<crate::Error>();
         assert_send_sync::<crate::func::expr::Expr>();
         assert_send_sync::<crate::testfns::GmmModes>();
+        assert_send_sync::<crate::gmm::Gmm>();
         assert_send_sync::<crate::ttgo::local::BatchObjective<crate::func::expr::Expr>>();
     }
 }

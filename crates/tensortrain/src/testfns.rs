@@ -7,7 +7,7 @@
 //! - exact low-rank fixtures ([`SeparableProduct`] rank 1, [`SumOfTerms`] rank 2,
 //!   [`TrigOfSum`] rank 2), each with `ranks()` and an exact `to_tt(&Domain)`;
 //! - densities with exact integrals: [`Gaussian`] (isotropic or full covariance) and the
-//!   mixture [`Gmm`] (integral over `R^d` = sum of its weights);
+//!   mixture [`Gmm`] (integral over `R^d` = sum of its weights), from [`crate::gmm`];
 //! - the benchmark functions of thesis appendix B.1 with their task parameters:
 //!   [`Rosenbrock`], [`RosenbrockTask`], [`Himmelblau`], [`HimmelblauTask`], [`Sinusoid`],
 //!   and the cost-to-density transform [`NegExp`] (`exp(-scale * c(x)^power)`);
@@ -23,13 +23,12 @@
 //! cost `-P`) and [`TestFunction::preferred_transform`] (the cost-to-density map TTGO
 //! should use, a [`TransformKind`]).
 
-mod density;
 mod gmm_modes;
 mod lowrank;
 mod suite;
 mod thesis;
 
-pub use density::{Gaussian, Gmm};
+pub use crate::gmm::{Gaussian, Gmm};
 pub use gmm_modes::GmmModes;
 pub use lowrank::{SeparableProduct, SumOfTerms, TrigOfSum, UnivariateFn};
 pub use suite::{
@@ -199,7 +198,7 @@ pub const MAX_DIM: usize = 1 << 16;
 /// `rosenbrock-task` has the task parameters `(a, b)` as its first two variables (even
 /// `d >= 4`); `himmelblau` uses `(a, b) = (11, 7)` (`d = 2`); `himmelblau-task` has
 /// variables `(a, b, y1, y2)` (`d = 4`); `schaffer` needs `d >= 2`; `gaussian` is the
-/// standard normal density on `[-5, 5]^d`; `gmm` is `Gmm::random(d, 4, 0.3, (-1, 1), 0)` on
+/// standard normal density on `[-5, 5]^d`; `gmm` is `Gmm::random_reference(d, 4, 0.09, (-1, 1), 0)` on
 /// `[-2, 2]^d`; `gmm-modes` is [`GmmModes`] with `beta = 25` on `[-2, 2]^d`; `product`,
 /// `sum`, `sin-of-sum` and `cos-of-sum` are the
 /// `standard` fixtures of [`SeparableProduct`], [`SumOfTerms`] and [`TrigOfSum`].
@@ -219,7 +218,10 @@ pub fn by_name(name: &str, d: usize) -> Result<Box<dyn TestFunction>> {
         "cos-of-sum" => Box::new(TrigOfSum::cos_of_sum(d)?),
         "dixon-price" => Box::new(DixonPrice::new(d)?),
         "gaussian" => Box::new(Gaussian::isotropic(vec![0.0; d], 1.0)?.with_bounds(-5.0, 5.0)?),
-        "gmm" => Box::new(Gmm::random(d, 4, 0.3, (-1.0, 1.0), 0)?.with_bounds(-2.0, 2.0)?),
+        // Standard deviation 0.3: the variance 0.3^2 gives back 0.3 exactly.
+        "gmm" => Box::new(
+            Gmm::random_reference(d, 4, 0.3 * 0.3, (-1.0, 1.0), 0)?.with_bounds(-2.0, 2.0)?,
+        ),
         "gmm-modes" => Box::new(GmmModes::new(d, GmmModes::DEFAULT_BETA)?),
         "griewank" => Box::new(Griewank::new(d)?),
         "himmelblau" => Box::new(Himmelblau::new(d, 11.0, 7.0)?),

@@ -8,7 +8,7 @@ use super::naive::NaiveController;
 use super::params::ErgodicParams;
 use crate::Result;
 use std::time::Instant;
-use tensortrain::testfns::Gmm;
+use tensortrain::gmm::Gmm;
 
 /// Variance of the isotropic components in Table 3.1.
 pub const TABLE_VARIANCE: f64 = 0.005;
@@ -83,13 +83,7 @@ fn median(v: &mut [f64]) -> f64 {
 /// Parameter, cross and controller errors.
 pub fn bench_dim(spec: &BenchSpec) -> Result<BenchRecord> {
     let d = spec.dim;
-    let gmm = Gmm::random(
-        d,
-        spec.components,
-        TABLE_VARIANCE.sqrt(),
-        (0.2, 0.8),
-        spec.seed,
-    )?;
+    let gmm = Gmm::random_reference(d, spec.components, TABLE_VARIANCE, (0.2, 0.8), spec.seed)?;
     let basis = Basis::cube(d, 0.0, 1.0, spec.basis)?;
     let t0 = Instant::now();
     let mut cp = CoefficientParams::for_basis(spec.basis);

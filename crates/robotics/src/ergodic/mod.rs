@@ -24,9 +24,9 @@
 //!
 //! ```
 //! use robotics::ergodic::{fourier_coefficients, Basis, CoefficientParams, ErgodicController, ErgodicParams};
-//! use tensortrain::testfns::{Gaussian, Gmm};
+//! use tensortrain::gmm::{Gaussian, Gmm};
 //!
-//! let gmm = Gmm::new(vec![1.0], vec![Gaussian::isotropic(vec![0.5, 0.5], 0.1)?])?;
+//! let gmm = Gmm::new(vec![1.0], vec![Gaussian::isotropic(vec![0.5, 0.5], 0.01)?])?;
 //! let basis = Basis::cube(2, 0.0, 1.0, 8)?;
 //! let (coeffs, _) = fourier_coefficients(&gmm, &basis, &CoefficientParams::for_basis(8))?;
 //! let mut ctl = ErgodicController::new(&coeffs, &ErgodicParams::default())?;

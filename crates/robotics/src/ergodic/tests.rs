@@ -2,7 +2,7 @@ use super::stats::Stats;
 use super::*;
 use crate::Error;
 use tensortrain::func::PointFn;
-use tensortrain::testfns::{Gaussian, Gmm};
+use tensortrain::gmm::Gmm;
 
 fn unit(d: usize, k: usize) -> Basis {
     Basis::cube(d, 0.0, 1.0, k).unwrap()
@@ -41,12 +41,7 @@ fn inner_mixture(d: usize) -> (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
 }
 
 fn gmm_of(w: &[f64], means: &[Vec<f64>], covs: &[Vec<f64>]) -> Gmm {
-    let comps = means
-        .iter()
-        .zip(covs)
-        .map(|(m, c)| Gaussian::new(m.clone(), c).unwrap())
-        .collect();
-    Gmm::new(w.to_vec(), comps).unwrap()
+    Gmm::full(w.to_vec(), means.to_vec(), covs.to_vec()).unwrap()
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -322,7 +317,7 @@ fn tt_commands_equal_naive_commands() {
 }
 
 fn gmm2d() -> (Gmm, Coefficients) {
-    let g = Gmm::isotropic(vec![0.4, 0.6], vec![vec![0.3, 0.35], vec![0.7, 0.6]], 0.1).unwrap();
+    let g = Gmm::isotropic(vec![0.4, 0.6], vec![vec![0.3, 0.35], vec![0.7, 0.6]], 0.01).unwrap();
     let basis = unit(2, 10);
     let (c, _) = fourier_coefficients(&g, &basis, &CoefficientParams::for_basis(10)).unwrap();
     (g, c)
@@ -536,7 +531,7 @@ fn public_types_are_send_sync() {
 fn metric_decreases_in_6d_with_the_default_rank_cap() {
     // Regression: unweighted rounding of W(t) at rank 12 let the 6-D metric grow.
     let d = 6;
-    let g = Gmm::random(d, 4, 0.005f64.sqrt(), (0.2, 0.8), 0).unwrap();
+    let g = Gmm::random_reference(d, 4, 0.005, (0.2, 0.8), 0).unwrap();
     let basis = unit(d, 8);
     let (c, _) = fourier_coefficients(&g, &basis, &CoefficientParams::for_basis(8)).unwrap();
     let mut ctl = ErgodicController::new(&c, &ErgodicParams::default()).unwrap();

@@ -1,7 +1,7 @@
 //! The exploration comparison: Table 3.2 ([`compare`]) and Figure 3.6 ([`cumulative_curves`]).
 //!
-//! For `gmms` random mixtures ([`Gmm::random`]: `components` equally weighted isotropic
-//! Gaussians of variance `variance`, means uniform in the box) and `trials` targets per
+//! For `gmms` random mixtures ([`Gmm::random_exploration`]: `components` equally weighted
+//! isotropic Gaussians of variance `variance`, means uniform in the box) and `trials` targets per
 //! mixture, every strategy runs one attempt from the same start. The `(gmm, trial)` pairs run
 //! in parallel with rayon; every random stream is seeded from `(seed, gmm, trial)`, so the
 //! report is the same with any number of threads.
@@ -293,7 +293,8 @@ fn prepare(p: &CompareParams, kinds: &[StrategyKind]) -> Result<Vec<PreparedGmm>
     (0..p.gmms)
         .into_par_iter()
         .map(|g| {
-            let gmm = Gmm::random(p.dim, p.components, p.variance, mix(p.seed, &[g as u64]))?;
+            let gmm =
+                Gmm::random_exploration(p.dim, p.components, p.variance, mix(p.seed, &[g as u64]))?;
             let ergodic = if kinds.contains(&StrategyKind::Ergodic) {
                 Some(ErgodicPrepared::new(&gmm, &p.ergodic, p.speed, p.dt)?)
             } else {

@@ -65,14 +65,11 @@ impl ErgodicPrepared {
     /// # Errors
     /// Basis, coefficient and parameter errors of [`crate::ergodic`].
     pub fn new(gmm: &Gmm, p: &ErgodicStrategyParams, speed: f64, dt: f64) -> Result<Self> {
-        let basis = Basis::cube(gmm.dim(), 0.0, 1.0, p.basis)?;
+        let basis = Basis::cube(gmm.ndim(), 0.0, 1.0, p.basis)?;
         let coefficients = if p.closed_form {
-            let means: Vec<Vec<f64>> = (0..gmm.components())
-                .map(|k| gmm.mean(k).to_vec())
-                .collect();
-            let covs: Vec<Vec<f64>> = (0..gmm.components())
-                .map(|k| gmm.covariance(k).to_vec())
-                .collect();
+            let comps = gmm.components();
+            let means: Vec<Vec<f64>> = comps.iter().map(|c| c.mean().to_vec()).collect();
+            let covs: Vec<Vec<f64>> = comps.iter().map(|c| c.covariance().into_owned()).collect();
             gmm_coefficients_diagonal(
                 &basis,
                 &MixtureParams {

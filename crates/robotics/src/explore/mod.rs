@@ -143,7 +143,7 @@ impl Target {
     /// Draws a centre from `gmm` until it lies in the unit box (at most 10 000 tries, then the
     /// last draw is clamped into the box).
     pub fn sample<R: Rng + ?Sized>(gmm: &Gmm, radius: f64, rng: &mut R) -> Target {
-        let mut c = vec![0.0; gmm.dim()];
+        let mut c = vec![0.0; gmm.ndim()];
         for _ in 0..10_000 {
             gmm.sample_into(rng, &mut c);
             if in_unit_box(&c) {

@@ -68,7 +68,7 @@ impl SamplingStrategy {
     /// Tracks samples of `gmm` at `speed` with step `dt`; `reset` restarts the sample stream,
     /// `restart` continues it with a new waypoint.
     pub fn new(gmm: Gmm, speed: f64, dt: f64, seed: u64) -> Self {
-        let d = gmm.dim();
+        let d = gmm.ndim();
         SamplingStrategy {
             gmm,
             seed,
@@ -192,15 +192,16 @@ impl PathStrategy {
         speed: f64,
         dt: f64,
     ) -> Option<Self> {
-        let d = gmm.dim();
+        let d = gmm.ndim();
         if d != 2 && d != 3 {
             return None;
         }
-        let mut order: Vec<usize> = (0..gmm.components()).collect();
+        let mut order: Vec<usize> = (0..gmm.components().len()).collect();
         order.sort_by(|&a, &b| gmm.weights()[b].total_cmp(&gmm.weights()[a]));
         let mut pts = Vec::new();
         for k in order {
-            let sigma_max = largest_eigenvalue(gmm.covariance(k), d).sqrt();
+            let c = &gmm.components()[k];
+            let sigma_max = largest_eigenvalue(&c.covariance(), d).sqrt();
             let pw = pitch / sigma_max;
             let local: Vec<f64> = if d == 2 {
                 archimedean(pw, stds, 0.5 * pw)
@@ -210,11 +211,10 @@ impl PathStrategy {
             } else {
                 spherical_shells(pw, stds, 0.5 * pw)
             };
-            let (mu, l) = (gmm.mean(k), gmm.cholesky_factor(k));
             for w in local.chunks_exact(d) {
-                for i in 0..d {
-                    pts.push(mu[i] + (0..=i).map(|j| l[i * d + j] * w[j]).sum::<f64>());
-                }
+                let start = pts.len();
+                pts.extend_from_slice(w);
+                c.map_standard(&mut pts[start..]);
             }
         }
         let pts = keep_in_box(pts, d, 0.5 * pitch);

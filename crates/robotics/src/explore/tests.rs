@@ -127,7 +127,7 @@ fn spiral_covers_the_square() {
 
 #[test]
 fn spirals_and_sampling_find_targets() {
-    let gmm = crate::gmm::Gmm::random(2, 6, 0.01, 1).unwrap();
+    let gmm = crate::gmm::Gmm::random_exploration(2, 6, 0.01, 1).unwrap();
     let sim = SimParams::default();
     let r = target_radius(2, 0.005);
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
@@ -140,12 +140,15 @@ fn spirals_and_sampling_find_targets() {
     // to travel the path at full speed, plus one step for the final approach.
     let es = PathStrategy::ellipsoidal_spirals(&gmm, coverage_pitch(2, r), 2.5, 0.1, 0.01).unwrap();
     let one_pass = path_length(&start, es.points()) / sim.speed + sim.dt;
-    let std = gmm.covariance(0)[0].sqrt();
+    let std = gmm.components()[0].covariance()[0].sqrt();
     let mut swept = 0;
     for seed in 0..40 {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
         let t = Target::sample(&gmm, r, &mut rng);
-        let near = (0..gmm.components()).any(|k| dist2(gmm.mean(k), &t.center).sqrt() < 2.5 * std);
+        let near = gmm
+            .components()
+            .iter()
+            .any(|c| dist2(c.mean(), &t.center).sqrt() < 2.5 * std);
         if !near {
             continue;
         }
@@ -166,7 +169,7 @@ fn spirals_and_sampling_find_targets() {
     assert!(a.is_some());
     assert_eq!(a, b, "reset restarts the sample stream");
     // 3-D paths stay in the box.
-    let g3 = crate::gmm::Gmm::random(3, 6, 0.01, 1).unwrap();
+    let g3 = crate::gmm::Gmm::random_exploration(3, 6, 0.01, 1).unwrap();
     let r3 = target_radius(3, 0.005);
     let c = PathStrategy::spiral(&default_start(3), coverage_pitch(3, r3), 0.1, 0.01).unwrap();
     assert!(c.points().chunks_exact(3).all(in_unit_box));
@@ -374,7 +377,7 @@ fn issue10_restarted_baselines_do_not_return_to_the_target() {
 /// The restart of each strategy, one by one.
 #[test]
 fn restart_keeps_memory_but_not_the_place() {
-    let gmm = crate::gmm::Gmm::random(2, 6, 0.01, 1).unwrap();
+    let gmm = crate::gmm::Gmm::random_exploration(2, 6, 0.01, 1).unwrap();
     let sim = SimParams::default();
     let r = target_radius(2, 0.005);
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);

@@ -12,7 +12,7 @@
 //! (`Converged`), or `max_iters` iterations ran (`MaxIters`, a result, not an error).
 //! Everything runs sequentially in a fixed order: the same seed gives the same bytes.
 
-use super::{cholesky, scaled_identity, Gmm, LogSumExp};
+use super::{Gaussian, Gmm};
 use crate::error::{Error, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -73,8 +73,8 @@ pub struct EmReport {
 /// [`Error::Shape`] if `points.len()` is not a multiple of `dim`; [`Error::InvalidParam`] for
 /// `dim = 0`, `components = 0`, fewer points than components, non-finite points, or bad
 /// `params` (zero `max_iters`, negative `tol` or `prior_variance`);
-/// [`Error::NotPositiveDefinite`] if a covariance becomes singular (use a positive
-/// `prior_variance`).
+/// [`tensortrain::Error::NotPositiveDefinite`] (in [`Error::Tt`]) if a covariance becomes
+/// singular (use a positive `prior_variance`).
 pub fn fit_em(
     points: &[f64],
     dim: usize,
@@ -143,15 +143,7 @@ pub fn fit_em(
         let mut ll = 0.0;
         for i in 0..n {
             let x = &points[i * dim..(i + 1) * dim];
-            let r = &mut resp[i * k..(i + 1) * k];
-            let mut lse = LogSumExp::new();
-            for (c, rc) in r.iter_mut().enumerate() {
-                *rc = gmm.component_log_density_with(c, x, &mut scratch);
-                lse.add(*rc);
-            }
-            let total = lse.value();
-            ll += total;
-            r.iter_mut().for_each(|v| *v = (*v - total).exp());
+            ll += gmm.responsibilities_with(x, &mut resp[i * k..(i + 1) * k], &mut scratch);
         }
         ll /= n as f64;
         report.iters += 1;
@@ -171,7 +163,7 @@ pub fn fit_em(
 
 /// `(1/n) sum_i ln p(x_i)` for row-major points.
 pub(crate) fn mean_log_likelihood(gmm: &Gmm, points: &[f64]) -> f64 {
-    let d = gmm.dim();
+    let d = gmm.ndim();
     let mut scratch = vec![0.0; d];
     let n = points.len() / d;
     points
@@ -189,34 +181,30 @@ fn m_step(points: &[f64], dim: usize, k: usize, resp: &[f64], prior: f64) -> Res
     let global_mean = weighted_mean(points, dim, |_| 1.0);
     let global_cov = weighted_cov(points, dim, &global_mean, |_| 1.0, n as f64, prior);
     let mut weights = Vec::with_capacity(k);
-    let mut means = Vec::with_capacity(k * dim);
-    let mut covs = Vec::with_capacity(k * dim * dim);
+    let mut comps = Vec::with_capacity(k);
     for c in 0..k {
         let nk: f64 = (0..n).map(|i| resp[i * k + c]).sum();
-        if nk <= floor {
-            weights.push(floor / n as f64);
-            means.extend_from_slice(&global_mean);
-            covs.extend_from_slice(&global_cov);
-            continue;
-        }
-        weights.push(nk / n as f64);
-        let mu = weighted_mean(points, dim, |i| resp[i * k + c]);
-        let cov = weighted_cov(points, dim, &mu, |i| resp[i * k + c], nk, prior);
-        means.extend_from_slice(&mu);
-        covs.extend_from_slice(&cov);
+        let (w, mu, cov) = if nk <= floor {
+            (floor / n as f64, global_mean.clone(), global_cov.clone())
+        } else {
+            let mu = weighted_mean(points, dim, |i| resp[i * k + c]);
+            let cov = weighted_cov(points, dim, &mu, |i| resp[i * k + c], nk, prior);
+            (nk / n as f64, mu, cov)
+        };
+        weights.push(w);
+        comps.push(Gaussian::new(mu, cov).map_err(|e| match e {
+            // The EM-specific hint.
+            tensortrain::Error::NotPositiveDefinite(why) => {
+                Error::Tt(tensortrain::Error::NotPositiveDefinite(format!(
+                    "EM covariance of component {c}: {why}; use a positive prior_variance"
+                )))
+            }
+            other => other.into(),
+        })?);
     }
     let total: f64 = weights.iter().sum();
     weights.iter_mut().for_each(|w| *w /= total);
-    // Check positive definiteness here to give the EM-specific hint.
-    let mut l = vec![0.0; dim * dim];
-    for c in 0..k {
-        if let Err(why) = cholesky(&covs[c * dim * dim..(c + 1) * dim * dim], dim, &mut l) {
-            return Err(Error::NotPositiveDefinite(format!(
-                "EM covariance of component {c}: {why}; use a positive prior_variance"
-            )));
-        }
-    }
-    Gmm::from_flat(dim, weights, means, covs)
+    Ok(Gmm::new(weights, comps)?)
 }
 
 fn weighted_mean(points: &[f64], dim: usize, w: impl Fn(usize) -> f64) -> Vec<f64> {
@@ -241,7 +229,7 @@ fn weighted_cov(
     total: f64,
     prior: f64,
 ) -> Vec<f64> {
-    let mut cov = scaled_identity(dim, 0.0);
+    let mut cov = vec![0.0; dim * dim];
     for (i, x) in points.chunks_exact(dim).enumerate() {
         let wi = w(i);
         for a in 0..dim {

@@ -309,7 +309,7 @@ fn gaussians_integrate_to_one_and_mixtures_to_their_weights() {
     // Full covariance with correlation; box of 10 standard deviations per side leaves mass
     // below 1e-20 outside, and 80 GL nodes resolve the Gaussian to rounding.
     let cov = [2.0, 0.6, 0.6, 0.5];
-    let g = Gaussian::new(vec![0.3, -1.0], &cov).unwrap();
+    let g = Gaussian::new(vec![0.3, -1.0], cov.to_vec()).unwrap();
     let b = [
         (0.3 - 10.0 * 2f64.sqrt(), 0.3 + 10.0 * 2f64.sqrt()),
         (-1.0 - 10.0 * 0.5f64.sqrt(), -1.0 + 10.0 * 0.5f64.sqrt()),
@@ -317,23 +317,26 @@ fn gaussians_integrate_to_one_and_mixtures_to_their_weights() {
     let q = box_integral(&g, &b, 80);
     assert!((q - g.integral()).abs() < 1e-12, "{q}");
     // Full covariance sigma^2 I equals the isotropic form.
-    let iso = Gaussian::isotropic(vec![0.1, 0.2, 0.3], 0.7).unwrap();
+    let iso = Gaussian::isotropic(vec![0.1, 0.2, 0.3], 0.49).unwrap();
     let full = Gaussian::new(
         vec![0.1, 0.2, 0.3],
-        &[0.49, 0.0, 0.0, 0.0, 0.49, 0.0, 0.0, 0.0, 0.49],
+        vec![0.49, 0.0, 0.0, 0.0, 0.49, 0.0, 0.0, 0.0, 0.49],
     )
     .unwrap();
     for p in random_in(&[(-2.0, 2.0); 3], 40, 1).chunks_exact(3) {
-        assert!((iso.value(p) - full.value(p)).abs() <= 16.0 * EPS * iso.value(p));
+        assert!((iso.density(p) - full.density(p)).abs() <= 16.0 * EPS * iso.density(p));
     }
     // Random mixture: integral = sum of weights = 1.
-    let m = Gmm::random(2, 3, 0.3, (-1.0, 1.0), 42).unwrap();
+    let m = Gmm::random_reference(2, 3, 0.09, (-1.0, 1.0), 42).unwrap();
     assert!((m.integral() - 1.0).abs() <= 4.0 * EPS);
-    assert_eq!(m, Gmm::random(2, 3, 0.3, (-1.0, 1.0), 42).unwrap());
+    assert_eq!(
+        m,
+        Gmm::random_reference(2, 3, 0.09, (-1.0, 1.0), 42).unwrap()
+    );
     let q = box_integral(&m, &[(-5.0, 5.0); 2], 120);
     assert!((q - 1.0).abs() < 1e-10, "{q}");
     // The thesis's unnormalized form.
-    let u = Gmm::unnormalized(
+    let u = Gmm::b1_mixture(
         &[2.0, 0.5],
         &[3.0, 10.0],
         vec![vec![0.0, 0.5], vec![1.0, -1.0]],
@@ -343,7 +346,7 @@ fn gaussians_integrate_to_one_and_mixtures_to_their_weights() {
         let direct = 2.0 * (-3.0 * (p[0] * p[0] + (p[1] - 0.5).powi(2))).exp()
             + 0.5 * (-10.0 * ((p[0] - 1.0).powi(2) + (p[1] + 1.0).powi(2))).exp();
         assert!(
-            (u.value(p) - direct).abs() <= 64.0 * EPS * direct.max(1e-300),
+            (u.density(p) - direct).abs() <= 64.0 * EPS * direct.max(1e-300),
             "{p:?}"
         );
     }
@@ -356,9 +359,9 @@ fn bad_density_parameters_are_errors() {
     assert!(Gaussian::isotropic(vec![], 1.0).is_err());
     assert!(Gaussian::isotropic(vec![0.0], 0.0).is_err());
     assert!(Gaussian::isotropic(vec![f64::NAN], 1.0).is_err());
-    assert!(Gaussian::new(vec![0.0, 0.0], &[1.0, 2.0, 2.0, 1.0]).is_err()); // indefinite
-    assert!(Gaussian::new(vec![0.0, 0.0], &[1.0, 0.1, 0.2, 1.0]).is_err()); // asymmetric
-    assert!(Gaussian::new(vec![0.0, 0.0], &[1.0, 0.0, 0.0]).is_err()); // shape
+    assert!(Gaussian::new(vec![0.0, 0.0], vec![1.0, 2.0, 2.0, 1.0]).is_err()); // indefinite
+    assert!(Gaussian::new(vec![0.0, 0.0], vec![1.0, 0.1, 0.2, 1.0]).is_err()); // asymmetric
+    assert!(Gaussian::new(vec![0.0, 0.0], vec![1.0, 0.0, 0.0]).is_err()); // shape
     assert!(Gmm::new(vec![], vec![]).is_err());
     let g = Gaussian::isotropic(vec![0.0], 1.0).unwrap();
     assert!(Gmm::new(vec![-1.0], vec![g.clone()]).is_err());
@@ -368,10 +371,10 @@ fn bad_density_parameters_are_errors() {
         vec![g, Gaussian::isotropic(vec![0.0, 0.0], 1.0).unwrap()]
     )
     .is_err());
-    assert!(Gmm::random(2, 0, 0.3, (-1.0, 1.0), 0).is_err());
-    assert!(Gmm::random(2, 2, 0.3, (1.0, -1.0), 0).is_err());
+    assert!(Gmm::random_reference(2, 0, 0.09, (-1.0, 1.0), 0).is_err());
+    assert!(Gmm::random_reference(2, 2, 0.09, (1.0, -1.0), 0).is_err());
     // issue 10: a billion components is an error before allocating, not an abort.
-    let e = Gmm::random(2, usize::MAX / 4, 0.3, (-1.0, 1.0), 0).unwrap_err();
+    let e = Gmm::random_reference(2, usize::MAX / 4, 0.09, (-1.0, 1.0), 0).unwrap_err();
     assert!(
         matches!(e, crate::Error::TooLarge(_)) && e.to_string().contains("`components`"),
         "{e}"

@@ -217,7 +217,7 @@ fn cmd_run(a: RunArgs) -> Result<()> {
                 )));
             }
             let basis = Basis::cube(a.dim, 0.0, 1.0, a.basis).map_err(|e| rob_err_as(e, FLAGS))?;
-            let g = Gmm::random(a.dim, a.components, a.variance.sqrt(), (0.2, 0.8), a.seed)
+            let g = Gmm::random_reference(a.dim, a.components, a.variance, (0.2, 0.8), a.seed)
                 .map_err(|e| rob_err_as(e.into(), FLAGS))?;
             (Box::new(g), basis)
         }
