@@ -1,5 +1,5 @@
-//! One Gaussian `N(mu, Sigma)`: isotropic (`Sigma = s I`, evaluated in `O(d)`) or with a full
-//! covariance and its Cholesky factor.
+//! One Gaussian `N(mu, Sigma)`: isotropic (`Sigma = s I`, evaluated in `O(d)` with one
+//! division) or with a full covariance and its Cholesky factor (`O(d^2)`).
 
 use super::{check_box, half_ln_2pi, standard_normal, BOX_SIGMAS};
 use crate::error::{Error, Result};
@@ -44,9 +44,7 @@ impl Gaussian {
             ));
         }
         let sigma = variance.sqrt();
-        // The sum of `d` equal terms, in the order of the full factor's diagonal, so that an
-        // isotropic component has the bits of the same component given as a full matrix.
-        let half_log_det = mean.iter().map(|_| sigma.ln()).sum();
+        let half_log_det = 0.5 * mean.len() as f64 * variance.ln();
         let bounds = mean
             .iter()
             .map(|&m| (m - BOX_SIGMAS * sigma, m + BOX_SIGMAS * sigma))
@@ -164,8 +162,8 @@ impl Gaussian {
     }
 
     /// The squared Mahalanobis distance `|z|^2`, `z = L^{-1} (x - mu)` by forward
-    /// substitution into `scratch`; for an isotropic Gaussian `z = (x - mu) / sqrt(s)`, which
-    /// is the same arithmetic with the zeros of `L` left out.
+    /// substitution into `scratch`; `|x - mu|^2 / s` for an isotropic Gaussian (`scratch`
+    /// unused).
     ///
     /// # Panics
     /// If `x` or `scratch` is shorter than `d`.
@@ -175,11 +173,11 @@ impl Gaussian {
         let mu = &self.mean;
         let mut q = 0.0;
         match &self.cov {
-            Cov::Iso { sigma, .. } => {
+            Cov::Iso { variance, .. } => {
                 for (xi, mi) in x[..d].iter().zip(mu) {
-                    let zi = (xi - mi) / sigma;
-                    q += zi * zi;
+                    q += (xi - mi) * (xi - mi);
                 }
+                q /= variance;
             }
             Cov::Full { chol: l, .. } => {
                 let z = &mut scratch[..d];
@@ -228,7 +226,9 @@ impl Gaussian {
         self.log_density(x).exp()
     }
 
-    /// Maps standard-normal coordinates `z` to the point `mu + L z`, in place.
+    /// Maps standard-normal coordinates `z` to the point `mu + L z`, in place. For an
+    /// isotropic Gaussian `mu + sqrt(s) z`: the same bits as the full form `s I` gives (the
+    /// zeros of `L` add nothing), so the two forms draw the same samples from the same seed.
     ///
     /// # Panics
     /// If `z.len() != d`.
@@ -275,7 +275,7 @@ fn check_mean(mean: &[f64]) -> Result<()> {
 }
 
 /// `s I`, row-major `d x d`.
-fn diagonal(d: usize, s: f64) -> Vec<f64> {
+pub(crate) fn diagonal(d: usize, s: f64) -> Vec<f64> {
     let mut m = vec![0.0; d * d];
     for i in 0..d {
         m[i * d + i] = s;

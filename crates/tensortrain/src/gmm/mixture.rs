@@ -1,6 +1,7 @@
 //! The mixture [`Gmm`]: weights and components, log-sum-exp evaluation, sampling and the
 //! thesis's random mixtures.
 
+use super::gaussian::diagonal;
 use super::{check_box, check_random, half_ln_2pi, in_component, Gaussian, LogSumExp};
 use crate::error::{Error, Result};
 use rand::{Rng, SeedableRng};
@@ -204,8 +205,10 @@ impl Gmm {
     }
 
     /// A seeded random mixture of thesis 3.6.1 (Table 3.2, Figure 3.6; there 6 components of
-    /// variance 0.01): `components` equally weighted isotropic Gaussians of the given
-    /// variance with means uniform in the unit box `[0, 1]^d`, drawn component by component.
+    /// variance 0.01): `components` equally weighted Gaussians of covariance `variance I`
+    /// with means uniform in the unit box `[0, 1]^d`, drawn component by component. The
+    /// components are stored in the full form (`d` is small in these experiments), which is
+    /// the arithmetic the exploration tables and figures of the docs were computed with.
     ///
     /// # Errors
     /// As [`Gmm::random_reference`].
@@ -216,14 +219,18 @@ impl Gmm {
         seed: u64,
     ) -> Result<Self> {
         check_random(d, components)?;
+        if !(variance > 0.0 && variance.is_finite()) {
+            return Err(Error::param(
+                "variance",
+                format!("must be positive and finite, got {variance}"),
+            ));
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let means = (0..components)
+        let means: Vec<Vec<f64>> = (0..components)
             .map(|_| (0..d).map(|_| rng.random::<f64>()).collect())
             .collect();
-        Ok(
-            Self::isotropic(vec![1.0 / components as f64; components], means, variance)?
-                .normalized(),
-        )
+        let covs = vec![diagonal(d, variance); components];
+        Ok(Self::full(vec![1.0 / components as f64; components], means, covs)?.normalized())
     }
 
     /// The same mixture with the weights divided by their sum (a probability density).

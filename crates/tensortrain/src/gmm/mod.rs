@@ -9,8 +9,8 @@
 //! ```
 //!
 //! (lower Cholesky factor `L`, computed by the constructor; `z` by forward substitution) and
-//! integrates to 1 over `R^d`. An isotropic one (`Sigma = s I`) keeps only `s` and is
-//! evaluated in `O(d)` with the same arithmetic as the full form, so both give the same bits.
+//! integrates to 1 over `R^d`. An isotropic one (`Sigma = s I`) keeps only `s`, and `|z|^2 =
+//! |x - mu|^2 / s` costs `O(d)` and one division.
 //!
 //! A [`Gmm`] is `p(x) = sum_k w_k N(x; mu_k, Sigma_k)` with weights `w_k >= 0`. They need not
 //! sum to 1: the integral over `R^d` is `sum_k w_k` ([`Gmm::integral`]; [`Gmm::normalized`]
@@ -25,7 +25,7 @@
 //! - [`Gmm::random_reference`]: the random reference densities of thesis Table 3.1 (ergodic
 //!   control, 3.5): random weights, isotropic components, means uniform in a box;
 //! - [`Gmm::random_exploration`]: the random mixtures of thesis 3.6.1 (Table 3.2, Figure
-//!   3.6): equal weights, isotropic components, means uniform in the unit box.
+//!   3.6): equal weights, components of covariance `s I`, means uniform in the unit box.
 //!
 //! Fitting a mixture to data by EM and the demonstration set of thesis 3.6.3 are in the
 //! robotics crate (`robotics::gmm`), on top of this type.
@@ -189,7 +189,12 @@ impl LogSumExp {
             return;
         }
         if a > self.max {
-            self.sum = self.sum * (self.max - a).exp() + 1.0;
+            // An empty sum needs no rescaling (the same value, one exponential less).
+            self.sum = if self.sum == 0.0 {
+                1.0
+            } else {
+                self.sum * (self.max - a).exp() + 1.0
+            };
             self.max = a;
         } else {
             self.sum += (a - self.max).exp();

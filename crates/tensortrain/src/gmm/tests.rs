@@ -121,20 +121,26 @@ fn log_density_is_exact_far_in_the_tails() {
 }
 
 #[test]
-fn isotropic_and_full_forms_give_the_same_bits() {
+fn isotropic_and_full_forms_agree_and_draw_the_same_samples() {
     let m = vec![0.1, -0.4, 0.7];
     let iso = Gaussian::isotropic(m.clone(), 0.3).unwrap();
     let full = Gaussian::new(m, cov_with(3, 0.3, 0.0)).unwrap();
     assert_eq!(iso.covariance(), full.covariance());
     assert_eq!(iso.cholesky_factor(), full.cholesky_factor());
-    assert_eq!(iso.half_log_det(), full.half_log_det());
+    assert!((iso.half_log_det() - full.half_log_det()).abs() <= 4.0 * EPS);
     let mut z = [0.0; 3];
     for x in example(3).sample(200, 9).chunks_exact(3) {
-        assert_eq!(
-            iso.log_density_with(x, &mut z).to_bits(),
-            full.log_density_with(x, &mut z).to_bits()
+        // Both are sums of d terms of size at most |ln p|, rounded differently.
+        let (a, b) = (
+            iso.log_density_with(x, &mut z),
+            full.log_density_with(x, &mut z),
+        );
+        assert!(
+            (a - b).abs() <= 8.0 * 3.0 * EPS * (1.0 + a.abs()),
+            "{x:?}: {a} vs {b}"
         );
     }
+    // mu + sqrt(s) z and mu + L z with L = sqrt(s) I are the same bits.
     let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
     let mut ra = ChaCha8Rng::seed_from_u64(4);
     let mut rb = ChaCha8Rng::seed_from_u64(4);
@@ -256,7 +262,12 @@ fn random_mixtures_follow_their_thesis_setups_draw_for_draw() {
         for &m in c.mean() {
             assert_eq!(m, rng.random::<f64>());
         }
-        assert_eq!(c.variance(), Some(0.01));
+        assert_eq!(
+            c.covariance(),
+            Gaussian::isotropic(vec![0.0; d], 0.01)
+                .unwrap()
+                .covariance()
+        );
     }
     assert!(g.weights().iter().all(|w| (w - 1.0 / 6.0).abs() <= EPS));
     assert_eq!(g, Gmm::random_exploration(d, k, 0.01, 5).unwrap());
@@ -349,6 +360,14 @@ fn bad_mixture_parameters_are_errors() {
     assert!(Gmm::isotropic(vec![1.0], vec![vec![f64::NAN]], 1.0).is_err());
     assert!(Gmm::random_exploration(0, 6, 0.01, 0).is_err());
     assert!(Gmm::random_exploration(2, 0, 0.01, 0).is_err());
+    let e = Gmm::random_exploration(2, 3, -1.0, 0);
+    assert!(matches!(
+        e,
+        Err(Error::InvalidParam {
+            name: "variance",
+            ..
+        })
+    ));
     assert!(Gmm::random_reference(2, 2, 0.01, (1.0, -1.0), 0).is_err());
     let e = Gmm::random_exploration(2, usize::MAX / 4, 0.01, 0).unwrap_err();
     assert!(matches!(e, Error::TooLarge(_)), "{e}");
