@@ -313,15 +313,6 @@ macro_rules! assign_ops {
 }
 assign_ops!(AddAssign add_assign +, SubAssign sub_assign -, MulAssign mul_assign *, DivAssign div_assign /);
 
-macro_rules! forward_inherent {
-    ($($name:ident($($arg:ident: $ty:ty),*) -> $out:ty;)*) => {$(
-        #[inline]
-        fn $name(self, $($arg: $ty),*) -> $out {
-            Dual::$name(self, $($arg),*)
-        }
-    )*};
-}
-
 impl Real for Dual {
     #[inline]
     fn from_f64(v: f64) -> Self {
@@ -331,26 +322,5 @@ impl Real for Dual {
     fn value(self) -> f64 {
         self.v
     }
-    forward_inherent! {
-        sqrt() -> Self;
-        exp() -> Self;
-        ln() -> Self;
-        powi(n: i32) -> Self;
-        powf(n: f64) -> Self;
-        sin() -> Self;
-        cos() -> Self;
-        sin_cos() -> (Self, Self);
-        tan() -> Self;
-        tanh() -> Self;
-        asin() -> Self;
-        acos() -> Self;
-        atan() -> Self;
-        atan2(x: Self) -> Self;
-        abs() -> Self;
-        signum() -> Self;
-        min(o: Self) -> Self;
-        max(o: Self) -> Self;
-        clamp(lo: f64, hi: f64) -> Self;
-        hypot(o: Self) -> Self;
-    }
+    forward_real_methods!(Dual);
 }

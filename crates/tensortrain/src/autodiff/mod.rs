@@ -47,6 +47,42 @@
 //!   continuous at the origin).
 //! - `powi(0)` and `powf(0.0)` are the constant 1, as `f64` defines `x^0 = 1` for every `x`.
 
+/// The math methods of [`Real`], each forwarded to the inherent method of the same name of
+/// `$ty` (`f64`'s, or [`Dual`]'s with its derivative rules): the one list of them that the
+/// implementations share.
+macro_rules! forward_real_methods {
+    ($ty:ident) => {
+        forward_real_methods! {@ $ty;
+            sqrt() -> Self;
+            exp() -> Self;
+            ln() -> Self;
+            powi(n: i32) -> Self;
+            powf(n: f64) -> Self;
+            sin() -> Self;
+            cos() -> Self;
+            sin_cos() -> (Self, Self);
+            tan() -> Self;
+            tanh() -> Self;
+            asin() -> Self;
+            acos() -> Self;
+            atan() -> Self;
+            atan2(x: Self) -> Self;
+            abs() -> Self;
+            signum() -> Self;
+            min(o: Self) -> Self;
+            max(o: Self) -> Self;
+            clamp(lo: f64, hi: f64) -> Self;
+            hypot(o: Self) -> Self;
+        }
+    };
+    (@ $ty:ident; $($name:ident($($arg:ident: $t:ty),*) -> $out:ty;)*) => {$(
+        #[inline]
+        fn $name(self, $($arg: $t),*) -> $out {
+            $ty::$name(self, $($arg),*)
+        }
+    )*};
+}
+
 mod dual;
 #[cfg(test)]
 mod tests;
@@ -147,15 +183,6 @@ pub trait Real:
     fn hypot(self, o: Self) -> Self;
 }
 
-macro_rules! forward_std {
-    ($($name:ident($($arg:ident: $ty:ty),*) -> $out:ty;)*) => {$(
-        #[inline]
-        fn $name(self, $($arg: $ty),*) -> $out {
-            f64::$name(self, $($arg),*)
-        }
-    )*};
-}
-
 impl Real for f64 {
     #[inline]
     fn from_f64(v: f64) -> Self {
@@ -165,26 +192,5 @@ impl Real for f64 {
     fn value(self) -> f64 {
         self
     }
-    forward_std! {
-        sqrt() -> Self;
-        exp() -> Self;
-        ln() -> Self;
-        powi(n: i32) -> Self;
-        powf(n: f64) -> Self;
-        sin() -> Self;
-        cos() -> Self;
-        sin_cos() -> (Self, Self);
-        tan() -> Self;
-        tanh() -> Self;
-        asin() -> Self;
-        acos() -> Self;
-        atan() -> Self;
-        atan2(x: Self) -> Self;
-        abs() -> Self;
-        signum() -> Self;
-        min(o: Self) -> Self;
-        max(o: Self) -> Self;
-        clamp(lo: f64, hi: f64) -> Self;
-        hypot(o: Self) -> Self;
-    }
+    forward_real_methods!(f64);
 }

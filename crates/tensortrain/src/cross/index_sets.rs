@@ -54,6 +54,33 @@ pub(crate) fn batch_rows_major(
     d: usize,
 ) -> Vec<usize> {
     let mut out = Vec::with_capacity(prefixes.len() * n * suffixes.len() * d);
+    extend_rows_major(&mut out, prefixes, n, suffixes);
+    out
+}
+
+/// Multi-indices `(prefix[c], i, suffix[b])` in the order `i + n (b + S c)` (`S` suffixes):
+/// the column-major `(n S) x C` matrix whose rows are `[n] x suffixes`, i.e. one
+/// [`batch_rows_major`] block per prefix.
+pub(crate) fn batch_cols_major(
+    prefixes: &[Vec<usize>],
+    n: usize,
+    suffixes: &[Vec<usize>],
+    d: usize,
+) -> Vec<usize> {
+    let mut out = Vec::with_capacity(prefixes.len() * n * suffixes.len() * d);
+    for p in prefixes {
+        extend_rows_major(&mut out, std::slice::from_ref(p), n, suffixes);
+    }
+    out
+}
+
+/// Appends [`batch_rows_major`]'s multi-indices to `out`.
+fn extend_rows_major(
+    out: &mut Vec<usize>,
+    prefixes: &[Vec<usize>],
+    n: usize,
+    suffixes: &[Vec<usize>],
+) {
     for s in suffixes {
         for i in 0..n {
             for p in prefixes {
@@ -63,28 +90,6 @@ pub(crate) fn batch_rows_major(
             }
         }
     }
-    out
-}
-
-/// Multi-indices `(prefix[c], i, suffix[b])` in the order `i + n (b + S c)` (`S` suffixes):
-/// the column-major `(n S) x C` matrix whose rows are `[n] x suffixes`.
-pub(crate) fn batch_cols_major(
-    prefixes: &[Vec<usize>],
-    n: usize,
-    suffixes: &[Vec<usize>],
-    d: usize,
-) -> Vec<usize> {
-    let mut out = Vec::with_capacity(prefixes.len() * n * suffixes.len() * d);
-    for p in prefixes {
-        for s in suffixes {
-            for i in 0..n {
-                out.extend_from_slice(p);
-                out.push(i);
-                out.extend_from_slice(s);
-            }
-        }
-    }
-    out
 }
 
 /// `[n] x suffixes` in the order `j + n b`.

@@ -249,12 +249,11 @@ fn every_truncation_is_rejected() {
     }
 }
 
-#[test]
-fn every_byte_flip_is_rejected() {
-    let b = to_bytes(&small_model());
+/// Flipping the lowest, the highest or all bits of any byte of `b` makes a file error.
+fn assert_every_flip_is_rejected(b: &[u8]) {
     for pos in 0..b.len() {
         for mask in [0x01u8, 0x80, 0xff] {
-            let mut c = b.clone();
+            let mut c = b.to_vec();
             c[pos] ^= mask;
             assert!(
                 matches!(from_bytes(&c), Err(Error::Format(_))),
@@ -262,6 +261,11 @@ fn every_byte_flip_is_rejected() {
             );
         }
     }
+}
+
+#[test]
+fn every_byte_flip_is_rejected() {
+    assert_every_flip_is_rejected(&to_bytes(&small_model()));
 }
 
 #[test]
@@ -531,16 +535,7 @@ fn every_truncation_and_flip_of_a_version_2_file_is_rejected() {
             "length {len}"
         );
     }
-    for pos in 0..b.len() {
-        for mask in [0x01u8, 0x80, 0xff] {
-            let mut c = b.clone();
-            c[pos] ^= mask;
-            assert!(
-                matches!(from_bytes(&c), Err(Error::Format(_))),
-                "flip {mask:#x} at {pos}"
-            );
-        }
-    }
+    assert_every_flip_is_rejected(&b);
 }
 
 #[test]

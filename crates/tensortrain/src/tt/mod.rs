@@ -24,6 +24,7 @@ mod algebra;
 pub(crate) mod eval;
 pub(crate) mod kernels;
 mod ortho;
+pub(crate) use ortho::{scale_pow2, with_exp};
 mod reduce;
 pub(crate) use reduce::matmul_cm;
 mod round;
@@ -213,14 +214,7 @@ impl TensorTrain {
             data.extend_from_slice(&c.data);
         }
         offsets.push(data.len());
-        let tt = TensorTrain {
-            modes,
-            ranks,
-            offsets,
-            data,
-        };
-        tt.check_shape()?;
-        Ok(tt)
+        Self::checked(modes, ranks, offsets, data)
     }
 
     /// Build from modes, ranks (length `d + 1`) and the concatenated column-major cores.
@@ -253,6 +247,16 @@ impl TensorTrain {
                 data.len()
             )));
         }
+        Self::checked(modes, ranks, offsets, data)
+    }
+
+    /// The TT of these parts, if their shapes agree ([`TensorTrain::check_shape`]).
+    fn checked(
+        modes: Vec<usize>,
+        ranks: Vec<usize>,
+        offsets: Vec<usize>,
+        data: Vec<f64>,
+    ) -> Result<Self> {
         let tt = TensorTrain {
             modes,
             ranks,

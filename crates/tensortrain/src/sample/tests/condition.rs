@@ -49,6 +49,13 @@ fn value(dom: &Domain, k: usize, rng: &mut impl Rng) -> f64 {
     lo + (hi - lo) * rng.random::<f64>()
 }
 
+/// `rows` rows of [`value`]s on `axes`, row-major (row by row, axis by axis).
+fn values(dom: &Domain, axes: &[usize], rows: usize, rng: &mut impl Rng) -> Vec<f64> {
+    (0..rows)
+        .flat_map(|_| axes.iter().map(|&k| value(dom, k, rng)).collect::<Vec<_>>())
+        .collect()
+}
+
 #[test]
 fn condition_idx_equals_dense_slicing() {
     let tt = tt();
@@ -128,13 +135,7 @@ fn conditioned_batch_equals_row_by_row() {
     let rows = 300;
     let tol = 256.0 * EPS * (tt.ndim() * tt.max_rank()) as f64;
     for axes in subsets() {
-        let values: Vec<f64> = (0..rows)
-            .flat_map(|_| {
-                axes.iter()
-                    .map(|&k| value(&dom, k, &mut rng))
-                    .collect::<Vec<_>>()
-            })
-            .collect();
+        let values = values(&dom, &axes, rows, &mut rng);
         let batch = ConditionedBatch::new(&tt, &dom, &axes, &values, Interp::Cubic).unwrap();
         // Budget 0: interior runs stay as stencils (the path of very large batches).
         let lazy = ConditionedBatch::with_block_budget(&tt, &dom, &axes, &values, Interp::Cubic, 0)
@@ -188,13 +189,7 @@ fn conditioned_batch_is_deterministic_across_thread_counts() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
     let rows = 1000;
     let axes = [3, 0, 1];
-    let values: Vec<f64> = (0..rows)
-        .flat_map(|_| {
-            axes.iter()
-                .map(|&k| value(&dom, k, &mut rng))
-                .collect::<Vec<_>>()
-        })
-        .collect();
+    let values = values(&dom, &axes, rows, &mut rng);
     let idx: Vec<usize> = (0..rows)
         .flat_map(|_| [rng.random_range(0..3), rng.random_range(0..4)])
         .collect();

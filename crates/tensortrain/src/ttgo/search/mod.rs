@@ -77,8 +77,9 @@ pub use prepared::PreparedTt;
 
 use crate::error::{Error, Result};
 use crate::memory;
+use crate::tt::with_exp;
 use crate::TensorTrain;
-use prepared::{left_step, with_exp};
+use prepared::left_step;
 use std::collections::BinaryHeap;
 
 /// A candidate optimum: a multi-index and the TT value there.

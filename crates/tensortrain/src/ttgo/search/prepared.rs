@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::linalg::clear_avx_upper;
+use crate::tt::{scale_pow2, with_exp};
 use crate::TensorTrain;
 
 /// A TT prepared for [`super::top_k_prepared`]: cores `1..d` are right-orthogonal (their right
@@ -21,23 +22,6 @@ use crate::TensorTrain;
 pub struct PreparedTt {
     tt: TensorTrain,
     exp: i64,
-}
-
-/// `v *= 2^e` in exact power-of-two steps (no intermediate overflow unless the result does).
-fn scale_pow2(v: &mut [f64], mut e: i64) {
-    while e != 0 {
-        let step = e.clamp(-1000, 1000);
-        let f = 2f64.powi(step as i32);
-        v.iter_mut().for_each(|x| *x *= f);
-        e -= step;
-    }
-}
-
-/// `m 2^e`, saturating outside the range of `f64`.
-pub(crate) fn with_exp(m: f64, e: i64) -> f64 {
-    let mut v = [m];
-    scale_pow2(&mut v, e);
-    v[0]
 }
 
 impl PreparedTt {
