@@ -45,37 +45,41 @@ impl IndexSets {
     }
 }
 
-/// Multi-indices `(prefix[a], i, suffix[c])` in the order `a + R (i + n c)` (`R` prefixes):
-/// the column-major `(R n) x C` matrix whose rows are `prefixes x [n]`.
-pub(crate) fn batch_rows_major(
-    prefixes: &[Vec<usize>],
-    n: usize,
-    suffixes: &[Vec<usize>],
-    d: usize,
-) -> Vec<usize> {
-    let mut out = Vec::with_capacity(prefixes.len() * n * suffixes.len() * d);
-    extend_rows_major(&mut out, prefixes, n, suffixes);
-    out
+/// Which column-major unfolding a [`batch`] of multi-indices `(prefix, i, suffix)` fills.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Unfolding {
+    /// `(prefix[a], i, suffix[c])` in the order `a + R (i + n c)` (`R` prefixes): the
+    /// `(R n) x C` matrix whose rows are `prefixes x [n]`.
+    Left,
+    /// `(prefix[c], i, suffix[b])` in the order `i + n (b + S c)` (`S` suffixes): the
+    /// `(n S) x C` matrix whose rows are `[n] x suffixes`, i.e. one [`Unfolding::Left`]
+    /// block per prefix.
+    Right,
 }
 
-/// Multi-indices `(prefix[c], i, suffix[b])` in the order `i + n (b + S c)` (`S` suffixes):
-/// the column-major `(n S) x C` matrix whose rows are `[n] x suffixes`, i.e. one
-/// [`batch_rows_major`] block per prefix.
-pub(crate) fn batch_cols_major(
+/// Every multi-index `(prefix, i, suffix)`, `i < n`, of total length `d`, in the order of
+/// `unfolding`.
+pub(crate) fn batch(
     prefixes: &[Vec<usize>],
     n: usize,
     suffixes: &[Vec<usize>],
     d: usize,
+    unfolding: Unfolding,
 ) -> Vec<usize> {
     let mut out = Vec::with_capacity(prefixes.len() * n * suffixes.len() * d);
-    for p in prefixes {
-        extend_rows_major(&mut out, std::slice::from_ref(p), n, suffixes);
+    match unfolding {
+        Unfolding::Left => extend_left_unfolding(&mut out, prefixes, n, suffixes),
+        Unfolding::Right => {
+            for p in prefixes {
+                extend_left_unfolding(&mut out, std::slice::from_ref(p), n, suffixes);
+            }
+        }
     }
     out
 }
 
-/// Appends [`batch_rows_major`]'s multi-indices to `out`.
-fn extend_rows_major(
+/// Appends the multi-indices of [`Unfolding::Left`] to `out`.
+fn extend_left_unfolding(
     out: &mut Vec<usize>,
     prefixes: &[Vec<usize>],
     n: usize,

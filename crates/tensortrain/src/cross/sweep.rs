@@ -14,7 +14,7 @@
 //! The last core is the fiber `f(I_{d-1} x [n_{d-1}])`, so the TT interpolates `f` on it.
 //! Right to left is the mirror image on `[n_k] x J_{k+1}`.
 
-use super::index_sets::{batch_cols_major, batch_rows_major, extend_left, extend_right, IndexSets};
+use super::index_sets::{batch, extend_left, extend_right, IndexSets, Unfolding};
 use super::{CrossEvent, Method, Observer};
 use crate::error::Result;
 use crate::func::{Cached, TensorFn};
@@ -128,7 +128,7 @@ impl Engine<'_, '_> {
             };
             let r0 = self.sets.left[k].len();
             self.check_matrix(r0 * nk, cols.len())?;
-            let batch = batch_rows_major(&self.sets.left[k], nk, &cols, d);
+            let batch = batch(&self.sets.left[k], nk, &cols, d, Unfolding::Left);
             let Some(vals) = self.sample(&batch)? else {
                 return Ok(None);
             };
@@ -155,7 +155,7 @@ impl Engine<'_, '_> {
             });
         }
         let (r0, n) = (self.sets.left[d - 1].len(), self.modes[d - 1]);
-        let batch = batch_rows_major(&self.sets.left[d - 1], n, &[Vec::new()], d);
+        let batch = batch(&self.sets.left[d - 1], n, &[Vec::new()], d, Unfolding::Left);
         let Some(data) = self.sample(&batch)? else {
             return Ok(None);
         };
@@ -184,7 +184,7 @@ impl Engine<'_, '_> {
             };
             let r1 = self.sets.right[k + 1].len();
             self.check_matrix(nk * r1, rows.len())?;
-            let batch = batch_cols_major(&rows, nk, &self.sets.right[k + 1], d);
+            let batch = batch(&rows, nk, &self.sets.right[k + 1], d, Unfolding::Right);
             let Some(vals) = self.sample(&batch)? else {
                 return Ok(None);
             };
@@ -215,7 +215,7 @@ impl Engine<'_, '_> {
             });
         }
         let (n, r1) = (self.modes[0], self.sets.right[1].len());
-        let batch = batch_rows_major(&[Vec::new()], n, &self.sets.right[1], d);
+        let batch = batch(&[Vec::new()], n, &self.sets.right[1], d, Unfolding::Left);
         let Some(data) = self.sample(&batch)? else {
             return Ok(None);
         };

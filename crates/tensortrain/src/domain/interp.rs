@@ -269,14 +269,7 @@ impl TensorTrain {
         assert!(kernel.is_available(), "kernel {kernel:?} not available");
         self.check_domain(domain)?;
         let d = self.ndim();
-        if x.len() != out.len() * d {
-            return Err(Error::shape(format!(
-                "a batch of {} points of {d} variables needs {} inputs, got {}",
-                out.len(),
-                out.len() * d,
-                x.len()
-            )));
-        }
+        crate::func::check_batch(x.len(), out.len(), d)?;
         for (row, p) in x.chunks_exact(d).enumerate() {
             for (k, (&v, axis)) in p.iter().zip(domain.axes()).enumerate() {
                 check_coord(axis, k, v).map_err(|e| match e {

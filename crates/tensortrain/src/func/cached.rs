@@ -303,14 +303,7 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
     /// cached then); whatever the user's function reports.
     pub fn eval(&mut self, idx: &[usize], out: &mut [f64]) -> Result<bool> {
         let d = self.ndim;
-        if idx.len() != out.len() * d {
-            return Err(Error::shape(format!(
-                "a batch of {} rows of {d} indices needs {} entries, got {}",
-                out.len(),
-                out.len() * d,
-                idx.len()
-            )));
-        }
+        super::check_batch(idx.len(), out.len(), d)?;
         // Every row's key, packed once into one buffer: the lookups below borrow from it, and
         // only the keys of new values are copied into allocations of their own.
         let kw = d * self.width;

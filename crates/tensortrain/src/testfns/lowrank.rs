@@ -29,25 +29,71 @@ fn rank2(d: usize) -> Vec<usize> {
         .collect()
 }
 
-fn check_terms(n_terms: usize, bounds: &[(f64, f64)]) -> Result<()> {
-    check_dim("fixture", n_terms, 1)?;
-    if bounds.len() != n_terms {
-        return Err(Error::shape(format!(
-            "{n_terms} univariate functions but {} bounds",
-            bounds.len()
-        )));
+/// Univariate terms `g_k` on a box: what [`SeparableProduct`] multiplies and [`SumOfTerms`]
+/// adds.
+#[derive(Clone)]
+struct Terms {
+    fns: Vec<UnivariateFn>,
+    bounds: Vec<(f64, f64)>,
+}
+
+impl Terms {
+    /// # Errors
+    /// [`Error::Shape`] if the lengths differ, [`Error::InvalidParam`] for no terms or bad
+    /// bounds.
+    fn new(fns: Vec<UnivariateFn>, bounds: Vec<(f64, f64)>) -> Result<Self> {
+        check_dim("fixture", fns.len(), 1)?;
+        if bounds.len() != fns.len() {
+            return Err(Error::shape(format!(
+                "{} univariate functions but {} bounds",
+                fns.len(),
+                bounds.len()
+            )));
+        }
+        if let Some((k, b)) = bounds
+            .iter()
+            .enumerate()
+            .find(|(_, b)| !(b.0.is_finite() && b.1.is_finite() && b.0 < b.1))
+        {
+            return Err(Error::param(
+                "bounds",
+                format!("axis {k} has bad bounds {b:?}"),
+            ));
+        }
+        Ok(Terms { fns, bounds })
     }
-    if let Some((k, b)) = bounds
-        .iter()
-        .enumerate()
-        .find(|(_, b)| !(b.0.is_finite() && b.1.is_finite() && b.0 < b.1))
-    {
-        return Err(Error::param(
-            "bounds",
-            format!("axis {k} has bad bounds {b:?}"),
-        ));
+
+    /// The `d` terms `term(0), ..`, on `[-1, 1]^d`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] for `d == 0`.
+    fn standard(
+        name: &'static str,
+        d: usize,
+        term: impl Fn(usize) -> UnivariateFn,
+    ) -> Result<Self> {
+        check_dim(name, d, 1)?;
+        Self::new((0..d).map(term).collect(), vec![(-1.0, 1.0); d])
     }
-    Ok(())
+
+    /// `g_k(x_k)` for each `k`.
+    fn at<'a>(&'a self, x: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
+        x.iter().zip(&self.fns).map(|(&v, g)| g(v))
+    }
+
+    /// `g_k` on the nodes of axis `k` of `domain`, for each `k`.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] if the number of axes differs.
+    fn on_nodes(&self, domain: &Domain) -> Result<Vec<Vec<f64>>> {
+        check_domain(self.fns.len(), domain)?;
+        Ok(self
+            .fns
+            .iter()
+            .enumerate()
+            .map(|(k, g)| domain.nodes(k).iter().map(|&x| g(x)).collect())
+            .collect())
+    }
 }
 
 fn check_domain(d: usize, domain: &Domain) -> Result<()> {
@@ -60,11 +106,37 @@ fn check_domain(d: usize, domain: &Domain) -> Result<()> {
     Ok(())
 }
 
+/// [`BatchFn`] by `value` row by row, and [`TestFunction`] on the terms' box without a
+/// tracked optimum, for a fixture made of [`Terms`].
+macro_rules! terms_fn {
+    ($t:ty) => {
+        impl BatchFn for $t {
+            fn ndim(&self) -> usize {
+                self.terms.fns.len()
+            }
+            fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
+                crate::func::map_rows(self.terms.fns.len(), x, out, |p| self.value(p))
+            }
+        }
+
+        impl TestFunction for $t {
+            fn name(&self) -> &str {
+                Self::NAME
+            }
+            fn bounds(&self) -> Vec<(f64, f64)> {
+                self.terms.bounds.clone()
+            }
+            fn optimum(&self) -> Option<(Vec<f64>, f64)> {
+                None
+            }
+        }
+    };
+}
+
 /// The separable product `prod_k f_k(x_k)` (TT rank 1).
 #[derive(Clone)]
 pub struct SeparableProduct {
-    factors: Vec<UnivariateFn>,
-    bounds: Vec<(f64, f64)>,
+    terms: Terms,
 }
 
 impl SeparableProduct {
@@ -77,8 +149,8 @@ impl SeparableProduct {
     /// [`Error::Shape`] if the lengths differ, [`Error::InvalidParam`] for no factors or bad
     /// bounds.
     pub fn new(factors: Vec<UnivariateFn>, bounds: Vec<(f64, f64)>) -> Result<Self> {
-        check_terms(factors.len(), &bounds)?;
-        Ok(SeparableProduct { factors, bounds })
+        let terms = Terms::new(factors, bounds)?;
+        Ok(SeparableProduct { terms })
     }
 
     /// `prod_k (1.5 + sin(x_k + k / 2))` on `[-1, 1]^d` (factors in `[0.5, 2.5]`).
@@ -86,24 +158,21 @@ impl SeparableProduct {
     /// # Errors
     /// [`Error::InvalidParam`] for `d == 0`.
     pub fn standard(d: usize) -> Result<Self> {
-        check_dim(Self::NAME, d, 1)?;
-        let factors = (0..d)
-            .map(|k| {
-                let p = 0.5 * k as f64;
-                Arc::new(move |x: f64| 1.5 + (x + p).sin()) as UnivariateFn
-            })
-            .collect();
-        Self::new(factors, vec![(-1.0, 1.0); d])
+        let terms = Terms::standard(Self::NAME, d, |k| {
+            let p = 0.5 * k as f64;
+            Arc::new(move |x: f64| 1.5 + (x + p).sin())
+        })?;
+        Ok(SeparableProduct { terms })
     }
 
     /// Value at one point.
     pub fn value(&self, x: &[f64]) -> f64 {
-        x.iter().zip(&self.factors).map(|(&v, f)| f(v)).product()
+        self.terms.at(x).product()
     }
 
     /// Exact TT ranks: all 1.
     pub fn ranks(&self) -> Vec<usize> {
-        vec![1; self.factors.len() + 1]
+        vec![1; self.terms.fns.len() + 1]
     }
 
     /// The exact rank-1 TT on the nodes of `domain`.
@@ -111,43 +180,16 @@ impl SeparableProduct {
     /// # Errors
     /// [`Error::Shape`] if the number of axes differs.
     pub fn to_tt(&self, domain: &Domain) -> Result<TensorTrain> {
-        check_domain(self.factors.len(), domain)?;
-        let v: Vec<Vec<f64>> = self
-            .factors
-            .iter()
-            .enumerate()
-            .map(|(k, f)| domain.nodes(k).iter().map(|&x| f(x)).collect())
-            .collect();
-        TensorTrain::rank1(&v)
+        TensorTrain::rank1(&self.terms.on_nodes(domain)?)
     }
 }
 
-impl BatchFn for SeparableProduct {
-    fn ndim(&self) -> usize {
-        self.factors.len()
-    }
-    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        crate::func::map_rows(self.factors.len(), x, out, |p| self.value(p))
-    }
-}
-
-impl TestFunction for SeparableProduct {
-    fn name(&self) -> &str {
-        Self::NAME
-    }
-    fn bounds(&self) -> Vec<(f64, f64)> {
-        self.bounds.clone()
-    }
-    fn optimum(&self) -> Option<(Vec<f64>, f64)> {
-        None
-    }
-}
+terms_fn!(SeparableProduct);
 
 /// The sum of univariate terms `sum_k g_k(x_k)` (inner TT ranks 2; 1 for `d = 1`).
 #[derive(Clone)]
 pub struct SumOfTerms {
-    terms: Vec<UnivariateFn>,
-    bounds: Vec<(f64, f64)>,
+    terms: Terms,
 }
 
 impl SumOfTerms {
@@ -159,8 +201,8 @@ impl SumOfTerms {
     /// # Errors
     /// As [`SeparableProduct::new`].
     pub fn new(terms: Vec<UnivariateFn>, bounds: Vec<(f64, f64)>) -> Result<Self> {
-        check_terms(terms.len(), &bounds)?;
-        Ok(SumOfTerms { terms, bounds })
+        let terms = Terms::new(terms, bounds)?;
+        Ok(SumOfTerms { terms })
     }
 
     /// `sum_k sin(x_k + k / 2) + (k + 1) x_k / 10` on `[-1, 1]^d`.
@@ -168,24 +210,21 @@ impl SumOfTerms {
     /// # Errors
     /// [`Error::InvalidParam`] for `d == 0`.
     pub fn standard(d: usize) -> Result<Self> {
-        check_dim(Self::NAME, d, 1)?;
-        let terms = (0..d)
-            .map(|k| {
-                let (p, s) = (0.5 * k as f64, 0.1 * (k + 1) as f64);
-                Arc::new(move |x: f64| (x + p).sin() + s * x) as UnivariateFn
-            })
-            .collect();
-        Self::new(terms, vec![(-1.0, 1.0); d])
+        let terms = Terms::standard(Self::NAME, d, |k| {
+            let (p, s) = (0.5 * k as f64, 0.1 * (k + 1) as f64);
+            Arc::new(move |x: f64| (x + p).sin() + s * x)
+        })?;
+        Ok(SumOfTerms { terms })
     }
 
     /// Value at one point.
     pub fn value(&self, x: &[f64]) -> f64 {
-        x.iter().zip(&self.terms).map(|(&v, g)| g(v)).sum()
+        self.terms.at(x).sum()
     }
 
     /// Exact TT ranks `[1, 2, ..., 2, 1]` (`[1, 1]` for `d = 1`).
     pub fn ranks(&self) -> Vec<usize> {
-        rank2(self.terms.len())
+        rank2(self.terms.fns.len())
     }
 
     /// The exact TT on the nodes of `domain`, with [`SumOfTerms::ranks`].
@@ -193,14 +232,8 @@ impl SumOfTerms {
     /// # Errors
     /// [`Error::Shape`] if the number of axes differs.
     pub fn to_tt(&self, domain: &Domain) -> Result<TensorTrain> {
-        let d = self.terms.len();
-        check_domain(d, domain)?;
-        let vals: Vec<Vec<f64>> = self
-            .terms
-            .iter()
-            .enumerate()
-            .map(|(k, g)| domain.nodes(k).iter().map(|&x| g(x)).collect())
-            .collect();
+        let d = self.terms.fns.len();
+        let vals = self.terms.on_nodes(domain)?;
         if d == 1 {
             return TensorTrain::rank1(&vals);
         }
@@ -229,26 +262,7 @@ impl SumOfTerms {
     }
 }
 
-impl BatchFn for SumOfTerms {
-    fn ndim(&self) -> usize {
-        self.terms.len()
-    }
-    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
-        crate::func::map_rows(self.terms.len(), x, out, |p| self.value(p))
-    }
-}
-
-impl TestFunction for SumOfTerms {
-    fn name(&self) -> &str {
-        Self::NAME
-    }
-    fn bounds(&self) -> Vec<(f64, f64)> {
-        self.bounds.clone()
-    }
-    fn optimum(&self) -> Option<(Vec<f64>, f64)> {
-        None
-    }
-}
+terms_fn!(SumOfTerms);
 
 /// `sin(w (x_0 + ... + x_{d-1}))` or `cos(w (x_0 + ... + x_{d-1}))` on `[-2, 2]^d` (inner TT
 /// ranks 2; 1 for `d = 1`).
