@@ -30,7 +30,7 @@ fn rng(seed: u64) -> rand_chacha::ChaCha8Rng {
 /// The 2-D scene of the strategy tests: a mixture of six components, the default simulation,
 /// the target radius of Table 3.2, one target drawn from the mixture and the thesis's start.
 fn scene_2d() -> (crate::gmm::Gmm, SimParams, f64, Target, Vec<f64>) {
-    let gmm = crate::gmm::Gmm::random(2, 6, 0.01, 1).unwrap();
+    let gmm = crate::gmm::Gmm::random_exploration(2, 6, 0.01, 1).unwrap();
     let r = target_radius(2, 0.005);
     let target = Target::sample(&gmm, r, &mut rng(3));
     (gmm, SimParams::default(), r, target, default_start(2))
@@ -158,11 +158,14 @@ fn spirals_and_sampling_find_targets() {
     // to travel the path at full speed, plus one step for the final approach.
     let es = PathStrategy::ellipsoidal_spirals(&gmm, coverage_pitch(2, r), 2.5, 0.1, 0.01).unwrap();
     let one_pass = path_length(&start, es.points()) / sim.speed + sim.dt;
-    let std = gmm.covariance(0)[0].sqrt();
+    let std = gmm.components()[0].covariance()[0].sqrt();
     let mut swept = 0;
     for seed in 0..40 {
         let t = Target::sample(&gmm, r, &mut rng(seed));
-        let near = (0..gmm.components()).any(|k| dist2(gmm.mean(k), &t.center).sqrt() < 2.5 * std);
+        let near = gmm
+            .components()
+            .iter()
+            .any(|c| dist2(c.mean(), &t.center).sqrt() < 2.5 * std);
         if !near {
             continue;
         }
@@ -183,7 +186,7 @@ fn spirals_and_sampling_find_targets() {
     assert!(a.is_some());
     assert_eq!(a, b, "reset restarts the sample stream");
     // 3-D paths stay in the box.
-    let g3 = crate::gmm::Gmm::random(3, 6, 0.01, 1).unwrap();
+    let g3 = crate::gmm::Gmm::random_exploration(3, 6, 0.01, 1).unwrap();
     let r3 = target_radius(3, 0.005);
     let c = PathStrategy::spiral(&default_start(3), coverage_pitch(3, r3), 0.1, 0.01).unwrap();
     assert!(c.points().chunks_exact(3).all(in_unit_box));

@@ -45,15 +45,46 @@ impl IndexSets {
     }
 }
 
-/// Multi-indices `(prefix[a], i, suffix[c])` in the order `a + R (i + n c)` (`R` prefixes):
-/// the column-major `(R n) x C` matrix whose rows are `prefixes x [n]`.
-pub(crate) fn batch_rows_major(
+/// Which column-major unfolding a [`batch`] of multi-indices `(prefix, i, suffix)` fills.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Unfolding {
+    /// `(prefix[a], i, suffix[c])` in the order `a + R (i + n c)` (`R` prefixes): the
+    /// `(R n) x C` matrix whose rows are `prefixes x [n]`.
+    Left,
+    /// `(prefix[c], i, suffix[b])` in the order `i + n (b + S c)` (`S` suffixes): the
+    /// `(n S) x C` matrix whose rows are `[n] x suffixes`, i.e. one [`Unfolding::Left`]
+    /// block per prefix.
+    Right,
+}
+
+/// Every multi-index `(prefix, i, suffix)`, `i < n`, of total length `d`, in the order of
+/// `unfolding`.
+pub(crate) fn batch(
     prefixes: &[Vec<usize>],
     n: usize,
     suffixes: &[Vec<usize>],
     d: usize,
+    unfolding: Unfolding,
 ) -> Vec<usize> {
     let mut out = Vec::with_capacity(prefixes.len() * n * suffixes.len() * d);
+    match unfolding {
+        Unfolding::Left => extend_left_unfolding(&mut out, prefixes, n, suffixes),
+        Unfolding::Right => {
+            for p in prefixes {
+                extend_left_unfolding(&mut out, std::slice::from_ref(p), n, suffixes);
+            }
+        }
+    }
+    out
+}
+
+/// Appends the multi-indices of [`Unfolding::Left`] to `out`.
+fn extend_left_unfolding(
+    out: &mut Vec<usize>,
+    prefixes: &[Vec<usize>],
+    n: usize,
+    suffixes: &[Vec<usize>],
+) {
     for s in suffixes {
         for i in 0..n {
             for p in prefixes {
@@ -63,28 +94,6 @@ pub(crate) fn batch_rows_major(
             }
         }
     }
-    out
-}
-
-/// Multi-indices `(prefix[c], i, suffix[b])` in the order `i + n (b + S c)` (`S` suffixes):
-/// the column-major `(n S) x C` matrix whose rows are `[n] x suffixes`.
-pub(crate) fn batch_cols_major(
-    prefixes: &[Vec<usize>],
-    n: usize,
-    suffixes: &[Vec<usize>],
-    d: usize,
-) -> Vec<usize> {
-    let mut out = Vec::with_capacity(prefixes.len() * n * suffixes.len() * d);
-    for p in prefixes {
-        for s in suffixes {
-            for i in 0..n {
-                out.extend_from_slice(p);
-                out.push(i);
-                out.extend_from_slice(s);
-            }
-        }
-    }
-    out
 }
 
 /// `[n] x suffixes` in the order `j + n b`.

@@ -14,8 +14,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tensortrain::func::{BatchFn, FnBatch};
+use tensortrain::gmm::Gmm;
 use tensortrain::memory;
-use tensortrain::testfns::Gmm;
 use tensortrain::Interp;
 
 /// Arguments of `tt ergodic run`.
@@ -121,7 +121,7 @@ pub fn run(a: RunArgs) -> Result<()> {
                 )));
             }
             let basis = Basis::cube(a.dim, 0.0, 1.0, a.basis).map_err(|e| rob_err_as(e, FLAGS))?;
-            let g = Gmm::random(a.dim, a.components, a.variance.sqrt(), (0.2, 0.8), a.seed)
+            let g = Gmm::random_reference(a.dim, a.components, a.variance, (0.2, 0.8), a.seed)
                 .map_err(|e| rob_err_as(e.into(), FLAGS))?;
             (Box::new(g), basis)
         }
