@@ -7,7 +7,8 @@
 #   BASE_CHECKOUT  a worktree of the older commit, e.g. `git worktree add ../base <rev>`
 #   OUT            where the raw outputs go (default target/bench-compare)
 # Benches whose names differ between the two commits appear with one side empty.
-# BENCH_ARGS (default "--warm-up-time 1 --measurement-time 3") go to criterion.
+# BENCH_ARGS (default "--warm-up-time 1 --measurement-time 3") go to criterion; TABLE_ONLY=1
+# prints the table of the outputs already in OUT without running anything.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BASE="$(cd "${1:?usage: scripts/bench_compare.sh BASE_CHECKOUT [OUT]}" && pwd)"
@@ -16,6 +17,7 @@ mkdir -p "$OUT"
 read -r -a ARGS <<< "${BENCH_ARGS:---warm-up-time 1 --measurement-time 3}"
 BENCHES=("tensortrain tt" "tensortrain cross" "tensortrain sample" "tensortrain ttgo" "tt-robotics ergodic")
 for b in "${BENCHES[@]}"; do
+  [ -n "${TABLE_ONLY:-}" ] && break
   read -r pkg bench <<< "$b"
   for side in before after; do
     dir=.

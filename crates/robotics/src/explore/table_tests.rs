@@ -102,13 +102,32 @@ fn table_3_2_success_and_ordering_in_2d() {
     };
     let dense = spirals(0.5);
     for (rec, &t) in dense.records.iter().zip(&thesis[2..]) {
+        assert!(fisher_exact(rec.successes as u64, 100, t, 100) >= 0.01);
+    }
+    // The times of 100 trials decide "slower" only at the 5% level for the ellipsoidal
+    // spirals: the trajectories are chaotic in the last bits of the density (its rounding
+    // moved z from 2.8 to 1.8), so the ordering is tested on 400 paired trials (20 mixtures x
+    // 20 targets, the same seed), where it stands at the 1% level.
+    let wide = compare(&CompareParams {
+        gmms: 20,
+        trials: 20,
+        strategies: vec![
+            StrategyKind::Ergodic,
+            StrategyKind::Spiral,
+            StrategyKind::EllipsoidalSpirals,
+        ],
+        spiral_radius_factor: 0.5,
+        ..p.clone()
+    })
+    .unwrap();
+    let ergodic = &wide.records[0].times;
+    for rec in &wide.records[1..] {
         let z = paired_z(ergodic, &rec.times, limit);
         assert!(
             z >= 2.33,
             "ergodic vs {} at half the radius: z = {z}",
             rec.strategy
         );
-        assert!(fisher_exact(rec.successes as u64, 100, t, 100) >= 0.01);
     }
     let sparse = spirals(2.0);
     for (rec, &t) in sparse.records.iter().zip(&thesis[2..]) {

@@ -82,11 +82,11 @@ impl Hasher for FxHasher {
 
 type FxBuild = BuildHasherDefault<FxHasher>;
 
-/// Longest packed multi-index stored inline in the table (22 axes of up to 256 nodes, 11 of
-/// up to 65536, 5 of more). A key of its own allocation costs a heap block per cached value:
+/// Longest packed multi-index stored inline in the table (30 axes of up to 256 nodes, 15 of
+/// up to 65536, 7 of more). A key of its own allocation costs a heap block per cached value:
 /// at ten million values the allocator's bookkeeping (allocating them, and freeing them when
 /// the cache is dropped) took longer than the cross itself.
-const INLINE_KEY: usize = 22;
+const INLINE_KEY: usize = 30;
 
 /// A packed multi-index, inline up to [`INLINE_KEY`] bytes. It hashes and compares as its
 /// bytes, so the maps can be searched with a `&[u8]`.
@@ -318,7 +318,10 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
         let key_of = |t: usize| &keys[t * kw..(t + 1) * kw];
         // Rows to compute, by first occurrence; `slot[t]` says where row t's value comes from.
         let mut new_rows: Vec<usize> = Vec::new();
-        let mut pending: HashMap<&[u8], usize, FxBuild> = HashMap::default();
+        // Sized for the whole batch up front: growing it by doubling rehashed every key
+        // several times per batch (a tenth of a 30-D cross's time).
+        let mut pending: HashMap<&[u8], usize, FxBuild> =
+            HashMap::with_capacity_and_hasher(out.len(), FxBuild::default());
         let mut slot: Vec<usize> = vec![usize::MAX; out.len()];
         let mut hits = 0usize;
         for (t, o) in out.iter_mut().enumerate() {
@@ -326,7 +329,10 @@ impl<'a, F: TensorFn + ?Sized> Cached<'a, F> {
             if let Some(&v) = self.map.get(key) {
                 *o = v;
                 hits += 1;
-            } else if let Some(v) = self.old.remove(key) {
+            } else if let Some(v) = (!self.old.is_empty())
+                .then(|| self.old.remove(key))
+                .flatten()
+            {
                 // In use again: back to the young generation.
                 self.map.insert(Key::new(key), v);
                 *o = v;
@@ -419,7 +425,7 @@ mod tests {
     #[test]
     fn inline_keys_cost_no_allocation_in_the_estimate() {
         assert_eq!(key_alloc_bytes(INLINE_KEY), 0);
-        assert_eq!(key_alloc_bytes(INLINE_KEY + 1), 32);
+        assert_eq!(key_alloc_bytes(INLINE_KEY + 1), 48);
         let f = IdxFn::new(vec![4; 3], |_: &[usize]| 1.0);
         let c = Cached::new(&f);
         assert_eq!(

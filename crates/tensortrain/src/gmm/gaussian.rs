@@ -226,6 +226,14 @@ impl Gaussian {
         self.log_density(x).exp()
     }
 
+    /// `p(x)`, using `scratch` (length `>= d`) and not allocating.
+    ///
+    /// # Panics
+    /// If `x.len() != d` or `scratch.len() < d`.
+    pub fn density_with(&self, x: &[f64], scratch: &mut [f64]) -> f64 {
+        self.log_density_with(x, scratch).exp()
+    }
+
     /// Maps standard-normal coordinates `z` to the point `mu + L z`, in place. For an
     /// isotropic Gaussian `mu + sqrt(s) z`: the same bits as the full form `s I` gives (the
     /// zeros of `L` add nothing), so the two forms draw the same samples from the same seed.

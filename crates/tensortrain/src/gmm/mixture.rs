@@ -349,7 +349,21 @@ impl Gmm {
     /// # Panics
     /// If `x.len() != d`.
     pub fn density(&self, x: &[f64]) -> f64 {
-        self.log_density(x).exp()
+        self.density_with(x, &mut vec![0.0; self.ndim()])
+    }
+
+    /// `p(x) = sum_k exp(ln w_k + ln N(x; mu_k, Sigma_k))`, using `scratch` (length `>= d`)
+    /// and not allocating: one exponential per component, the cost of the evaluations inside
+    /// a cross. Where every term underflows the value is 0, which is the density to double
+    /// precision; [`Gmm::log_density_with`] keeps the logarithm finite there.
+    ///
+    /// # Panics
+    /// If `x.len() != d` or `scratch.len() < d`.
+    pub fn density_with(&self, x: &[f64], scratch: &mut [f64]) -> f64 {
+        self.check_len(x);
+        (0..self.components.len())
+            .map(|k| self.term(k, x, scratch).exp())
+            .sum()
     }
 
     /// One sample drawn with `rng` into `out` (length `d`): a uniform draw `u` picks the

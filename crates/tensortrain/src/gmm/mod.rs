@@ -79,7 +79,7 @@ pub(crate) fn half_ln_2pi() -> f64 {
 
 /// `BatchFn` (the density of each row, in parallel with one scratch vector per task) and
 /// `TestFunction` (a density, maximized, on its standard box) for a type with `ndim`,
-/// `log_density_with` and `box_bounds`; further `TestFunction` items in braces.
+/// `density_with` and `box_bounds`; further `TestFunction` items in braces.
 macro_rules! density_fn {
     ($t:ty { $($extra:tt)* }) => {
         impl BatchFn for $t {
@@ -88,9 +88,7 @@ macro_rules! density_fn {
             }
             fn eval_points(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
                 let d = <$t>::ndim(self);
-                map_rows_with(d, x, out, || vec![0.0; d], |p, z| {
-                    self.log_density_with(p, z).exp()
-                })
+                map_rows_with(d, x, out, || vec![0.0; d], |p, z| self.density_with(p, z))
             }
         }
         impl TestFunction for $t {

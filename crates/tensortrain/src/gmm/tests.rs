@@ -167,6 +167,29 @@ fn batches_agree_with_points() {
     assert_eq!(out[7], c.density(&pts[14..16]));
 }
 
+/// The density sums one exponential per component; the log-density takes the log-sum-exp
+/// route. Both agree with the textbook sum `sum_k w_k N(x; mu_k, Sigma_k)` to a few ulps
+/// (each term carries a relative error of a few eps from its exponential).
+#[test]
+fn density_and_log_density_agree_with_the_sum_of_weighted_components() {
+    let g = example(3);
+    let total: f64 = g.weights().iter().sum();
+    let pts = g.sample(500, 11);
+    let mut z = vec![0.0; 3];
+    for x in pts.chunks_exact(3) {
+        let brute: f64 = g
+            .weights()
+            .iter()
+            .zip(g.components())
+            .map(|(w, c)| w / total * c.density(x))
+            .sum();
+        let p = g.density_with(x, &mut z);
+        assert!((p - brute).abs() <= 16.0 * EPS * brute, "{p} vs {brute}");
+        let lp = g.log_density(x);
+        assert!((lp.exp() - p).abs() <= 16.0 * EPS * p * (1.0 + lp.abs()));
+    }
+}
+
 #[test]
 fn samples_have_the_mixture_mean_and_covariance() {
     let g = example(2);
