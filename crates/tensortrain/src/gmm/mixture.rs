@@ -344,7 +344,7 @@ impl Gmm {
         Ok(self.log_density(x))
     }
 
-    /// `p(x)` (allocates scratch; use [`BatchFn::eval_points`] for batches).
+    /// `p(x)` (allocates scratch; use [`crate::func::BatchFn::eval_points`] for batches).
     ///
     /// # Panics
     /// If `x.len() != d`.
