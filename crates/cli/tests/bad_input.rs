@@ -65,7 +65,7 @@ fn absurd_cross_sizes_are_errors_before_allocating() {
     s.usage(
         &format!("{f} --validation-size 18446744073709551615"),
         &[
-            "`--validation-size` needs about more than 16 EiB",
+            "`--validation-size` needs more than 16 EiB",
             "1.0 GiB",
         ],
     );

@@ -112,10 +112,15 @@ pub fn bytes(factors: &[usize]) -> usize {
 /// [`Error::TooLarge`] naming the parameter, the estimate, the limit and the remedy.
 pub fn check_within(name: &str, estimate: usize, limit: usize) -> Result<()> {
     if estimate > limit {
+        // A saturated estimate is a bound, not an approximation.
+        let need = if estimate == usize::MAX {
+            human(estimate)
+        } else {
+            format!("about {}", human(estimate))
+        };
         return Err(Error::TooLarge(format!(
-            "`{name}` needs about {} but the memory limit is {}: lower `{name}`, or raise the \
+            "`{name}` needs {need} but the memory limit is {}: lower `{name}`, or raise the \
              limit (max_memory, `--max-memory` on the command line)",
-            human(estimate),
             human(limit)
         )));
     }
