@@ -1,0 +1,72 @@
+//! Python bindings of the `tensortrain` library: the extension module
+//! `tensortrain._tensortrain`, wrapped by the pure-Python package `tensortrain`
+//! (`crates/python/python/tensortrain`), built with maturin (abi3, CPython >= 3.9).
+//!
+//! # Data layout
+//!
+//! - Cores cross the boundary as numpy arrays of shape `(r_{k-1}, n_k, r_k)`, `float64`.
+//!   The library stores each core column-major (entry `(a, i, b)` at `a + r_{k-1} (i + n_k
+//!   b)`), so [`tt::PyTT`] hands them out as Fortran-ordered arrays (one copy out of the
+//!   shared buffer) and takes any layout in (read in Fortran order, one copy).
+//! - Batches are row-major `(N, d)`: points `float64`, multi-indices any integer dtype.
+//!   A C-contiguous `float64` batch is read in place (no copy); other layouts and lossless
+//!   dtypes are converted once ([`convert`]).
+//! - Results are fresh `(N,)` `float64` arrays that own the library's output vector (no copy).
+//!
+//! # Threads
+//!
+//! Every call that may run long (cross, rounding, sampling, evaluation of large batches)
+//! releases the GIL; a Python callable given to cross takes it back for each batch.
+//!
+//! # Errors
+//!
+//! Library errors become Python exceptions carrying the library's message ([`to_py_err`]):
+//! `ValueError` for unusable input, `OSError` for files (unreadable or corrupt), and
+//! `RuntimeError` for the rest.
+
+mod convert;
+mod cross;
+mod domain;
+mod tt;
+
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use tensortrain::Error;
+
+/// The Python exception for a library error, with the library's message.
+pub(crate) fn to_py_err(e: Error) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        Error::InvalidParam { .. }
+        | Error::Shape(_)
+        | Error::NonFinite { .. }
+        | Error::OutOfDomain(_)
+        | Error::NotPositiveDefinite(_)
+        | Error::TooLarge(_)
+        | Error::Expr(_) => PyValueError::new_err(msg),
+        Error::Io(_) | Error::Format(_) => PyOSError::new_err(msg),
+        _ => PyRuntimeError::new_err(msg),
+    }
+}
+
+/// `Result` of the library mapped to a Python result.
+pub(crate) trait IntoPy<T> {
+    /// Map the error with [`to_py_err`].
+    fn py(self) -> PyResult<T>;
+}
+
+impl<T> IntoPy<T> for tensortrain::Result<T> {
+    fn py(self) -> PyResult<T> {
+        self.map_err(to_py_err)
+    }
+}
+
+#[pymodule]
+fn _tensortrain(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<domain::PyAxis>()?;
+    m.add_class::<domain::PyDomain>()?;
+    m.add_class::<tt::PyTT>()?;
+    m.add_function(wrap_pyfunction!(cross::cross, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
