@@ -39,9 +39,10 @@ pub(crate) struct Points<'py> {
 impl Points<'_> {
     /// The row-major data (a copy only for a non-contiguous array).
     pub fn data(&self) -> Cow<'_, [f64]> {
+        // `as_slice` also accepts Fortran order, whose memory is not row-major.
         match self.arr.as_slice() {
-            Ok(s) => Cow::Borrowed(s),
-            Err(_) => Cow::Owned(self.arr.as_array().iter().copied().collect()),
+            Ok(s) if self.arr.is_c_contiguous() => Cow::Borrowed(s),
+            _ => Cow::Owned(self.arr.as_array().iter().copied().collect()),
         }
     }
 }

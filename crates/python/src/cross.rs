@@ -139,7 +139,7 @@ impl PyObserver<'_> {
         }
         let r = cb.bind(py).call1((d,))?;
         // Returning False stops the run (None or anything else continues).
-        Ok(!r.is(&pyo3::types::PyBool::new(py, false).to_owned().into_any()))
+        Ok(!matches!(r.downcast::<pyo3::types::PyBool>(), Ok(b) if !b.is_true()))
     }
 }
 

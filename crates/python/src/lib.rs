@@ -6,11 +6,11 @@
 //!
 //! - Cores cross the boundary as numpy arrays of shape `(r_{k-1}, n_k, r_k)`, `float64`.
 //!   The library stores each core column-major (entry `(a, i, b)` at `a + r_{k-1} (i + n_k
-//!   b)`), so [`tt::PyTT`] hands them out as Fortran-ordered arrays (one copy out of the
+//!   b)`), so `TT` hands them out as Fortran-ordered arrays (one copy out of the
 //!   shared buffer) and takes any layout in (read in Fortran order, one copy).
 //! - Batches are row-major `(N, d)`: points `float64`, multi-indices any integer dtype.
 //!   A C-contiguous `float64` batch is read in place (no copy); other layouts and lossless
-//!   dtypes are converted once ([`convert`]).
+//!   dtypes are converted once (module `convert`).
 //! - Results are fresh `(N,)` `float64` arrays that own the library's output vector (no copy).
 //!
 //! # Threads
@@ -20,7 +20,7 @@
 //!
 //! # Errors
 //!
-//! Library errors become Python exceptions carrying the library's message ([`to_py_err`]):
+//! Library errors become Python exceptions carrying the library's message (`to_py_err`):
 //! `ValueError` for unusable input, `OSError` for files (unreadable or corrupt), and
 //! `RuntimeError` for the rest.
 
