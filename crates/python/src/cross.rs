@@ -19,7 +19,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::ops::ControlFlow;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use tensortrain::cross::{CrossEvent, CrossParams, Method, Observer, StopReason};
 use tensortrain::func::expr::Expr;
 use tensortrain::func::BatchFn;
@@ -27,31 +27,31 @@ use tensortrain::{Error, TtFunction};
 
 /// The first Python error of a run, kept to be raised when the run returns.
 #[derive(Default)]
-struct Pending(Mutex<Option<PyErr>>);
+pub(crate) struct Pending(Mutex<Option<PyErr>>);
 
 impl Pending {
-    fn set(&self, e: PyErr) {
+    pub(crate) fn set(&self, e: PyErr) {
         let mut g = self.0.lock().unwrap_or_else(|p| p.into_inner());
         if g.is_none() {
             *g = Some(e);
         }
     }
-    fn is_set(&self) -> bool {
+    pub(crate) fn is_set(&self) -> bool {
         self.0.lock().map(|g| g.is_some()).unwrap_or(true)
     }
-    fn take(&self) -> Option<PyErr> {
+    pub(crate) fn take(&self) -> Option<PyErr> {
         self.0.lock().unwrap_or_else(|p| p.into_inner()).take()
     }
 }
 
-/// A Python callable as a batch function.
-struct PyBatch<'a> {
-    f: Py<PyAny>,
-    d: usize,
-    pending: &'a Pending,
+/// A Python callable as a batch function; its first error is kept in `pending`.
+pub(crate) struct PyBatch {
+    pub(crate) f: Py<PyAny>,
+    pub(crate) d: usize,
+    pub(crate) pending: Arc<Pending>,
 }
 
-impl PyBatch<'_> {
+impl PyBatch {
     fn call(&self, py: Python<'_>, x: &[f64], out: &mut [f64]) -> PyResult<()> {
         py.check_signals()?;
         let n = out.len();
@@ -82,7 +82,7 @@ impl PyBatch<'_> {
     }
 }
 
-impl BatchFn for PyBatch<'_> {
+impl BatchFn for PyBatch {
     fn ndim(&self) -> usize {
         self.d
     }
@@ -99,9 +99,9 @@ impl BatchFn for PyBatch<'_> {
 }
 
 /// Checks Ctrl-C and calls the progress callback with a dict per event.
-struct PyObserver<'a> {
-    progress: Option<Py<PyAny>>,
-    pending: &'a Pending,
+pub(crate) struct PyObserver<'a> {
+    pub(crate) progress: Option<Py<PyAny>>,
+    pub(crate) pending: &'a Pending,
 }
 
 impl PyObserver<'_> {
@@ -159,7 +159,7 @@ impl Observer for PyObserver<'_> {
     }
 }
 
-fn stop_name(s: StopReason) -> &'static str {
+pub(crate) fn stop_name(s: StopReason) -> &'static str {
     match s {
         StopReason::Converged => "converged",
         StopReason::Stalled => "stalled",
@@ -170,23 +170,15 @@ fn stop_name(s: StopReason) -> &'static str {
     }
 }
 
-/// TT-cross of `f` on the nodes of `domain` (see the module docs); returns a `TT` on that
-/// domain whose `info` holds the run's report.
-#[pyfunction]
-#[pyo3(signature = (f, domain, tol=1e-6, max_rank=32, max_evals=None, seed=0, max_sweeps=None, method="one_site", progress=None))]
-#[allow(clippy::too_many_arguments)]
-pub fn cross(
-    py: Python<'_>,
-    f: &Bound<'_, PyAny>,
-    domain: PyDomain,
+/// Cross parameters from the Python keywords (validated later, before any evaluation).
+pub(crate) fn cross_params(
     tol: f64,
     max_rank: usize,
     max_evals: Option<usize>,
     seed: u64,
     max_sweeps: Option<usize>,
     method: &str,
-    progress: Option<Py<PyAny>>,
-) -> PyResult<PyTT> {
+) -> PyResult<CrossParams> {
     let mut params = CrossParams::default()
         .tolerance(tol)
         .max_rank(max_rank)
@@ -206,8 +198,29 @@ pub fn cross(
             )))
         }
     });
+    Ok(params)
+}
+
+/// TT-cross of `f` on the nodes of `domain` (see the module docs); returns a `TT` on that
+/// domain whose `info` holds the run's report.
+#[pyfunction]
+#[pyo3(signature = (f, domain, tol=1e-6, max_rank=32, max_evals=None, seed=0, max_sweeps=None, method="one_site", progress=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn cross(
+    py: Python<'_>,
+    f: &Bound<'_, PyAny>,
+    domain: PyDomain,
+    tol: f64,
+    max_rank: usize,
+    max_evals: Option<usize>,
+    seed: u64,
+    max_sweeps: Option<usize>,
+    method: &str,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<PyTT> {
+    let params = cross_params(tol, max_rank, max_evals, seed, max_sweeps, method)?;
     let d = domain.0.ndim();
-    let pending = Pending::default();
+    let pending = Arc::new(Pending::default());
     let mut observer = PyObserver {
         progress,
         pending: &pending,
@@ -220,7 +233,7 @@ pub fn cross(
         let g = PyBatch {
             f: f.clone().unbind(),
             d,
-            pending: &pending,
+            pending: pending.clone(),
         };
         py.allow_threads(|| TtFunction::cross_observed(&g, dom, &params, Some(&mut observer)))
     } else {

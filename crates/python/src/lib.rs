@@ -28,6 +28,7 @@ mod convert;
 mod cross;
 mod domain;
 mod tt;
+mod ttgo;
 
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -67,6 +68,8 @@ fn _tensortrain(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<domain::PyDomain>()?;
     m.add_class::<tt::PyTT>()?;
     m.add_function(wrap_pyfunction!(cross::cross, m)?)?;
+    m.add_class::<ttgo::PyTtgo>()?;
+    m.add_function(wrap_pyfunction!(ttgo::build, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,20 @@
+from typing import Optional
+
+import numpy as np
+import numpy.typing as npt
+
+from ._tensortrain import TT as TT
+from ._tensortrain import Axis as Axis
+from ._tensortrain import Domain as Domain
+from ._tensortrain import __version__ as __version__
+from ._tensortrain import cross as cross
+
+def sample(
+    tt: TT,
+    n: int,
+    alpha: float = 0.0,
+    seed: int = 0,
+    density: str = "squared",
+    spread: bool = False,
+) -> npt.NDArray[np.float64]: ...
+from . import ttgo as ttgo

@@ -1,0 +1,265 @@
+//! TTGO from Python: `ttgo.build(cost, domain, task_dims=...)` and `model.query(task)`.
+//!
+//! The cost is a Python callable of `(N, d)` float64 batches returning `(N,)` (the columns
+//! are the task variables first, then the decision variables) or an expression string in
+//! `x0 .. x{d-1}`. The model keeps it: queries polish candidates on the true cost (finite
+//! differences inside the domain's box). Solutions come back as arrays: `x` is `(m, d -
+//! task_dims)`, best first.
+
+use crate::convert;
+use crate::cross::{cross_params, Pending, PyBatch, PyObserver};
+use crate::domain::PyDomain;
+use crate::tt::PyTT;
+use crate::IntoPy;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::Arc;
+use tensortrain::func::expr::Expr;
+use tensortrain::func::BatchFn;
+use tensortrain::ttgo::local::BatchObjective;
+use tensortrain::ttgo::pipeline::{BuildParams, QueryParams, SearchMethod, Transform, TtgoModel};
+
+/// The cost a model was built from.
+enum Cost {
+    Expr(Expr),
+    Py(Py<PyAny>),
+}
+
+/// A TTGO model and the cost it was built from.
+#[pyclass(name = "TtgoModel", module = "tensortrain.ttgo", frozen)]
+pub struct PyTtgo {
+    model: TtgoModel,
+    cost: Cost,
+    maximize: bool,
+    report: String,
+}
+
+impl PyTtgo {
+    /// Run `f` with the cost as a batch function; a Python error it raised wins.
+    fn with_cost<T>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&dyn BatchFn) -> tensortrain::Result<T> + Send,
+    ) -> PyResult<T>
+    where
+        T: Send,
+    {
+        let d = self.model.domain().ndim();
+        let pending = Arc::new(Pending::default());
+        let r = match &self.cost {
+            Cost::Expr(e) => py.allow_threads(|| f(e)),
+            Cost::Py(c) => {
+                let g = PyBatch {
+                    f: c.clone_ref(py),
+                    d,
+                    pending: pending.clone(),
+                };
+                py.allow_threads(|| f(&g))
+            }
+        };
+        if let Some(e) = pending.take() {
+            return Err(e);
+        }
+        r.py()
+    }
+}
+
+/// The box of a domain.
+fn bounds(d: &tensortrain::Domain) -> (Vec<f64>, Vec<f64>) {
+    d.axes().iter().map(|a| a.bounds()).unzip()
+}
+
+/// Build a TTGO model of `cost` on `domain` (the coarse grid of the cross); the first
+/// `task_dims` axes are task variables. `maximize=True` treats `cost` as a density or reward
+/// to maximize. `transform`: `'exp_neg_squared'` (`exp(-beta C^2)`, needs `C >= 0`) or
+/// `'exp_neg'` (`exp(-beta C)`); `beta=None` picks the scale from the cost's values.
+/// `fine_nodes`: nodes per axis after refinement (None: the library's default, 0: none).
+#[pyfunction]
+#[pyo3(signature = (cost, domain, task_dims=0, tol=None, max_rank=32, max_evals=None, seed=0, transform="exp_neg_squared", beta=None, maximize=false, fine_nodes=None, progress=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn build(
+    py: Python<'_>,
+    cost: &Bound<'_, PyAny>,
+    domain: PyDomain,
+    task_dims: usize,
+    tol: Option<f64>,
+    max_rank: usize,
+    max_evals: Option<usize>,
+    seed: u64,
+    transform: &str,
+    beta: Option<f64>,
+    maximize: bool,
+    fine_nodes: Option<usize>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<PyTtgo> {
+    let defaults = BuildParams::default();
+    let tol = tol.unwrap_or(defaults.cross.tolerance);
+    let cross = cross_params(tol, max_rank, max_evals, seed, None, "one_site")?;
+    let transform = match transform {
+        "exp_neg_squared" => Transform::ExpNegSquared { beta },
+        "exp_neg" => Transform::ExpNeg { beta },
+        s => {
+            return Err(PyValueError::new_err(format!(
+                "transform: expected 'exp_neg_squared' or 'exp_neg', got '{s}'"
+            )))
+        }
+    };
+    let fine = match fine_nodes {
+        None => defaults.fine_nodes,
+        Some(0) => None,
+        Some(n) => Some(n),
+    };
+    let params = defaults
+        .task_dims(task_dims)
+        .transform(transform)
+        .cross(cross)
+        .fine_nodes(fine);
+    let dom = domain.0;
+    let d = dom.ndim();
+    let (lower, upper) = bounds(&dom);
+    let (cost, label) = if let Ok(src) = cost.extract::<String>() {
+        let e = Expr::parse(&src, d).map_err(|e| crate::to_py_err(e.into()))?;
+        (Cost::Expr(e), src)
+    } else if cost.is_callable() {
+        let name = cost
+            .getattr("__name__")
+            .and_then(|n| n.extract::<String>())
+            .unwrap_or_else(|_| "python".into());
+        (Cost::Py(cost.clone().unbind()), name)
+    } else {
+        return Err(PyTypeError::new_err(
+            "ttgo.build: cost must be a callable taking an (N, d) float64 array or an expression string",
+        ));
+    };
+    let pending = Arc::new(Pending::default());
+    let mut observer = PyObserver {
+        progress,
+        pending: &pending,
+    };
+    let mut run = |f: &dyn BatchFn| -> tensortrain::Result<_> {
+        let obj = if maximize {
+            BatchObjective::maximize(f, lower.clone(), upper.clone())?
+        } else {
+            BatchObjective::minimize(f, lower.clone(), upper.clone())?
+        };
+        TtgoModel::build(&obj, &dom, &params, &label, Some(&mut observer))
+    };
+    let r = match &cost {
+        Cost::Expr(e) => py.allow_threads(|| run(e)),
+        Cost::Py(c) => {
+            let g = PyBatch {
+                f: c.clone_ref(py),
+                d,
+                pending: pending.clone(),
+            };
+            py.allow_threads(|| run(&g))
+        }
+    };
+    if let Some(e) = pending.take() {
+        return Err(e);
+    }
+    let (model, report) = r.py()?;
+    Ok(PyTtgo {
+        model,
+        cost,
+        maximize,
+        report: report.to_string(),
+    })
+}
+
+#[pymethods]
+impl PyTtgo {
+    /// Solutions for one task value `task` (`task_dims` floats): a dict with `x`
+    /// `(m, decision_dims)`, `cost` `(m,)` (the true cost; for `maximize=True` the value of
+    /// the maximized function), `initial_x`, `initial_cost` (the candidates before
+    /// refinement) and `candidates` (how many the search produced). `k`: candidates of the
+    /// top-k search; `keep`: how many are refined; `refine=False` skips the local solver.
+    #[pyo3(signature = (task, k=None, keep=None, refine=true, seed=0))]
+    fn query<'py>(
+        &self,
+        py: Python<'py>,
+        task: Vec<f64>,
+        k: Option<usize>,
+        keep: Option<usize>,
+        refine: bool,
+        seed: u64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mut qp = QueryParams::default().refine(refine).seed(seed);
+        if let (Some(k), SearchMethod::TopK { beam, .. }) = (k, qp.search.clone()) {
+            qp = qp.search(SearchMethod::TopK {
+                k,
+                beam: beam.max(k),
+            });
+        }
+        if let Some(m) = keep {
+            qp = qp.keep(m);
+        }
+        let (lower, upper) = bounds(self.model.domain());
+        let maximize = self.maximize;
+        let model = &self.model;
+        let rep = self.with_cost(py, |f| {
+            let obj = if maximize {
+                BatchObjective::maximize(f, lower, upper)?
+            } else {
+                BatchObjective::minimize(f, lower, upper)?
+            };
+            model.query(&task, &obj, &qp)
+        })?;
+        let m = self.model.decision_dims();
+        let sign = if maximize { -1.0 } else { 1.0 };
+        let s = &rep.solutions;
+        let out = PyDict::new(py);
+        out.set_item(
+            "x",
+            convert::batch(py, s.iter().flat_map(|s| s.x.clone()).collect(), m)?,
+        )?;
+        out.set_item(
+            "cost",
+            convert::values(py, s.iter().map(|s| sign * s.cost).collect()),
+        )?;
+        out.set_item(
+            "initial_x",
+            convert::batch(py, s.iter().flat_map(|s| s.initial_x.clone()).collect(), m)?,
+        )?;
+        out.set_item(
+            "initial_cost",
+            convert::values(py, s.iter().map(|s| sign * s.initial_cost).collect()),
+        )?;
+        out.set_item("candidates", rep.candidates)?;
+        Ok(out)
+    }
+    /// The density model as a `TT` over all axes (task axes first).
+    #[getter]
+    fn tt(&self) -> PyTT {
+        PyTT::new(self.model.function().clone())
+    }
+    /// Number of task axes.
+    #[getter]
+    fn task_dims(&self) -> usize {
+        self.model.task_dims()
+    }
+    /// Number of decision axes.
+    #[getter]
+    fn decision_dims(&self) -> usize {
+        self.model.decision_dims()
+    }
+    /// The build's report, for people.
+    #[getter]
+    fn report(&self) -> &str {
+        &self.report
+    }
+    /// Write the model (a `.ttm` file with the task axes, transform and label).
+    fn save(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        py.allow_threads(|| self.model.save(&path)).py()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "TtgoModel(label='{}', task_dims={}, decision_dims={}, ranks={:?})",
+            self.model.label(),
+            self.model.task_dims(),
+            self.model.decision_dims(),
+            self.model.tt().ranks()
+        )
+    }
+}
