@@ -11,7 +11,9 @@ use crate::tt::PyTT;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use robotics::ergodic::{fourier_coefficients, Basis, CoefficientParams, ErgodicController, ErgodicParams};
+use robotics::ergodic::{
+    fourier_coefficients, Basis, CoefficientParams, ErgodicController, ErgodicParams,
+};
 use tensortrain::func::BatchFn;
 use tensortrain::gmm::{Gaussian, Gmm};
 
@@ -26,6 +28,9 @@ fn err(e: robotics::Error) -> PyErr {
         e => PyRuntimeError::new_err(e.to_string()),
     }
 }
+
+/// `(weights, means, covariances)` of a Gaussian mixture.
+type GmmArgs = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>);
 
 /// An ergodic controller (thesis chapter 3) that covers a reference density.
 #[pyclass(name = "Controller", module = "tensortrain.ergodic")]
@@ -57,7 +62,7 @@ impl PyController {
         lo: Vec<f64>,
         hi: Vec<f64>,
         density: Option<PyRef<'_, PyTT>>,
-        gmm: Option<(Vec<f64>, Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>)>,
+        gmm: Option<GmmArgs>,
         basis_size: usize,
         u_max: Option<f64>,
         dt: Option<f64>,
@@ -127,9 +132,16 @@ impl PyController {
 
     /// Run `steps` closed-loop steps from `start`: a dict with `states` `(steps + 1, d)`,
     /// `commands` `(steps, d)`, `metric_steps` and `metric`.
-    fn simulate<'py>(&mut self, py: Python<'py>, start: Vec<f64>, steps: usize) -> PyResult<Bound<'py, PyDict>> {
+    fn simulate<'py>(
+        &mut self,
+        py: Python<'py>,
+        start: Vec<f64>,
+        steps: usize,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let c = &mut self.c;
-        let t = py.allow_threads(|| c.simulate(&start, steps)).map_err(err)?;
+        let t = py
+            .allow_threads(|| c.simulate(&start, steps))
+            .map_err(err)?;
         let out = PyDict::new(py);
         out.set_item("states", convert::batch(py, t.states, t.state_len)?)?;
         out.set_item("commands", convert::batch(py, t.commands, self.d)?)?;

@@ -18,3 +18,4 @@ def sample(
     spread: bool = False,
 ) -> npt.NDArray[np.float64]: ...
 from . import ttgo as ttgo
+from . import ergodic as ergodic

@@ -1,0 +1,44 @@
+"""Ergodic controllers from a GMM and from a TT density."""
+
+import numpy as np
+import pytest
+import tensortrain as tt
+
+LO, HI = [0.0, 0.0], [1.0, 1.0]
+GMM = ([0.6, 0.4], [[0.3, 0.3], [0.7, 0.6]], [np.eye(2) * 0.01, [[0.02, 0.005], [0.005, 0.01]]])
+
+
+def test_gmm_controller_covers_the_density():
+    c = tt.ergodic.Controller(LO, HI, gmm=GMM, u_max=0.5, dt=0.01)
+    cmd = c.step([0.5, 0.5])
+    assert cmd.shape == (2,)
+    # First-order dynamics: the command is a velocity of norm u_max (to roundoff).
+    assert np.linalg.norm(cmd) == pytest.approx(0.5, rel=1e-12)
+    nxt = c.advance([0.5, 0.5], cmd)
+    np.testing.assert_allclose(nxt, 0.5 + 0.01 * cmd, atol=1e-15)
+    c.reset()
+    run = c.simulate([0.5, 0.5], 2000)
+    assert run["states"].shape == (2001, 2) and run["commands"].shape == (2000, 2)
+    m = run["metric"]
+    assert m[-1] < 0.2 * m[0]  # the trajectory spreads over the mixture
+    assert c.steps == 2000
+
+
+def test_tt_density_controller():
+    dom = tt.Domain.uniform(2, 0.0, 1.0, 41)
+    T = tt.cross("exp(-((x0 - 0.3)^2 + (x1 - 0.6)^2) / 0.02)", dom, tol=1e-8)
+    c = tt.ergodic.Controller(LO, HI, density=T, u_max=0.5, dt=0.01)
+    m = c.simulate([0.5, 0.5], 1000)["metric"]
+    assert m[-1] < m[0]
+
+
+def test_controller_errors():
+    with pytest.raises(TypeError, match="exactly one"):
+        tt.ergodic.Controller(LO, HI)
+    with pytest.raises(ValueError):
+        tt.ergodic.Controller([0.0, 1.0], [1.0, 0.5], gmm=GMM)
+    c = tt.ergodic.Controller(LO, HI, gmm=GMM)
+    with pytest.raises(ValueError):
+        c.step([0.5])
+    with pytest.raises(ValueError):
+        c.step([2.0, 0.5])
