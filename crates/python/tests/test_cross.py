@@ -5,7 +5,6 @@ import signal
 import numpy as np
 import pytest
 import tensortrain as tt
-from conftest import EPS
 
 DOM = tt.Domain.uniform(4, 0.0, 1.0, 17)
 
@@ -153,4 +152,3 @@ def test_cross_of_a_tt_model_is_a_callable():
     T = tt.cross(sin_sum, DOM, tol=1e-10)
     U = tt.cross(T, DOM, tol=1e-10)  # a TT is a callable of (N, d) points
     assert np.linalg.norm(U.full() - T.full()) <= 1e-9 * T.norm()
-    assert EPS < 1e-10

@@ -7,9 +7,8 @@ from conftest import random_cores
 
 
 def test_ttm_round_trip_is_exact(tmp_path):
-    T = tt.TT.from_cores(random_cores([3, 4, 5], [2, 3], 0), tt.Domain.chebyshev(3, -1, 2, 1) if False else None)
     dom = tt.Domain([tt.Axis.uniform(0, 1, 3), tt.Axis.chebyshev(-1, 1, 4), tt.Axis.discrete(5)])
-    T = tt.TT.from_cores(T.cores, dom).with_interp("cubic")
+    T = tt.TT.from_cores(random_cores([3, 4, 5], [2, 3], 0), dom).with_interp("cubic")
     T.save(tmp_path / "m.ttm")
     U = tt.TT.load(tmp_path / "m.ttm")
     assert U.domain == dom and U.interp == "cubic"

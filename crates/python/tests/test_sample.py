@@ -7,7 +7,7 @@ from conftest import dense, random_cores
 
 
 def test_sample_determinism_and_shape():
-    T = tt.TT.from_cores(random_cores([5, 6, 7], [2, 3], 0), tt.Domain.uniform(3, -1, 1, 6) if False else None)
+    T = tt.TT.from_cores(random_cores([5, 6, 7], [2, 3], 0))
     a = tt.sample(T, 100, seed=4)
     b = tt.sample(T, 100, seed=4)
     assert a.shape == (100, 3) and a.dtype == np.float64
