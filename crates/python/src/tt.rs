@@ -104,6 +104,11 @@ impl PyTT {
     }
 }
 
+/// The pure-Python interop module of the package.
+fn interop(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
+    py.import("tensortrain.interop")
+}
+
 /// A list of axes from a Python int or sequence.
 fn axes_arg(axes: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
     if let Ok(k) = axes.extract::<usize>() {
@@ -415,7 +420,18 @@ impl PyTT {
             self.interp()
         )
     }
-    fn __len__(&self) -> usize {
-        self.f.modes().first().copied().unwrap_or(0)
+    /// The cores as teneva's list of arrays (`tensortrain.interop.to_teneva`).
+    fn to_teneva<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        interop(slf.py())?.call_method1("to_teneva", (slf,))
+    }
+    /// A `tntorch.Tensor` with the same cores (`tensortrain.interop.to_tntorch`; needs tntorch).
+    fn to_tntorch<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        interop(slf.py())?.call_method1("to_tntorch", (slf,))
+    }
+    /// A TT from teneva's list of cores, on `domain` (default: the index grid).
+    #[staticmethod]
+    #[pyo3(signature = (cores, domain=None))]
+    fn from_teneva(cores: &Bound<'_, PyAny>, domain: Option<PyDomain>) -> PyResult<Self> {
+        Self::from_cores(cores, domain)
     }
 }

@@ -152,3 +152,11 @@ def test_cross_of_a_tt_model_is_a_callable():
     T = tt.cross(sin_sum, DOM, tol=1e-10)
     U = tt.cross(T, DOM, tol=1e-10)  # a TT is a callable of (N, d) points
     assert np.linalg.norm(U.full() - T.full()) <= 1e-9 * T.norm()
+
+
+def test_tqdm_progress():
+    pytest.importorskip("tqdm")
+    T = tt.cross(sin_sum, DOM, tol=1e-10, progress="tqdm")
+    assert T.ranks == [1, 2, 2, 2, 1]
+    with pytest.raises(ValueError, match="tqdm"):
+        tt.cross(sin_sum, DOM, progress="bar")

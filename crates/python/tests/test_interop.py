@@ -13,6 +13,8 @@ def test_core_lists_round_trip(small):
     U = tt.from_teneva(cores)
     for a, b in zip(U.cores, small):
         np.testing.assert_array_equal(a, b)
+    for a, b in zip(T.to_teneva(), tt.TT.from_teneva(cores).cores):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_teneva_agrees():
