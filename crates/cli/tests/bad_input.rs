@@ -64,10 +64,7 @@ fn absurd_cross_sizes_are_errors_before_allocating() {
     // A capacity-overflow panic, then an abort.
     s.usage(
         &format!("{f} --validation-size 18446744073709551615"),
-        &[
-            "`--validation-size` needs more than 16 EiB",
-            "1.0 GiB",
-        ],
+        &["`--validation-size` needs more than 16 EiB", "1.0 GiB"],
     );
     s.usage(
         &format!("{f} --validation-size 1000000000"),
