@@ -1,7 +1,9 @@
 //! Ergodic control from Python: `ergodic.Controller(density, lo, hi, ...)`, `step(state)`.
 //!
-//! The reference density is a `TT` (a function on a domain inside the box) or a Gaussian
-//! mixture given as `gmm=(weights, means, covariances)` (`(c,)`, `(c, d)`, `(c, d, d)`).
+//! The reference density is a `TT` (a function on a domain that contains the box, evaluated
+//! with its own interpolation: `with_interp('cubic')` for smooth densities, whose commands then
+//! agree with the mixture's to the interpolation error; a box beyond the domain is a
+//! `ValueError`) or a Gaussian mixture given as `gmm=(weights, means, covariances)` (`(c,)`, `(c, d)`, `(c, d, d)`).
 //! States are position vectors of length `d` (first-order dynamics: `step` returns the
 //! velocity command, of norm `u_max`); `simulate(start, steps)` returns the states
 //! `(steps + 1, d)`, the commands `(steps, d)` and the ergodic metric over time.
@@ -52,7 +54,8 @@ fn gmm(w: Vec<f64>, means: Vec<Vec<f64>>, covs: Vec<Vec<Vec<f64>>>) -> PyResult<
 
 #[pymethods]
 impl PyController {
-    /// A controller on the box `[lo, hi]` (lists of `d` floats) for `density` (a `TT`) or
+    /// A controller on the box `[lo, hi]` (lists of `d` floats) for `density` (a `TT` whose
+    /// domain contains the box, evaluated with its interpolation; cubic for smooth densities) or
     /// `gmm=(weights, means, covariances)`, with `basis_size` cosines per axis.
     #[new]
     #[pyo3(signature = (lo, hi, density=None, gmm=None, basis_size=10, u_max=None, dt=None, max_rank=None))]

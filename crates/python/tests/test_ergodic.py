@@ -32,6 +32,37 @@ def test_tt_density_controller():
     assert m[-1] < m[0]
 
 
+def test_tt_density_controller_matches_the_mixture_controller():
+    # The same two-component mixture as a closed-form GMM and as a cubic TT of its density
+    # (200 nodes per axis: interpolation error ~3e-6 of the peak). Fed the same states, the
+    # two controllers must give the same commands: the Fourier coefficients differ by the
+    # interpolation error, so the commands (unit vectors times u_max = 1) differ by about as
+    # much, far below 1e-2 (measured 7e-4 over 500 steps). Trajectories are not compared:
+    # they diverge chaotically from any difference in the last bits.
+    w, means, var = [0.4, 0.6], [[0.3, 0.35], [0.7, 0.6]], 0.01
+
+    def dens(x):
+        out = np.zeros(len(x))
+        for wk, m in zip(w, means):
+            dx = x - np.asarray(m)
+            out += wk * np.exp(-0.5 * np.sum(dx * dx, 1) / var) / (2 * np.pi * var)
+        return out
+
+    covs = [(np.eye(2) * var).tolist()] * 2
+    g = tt.ergodic.Controller(LO, HI, gmm=(w, means, covs))
+    dom = tt.Domain.uniform(2, 0.0, 1.0, 200)
+    T = tt.cross(dens, dom, tol=1e-10, max_rank=20).with_interp("cubic")
+    c = tt.ergodic.Controller(LO, HI, density=T)
+    s = [0.5, 0.5]
+    worst = 0.0
+    for _ in range(500):
+        u, v = g.step(s), c.step(s)
+        worst = max(worst, float(np.max(np.abs(np.asarray(u) - np.asarray(v)))))
+        s = g.advance(s, u)
+    assert worst < 1e-2
+    assert abs(g.metric - c.metric) <= 1e-2 * g.metric
+
+
 def test_controller_errors():
     with pytest.raises(TypeError, match="exactly one"):
         tt.ergodic.Controller(LO, HI)
