@@ -6,8 +6,8 @@ Usage (after `pip install ./crates/python teneva`): python scripts/py_cross_peer
 The Rosenbrock density exp(-R(x)/1000), 10-D on [-2, 2], 64 uniform nodes per axis (the
 peer comparison of docs/PERFORMANCE.md). Accuracy: relative error on 10^4 seeded random grid
 multi-indices. teneva: cross(e=1e-4, nswp=50, dr_max=2, cache={}) + truncate(1e-4), as in
-scripts/compare_peers.py; tensortrain's tolerance is tightened by 10x steps until its error is
-at most teneva's. Best wall time of 3 runs; evaluations counted in the callable.
+scripts/compare_peers.py; tntorch: cross(eps=1e-4, rmax=100, max_iter=50); tensortrain's
+tolerance is tightened by 10x steps until its error is at most the best peer's. Best wall time of 3 runs; evaluations counted in the callable.
 """
 
 import time
@@ -63,6 +63,28 @@ def main():
         rows.append(("teneva", 1e-4, s, ev, rel(teneva.get_many(Y, idx)), max(g.shape[2] for g in Y)))
     except ImportError:
         print("teneva not installed: skipped")
+
+    try:
+        import torch
+        import tntorch as tn
+
+        def run_tntorch():
+            torch.manual_seed(SEED)
+            f = Counted()
+
+            def fun(*xs):
+                return torch.from_numpy(f(torch.stack(xs, dim=1).numpy()))
+
+            grid = [torch.tensor(nodes, dtype=torch.float64)] * D
+            t = tn.cross(function=fun, domain=grid, eps=1e-4, rmax=100, max_iter=50,
+                         verbose=False, suppress_warnings=True)
+            return [c.detach().numpy() for c in t.cores], f.count
+
+        s, (cores, ev) = best(run_tntorch)
+        rows.append(("tntorch", 1e-4, s, ev, rel(tt.TT.from_cores(cores)[idx]),
+                     max(c.shape[2] for c in cores)))
+    except ImportError:
+        print("tntorch not installed: skipped")
 
     dom = tt.Domain.uniform(D, LO, HI, N)
     target = min((r[4] for r in rows), default=1e-4)
