@@ -71,6 +71,7 @@ fn _tensortrain(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cross::cross, m)?)?;
     m.add_class::<ttgo::PyTtgo>()?;
     m.add_function(wrap_pyfunction!(ttgo::build, m)?)?;
+    m.add_function(wrap_pyfunction!(ttgo::load, m)?)?;
     m.add_class::<ergodic::PyController>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

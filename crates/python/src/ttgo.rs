@@ -65,6 +65,46 @@ impl PyTtgo {
     }
 }
 
+/// A cost argument: an expression in `x0 .. x{d-1}` or a callable of `(N, d)` batches, with
+/// its label (the expression, or the callable's `__name__`).
+fn parse_cost(cost: &Bound<'_, PyAny>, d: usize, what: &str) -> PyResult<(Cost, String)> {
+    if let Ok(src) = cost.extract::<String>() {
+        let e = Expr::parse(&src, d).map_err(|e| crate::to_py_err(e.into()))?;
+        Ok((Cost::Expr(e), src))
+    } else if cost.is_callable() {
+        let name = cost
+            .getattr("__name__")
+            .and_then(|n| n.extract::<String>())
+            .unwrap_or_else(|_| "python".into());
+        Ok((Cost::Py(cost.clone().unbind()), name))
+    } else {
+        Err(PyTypeError::new_err(format!(
+            "{what}: cost must be a callable taking an (N, d) float64 array or an expression string"
+        )))
+    }
+}
+
+/// Load a model written by `TtgoModel.save`, with the cost its queries refine on (the same
+/// cost it was built from: a callable or an expression; the file keeps the model, not the
+/// cost). `maximize` as in `build`.
+#[pyfunction]
+#[pyo3(signature = (path, cost, maximize=false))]
+pub fn load(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    cost: &Bound<'_, PyAny>,
+    maximize: bool,
+) -> PyResult<PyTtgo> {
+    let model = py.allow_threads(|| TtgoModel::load(&path)).py()?;
+    let (cost, _) = parse_cost(cost, model.domain().ndim(), "ttgo.load")?;
+    Ok(PyTtgo {
+        model,
+        cost,
+        maximize,
+        report: String::new(),
+    })
+}
+
 /// The box of a domain.
 fn bounds(d: &tensortrain::Domain) -> (Vec<f64>, Vec<f64>) {
     d.axes().iter().map(|a| a.bounds()).unzip()
@@ -118,20 +158,7 @@ pub fn build(
     let dom = domain.0;
     let d = dom.ndim();
     let (lower, upper) = bounds(&dom);
-    let (cost, label) = if let Ok(src) = cost.extract::<String>() {
-        let e = Expr::parse(&src, d).map_err(|e| crate::to_py_err(e.into()))?;
-        (Cost::Expr(e), src)
-    } else if cost.is_callable() {
-        let name = cost
-            .getattr("__name__")
-            .and_then(|n| n.extract::<String>())
-            .unwrap_or_else(|_| "python".into());
-        (Cost::Py(cost.clone().unbind()), name)
-    } else {
-        return Err(PyTypeError::new_err(
-            "ttgo.build: cost must be a callable taking an (N, d) float64 array or an expression string",
-        ));
-    };
+    let (cost, label) = parse_cost(cost, d, "ttgo.build")?;
     let pending = Arc::new(Pending::default());
     let mut observer = PyObserver {
         progress,

@@ -36,6 +36,24 @@ def test_callable_cost_matches_expression_and_is_deterministic():
     assert unrefined["x"].shape[1] == 2
 
 
+def test_saved_model_loads_with_its_cost_and_answers_alike(tmp_path):
+    a = tt.ttgo.build(cost, DOM, task_dims=1, seed=1)
+    path = tmp_path / "m.ttm"
+    a.save(path)
+    b = tt.ttgo.load(path, cost)
+    assert (b.task_dims, b.decision_dims) == (1, 2)
+    # Loading right-orthogonalizes the cores again (a few ulps of change in each value).
+    x = np.random.default_rng(0).random((200, 3))
+    np.testing.assert_allclose(a.tt(x), b.tt(x), rtol=1e-12, atol=1e-12)
+    sa, sb = a.query([TASK]), b.query([TASK])
+    np.testing.assert_allclose(sb["x"][0], [TASK, 0.25], atol=TOL)
+    np.testing.assert_allclose(sa["x"][0], sb["x"][0], atol=TOL)
+    with pytest.raises(TypeError, match="cost must be"):
+        tt.ttgo.load(path, 3)
+    with pytest.raises(OSError):
+        tt.ttgo.load(tmp_path / "missing.ttm", cost)
+
+
 def test_errors():
     with pytest.raises(ValueError, match="task"):
         tt.ttgo.build(cost, DOM, task_dims=4)

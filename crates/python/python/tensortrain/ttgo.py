@@ -3,6 +3,8 @@
 ``build(cost, domain, task_dims=...)`` models ``exp(-beta C^2)`` of a cost ``C(task,
 decision)`` over the domain's box (task axes first) once; ``model.query(task)`` then returns
 solutions for one task value as arrays (``x`` is ``(m, decision_dims)``, best first).
+``model.save(path)`` writes the model; ``load(path, cost)`` reads it back with the cost its
+queries refine on (the file keeps the model, not the cost).
 
 >>> import tensortrain as tt
 >>> dom = tt.Domain.uniform(3, 0.0, 1.0, 33)
@@ -14,5 +16,6 @@ solutions for one task value as arrays (``x`` is ``(m, decision_dims)``, best fi
 
 from ._tensortrain import TtgoModel
 from ._tensortrain import build
+from ._tensortrain import load
 
-__all__ = ["TtgoModel", "build"]
+__all__ = ["TtgoModel", "build", "load"]

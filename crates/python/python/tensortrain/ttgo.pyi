@@ -1,3 +1,4 @@
+import os
 from typing import Any, Callable, Dict, Optional, Sequence, Union
 
 import numpy as np
@@ -37,4 +38,9 @@ def build(
     maximize: bool = False,
     fine_nodes: Optional[int] = None,
     progress: Optional[Callable[[Dict[str, Any]], Optional[bool]]] = None,
+) -> TtgoModel: ...
+def load(
+    path: Union[str, "os.PathLike[str]"],
+    cost: Union[str, Callable[[npt.NDArray[np.float64]], npt.ArrayLike]],
+    maximize: bool = False,
 ) -> TtgoModel: ...
