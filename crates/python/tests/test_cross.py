@@ -122,7 +122,17 @@ def test_progress_callback_and_stop():
         tt.cross("x0", DOM, progress=lambda e: (_ for _ in ()).throw(Boom("progress")))
 
 
-def test_keyboard_interrupt_stops_cleanly():
+@pytest.fixture
+def python_sigint():
+    """Python's own SIGINT handler for the test: a process started in the background by a
+    non-interactive shell inherits SIGINT ignored, and Python then keeps it ignored, so a
+    raised SIGINT would never become a KeyboardInterrupt (what Ctrl-C gives at a terminal)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_keyboard_interrupt_stops_cleanly(python_sigint):
     calls = [0]
 
     def f(x):
@@ -137,7 +147,7 @@ def test_keyboard_interrupt_stops_cleanly():
     assert tt.cross(sin_sum, DOM, tol=1e-10).ranks == [1, 2, 2, 2, 1]
 
 
-def test_keyboard_interrupt_during_expression_cross():
+def test_keyboard_interrupt_during_expression_cross(python_sigint):
     # The signal arrives while Rust runs (GIL released); the observer raises it.
     def handler_progress(e, fired=[False]):
         if not fired[0]:
