@@ -5,8 +5,10 @@
 //! agree with the mixture's to the interpolation error; a box beyond the domain is a
 //! `ValueError`) or a Gaussian mixture given as `gmm=(weights, means, covariances)` (`(c,)`, `(c, d)`, `(c, d, d)`).
 //! States are position vectors of length `d` (first-order dynamics: `step` returns the
-//! velocity command, of norm `u_max`); `simulate(start, steps)` returns the states
-//! `(steps + 1, d)`, the commands `(steps, d)` and the ergodic metric over time.
+//! velocity command, of norm `u_max`), or position then velocity (`2 d` numbers) with
+//! `second_order=damping` (`step` returns the acceleration); `simulate(start, steps)` returns
+//! the states `(steps + 1, state length)`, the commands `(steps, d)` and the ergodic metric
+//! over time.
 
 use crate::convert;
 use crate::tt::PyTT;
@@ -14,7 +16,7 @@ use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use robotics::ergodic::{
-    fourier_coefficients, Basis, CoefficientParams, ErgodicController, ErgodicParams,
+    fourier_coefficients, Basis, CoefficientParams, Dynamics, ErgodicController, ErgodicParams,
 };
 use tensortrain::func::BatchFn;
 use tensortrain::gmm::{Gaussian, Gmm};
@@ -38,7 +40,10 @@ type GmmArgs = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>);
 #[pyclass(name = "Controller", module = "tensortrain.ergodic")]
 pub struct PyController {
     c: ErgodicController,
+    /// Dimension of the box (the command's length).
     d: usize,
+    /// Length of a state: `d` (first order) or `2 d` (second order: position, velocity).
+    sl: usize,
 }
 
 /// A Gaussian mixture from numpy-like weights, means and covariances.
@@ -57,8 +62,11 @@ impl PyController {
     /// A controller on the box `[lo, hi]` (lists of `d` floats) for `density` (a `TT` whose
     /// domain contains the box, evaluated with its interpolation; cubic for smooth densities) or
     /// `gmm=(weights, means, covariances)`, with `basis_size` cosines per axis.
+    /// `second_order=damping` drives an acceleration-controlled point mass instead (`x'' =
+    /// -u_max b/|b| - damping v`): states are then position and velocity (`2 d` numbers), the
+    /// command an acceleration.
     #[new]
-    #[pyo3(signature = (lo, hi, density=None, gmm=None, basis_size=10, u_max=None, dt=None, max_rank=None))]
+    #[pyo3(signature = (lo, hi, density=None, gmm=None, basis_size=10, u_max=None, dt=None, max_rank=None, second_order=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -70,6 +78,7 @@ impl PyController {
         u_max: Option<f64>,
         dt: Option<f64>,
         max_rank: Option<usize>,
+        second_order: Option<f64>,
     ) -> PyResult<Self> {
         let d = lo.len();
         let basis = Basis::new(lo, hi, basis_size).map_err(err)?;
@@ -97,13 +106,17 @@ impl PyController {
         if let Some(r) = max_rank {
             params.max_rank = r;
         }
+        if let Some(damping) = second_order {
+            params.dynamics = Dynamics::SecondOrder { damping };
+        }
+        let sl = params.state_len(d);
         let c = py
             .allow_threads(|| {
                 let (coeffs, _) = fourier_coefficients(f, &basis, &cp)?;
                 ErgodicController::new(&coeffs, &params)
             })
             .map_err(err)?;
-        Ok(PyController { c, d })
+        Ok(PyController { c, d, sl })
     }
 
     /// One control step from `state` (length `d`): updates the time-averaged statistics and
@@ -121,9 +134,10 @@ impl PyController {
         mut state: Vec<f64>,
         command: Vec<f64>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        if state.len() != self.d || command.len() != self.d {
+        if state.len() != self.sl || command.len() != self.d {
             return Err(PyValueError::new_err(format!(
-                "advance: state and command need {} numbers, got {} and {}",
+                "advance: the state needs {} numbers and the command {}, got {} and {}",
+                self.sl,
                 self.d,
                 state.len(),
                 command.len()

@@ -73,3 +73,29 @@ def test_controller_errors():
         c.step([0.5])
     with pytest.raises(ValueError):
         c.step([2.0, 0.5])
+
+
+def test_second_order_controller_has_position_and_velocity_states():
+    # An acceleration-controlled point mass (damping 1/s, u_max 1): states are (x, v), 2 d
+    # numbers; away from the walls (where a step reflects the velocity) the command is the
+    # acceleration a = -u_max b/|b| - damping v, so |a + damping v| = u_max to rounding, and
+    # the semi-implicit Euler step gives v' = v + a dt, x' = x + v' dt. The metric must fall.
+    c = tt.ergodic.Controller(LO, HI, gmm=GMM, second_order=1.0, dt=0.01)
+    r = c.simulate([0.5, 0.5, 0.0, 0.0], 2000)
+    assert r["states"].shape == (2001, 4) and r["commands"].shape == (2000, 2)
+    x0, v0 = r["states"][:-1, :2], r["states"][:-1, 2:]
+    x1, v1 = r["states"][1:, :2], r["states"][1:, 2:]
+    a = r["commands"]
+    inside = np.all((x1 > 0.05) & (x1 < 0.95), axis=1)
+    assert inside.sum() > 1000
+    np.testing.assert_allclose(np.linalg.norm(a + v0, axis=1)[inside], 1.0, atol=1e-9)
+    np.testing.assert_allclose(v1, v0 + a * 0.01, atol=1e-12)
+    np.testing.assert_allclose(x1[inside], (x0 + v1 * 0.01)[inside], atol=1e-12)
+    assert r["metric"][-1] < 0.5 * r["metric"][0]
+    assert len(c.advance([0.5, 0.5, 0.1, 0.0], [1.0, 0.0])) == 4
+    with pytest.raises(ValueError, match="4 numbers"):
+        c.advance([0.5, 0.5], [1.0, 0.0])
+    with pytest.raises(ValueError):
+        c.step([0.5, 0.5])
+    with pytest.raises(ValueError):
+        tt.ergodic.Controller(LO, HI, gmm=GMM, second_order=-1.0)
