@@ -18,7 +18,9 @@ use std::sync::Arc;
 use tensortrain::func::expr::Expr;
 use tensortrain::func::BatchFn;
 use tensortrain::ttgo::local::BatchObjective;
-use tensortrain::ttgo::pipeline::{BuildParams, QueryParams, SearchMethod, Transform, TtgoModel};
+use tensortrain::ttgo::pipeline::{
+    BuildParams, QueryParams, SearchMethod, Selection, Transform, TtgoModel,
+};
 
 /// The cost a model was built from.
 enum Cost {
@@ -201,8 +203,14 @@ impl PyTtgo {
     /// `(m, decision_dims)`, `cost` `(m,)` (the true cost; for `maximize=True` the value of
     /// the maximized function), `initial_x`, `initial_cost` (the candidates before
     /// refinement) and `candidates` (how many the search produced). `k`: candidates of the
-    /// top-k search; `keep`: how many are refined; `refine=False` skips the local solver.
-    #[pyo3(signature = (task, k=None, keep=None, refine=true, seed=0))]
+    /// top-k search; or `samples=N` (with priority `alpha` in [0, 1)) to draw the candidates
+    /// by prioritized sampling instead (thesis Algorithm 4); `explore_samples`: exact samples
+    /// added to the candidates (default 100); `keep`: how many are refined; `diversity`: the
+    /// box-normalized radius within which candidates of one basin are skipped (default 0.05),
+    /// or `'best'` for the best candidates wherever they are; `refine=False` skips the local
+    /// solver.
+    #[pyo3(signature = (task, k=None, keep=None, refine=true, seed=0, samples=None, alpha=0.0, explore_samples=None, diversity=None))]
+    #[allow(clippy::too_many_arguments)]
     fn query<'py>(
         &self,
         py: Python<'py>,
@@ -211,17 +219,53 @@ impl PyTtgo {
         keep: Option<usize>,
         refine: bool,
         seed: u64,
+        samples: Option<usize>,
+        alpha: f64,
+        explore_samples: Option<usize>,
+        diversity: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mut qp = QueryParams::default().refine(refine).seed(seed);
-        if let (Some(k), SearchMethod::TopK { beam, .. }) = (k, qp.search.clone()) {
-            qp = qp.search(SearchMethod::TopK {
-                k,
-                beam: beam.max(k),
-            });
+        match (k, samples) {
+            (Some(_), Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "query: give k (top-k search) or samples (prioritized sampling), not both",
+                ))
+            }
+            (None, Some(n)) => {
+                qp = qp.search(SearchMethod::Sample {
+                    alpha,
+                    samples: n,
+                    seed,
+                });
+            }
+            (Some(k), None) => {
+                if let SearchMethod::TopK { beam, .. } = qp.search.clone() {
+                    qp = qp.search(SearchMethod::TopK {
+                        k,
+                        beam: beam.max(k),
+                    });
+                }
+            }
+            (None, None) => {}
+        }
+        if let Some(n) = explore_samples {
+            qp = qp.explore_samples(n);
         }
         if let Some(m) = keep {
             qp = qp.keep(m);
         }
+        if let Some(dv) = diversity {
+            if let Ok(r) = dv.extract::<f64>() {
+                qp = qp.select(Selection::Diverse { radius: r });
+            } else if dv.extract::<String>().is_ok_and(|s| s == "best") {
+                qp = qp.select(Selection::Best);
+            } else {
+                return Err(PyTypeError::new_err(
+                    "query: diversity must be a radius in [0, 1] or 'best'",
+                ));
+            }
+        }
+        qp.validate().py()?;
         let (lower, upper) = bounds(self.model.domain());
         let maximize = self.maximize;
         let model = &self.model;

@@ -54,6 +54,22 @@ def test_saved_model_loads_with_its_cost_and_answers_alike(tmp_path):
         tt.ttgo.load(tmp_path / "missing.ttm", cost)
 
 
+def test_query_knobs():
+    model = tt.ttgo.build(cost, DOM, task_dims=1, seed=1)
+    # Prioritized sampling instead of top-k, no exploration samples, best candidates.
+    sol = model.query([TASK], samples=50, alpha=0.9, explore_samples=0, diversity="best")
+    np.testing.assert_allclose(sol["x"][0], [TASK, 0.25], atol=TOL)
+    again = model.query([TASK], samples=50, alpha=0.9, explore_samples=0, diversity="best")
+    np.testing.assert_array_equal(sol["x"], again["x"])
+    assert model.query([TASK], diversity=0.2)["x"].shape[1] == 2
+    with pytest.raises(ValueError, match="not both"):
+        model.query([TASK], k=10, samples=10)
+    with pytest.raises(ValueError):
+        model.query([TASK], samples=10, alpha=1.5)
+    with pytest.raises(TypeError, match="diversity"):
+        model.query([TASK], diversity="wide")
+
+
 def test_errors():
     with pytest.raises(ValueError, match="task"):
         tt.ttgo.build(cost, DOM, task_dims=4)

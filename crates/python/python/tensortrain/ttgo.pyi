@@ -14,6 +14,10 @@ class TtgoModel:
         keep: Optional[int] = None,
         refine: bool = True,
         seed: int = 0,
+        samples: Optional[int] = None,
+        alpha: float = 0.0,
+        explore_samples: Optional[int] = None,
+        diversity: Optional[Union[float, str]] = None,
     ) -> Dict[str, Any]: ...
     @property
     def tt(self) -> TT: ...
