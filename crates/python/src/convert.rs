@@ -79,20 +79,8 @@ pub(crate) fn points<'py>(obj: &Bound<'py, PyAny>, d: usize, what: &str) -> PyRe
                 )));
             }
         }
-        let arr = arr.call_method1("astype", ("float64",))?;
-        let nd: usize = arr.getattr("ndim")?.extract()?;
-        let arr = match nd {
-            2 => arr,
-            1 => arr.call_method1("reshape", ((1usize, -1isize),))?,
-            _ => {
-                let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
-                return Err(PyValueError::new_err(format!(
-                    "{}, got shape {shape:?}",
-                    expected()
-                )));
-            }
-        };
-        (arr.downcast_into::<numpy::PyArray2<f64>>()?, nd == 1)
+        let (arr, single) = cast_2d(&arr, "float64", &expected)?;
+        (arr.downcast_into::<numpy::PyArray2<f64>>()?, single)
     };
     let a = arr.readonly();
     let shape = a.shape().to_vec();
@@ -112,6 +100,28 @@ pub(crate) fn points<'py>(obj: &Bound<'py, PyAny>, d: usize, what: &str) -> PyRe
         rows: shape[0],
         single,
     })
+}
+
+/// `arr` cast to `dtype` as a 2-D array: a 1-D array becomes one row (and `true` says so);
+/// any other number of dimensions is a `ValueError` that starts with `expected()`.
+fn cast_2d<'py>(
+    arr: &Bound<'py, PyAny>,
+    dtype: &str,
+    expected: &dyn Fn() -> String,
+) -> PyResult<(Bound<'py, PyAny>, bool)> {
+    let arr = arr.call_method1("astype", (dtype,))?;
+    let nd: usize = arr.getattr("ndim")?.extract()?;
+    match nd {
+        2 => Ok((arr, false)),
+        1 => Ok((arr.call_method1("reshape", ((1usize, -1isize),))?, true)),
+        _ => {
+            let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+            Err(PyValueError::new_err(format!(
+                "{}, got shape {shape:?}",
+                expected()
+            )))
+        }
+    }
 }
 
 /// Read `obj` as a batch of multi-indices `(N, d)` in range of `modes` (row-major `usize`)
@@ -135,20 +145,7 @@ pub(crate) fn indices(
             expected()
         )));
     }
-    let arr = arr.call_method1("astype", ("int64",))?;
-    let nd: usize = arr.getattr("ndim")?.extract()?;
-    let single = nd == 1;
-    let arr = match nd {
-        2 => arr,
-        1 => arr.call_method1("reshape", ((1usize, -1isize),))?,
-        _ => {
-            let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
-            return Err(PyValueError::new_err(format!(
-                "{}, got shape {shape:?}",
-                expected()
-            )));
-        }
-    };
+    let (arr, single) = cast_2d(&arr, "int64", &expected)?;
     let a = arr.downcast::<numpy::PyArray2<i64>>()?.readonly();
     let shape = a.shape().to_vec();
     if shape[1] != d {

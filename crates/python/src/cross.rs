@@ -20,7 +20,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::ops::ControlFlow;
 use std::sync::{Arc, Mutex};
-use tensortrain::cross::{CrossEvent, CrossParams, Method, Observer, StopReason};
+use tensortrain::cross::{CrossEvent, CrossParams, Method, Observer};
 use tensortrain::func::expr::Expr;
 use tensortrain::func::BatchFn;
 use tensortrain::{Error, TtFunction};
@@ -159,17 +159,6 @@ impl Observer for PyObserver<'_> {
     }
 }
 
-pub(crate) fn stop_name(s: StopReason) -> &'static str {
-    match s {
-        StopReason::Converged => "converged",
-        StopReason::Stalled => "stalled",
-        StopReason::MaxRank => "max_rank",
-        StopReason::MaxSweeps => "max_sweeps",
-        StopReason::MaxEvals => "max_evals",
-        StopReason::Observer => "observer",
-    }
-}
-
 /// Cross parameters from the Python keywords (validated later, before any evaluation).
 pub(crate) fn cross_params(
     tol: f64,
@@ -246,7 +235,7 @@ pub fn cross(
     }
     let (model, report) = result.py()?;
     let info = Info {
-        stop: stop_name(report.stop),
+        stop: report.stop.name(),
         sweeps: report.sweeps,
         evals: report.evals,
         cache_hits: report.cache_hits,

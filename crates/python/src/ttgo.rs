@@ -47,24 +47,35 @@ impl PyTtgo {
     where
         T: Send,
     {
-        let d = self.model.domain().ndim();
         let pending = Arc::new(Pending::default());
-        let r = match &self.cost {
-            Cost::Expr(e) => py.allow_threads(|| f(e)),
-            Cost::Py(c) => {
-                let g = PyBatch {
-                    f: c.clone_ref(py),
-                    d,
-                    pending: pending.clone(),
-                };
-                py.allow_threads(|| f(&g))
-            }
-        };
-        if let Some(e) = pending.take() {
-            return Err(e);
-        }
-        r.py()
+        run_with_cost(py, &self.cost, self.model.domain().ndim(), &pending, f)
     }
+}
+
+/// Run `f` with `cost` (of `d` variables) as a batch function, the GIL released; a Python
+/// error that the cost or an observer parked in `pending` wins over `f`'s result.
+fn run_with_cost<T: Send>(
+    py: Python<'_>,
+    cost: &Cost,
+    d: usize,
+    pending: &Arc<Pending>,
+    f: impl FnOnce(&dyn BatchFn) -> tensortrain::Result<T> + Send,
+) -> PyResult<T> {
+    let r = match cost {
+        Cost::Expr(e) => py.allow_threads(|| f(e)),
+        Cost::Py(c) => {
+            let g = PyBatch {
+                f: c.clone_ref(py),
+                d,
+                pending: pending.clone(),
+            };
+            py.allow_threads(|| f(&g))
+        }
+    };
+    if let Some(e) = pending.take() {
+        return Err(e);
+    }
+    r.py()
 }
 
 /// A cost argument: an expression in `x0 .. x{d-1}` or a callable of `(N, d)` batches, with
@@ -166,29 +177,14 @@ pub fn build(
         progress,
         pending: &pending,
     };
-    let mut run = |f: &dyn BatchFn| -> tensortrain::Result<_> {
+    let (model, report) = run_with_cost(py, &cost, d, &pending, |f| {
         let obj = if maximize {
-            BatchObjective::maximize(f, lower.clone(), upper.clone())?
+            BatchObjective::maximize(f, lower, upper)?
         } else {
-            BatchObjective::minimize(f, lower.clone(), upper.clone())?
+            BatchObjective::minimize(f, lower, upper)?
         };
         TtgoModel::build(&obj, &dom, &params, &label, Some(&mut observer))
-    };
-    let r = match &cost {
-        Cost::Expr(e) => py.allow_threads(|| run(e)),
-        Cost::Py(c) => {
-            let g = PyBatch {
-                f: c.clone_ref(py),
-                d,
-                pending: pending.clone(),
-            };
-            py.allow_threads(|| run(&g))
-        }
-    };
-    if let Some(e) = pending.take() {
-        return Err(e);
-    }
-    let (model, report) = r.py()?;
+    })?;
     Ok(PyTtgo {
         model,
         cost,

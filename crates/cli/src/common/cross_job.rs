@@ -35,20 +35,6 @@ pub struct CrossJob<'a> {
     pub flags: &'a Flags,
 }
 
-/// The name of a stop reason in the output.
-pub fn stop_name(s: StopReason) -> &'static str {
-    match s {
-        StopReason::Converged => "converged",
-        StopReason::Stalled => "stalled",
-        StopReason::MaxRank => "max_rank",
-        StopReason::MaxSweeps => "max_sweeps",
-        StopReason::MaxEvals => "max_evals",
-        StopReason::Observer => "observer",
-        #[allow(unreachable_patterns)]
-        _ => "other",
-    }
-}
-
 /// A stop reason in words, for the human-readable report.
 pub fn stop_words(s: StopReason) -> &'static str {
     match s {
@@ -137,7 +123,7 @@ pub fn run_cross(job: CrossJob<'_>) -> Result<()> {
             "max_rank": tt.max_rank(),
             "parameters": tt.num_params(),
             "validation_error": report.validation_error,
-            "stop": stop_name(report.stop),
+            "stop": report.stop.name(),
             "seconds": report.seconds,
             "total_seconds": seconds,
             "history": report.history.iter().map(|h| json!({

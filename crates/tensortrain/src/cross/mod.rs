@@ -116,6 +116,21 @@ pub enum StopReason {
     Observer,
 }
 
+impl StopReason {
+    /// The reason's name in reports and JSON (`"converged"`, `"max_rank"`, ...): the names
+    /// the command line and the Python package print, which scripts match.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Converged => "converged",
+            StopReason::Stalled => "stalled",
+            StopReason::MaxRank => "max_rank",
+            StopReason::MaxSweeps => "max_sweeps",
+            StopReason::MaxEvals => "max_evals",
+            StopReason::Observer => "observer",
+        }
+    }
+}
+
 /// What a cross run returns besides the TT.
 #[derive(Clone, Debug)]
 pub struct CrossReport {
