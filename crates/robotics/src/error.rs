@@ -26,6 +26,11 @@ pub enum Error {
         /// The tolerance on `|norm - 1|`.
         tol: f64,
     },
+    /// A robot description, scene or robot task that cannot be used (a malformed URDF, a
+    /// joint without limits, a tip link not on the chain, a bad scene shape...); the message
+    /// names the element and says how to fix it.
+    #[error("{0}")]
+    Robot(String),
     /// An error from the tensor-train library.
     #[error(transparent)]
     Tt(#[from] tensortrain::Error),
@@ -38,6 +43,10 @@ impl Error {
             name,
             reason: reason.into(),
         }
+    }
+    /// An [`Error::Robot`].
+    pub fn robot(msg: impl Into<String>) -> Self {
+        Error::Robot(msg.into())
     }
     /// An [`Error::Shape`].
     pub fn shape(msg: impl Into<String>) -> Self {

@@ -7,6 +7,8 @@
 //! - [`quaternion`]: unit quaternions, log/exp maps on S^3, manifold means (thesis 3.4.2).
 //! - [`gmm`]: the library's Gaussian mixtures, EM fitting, demonstration sets (thesis 3.6.3).
 //! - [`explore`]: exploration strategies and their comparison (thesis 3.6.1, Table 3.2).
+//! - [`robot`]: URDF robots, forward kinematics, collision scenes and TTGO inverse kinematics
+//!   (thesis 4.5, appendix B.2).
 //! - [`ttgo_bench`]: TTGO against uniform initialization with the same local solver (thesis
 //!   appendix B.1).
 
@@ -17,6 +19,7 @@ mod error;
 pub mod explore;
 pub mod gmm;
 pub mod quaternion;
+pub mod robot;
 pub mod ttgo_bench;
 
 pub use error::{Error, Result};

@@ -144,6 +144,9 @@ pub struct BenchProblem<'a> {
     /// threshold is then relative to the best value found, and the table prints the
     /// function's values (`-cost`).
     pub maximized: bool,
+    /// The task values of the cases (each `task_dims` long); `None`: [`BenchParams::cases`]
+    /// values drawn uniformly from the task box, 5% away from its edges.
+    pub tasks: Option<&'a [Vec<f64>]>,
 }
 
 /// How the candidates of a run were generated.
@@ -311,7 +314,16 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
     let m = model.decision_dims();
     let dom = model.domain();
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    let tasks: Vec<Vec<f64>> = (0..params.cases)
+    if let Some(t) = problem
+        .tasks
+        .and_then(|ts| ts.iter().find(|t| t.len() != k))
+    {
+        return Err(Error::shape(format!(
+            "a case's task has {} values, the model has {k} task axes",
+            t.len()
+        )));
+    }
+    let drawn: Vec<Vec<f64>> = (0..params.cases)
         .map(|_| {
             (0..k)
                 .map(|i| {
@@ -323,6 +335,10 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
                 .collect()
         })
         .collect();
+    let tasks: &[Vec<f64>] = problem.tasks.unwrap_or(&drawn);
+    if tasks.is_empty() {
+        return Err(Error::param("tasks", "no test cases given"));
+    }
     let threshold = match params.threshold {
         Some(t) => t,
         None if problem.maximized => {
@@ -383,7 +399,7 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
         function: problem.label.to_string(),
         ndim: k + m,
         task_dims: k,
-        cases: params.cases,
+        cases: tasks.len(),
         refine_best: params.refine_best,
         maximized: problem.maximized,
         threshold,
@@ -423,6 +439,7 @@ mod tests {
     fn ttgo_candidates_beat_a_single_uniform_point_and_runs_repeat() {
         let (cost, model) = himmelblau();
         let problem = BenchProblem {
+            tasks: None,
             label: "himmelblau",
             model: &model,
             cost: &cost,

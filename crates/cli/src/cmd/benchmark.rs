@@ -150,6 +150,7 @@ pub fn run(a: BenchmarkArgs) -> Result<()> {
     let flags = [FLAGS, &[("grid", model_grid_flag(&a.problem))]].concat();
     let report = ttgo_bench::run(
         &BenchProblem {
+            tasks: None,
             label: &prob.label,
             model: &prob.model,
             cost: &prob.cost,

@@ -1,0 +1,531 @@
+//! The TTGO pipeline of an IK problem (thesis 4.5.1): offline, a TT model of
+//! `P = exp(-C^2)` over the task box (target positions) and the joint ranges; online, for a
+//! target, candidates from the model conditioned on it, re-scored with the true cost and
+//! refined by the bounded solver with the target frozen.
+//!
+//! The model file is self-contained: its metadata (`ik.spec`) holds the robot (a built-in
+//! name, or the URDF text of a robot loaded from a file), the tip, the scene (as JSON), the
+//! orientation constraint, the weights and the task box, so `tt ik query` needs only it.
+//!
+//! Test cases for the evaluation (Table 4.1's protocol): targets are the tips of random
+//! joint configurations whose obstacle cost is zero (collision-free with the margin), inside
+//! the task box and with every collision sphere at least the margin away from the scene, so
+//! that each target has at least one good solution; they are drawn with a seed.
+
+use super::fk::FkWorkspace;
+use super::geometry::{Scene, SceneJson};
+use super::ik::{IkParts, IkProblem, IkWeights, Orientation, Penalty};
+use super::model::Robot;
+use crate::error::{Error, Result};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use tensortrain::cross::Observer;
+use tensortrain::domain::{Axis, Domain};
+use tensortrain::ttgo::pipeline::{
+    BuildParams, BuildReport, QueryParams, QueryReport, Transform, TtgoModel,
+};
+
+/// Metadata key of the problem's description.
+pub const META_SPEC: &str = "ik.spec";
+/// The model kind recorded in [`META_KIND`].
+pub const KIND_IK: &str = "ik";
+/// Metadata key of the model's kind.
+pub const META_KIND: &str = "robot.kind";
+
+/// Everything that defines an IK problem, as stored in a model file.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct IkSpec {
+    /// A built-in robot's name, or the path the URDF was read from.
+    pub robot: String,
+    /// The URDF text of a robot read from a file (`None` for built-ins).
+    pub urdf: Option<String>,
+    /// Joint limits given by the user, by joint name.
+    pub joint_limits: Vec<(String, f64, f64)>,
+    /// Tip link (`None`: the robot's default).
+    pub tip: Option<String>,
+    /// Scene name (a built-in name or the file's path) and its shapes.
+    pub scene_name: String,
+    /// The scene's shapes.
+    pub scene: SceneJson,
+    /// Desired orientation `[w, x, y, z]` (`None`: free).
+    pub orientation: Option<[f64; 4]>,
+    /// The world axis about which the orientation is free.
+    pub free_axis: Option<[f64; 3]>,
+    /// Weights of (position, obstacle, orientation).
+    pub w: [f64; 3],
+    /// Scales of (position, obstacle, orientation).
+    pub beta: [f64; 3],
+    /// Obstacle margin (m).
+    pub margin: f64,
+    /// `"chomp"` or `"relative"`.
+    pub penalty: String,
+    /// The task box: `(lo, hi)` per target coordinate.
+    pub task_box: Vec<(f64, f64)>,
+}
+
+impl IkSpec {
+    /// The problem this spec describes.
+    ///
+    /// # Errors
+    /// The robot's, scene's and problem's errors.
+    pub fn problem(&self) -> Result<IkProblem> {
+        let limits: HashMap<String, (f64, f64)> = self
+            .joint_limits
+            .iter()
+            .map(|(n, lo, hi)| (n.clone(), (*lo, *hi)))
+            .collect();
+        let robot = match &self.urdf {
+            Some(text) => {
+                let mut r = Robot::from_urdf_str(text, &self.robot, self.tip.as_deref(), &limits)?;
+                r.source = self.robot.clone();
+                r
+            }
+            None => Robot::builtin(&self.robot, self.tip.as_deref())?,
+        };
+        let shapes = self
+            .scene
+            .shapes
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                super::geometry::Shape::from_json(
+                    s,
+                    &format!("scene {}, shape {i}", self.scene_name),
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let scene = Scene {
+            name: self.scene_name.clone(),
+            shapes,
+        };
+        let orientation = match self.orientation {
+            None => Orientation::Free,
+            Some(q) => Orientation::from_quaternion(q, self.free_axis),
+        };
+        let penalty = match self.penalty.as_str() {
+            "chomp" => Penalty::Chomp,
+            "relative" => Penalty::Relative,
+            p => {
+                return Err(Error::robot(format!(
+                    "unknown obstacle penalty `{p}` (chomp or relative)"
+                )))
+            }
+        };
+        let weights = IkWeights {
+            w: self.w,
+            beta: self.beta,
+            margin: self.margin,
+            penalty,
+        };
+        let p = IkProblem::new(robot, scene, orientation, weights)?;
+        if self.task_box.len() != p.task_dims() {
+            return Err(Error::robot(format!(
+                "the task box has {} ranges but targets of {} have {} coordinates ({})",
+                self.task_box.len(),
+                p.robot.name,
+                p.task_dims(),
+                if p.task_dims() == 2 {
+                    "X0:X1,Y0:Y1"
+                } else {
+                    "X0:X1,Y0:Y1,Z0:Z1"
+                }
+            )));
+        }
+        for &(lo, hi) in &self.task_box {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::robot(format!(
+                    "task box range {lo}:{hi} is empty or inverted; give LO:HI with LO < HI"
+                )));
+            }
+        }
+        Ok(p)
+    }
+
+    /// A spec from a problem's parts (`urdf` the file text for robots read from files).
+    pub fn new(
+        problem: &IkProblem,
+        urdf: Option<String>,
+        joint_limits: Vec<(String, f64, f64)>,
+        tip: Option<String>,
+        task_box: Vec<(f64, f64)>,
+    ) -> IkSpec {
+        let (orientation, free_axis) = match &problem.orientation {
+            Orientation::Free => (None, None),
+            Orientation::Fixed(r) => (Some(super::transform::quaternion_of(r)), None),
+            Orientation::FreeAxis(r, a) => (Some(super::transform::quaternion_of(r)), Some(*a)),
+        };
+        IkSpec {
+            robot: problem.robot.source.clone(),
+            urdf,
+            joint_limits,
+            tip,
+            scene_name: problem.scene.name.clone(),
+            scene: problem.scene.to_json(),
+            orientation,
+            free_axis,
+            w: problem.weights.w,
+            beta: problem.weights.beta,
+            margin: problem.weights.margin,
+            penalty: match problem.weights.penalty {
+                Penalty::Chomp => "chomp".into(),
+                Penalty::Relative => "relative".into(),
+            },
+            task_box,
+        }
+    }
+}
+
+/// Grid of the offline model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkGrid {
+    /// Nodes per task axis.
+    pub task_nodes: usize,
+    /// Nodes per joint axis.
+    pub joint_nodes: usize,
+}
+
+impl Default for IkGrid {
+    fn default() -> Self {
+        IkGrid {
+            task_nodes: 20,
+            joint_nodes: 50,
+        }
+    }
+}
+
+/// A solution of an IK query, with the parts of its cost.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkSolution {
+    /// Joint values.
+    pub q: Vec<f64>,
+    /// Cost parts at `q`.
+    pub parts: IkParts,
+    /// The candidate before refinement.
+    pub initial_q: Vec<f64>,
+    /// Its cost.
+    pub initial_cost: f64,
+}
+
+/// What [`IkModel::query`] returns.
+#[derive(Clone, Debug)]
+pub struct IkQuery {
+    /// Distinct solutions, sorted by cost.
+    pub solutions: Vec<IkSolution>,
+    /// The TTGO query report (timings, candidate count).
+    pub report: QueryReport,
+    /// Whether the target lay outside the task box (only with `extrapolate`): the model was
+    /// conditioned on the nearest point of the box, the refinement used the true target.
+    pub extrapolated: bool,
+}
+
+/// A TTGO model of an IK problem.
+#[derive(Clone, Debug)]
+pub struct IkModel {
+    /// The problem's description (stored in the model file).
+    pub spec: IkSpec,
+    /// The problem.
+    pub problem: IkProblem,
+    /// The TTGO model over (target, q).
+    pub model: TtgoModel,
+}
+
+impl IkModel {
+    /// The coarse domain: the task box and the joint ranges, uniform grids.
+    ///
+    /// # Errors
+    /// Grid sizes below 2.
+    pub fn domain(problem: &IkProblem, task_box: &[(f64, f64)], grid: IkGrid) -> Result<Domain> {
+        if grid.task_nodes < 2 || grid.joint_nodes < 2 {
+            return Err(Error::param(
+                "grid",
+                format!(
+                    "task and joint axes need at least 2 nodes each, got {} and {}",
+                    grid.task_nodes, grid.joint_nodes
+                ),
+            ));
+        }
+        let mut axes = Vec::new();
+        for &(lo, hi) in task_box {
+            axes.push(Axis::uniform(lo, hi, grid.task_nodes)?);
+        }
+        for j in &problem.robot.joints {
+            axes.push(Axis::uniform(j.lower, j.upper, grid.joint_nodes)?);
+        }
+        Ok(Domain::new(axes)?)
+    }
+
+    /// The offline phase: cross of `exp(-C^2)` on the grid ([`TtgoModel::build`] with the
+    /// transform fixed to `beta = 1`), after a check that the task box is reachable at all.
+    ///
+    /// # Errors
+    /// The spec's errors; an unreachable task box (no configuration of `reach_samples`
+    /// random ones has its tip in the box); the build's errors.
+    pub fn build(
+        spec: IkSpec,
+        grid: IkGrid,
+        mut params: BuildParams,
+        observer: Option<&mut dyn Observer>,
+    ) -> Result<(IkModel, BuildReport)> {
+        let problem = spec.problem()?;
+        let reach = reachable_fraction(&problem, &spec.task_box, 4096, 1);
+        if reach == 0.0 {
+            return Err(Error::robot(format!(
+                "the task box {} is out of reach of {}: none of 4096 random joint \
+                 configurations puts the tip `{}` inside it (check the box's units, metres, \
+                 and the robot's base at the origin)",
+                fmt_box(&spec.task_box),
+                problem.robot.name,
+                problem.robot.tip
+            )));
+        }
+        let coarse = IkModel::domain(&problem, &spec.task_box, grid)?;
+        params.task_dims = problem.task_dims();
+        params.transform = Transform::ExpNegSquared { beta: Some(1.0) };
+        let label = format!("ik:{}", problem.robot.name);
+        let (model, report) = TtgoModel::build(&problem, &coarse, &params, &label, observer)?;
+        let f = model
+            .into_function()
+            .with_meta(META_KIND, KIND_IK)?
+            .with_meta(
+                META_SPEC,
+                serde_json::to_string(&spec)
+                    .map_err(|e| Error::robot(format!("cannot record the problem: {e}")))?,
+            )?;
+        let model = TtgoModel::from_function(f, Some(problem.task_dims()))?;
+        Ok((
+            IkModel {
+                spec,
+                problem,
+                model,
+            },
+            report,
+        ))
+    }
+
+    /// Save to a model file.
+    ///
+    /// # Errors
+    /// I/O errors.
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
+        Ok(self.model.save(path)?)
+    }
+
+    /// Load a model file written by [`IkModel::save`].
+    ///
+    /// # Errors
+    /// The file's errors; [`Error::Robot`] for a model of another kind (not an IK model).
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<IkModel> {
+        let path = path.as_ref();
+        let model = TtgoModel::load(path)?;
+        IkModel::from_model(model, &path.display().to_string())
+    }
+
+    /// An IK model from a loaded TTGO model.
+    ///
+    /// # Errors
+    /// [`Error::Robot`] if the model is not an IK model or its description is unreadable.
+    pub fn from_model(model: TtgoModel, what: &str) -> Result<IkModel> {
+        let f = model.function();
+        if f.meta(META_KIND) != Some(KIND_IK) {
+            return Err(Error::robot(format!(
+                "{what} is not an IK model (it was not written by `tt ik train`{}); give a \
+                 model from `tt ik train --output`",
+                f.meta(META_KIND)
+                    .map(|k| format!("; its kind is `{k}`"))
+                    .unwrap_or_default()
+            )));
+        }
+        let spec: IkSpec = serde_json::from_str(f.meta(META_SPEC).unwrap_or(""))
+            .map_err(|e| Error::robot(format!("{what}: unreadable IK description: {e}")))?;
+        let problem = spec.problem()?;
+        if model.task_dims() != problem.task_dims() || model.function().ndim() != problem.ndim() {
+            return Err(Error::robot(format!(
+                "{what}: the model's axes ({}, {} task) do not fit its IK description ({}, {} task)",
+                model.function().ndim(),
+                model.task_dims(),
+                problem.ndim(),
+                problem.task_dims()
+            )));
+        }
+        Ok(IkModel {
+            spec,
+            problem,
+            model,
+        })
+    }
+
+    /// Whether `target` lies in the task box.
+    pub fn in_box(&self, target: &[f64]) -> bool {
+        target.len() == self.spec.task_box.len()
+            && target
+                .iter()
+                .zip(&self.spec.task_box)
+                .all(|(&t, &(lo, hi))| (lo..=hi).contains(&t))
+    }
+
+    /// The online phase for one target: see the module docs. A target outside the task box
+    /// is an error unless `extrapolate`, in which case the model is conditioned on the
+    /// nearest point of the box and the result is marked [`IkQuery::extrapolated`].
+    ///
+    /// # Errors
+    /// A target of the wrong length, non-finite or outside the box (without `extrapolate`);
+    /// the query's errors.
+    pub fn query(
+        &self,
+        target: &[f64],
+        params: &QueryParams,
+        extrapolate: bool,
+    ) -> Result<IkQuery> {
+        let k = self.problem.task_dims();
+        if target.len() != k || target.iter().any(|v| !v.is_finite()) {
+            return Err(Error::shape(format!(
+                "the target needs {k} finite coordinates ({}), got {target:?}",
+                if k == 2 { "x,y" } else { "x,y,z" }
+            )));
+        }
+        let inside = self.in_box(target);
+        if !inside && !extrapolate {
+            return Err(Error::robot(format!(
+                "target {target:?} is outside the task box the model was trained on, {}: \
+                 train a model over a larger box, or pass --extrapolate for an answer from the \
+                 nearest point of the box (marked as extrapolated)",
+                fmt_box(&self.spec.task_box)
+            )));
+        }
+        let clamped: Vec<f64> = target
+            .iter()
+            .zip(&self.spec.task_box)
+            .map(|(&t, &(lo, hi))| t.clamp(lo, hi))
+            .collect();
+        let (idx, dom, cs, ss) = self.model.candidates(
+            &clamped,
+            params,
+            &mut tensortrain::ttgo::pipeline::QueryWorkspace::new(),
+        )?;
+        let m = dom.ndim();
+        let mut points = Vec::with_capacity(idx.len());
+        for row in idx.chunks_exact(m.max(1)) {
+            points.extend(row.iter().enumerate().map(|(j, &i)| dom.nodes(j)[i]));
+        }
+        let start = std::time::Instant::now();
+        let polished = self.model.polish(target, &self.problem, &points, params)?;
+        let mut ws = FkWorkspace::default();
+        let mut x = target.to_vec();
+        let solutions = polished
+            .solutions
+            .iter()
+            .map(|s| {
+                x.truncate(k);
+                x.extend_from_slice(&s.x);
+                IkSolution {
+                    q: s.x.clone(),
+                    parts: self.problem.eval(&x, &mut ws, None),
+                    initial_q: s.initial_x.clone(),
+                    initial_cost: s.initial_cost,
+                }
+            })
+            .collect();
+        let report = QueryReport {
+            solutions: polished.solutions,
+            candidates: points.len() / m.max(1),
+            condition_seconds: cs,
+            search_seconds: ss,
+            rescore_seconds: polished.rescore_seconds,
+            refine_seconds: polished.refine_seconds,
+            seconds: cs + ss + start.elapsed().as_secs_f64(),
+        };
+        Ok(IkQuery {
+            solutions,
+            report,
+            extrapolated: !inside,
+        })
+    }
+}
+
+/// Fraction of `samples` random configurations whose tip lies in the box.
+pub fn reachable_fraction(
+    problem: &IkProblem,
+    task_box: &[(f64, f64)],
+    samples: usize,
+    seed: u64,
+) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (lo, hi) = problem.robot.limits();
+    let kin = problem.kinematics();
+    let mut q = vec![0.0; lo.len()];
+    let mut inside = 0;
+    for _ in 0..samples {
+        for (j, qj) in q.iter_mut().enumerate() {
+            *qj = rng.random_range(lo[j]..=hi[j]);
+        }
+        let p = kin.tip(&q).p;
+        if task_box
+            .iter()
+            .enumerate()
+            .all(|(i, &(a, b))| (a..=b).contains(&p[i]))
+        {
+            inside += 1;
+        }
+    }
+    inside as f64 / samples.max(1) as f64
+}
+
+/// Test targets: tips of random collision-free configurations (obstacle cost 0) inside the
+/// task box, `count` of them, from at most `max_tries` draws.
+///
+/// # Errors
+/// [`Error::Robot`] when fewer than `count` were found.
+pub fn test_targets(
+    problem: &IkProblem,
+    task_box: &[(f64, f64)],
+    count: usize,
+    seed: u64,
+    max_tries: usize,
+) -> Result<Vec<Vec<f64>>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (lo, hi) = problem.robot.limits();
+    let k = problem.task_dims();
+    let mut ws = FkWorkspace::default();
+    let mut x = vec![0.0; problem.ndim()];
+    let mut out = Vec::with_capacity(count);
+    for _ in 0..max_tries {
+        if out.len() == count {
+            break;
+        }
+        for j in 0..lo.len() {
+            x[k + j] = rng.random_range(lo[j]..=hi[j]);
+        }
+        let tip = problem.kinematics().tip(&x[k..]).p;
+        if !task_box
+            .iter()
+            .enumerate()
+            .all(|(i, &(a, b))| (a..=b).contains(&tip[i]))
+        {
+            continue;
+        }
+        x[..k].copy_from_slice(&tip[..k]);
+        let parts = problem.eval(&x, &mut ws, None);
+        if parts.obstacle == 0.0 {
+            out.push(tip[..k].to_vec());
+        }
+    }
+    if out.len() < count {
+        return Err(Error::robot(format!(
+            "found only {} collision-free test targets in the task box {} from {max_tries} \
+             random configurations (wanted {count}): the box may be mostly blocked or out of reach",
+            out.len(),
+            fmt_box(task_box)
+        )));
+    }
+    Ok(out)
+}
+
+/// `[x0, x1] x [y0, y1] ...`.
+pub fn fmt_box(b: &[(f64, f64)]) -> String {
+    b.iter()
+        .map(|(lo, hi)| format!("[{lo}, {hi}]"))
+        .collect::<Vec<_>>()
+        .join(" x ")
+}
