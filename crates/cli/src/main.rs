@@ -86,6 +86,12 @@ enum Command {
     Benchmark(cmd::benchmark::BenchmarkArgs),
     /// Ergodic exploration with TT (thesis chapter 3): run, bench, compare.
     Ergodic(cmd::ergodic::ErgodicArgs),
+    /// Robots and scenes: joints, limits and collision shapes (info), forward kinematics
+    /// (fk), scene shapes (scene).
+    Robot(cmd::robot::RobotArgs),
+    /// Inverse kinematics with TTGO (thesis 4.5.1): train a model over a box of targets,
+    /// query it for a target, evaluate it against uniform initialization (Table 4.1).
+    Ik(cmd::ik::IkArgs),
 }
 
 fn run(command: Command) -> anyhow::Result<()> {
@@ -103,6 +109,8 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Search(a) => cmd::search::run(a),
         Command::Benchmark(a) => cmd::benchmark::run(a),
         Command::Ergodic(a) => cmd::ergodic::run(a),
+        Command::Robot(a) => cmd::robot::run(a),
+        Command::Ik(a) => cmd::ik::run(a),
     }
 }
 

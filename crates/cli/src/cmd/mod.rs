@@ -14,3 +14,5 @@ pub mod plot;
 pub mod round;
 pub mod sample;
 pub mod search;
+pub mod ik;
+pub mod robot;

@@ -63,7 +63,9 @@ fn name_flags(e: anyhow::Error, flags: &Flags) -> anyhow::Error {
 /// As [`lib_err`], for the robotics crate's errors (which may wrap a library error).
 pub fn rob_err(e: robotics::Error) -> anyhow::Error {
     match e {
-        robotics::Error::InvalidParam { .. } | robotics::Error::Shape(_) => usage(e.to_string()),
+        robotics::Error::InvalidParam { .. }
+        | robotics::Error::Shape(_)
+        | robotics::Error::Robot(_) => usage(e.to_string()),
         robotics::Error::Tt(t) => lib_err(t),
         other => anyhow::Error::new(other),
     }

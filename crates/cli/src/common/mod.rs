@@ -11,6 +11,7 @@ pub mod model;
 pub mod output;
 pub mod problem;
 pub mod progress;
+pub mod robot;
 #[cfg(test)]
 pub mod testing;
 

@@ -26,7 +26,8 @@ pub struct Kinematics {
     axes: Vec<[f64; 3]>,
     prismatic: Vec<bool>,
     tip_offset: Iso<f64>,
-    /// Collision spheres `(frame, centre in frame, radius)`, sorted by frame.
+    /// Collision spheres `(frame, centre in frame, radius)`, sorted by frame, without the
+    /// ones no joint moves (see [`Kinematics::new`]).
     spheres: Vec<(usize, [f64; 3], f64)>,
 }
 
@@ -42,10 +43,28 @@ pub struct FkWorkspace {
 }
 
 impl Kinematics {
-    /// The kinematics of `robot`.
+    /// The kinematics of `robot`. The collision spheres that no joint can move are left out
+    /// of [`Kinematics::spheres`]: those of the root link, and those of the first moving
+    /// link centred on the first joint's axis (when it is revolute): their contacts are the
+    /// same in every configuration, typically where the robot is mounted (the Panda's base
+    /// spheres reach 3 cm below its mounting plane).
     pub fn new(robot: &Robot) -> Self {
         let mut spheres = robot.collision_spheres();
         spheres.sort_by_key(|s| s.0);
+        // Spheres that no joint moves cannot change their contacts: those of the root, and
+        // those of frame 1 centred on the first joint's axis when it is revolute (the
+        // Panda's base column). They are where the robot is mounted, so they are left out.
+        let first = robot.joints.first();
+        spheres.retain(|&(f, c, _)| match (f, first) {
+            (0, _) => false,
+            (1, Some(j)) if j.kind != JointKind::Prismatic => {
+                let a = j.axis;
+                let along = c[0] * a[0] + c[1] * a[1] + c[2] * a[2];
+                let off = [c[0] - along * a[0], c[1] - along * a[1], c[2] - along * a[2]];
+                off.iter().map(|v| v * v).sum::<f64>().sqrt() > 1e-9
+            }
+            _ => true,
+        });
         Kinematics {
             origins: robot.joints.iter().map(|j| j.origin).collect(),
             axes: robot.joints.iter().map(|j| j.axis).collect(),

@@ -7,10 +7,7 @@
 //! name, or the URDF text of a robot loaded from a file), the tip, the scene (as JSON), the
 //! orientation constraint, the weights and the task box, so `tt ik query` needs only it.
 //!
-//! Test cases for the evaluation (Table 4.1's protocol): targets are the tips of random
-//! joint configurations whose obstacle cost is zero (collision-free with the margin), inside
-//! the task box and with every collision sphere at least the margin away from the scene, so
-//! that each target has at least one good solution; they are drawn with a seed.
+//! Test cases for the evaluation (Table 4.1's protocol): see [`test_targets`].
 
 use super::fk::FkWorkspace;
 use super::geometry::{Scene, SceneJson};
@@ -189,7 +186,7 @@ pub struct IkGrid {
 impl Default for IkGrid {
     fn default() -> Self {
         IkGrid {
-            task_nodes: 20,
+            task_nodes: 40,
             joint_nodes: 50,
         }
     }
@@ -472,8 +469,15 @@ pub fn reachable_fraction(
     inside as f64 / samples.max(1) as f64
 }
 
-/// Test targets: tips of random collision-free configurations (obstacle cost 0) inside the
-/// task box, `count` of them, from at most `max_tries` draws.
+/// Clearance from the scene of the test targets of 3-D robots (m).
+pub const TARGET_CLEARANCE: f64 = 0.08;
+
+/// Test targets, `count` of them from at most `max_tries` draws, seeded:
+/// - planar arms (the authors' notebook): tips of random configurations in the task box
+///   whose obstacle cost is zero, so that each has a collision-free solution;
+/// - 3-D robots (Table 4.1: "sufficiently away from the surface of the obstacles but not
+///   guaranteed to be feasible"): uniform points of the task box at least
+///   [`TARGET_CLEARANCE`] from every obstacle.
 ///
 /// # Errors
 /// [`Error::Robot`] when fewer than `count` were found.
@@ -490,31 +494,43 @@ pub fn test_targets(
     let mut ws = FkWorkspace::default();
     let mut x = vec![0.0; problem.ndim()];
     let mut out = Vec::with_capacity(count);
+    let in_box = |p: &[f64]| {
+        task_box
+            .iter()
+            .enumerate()
+            .all(|(i, &(a, b))| (a..=b).contains(&p[i]))
+    };
     for _ in 0..max_tries {
         if out.len() == count {
             break;
         }
-        for j in 0..lo.len() {
-            x[k + j] = rng.random_range(lo[j]..=hi[j]);
-        }
-        let tip = problem.kinematics().tip(&x[k..]).p;
-        if !task_box
-            .iter()
-            .enumerate()
-            .all(|(i, &(a, b))| (a..=b).contains(&tip[i]))
-        {
-            continue;
-        }
-        x[..k].copy_from_slice(&tip[..k]);
-        let parts = problem.eval(&x, &mut ws, None);
-        if parts.obstacle == 0.0 {
-            out.push(tip[..k].to_vec());
+        if problem.robot.planar {
+            for j in 0..lo.len() {
+                x[k + j] = rng.random_range(lo[j]..=hi[j]);
+            }
+            let tip = problem.kinematics().tip(&x[k..]).p;
+            if !in_box(&tip) {
+                continue;
+            }
+            x[..k].copy_from_slice(&tip[..k]);
+            if problem.eval(&x, &mut ws, None).obstacle == 0.0 {
+                out.push(tip[..k].to_vec());
+            }
+        } else {
+            let t: Vec<f64> = task_box
+                .iter()
+                .map(|&(a, b)| rng.random_range(a..=b))
+                .collect();
+            let p = [t[0], t[1], t.get(2).copied().unwrap_or(0.0)];
+            if problem.scene.distance(&p).0 >= TARGET_CLEARANCE {
+                out.push(t);
+            }
         }
     }
     if out.len() < count {
         return Err(Error::robot(format!(
-            "found only {} collision-free test targets in the task box {} from {max_tries} \
-             random configurations (wanted {count}): the box may be mostly blocked or out of reach",
+            "found only {} test targets in the task box {} from {max_tries} draws (wanted \
+             {count}): the box may be mostly blocked or out of reach",
             out.len(),
             fmt_box(task_box)
         )));
