@@ -82,6 +82,10 @@ pub struct TrainArgs {
     /// Cross: target relative validation error.
     #[arg(long, default_value_t = 1e-2)]
     pub tol: f64,
+    /// The model is P = exp(-beta C^2) (the thesis: beta = 1); a smaller beta gives a broader
+    /// density (lower ranks), a larger one a sharper one.
+    #[arg(long, default_value_t = 1.0)]
+    pub beta: f64,
     /// Weights of position, obstacle and orientation costs (default 1/3 each; planar arms
     /// 0.5, 0.5, 0).
     #[arg(long)]
@@ -123,7 +127,9 @@ pub struct SearchArgs {
 
 impl SearchArgs {
     fn params(&self) -> Result<QueryParams> {
-        let mut q = QueryParams::default().refine(!self.no_refine).seed(self.seed);
+        let mut q = QueryParams::default()
+            .refine(!self.no_refine)
+            .seed(self.seed);
         if self.samples.is_some() || self.alpha.is_some() {
             let alpha = self.alpha.unwrap_or(0.9);
             if !(0.0..1.0).contains(&alpha) {
@@ -142,7 +148,10 @@ impl SearchArgs {
             if k == 0 {
                 return Err(usage("--top-k must be at least 1"));
             }
-            q = q.search(SearchMethod::TopK { k, beam: k.max(100) });
+            q = q.search(SearchMethod::TopK {
+                k,
+                beam: k.max(100),
+            });
         }
         Ok(q)
     }
@@ -268,7 +277,11 @@ fn train(a: TrainArgs) -> Result<()> {
             "--task-box has {} ranges but {} takes {want}-D targets ({})",
             task_box.len(),
             robot.name,
-            if want == 2 { "X0:X1,Y0:Y1" } else { "X0:X1,Y0:Y1,Z0:Z1" }
+            if want == 2 {
+                "X0:X1,Y0:Y1"
+            } else {
+                "X0:X1,Y0:Y1,Z0:Z1"
+            }
         )));
     }
     let orientation = match &a.orientation {
@@ -276,7 +289,10 @@ fn train(a: TrainArgs) -> Result<()> {
         Some(s) => {
             let v: Vec<f64> = parse_list(s, "--orientation")?;
             let q = <[f64; 4]>::try_from(v.as_slice()).map_err(|_| {
-                usage(format!("--orientation takes w,x,y,z, got {} values", v.len()))
+                usage(format!(
+                    "--orientation takes w,x,y,z, got {} values",
+                    v.len()
+                ))
             })?;
             let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(n.is_finite() && (n - 1.0).abs() < 1e-3) {
@@ -313,10 +329,20 @@ fn train(a: TrainArgs) -> Result<()> {
                 .with_context(|| format!("cannot read {}", a.robot.robot))?,
         )
     };
-    let problem = IkProblem::new(robot, scene, orientation, weights).map_err(|e| rob_err_as(e, FLAGS))?;
-    let spec = IkSpec::new(&problem, urdf, a.robot.limits()?, a.robot.tip.clone(), task_box);
+    let problem =
+        IkProblem::new(robot, scene, orientation, weights).map_err(|e| rob_err_as(e, FLAGS))?;
+    let spec = IkSpec::new(
+        &problem,
+        urdf,
+        a.robot.limits()?,
+        a.robot.tip.clone(),
+        task_box,
+    );
     if !(a.tol.is_finite() && a.tol > 0.0) {
-        return Err(usage(format!("--tol must be a positive number, got {}", a.tol)));
+        return Err(usage(format!(
+            "--tol must be a positive number, got {}",
+            a.tol
+        )));
     }
     let mut cross = CrossParams {
         tolerance: a.tol,
@@ -326,7 +352,14 @@ fn train(a: TrainArgs) -> Result<()> {
     if let Some(m) = a.max_evals {
         cross.max_evals = m;
     }
+    if !(a.beta.is_finite() && a.beta > 0.0) {
+        return Err(usage(format!(
+            "--beta must be a positive number, got {}",
+            a.beta
+        )));
+    }
     let params = BuildParams::default()
+        .transform(tensortrain::ttgo::pipeline::Transform::ExpNegSquared { beta: Some(a.beta) })
         .cross(cross.clone())
         .fine_nodes((a.fine_grid > 0).then_some(a.fine_grid));
     let mut bar = Bar::new(cross.max_sweeps);
@@ -373,8 +406,9 @@ fn train(a: TrainArgs) -> Result<()> {
 
 fn load(path: &std::path::Path) -> Result<IkModel> {
     IkModel::load(path).map_err(|e| match e {
-        robotics::Error::Tt(t) => anyhow::Error::new(t)
-            .context(format!("cannot load the IK model '{}'", path.display())),
+        robotics::Error::Tt(t) => {
+            anyhow::Error::new(t).context(format!("cannot load the IK model '{}'", path.display()))
+        }
         e => rob_err(e),
     })
 }
@@ -505,19 +539,31 @@ fn eval(a: EvalArgs) -> Result<()> {
         );
     } else {
         outln!("{report}");
-        outln!("(success (best): the best refined solution per target; {})", duration(start.elapsed().as_secs_f64()));
+        outln!(
+            "(success (best): the best refined solution per target; {})",
+            duration(start.elapsed().as_secs_f64())
+        );
     }
     Ok(())
 }
 
 /// Draw the robot at each configuration with the scene and the target: one panel for a
 /// planar arm (x-y), three for a 3-D robot (top x-y, side x-z, front y-z).
-fn draw(problem: &IkProblem, target: &[f64], qs: &[Vec<f64>], path: &std::path::Path) -> Result<Vec<PathBuf>> {
+fn draw(
+    problem: &IkProblem,
+    target: &[f64],
+    qs: &[Vec<f64>],
+    path: &std::path::Path,
+) -> Result<Vec<PathBuf>> {
     let kin = problem.kinematics();
     let views: &[(usize, usize, &str)] = if problem.robot.planar {
         &[(0, 1, "x-y")]
     } else {
-        &[(0, 1, "top (x-y)"), (0, 2, "side (x-z)"), (1, 2, "front (y-z)")]
+        &[
+            (0, 1, "top (x-y)"),
+            (0, 2, "side (x-z)"),
+            (1, 2, "front (y-z)"),
+        ]
     };
     let names = ["x (m)", "y (m)", "z (m)"];
     let mut figs = Vec::new();
@@ -550,7 +596,11 @@ fn draw(problem: &IkProblem, target: &[f64], qs: &[Vec<f64>], path: &std::path::
             for (&a, &b) in xs.iter().zip(&ys) {
                 grow(a, b);
             }
-            let label = if i == 0 { "best".to_string() } else { format!("#{}", i + 1) };
+            let label = if i == 0 {
+                "best".to_string()
+            } else {
+                format!("#{}", i + 1)
+            };
             f.line(&xs, &ys, PALETTE[i % PALETTE.len()], &label);
         }
         for s in &problem.scene.shapes {
@@ -569,7 +619,10 @@ fn draw(problem: &IkProblem, target: &[f64], qs: &[Vec<f64>], path: &std::path::
         f.markers(
             &[tv(u)],
             &[tv(v)],
-            crate::plot::MarkerStyle::highlight(crate::plot::Marker::Star, crate::plot::Color(220, 30, 30)),
+            crate::plot::MarkerStyle::highlight(
+                crate::plot::Marker::Star,
+                crate::plot::Color(220, 30, 30),
+            ),
             "target",
         );
         figs.push(f);

@@ -3,8 +3,8 @@
 
 use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, usage};
-use crate::common::robot::RobotSel;
 use crate::common::output::{num, outln};
+use crate::common::robot::RobotSel;
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use robotics::robot::transform::quaternion_of;
@@ -107,7 +107,11 @@ fn info(a: InfoArgs) -> Result<()> {
         r.dof(),
         r.root,
         r.tip,
-        if r.planar { ", planar (targets x,y)" } else { "" }
+        if r.planar {
+            ", planar (targets x,y)"
+        } else {
+            ""
+        }
     );
     for (k, j) in r.joints.iter().enumerate() {
         outln!(
@@ -193,7 +197,12 @@ fn fk(a: FkArgs) -> Result<()> {
         num(quat[3])
     );
     for row in &t.r {
-        outln!("  rotation   [{}, {}, {}]", num(row[0]), num(row[1]), num(row[2]));
+        outln!(
+            "  rotation   [{}, {}, {}]",
+            num(row[0]),
+            num(row[1]),
+            num(row[2])
+        );
     }
     Ok(())
 }

@@ -52,4 +52,3 @@ impl RobotSel {
         Robot::load(&self.robot, self.tip.as_deref(), &limits).map_err(rob_err)
     }
 }
-

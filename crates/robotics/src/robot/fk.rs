@@ -29,6 +29,21 @@ pub struct Kinematics {
     /// Collision spheres `(frame, centre in frame, radius)`, sorted by frame, without the
     /// ones no joint moves (see [`Kinematics::new`]).
     spheres: Vec<(usize, [f64; 3], f64)>,
+    /// The spheres of each frame with a sphere that bounds them all.
+    groups: Vec<SphereGroup>,
+}
+
+/// The collision spheres carried by one frame, with a bounding sphere (for culling).
+#[derive(Clone, Debug)]
+pub struct SphereGroup {
+    /// The frame.
+    pub frame: usize,
+    /// Centre of the bounding sphere in the frame.
+    pub center: [f64; 3],
+    /// Its radius (it contains every sphere of the group).
+    pub radius: f64,
+    /// The group's spheres in [`Kinematics::spheres`].
+    pub range: std::ops::Range<usize>,
 }
 
 /// Reusable buffers of one forward-kinematics evaluation.
@@ -60,11 +75,47 @@ impl Kinematics {
             (1, Some(j)) if j.kind != JointKind::Prismatic => {
                 let a = j.axis;
                 let along = c[0] * a[0] + c[1] * a[1] + c[2] * a[2];
-                let off = [c[0] - along * a[0], c[1] - along * a[1], c[2] - along * a[2]];
+                let off = [
+                    c[0] - along * a[0],
+                    c[1] - along * a[1],
+                    c[2] - along * a[2],
+                ];
                 off.iter().map(|v| v * v).sum::<f64>().sqrt() > 1e-9
             }
             _ => true,
         });
+        // The same sphere listed twice (the Panda closes each cylinder with spheres that its
+        // capsule already ends in) is kept once.
+        spheres.dedup_by(|a, b| {
+            a.0 == b.0 && a.2 == b.2 && (0..3).all(|i| (a.1[i] - b.1[i]).abs() < 1e-9)
+        });
+        let mut groups: Vec<SphereGroup> = Vec::new();
+        let mut start = 0;
+        while start < spheres.len() {
+            let f = spheres[start].0;
+            let end = start + spheres[start..].iter().take_while(|s| s.0 == f).count();
+            let n = (end - start) as f64;
+            let mut c = [0.0; 3];
+            for s in &spheres[start..end] {
+                for i in 0..3 {
+                    c[i] += s.1[i] / n;
+                }
+            }
+            let radius = spheres[start..end]
+                .iter()
+                .map(|s| {
+                    let d = [s.1[0] - c[0], s.1[1] - c[1], s.1[2] - c[2]];
+                    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() + s.2
+                })
+                .fold(0.0, f64::max);
+            groups.push(SphereGroup {
+                frame: f,
+                center: c,
+                radius,
+                range: start..end,
+            });
+            start = end;
+        }
         Kinematics {
             origins: robot.joints.iter().map(|j| j.origin).collect(),
             axes: robot.joints.iter().map(|j| j.axis).collect(),
@@ -75,6 +126,7 @@ impl Kinematics {
                 .collect(),
             tip_offset: robot.tip_offset,
             spheres,
+            groups,
         }
     }
 
@@ -86,6 +138,11 @@ impl Kinematics {
     /// The collision spheres `(frame, centre in that frame, radius)`, sorted by frame.
     pub fn spheres(&self) -> &[(usize, [f64; 3], f64)] {
         &self.spheres
+    }
+
+    /// The spheres grouped by frame, with bounding spheres.
+    pub fn groups(&self) -> &[SphereGroup] {
+        &self.groups
     }
 
     /// The motion of joint `k` at `q`.

@@ -321,6 +321,22 @@ impl Shape {
         }
     }
 
+    /// A sphere `(centre, radius)` that contains the shape.
+    pub fn bounding_sphere(&self) -> ([f64; 3], f64) {
+        match self {
+            Shape::Sphere { center, radius } => (*center, *radius),
+            Shape::Capsule { a, b, radius } => {
+                let m = [
+                    0.5 * (a[0] + b[0]),
+                    0.5 * (a[1] + b[1]),
+                    0.5 * (a[2] + b[2]),
+                ];
+                (m, 0.5 * norm(&sub(b, a)) + radius)
+            }
+            Shape::Box { center, size, .. } => (*center, 0.5 * norm(size)),
+        }
+    }
+
     /// Whether the shape lies in the plane `z = 0` (centres and ends at `z = 0`).
     pub fn is_planar(&self) -> bool {
         match self {

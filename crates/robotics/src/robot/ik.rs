@@ -118,7 +118,7 @@ pub struct IkParts {
     /// The obstacle cost `C_obst` (unweighted).
     pub obstacle: f64,
     /// The smallest signed distance of a collision sphere to the scene (m; `inf` without
-    /// obstacles or spheres).
+    /// obstacles or spheres); only [`IkProblem::report`] measures it (NaN otherwise).
     pub clearance: f64,
 }
 
@@ -137,6 +137,8 @@ pub struct IkProblem {
     kin: Kinematics,
     /// Per obstacle: the length scale of [`Penalty::Relative`].
     scales: Vec<f64>,
+    /// Per obstacle: a bounding sphere (centre, radius).
+    bounds: Vec<([f64; 3], f64)>,
 }
 
 impl IkProblem {
@@ -189,6 +191,7 @@ impl IkProblem {
                 Shape::Box { size, .. } => 0.5 * size[0].min(size[1]).min(size[2]),
             })
             .collect();
+        let bounds = scene.shapes.iter().map(Shape::bounding_sphere).collect();
         Ok(IkProblem {
             robot,
             scene,
@@ -196,6 +199,7 @@ impl IkProblem {
             weights,
             kin,
             scales,
+            bounds,
         })
     }
 
@@ -271,42 +275,81 @@ impl IkProblem {
                     .add_point_gradient(&ws.frames, n, &tip.p, &gp, &mut g[td..]);
             }
         }
-        // Obstacles.
+        // Obstacles. A shape farther from a sphere's centre than its bounding radius plus
+        // `margin + r` cannot contribute (both penalties vanish beyond the margin), so only the
+        // shapes whose bounding sphere comes that close are measured exactly.
         let mut obstacle = 0.0;
-        let mut clearance = f64::INFINITY;
         if !self.scene.shapes.is_empty() {
-            for (s, &(frame, _, r)) in self.kin.spheres().iter().enumerate() {
-                let c = ws.centers[s];
-                let mut gc = [0.0; 3];
-                match self.weights.penalty {
-                    Penalty::Chomp => {
-                        let (sd, gsd) = self.scene.distance(&c);
-                        let d = sd - r;
-                        clearance = clearance.min(d);
-                        let (p, dp) = self.penalty(d, 0);
-                        obstacle += p;
-                        gc = gsd.map(|v| v * dp);
+            let eps = self.weights.margin;
+            let far = |c: &[f64; 3], r: f64, o: usize| {
+                let (bc, br) = self.bounds[o];
+                let dx = [c[0] - bc[0], c[1] - bc[1], c[2] - bc[2]];
+                dot(&dx, &dx) >= (br + r + eps) * (br + r + eps)
+            };
+            for g in self.kin.groups() {
+                // Shapes that may come within the margin of some sphere of this frame.
+                let gc = ws.frames[g.frame].apply(&g.center);
+                let mut near = [0usize; MAX_NEAR];
+                let mut count = 0;
+                let mut overflow = false;
+                for o in 0..self.scene.shapes.len() {
+                    if !far(&gc, g.radius, o) {
+                        if count < MAX_NEAR {
+                            near[count] = o;
+                            count += 1;
+                        } else {
+                            overflow = true;
+                        }
                     }
-                    Penalty::Relative => {
-                        for (o, shape) in self.scene.shapes.iter().enumerate() {
-                            let (sd, gsd) = shape.distance(&c);
-                            let d = sd - r;
-                            clearance = clearance.min(d);
-                            let (p, dp) = self.penalty(d, o);
-                            if p > 0.0 {
-                                obstacle += p;
-                                for i in 0..3 {
-                                    gc[i] += gsd[i] * dp;
+                }
+                if count == 0 {
+                    continue;
+                }
+                let all: Vec<usize>;
+                let near: &[usize] = if overflow {
+                    all = (0..self.scene.shapes.len()).collect();
+                    &all
+                } else {
+                    &near[..count]
+                };
+                for s in g.range.clone() {
+                    let (frame, _, r) = self.kin.spheres()[s];
+                    let c = ws.centers[s];
+                    let mut gc = [0.0; 3];
+                    let mut nearest = (f64::INFINITY, [0.0; 3]);
+                    for &o in near {
+                        if far(&c, r, o) {
+                            continue;
+                        }
+                        let (sd, gsd) = self.scene.shapes[o].distance(&c);
+                        match self.weights.penalty {
+                            Penalty::Chomp => {
+                                if sd < nearest.0 {
+                                    nearest = (sd, gsd);
+                                }
+                            }
+                            Penalty::Relative => {
+                                let (p, dp) = self.penalty(sd - r, o);
+                                if p > 0.0 {
+                                    obstacle += p;
+                                    for i in 0..3 {
+                                        gc[i] += gsd[i] * dp;
+                                    }
                                 }
                             }
                         }
                     }
-                }
-                if let Some(g) = grad.as_deref_mut() {
-                    if gc != [0.0; 3] {
-                        let gc = gc.map(|v| v * wo / bo);
-                        self.kin
-                            .add_point_gradient(&ws.frames, frame, &c, &gc, &mut g[td..]);
+                    if self.weights.penalty == Penalty::Chomp && nearest.0.is_finite() {
+                        let (p, dp) = self.penalty(nearest.0 - r, 0);
+                        obstacle += p;
+                        gc = nearest.1.map(|v| v * dp);
+                    }
+                    if let Some(g) = grad.as_deref_mut() {
+                        if gc != [0.0; 3] {
+                            let gc = gc.map(|v| v * wo / bo);
+                            self.kin
+                                .add_point_gradient(&ws.frames, frame, &c, &gc, &mut g[td..]);
+                        }
                     }
                 }
             }
@@ -348,8 +391,26 @@ impl IkProblem {
             position_error: dist,
             orientation_error,
             obstacle,
-            clearance,
+            clearance: f64::NAN,
         }
+    }
+
+    /// The smallest signed distance of a collision sphere to the scene at the joint values
+    /// `q` (m; `+inf` without obstacles), measured exactly over all shapes.
+    pub fn clearance(&self, q: &[f64], ws: &mut FkWorkspace) -> f64 {
+        self.kin.eval(q, ws);
+        let mut best = f64::INFINITY;
+        for (s, &(_, _, r)) in self.kin.spheres().iter().enumerate() {
+            best = best.min(self.scene.distance(&ws.centers[s]).0 - r);
+        }
+        best
+    }
+
+    /// [`IkProblem::eval`] with the exact [`IkParts::clearance`] filled in.
+    pub fn report(&self, x: &[f64], ws: &mut FkWorkspace) -> IkParts {
+        let mut p = self.eval(x, ws, None);
+        p.clearance = self.clearance(&x[self.task_dims()..], ws);
+        p
     }
 
     /// The cost at `x`.
@@ -359,6 +420,9 @@ impl IkProblem {
 }
 
 type Vec3 = [f64; 3];
+
+/// Shapes kept per frame on the stack by the obstacle culling (more: all are checked).
+const MAX_NEAR: usize = 32;
 
 impl BatchFn for IkProblem {
     fn ndim(&self) -> usize {

@@ -253,8 +253,9 @@ impl IkModel {
         Ok(Domain::new(axes)?)
     }
 
-    /// The offline phase: cross of `exp(-C^2)` on the grid ([`TtgoModel::build`] with the
-    /// transform fixed to `beta = 1`), after a check that the task box is reachable at all.
+    /// The offline phase: cross of `exp(-beta C^2)` on the grid ([`TtgoModel::build`]; the
+    /// thesis's `beta = 1` unless `params.transform` sets another), after a check that the
+    /// task box is reachable at all.
     ///
     /// # Errors
     /// The spec's errors; an unreachable task box (no configuration of `reach_samples`
@@ -279,7 +280,9 @@ impl IkModel {
         }
         let coarse = IkModel::domain(&problem, &spec.task_box, grid)?;
         params.task_dims = problem.task_dims();
-        params.transform = Transform::ExpNegSquared { beta: Some(1.0) };
+        if matches!(params.transform, Transform::ExpNegSquared { beta: None }) {
+            params.transform = Transform::ExpNegSquared { beta: Some(1.0) };
+        }
         let label = format!("ik:{}", problem.robot.name);
         let (model, report) = TtgoModel::build(&problem, &coarse, &params, &label, observer)?;
         let f = model
@@ -418,7 +421,7 @@ impl IkModel {
                 x.extend_from_slice(&s.x);
                 IkSolution {
                     q: s.x.clone(),
-                    parts: self.problem.eval(&x, &mut ws, None),
+                    parts: self.problem.report(&x, &mut ws),
                     initial_q: s.initial_x.clone(),
                     initial_cost: s.initial_cost,
                 }

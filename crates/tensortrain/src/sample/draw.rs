@@ -56,6 +56,70 @@ impl TtDistribution {
     /// [`Error::TooLarge`] (`count`) if the samples would not fit [`memory::limit`], (`grid`)
     /// if the chunks' workspaces (`m n_k r_k` numbers each, see above) would not.
     pub fn sample(&self, count: usize, params: &SampleParams) -> Result<Vec<usize>> {
+        self.sample_after(0, &[1.0], count, params)
+    }
+
+    /// Samples of the axes after the leading ones fixed at `values` (one per leading axis,
+    /// points of `domain`'s axes, interpolated with `interp`): the same distribution as
+    /// sampling [`crate::tt::TensorTrain::condition`] of those axes, without building the conditioned
+    /// TT. The leading cores are contracted with the interpolation weights into a row vector
+    /// `phi` (about `n r^2` flops per fixed axis), which starts Algorithm 1 at axis
+    /// `values.len()`; the cores are read in place, so a query costs the draws alone
+    /// (`2 N (d - k) n r^2` flops for `N` samples) and no copy of the model. Rows of the
+    /// result (`count x (d - values.len())`) hold the free axes' indices.
+    ///
+    /// # Errors
+    /// As [`TtDistribution::sample`]; [`Error::Shape`] if `domain` does not fit the modes or
+    /// all axes are fixed; [`Error::OutOfDomain`] for a value outside its axis.
+    pub fn sample_conditioned(
+        &self,
+        domain: &Domain,
+        values: &[f64],
+        interp: crate::domain::Interp,
+        count: usize,
+        params: &SampleParams,
+    ) -> Result<Vec<usize>> {
+        let k = values.len();
+        if domain.modes() != self.modes() {
+            return Err(Error::shape(format!(
+                "the distribution has modes {:?} but the domain has {:?}",
+                self.modes(),
+                domain.modes()
+            )));
+        }
+        if k >= self.ndim() {
+            return Err(Error::shape(format!(
+                "{k} values fix every axis of a {}-D distribution: nothing is left to sample",
+                self.ndim()
+            )));
+        }
+        let mut phi = vec![1.0];
+        for (j, &x) in values.iter().enumerate() {
+            let st = super::condition::stencil_at(domain, j, x, interp, None)?;
+            let c = self.tt.core(j);
+            let mut next = vec![0.0; c.r1];
+            for (i, w) in st.pairs() {
+                for (b, nb) in next.iter_mut().enumerate() {
+                    let off = c.r0 * (i + c.n * b);
+                    let g = &c.data[off..off + c.r0];
+                    *nb += w * phi.iter().zip(g).map(|(p, g)| p * g).sum::<f64>();
+                }
+            }
+            normalize_rows(&mut next, 1, c.r1);
+            phi = next;
+        }
+        self.sample_after(k, &phi, count, params)
+    }
+
+    /// Algorithm 1 from axis `start` on, every sample starting from the row vector `phi`
+    /// (length `r_start`); rows of `d - start` indices.
+    fn sample_after(
+        &self,
+        start: usize,
+        phi: &[f64],
+        count: usize,
+        params: &SampleParams,
+    ) -> Result<Vec<usize>> {
         params.validate()?;
         if count == 0 {
             return Err(Error::param(
@@ -63,14 +127,14 @@ impl TtDistribution {
                 "the number of samples must be at least 1",
             ));
         }
-        let d = self.ndim();
+        let d = self.ndim() - start;
         memory::check("count", memory::bytes(&[count, d, 8]))?;
         // Every chunk in flight holds `Phi right(G_k)` for its samples, `m n_k r_k` numbers
         // at the largest axis, and their conditionals (`m n_k`).
         let m = count.min(SAMPLE_CHUNK);
         let in_flight = rayon::current_num_threads().clamp(1, count.div_ceil(SAMPLE_CHUNK));
         let tt = self.normalized_tt();
-        let chunk = (0..d)
+        let chunk = (start..self.ndim())
             .map(|k| memory::bytes(&[m, tt.modes()[k], tt.ranks()[k + 1].saturating_add(1), 8]))
             .max()
             .unwrap_or(0);
@@ -81,7 +145,7 @@ impl TtDistribution {
             .try_for_each_init(Ws::default, |ws, (c, rows)| {
                 let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
                 rng.set_stream(2 * c as u64);
-                self.sample_chunk(rows, params.alpha, &mut rng, ws)
+                self.sample_chunk(start, phi, rows, params.alpha, &mut rng, ws)
             })?;
         Ok(out)
     }
@@ -142,17 +206,22 @@ impl TtDistribution {
     /// Sample the rows of one chunk (`rows.len() = m d`).
     fn sample_chunk(
         &self,
+        start: usize,
+        phi0: &[f64],
         rows: &mut [usize],
         alpha: f64,
         rng: &mut ChaCha8Rng,
         ws: &mut Ws,
     ) -> Result<()> {
-        let d = self.ndim();
+        let d = self.ndim() - start;
         let m = rows.len() / d;
         let power = 1.0 / (1.0 - alpha);
+        // Phi is m x r_start column-major, every row phi0.
         ws.phi.clear();
-        ws.phi.resize(m, 1.0);
-        for k in 0..d {
+        for &v in phi0 {
+            ws.phi.extend(std::iter::repeat_n(v, m));
+        }
+        for k in start..self.ndim() {
             let c = self.tt.core(k);
             let (r0, n, r1) = (c.r0, c.n, c.r1);
             let phi = MatRef::from_column_major_slice(&ws.phi, m, r0);
@@ -197,7 +266,7 @@ impl TtDistribution {
                 ws.p.clear();
                 ws.p.extend((0..n).map(|i| ws.probs[l + m * i]));
                 let i = self.draw(&mut ws.p, k, power, rng)?;
-                rows[l * d + k] = i;
+                rows[l * d + k - start] = i;
                 match self.kind {
                     DensityKind::Squared => {
                         for b in 0..r1 {

@@ -256,3 +256,61 @@ fn conditioning_rejects_bad_input() {
     assert!(ok.eval_row(0, &[3, 0, 0]).is_err());
     assert!(ok.eval_row(5, &[0, 0, 0]).is_err());
 }
+
+/// Sampling with the leading axes fixed in place draws what sampling the conditioned TT
+/// draws: for each kind, the same indices from the same seed (the conditionals agree to
+/// rounding, so only a uniform draw within ~1e-15 of a bin edge could differ).
+#[test]
+fn sample_conditioned_equals_sampling_the_conditioned_tt() {
+    let dom = domain();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    for kind in [DensityKind::Squared, DensityKind::Linear] {
+        let t = match kind {
+            DensityKind::Squared => tt(),
+            // A positive TT for the linear density: squares of a random TT's entries do not
+            // give one, a rank-1 positive TT plus a small perturbation does.
+            DensityKind::Linear => {
+                let one = TensorTrain::random(&dom.modes(), &[1, 1, 1, 1], 3).unwrap();
+                let mut c = one.cores();
+                for core in &mut c {
+                    core.data.iter_mut().for_each(|v| *v = v.abs() + 0.5);
+                }
+                TensorTrain::from_cores(c).unwrap()
+            }
+        };
+        let mut ortho = t.clone();
+        ortho.orthogonalize_right();
+        let full = TtDistribution::new(&ortho, kind).unwrap();
+        for k in 1..=3 {
+            for alpha in [0.0, 0.75] {
+                let vals: Vec<f64> = (0..k).map(|j| value(&dom, j, &mut rng)).collect();
+                let fixed: Vec<(usize, f64)> = vals.iter().copied().enumerate().collect();
+                let (cond, _) = ortho.condition(&dom, &fixed, Interp::Linear).unwrap();
+                let params = SampleParams::default().alpha(alpha).seed(5);
+                let direct = TtDistribution::new(&cond, kind)
+                    .unwrap()
+                    .sample(700, &params)
+                    .unwrap();
+                let inplace = full
+                    .sample_conditioned(&dom, &vals, Interp::Linear, 700, &params)
+                    .unwrap();
+                assert_eq!(direct.len(), inplace.len());
+                let differ = direct.iter().zip(&inplace).filter(|(a, b)| a != b).count();
+                assert!(
+                    differ == 0,
+                    "{kind:?} k = {k} alpha = {alpha}: {differ} indices differ"
+                );
+            }
+        }
+    }
+    // Every axis fixed, a value outside its axis: errors.
+    let full = TtDistribution::new(&tt(), DensityKind::Squared).unwrap();
+    let p = SampleParams::default();
+    assert!(full
+        .sample_conditioned(&dom, &[0.0, 1.0, 1.0, 0.5, 0.0], Interp::Linear, 1, &p)
+        .is_err());
+    assert!(matches!(
+        full.sample_conditioned(&dom, &[3.0], Interp::Linear, 1, &p),
+        Err(Error::OutOfDomain(_))
+    ));
+}

@@ -278,6 +278,10 @@ pub struct TtgoModel {
     task_dims: usize,
     /// The built-in transform of the build, when known (compares densities of solutions).
     transform: Option<Resolved>,
+    /// `Pr ∝ P^2` of the whole model, made at the first sampling query and kept: queries
+    /// sample it with the task axes fixed in place ([`TtDistribution::sample_conditioned`]),
+    /// without copying the model.
+    dist: std::sync::OnceLock<crate::sample::TtDistribution>,
 }
 
 /// Metadata key of the number of task axes.
@@ -426,6 +430,7 @@ impl TtgoModel {
             f,
             task_dims,
             transform,
+            dist: std::sync::OnceLock::new(),
         })
     }
 

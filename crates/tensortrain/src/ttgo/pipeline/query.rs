@@ -4,7 +4,7 @@ use super::{TtgoModel, DEDUP_RADIUS};
 use crate::domain::{Domain, Interp};
 use crate::error::{Error, Result};
 use crate::model::TtFunction;
-use crate::sample::{DensityKind, SampleParams};
+use crate::sample::SampleParams;
 use crate::ttgo::local::{minimize_box, LocalParams, Objective};
 use crate::ttgo::search::{SearchParams, SearchWorkspace};
 use rayon::prelude::*;
@@ -300,20 +300,43 @@ impl TtgoModel {
         ws: &mut QueryWorkspace,
     ) -> Result<(Vec<usize>, Domain, f64, f64)> {
         params.validate()?;
+        if task.len() != self.task_dims {
+            return Err(Error::shape(format!(
+                "{} task values given, the model has {} task axes",
+                task.len(),
+                self.task_dims
+            )));
+        }
         let t0 = Instant::now();
-        let cond = self.condition(task, params.interp)?;
+        let k = self.task_dims;
+        let domain = Domain::new(self.f.domain().axes()[k..].to_vec())?;
+        let m = domain.ndim();
+        // Sampling reads the model in place from a distribution made once; the top-k search
+        // needs the conditioned TT.
+        let cond = match params.search {
+            SearchMethod::TopK { .. } => Some(self.condition(task, params.interp)?),
+            SearchMethod::Sample { .. } => None,
+        };
+        let dist = if params.explore_samples > 0 || cond.is_none() {
+            Some(self.distribution()?)
+        } else {
+            None
+        };
         let t1 = Instant::now();
-        let m = cond.ndim();
+        let sample = |count: usize, sp: &SampleParams| -> Result<Vec<usize>> {
+            let d = dist.expect("made above for sampling");
+            if k == 0 {
+                d.sample(count, sp)
+            } else {
+                d.sample_conditioned(self.f.domain(), task, params.interp, count, sp)
+            }
+        };
         let mut idx: Vec<usize> = match params.search {
             SearchMethod::Sample {
                 alpha,
                 samples,
                 seed,
-            } => cond.sample_idx(
-                samples,
-                DensityKind::Squared,
-                &SampleParams::default().alpha(alpha).seed(seed),
-            )?,
+            } => sample(samples, &SampleParams::default().alpha(alpha).seed(seed))?,
             SearchMethod::TopK { k, beam } => {
                 // The coordinate passes of the search cost about as much as the beam; when
                 // the local solver polishes the candidates anyway they are skipped.
@@ -321,28 +344,37 @@ impl TtgoModel {
                     .beam(beam)
                     .top_k(k)
                     .coordinate_sweeps(usize::from(!params.refine));
-                cond.top_k_with(&sp, &mut ws.search)?
+                cond.as_ref()
+                    .expect("conditioned for the search")
+                    .top_k_with(&sp, &mut ws.search)?
                     .into_iter()
                     .flat_map(|c| c.idx)
                     .collect()
             }
         };
         if params.explore_samples > 0 {
-            idx.extend(cond.sample_idx(
+            idx.extend(sample(
                 params.explore_samples,
-                DensityKind::Squared,
                 &SampleParams::default().seed(params.seed),
             )?);
         }
         dedup_rows(&mut idx, m);
         let t2 = Instant::now();
-        let (_, domain, _) = cond.into_parts();
         Ok((
             idx,
             domain,
             (t1 - t0).as_secs_f64(),
             (t2 - t1).as_secs_f64(),
         ))
+    }
+
+    /// `Pr ∝ P^2` of the whole model (right-orthogonal), made once.
+    fn distribution(&self) -> Result<&crate::sample::TtDistribution> {
+        if let Some(d) = self.dist.get() {
+            return Ok(d);
+        }
+        let d = crate::sample::TtDistribution::squared_right_orthogonal(self.f.tt())?;
+        Ok(self.dist.get_or_init(|| d))
     }
 
     /// The online phase for one task value (see the module docs). `cost` is the true cost
