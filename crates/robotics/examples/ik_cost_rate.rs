@@ -12,7 +12,15 @@ fn main() {
     let p = IkProblem::new(
         robot,
         Scene::builtin("panda-shelf").unwrap(),
-        Orientation::from_quaternion([0.7071068, 0.0, 0.7071068, 0.0], Some([0.0, 0.0, 1.0])),
+        Orientation::from_quaternion(
+            [
+                std::f64::consts::FRAC_1_SQRT_2,
+                0.0,
+                std::f64::consts::FRAC_1_SQRT_2,
+                0.0,
+            ],
+            Some([0.0, 0.0, 1.0]),
+        ),
         IkWeights::thesis(),
     )
     .unwrap();

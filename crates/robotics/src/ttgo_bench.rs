@@ -70,6 +70,8 @@ pub struct BenchParams {
     pub threshold: Option<f64>,
     /// Seed of the task values and of every sample.
     pub seed: u64,
+    /// The local solver's parameters, the same for both methods.
+    pub local: tensortrain::ttgo::local::LocalParams,
 }
 
 impl Default for BenchParams {
@@ -81,6 +83,7 @@ impl Default for BenchParams {
             refine_best: DEFAULT_REFINE_BEST,
             threshold: None,
             seed: 0,
+            local: tensortrain::ttgo::local::LocalParams::default(),
         }
     }
 }
@@ -373,7 +376,7 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
                 }
             }
             let t = Instant::now();
-            let qp = b1_query().keep(keep);
+            let qp = b1_query().keep(keep).local(params.local.clone());
             let p = model.polish(task, cost, &pts, &qp)?;
             uni.add(&p.solutions, threshold, t.elapsed().as_secs_f64());
         }
@@ -387,7 +390,8 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
                         samples: n,
                         seed: params.seed.wrapping_add(c as u64),
                     })
-                    .keep(keep);
+                    .keep(keep)
+                    .local(params.local.clone());
                 let t = Instant::now();
                 let r = model.query(task, cost, &qp)?;
                 tt.add(&r.solutions, threshold, t.elapsed().as_secs_f64());

@@ -69,6 +69,7 @@ fn params(a: &BenchmarkArgs) -> Result<BenchParams> {
         refine_best: a.refine_best,
         threshold: a.threshold,
         seed: a.seed,
+        ..BenchParams::default()
     };
     p.validate().map_err(|e| rob_err_as(e, FLAGS))?;
     // Per sample of the largest query: as in `tt optimize`, its multi-index and point, the

@@ -97,6 +97,11 @@ pub struct TrainArgs {
     /// Obstacle margin in metres (default 0.02; planar arms 0.03).
     #[arg(long)]
     pub margin: Option<f64>,
+    /// Build hierarchically (thesis 4.5.1): a goal part over target and joints times an
+    /// obstacle/orientation part over the joints, instead of one cross of the whole cost
+    /// (on the Panda in the shelf the one cross gives the better model, docs/ROBOTICS.md).
+    #[arg(long)]
+    pub hierarchical: bool,
     /// Where to write the model (.ttm).
     #[arg(long)]
     pub output: PathBuf,
@@ -370,6 +375,7 @@ fn train(a: TrainArgs) -> Result<()> {
             joint_nodes,
         },
         params,
+        a.hierarchical,
         Some(&mut bar),
     );
     bar.finish();
@@ -498,6 +504,7 @@ fn eval(a: EvalArgs) -> Result<()> {
         refine_best: a.refine_best,
         threshold: Some(threshold),
         seed: a.seed,
+        local: robotics::robot::pipeline::ik_local_params(),
     };
     params.validate().map_err(|e| rob_err_as(e, FLAGS))?;
     let targets = test_targets(

@@ -97,8 +97,8 @@ impl Kinematics {
             let n = (end - start) as f64;
             let mut c = [0.0; 3];
             for s in &spheres[start..end] {
-                for i in 0..3 {
-                    c[i] += s.1[i] / n;
+                for (ci, si) in c.iter_mut().zip(s.1) {
+                    *ci += si / n;
                 }
             }
             let radius = spheres[start..end]

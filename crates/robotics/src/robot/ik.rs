@@ -249,7 +249,24 @@ impl IkProblem {
 
     /// The cost at `x = (target, q)` with its parts; with `grad` (length `ndim`), also the
     /// gradient (`grad` is overwritten).
-    pub fn eval(&self, x: &[f64], ws: &mut FkWorkspace, mut grad: Option<&mut [f64]>) -> IkParts {
+    pub fn eval(&self, x: &[f64], ws: &mut FkWorkspace, grad: Option<&mut [f64]>) -> IkParts {
+        self.eval_smoothed(x, ws, grad, 0.0)
+    }
+
+    /// [`IkProblem::eval`] with the position term's norm Huber-smoothed at `delta` (m):
+    /// `|d|^2 / (2 delta)` below `delta`, `|d| - delta / 2` above (`delta = 0`: the exact
+    /// cost). The local solver refines on this ([`REFINE_DELTA`]): the exact `|d|` is a cone
+    /// at the target, where a quasi-Newton method cannot follow the curved set of
+    /// configurations that reach it while it reduces the orientation error (its line search
+    /// fails with the gradient far from zero). The smoothed cost is below the exact one by at
+    /// most `w_p delta / (2 beta_p)` (0.0033 with the B.2 weights).
+    pub fn eval_smoothed(
+        &self,
+        x: &[f64],
+        ws: &mut FkWorkspace,
+        mut grad: Option<&mut [f64]>,
+        delta: f64,
+    ) -> IkParts {
         let td = self.task_dims();
         let (target, q) = x.split_at(td);
         let n = q.len();
@@ -263,10 +280,18 @@ impl IkProblem {
         // Position.
         let diff: Vec3 = std::array::from_fn(|i| if i < td { tip.p[i] - target[i] } else { 0.0 });
         let dist = dot(&diff, &diff).sqrt();
-        let mut cost = wp * dist / bp;
+        let (hd, slope) = if dist < delta {
+            (0.5 * dist * dist / delta, 1.0 / delta)
+        } else {
+            (
+                dist - 0.5 * delta,
+                if dist > 0.0 { 1.0 / dist } else { 0.0 },
+            )
+        };
+        let mut cost = wp * hd / bp;
         if let Some(g) = grad.as_deref_mut() {
             if dist > 0.0 {
-                let s = wp / bp / dist;
+                let s = wp / bp * slope;
                 let gp = diff.map(|v| v * s);
                 for i in 0..td {
                     g[i] = -gp[i];
@@ -279,7 +304,7 @@ impl IkProblem {
         // `margin + r` cannot contribute (both penalties vanish beyond the margin), so only the
         // shapes whose bounding sphere comes that close are measured exactly.
         let mut obstacle = 0.0;
-        if !self.scene.shapes.is_empty() {
+        if wo > 0.0 && !self.scene.shapes.is_empty() {
             let eps = self.weights.margin;
             let far = |c: &[f64; 3], r: f64, o: usize| {
                 let (bc, br) = self.bounds[o];
@@ -359,6 +384,7 @@ impl IkProblem {
         let mut orientation_error = 0.0;
         let r = tip.r;
         let (c_orient, g_r): (f64, Option<Mat3<f64>>) = match &self.orientation {
+            _ if wr == 0.0 && grad.is_some() => (0.0, None),
             Orientation::Free => (0.0, None),
             Orientation::Fixed(rd) => {
                 let tr: f64 = (0..3)
@@ -379,7 +405,7 @@ impl IkProblem {
         if let Some(gr) = g_r {
             orientation_error = 2.0 * c_orient.sqrt().min(1.0).asin();
             cost += wr * c_orient / br;
-            if let Some(g) = grad.as_deref_mut() {
+            if let Some(g) = grad {
                 let s = wr / br;
                 let gr = gr.map(|row| row.map(|v| v * s));
                 self.kin
@@ -435,14 +461,26 @@ impl BatchFn for IkProblem {
     }
 }
 
+/// Huber radius of the position term in the objective the local solver refines (m).
+pub const REFINE_DELTA: f64 = 1e-3;
+
+/// The local solver's objective: the cost with the position norm smoothed at
+/// [`REFINE_DELTA`] (see [`IkProblem::eval_smoothed`]); re-scoring and refinement use it, the
+/// reported solutions carry the exact cost.
 impl Objective for IkProblem {
     fn ndim(&self) -> usize {
         IkProblem::ndim(self)
     }
     fn value(&self, x: &[f64]) -> f64 {
-        self.eval(x, &mut FkWorkspace::default(), None).cost
+        WS.with_borrow_mut(|ws| self.eval_smoothed(x, ws, None, REFINE_DELTA).cost)
     }
     fn value_grad(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        self.eval(x, &mut FkWorkspace::default(), Some(grad)).cost
+        WS.with_borrow_mut(|ws| self.eval_smoothed(x, ws, Some(grad), REFINE_DELTA).cost)
     }
+}
+
+thread_local! {
+    /// One forward-kinematics workspace per thread for the solver's calls (no allocation per
+    /// call).
+    static WS: std::cell::RefCell<FkWorkspace> = std::cell::RefCell::new(FkWorkspace::default());
 }

@@ -174,6 +174,63 @@ impl IkSpec {
     }
 }
 
+/// The local solver's parameters for IK refinement: up to 500 iterations (the position
+/// term's scale `1/beta_p = 20` against the orientation's `sin^2(theta/2)/beta_o` makes the
+/// problem ill-conditioned near a solution, and the default 100 iterations can leave 0.1 rad
+/// of orientation error).
+pub fn ik_local_params() -> tensortrain::ttgo::local::LocalParams {
+    tensortrain::ttgo::local::LocalParams {
+        max_iters: 500,
+        max_evals: 5000,
+        ..tensortrain::ttgo::local::LocalParams::default()
+    }
+}
+
+/// Relative tolerance of the rounding of the hierarchical product.
+pub const HIER_ROUND_TOL: f64 = 1e-3;
+/// Rank cap of the joints-only part of the hierarchical build (the product's ranks are the
+/// parts' ranks multiplied, so this part must stay small).
+pub const HIER_REST_RANK: usize = 16;
+
+/// The obstacle and orientation terms of an IK problem as a function of the joints alone
+/// (its position weight is zero, so the target does not matter).
+struct JointsOnly {
+    problem: IkProblem,
+}
+
+impl tensortrain::func::BatchFn for JointsOnly {
+    fn ndim(&self) -> usize {
+        self.problem.robot.dof()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> tensortrain::Result<()> {
+        let k = self.problem.task_dims();
+        let n = self.problem.robot.dof();
+        tensortrain::func::map_rows_with(
+            n,
+            x,
+            out,
+            || (FkWorkspace::default(), vec![0.0; k + n]),
+            |row, (ws, full)| {
+                full[k..].copy_from_slice(row);
+                self.problem.eval(full, ws, None).cost
+            },
+        )
+    }
+}
+
+fn ra_max(r: &[usize]) -> usize {
+    r.iter().max().copied().unwrap_or(1)
+}
+
+/// A ratio as a percentage.
+fn pct(r: f64) -> String {
+    if r.is_finite() {
+        format!("{:.1}%", 100.0 * r)
+    } else {
+        "-".into()
+    }
+}
+
 /// Grid of the offline model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IkGrid {
@@ -253,9 +310,15 @@ impl IkModel {
         Ok(Domain::new(axes)?)
     }
 
-    /// The offline phase: cross of `exp(-beta C^2)` on the grid ([`TtgoModel::build`]; the
-    /// thesis's `beta = 1` unless `params.transform` sets another), after a check that the
-    /// task box is reachable at all.
+    /// The offline phase, after a check that the task box is reachable at all: cross of
+    /// `exp(-beta C^2)` on the grid ([`TtgoModel::build`]; the thesis's `beta = 1` unless
+    /// `params.transform` sets another). With `hierarchical` (thesis 4.5.1, where the cost
+    /// splits), two crosses instead: `P_goal = exp(-beta C_goal^2)` of the position term over
+    /// (target, q) and `P_rest = exp(-beta C_rest^2)` of the obstacle and orientation terms
+    /// over q alone, multiplied (Hadamard product, the second part constant along the
+    /// target axes) and rounded to [`HIER_ROUND_TOL`] and the cross's rank cap. The product
+    /// is `exp(-beta (C_goal^2 + C_rest^2))`, not `exp(-beta C^2)`: the same good
+    /// configurations, which the query then re-scores with the true cost.
     ///
     /// # Errors
     /// The spec's errors; an unreachable task box (no configuration of `reach_samples`
@@ -264,6 +327,7 @@ impl IkModel {
         spec: IkSpec,
         grid: IkGrid,
         mut params: BuildParams,
+        hierarchical: bool,
         observer: Option<&mut dyn Observer>,
     ) -> Result<(IkModel, BuildReport)> {
         let problem = spec.problem()?;
@@ -279,12 +343,97 @@ impl IkModel {
             )));
         }
         let coarse = IkModel::domain(&problem, &spec.task_box, grid)?;
-        params.task_dims = problem.task_dims();
+        let k = problem.task_dims();
+        params.task_dims = k;
         if matches!(params.transform, Transform::ExpNegSquared { beta: None }) {
             params.transform = Transform::ExpNegSquared { beta: Some(1.0) };
         }
         let label = format!("ik:{}", problem.robot.name);
-        let (model, report) = TtgoModel::build(&problem, &coarse, &params, &label, observer)?;
+        let [wp, wo, wr] = problem.weights.w;
+        let split = hierarchical
+            && wp > 0.0
+            && (wo > 0.0 && !problem.scene.shapes.is_empty()
+                || wr > 0.0 && problem.orientation != Orientation::Free);
+        let (model, report) = if !split {
+            TtgoModel::build(&problem, &coarse, &params, &label, observer)?
+        } else {
+            // Goal part over (target, q); the rest over q only; P = P_goal P_rest.
+            let part = |w: [f64; 3]| -> Result<IkProblem> {
+                let mut weights = problem.weights.clone();
+                weights.w = w;
+                IkProblem::new(
+                    problem.robot.clone(),
+                    problem.scene.clone(),
+                    problem.orientation.clone(),
+                    weights,
+                )
+            };
+            let goal = part([wp, 0.0, 0.0])?;
+            let rest = JointsOnly {
+                problem: part([0.0, wo, wr])?,
+            };
+            let mut pg = params.clone();
+            pg.fine_nodes = None;
+            let (ma, ra) = TtgoModel::build(&goal, &coarse, &pg, &label, None)?;
+            let joints = Domain::new(coarse.axes()[k..].to_vec())?;
+            let mut pr = pg.clone();
+            pr.task_dims = 0;
+            pr.cross.max_rank = pr.cross.max_rank.min(HIER_REST_RANK);
+            let (mb, rb) = TtgoModel::build(&rest, &joints, &pr, &label, observer)?;
+            // Each part rounded first (cross leaves some slack), then the product, whose
+            // ranks are the products of the parts' (checked against the memory limit before
+            // it is formed: the largest core, and about three times it while rounding).
+            let a = ma.tt().round(HIER_ROUND_TOL, params.cross.max_rank)?;
+            let b = mb.tt().round(HIER_ROUND_TOL, HIER_REST_RANK)?;
+            let embedded = tensortrain::ttgo::hier::embed(
+                &b,
+                &(k..coarse.ndim()).collect::<Vec<_>>(),
+                &coarse.modes(),
+            )?;
+            let (ra_, rb_) = (a.ranks(), embedded.ranks());
+            let largest = (0..coarse.ndim())
+                .map(|j| {
+                    tensortrain::memory::bytes(&[
+                        ra_[j] * rb_[j],
+                        coarse.modes()[j],
+                        ra_[j + 1] * rb_[j + 1],
+                        8,
+                    ])
+                })
+                .max()
+                .unwrap_or(0);
+            let total: usize = (0..coarse.ndim())
+                .map(|j| ra_[j] * rb_[j] * coarse.modes()[j] * ra_[j + 1] * rb_[j + 1] * 8)
+                .sum();
+            tensortrain::memory::check(
+                "max_rank",
+                total.saturating_add(largest.saturating_mul(3)),
+            )?;
+            let product = a.hadamard(&embedded)?;
+            let tt = product.round(HIER_ROUND_TOL, params.cross.max_rank)?;
+            let mut report = ra;
+            report.cross_evals += rb.cross_evals;
+            report.seed_evals += rb.seed_evals;
+            report.seconds += rb.seconds;
+            report.notes.push(format!(
+                "hierarchical: goal part over target and joints (ranks up to {}, {} error \
+                 where dense), obstacle and orientation part over the joints (ranks up to {}, \
+                 {} error), product rounded to ranks up to {}",
+                ra_max(&report.cross.ranks),
+                pct(report.model_error),
+                ra_max(&rb.cross.ranks),
+                pct(rb.model_error),
+                ra_max(tt.ranks())
+            ));
+            report.cross.ranks = tt.ranks().to_vec();
+            let f = tensortrain::TtFunction::new(tt, coarse.clone())?
+                .with_meta(tensortrain::ttgo::pipeline::META_LABEL, label.clone())?
+                .with_meta(
+                    tensortrain::ttgo::pipeline::META_TRANSFORM,
+                    "exp(-C_goal^2) exp(-C_rest^2)",
+                )?;
+            (TtgoModel::new(f, k)?, report)
+        };
         let f = model
             .into_function()
             .with_meta(META_KIND, KIND_IK)?
@@ -318,8 +467,11 @@ impl IkModel {
     /// The file's errors; [`Error::Robot`] for a model of another kind (not an IK model).
     pub fn load(path: impl AsRef<std::path::Path>) -> Result<IkModel> {
         let path = path.as_ref();
-        let model = TtgoModel::load(path)?;
-        IkModel::from_model(model, &path.display().to_string())
+        let what = path.display().to_string();
+        let f = tensortrain::TtFunction::load(path)?;
+        check_kind(&f, &what)?;
+        let model = TtgoModel::from_function(f, None)?;
+        IkModel::from_model(model, &what)
     }
 
     /// An IK model from a loaded TTGO model.
@@ -328,15 +480,7 @@ impl IkModel {
     /// [`Error::Robot`] if the model is not an IK model or its description is unreadable.
     pub fn from_model(model: TtgoModel, what: &str) -> Result<IkModel> {
         let f = model.function();
-        if f.meta(META_KIND) != Some(KIND_IK) {
-            return Err(Error::robot(format!(
-                "{what} is not an IK model (it was not written by `tt ik train`{}); give a \
-                 model from `tt ik train --output`",
-                f.meta(META_KIND)
-                    .map(|k| format!("; its kind is `{k}`"))
-                    .unwrap_or_default()
-            )));
-        }
+        check_kind(f, what)?;
         let spec: IkSpec = serde_json::from_str(f.meta(META_SPEC).unwrap_or(""))
             .map_err(|e| Error::robot(format!("{what}: unreadable IK description: {e}")))?;
         let problem = spec.problem()?;
@@ -444,6 +588,20 @@ impl IkModel {
     }
 }
 
+/// An error unless `f` was written by [`IkModel::save`].
+fn check_kind(f: &tensortrain::TtFunction, what: &str) -> Result<()> {
+    if f.meta(META_KIND) == Some(KIND_IK) {
+        return Ok(());
+    }
+    Err(Error::robot(format!(
+        "{what} is not an IK model (it was not written by `tt ik train`{}); give a model \
+         from `tt ik train --output`",
+        f.meta(META_KIND)
+            .map(|k| format!("; its kind is `{k}`"))
+            .unwrap_or_default()
+    )))
+}
+
 /// Fraction of `samples` random configurations whose tip lies in the box.
 pub fn reachable_fraction(
     problem: &IkProblem,
@@ -547,4 +705,61 @@ pub fn fmt_box(b: &[(f64, f64)]) -> String {
         .map(|(lo, hi)| format!("[{lo}, {hi}]"))
         .collect::<Vec<_>>()
         .join(" x ")
+}
+
+/// Numerical IK without a model: the local solver from `starts` uniform random
+/// configurations (seeded), on the true cost with the target frozen; the converged ones (cost
+/// at most `tol`) merged into distinct solutions (no two closer than `radius` rad in every
+/// joint, max-norm), sorted by cost. The independent reference for what a TTGO query should
+/// find (all the solution branches of a 6-joint arm, for instance).
+///
+/// # Errors
+/// A target of the wrong length; the solver's errors.
+pub fn multistart(
+    problem: &IkProblem,
+    target: &[f64],
+    starts: usize,
+    seed: u64,
+    tol: f64,
+    radius: f64,
+) -> Result<Vec<(Vec<f64>, f64)>> {
+    use tensortrain::ttgo::local::minimize_many;
+    let k = problem.task_dims();
+    if target.len() != k {
+        return Err(Error::shape(format!(
+            "the target needs {k} coordinates, got {}",
+            target.len()
+        )));
+    }
+    let (lo, hi) = problem.robot.limits();
+    let mut lower = target.to_vec();
+    lower.extend(&lo);
+    let mut upper = target.to_vec();
+    upper.extend(&hi);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut x0 = Vec::with_capacity(starts * problem.ndim());
+    for _ in 0..starts {
+        x0.extend_from_slice(target);
+        for j in 0..lo.len() {
+            x0.push(rng.random_range(lo[j]..=hi[j]));
+        }
+    }
+    let params = ik_local_params();
+    let reports = minimize_many(problem, &x0, &lower, &upper, &params)?;
+    let mut found: Vec<(Vec<f64>, f64)> = reports
+        .into_iter()
+        .filter(|r| r.value <= tol)
+        .map(|r| (r.x[k..].to_vec(), r.value))
+        .collect();
+    found.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut distinct: Vec<(Vec<f64>, f64)> = Vec::new();
+    for (q, c) in found {
+        let near = distinct
+            .iter()
+            .any(|(p, _)| p.iter().zip(&q).all(|(a, b)| (a - b).abs() <= radius));
+        if !near {
+            distinct.push((q, c));
+        }
+    }
+    Ok(distinct)
 }

@@ -600,4 +600,5 @@ setters!(QueryParams {
     refine: bool,
     diversity: Option<f64>,
     min_relative_density: f64,
+    local: LocalParams,
 });

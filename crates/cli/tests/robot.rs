@@ -1,0 +1,189 @@
+//! `tt robot` and `tt ik` (issue 9): the JSON contract, a planar IK model trained, queried and
+//! evaluated end to end, and bad input (each a usage error naming the problem, exit 2).
+
+mod common;
+
+use common::Scratch;
+
+#[test]
+fn robot_fk_json_contract_matches_the_kinematics() {
+    let s = Scratch::new("robot-fk");
+    // planar3 at q = 0: the tip at the reach 1.4 on the x axis, identity rotation.
+    let j = s.json("robot fk --robot planar3 --q 0,0,0 --json");
+    let p: Vec<f64> = serde_json::from_value(j["position"].clone()).unwrap();
+    assert!(
+        (p[0] - 1.4).abs() < 1e-12 && p[1].abs() < 1e-12 && p[2] == 0.0,
+        "{p:?}"
+    );
+    let q: Vec<f64> = serde_json::from_value(j["quaternion"].clone()).unwrap();
+    assert_eq!(q, vec![1.0, 0.0, 0.0, 0.0]);
+    let r: Vec<Vec<f64>> = serde_json::from_value(j["rotation"].clone()).unwrap();
+    assert_eq!(r.len(), 3);
+    // A right angle at the first joint: the arm along y.
+    let j = s.json("robot fk --robot planar3 --q 1.5707963267948966,0,0 --json");
+    let p: Vec<f64> = serde_json::from_value(j["position"].clone()).unwrap();
+    assert!(p[0].abs() < 1e-12 && (p[1] - 1.4).abs() < 1e-12, "{p:?}");
+    // The Panda with the forearm horizontal (q4 = -pi/2) and the hand pointing down
+    // (q6 = pi/2), a pose whose tip follows from the link offsets of the datasheet.
+    let j = s.json("robot fk --robot panda --q 0,0,0,-1.5707963267948966,0,1.5707963267948966,0.7853981633974483 --json");
+    let p: Vec<f64> = serde_json::from_value(j["position"].clone()).unwrap();
+    // Base 0.333 and upper arm 0.316 up, the elbow offset 0.0825 forward and (turned by q4)
+    // 0.0825 up, the forearm 0.384 and the wrist 0.088 forward, then flange 0.107 and TCP
+    // 0.1034 down.
+    assert!((p[0] - (0.0825 + 0.384 + 0.088)).abs() < 1e-9, "{p:?}");
+    assert!(
+        (p[2] - (0.333 + 0.316 + 0.0825 - 0.107 - 0.1034)).abs() < 1e-9,
+        "{p:?}"
+    );
+}
+
+#[test]
+fn robot_info_and_scene_json_contract() {
+    let s = Scratch::new("robot-info");
+    let j = s.json("robot info --robot panda --json");
+    let links = j["links"].as_array().unwrap();
+    assert!(links.len() >= 10, "{j}");
+    for l in links {
+        assert!(l["name"].is_string());
+        for sh in l["shapes"].as_array().unwrap() {
+            let kind = sh["kind"].as_str().unwrap();
+            assert!(["box", "sphere", "capsule"].contains(&kind), "{sh}");
+        }
+    }
+    assert_eq!(j["dof"], 7);
+    let j = s.json("robot scene --scene planar-obstacles --json");
+    let shapes = j["shapes"].as_array().unwrap();
+    assert_eq!(shapes.len(), 4);
+    assert_eq!(shapes[0]["kind"], "sphere");
+    assert_eq!(shapes[0]["radius"], 0.25);
+    let j = s.json("robot scene --scene panda-shelf --json");
+    for sh in j["shapes"].as_array().unwrap() {
+        assert_eq!(sh["kind"], "box");
+        assert_eq!(sh["quaternion"].as_array().unwrap().len(), 4);
+        assert_eq!(sh["size"].as_array().unwrap().len(), 3);
+    }
+    // A scene file in the same schema is read back.
+    std::fs::write(s.path("scene.json"), j.to_string()).unwrap();
+    let back = s.json(&format!(
+        "robot scene --scene {} --json",
+        s.path("scene.json").display()
+    ));
+    assert_eq!(back, j);
+}
+
+#[test]
+fn planar_ik_trains_queries_and_evaluates() {
+    let s = Scratch::new("ik-planar");
+    let j = s.json(
+        "ik train --robot planar3 --scene planar-obstacles --task-box=-1.4:1.4,-1.4:1.4 \
+         --grid 20,30 --output {dir}/p.ttm --json",
+    );
+    assert!(j["ranks"].as_array().unwrap().len() == 6, "{j}");
+    let q = s.json("ik query --model {dir}/p.ttm --target 0.8,0.3 --alpha 0.9 --samples 50 --json");
+    let sols = q["solutions"].as_array().unwrap();
+    assert!(!sols.is_empty());
+    let mut last = f64::NEG_INFINITY;
+    for sol in sols {
+        let c = sol["cost"].as_f64().unwrap();
+        assert!(c >= last, "sorted by cost");
+        last = c;
+        assert_eq!(sol["q"].as_array().unwrap().len(), 3);
+        for key in ["position_error", "orientation_error", "clearance"] {
+            assert!(sol[key].is_number(), "{key}: {sol}");
+        }
+    }
+    // The best solution reaches the target and clears the obstacles.
+    assert!(
+        sols[0]["position_error"].as_f64().unwrap() < 1e-3,
+        "{}",
+        sols[0]
+    );
+    assert!(sols[0]["clearance"].as_f64().unwrap() > 0.0, "{}", sols[0]);
+    assert!(q["query_seconds"].is_number() && q["refine_seconds"].is_number());
+    // A target outside the box: an error, or with --extrapolate an answer marked so.
+    s.usage(
+        "ik query --model {dir}/p.ttm --target 2,0",
+        &["outside the task box", "--extrapolate"],
+    );
+    let x = s.json("ik query --model {dir}/p.ttm --target 1.5,0 --extrapolate --json");
+    assert_eq!(x["extrapolated"], true);
+    // Table 4.1's rows.
+    let e = s.json("ik eval --model {dir}/p.ttm --cases 5 --alphas 0.9 --samples 1,10 --json");
+    let rows = e["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows[0]["method"], "uniform");
+    for r in rows {
+        assert!((0.0..=1.0).contains(&r["success"].as_f64().unwrap()));
+    }
+    // A picture of the solutions.
+    s.ok("ik query --model {dir}/p.ttm --target 0.8,0.3 --plot {dir}/sol");
+    assert!(s.path("sol.png").exists() && s.path("sol.svg").exists());
+}
+
+#[test]
+fn bad_robot_input_is_a_named_usage_error() {
+    let s = Scratch::with_model("robot-bad");
+    std::fs::write(
+        s.path("nolimit.urdf"),
+        "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/><joint name=\"elbow\" \
+         type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/></joint></robot>",
+    )
+    .unwrap();
+    std::fs::write(
+        s.path("orphan.urdf"),
+        "<robot name=\"r\"><link name=\"b\"/><joint name=\"j\" type=\"revolute\"><parent \
+         link=\"a\"/><child link=\"b\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint></robot>",
+    )
+    .unwrap();
+    std::fs::write(s.path("broken.urdf"), "<robot name=\"r\"><link name=").unwrap();
+    std::fs::write(
+        s.path("neg.json"),
+        r#"{"shapes": [{"kind": "box", "center": [0,0,0], "size": [1,-1,1]}]}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        s.path("cone.json"),
+        r#"{"shapes": [{"kind": "cone", "center": [0,0,0]}]}"#,
+    )
+    .unwrap();
+    s.usage(
+        "robot info --robot {dir}/nolimit.urdf",
+        &["joint `elbow` has no usable limits", "--joint-limits"],
+    );
+    s.ok("robot info --robot {dir}/nolimit.urdf --joint-limits elbow=-1:1");
+    s.usage("robot info --robot {dir}/orphan.urdf", &["parent link `a`"]);
+    s.usage("robot info --robot {dir}/broken.urdf", &["malformed URDF"]);
+    s.usage("robot info --robot panda --tip hand", &["tip link `hand`"]);
+    s.usage(
+        "robot info --robot kuka",
+        &["unknown robot `kuka`", "panda"],
+    );
+    s.usage(
+        "robot fk --robot panda --q 1,2",
+        &["--q has 2 values", "7 joints"],
+    );
+    s.usage(
+        "robot scene --scene {dir}/neg.json",
+        &["`size` must be positive"],
+    );
+    s.usage(
+        "robot scene --scene {dir}/cone.json",
+        &["unknown variant `cone`"],
+    );
+    s.usage("robot scene --scene attic", &["unknown scene `attic`"]);
+    // An unreachable task box, an inverted one, targets of the wrong dimension.
+    s.usage(
+        "ik train --robot planar3 --task-box 5:6,5:6 --output {dir}/x.ttm",
+        &["out of reach"],
+    );
+    s.usage(
+        "ik train --robot planar3 --task-box 1:0,0:1 --output {dir}/x.ttm",
+        &["--task-box", "inverted"],
+    );
+    s.usage(
+        "ik train --robot panda --task-box 0:1,0:1 --output {dir}/x.ttm",
+        &["--task-box has 2 ranges", "3-D targets"],
+    );
+    // A model of another kind.
+    s.usage("ik query --model {m} --target 0,0", &["not an IK model"]);
+}
