@@ -10,6 +10,8 @@
 //! - [`geometry`]: boxes, spheres, capsules with exact signed distances; [`Scene`] (JSON and
 //!   built-in scenes).
 //! - [`ik`]: [`IkProblem`], the cost of B.2 with its analytic gradient.
+//! - [`motion`]: motion primitives (B.4), trajectories from basis weights that respect the
+//!   boundary configurations and the joint limits (the motion-planning costs are still to come).
 //! - [`pipeline`]: [`IkModel`], the TTGO model of an IK problem over a task box (build, save,
 //!   load, query), and the Table 4.1 evaluation protocol.
 //!
@@ -19,6 +21,7 @@ pub mod fk;
 pub mod geometry;
 pub mod ik;
 pub mod model;
+pub mod motion;
 pub mod pipeline;
 pub mod transform;
 
