@@ -87,6 +87,7 @@ impl Primitive {
     }
 
     /// The clipped, un-smoothed `z` of one joint and whether each point is inside the clip.
+    #[allow(clippy::too_many_arguments)] // one joint's scalars and its two output rows
     fn z_joint(
         &self,
         q0: f64,
@@ -106,7 +107,7 @@ impl Primitive {
         for p in 0..n {
             let v = if p < PAD {
                 q0
-            } else if p >= PAD + self.steps + 1 {
+            } else if p > PAD + self.steps {
                 q1
             } else {
                 let i = p - PAD;
@@ -206,7 +207,7 @@ impl Primitive {
             for p in 0..np {
                 dz[p] = if p < PAD {
                     0.0
-                } else if p >= PAD + self.steps + 1 {
+                } else if p > PAD + self.steps {
                     if c == 0 {
                         1.0
                     } else {
