@@ -11,7 +11,9 @@
 //!   built-in scenes).
 //! - [`ik`]: [`IkProblem`], the cost of B.2 with its analytic gradient.
 //! - [`motion`]: motion primitives (B.4), trajectories from basis weights that respect the
-//!   boundary configurations and the joint limits (the motion-planning costs are still to come).
+//!   boundary configurations and the joint limits
+//! - [`plan`]: the motion-planning costs of B.3 over primitives (reaching, fixed ends), with
+//!   analytic gradients (the TTGO planning pipeline and `tt plan` are still to come).
 //! - [`pipeline`]: [`IkModel`], the TTGO model of an IK problem over a task box (build, save,
 //!   load, query), and the Table 4.1 evaluation protocol.
 //!
@@ -23,6 +25,7 @@ pub mod ik;
 pub mod model;
 pub mod motion;
 pub mod pipeline;
+pub mod plan;
 pub mod transform;
 
 pub use fk::{FkWorkspace, Kinematics};
