@@ -395,4 +395,51 @@ mod tests {
             }
         }
     }
+
+    /// The smallest clearance along the trajectory of `x`.
+    fn min_clearance(p: &PlanProblem, x: &[f64]) -> f64 {
+        let mut ws = FkWorkspace::default();
+        let n = p.ik.robot.dof();
+        p.trajectory(x)
+            .unwrap()
+            .chunks(n)
+            .map(|q| p.ik.clearance(q, &mut ws))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Single-task planning (4.5.3) end to end on the planar arm: a TTGO model over the
+    /// weights alone, queried and refined, gives a motion between the fixed ends that clears
+    /// every obstacle, where the straight joint-space motion (weights 0) cuts 5.6 cm into
+    /// the disc at (-0.35, 0).
+    #[test]
+    fn fixed_end_planning_finds_a_collision_free_motion() {
+        use tensortrain::domain::{Axis, Domain};
+        use tensortrain::ttgo::pipeline::{BuildParams, QueryParams, Transform, TtgoModel};
+        let p = PlanProblem::new(
+            planar(),
+            Primitive::new(2, 20).unwrap(),
+            PlanTask::Fixed {
+                q0: vec![1.5, 0.0],
+                q1: vec![2.5, -2.0],
+            },
+        )
+        .unwrap();
+        let straight = min_clearance(&p, &[0.0; 4]);
+        assert!(
+            straight < -0.05,
+            "the straight motion must collide: {straight}"
+        );
+        let (lo, hi) = p.ik.robot.limits();
+        let axes: Vec<Axis> = (0..4)
+            .map(|i| Axis::uniform(lo[i / 2], hi[i / 2], 30).unwrap())
+            .collect();
+        let dom = Domain::new(axes).unwrap();
+        let params = BuildParams::default()
+            .transform(Transform::ExpNegSquared { beta: Some(1.0) })
+            .fine_nodes(None);
+        let (m, _) = TtgoModel::build(&p, &dom, &params, "plan", None).unwrap();
+        let r = m.query(&[], &p, &QueryParams::default()).unwrap();
+        let best = min_clearance(&p, &r.solutions[0].x);
+        assert!(best > 0.0, "the planned motion collides: clearance {best}");
+    }
 }
