@@ -16,7 +16,7 @@
 //!    and stays within the limits (a weighted average of points within them).
 //!
 //! Every step is linear in `(q0, q1, w)` except the clip, whose derivative is 1 inside and 0
-//! where it clips, so [`Primitive::trajectory_jacobian`] gives `d tau / d (q1, w)` exactly
+//! where it clips, so [`Primitive::joint_jacobian`] gives `d tau / d (q1, w)` exactly
 //! (almost everywhere) for the costs' gradients.
 
 use crate::error::{Error, Result};
