@@ -18,5 +18,6 @@ pub mod explore;
 pub mod gmm;
 pub mod quaternion;
 pub mod ttgo_bench;
+pub mod ttpi;
 
 pub use error::{Error, Result};
