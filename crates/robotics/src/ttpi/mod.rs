@@ -1,19 +1,56 @@
 //! TTPI: generalized policy iteration with tensor trains (thesis chapter 5, Algorithm 7).
 //!
-//! # Systems
-//! [`System`] is the simulator interface; the built-in systems are [`Pendulum`] (swing-up),
-//! [`Pushing`] (planar pushing with face switching) and [`HardMove`] (`m` actuators with
-//! on/off switches), found by name with [`system_by_name`].
+//! A controls researcher brings a simulator of a system with continuous and discrete states
+//! and actions (a [`System`]); [`train`] returns an advantage function `A(s, a)` in TT format
+//! whose maximum over the actions is the feedback policy ([`Policy`]), fast enough for a
+//! 100 Hz - 1 kHz loop.
+//!
+//! # Pieces
+//! - [`system`]: the [`System`] trait (state/action axes, batched `step` and reward, units)
+//!   and the checks for untrusted input; the built-in systems [`Pendulum`] (swing-up),
+//!   [`Pushing`] (planar pushing with face switching) and [`HardMove`] (`m` actuators with
+//!   on/off switches), found by name with [`system_by_name`].
+//! - [`params`]: [`TtpiParams`], validated, with the thesis's defaults.
+//! - [`train`](mod@train): Algorithm 7, the crosses' black boxes, checkpoints as
+//!   [`TtpiState`], stop reasons [`TtpiStop`].
+//! - [`policy`]: the batched beam search `argmax_a A(s, a)`, [`Policy::act_with`]
+//!   (allocation-free, one state) and [`Policy::act_batch`]; saved policies carry their
+//!   system's name and parameters.
+//! - [`eval`]: rollouts and the evaluation protocol.
 //!
 //! # Data layout
 //! States and actions are row-major `f64` batches (`len x state_dim`, `len x action_dim`);
 //! discrete coordinates (faces, switches) are the floats `0.0, 1.0, ..` of their category.
+//! The value `V` is a [`tensortrain::TtFunction`] over the state axes; the advantage `A` over
+//! the state axes followed by the action axes; both interpolate continuous axes with cubic
+//! splines ([`tensortrain::Interp::Cubic`]). Grids: the system's axes (continuous ones may be
+//! re-gridded, [`train::joint_domain`]).
+//!
+//! # Example
+//! ```no_run
+//! use robotics::ttpi::{train, Pendulum, Policy, TtpiParams, System};
+//! let sys = Pendulum::new();
+//! let params = TtpiParams::for_system("pendulum").max_iterations(5);
+//! let report = train(&sys, &params, None, None, &mut |_, _| std::ops::ControlFlow::Continue(()))?;
+//! let policy = Policy::new(report.state.advantage, sys.state_axes().len(), params.beam)?;
+//! let (action, _) = policy.try_act(&[0.1, 0.0])?;
+//! # Ok::<(), robotics::Error>(())
+//! ```
+
+pub mod eval;
 mod hardmove;
+pub mod params;
 mod pendulum;
+pub mod policy;
 mod pushing;
 pub mod system;
+pub mod train;
 
+pub use eval::{evaluate, rollout, EvalParams, EvalReport, Trajectory};
 pub use hardmove::HardMove;
+pub use params::TtpiParams;
 pub use pendulum::Pendulum;
+pub use policy::{Policy, PolicyWorkspace};
 pub use pushing::Pushing;
 pub use system::{step_checked, system_by_name, System, SYSTEM_NAMES};
+pub use train::{train, IterationRecord, TtpiReport, TtpiState, TtpiStop};

@@ -1,0 +1,133 @@
+use super::*;
+use tensortrain::{Domain, TensorTrain};
+
+/// A random advantage on 2 state axes (continuous, discrete) and 3 action axes (discrete,
+/// continuous, continuous).
+fn model(seed: u64, ranks: &[usize]) -> TtFunction {
+    let axes = vec![
+        Axis::uniform(-1.0, 1.0, 6).unwrap(),
+        Axis::discrete(3).unwrap(),
+        Axis::discrete(3).unwrap(),
+        Axis::uniform(0.0, 1.0, 4).unwrap(),
+        Axis::uniform(-2.0, 2.0, 5).unwrap(),
+    ];
+    let dom = Domain::new(axes).unwrap();
+    let tt = TensorTrain::random(&dom.modes(), ranks, seed).unwrap();
+    TtFunction::new(tt, dom).unwrap().with_interp(Interp::Cubic)
+}
+
+/// The grid argmax over the actions by enumeration, values from the model's own evaluation.
+fn brute_force(m: &TtFunction, s: &[f64]) -> (Vec<f64>, f64) {
+    let dom = m.domain();
+    let mut best = (Vec::new(), f64::NEG_INFINITY);
+    for i in 0..3 {
+        for j in 0..4 {
+            for l in 0..5 {
+                let a = vec![i as f64, dom.nodes(3)[j], dom.nodes(4)[l]];
+                let x: Vec<f64> = s.iter().chain(&a).copied().collect();
+                let v = m.eval_points(&x).unwrap()[0];
+                if v > best.1 {
+                    best = (a, v);
+                }
+            }
+        }
+    }
+    best
+}
+
+fn states() -> Vec<f64> {
+    // Off-grid continuous coordinates, every category, the ends of the axis.
+    let mut s = Vec::new();
+    for (t, x) in [-1.0, -0.83, -0.1, 0.37, 0.999, 1.0].iter().enumerate() {
+        s.extend_from_slice(&[*x, (t % 3) as f64]);
+    }
+    s
+}
+
+#[test]
+fn a_wide_beam_finds_the_grid_argmax() {
+    for seed in 0..5 {
+        let m = model(seed, &[3, 4, 5, 3]);
+        // Prefixes of length 1 and 2: 3 and 12; a beam of 12 is exact.
+        let p = Policy::new(m.clone(), 2, 12).unwrap();
+        let st = states();
+        let mut ws = p.workspace(1);
+        for s in st.chunks_exact(2) {
+            let (want_a, want_v) = brute_force(&m, s);
+            let mut a = [0.0; 3];
+            let v = p.act_with(s, &mut ws, &mut a);
+            assert_eq!(a.to_vec(), want_a, "seed {seed}, state {s:?}");
+            assert!((v - want_v).abs() <= 1e-12 * want_v.abs().max(1.0), "{v} {want_v}");
+        }
+    }
+}
+
+#[test]
+fn a_narrow_beam_returns_a_consistent_candidate() {
+    let m = model(7, &[4, 4, 4, 4]);
+    let p = Policy::new(m.clone(), 2, 1).unwrap();
+    let mut ws = p.workspace(1);
+    let mut hits = 0;
+    let st = states();
+    for s in st.chunks_exact(2) {
+        let mut a = [0.0; 3];
+        let v = p.act_with(s, &mut ws, &mut a);
+        let x: Vec<f64> = s.iter().chain(&a).copied().collect();
+        let direct = m.eval_points(&x).unwrap()[0];
+        assert!((v - direct).abs() <= 1e-12 * direct.abs().max(1.0));
+        let (_, best) = brute_force(&m, s);
+        assert!(v <= best + 1e-12);
+        hits += usize::from(v == best);
+    }
+    // The mean-completion ranking is a heuristic: a greedy beam need not be exact, but it
+    // should not be hopeless either.
+    assert!(hits >= 1, "greedy beam never found the argmax");
+}
+
+#[test]
+fn the_batch_agrees_with_single_states_and_any_thread_count() {
+    let m = model(3, &[5, 6, 6, 5]);
+    let p = Policy::new(m, 2, 4).unwrap();
+    // More states than one chunk, so that several chunks and the matrix products run.
+    let mut st = Vec::new();
+    for t in 0..(2 * BATCH_CHUNK + 17) {
+        let x = -1.0 + 2.0 * ((t * 37) % 101) as f64 / 100.0;
+        st.extend_from_slice(&[x, (t % 3) as f64]);
+    }
+    let len = st.len() / 2;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut a = vec![0.0; len * 3];
+            let mut v = vec![0.0; len];
+            p.act_batch(&st, &mut a, &mut v);
+            (a, v)
+        })
+    };
+    let (a1, v1) = run(1);
+    let (a2, v2) = run(2);
+    assert_eq!(a1, a2);
+    assert_eq!(v1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), v2.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    let mut ws = p.workspace(1);
+    for (j, s) in st.chunks_exact(2).enumerate() {
+        let mut a = [0.0; 3];
+        let v = p.act_with(s, &mut ws, &mut a);
+        assert!((v - v1[j]).abs() <= 1e-12 * v.abs().max(1.0), "state {j}");
+        assert_eq!(&a[..], &a1[j * 3..j * 3 + 3], "state {j}");
+    }
+}
+
+#[test]
+fn untrusted_states_are_checked() {
+    let p = Policy::new(model(1, &[2, 2, 2, 2]), 2, 3).unwrap();
+    let e = p.try_act(&[0.0]).unwrap_err().to_string();
+    assert!(e.contains("has 1 coordinates"), "{e}");
+    let e = p.try_act(&[1.5, 0.0]).unwrap_err().to_string();
+    assert!(e.contains("1.5") && e.contains("[-1, 1]"), "{e}");
+    let e = p.try_act(&[0.0, 0.5]).unwrap_err().to_string();
+    assert!(e.contains("0.5"), "{e}");
+    let e = p.try_act_batch(&[0.0, 1.0, f64::NAN, 0.0]).unwrap_err().to_string();
+    assert!(e.contains("row 1") && e.contains("NaN"), "{e}");
+    assert!(Policy::new(model(1, &[2, 2, 2, 2]), 0, 3).is_err());
+    assert!(Policy::new(model(1, &[2, 2, 2, 2]), 2, 0).is_err());
+}

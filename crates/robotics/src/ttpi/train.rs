@@ -1,0 +1,431 @@
+//! The TTPI iteration (thesis Algorithm 7) and the black boxes its crosses see.
+//!
+//! ```text
+//! A_0 = cross(R(s, a))                       (V^0 = 0)
+//! repeat k = 1, 2, ..
+//!   pi^k(s) = argmax_a A_{k-1}(s, a)         (the beam search of super::policy)
+//!   V_0 = V^{k-1};  V_j = cross(R(s, pi^k(s)) + gamma V_{j-1}(f(s, pi^k(s)))), j = 1..n_v
+//!                                           (each warm-started from the previous pivots)
+//!   V^k = round(V_{n_v})
+//!   A_k = round(cross(R(s, a) + gamma V^k(f(s, a)) - V^k(s)))   (warm-started)
+//!   delta = |V^k - V^{k-1}| / |V^{k-1}|      (TT norms over the grid)
+//! ```
+//!
+//! # Stopping
+//! After each iteration, in this order: [`TtpiStop::Converged`] when `delta <=
+//! convergence`; [`TtpiStop::Observer`] when the observer breaks; [`TtpiStop::MaxSeconds`]
+//! when the elapsed time (a resumed run counts its earlier time) reaches `max_seconds`;
+//! [`TtpiStop::MaxIterations`] after `max_iterations` iterations. Budgets are results, not
+//! errors: the last complete iteration is returned and can be resumed.
+
+use super::eval::{evaluate, EvalParams};
+use super::params::TtpiParams;
+use super::policy::Policy;
+use super::system::{check_finite, clamp_to, System};
+use crate::error::{Error, Result};
+use std::ops::ControlFlow;
+use std::time::Instant;
+use tensortrain::cross::{CrossParams, CrossReport, WarmStart};
+use tensortrain::func::BatchFn;
+use tensortrain::{Axis, Domain, Interp, TtFunction};
+
+/// Why a TTPI run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TtpiStop {
+    /// `delta <= convergence`.
+    Converged,
+    /// The iteration budget.
+    MaxIterations,
+    /// The wall-time budget.
+    MaxSeconds,
+    /// The observer asked to stop.
+    Observer,
+}
+
+impl TtpiStop {
+    /// The name in reports and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            TtpiStop::Converged => "converged",
+            TtpiStop::MaxIterations => "max_iterations",
+            TtpiStop::MaxSeconds => "max_seconds",
+            TtpiStop::Observer => "observer",
+        }
+    }
+}
+
+/// One iteration's record.
+#[derive(Clone, Debug)]
+pub struct IterationRecord {
+    /// Iteration number, from 1.
+    pub iteration: usize,
+    /// `|V^k - V^{k-1}| / |V^{k-1}|` (infinite at the first iteration).
+    pub delta: f64,
+    /// Ranks of the rounded value.
+    pub value_ranks: Vec<usize>,
+    /// Ranks of the rounded advantage.
+    pub advantage_ranks: Vec<usize>,
+    /// Distinct evaluations of the value crosses.
+    pub value_evals: usize,
+    /// Distinct evaluations of the advantage cross.
+    pub advantage_evals: usize,
+    /// Seconds of this iteration (the rollout test excluded).
+    pub seconds: f64,
+    /// Elapsed seconds of the run at the end of the iteration (earlier runs included).
+    pub total_seconds: f64,
+    /// Success rate of the quick rollout test of the new policy, if run and defined.
+    pub test_success: Option<f64>,
+}
+
+/// Where a run is: what a checkpoint holds and a resumed run starts from.
+#[derive(Clone, Debug)]
+pub struct TtpiState {
+    /// Completed iterations (0: only the reward model).
+    pub iteration: usize,
+    /// Elapsed seconds over all runs.
+    pub seconds: f64,
+    /// The value `V^k` (`None` at iteration 0: `V^0 = 0`).
+    pub value: Option<TtFunction>,
+    /// The advantage `A_k`, the policy's model.
+    pub advantage: TtFunction,
+}
+
+/// What a run returns.
+#[derive(Clone, Debug)]
+pub struct TtpiReport {
+    /// Why it stopped.
+    pub stop: TtpiStop,
+    /// The final state (the last complete iteration).
+    pub state: TtpiState,
+    /// One record per iteration of this run.
+    pub history: Vec<IterationRecord>,
+}
+
+/// The grid TTPI works on: the system's axes (continuous axes re-gridded to `grid` nodes
+/// where given), the state axes first.
+///
+/// # Errors
+/// [`Error::InvalidParam`] (`grid`) for a node count out of range.
+pub fn joint_domain(sys: &dyn System, grid: Option<(usize, usize)>) -> Result<(Domain, Domain)> {
+    let regrid = |axes: &[Axis], n: Option<usize>| -> Result<Vec<Axis>> {
+        axes.iter()
+            .map(|a| match (a, n) {
+                (Axis::Discrete(_), _) | (_, None) => Ok(a.clone()),
+                (_, Some(n)) => {
+                    if n < 4 {
+                        return Err(Error::param(
+                            "grid",
+                            format!("cubic interpolation needs at least 4 nodes per axis, got {n}"),
+                        ));
+                    }
+                    Ok(a.with_len(n)?)
+                }
+            })
+            .collect()
+    };
+    let s = regrid(sys.state_axes(), grid.map(|g| g.0))?;
+    let a = regrid(sys.action_axes(), grid.map(|g| g.1))?;
+    let joint = Domain::new(s.iter().chain(&a).cloned().collect())?;
+    Ok((Domain::new(s)?, joint))
+}
+
+/// Run TTPI on `sys` from `start` (a checkpoint) or from scratch, calling `observer` after
+/// each iteration with the record and the new state (to checkpoint, print progress, or stop
+/// the run with `Break`).
+///
+/// # Errors
+/// [`Error::InvalidParam`] for invalid parameters (before any evaluation) or a start state
+/// on another grid; errors of the crosses and the system (a non-finite step names the state
+/// and the action).
+pub fn train(
+    sys: &dyn System,
+    params: &TtpiParams,
+    grid: Option<(usize, usize)>,
+    start: Option<TtpiState>,
+    observer: &mut dyn FnMut(&IterationRecord, &TtpiState) -> ControlFlow<()>,
+) -> Result<TtpiReport> {
+    params.validate()?;
+    let clock = Instant::now();
+    let (sdom, jdom) = joint_domain(sys, grid)?;
+    let ds = sdom.ndim();
+    let cross_params = |tol: f64, rank: usize, kick: usize, seed: u64| {
+        CrossParams::default()
+            .tolerance(tol)
+            .max_rank(rank)
+            .kick_rank(kick.min(rank.max(16)))
+            .max_sweeps(params.cross_sweeps)
+            .seed(seed)
+    };
+    let mut state = match start {
+        Some(s) => {
+            if s.advantage.domain() != &jdom
+                || s.value.as_ref().is_some_and(|v| v.domain() != &sdom)
+            {
+                return Err(Error::param(
+                    "resume",
+                    "the checkpoint's grids differ from this run's (same system, same grid needed)",
+                ));
+            }
+            s
+        }
+        None => {
+            let f = RewardFn { sys };
+            let cp = cross_params(
+                params.advantage_tolerance,
+                params.advantage_max_rank,
+                params.advantage_kick,
+                params.seed,
+            );
+            let (a, _) = TtFunction::cross(&f, jdom.clone(), &cp)?;
+            let a = round(a, params.advantage_round, params.advantage_max_rank)?;
+            TtpiState {
+                iteration: 0,
+                seconds: 0.0,
+                value: None,
+                advantage: a,
+            }
+        }
+    };
+    let base_seconds = state.seconds - clock.elapsed().as_secs_f64();
+    let mut history = Vec::new();
+    let mut v_pivots: Option<CrossReport> = None;
+    let mut a_pivots: Option<CrossReport> = None;
+    let stop = loop {
+        if state.iteration >= params.max_iterations {
+            break TtpiStop::MaxIterations;
+        }
+        let t0 = Instant::now();
+        let k = state.iteration + 1;
+        let policy = Policy::new(state.advantage.clone(), ds, params.beam)?;
+        let mut value = state.value.clone();
+        let mut value_evals = 0;
+        for j in 0..params.value_sweeps {
+            let f = BellmanFn {
+                sys,
+                policy: &policy,
+                value: value.as_ref(),
+                gamma: params.gamma,
+            };
+            let seed = params.seed ^ ((k as u64) << 20) ^ ((j as u64) << 8) ^ 1;
+            let mut cp = cross_params(
+                params.value_tolerance,
+                params.value_max_rank,
+                params.value_kick,
+                seed,
+            );
+            cp.warm_start = match (&v_pivots, &value) {
+                (Some(r), _) => Some(WarmStart::Pivots(r.pivots.clone())),
+                (None, Some(v)) => Some(WarmStart::Tt(v.tt().clone())),
+                (None, None) => None,
+            };
+            let (v, rep) = TtFunction::cross(&f, sdom.clone(), &cp)?;
+            value_evals += rep.evals;
+            v_pivots = Some(rep);
+            value = Some(v.with_interp(Interp::Cubic));
+        }
+        let value = round(
+            value.expect("value_sweeps >= 1"),
+            params.value_round,
+            params.value_max_rank,
+        )?;
+        let f = AdvantageFn {
+            sys,
+            value: &value,
+            gamma: params.gamma,
+            ds,
+        };
+        let mut cp = cross_params(
+            params.advantage_tolerance,
+            params.advantage_max_rank,
+            params.advantage_kick,
+            params.seed ^ ((k as u64) << 20) ^ 2,
+        );
+        cp.warm_start = Some(match &a_pivots {
+            Some(r) => WarmStart::Pivots(r.pivots.clone()),
+            None => WarmStart::Tt(state.advantage.tt().clone()),
+        });
+        let (a, rep) = TtFunction::cross(&f, jdom.clone(), &cp)?;
+        let advantage_evals = rep.evals;
+        a_pivots = Some(rep);
+        let a = round(a, params.advantage_round, params.advantage_max_rank)?;
+        let delta = match &state.value {
+            None => f64::INFINITY,
+            Some(prev) => {
+                let pn = prev.tt().norm();
+                let dn = value.tt().sub(prev.tt())?.norm();
+                if pn > 0.0 {
+                    dn / pn
+                } else {
+                    f64::INFINITY
+                }
+            }
+        };
+        let seconds = t0.elapsed().as_secs_f64();
+        state = TtpiState {
+            iteration: k,
+            seconds: base_seconds + clock.elapsed().as_secs_f64(),
+            value: Some(value),
+            advantage: a,
+        };
+        let test_success = if params.test_starts > 0 {
+            let p = Policy::new(state.advantage.clone(), ds, params.beam)?;
+            let ep = EvalParams {
+                starts: params.test_starts,
+                steps: params.test_steps.unwrap_or(sys.eval_steps()),
+                seed: params.seed ^ 0x7e57,
+            };
+            evaluate(&p, sys, &ep)?.success_rate
+        } else {
+            None
+        };
+        let rec = IterationRecord {
+            iteration: k,
+            delta,
+            value_ranks: state.value.as_ref().map_or(vec![], |v| v.ranks().to_vec()),
+            advantage_ranks: state.advantage.ranks().to_vec(),
+            value_evals,
+            advantage_evals,
+            seconds,
+            total_seconds: state.seconds,
+            test_success,
+        };
+        let flow = observer(&rec, &state);
+        history.push(rec);
+        if delta <= params.convergence {
+            break TtpiStop::Converged;
+        }
+        if flow.is_break() {
+            break TtpiStop::Observer;
+        }
+        if base_seconds + clock.elapsed().as_secs_f64() >= params.max_seconds {
+            break TtpiStop::MaxSeconds;
+        }
+    };
+    Ok(TtpiReport {
+        stop,
+        state,
+        history,
+    })
+}
+
+/// TT-round a model (relative tolerance, rank cap), keeping its domain and interpolation.
+fn round(m: TtFunction, tol: f64, max_rank: usize) -> Result<TtFunction> {
+    let tt = m.tt().round(tol, max_rank)?;
+    Ok(m.with_tt(tt)?.with_interp(Interp::Cubic))
+}
+
+/// `R(s, a)` over state-action points (the reward of one step).
+pub struct RewardFn<'a> {
+    /// The system.
+    pub sys: &'a dyn System,
+}
+
+fn split(x: &[f64], ds: usize, da: usize) -> (Vec<f64>, Vec<f64>) {
+    let len = x.len() / (ds + da);
+    let mut s = Vec::with_capacity(len * ds);
+    let mut a = Vec::with_capacity(len * da);
+    for row in x.chunks_exact(ds + da) {
+        s.extend_from_slice(&row[..ds]);
+        a.extend_from_slice(&row[ds..]);
+    }
+    (s, a)
+}
+
+fn to_tt_err(e: Error) -> tensortrain::Error {
+    match e {
+        Error::Tt(t) => t,
+        other => tensortrain::Error::Function(other.to_string()),
+    }
+}
+
+/// One checked step of a batch: next states (clamped into the domain) and rewards.
+fn step_batch(sys: &dyn System, s: &[f64], a: &[f64]) -> tensortrain::Result<(Vec<f64>, Vec<f64>)> {
+    let ds = sys.state_axes().len();
+    let len = s.len() / ds;
+    let mut next = vec![0.0; s.len()];
+    let mut r = vec![0.0; len];
+    sys.step(s, a, &mut next, &mut r);
+    check_finite(sys, s, a, &next, &r).map_err(to_tt_err)?;
+    for row in next.chunks_exact_mut(ds) {
+        clamp_to(sys.state_axes(), row);
+    }
+    Ok((next, r))
+}
+
+impl BatchFn for RewardFn<'_> {
+    fn ndim(&self) -> usize {
+        self.sys.state_axes().len() + self.sys.action_axes().len()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> tensortrain::Result<()> {
+        let (ds, da) = (self.sys.state_axes().len(), self.sys.action_axes().len());
+        let (s, a) = split(x, ds, da);
+        let (_, r) = step_batch(self.sys, &s, &a)?;
+        out.copy_from_slice(&r);
+        Ok(())
+    }
+}
+
+/// The Bellman operator under a policy: `R(s, pi(s)) + gamma V(f(s, pi(s)))` over states
+/// (`V = 0` when `value` is `None`).
+pub struct BellmanFn<'a> {
+    /// The system.
+    pub sys: &'a dyn System,
+    /// The policy.
+    pub policy: &'a Policy,
+    /// The previous value.
+    pub value: Option<&'a TtFunction>,
+    /// Discount.
+    pub gamma: f64,
+}
+
+impl BatchFn for BellmanFn<'_> {
+    fn ndim(&self) -> usize {
+        self.sys.state_axes().len()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> tensortrain::Result<()> {
+        let da = self.sys.action_axes().len();
+        let mut a = vec![0.0; out.len() * da];
+        let mut q = vec![0.0; out.len()];
+        self.policy.act_batch(x, &mut a, &mut q);
+        let (next, r) = step_batch(self.sys, x, &a)?;
+        match self.value {
+            None => out.copy_from_slice(&r),
+            Some(v) => {
+                v.eval_points_into(&next, out)?;
+                for (o, r) in out.iter_mut().zip(&r) {
+                    *o = r + self.gamma * *o;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The advantage target `R(s, a) + gamma V(f(s, a)) - V(s)` over state-action points.
+pub struct AdvantageFn<'a> {
+    /// The system.
+    pub sys: &'a dyn System,
+    /// The value.
+    pub value: &'a TtFunction,
+    /// Discount.
+    pub gamma: f64,
+    /// State dimension.
+    pub ds: usize,
+}
+
+impl BatchFn for AdvantageFn<'_> {
+    fn ndim(&self) -> usize {
+        self.ds + self.sys.action_axes().len()
+    }
+    fn eval_points(&self, x: &[f64], out: &mut [f64]) -> tensortrain::Result<()> {
+        let (s, a) = split(x, self.ds, self.sys.action_axes().len());
+        let (next, r) = step_batch(self.sys, &s, &a)?;
+        let mut vs = vec![0.0; out.len()];
+        self.value.eval_points_into(&s, &mut vs)?;
+        self.value.eval_points_into(&next, out)?;
+        for ((o, r), v) in out.iter_mut().zip(&r).zip(&vs) {
+            *o = r + self.gamma * *o - v;
+        }
+        Ok(())
+    }
+}
