@@ -60,7 +60,12 @@ pub struct Trajectory {
 /// # Errors
 /// [`Error::InvalidParam`] (`state`) for a start outside the policy's domain; a
 /// non-finite step as an error naming the state and the action.
-pub fn rollout(policy: &Policy, sys: &dyn System, start: &[f64], steps: usize) -> Result<Trajectory> {
+pub fn rollout(
+    policy: &Policy,
+    sys: &dyn System,
+    start: &[f64],
+    steps: usize,
+) -> Result<Trajectory> {
     policy.try_act(start)?;
     let (ds, da) = (policy.state_dim(), policy.action_dim());
     let mut ws = policy.workspace(1);
@@ -97,7 +102,11 @@ pub fn rollout(policy: &Policy, sys: &dyn System, start: &[f64], steps: usize) -
 pub fn evaluate(policy: &Policy, sys: &dyn System, params: &EvalParams) -> Result<EvalReport> {
     if params.starts == 0 || params.steps == 0 {
         return Err(Error::param(
-            if params.starts == 0 { "starts" } else { "steps" },
+            if params.starts == 0 {
+                "starts"
+            } else {
+                "steps"
+            },
             "must be >= 1, got 0",
         ));
     }

@@ -37,6 +37,7 @@
 //! # Ok::<(), robotics::Error>(())
 //! ```
 
+pub mod checkpoint;
 pub mod eval;
 mod hardmove;
 pub mod params;
@@ -46,6 +47,7 @@ mod pushing;
 pub mod system;
 pub mod train;
 
+pub use checkpoint::{load_checkpoint, save_checkpoint, value_path};
 pub use eval::{evaluate, rollout, EvalParams, EvalReport, Trajectory};
 pub use hardmove::HardMove;
 pub use params::TtpiParams;

@@ -138,7 +138,10 @@ impl TtpiParams {
             ("advantage_tolerance", self.advantage_tolerance),
         ] {
             if !(v > 0.0 && v.is_finite()) {
-                return Err(Error::param(name, format!("must be finite and > 0, got {v}")));
+                return Err(Error::param(
+                    name,
+                    format!("must be finite and > 0, got {v}"),
+                ));
             }
         }
         for (name, v) in [
@@ -147,7 +150,10 @@ impl TtpiParams {
             ("convergence", self.convergence),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
-                return Err(Error::param(name, format!("must be finite and >= 0, got {v}")));
+                return Err(Error::param(
+                    name,
+                    format!("must be finite and >= 0, got {v}"),
+                ));
             }
         }
         for (name, v) in [

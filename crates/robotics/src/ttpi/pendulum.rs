@@ -43,6 +43,15 @@ pub struct Pendulum {
     action_axes: Vec<Axis>,
 }
 
+#[cfg(test)]
+impl Pendulum {
+    /// A shared instance (for test systems that borrow its axes).
+    pub(crate) fn new_static() -> &'static Pendulum {
+        static P: std::sync::OnceLock<Pendulum> = std::sync::OnceLock::new();
+        P.get_or_init(Pendulum::new)
+    }
+}
+
 impl Default for Pendulum {
     fn default() -> Self {
         Self::new()

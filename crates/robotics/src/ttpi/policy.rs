@@ -323,7 +323,13 @@ impl Policy {
 
     /// The beam search for a chunk of states; afterwards the best action of state `j` is
     /// the prefix row `ws.start[j]` and its value is `values[j]`.
-    fn search_chunk(&self, states: &[f64], ws: &mut PolicyWorkspace, values: &mut [f64], gemm: bool) {
+    fn search_chunk(
+        &self,
+        states: &[f64],
+        ws: &mut PolicyWorkspace,
+        values: &mut [f64],
+        gemm: bool,
+    ) {
         let c = values.len();
         assert!(c <= ws.cap, "workspace made for {} states, got {c}", ws.cap);
         let (ds, da, beam) = (self.ds, self.action_dim(), self.beam);
@@ -361,11 +367,8 @@ impl Policy {
                     *x = t as u32;
                 }
                 let sc = &ws.scores[a * n..b * n];
-                let better = |x: &u32, y: &u32| {
-                    sc[*y as usize]
-                        .total_cmp(&sc[*x as usize])
-                        .then(x.cmp(y))
-                };
+                let better =
+                    |x: &u32, y: &u32| sc[*y as usize].total_cmp(&sc[*x as usize]).then(x.cmp(y));
                 let kept = keep.min(total);
                 if kept < total {
                     cand.select_nth_unstable_by(kept - 1, better);
@@ -445,9 +448,11 @@ pub fn tag_model(m: &mut TtFunction, sys: &dyn System, ds: usize, beam: usize) -
 /// [`Error::InvalidParam`] (`policy`) naming what does not fit.
 pub fn system_of(m: &TtFunction, what: &str) -> Result<(Box<dyn System>, usize, usize)> {
     let bad = |msg: String| Error::param("policy", format!("the {what} file {msg}"));
-    let name = m
-        .meta(META_SYSTEM)
-        .ok_or_else(|| bad(format!("has no '{META_SYSTEM}' entry: it is not a TTPI model")))?;
+    let name = m.meta(META_SYSTEM).ok_or_else(|| {
+        bad(format!(
+            "has no '{META_SYSTEM}' entry: it is not a TTPI model"
+        ))
+    })?;
     let actuators = match m.meta(&format!("{META_PARAM}actuators")) {
         None => None,
         Some(v) => Some(
@@ -455,9 +460,12 @@ pub fn system_of(m: &TtFunction, what: &str) -> Result<(Box<dyn System>, usize, 
                 .map_err(|_| bad(format!("has actuators = '{v}', not a count")))?,
         ),
     };
-    let sys = system_by_name(name, actuators).map_err(|e| bad(format!("names a system that cannot be built: {e}")))?;
+    let sys = system_by_name(name, actuators)
+        .map_err(|e| bad(format!("names a system that cannot be built: {e}")))?;
     let num = |key: &str| -> Result<usize> {
-        let v = m.meta(key).ok_or_else(|| bad(format!("has no '{key}' entry")))?;
+        let v = m
+            .meta(key)
+            .ok_or_else(|| bad(format!("has no '{key}' entry")))?;
         v.parse::<usize>()
             .map_err(|_| bad(format!("has {key} = '{v}', not a count")))
     };

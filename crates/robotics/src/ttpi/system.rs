@@ -20,7 +20,7 @@ use tensortrain::Axis;
 const STEP_CHUNK: usize = 256;
 
 /// A discrete-time system `s' = f(s, a)` with a reward `r(s, a, s')` (see the module docs).
-pub trait System: Send + Sync {
+pub trait System: Send + Sync + std::fmt::Debug {
     /// The name under which the system is registered ([`system_by_name`]).
     fn name(&self) -> &'static str;
     /// Short description (units included).

@@ -429,3 +429,119 @@ impl BatchFn for AdvantageFn<'_> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ttpi::{evaluate, EvalParams, Pendulum};
+
+    fn run(threads: usize, params: &TtpiParams) -> TtpiReport {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            train(&Pendulum::new(), params, None, None, &mut |_, _| {
+                ControlFlow::Continue(())
+            })
+            .unwrap()
+        })
+    }
+
+    #[test]
+    fn the_pendulum_swings_up_and_runs_are_reproducible() {
+        let params = TtpiParams::for_system("pendulum")
+            .max_iterations(12)
+            .test_starts(0);
+        let r1 = run(2, &params);
+        let sys = Pendulum::new();
+        let p = Policy::new(r1.state.advantage.clone(), 2, params.beam).unwrap();
+        let ev = evaluate(
+            &p,
+            &sys,
+            &EvalParams {
+                starts: 20,
+                steps: 1000,
+                seed: 3,
+            },
+        )
+        .unwrap();
+        assert!(ev.success_rate.unwrap() >= 0.9, "{ev:?}");
+        // Before any iteration (the greedy policy of the reward) nothing swings up.
+        let p0 = TtpiParams::for_system("pendulum")
+            .max_iterations(1)
+            .value_sweeps(1)
+            .test_starts(0);
+        let r0 = run(2, &p0);
+        let a0 = Policy::new(r0.state.advantage, 2, params.beam).unwrap();
+        let ev0 = evaluate(
+            &a0,
+            &sys,
+            &EvalParams {
+                starts: 20,
+                steps: 1000,
+                seed: 3,
+            },
+        )
+        .unwrap();
+        assert!(ev0.success_rate.unwrap() <= 0.2, "{ev0:?}");
+        // The same bytes with one thread.
+        let r2 = run(1, &params);
+        assert_eq!(r1.state.advantage.tt(), r2.state.advantage.tt());
+        assert_eq!(r1.state.value.unwrap().tt(), r2.state.value.unwrap().tt());
+    }
+
+    #[derive(Debug)]
+    struct Exploding;
+    impl System for Exploding {
+        fn name(&self) -> &'static str {
+            "pendulum"
+        }
+        fn description(&self) -> String {
+            String::new()
+        }
+        fn state_axes(&self) -> &[Axis] {
+            Pendulum::new_static().state_axes()
+        }
+        fn action_axes(&self) -> &[Axis] {
+            Pendulum::new_static().action_axes()
+        }
+        fn state_names(&self) -> Vec<String> {
+            vec!["a".into(), "b".into()]
+        }
+        fn action_names(&self) -> Vec<String> {
+            vec!["u".into()]
+        }
+        fn dt(&self) -> f64 {
+            0.01
+        }
+        fn step_one(&self, s: &[f64], a: &[f64], next: &mut [f64]) -> f64 {
+            next.copy_from_slice(s);
+            if s[0] > 1.0 && a[0] > 0.0 {
+                f64::NAN
+            } else {
+                0.0
+            }
+        }
+        fn eval_steps(&self) -> usize {
+            10
+        }
+    }
+
+    #[test]
+    fn a_nan_from_the_simulator_names_the_state_and_action() {
+        let e = train(
+            &Exploding,
+            &TtpiParams::default().test_starts(0),
+            Some((8, 5)),
+            None,
+            &mut |_, _| ControlFlow::Continue(()),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("for state [") && e.contains("and action [") && e.contains("NaN"),
+            "{e}"
+        );
+    }
+}

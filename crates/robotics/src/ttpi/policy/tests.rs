@@ -57,7 +57,10 @@ fn a_wide_beam_finds_the_grid_argmax() {
             let mut a = [0.0; 3];
             let v = p.act_with(s, &mut ws, &mut a);
             assert_eq!(a.to_vec(), want_a, "seed {seed}, state {s:?}");
-            assert!((v - want_v).abs() <= 1e-12 * want_v.abs().max(1.0), "{v} {want_v}");
+            assert!(
+                (v - want_v).abs() <= 1e-12 * want_v.abs().max(1.0),
+                "{v} {want_v}"
+            );
         }
     }
 }
@@ -96,7 +99,10 @@ fn the_batch_agrees_with_single_states_and_any_thread_count() {
     }
     let len = st.len() / 2;
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut a = vec![0.0; len * 3];
             let mut v = vec![0.0; len];
@@ -107,7 +113,10 @@ fn the_batch_agrees_with_single_states_and_any_thread_count() {
     let (a1, v1) = run(1);
     let (a2, v2) = run(2);
     assert_eq!(a1, a2);
-    assert_eq!(v1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), v2.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(
+        v1.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        v2.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
     let mut ws = p.workspace(1);
     for (j, s) in st.chunks_exact(2).enumerate() {
         let mut a = [0.0; 3];
@@ -126,7 +135,10 @@ fn untrusted_states_are_checked() {
     assert!(e.contains("1.5") && e.contains("[-1, 1]"), "{e}");
     let e = p.try_act(&[0.0, 0.5]).unwrap_err().to_string();
     assert!(e.contains("0.5"), "{e}");
-    let e = p.try_act_batch(&[0.0, 1.0, f64::NAN, 0.0]).unwrap_err().to_string();
+    let e = p
+        .try_act_batch(&[0.0, 1.0, f64::NAN, 0.0])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("row 1") && e.contains("NaN"), "{e}");
     assert!(Policy::new(model(1, &[2, 2, 2, 2]), 0, 3).is_err());
     assert!(Policy::new(model(1, &[2, 2, 2, 2]), 2, 0).is_err());
