@@ -14,3 +14,4 @@ pub mod plot;
 pub mod round;
 pub mod sample;
 pub mod search;
+pub mod ttpi;

@@ -54,5 +54,10 @@ pub use params::TtpiParams;
 pub use pendulum::Pendulum;
 pub use policy::{Policy, PolicyWorkspace};
 pub use pushing::Pushing;
+
+/// Half side of the pushing slider in m (for drawing it).
+pub fn pushing_slider_half() -> f64 {
+    pushing::SLIDER_HALF
+}
 pub use system::{step_checked, system_by_name, System, SYSTEM_NAMES};
 pub use train::{train, IterationRecord, TtpiReport, TtpiState, TtpiStop};

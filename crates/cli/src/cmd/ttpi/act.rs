@@ -1,0 +1,53 @@
+//! `tt ttpi act`: the policy's actions for a batch of states.
+
+use super::io::{policy, read_rows, write_rows};
+use crate::common::error::rob_err;
+use crate::common::{outln, usage};
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+
+/// Arguments of `tt ttpi act`.
+#[derive(Args, Debug)]
+pub struct ActArgs {
+    /// The policy (.ttm written by `tt ttpi train`).
+    #[arg(long)]
+    pub policy: PathBuf,
+    /// Refuse a policy trained for another system.
+    #[arg(long)]
+    pub system: Option<String>,
+    /// States, one per row in the system's state order (.npy or .csv; discrete values as
+    /// floats).
+    #[arg(long)]
+    pub states: PathBuf,
+    /// The actions, one row per state (.npy, or .csv by extension).
+    #[arg(long, short = 'o')]
+    pub output: PathBuf,
+}
+
+/// Runs `tt ttpi act`.
+///
+/// # Errors
+/// Usage errors for states of the wrong width or outside the domain.
+pub fn run(a: ActArgs) -> Result<()> {
+    let (p, sys) = policy(&a.policy, a.system.as_deref())?;
+    let ds = p.state_dim();
+    let states = read_rows(&a.states, ds, "--states", "state coordinates")?;
+    let (actions, _) = p.try_act_batch(&states).map_err(|e| match e {
+        robotics::Error::InvalidParam { reason, .. } => usage(format!(
+            "--states '{}': {reason} (system '{}': {})",
+            a.states.display(),
+            sys.name(),
+            sys.state_names().join(", ")
+        )),
+        other => rob_err(other),
+    })?;
+    write_rows(&a.output, p.action_dim(), &actions)?;
+    outln!(
+        "wrote {} actions ({}) to {}",
+        states.len() / ds,
+        sys.action_names().join(", "),
+        a.output.display()
+    );
+    Ok(())
+}

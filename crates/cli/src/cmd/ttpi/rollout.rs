@@ -1,0 +1,183 @@
+//! `tt ttpi rollout`: one trajectory of a policy, as CSV and .npy files and plots.
+
+use super::io::{policy, write_rows};
+use crate::common::error::rob_err;
+use crate::common::{num, outln, usage};
+use crate::plot::{self, Figure, PALETTE};
+use anyhow::{Context, Result};
+use clap::Args;
+use robotics::ttpi::{rollout, System, Trajectory};
+use std::path::PathBuf;
+
+/// Arguments of `tt ttpi rollout`.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct RolloutArgs {
+    /// The policy (.ttm written by `tt ttpi train`).
+    #[arg(long)]
+    pub policy: PathBuf,
+    /// The start state s1,...,sd in the system's state order.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub state: Vec<f64>,
+    /// Steps [default: the system's evaluation length].
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Folder for trajectory.csv, states.npy, actions.npy, rewards.npy and rollout.svg/.png.
+    #[arg(long, short = 'o')]
+    pub output: PathBuf,
+    /// Do not draw plots.
+    #[arg(long)]
+    pub no_plot: bool,
+}
+
+/// Runs `tt ttpi rollout`.
+///
+/// # Errors
+/// Usage errors for a start of the wrong width or outside the domain.
+pub fn run(a: RolloutArgs) -> Result<()> {
+    let (p, sys) = policy(&a.policy, None)?;
+    let steps = a.steps.unwrap_or(sys.eval_steps());
+    if steps == 0 {
+        return Err(usage("--steps must be >= 1"));
+    }
+    let tr = rollout(&p, sys.as_ref(), &a.state, steps).map_err(|e| match e {
+        robotics::Error::InvalidParam { reason, .. } => usage(format!(
+            "--state: {reason} (system '{}': {})",
+            sys.name(),
+            sys.state_names().join(", ")
+        )),
+        other => rob_err(other),
+    })?;
+    std::fs::create_dir_all(&a.output)
+        .with_context(|| format!("cannot create '{}'", a.output.display()))?;
+    let (ds, da) = (p.state_dim(), p.action_dim());
+    write_csv(&a, sys.as_ref(), &tr, ds, da)?;
+    write_rows(&a.output.join("states.npy"), ds, &tr.states)?;
+    write_rows(&a.output.join("actions.npy"), da, &tr.actions)?;
+    write_rows(&a.output.join("rewards.npy"), 1, &tr.rewards)?;
+    let last = &tr.states[steps * ds..];
+    outln!(
+        "{}: {steps} steps, return {}, final state {:?}{}",
+        sys.name(),
+        num(tr.rewards.iter().sum()),
+        last,
+        sys.success(last).map_or(String::new(), |s| format!(
+            ", {}",
+            if s { "success" } else { "no success" }
+        ))
+    );
+    if !a.no_plot {
+        for w in plot::save(
+            &figures(sys.as_ref(), &tr, ds),
+            2,
+            &a.output.join("rollout"),
+        )? {
+            outln!("wrote {}", w.display());
+        }
+    }
+    outln!("wrote {}", a.output.display());
+    Ok(())
+}
+
+fn write_csv(
+    a: &RolloutArgs,
+    sys: &dyn System,
+    tr: &Trajectory,
+    ds: usize,
+    da: usize,
+) -> Result<()> {
+    let path = a.output.join("trajectory.csv");
+    let mut s = String::from("t");
+    for n in sys.state_names().iter().chain(&sys.action_names()) {
+        s.push(',');
+        s.push_str(&n.replace(',', ";"));
+    }
+    s.push_str(",reward\n");
+    let steps = tr.rewards.len();
+    for t in 0..=steps {
+        s.push_str(&format!("{:e}", t as f64 * sys.dt()));
+        for v in &tr.states[t * ds..(t + 1) * ds] {
+            s.push_str(&format!(",{v:e}"));
+        }
+        for m in 0..da {
+            if t < steps {
+                s.push_str(&format!(",{:e}", tr.actions[t * da + m]));
+            } else {
+                s.push(',');
+            }
+        }
+        if t < steps {
+            s.push_str(&format!(",{:e}\n", tr.rewards[t]));
+        } else {
+            s.push_str(",\n");
+        }
+    }
+    std::fs::write(&path, s).with_context(|| format!("cannot write '{}'", path.display()))
+}
+
+/// The state coordinates over time, and the path in the plane: the slider (with its outline
+/// every so often) for pushing, the point for hard-move, the phase portrait otherwise.
+fn figures(sys: &dyn System, tr: &Trajectory, ds: usize) -> Vec<Figure> {
+    let steps = tr.rewards.len();
+    let ts: Vec<f64> = (0..=steps).map(|t| t as f64 * sys.dt()).collect();
+    let names = sys.state_names();
+    let mut over = Figure::new(
+        &format!("{} rollout: states", sys.name()),
+        "time (s)",
+        "state (scaled to its axis)",
+    )
+    .size(620.0, 470.0);
+    for (k, axis) in sys.state_axes().iter().enumerate() {
+        let (lo, hi) = axis.bounds();
+        let ys: Vec<f64> = (0..=steps)
+            .map(|t| {
+                let v = tr.states[t * ds + k];
+                if hi > lo {
+                    2.0 * (v - lo) / (hi - lo) - 1.0
+                } else {
+                    v
+                }
+            })
+            .collect();
+        over.line(&ts, &ys, PALETTE[k % PALETTE.len()], &names[k]);
+    }
+    let col = |k: usize| -> Vec<f64> { (0..=steps).map(|t| tr.states[t * ds + k]).collect() };
+    let mut path = if sys.position(&tr.states[..ds]).is_some() {
+        let mut f = Figure::new(&format!("{} rollout: path", sys.name()), "x (m)", "y (m)")
+            .size(520.0, 470.0);
+        let (x, y) = (col(0), col(1));
+        f.line(&x, &y, PALETTE[0], "path");
+        f.scatter(&x[..1], &y[..1], PALETTE[1], 5.0, "start");
+        f.scatter(&[0.0], &[0.0], PALETTE[2], 5.0, "target");
+        f
+    } else {
+        let mut f = Figure::new(
+            &format!("{} rollout: phase portrait", sys.name()),
+            &names[0],
+            &names[1],
+        )
+        .size(520.0, 470.0);
+        f.scatter(&col(0), &col(1), PALETTE[0], 1.5, "trajectory");
+        f
+    };
+    if sys.name() == "pushing" {
+        // The slider's outline at about 12 times.
+        let h = robotics::ttpi::pushing_slider_half();
+        let every = (steps / 12).max(1);
+        for t in (0..=steps).step_by(every) {
+            let s = &tr.states[t * ds..(t + 1) * ds];
+            let (sn, cs) = s[2].sin_cos();
+            let corners = [(-h, -h), (h, -h), (h, h), (-h, h), (-h, -h)];
+            let xs: Vec<f64> = corners
+                .iter()
+                .map(|(u, v)| s[0] + cs * u - sn * v)
+                .collect();
+            let ys: Vec<f64> = corners
+                .iter()
+                .map(|(u, v)| s[1] + sn * u + cs * v)
+                .collect();
+            path.line(&xs, &ys, PALETTE[3], if t == 0 { "slider" } else { "" });
+        }
+    }
+    vec![over, path]
+}

@@ -1,0 +1,213 @@
+//! `tt ttpi train`: TTPI on a built-in system; a checkpoint after each iteration, `--resume`.
+
+use super::io::system;
+use crate::common::error::rob_err;
+use crate::common::{duration, num, outln, usage};
+use anyhow::{Context, Result};
+use clap::Args;
+use robotics::ttpi::{load_checkpoint, save_checkpoint, train, value_path, TtpiParams, TtpiStop};
+use serde_json::json;
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+
+/// Arguments of `tt ttpi train`.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// The system: pendulum, pushing or hard-move.
+    #[arg(long)]
+    pub system: String,
+    /// Actuators of hard-move [default: 8].
+    #[arg(long)]
+    pub actuators: Option<usize>,
+    /// Largest number of iterations, counting those of the checkpoint on --resume
+    /// [default: per system, 60 for pendulum, 30 otherwise].
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Wall-time budget in seconds (checked after each iteration; a resumed run counts the
+    /// checkpoint's time).
+    #[arg(long)]
+    pub max_seconds: Option<f64>,
+    /// Seed of the crosses and the rollout tests.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The policy file (.ttm); the value is written beside it as P.value.ttm. Both are the
+    /// checkpoint, rewritten after each iteration.
+    #[arg(long, short = 'o')]
+    pub output: PathBuf,
+    /// Continue from the checkpoint at --output (same system and grid).
+    #[arg(long)]
+    pub resume: bool,
+    /// Node counts of the continuous state and action axes, STATE,ACTION [default: the
+    /// system's grids].
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    pub grid: Vec<usize>,
+    /// Discount factor gamma [default: per system].
+    #[arg(long)]
+    pub gamma: Option<f64>,
+    /// Value updates per iteration n_v [default: per system].
+    #[arg(long)]
+    pub value_sweeps: Option<usize>,
+    /// Beam width of the policy search.
+    #[arg(long)]
+    pub beam: Option<usize>,
+    /// Random starts of the quick rollout test after each iteration (0: none).
+    #[arg(long)]
+    pub test_starts: Option<usize>,
+    /// Print a JSON summary as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+const FLAGS: [(&str, &str); 7] = [
+    ("gamma", "--gamma"),
+    ("value_sweeps", "--value-sweeps"),
+    ("beam", "--beam"),
+    ("max_iterations", "--iterations"),
+    ("max_seconds", "--max-seconds"),
+    ("grid", "--grid"),
+    ("resume", "--resume"),
+];
+
+/// Runs `tt ttpi train`.
+///
+/// # Errors
+/// Usage errors for bad arguments or a checkpoint of another system; failures for
+/// unreadable or corrupt checkpoints and simulator errors.
+pub fn run(a: TrainArgs) -> Result<()> {
+    let sys = system(&a.system, a.actuators)?;
+    let mut p = TtpiParams::for_system(sys.name()).seed(a.seed);
+    if let Some(n) = a.iterations {
+        p.max_iterations = n;
+    }
+    if let Some(t) = a.max_seconds {
+        p.max_seconds = t;
+    }
+    if let Some(g) = a.gamma {
+        p.gamma = g;
+    }
+    if let Some(v) = a.value_sweeps {
+        p.value_sweeps = v;
+    }
+    if let Some(b) = a.beam {
+        p.beam = b;
+    }
+    if let Some(t) = a.test_starts {
+        p.test_starts = t;
+    }
+    let named = |e: robotics::Error| crate::common::rob_err_as(e, &FLAGS);
+    p.validate().map_err(named)?;
+    let grid = match a.grid.as_slice() {
+        [] => None,
+        [s, a] => Some((*s, *a)),
+        _ => return Err(usage("--grid takes two node counts, STATE,ACTION")),
+    };
+    let start = if a.resume {
+        let (csys, st, beam) = load_checkpoint(&a.output)
+            .map_err(|e| match e {
+                robotics::Error::InvalidParam { reason, .. } => {
+                    usage(format!("--resume: {reason}"))
+                }
+                other => rob_err(other),
+            })
+            .with_context(|| format!("cannot resume from '{}'", a.output.display()))?;
+        if csys.name() != sys.name() || csys.params() != sys.params() {
+            return Err(usage(format!(
+                "--resume: '{}' is a checkpoint of '{}' {:?}, not of '{}' {:?}",
+                a.output.display(),
+                csys.name(),
+                csys.params(),
+                sys.name(),
+                sys.params()
+            )));
+        }
+        if a.beam.is_none() {
+            p.beam = beam;
+        }
+        outln!(
+            "resuming {} from iteration {} ({} so far)",
+            a.output.display(),
+            st.iteration,
+            duration(st.seconds)
+        );
+        Some(st)
+    } else {
+        None
+    };
+    outln!("{}", sys.description());
+    let mut save_err = None;
+    let output = a.output.clone();
+    let (beam, gamma) = (p.beam, p.gamma);
+    let mut lines: Vec<String> = Vec::new();
+    let result = train(sys.as_ref(), &p, grid, start, &mut |rec, st| {
+        let test = rec.test_success.map_or(String::new(), |s| {
+            format!(", test success {:.0}%", 100.0 * s)
+        });
+        let line = format!(
+            "iteration {}: delta {}, value ranks {:?}, advantage ranks {:?}, {} + {} evaluations, {}{test}",
+            rec.iteration,
+            num(rec.delta),
+            rec.value_ranks,
+            rec.advantage_ranks,
+            rec.value_evals,
+            rec.advantage_evals,
+            duration(rec.seconds),
+        );
+        // Progress goes out as it happens; a closed stdout stops the run.
+        if crate::common::output::print_line(format_args!("{line}")).is_err() {
+            return ControlFlow::Break(());
+        }
+        lines.push(line);
+        if let Err(e) = save_checkpoint(&output, sys.as_ref(), beam, gamma, st) {
+            save_err = Some(e);
+            return ControlFlow::Break(());
+        }
+        ControlFlow::Continue(())
+    });
+    if let Some(e) = save_err {
+        return Err(rob_err(e))
+            .with_context(|| format!("cannot write the checkpoint '{}'", a.output.display()));
+    }
+    let rep = result.map_err(named)?;
+    let st = &rep.state;
+    let why = match rep.stop {
+        TtpiStop::Converged => "converged".to_string(),
+        TtpiStop::MaxIterations => format!("reached --iterations {}", p.max_iterations),
+        TtpiStop::MaxSeconds => format!("reached --max-seconds {}", num(p.max_seconds)),
+        TtpiStop::Observer => "interrupted".to_string(),
+    };
+    if rep.history.is_empty() {
+        outln!("nothing to do: {why}; the checkpoint is unchanged");
+    } else {
+        outln!(
+            "{why} after {} iterations in {}; wrote {} and {}",
+            st.iteration,
+            duration(st.seconds),
+            a.output.display(),
+            value_path(&a.output).display()
+        );
+    }
+    if a.json {
+        let v = json!({
+            "system": sys.name(),
+            "output": a.output.display().to_string(),
+            "iterations": st.iteration,
+            "seconds": st.seconds,
+            "stop": rep.stop.name(),
+            "value_ranks": st.value.as_ref().map(|v| v.ranks().to_vec()),
+            "advantage_ranks": st.advantage.ranks(),
+            "history": rep.history.iter().map(|h| json!({
+                "iteration": h.iteration,
+                "delta": if h.delta.is_finite() { json!(h.delta) } else { json!(null) },
+                "value_ranks": h.value_ranks,
+                "advantage_ranks": h.advantage_ranks,
+                "value_evals": h.value_evals,
+                "advantage_evals": h.advantage_evals,
+                "seconds": h.seconds,
+                "total_seconds": h.total_seconds,
+                "test_success": h.test_success,
+            })).collect::<Vec<_>>(),
+        });
+        outln!("{v}");
+    }
+    Ok(())
+}
