@@ -60,7 +60,8 @@ pub struct TtpiParams {
     pub advantage_kick: usize,
     /// Beam width of the policy search (`>= 1`, see [`super::policy`]).
     pub beam: usize,
-    /// Largest number of iterations (`>= 1`), counting those of a resumed run.
+    /// Largest number of iterations, counting those of a resumed run (0: only the reward
+    /// model `A_0 = R`, the greedy policy).
     pub max_iterations: usize,
     /// Wall-time budget in seconds (`> 0`, may be infinite), counting those of a resumed
     /// run; checked after each iteration.
@@ -162,7 +163,6 @@ impl TtpiParams {
             ("advantage_max_rank", self.advantage_max_rank),
             ("cross_sweeps", self.cross_sweeps),
             ("beam", self.beam),
-            ("max_iterations", self.max_iterations),
         ] {
             if v == 0 {
                 return Err(Error::param(name, "must be >= 1, got 0"));

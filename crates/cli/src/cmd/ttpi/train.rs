@@ -175,7 +175,13 @@ pub fn run(a: TrainArgs) -> Result<()> {
         TtpiStop::MaxSeconds => format!("reached --max-seconds {}", num(p.max_seconds)),
         TtpiStop::Observer => "interrupted".to_string(),
     };
-    if rep.history.is_empty() {
+    if rep.history.is_empty() && !a.resume {
+        // Iteration 0: the reward model, the greedy policy.
+        save_checkpoint(&a.output, sys.as_ref(), beam, gamma, st)
+            .map_err(rob_err)
+            .with_context(|| format!("cannot write '{}'", a.output.display()))?;
+        outln!("{why}: wrote the reward model (iteration 0) to {}", a.output.display());
+    } else if rep.history.is_empty() {
         outln!("nothing to do: {why}; the checkpoint is unchanged");
     } else {
         outln!(
