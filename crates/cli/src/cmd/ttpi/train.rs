@@ -39,7 +39,7 @@ pub struct TrainArgs {
     pub resume: bool,
     /// Node counts of the continuous state and action axes, STATE,ACTION [default: the
     /// system's grids].
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',')]
     pub grid: Vec<usize>,
     /// Discount factor gamma [default: per system].
     #[arg(long)]
@@ -180,7 +180,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
         save_checkpoint(&a.output, sys.as_ref(), beam, gamma, st)
             .map_err(rob_err)
             .with_context(|| format!("cannot write '{}'", a.output.display()))?;
-        outln!("{why}: wrote the reward model (iteration 0) to {}", a.output.display());
+        outln!(
+            "{why}: wrote the reward model (iteration 0) to {}",
+            a.output.display()
+        );
     } else if rep.history.is_empty() {
         outln!("nothing to do: {why}; the checkpoint is unchanged");
     } else {

@@ -1,0 +1,239 @@
+//! `tt ttpi` end to end: the contract of its subcommands (flags, files, JSON) and its bad
+//! input (unknown system, a policy for another system, wrong-width or out-of-domain states,
+//! a corrupt checkpoint on `--resume`, budgets): clear messages, exit 2 for usage and 1 for
+//! failures while running, never a panic. Training runs use the pendulum on coarse grids
+//! (a second or two).
+
+mod common;
+
+use common::Scratch;
+use std::path::Path;
+
+/// A float64 `.npy` of shape `(rows, cols)`.
+fn write_npy(path: &Path, rows: usize, cols: usize, data: &[f64]) {
+    let mut header =
+        format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(header.as_bytes());
+    for v in data {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+fn read_npy(path: &Path) -> (Vec<usize>, Vec<f64>) {
+    tensortrain::io::npy::read_npy(path).unwrap()
+}
+
+const TRAIN: &str = "ttpi train --system pendulum --grid 24,9";
+
+#[test]
+fn train_resume_eval_act_and_rollout_follow_the_contract() {
+    let s = Scratch::new("ttpi-contract");
+    let j = s.json(&format!(
+        "{TRAIN} --test-starts 2 --iterations 2 -o {{dir}}/p.ttm --json"
+    ));
+    assert_eq!(j["iterations"], 2);
+    assert!(j["seconds"].as_f64().unwrap() > 0.0);
+    assert_eq!(j["value_ranks"].as_array().unwrap().len(), 3);
+    assert_eq!(j["advantage_ranks"].as_array().unwrap().len(), 4);
+    assert_eq!(j["stop"], "max_iterations");
+    assert_eq!(j["history"].as_array().unwrap().len(), 2);
+    assert!(s.path("p.value.ttm").exists());
+    // Resume continues the count; a budget already reached leaves the checkpoint as it is.
+    let j = s.json(&format!(
+        "{TRAIN} --iterations 3 -o {{dir}}/p.ttm --resume --json"
+    ));
+    assert_eq!(
+        (
+            j["iterations"].as_u64(),
+            j["history"].as_array().unwrap().len()
+        ),
+        (Some(3), 1)
+    );
+    let before = std::fs::read(s.path("p.ttm")).unwrap();
+    let out = s.ok(&format!("{TRAIN} --iterations 3 -o {{dir}}/p.ttm --resume"));
+    assert!(
+        out.contains("nothing to do") && out.contains("--iterations 3"),
+        "{out}"
+    );
+    assert_eq!(before, std::fs::read(s.path("p.ttm")).unwrap());
+    let j = s.json(&format!(
+        "{TRAIN} --iterations 9 --max-seconds 0.000001 -o {{dir}}/p.ttm --resume --json"
+    ));
+    assert_eq!(
+        (j["stop"].as_str(), j["iterations"].as_u64()),
+        (Some("max_seconds"), Some(4))
+    );
+
+    let j = s.json("ttpi eval --policy {dir}/p.ttm --starts 4 --steps 50 --json");
+    for k in ["success_rate", "mean_return", "seconds_per_step"] {
+        assert!(j[k].is_number(), "{k}: {j}");
+    }
+    assert!(
+        j["mean_path_efficiency"].is_null(),
+        "the pendulum has no path: {j}"
+    );
+
+    write_npy(&s.path("s.npy"), 3, 2, &[0.0, 0.0, 1.0, -2.0, -3.0, 5.0]);
+    s.ok("ttpi act --policy {dir}/p.ttm --states {dir}/s.npy -o {dir}/a.npy");
+    let (shape, a) = read_npy(&s.path("a.npy"));
+    assert_eq!(shape, vec![3, 1]);
+    let umax = 0.25 * 9.81;
+    assert!(a.iter().all(|u| u.abs() <= umax + 1e-12), "{a:?}");
+    // The actions are the policy's: the same as the library's on the loaded file.
+    let (p, _) = robotics::ttpi::Policy::load(s.path("p.ttm")).unwrap();
+    let (want, _) = p.try_act_batch(&[0.0, 0.0, 1.0, -2.0, -3.0, 5.0]).unwrap();
+    assert_eq!(a, want);
+
+    let out = s.ok("ttpi rollout --policy {dir}/p.ttm --state 0.1,-0.5 --steps 30 -o {dir}/roll");
+    assert!(out.contains("30 steps"), "{out}");
+    for f in [
+        "trajectory.csv",
+        "states.npy",
+        "actions.npy",
+        "rewards.npy",
+        "rollout.svg",
+        "rollout.png",
+    ] {
+        assert!(s.path("roll").join(f).exists(), "{f}");
+    }
+    let (shape, st) = read_npy(&s.path("roll/states.npy"));
+    assert_eq!(shape, vec![31, 2]);
+    assert_eq!(&st[..2], &[0.1, -0.5]);
+    let csv = std::fs::read_to_string(s.path("roll/trajectory.csv")).unwrap();
+    assert!(
+        csv.starts_with("t,theta [rad],theta_dot [rad/s],u [rad/s^2],reward\n"),
+        "{csv}"
+    );
+    assert_eq!(csv.lines().count(), 32);
+}
+
+#[test]
+fn step_writes_the_simulators_next_states_and_rewards() {
+    let s = Scratch::new("ttpi-step");
+    write_npy(&s.path("s.npy"), 2, 2, &[0.5, -1.0, 0.0, 0.0]);
+    write_npy(&s.path("a.npy"), 2, 1, &[2.0, 0.0]);
+    s.ok("ttpi step --system pendulum --states {dir}/s.npy --actions {dir}/a.npy -o {dir}/n.npy --rewards {dir}/r.csv");
+    let (shape, n) = read_npy(&s.path("n.npy"));
+    assert_eq!(shape, vec![2, 2]);
+    let thdd = 2.0 - 9.81 * 0.5f64.sin() + 0.01;
+    assert!((n[0] - 0.49).abs() < 1e-15 && (n[1] - (-1.0 + 0.01 * thdd)).abs() < 1e-15);
+    assert_eq!(&n[2..], &[0.0, 0.0]);
+    let r = std::fs::read_to_string(s.path("r.csv")).unwrap();
+    assert_eq!(r.lines().count(), 2);
+    // Hard-Move with 3 actuators: 4 states, 6 action columns.
+    write_npy(&s.path("hs.npy"), 1, 4, &[0.1, 0.2, 0.0, 0.0]);
+    write_npy(&s.path("ha.npy"), 1, 6, &[0.25, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    s.ok("ttpi step --system hard-move --actuators 3 --states {dir}/hs.npy --actions {dir}/ha.npy -o {dir}/hn.npy");
+    let (_, hn) = read_npy(&s.path("hn.npy"));
+    assert!((hn[2] - 0.25 * 0.01).abs() < 1e-15, "{hn:?}");
+}
+
+#[test]
+fn bad_input_is_a_clear_error_never_a_panic() {
+    let s = Scratch::with_model("ttpi-bad");
+    s.ok(&format!(
+        "{TRAIN} --iterations 1 --test-starts 0 -o {{dir}}/p.ttm"
+    ));
+    write_npy(&s.path("s2.npy"), 1, 2, &[0.0, 0.0]);
+    write_npy(&s.path("s3.npy"), 1, 3, &[0.0, 0.0, 0.0]);
+    write_npy(&s.path("far.npy"), 2, 2, &[0.0, 0.0, 0.0, 20.0]);
+    write_npy(&s.path("a1.npy"), 1, 1, &[0.0]);
+    write_npy(&s.path("a9.npy"), 1, 1, &[9.0]);
+    write_npy(&s.path("two.npy"), 2, 1, &[0.0, 0.0]);
+    s.usage(
+        "ttpi train --system cartpole -o {dir}/x.ttm",
+        &[
+            "--system",
+            "unknown system 'cartpole'",
+            "pendulum, pushing, hard-move",
+        ],
+    );
+    s.usage(
+        "ttpi step --system nope --states {dir}/s2.npy --actions {dir}/a1.npy -o {dir}/n.npy",
+        &["unknown system 'nope'"],
+    );
+    s.usage(
+        "ttpi train --system pendulum --actuators 3 -o {dir}/x.ttm",
+        &["--actuators", "only hard-move"],
+    );
+    s.usage(
+        "ttpi train --system hard-move --actuators 0 -o {dir}/x.ttm",
+        &["--actuators", "1..=32"],
+    );
+    s.usage(
+        "ttpi train --system pendulum --gamma 1.5 -o {dir}/x.ttm",
+        &["--gamma", "(0, 1)"],
+    );
+    s.usage(
+        "ttpi train --system pendulum --grid 3,9 -o {dir}/x.ttm",
+        &["--grid", "at least 4"],
+    );
+    // A policy for another system; a model that is not a policy.
+    s.usage(
+        "ttpi eval --policy {dir}/p.ttm --system pushing",
+        &["trained for system 'pendulum', not 'pushing'"],
+    );
+    s.usage("ttpi eval --policy {m}", &["not a TTPI model"]);
+    // States of the wrong width or outside the domain.
+    s.usage(
+        "ttpi act --policy {dir}/p.ttm --states {dir}/s3.npy -o {dir}/a.npy",
+        &["--states", "rows of 3 numbers", "have 2"],
+    );
+    s.usage(
+        "ttpi act --policy {dir}/p.ttm --states {dir}/far.npy -o {dir}/a.npy",
+        &["--states", "row 1", "theta_dot", "20"],
+    );
+    s.usage(
+        "ttpi rollout --policy {dir}/p.ttm --state 0 -o {dir}/r",
+        &["--state", "has 1 coordinates"],
+    );
+    s.usage(
+        "ttpi rollout --policy {dir}/p.ttm --state 0,99 -o {dir}/r",
+        &["--state", "99"],
+    );
+    s.usage(
+        "ttpi step --system pendulum --states {dir}/s2.npy --actions {dir}/a9.npy -o {dir}/n.npy",
+        &["--actions", "u [rad/s^2] = 9"],
+    );
+    s.usage(
+        "ttpi step --system pendulum --states {dir}/s2.npy --actions {dir}/two.npy -o {dir}/n.npy",
+        &["1 rows but --actions has 2"],
+    );
+    s.usage("ttpi eval --policy {dir}/p.ttm --starts 0", &["--starts"]);
+    // Unreadable and corrupt files are failures (exit 1), and nothing is overwritten.
+    s.fails(
+        "ttpi eval --policy {dir}/missing.ttm",
+        &["cannot use", "missing.ttm"],
+    );
+    let good = std::fs::read(s.path("p.ttm")).unwrap();
+    std::fs::write(s.path("p.ttm"), &good[..good.len() - 7]).unwrap();
+    let corrupt = std::fs::read(s.path("p.ttm")).unwrap();
+    s.fails(
+        &format!("{TRAIN} --iterations 3 -o {{dir}}/p.ttm --resume"),
+        &["cannot resume", "p.ttm"],
+    );
+    assert_eq!(
+        std::fs::read(s.path("p.ttm")).unwrap(),
+        corrupt,
+        "the checkpoint was touched"
+    );
+    // A checkpoint of another system on --resume.
+    std::fs::write(s.path("p.ttm"), &good).unwrap();
+    s.usage(
+        "ttpi train --system hard-move --actuators 2 --iterations 3 -o {dir}/p.ttm --resume",
+        &["--resume", "checkpoint of 'pendulum'"],
+    );
+    // A missing value file beside a checkpoint past iteration 0.
+    std::fs::remove_file(s.path("p.value.ttm")).unwrap();
+    s.usage(
+        &format!("{TRAIN} --iterations 3 -o {{dir}}/p.ttm --resume"),
+        &["--resume", "value file"],
+    );
+}
