@@ -79,7 +79,8 @@ pub struct PolicyWorkspace {
     prefix: Vec<usize>,
     prefix_next: Vec<usize>,
     scores: Vec<f64>,
-    cand: Vec<u32>,
+    top_s: Vec<f64>,
+    top_i: Vec<u32>,
     start: Vec<usize>,
     start_next: Vec<usize>,
     v: Vec<f64>,
@@ -185,7 +186,8 @@ impl Policy {
             prefix: vec![0; rows * self.action_dim()],
             prefix_next: vec![0; rows * self.action_dim()],
             scores: vec![0.0; rows * nmax],
-            cand: vec![0; self.beam * nmax],
+            top_s: vec![0.0; self.beam],
+            top_i: vec![0; self.beam],
             start: vec![0; chunk + 1],
             start_next: vec![0; chunk + 1],
             v: vec![0.0; rmax],
@@ -361,21 +363,31 @@ impl Policy {
             ws.start_next[0] = 0;
             for j in 0..c {
                 let (a, b) = (ws.start[j], ws.start[j + 1]);
-                let total = (b - a) * n;
-                let cand = &mut ws.cand[..total];
-                for (t, x) in cand.iter_mut().enumerate() {
-                    *x = t as u32;
-                }
                 let sc = &ws.scores[a * n..b * n];
-                let better =
-                    |x: &u32, y: &u32| sc[*y as usize].total_cmp(&sc[*x as usize]).then(x.cmp(y));
-                let kept = keep.min(total);
-                if kept < total {
-                    cand.select_nth_unstable_by(kept - 1, better);
+                // The best `keep` candidates, sorted by score descending; candidates come in
+                // increasing order, so an equal score never overtakes: ties go to the
+                // smaller (parent, node).
+                let (ts, ti) = (&mut ws.top_s, &mut ws.top_i);
+                let mut kept = 0;
+                for (id, &v) in sc.iter().enumerate() {
+                    if kept == keep && v <= ts[kept - 1] {
+                        continue;
+                    }
+                    let mut pos = kept.min(keep - 1);
+                    while pos > 0 && ts[pos - 1] < v {
+                        if pos < keep {
+                            ts[pos] = ts[pos - 1];
+                            ti[pos] = ti[pos - 1];
+                        }
+                        pos -= 1;
+                    }
+                    ts[pos] = v;
+                    ti[pos] = id as u32;
+                    kept = (kept + 1).min(keep);
                 }
-                cand[..kept].sort_unstable_by(better);
+                let cand = &ws.top_i[..kept];
                 let o = ws.start_next[j];
-                for (t, &id) in cand[..kept].iter().enumerate() {
+                for (t, &id) in cand.iter().enumerate() {
                     let (parent, i) = (a + id as usize / n, id as usize % n);
                     let dst = o + t;
                     for q in 0..m {
@@ -497,9 +509,26 @@ pub fn system_of(m: &TtFunction, what: &str) -> Result<(Box<dyn System>, usize, 
     Ok((sys, ds, beam))
 }
 
+/// `sum_i a_i b_i` over the shorter length, with four accumulators (in a fixed order, so
+/// the same bytes on every run) so that the compiler can keep several products in flight.
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut s = [0.0f64; 4];
+    for (x, y) in ca.zip(cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
+    }
+    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        t += x * y;
+    }
+    t
 }
 
 #[cfg(test)]

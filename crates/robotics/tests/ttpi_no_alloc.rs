@@ -1,0 +1,68 @@
+//! `Policy::act_with` allocates nothing (a counting global allocator; this test binary runs
+//! one test, so no other thread allocates while counting).
+
+use robotics::ttpi::{train, Policy, Pushing, System, TtpiParams};
+use std::alloc::{GlobalAlloc, Layout, System as Sys};
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+static COUNTING: AtomicBool = AtomicBool::new(false);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { Sys.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { Sys.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if COUNTING.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { Sys.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn acting_on_one_state_does_not_allocate() {
+    assert!({
+        ALLOCS.store(0, Ordering::SeqCst);
+        COUNTING.store(true, Ordering::SeqCst);
+        drop(std::hint::black_box(vec![1u8; 10]));
+        COUNTING.store(false, Ordering::SeqCst);
+        ALLOCS.load(Ordering::SeqCst) > 0
+    });
+    let sys = Pushing::new();
+    let params = TtpiParams::for_system("pushing")
+        .max_iterations(2)
+        .test_starts(0);
+    let rep = train(&sys, &params, None, None, &mut |_, _| {
+        ControlFlow::Continue(())
+    })
+    .unwrap();
+    let p = Policy::new(rep.state.advantage, sys.state_axes().len(), params.beam).unwrap();
+    let mut ws = p.workspace(1);
+    let mut a = [0.0; 3];
+    let states = [
+        [0.1, -0.2, 0.3, -0.065, 0.01, 1.0],
+        [-0.45, 0.33, -2.9, -0.09, -0.05, 3.0],
+    ];
+    p.act_with(&states[0], &mut ws, &mut a);
+    ALLOCS.store(0, Ordering::SeqCst);
+    COUNTING.store(true, Ordering::SeqCst);
+    for _ in 0..100 {
+        for s in &states {
+            std::hint::black_box(p.act_with(s, &mut ws, &mut a));
+        }
+    }
+    COUNTING.store(false, Ordering::SeqCst);
+    assert_eq!(ALLOCS.load(Ordering::SeqCst), 0);
+}
