@@ -174,8 +174,8 @@ impl System for HardMove {
     }
     fn sample_start(&self, rng: &mut dyn rand::RngCore, out: &mut [f64]) {
         // The authors' protocol: a random position, zero velocity.
-        for k in 0..2 {
-            out[k] = super::system::sample_axis(&self.state_axes[k], rng);
+        for (x, a) in out[..2].iter_mut().zip(&self.state_axes) {
+            *x = super::system::sample_axis(a, rng);
         }
         out[2] = 0.0;
         out[3] = 0.0;

@@ -1,7 +1,7 @@
 //! TTPI: generalized policy iteration with tensor trains (thesis chapter 5, Algorithm 7).
 //!
 //! A controls researcher brings a simulator of a system with continuous and discrete states
-//! and actions (a [`System`]); [`train`] returns an advantage function `A(s, a)` in TT format
+//! and actions (a [`System`]); [`train()`] returns an advantage function `A(s, a)` in TT format
 //! whose maximum over the actions is the feedback policy ([`Policy`]), fast enough for a
 //! 100 Hz - 1 kHz loop.
 //!

@@ -1,4 +1,4 @@
-//! Parameters of [`super::train`], their defaults and their validation.
+//! Parameters of [`super::train()`], their defaults and their validation.
 
 use crate::error::{Error, Result};
 
@@ -168,7 +168,7 @@ impl TtpiParams {
                 return Err(Error::param(name, "must be >= 1, got 0"));
             }
         }
-        if !(self.max_seconds > 0.0) {
+        if self.max_seconds.is_nan() || self.max_seconds <= 0.0 {
             return Err(Error::param(
                 "max_seconds",
                 format!("must be > 0, got {}", self.max_seconds),

@@ -293,6 +293,8 @@ impl Policy {
 
     /// The left vector `q(s)` of each state of the chunk into `ws.phi` (row `j` of width
     /// `r_ds`).
+    // Index loops over several parallel arrays read best as indices here.
+    #[allow(clippy::needless_range_loop)]
     fn left_vectors(&self, states: &[f64], ws: &mut PolicyWorkspace) {
         let dom = self.model.domain();
         let r = self.ranks[self.ds];
@@ -325,6 +327,7 @@ impl Policy {
 
     /// The beam search for a chunk of states; afterwards the best action of state `j` is
     /// the prefix row `ws.start[j]` and its value is `values[j]`.
+    #[allow(clippy::needless_range_loop)]
     fn search_chunk(
         &self,
         states: &[f64],
