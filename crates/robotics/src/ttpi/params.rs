@@ -105,7 +105,11 @@ impl TtpiParams {
     /// Defaults for a built-in system: the authors' discount and value updates where they
     /// fit our budgets (pendulum: `gamma = 0.995`, 10 value updates per iteration, since its
     /// swing-up needs a long horizon and one update per iteration would need the authors'
-    /// 1000 iterations; pushing and Hard-Move: `gamma = 0.99`, one update).
+    /// 1000 iterations; pushing and Hard-Move: `gamma = 0.99`, one update). Hard-Move's
+    /// crosses run at `1e-5`: with `dt = 0.01` one step of an actuator changes
+    /// `gamma V(f(s, a))` by less than `1e-3` of the advantage's norm, and at the thesis's
+    /// `1e-3` the advantage came out of rank 1 on every action axis (the policy ignores the
+    /// actions; measured on HM(4), `docs/TTPI.md`).
     pub fn for_system(name: &str) -> Self {
         let p = TtpiParams::default();
         match name {
@@ -117,6 +121,14 @@ impl TtpiParams {
             },
             "pushing" => TtpiParams {
                 max_iterations: 30,
+                ..p
+            },
+            "hard-move" => TtpiParams {
+                value_tolerance: 1e-5,
+                advantage_tolerance: 1e-5,
+                value_round: 1e-5,
+                advantage_round: 1e-5,
+                max_iterations: 40,
                 ..p
             },
             _ => p,

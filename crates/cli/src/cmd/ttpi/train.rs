@@ -20,7 +20,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub actuators: Option<usize>,
     /// Largest number of iterations, counting those of the checkpoint on --resume
-    /// [default: per system, 60 for pendulum, 30 otherwise].
+    /// [default: per system, 60 for pendulum, 30 for pushing, 40 for hard-move].
     #[arg(long)]
     pub iterations: Option<usize>,
     /// Wall-time budget in seconds (checked after each iteration; a resumed run counts the
@@ -47,6 +47,9 @@ pub struct TrainArgs {
     /// Value updates per iteration n_v [default: per system].
     #[arg(long)]
     pub value_sweeps: Option<usize>,
+    /// Relative tolerance of the value and advantage crosses [default: per system].
+    #[arg(long)]
+    pub tolerance: Option<f64>,
     /// Beam width of the policy search.
     #[arg(long)]
     pub beam: Option<usize>,
@@ -58,7 +61,9 @@ pub struct TrainArgs {
     pub json: bool,
 }
 
-const FLAGS: [(&str, &str); 7] = [
+const FLAGS: [(&str, &str); 9] = [
+    ("value_tolerance", "--tolerance"),
+    ("advantage_tolerance", "--tolerance"),
     ("gamma", "--gamma"),
     ("value_sweeps", "--value-sweeps"),
     ("beam", "--beam"),
@@ -90,6 +95,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
     }
     if let Some(b) = a.beam {
         p.beam = b;
+    }
+    if let Some(t) = a.tolerance {
+        p.value_tolerance = t;
+        p.advantage_tolerance = t;
+        p.advantage_round = p.advantage_round.min(t);
+        p.value_round = p.value_round.min(t);
     }
     if let Some(t) = a.test_starts {
         p.test_starts = t;
