@@ -91,6 +91,47 @@ fn benches(c: &mut Criterion) {
         .map(|k| BATCH * beam * modes[k] * ranks[k] * ranks[k + 1])
         .sum();
     eprintln!("matmul bound: {madds} multiply-adds for {BATCH} states");
+    let bound = || {
+        (0..BATCH.div_ceil(BATCH_CHUNK))
+            .into_par_iter()
+            .for_each_init(
+                || {
+                    mats.iter()
+                        .map(|(l, r)| Mat::<f64>::zeros(l.nrows(), r.ncols()))
+                        .collect::<Vec<_>>()
+                },
+                |outs, _| {
+                    for ((l, r), o) in mats.iter().zip(outs.iter_mut()) {
+                        matmul(
+                            o.as_mut(),
+                            Accum::Replace,
+                            l.as_ref(),
+                            r.as_ref(),
+                            1.0,
+                            Par::Seq,
+                        );
+                    }
+                    black_box(&outs[0]);
+                },
+            )
+    };
+    // On a shared machine the two benchmarks below run under different loads; alternating
+    // them and keeping each one's fastest round gives a ratio that load shifts disturb less.
+    let (mut t_act, mut t_bound) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..7 {
+        let t = std::time::Instant::now();
+        p.act_batch(black_box(&many), &mut acts, &mut vals);
+        t_act = t_act.min(t.elapsed().as_secs_f64());
+        let t = std::time::Instant::now();
+        bound();
+        t_bound = t_bound.min(t.elapsed().as_secs_f64());
+    }
+    eprintln!(
+        "interleaved, fastest of 7: best action {t_act:.3} s, matmul bound {t_bound:.3} s \
+         ({:.2} G multiply-adds/s), ratio bound/ours {:.2}",
+        madds as f64 / t_bound / 1e9,
+        t_bound / t_act
+    );
     g.bench_function(format!("matmul_bound/batch={BATCH}"), |b| {
         b.iter(|| {
             (0..BATCH.div_ceil(BATCH_CHUNK))

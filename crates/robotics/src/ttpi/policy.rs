@@ -27,7 +27,7 @@
 //! # Cost and batching
 //! Per state and action axis the ranking is one product of the beam block `(B x r_{k-1})`
 //! with the precomputed `r_{k-1} x n_k` matrix `G_k w_{k+1}`, and the survivors' vectors are
-//! `B` products with `r_{k-1} x r_k` slices: `O(B r (n + r))` instead of the `O(B n r^2)` of
+//! `B` products with `r_{k-1} x r_k` slices (node-major copies of the cores, so that they are contiguous axpys): `O(B r (n + r))` instead of the `O(B n r^2)` of
 //! extending every child. [`Policy::act_batch`] stacks the beams of a chunk of
 //! [`BATCH_CHUNK`] states into one matrix and ranks them with one matrix product per action
 //! axis (faer), chunks in parallel (rayon, one workspace per thread); the result does not
@@ -62,8 +62,9 @@ pub struct Policy {
     model: TtFunction,
     ds: usize,
     beam: usize,
-    /// Cores, column-major `(r0, n, r1)`.
-    cores: Vec<Vec<f64>>,
+    /// The cores node-major: entry `(a, i, b)` at `(i r0 + a) r1 + b`, so that a row
+    /// vector times the slice of node `i` is a run of contiguous axpys.
+    cores_t: Vec<Vec<f64>>,
     ranks: Vec<usize>,
     modes: Vec<usize>,
     /// For action axis `k`: `G_k w_{k+1}`, column-major `r_{k-1} x n_k`.
@@ -108,6 +109,21 @@ impl Policy {
         let cores: Vec<Vec<f64>> = (0..d).map(|k| tt.core(k).data.to_vec()).collect();
         let ranks = tt.ranks().to_vec();
         let modes = tt.modes().to_vec();
+        let cores_t: Vec<Vec<f64>> = (0..d)
+            .map(|k| {
+                let (r0, n, r1) = (ranks[k], modes[k], ranks[k + 1]);
+                let g = &cores[k];
+                let mut t = vec![0.0; r0 * n * r1];
+                for i in 0..n {
+                    for a in 0..r0 {
+                        for b in 0..r1 {
+                            t[(i * r0 + a) * r1 + b] = g[a + r0 * (i + n * b)];
+                        }
+                    }
+                }
+                t
+            })
+            .collect();
         let mut w = vec![1.0];
         let mut score_mats = vec![Vec::new(); d - state_dim];
         for k in (state_dim..d).rev() {
@@ -136,7 +152,7 @@ impl Policy {
             model: advantage,
             ds: state_dim,
             beam,
-            cores,
+            cores_t,
             ranks,
             modes,
             score_mats,
@@ -295,13 +311,14 @@ impl Policy {
     /// `r_ds`).
     // Index loops over several parallel arrays read best as indices here.
     #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
     fn left_vectors(&self, states: &[f64], ws: &mut PolicyWorkspace) {
         let dom = self.model.domain();
         let r = self.ranks[self.ds];
         for (j, s) in states.chunks_exact(self.ds).enumerate() {
             ws.v[0] = 1.0;
             for k in 0..self.ds {
-                let (r0, n, r1) = (self.ranks[k], self.modes[k], self.ranks[k + 1]);
+                let (r0, r1) = (self.ranks[k], self.ranks[k + 1]);
                 let axis = dom.axis(k);
                 let x = if axis.is_discrete() {
                     s[k]
@@ -310,13 +327,13 @@ impl Policy {
                     s[k].clamp(lo, hi)
                 };
                 let st = axis_stencil(axis, dom.nodes(k), x, Interp::Cubic);
-                let g = &self.cores[k];
+                let g = &self.cores_t[k];
                 let out = &mut ws.v2[..r1];
                 out.fill(0.0);
                 for (i, wi) in st.pairs() {
-                    for (b, o) in out.iter_mut().enumerate() {
-                        let col = &g[r0 * (i + n * b)..r0 * (i + n * b + 1)];
-                        *o += wi * dot(col, &ws.v[..r0]);
+                    let block = &g[i * r0 * r1..(i + 1) * r0 * r1];
+                    for (row, &va) in block.chunks_exact(r1).zip(&ws.v[..r0]) {
+                        axpy(wi * va, row, out);
                     }
                 }
                 std::mem::swap(&mut ws.v, &mut ws.v2);
@@ -327,8 +344,46 @@ impl Policy {
 
     /// The beam search for a chunk of states; afterwards the best action of state `j` is
     /// the prefix row `ws.start[j]` and its value is `values[j]`.
-    #[allow(clippy::needless_range_loop)]
     fn search_chunk(
+        &self,
+        states: &[f64],
+        ws: &mut PolicyWorkspace,
+        values: &mut [f64],
+        gemm: bool,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                unsafe { self.search_chunk_avx2(states, ws, values, gemm) };
+                return;
+            }
+        }
+        self.search_chunk_kernel(states, ws, values, gemm);
+    }
+
+    /// [`Policy::search_chunk`] compiled for AVX2 + FMA (the kernel is inlined here, so its
+    /// dot products get 256-bit registers; the arithmetic and its order are unchanged).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn search_chunk_avx2(
+        &self,
+        states: &[f64],
+        ws: &mut PolicyWorkspace,
+        values: &mut [f64],
+        gemm: bool,
+    ) {
+        self.search_chunk_kernel(states, ws, values, gemm);
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn search_chunk_kernel(
         &self,
         states: &[f64],
         ws: &mut PolicyWorkspace,
@@ -400,11 +455,12 @@ impl Policy {
                     if last {
                         values[j] = sc[id as usize];
                     } else {
-                        let g = &self.cores[k];
+                        let block = &self.cores_t[k][i * r0 * r1..(i + 1) * r0 * r1];
                         let p = &ws.phi[parent * r0..(parent + 1) * r0];
-                        for bb in 0..r1 {
-                            ws.phi_next[dst * r1 + bb] =
-                                dot(&g[r0 * (i + n * bb)..r0 * (i + n * bb + 1)], p);
+                        let out = &mut ws.phi_next[dst * r1..(dst + 1) * r1];
+                        out.fill(0.0);
+                        for (row, &pa) in block.chunks_exact(r1).zip(p) {
+                            axpy(pa, row, out);
                         }
                     }
                 }
@@ -512,9 +568,17 @@ pub fn system_of(m: &TtFunction, what: &str) -> Result<(Box<dyn System>, usize, 
     Ok((sys, ds, beam))
 }
 
+/// `out += c x` (the same order on every run).
+#[inline(always)]
+fn axpy(c: f64, x: &[f64], out: &mut [f64]) {
+    for (o, v) in out.iter_mut().zip(x) {
+        *o += c * v;
+    }
+}
+
 /// `sum_i a_i b_i` over the shorter length, with four accumulators (in a fixed order, so
 /// the same bytes on every run) so that the compiler can keep several products in flight.
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
