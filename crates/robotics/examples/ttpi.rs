@@ -31,6 +31,7 @@ fn main() -> Result<(), robotics::Error> {
             starts: 20,
             steps: sys.eval_steps(),
             seed: 1,
+            ..Default::default()
         },
     )?;
     println!("stop {:?}; {ev:?}", report.stop);

@@ -14,14 +14,66 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 /// Parameters of [`evaluate`].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct EvalParams {
     /// Random starts ([`System::sample_start`]).
     pub starts: usize,
     /// Steps per rollout.
     pub steps: usize,
-    /// Seed of the starts.
+    /// Seed of the starts (and of the perturbations).
     pub seed: u64,
+    /// Disturbances applied during the rollouts (none by default).
+    pub perturb: Perturbation,
+}
+
+/// Disturbances of a rollout, to test a policy's robustness (thesis 5.4.1 tested pushing
+/// with added mass and external pushes on the robot; these are their simulated stand-ins).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Perturbation {
+    /// Actuation noise: each step, Gaussian noise with this standard deviation, as a fraction
+    /// of each continuous action axis's range, is added to the policy's action (then clamped
+    /// to the axis); for pushing, pusher noise.
+    pub action_noise: f64,
+    /// An external push: once, a quarter into the rollout, Gaussian noise with this standard
+    /// deviation, as a fraction of each continuous state axis's range, is added to the state
+    /// (then clamped).
+    pub kick: f64,
+}
+
+impl Perturbation {
+    /// Whether it disturbs anything.
+    pub fn is_none(&self) -> bool {
+        self.action_noise == 0.0 && self.kick == 0.0
+    }
+
+    fn validate(&self) -> Result<()> {
+        for (name, v) in [("action_noise", self.action_noise), ("kick", self.kick)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::param(
+                    name,
+                    format!("must be finite and >= 0, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A standard normal draw (Box-Muller).
+fn normal(rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
+    use rand::Rng;
+    let u: f64 = 1.0 - rng.random::<f64>();
+    let v: f64 = rng.random::<f64>();
+    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+}
+
+fn jitter(axes: &[tensortrain::Axis], x: &mut [f64], sd: f64, rng: &mut rand_chacha::ChaCha8Rng) {
+    for (v, a) in x.iter_mut().zip(axes) {
+        if !a.is_discrete() {
+            let (lo, hi) = a.bounds();
+            *v = (*v + sd * (hi - lo) * normal(rng)).clamp(lo, hi);
+        }
+    }
 }
 
 /// What [`evaluate`] measures.
@@ -66,7 +118,24 @@ pub fn rollout(
     start: &[f64],
     steps: usize,
 ) -> Result<Trajectory> {
+    rollout_perturbed(policy, sys, start, steps, &Perturbation::default(), 0)
+}
+
+/// [`rollout`] under disturbances, seeded.
+///
+/// # Errors
+/// As [`rollout`]; [`Error::InvalidParam`] for negative or non-finite disturbances.
+pub fn rollout_perturbed(
+    policy: &Policy,
+    sys: &dyn System,
+    start: &[f64],
+    steps: usize,
+    perturb: &Perturbation,
+    seed: u64,
+) -> Result<Trajectory> {
+    perturb.validate()?;
     policy.try_act(start)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let (ds, da) = (policy.state_dim(), policy.action_dim());
     let mut ws = policy.workspace(1);
     let mut states = Vec::with_capacity((steps + 1) * ds);
@@ -76,11 +145,18 @@ pub fn rollout(
     let mut next = vec![0.0; ds];
     let mut secs = 0.0;
     for t in 0..steps {
-        let s = states[t * ds..(t + 1) * ds].to_vec();
+        let mut s = states[t * ds..(t + 1) * ds].to_vec();
+        if perturb.kick > 0.0 && t == steps / 4 {
+            jitter(sys.state_axes(), &mut s, perturb.kick, &mut rng);
+            states[t * ds..(t + 1) * ds].copy_from_slice(&s);
+        }
         let a = &mut actions[t * da..(t + 1) * da];
         let t0 = Instant::now();
         policy.act_with(&s, &mut ws, a);
         secs += t0.elapsed().as_secs_f64();
+        if perturb.action_noise > 0.0 {
+            jitter(sys.action_axes(), a, perturb.action_noise, &mut rng);
+        }
         rewards[t] = sys.step_one(&s, a, &mut next);
         check_finite(sys, &s, a, &next, &rewards[t..t + 1])?;
         clamp_to(sys.state_axes(), &mut next);
@@ -122,10 +198,13 @@ pub fn evaluate(policy: &Policy, sys: &dyn System, params: &EvalParams) -> Resul
         eff: Option<f64>,
         secs: f64,
     }
+    params.perturb.validate()?;
     let runs: Vec<One> = starts
         .par_chunks(ds)
-        .map(|s| -> Result<One> {
-            let tr = rollout(policy, sys, s, params.steps)?;
+        .enumerate()
+        .map(|(i, s)| -> Result<One> {
+            let seed = params.seed ^ (0x9e37_79b9_7f4a_7c15u64.wrapping_mul(i as u64 + 1));
+            let tr = rollout_perturbed(policy, sys, s, params.steps, &params.perturb, seed)?;
             let last = &tr.states[params.steps * ds..];
             Ok(One {
                 success: sys.success(last),
@@ -172,4 +251,52 @@ pub fn path_efficiency(sys: &dyn System, states: &[f64], ds: usize) -> Option<f6
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ttpi::train::joint_domain;
+    use crate::ttpi::Pendulum;
+    use tensortrain::{TensorTrain, TtFunction};
+
+    fn policy() -> (Pendulum, Policy) {
+        let sys = Pendulum::new();
+        let (_, dom) = joint_domain(&sys, Some((9, 5))).unwrap();
+        let tt = TensorTrain::random(&dom.modes(), &[3, 3], 4).unwrap();
+        let p = Policy::new(TtFunction::new(tt, dom).unwrap(), 2, 4).unwrap();
+        (sys, p)
+    }
+
+    #[test]
+    fn perturbations_are_seeded_clamped_and_checked() {
+        let (sys, p) = policy();
+        let start = [0.2, -0.3];
+        let calm = rollout(&p, &sys, &start, 40).unwrap();
+        let pert = Perturbation {
+            action_noise: 0.3,
+            kick: 0.2,
+        };
+        let a = rollout_perturbed(&p, &sys, &start, 40, &pert, 9).unwrap();
+        let b = rollout_perturbed(&p, &sys, &start, 40, &pert, 9).unwrap();
+        assert_eq!(a.states, b.states);
+        assert_ne!(a.states, calm.states);
+        let umax = super::super::pendulum::U_MAX;
+        assert!(a.actions.iter().all(|u| u.abs() <= umax));
+        // The kick moves the state at step 10 away from where the dynamics put it.
+        let mut next = [0.0; 2];
+        sys.step_one(&a.states[18..20], &a.actions[9..10], &mut next);
+        assert_ne!(&a.states[20..22], &next[..]);
+        let bad = Perturbation {
+            action_noise: -1.0,
+            kick: 0.0,
+        };
+        let e = rollout_perturbed(&p, &sys, &start, 5, &bad, 0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("action_noise"), "{e}");
+        // Zero disturbances are the plain rollout.
+        let z = rollout_perturbed(&p, &sys, &start, 40, &Perturbation::default(), 3).unwrap();
+        assert_eq!(z.states, calm.states);
+    }
 }

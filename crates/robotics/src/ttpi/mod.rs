@@ -48,7 +48,9 @@ pub mod system;
 pub mod train;
 
 pub use checkpoint::{load_checkpoint, save_checkpoint, value_path};
-pub use eval::{evaluate, rollout, EvalParams, EvalReport, Trajectory};
+pub use eval::{
+    evaluate, rollout, rollout_perturbed, EvalParams, EvalReport, Perturbation, Trajectory,
+};
 pub use hardmove::HardMove;
 pub use params::TtpiParams;
 pub use pendulum::Pendulum;

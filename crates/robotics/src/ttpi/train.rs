@@ -273,6 +273,7 @@ pub fn train(
                 starts: params.test_starts,
                 steps: params.test_steps.unwrap_or(sys.eval_steps()),
                 seed: params.seed ^ 0x7e57,
+                ..Default::default()
             };
             evaluate(&p, sys, &ep)?.success_rate
         } else {
@@ -463,6 +464,7 @@ mod tests {
                 starts: 20,
                 steps: 1000,
                 seed: 3,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -481,6 +483,7 @@ mod tests {
                 starts: 20,
                 steps: 1000,
                 seed: 3,
+                ..Default::default()
             },
         )
         .unwrap();

@@ -4,7 +4,7 @@ use super::io::policy;
 use crate::common::{num, outln};
 use anyhow::Result;
 use clap::Args;
-use robotics::ttpi::{evaluate, EvalParams};
+use robotics::ttpi::{evaluate, EvalParams, Perturbation};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -27,6 +27,14 @@ pub struct EvalArgs {
     /// Seed of the starts.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Actuation noise: Gaussian, per step, standard deviation as a fraction of each
+    /// continuous action axis's range (pusher noise for pushing).
+    #[arg(long, default_value_t = 0.0)]
+    pub action_noise: f64,
+    /// An external push a quarter into each rollout: Gaussian, standard deviation as a
+    /// fraction of each continuous state axis's range.
+    #[arg(long, default_value_t = 0.0)]
+    pub kick: f64,
     /// Print a JSON summary as the last line of stdout.
     #[arg(long)]
     pub json: bool,
@@ -42,6 +50,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         starts: a.starts,
         steps: a.steps.unwrap_or(sys.eval_steps()),
         seed: a.seed,
+        ..Default::default()
     };
     let rep = evaluate(&p, sys.as_ref(), &ep).map_err(|e| {
         crate::common::rob_err_as(e, &[("starts", "--starts"), ("steps", "--steps")])
@@ -68,6 +77,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
                 "mean_return": rep.mean_return,
                 "mean_path_efficiency": rep.mean_path_efficiency,
                 "seconds_per_step": rep.seconds_per_step,
+                "action_noise": a.action_noise,
+                "kick": a.kick,
             })
         );
     }
