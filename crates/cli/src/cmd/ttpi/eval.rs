@@ -50,10 +50,21 @@ pub fn run(a: EvalArgs) -> Result<()> {
         starts: a.starts,
         steps: a.steps.unwrap_or(sys.eval_steps()),
         seed: a.seed,
-        ..Default::default()
+        perturb: Perturbation {
+            action_noise: a.action_noise,
+            kick: a.kick,
+        },
     };
     let rep = evaluate(&p, sys.as_ref(), &ep).map_err(|e| {
-        crate::common::rob_err_as(e, &[("starts", "--starts"), ("steps", "--steps")])
+        crate::common::rob_err_as(
+            e,
+            &[
+                ("starts", "--starts"),
+                ("steps", "--steps"),
+                ("action_noise", "--action-noise"),
+                ("kick", "--kick"),
+            ],
+        )
     })?;
     outln!("{}", sys.description());
     outln!(
