@@ -207,6 +207,14 @@ fn bad_input_is_a_clear_error_never_a_panic() {
         &["1 rows but --actions has 2"],
     );
     s.usage("ttpi eval --policy {dir}/p.ttm --starts 0", &["--starts"]);
+    s.usage(
+        "ttpi eval --policy {dir}/p.ttm --action-noise -1",
+        &["--action-noise", ">= 0"],
+    );
+    s.usage(
+        "ttpi eval --policy {dir}/p.ttm --kick nan",
+        &["--kick", ">= 0"],
+    );
     // Unreadable and corrupt files are failures (exit 1), and nothing is overwritten.
     s.fails(
         "ttpi eval --policy {dir}/missing.ttm",

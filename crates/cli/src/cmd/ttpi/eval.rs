@@ -10,6 +10,7 @@ use std::path::PathBuf;
 
 /// Arguments of `tt ttpi eval`.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct EvalArgs {
     /// The policy (.ttm written by `tt ttpi train`).
     #[arg(long)]
