@@ -36,8 +36,9 @@ const TRAIN: &str = "ttpi train --system pendulum --grid 24,9";
 fn train_resume_eval_act_and_rollout_follow_the_contract() {
     let s = Scratch::new("ttpi-contract");
     let j = s.json(&format!(
-        "{TRAIN} --test-starts 2 --iterations 2 -o {{dir}}/p.ttm --json"
+        "{TRAIN} --test-starts 2 --iterations 2 -o {{dir}}/p.ttm --plot {{dir}}/train --json"
     ));
+    assert!(s.path("train.svg").exists() && s.path("train.png").exists());
     assert_eq!(j["iterations"], 2);
     assert!(j["seconds"].as_f64().unwrap() > 0.0);
     assert_eq!(j["value_ranks"].as_array().unwrap().len(), 3);

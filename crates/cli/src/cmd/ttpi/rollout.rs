@@ -161,10 +161,14 @@ fn figures(sys: &dyn System, tr: &Trajectory, ds: usize) -> Vec<Figure> {
         f
     };
     if sys.name() == "pushing" {
-        // The slider's outline at about 12 times.
+        // The slider's outline at about 10 times until it first reaches the goal (or over
+        // the whole rollout), and at the end.
         let h = robotics::ttpi::pushing_slider_half();
-        let every = (steps / 12).max(1);
-        for t in (0..=steps).step_by(every) {
+        let until = (0..=steps)
+            .find(|&t| sys.reached(&tr.states[t * ds..(t + 1) * ds]))
+            .unwrap_or(steps);
+        let every = (until / 10).max(1);
+        for t in (0..=until).step_by(every).chain([steps]) {
             let s = &tr.states[t * ds..(t + 1) * ds];
             let (sn, cs) = s[2].sin_cos();
             let corners = [(-h, -h), (h, -h), (h, h), (-h, h), (-h, -h)];

@@ -3,6 +3,7 @@
 use super::io::system;
 use crate::common::error::rob_err;
 use crate::common::{duration, num, outln, usage};
+use crate::plot::{self, Figure, Shading, PALETTE};
 use anyhow::{Context, Result};
 use clap::Args;
 use robotics::ttpi::{load_checkpoint, save_checkpoint, train, value_path, TtpiParams, TtpiStop};
@@ -56,9 +57,67 @@ pub struct TrainArgs {
     /// Random starts of the quick rollout test after each iteration (0: none).
     #[arg(long)]
     pub test_starts: Option<usize>,
+    /// Draw PREFIX.svg and PREFIX.png: the quick test's success per iteration of this run,
+    /// and a slice of the value over the first two state axes (the others at 0, clamped to
+    /// their axes).
+    #[arg(long, value_name = "PREFIX")]
+    pub plot: Option<PathBuf>,
     /// Print a JSON summary as the last line of stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The figures of `--plot` (see [`TrainArgs::plot`]).
+fn figures(
+    sys: &dyn robotics::ttpi::System,
+    rep: &robotics::ttpi::TtpiReport,
+) -> Result<Vec<Figure>> {
+    let mut figs = Vec::new();
+    let its: Vec<f64> = rep.history.iter().map(|h| h.iteration as f64).collect();
+    let succ: Vec<f64> = rep
+        .history
+        .iter()
+        .map(|h| h.test_success.map_or(f64::NAN, |s| 100.0 * s))
+        .collect();
+    let mut f = Figure::new(
+        &format!("{}: quick rollout test per iteration", sys.name()),
+        "iteration",
+        "success (%)",
+    )
+    .y_range(0.0, 100.0);
+    f.line(&its, &succ, PALETTE[0], "success of the test starts");
+    figs.push(f);
+    if let Some(v) = &rep.state.value {
+        let axes = sys.state_axes();
+        let (nx, ny) = (60, 60);
+        let (x, y) = (axes[0].bounds(), axes[1].bounds());
+        let mut base: Vec<f64> = axes
+            .iter()
+            .map(|a| {
+                let (lo, hi) = a.bounds();
+                0.0f64.clamp(lo, hi)
+            })
+            .collect();
+        let mut pts = Vec::with_capacity(nx * ny * axes.len());
+        for iy in 0..ny {
+            for ix in 0..nx {
+                base[0] = x.0 + (x.1 - x.0) * (ix as f64 + 0.5) / nx as f64;
+                base[1] = y.0 + (y.1 - y.0) * (iy as f64 + 0.5) / ny as f64;
+                pts.extend_from_slice(&base);
+            }
+        }
+        let vals = v.eval_points(&pts).map_err(crate::common::lib_err)?;
+        let names = sys.state_names();
+        let mut f = Figure::new(
+            &format!("{}: value V(s), other state coordinates at 0", sys.name()),
+            &names[0],
+            &names[1],
+        )
+        .size(560.0, 470.0);
+        f.heatmap(&vals, nx, ny, x, y, Shading::density("V(s)"));
+        figs.push(f);
+    }
+    Ok(figs)
 }
 
 const FLAGS: [(&str, &str); 9] = [
@@ -205,6 +264,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
             a.output.display(),
             value_path(&a.output).display()
         );
+    }
+    if let Some(prefix) = &a.plot {
+        for w in plot::save(&figures(sys.as_ref(), &rep)?, 2, prefix)? {
+            outln!("wrote {}", w.display());
+        }
     }
     if a.json {
         let v = json!({
