@@ -176,6 +176,10 @@ fn bad_input_is_a_clear_error_never_a_panic() {
         "ttpi train --system pendulum --grid 3,9 -o {dir}/x.ttm",
         &["--grid", "at least 4"],
     );
+    s.usage(
+        "ttpi train --system pendulum -o {dir}/x.npz",
+        &["--output", ".ttm"],
+    );
     // A policy for another system; a model that is not a policy.
     s.usage(
         "ttpi eval --policy {dir}/p.ttm --system pushing",

@@ -139,6 +139,11 @@ const FLAGS: [(&str, &str); 9] = [
 /// unreadable or corrupt checkpoints and simulator errors.
 pub fn run(a: TrainArgs) -> Result<()> {
     let sys = system(&a.system, a.actuators)?;
+    if crate::common::has_ext(&a.output, "npz") {
+        return Err(usage(
+            "--output must be a .ttm file: .npz keeps no metadata, so the policy would not know its system",
+        ));
+    }
     let mut p = TtpiParams::for_system(sys.name()).seed(a.seed);
     if let Some(n) = a.iterations {
         p.max_iterations = n;
