@@ -16,7 +16,9 @@
 //! - [`policy`]: the batched beam search `argmax_a A(s, a)`, [`Policy::act_with`]
 //!   (allocation-free, one state) and [`Policy::act_batch`]; saved policies carry their
 //!   system's name and parameters.
-//! - [`eval`]: rollouts and the evaluation protocol.
+//! - [`eval`]: rollouts and the evaluation protocol, with seeded disturbances.
+//! - [`stochastic`]: the stochastic variant (thesis 5.3.2): transition model and reward as
+//!   TTs, the expectation over the next state by exact TT contraction.
 //!
 //! # Data layout
 //! States and actions are row-major `f64` batches (`len x state_dim`, `len x action_dim`);
@@ -44,6 +46,7 @@ pub mod params;
 mod pendulum;
 pub mod policy;
 mod pushing;
+pub mod stochastic;
 pub mod system;
 pub mod train;
 
@@ -61,5 +64,6 @@ pub use pushing::Pushing;
 pub fn pushing_slider_half() -> f64 {
     pushing::SLIDER_HALF
 }
+pub use stochastic::{expected_value, train_stochastic, StochasticMdp, StochasticReport};
 pub use system::{step_checked, system_by_name, System, SYSTEM_NAMES};
 pub use train::{train, IterationRecord, TtpiReport, TtpiState, TtpiStop};
