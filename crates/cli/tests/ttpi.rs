@@ -104,6 +104,8 @@ fn train_resume_eval_act_and_rollout_follow_the_contract() {
     ] {
         assert!(s.path("roll").join(f).exists(), "{f}");
     }
+    // A negative first coordinate is a value, not a flag.
+    s.ok("ttpi rollout --policy {dir}/p.ttm --state -0.1,0.5 --steps 3 -o {dir}/roll2 --no-plot");
     let (shape, st) = read_npy(&s.path("roll/states.npy"));
     assert_eq!(shape, vec![31, 2]);
     assert_eq!(&st[..2], &[0.1, -0.5]);

@@ -9,7 +9,8 @@
 //! - [`system`]: the [`System`] trait (state/action axes, batched `step` and reward, units)
 //!   and the checks for untrusted input; the built-in systems [`Pendulum`] (swing-up),
 //!   [`Pushing`] (planar pushing with face switching) and [`HardMove`] (`m` actuators with
-//!   on/off switches), found by name with [`system_by_name`].
+//!   on/off switches), [`CatchPoint`] (ours, after HyAR: heading and move or catch), found by
+//!   name with [`system_by_name`].
 //! - [`params`]: [`TtpiParams`], validated, with the thesis's defaults.
 //! - [`train`](mod@train): Algorithm 7, the crosses' black boxes, checkpoints as
 //!   [`TtpiState`], stop reasons [`TtpiStop`].
@@ -39,6 +40,7 @@
 //! # Ok::<(), robotics::Error>(())
 //! ```
 
+mod catchpoint;
 pub mod checkpoint;
 pub mod eval;
 mod hardmove;
@@ -50,6 +52,7 @@ pub mod stochastic;
 pub mod system;
 pub mod train;
 
+pub use catchpoint::CatchPoint;
 pub use checkpoint::{load_checkpoint, save_checkpoint, value_path};
 pub use eval::{
     evaluate, rollout, rollout_perturbed, EvalParams, EvalReport, Perturbation, Trajectory,

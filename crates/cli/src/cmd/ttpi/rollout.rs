@@ -17,7 +17,12 @@ pub struct RolloutArgs {
     #[arg(long)]
     pub policy: PathBuf,
     /// The start state s1,...,sd in the system's state order.
-    #[arg(long, value_delimiter = ',', required = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        required = true,
+        allow_hyphen_values = true
+    )]
     pub state: Vec<f64>,
     /// Steps [default: the system's evaluation length].
     #[arg(long)]

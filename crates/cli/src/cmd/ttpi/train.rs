@@ -14,7 +14,7 @@ use std::path::PathBuf;
 /// Arguments of `tt ttpi train`.
 #[derive(Args, Debug)]
 pub struct TrainArgs {
-    /// The system: pendulum, pushing or hard-move.
+    /// The system: pendulum, pushing, hard-move or catch-point.
     #[arg(long)]
     pub system: String,
     /// Actuators of hard-move [default: 8].
