@@ -214,6 +214,16 @@ fn bad_input_is_a_clear_error_never_a_panic() {
         &["1 rows but --actions has 2"],
     );
     s.usage("ttpi eval --policy {dir}/p.ttm --starts 0", &["--starts"]);
+    // Sizes beyond the memory limit are refused before anything is allocated.
+    s.usage(
+        "--max-memory 1M ttpi eval --policy {dir}/p.ttm --starts 1000000",
+        &["`--starts` needs about", "--max-memory"],
+    );
+    s.usage(
+        "--max-memory 1M ttpi eval --policy {dir}/p.ttm --steps 100000000",
+        &["`--steps` needs about"],
+    );
+    s.usage("--max-memory 1M ttpi rollout --policy {dir}/p.ttm --state 0,0 --steps 100000000 -o {dir}/r", &["`--steps` needs about"]);
     s.usage(
         "ttpi eval --policy {dir}/p.ttm --action-noise -1",
         &["--action-noise", ">= 0"],

@@ -124,7 +124,8 @@ pub fn rollout(
 /// [`rollout`] under disturbances, seeded.
 ///
 /// # Errors
-/// As [`rollout`]; [`Error::InvalidParam`] for negative or non-finite disturbances.
+/// As [`rollout`]; [`Error::InvalidParam`] for negative or non-finite disturbances;
+/// `TooLarge` (`steps`) for a trajectory beyond the memory limit.
 pub fn rollout_perturbed(
     policy: &Policy,
     sys: &dyn System,
@@ -135,8 +136,13 @@ pub fn rollout_perturbed(
 ) -> Result<Trajectory> {
     perturb.validate()?;
     policy.try_act(start)?;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let (ds, da) = (policy.state_dim(), policy.action_dim());
+    // The trajectory kept: states, actions, rewards.
+    tensortrain::memory::check(
+        "steps",
+        tensortrain::memory::bytes(&[steps.saturating_add(1), ds + da + 1, 8]),
+    )?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut ws = policy.workspace(1);
     let mut states = Vec::with_capacity((steps + 1) * ds);
     states.extend_from_slice(start);
@@ -174,7 +180,8 @@ pub fn rollout_perturbed(
 /// numbers for any thread count, timings aside).
 ///
 /// # Errors
-/// [`Error::InvalidParam`] (`starts`, `steps`) for zero; rollout errors.
+/// [`Error::InvalidParam`] (`starts`, `steps`) for zero; `TooLarge` (`starts`, `steps`) for
+/// sizes beyond the memory limit ([`tensortrain::memory`]); rollout errors.
 pub fn evaluate(policy: &Policy, sys: &dyn System, params: &EvalParams) -> Result<EvalReport> {
     if params.starts == 0 || params.steps == 0 {
         return Err(Error::param(
@@ -187,6 +194,20 @@ pub fn evaluate(policy: &Policy, sys: &dyn System, params: &EvalParams) -> Resul
         ));
     }
     let ds = policy.state_dim();
+    // The starts, and one trajectory per rollout in flight (one per thread).
+    tensortrain::memory::check(
+        "starts",
+        tensortrain::memory::bytes(&[params.starts, ds, 8]),
+    )?;
+    tensortrain::memory::check(
+        "steps",
+        tensortrain::memory::bytes(&[
+            params.steps.saturating_add(1),
+            ds + policy.action_dim() + 1,
+            8,
+            rayon::current_num_threads(),
+        ]),
+    )?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.seed);
     let mut starts = vec![0.0; params.starts * ds];
     for s in starts.chunks_exact_mut(ds) {

@@ -1,7 +1,6 @@
 //! `tt ttpi rollout`: one trajectory of a policy, as CSV and .npy files and plots.
 
 use super::io::{policy, write_rows};
-use crate::common::error::rob_err;
 use crate::common::{num, outln, usage};
 use crate::plot::{self, Figure, PALETTE};
 use anyhow::{Context, Result};
@@ -51,7 +50,7 @@ pub fn run(a: RolloutArgs) -> Result<()> {
             sys.name(),
             sys.state_names().join(", ")
         )),
-        other => rob_err(other),
+        other => crate::common::rob_err_as(other, &[("steps", "--steps")]),
     })?;
     std::fs::create_dir_all(&a.output)
         .with_context(|| format!("cannot create '{}'", a.output.display()))?;
