@@ -216,6 +216,10 @@ fn bad_input_is_a_clear_error_never_a_panic() {
     s.usage("ttpi eval --policy {dir}/p.ttm --starts 0", &["--starts"]);
     // Sizes beyond the memory limit are refused before anything is allocated.
     s.usage(
+        &format!("--max-memory 1M {TRAIN} --beam 1000000 -o {{dir}}/b.ttm"),
+        &["`--beam` needs about"],
+    );
+    s.usage(
         "--max-memory 1M ttpi eval --policy {dir}/p.ttm --starts 1000000",
         &["`--starts` needs about", "--max-memory"],
     );

@@ -93,7 +93,8 @@ impl Policy {
     ///
     /// # Errors
     /// [`Error::InvalidParam`] (`beam`) for `beam == 0`; (`state_dim`) unless
-    /// `1 <= state_dim < ndim`.
+    /// `1 <= state_dim < ndim`; `TooLarge` (`beam`) when the search's buffers would exceed the
+    /// memory limit ([`tensortrain::memory`]).
     pub fn new(advantage: TtFunction, state_dim: usize, beam: usize) -> Result<Self> {
         let d = advantage.ndim();
         if state_dim == 0 || state_dim >= d {
@@ -106,6 +107,18 @@ impl Policy {
             return Err(Error::param("beam", "must be >= 1, got 0"));
         }
         let tt = advantage.tt();
+        // A batch workspace (one per thread): beams of vectors, prefixes and scores.
+        let (rmax, nmax) = (tt.max_rank(), tt.modes().iter().copied().max().unwrap_or(1));
+        tensortrain::memory::check(
+            "beam",
+            tensortrain::memory::bytes(&[
+                BATCH_CHUNK,
+                beam,
+                2 * rmax + 2 * (d - state_dim) + nmax,
+                8,
+                rayon::current_num_threads(),
+            ]),
+        )?;
         let cores: Vec<Vec<f64>> = (0..d).map(|k| tt.core(k).data.to_vec()).collect();
         let ranks = tt.ranks().to_vec();
         let modes = tt.modes().to_vec();
