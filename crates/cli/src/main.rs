@@ -92,6 +92,8 @@ enum Command {
     /// Inverse kinematics with TTGO (thesis 4.5.1): train a model over a box of targets,
     /// query it for a target, evaluate it against uniform initialization (Table 4.1).
     Ik(cmd::ik::IkArgs),
+    /// Policy iteration with tensor trains (thesis chapter 5): train, eval, act, step, rollout.
+    Ttpi(cmd::ttpi::TtpiArgs),
 }
 
 fn run(command: Command) -> anyhow::Result<()> {
@@ -111,6 +113,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Ergodic(a) => cmd::ergodic::run(a),
         Command::Robot(a) => cmd::robot::run(a),
         Command::Ik(a) => cmd::ik::run(a),
+        Command::Ttpi(a) => cmd::ttpi::run(a),
     }
 }
 

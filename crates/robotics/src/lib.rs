@@ -21,5 +21,6 @@ pub mod gmm;
 pub mod quaternion;
 pub mod robot;
 pub mod ttgo_bench;
+pub mod ttpi;
 
 pub use error::{Error, Result};

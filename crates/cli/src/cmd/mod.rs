@@ -16,3 +16,4 @@ pub mod robot;
 pub mod round;
 pub mod sample;
 pub mod search;
+pub mod ttpi;
