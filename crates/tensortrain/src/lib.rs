@@ -81,6 +81,7 @@ macro_rules! setters {
 }
 
 pub mod autodiff;
+pub mod basis;
 pub mod cross;
 pub mod domain;
 mod error;

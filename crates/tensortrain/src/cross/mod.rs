@@ -73,7 +73,7 @@ pub use pivots::Pivots;
 pub use stop::SweepRecord;
 
 use crate::domain::Domain;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::func::{BatchFn, Cached, OnGrid, TensorFn};
 use crate::linalg::MaxvolParams;
 use crate::tt::TensorTrain;
@@ -368,6 +368,16 @@ pub fn cross_on_domain(
     params: &CrossParams,
     observer: Option<&mut dyn Observer>,
 ) -> Result<(TensorTrain, CrossReport)> {
+    if let Some(k) = domain.axes().iter().position(|a| a.is_basis()) {
+        // Cross samples values at nodes; on a basis axis the entries are weights.
+        return Err(Error::param(
+            "domain",
+            format!(
+                "axis {k} is a basis axis; TT-cross needs nodal axes (uniform, Chebyshev, \
+                 ...). Fit basis models from data with tensortrain::fit"
+            ),
+        ));
+    }
     let g = OnGrid::new(domain, f)?;
     cross(&g, params, observer)
 }

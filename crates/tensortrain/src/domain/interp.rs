@@ -208,6 +208,16 @@ impl Domain {
             Error::shape(format!("axis {k} out of range for {} axes", self.ndim()))
         })?;
         check_coord(axis, k, x)?;
+        if axis.is_basis() {
+            return Err(Error::param(
+                "axis",
+                format!(
+                    "axis {k} is a basis axis: its TT entries are weights, not node values, so \
+                     it has no interpolation stencil (condition the model with \
+                     TtFunction::condition, or project it onto nodes with TtFunction::projected)"
+                ),
+            ));
+        }
         Ok(axis_stencil(axis, &self.nodes[k], x, interp))
     }
 }
@@ -278,7 +288,11 @@ impl TensorTrain {
                 })?;
             }
         }
-        self.eval_points_unchecked(kernel, domain, x, interp, out);
+        if domain.has_basis() {
+            crate::basis::basis_eval_points(self, domain, x, interp, out);
+        } else {
+            self.eval_points_unchecked(kernel, domain, x, interp, out);
+        }
         Ok(())
     }
 
@@ -369,6 +383,9 @@ impl TensorTrain {
             d,
             "domain and TT must have the same number of axes"
         );
+        if domain.has_basis() {
+            return crate::basis::basis_point_with(self, domain, x, interp, a, b);
+        }
         let kernel = EvalKernel::detected();
         let (mut cur, mut nxt) = (a, b);
         cur[0] = 1.0;

@@ -7,7 +7,10 @@
 //! - [`Axis::GaussLegendre`]: `n` Gauss-Legendre nodes on `[lo, hi]`, increasing, with
 //!   quadrature weights (see [`gauss_legendre`]; at most [`MAX_GAUSS_LEGENDRE_NODES`]);
 //! - [`Axis::Points`]: explicit strictly increasing nodes;
-//! - [`Axis::Discrete`]: `k` unordered categories `0..k` (never interpolated).
+//! - [`Axis::Discrete`]: `k` unordered categories `0..k` (never interpolated; the *delta*
+//!   basis of a data-driven model);
+//! - [`Axis::Basis`]: `n` basis functions on `[lo, hi]` ([`crate::basis`]): the mode indexes
+//!   the functions, the TT holds weights, and evaluation contracts the core with `phi(x)`.
 //!
 //! Index 0 maps to the smallest coordinate on every continuous axis. A [`Domain`] is the
 //! product of its axes, in order. Continuous evaluation interpolates TT cores along each
@@ -20,6 +23,7 @@ mod refine;
 pub use interp::{axis_stencil, Interp, InterpWeights};
 pub use quadrature::gauss_legendre;
 
+pub use crate::basis::{Basis, BasisKind};
 use crate::error::{Error, Result};
 use crate::memory;
 
@@ -65,6 +69,9 @@ pub enum Axis {
     Points(Vec<f64>),
     /// `k` categories, `0..k`.
     Discrete(usize),
+    /// `n` basis functions on `[lo, hi]` (see [`crate::basis`]); the TT entries along this
+    /// axis are weights, not values at nodes.
+    Basis(Basis),
 }
 
 impl Axis {
@@ -112,6 +119,19 @@ impl Axis {
         let a = Axis::Discrete(k);
         a.validate()?;
         Ok(a)
+    }
+
+    /// Basis axis of `n` functions, validated ([`Basis::new`]).
+    ///
+    /// # Errors
+    /// As [`Basis::new`].
+    pub fn basis(kind: BasisKind, lo: f64, hi: f64, n: usize) -> Result<Self> {
+        Ok(Axis::Basis(Basis::new(kind, lo, hi, n)?))
+    }
+
+    /// `true` for [`Axis::Basis`].
+    pub fn is_basis(&self) -> bool {
+        matches!(self, Axis::Basis(_))
     }
 
     /// Check the axis.
@@ -188,6 +208,7 @@ impl Axis {
                 Ok(())
             }
             Axis::Discrete(k) => check_n(*k),
+            Axis::Basis(b) => Basis::new(b.kind(), b.lo(), b.hi(), b.len()).map(|_| ()),
         }
     }
 
@@ -199,6 +220,7 @@ impl Axis {
             }
             Axis::Points(p) => p.len(),
             Axis::Discrete(k) => *k,
+            Axis::Basis(b) => b.len(),
         }
     }
 
@@ -220,6 +242,7 @@ impl Axis {
             | Axis::GaussLegendre { lo, hi, .. } => (*lo, *hi),
             Axis::Points(p) => (p[0], p[p.len() - 1]),
             Axis::Discrete(k) => (0.0, (*k as f64) - 1.0),
+            Axis::Basis(b) => (b.lo(), b.hi()),
         }
     }
 
@@ -251,12 +274,15 @@ impl Axis {
             }
             Axis::Points(p) => p[i],
             Axis::Discrete(_) => i as f64,
+            Axis::Basis(b) => b.nominal_nodes()[i],
         }
     }
 
-    /// All node coordinates, increasing (discrete: `0, 1, ..., k - 1`).
+    /// All node coordinates, increasing (discrete: `0, 1, ..., k - 1`; basis: the nominal
+    /// coordinates of [`Basis::nominal_nodes`], which carry no values).
     pub fn nodes(&self) -> Vec<f64> {
         match self {
+            Axis::Basis(b) => b.nominal_nodes(),
             Axis::GaussLegendre { lo, hi, n } => {
                 let rule = quadrature::gauss_legendre_rule(*n);
                 rule.0
@@ -269,9 +295,11 @@ impl Axis {
     }
 
     /// Quadrature weights for integrating over the axis: Gauss-Legendre weights, trapezoid
-    /// weights for other continuous axes, and ones for discrete axes (a sum).
+    /// weights for other continuous axes, ones for discrete axes (a sum), and the exact
+    /// integrals `int phi_i` on basis axes ([`Basis::integrals`]).
     pub fn weights(&self) -> Vec<f64> {
         match self {
+            Axis::Basis(b) => b.integrals(),
             Axis::GaussLegendre { lo, hi, n } => {
                 let rule = quadrature::gauss_legendre_rule(*n);
                 rule.1.iter().map(|w| 0.5 * (hi - lo) * w).collect()
@@ -295,7 +323,8 @@ impl Axis {
         }
     }
 
-    /// The same kind of axis with `n` nodes (discrete and explicit axes cannot be refined).
+    /// The same kind of axis with `n` nodes (discrete and explicit axes cannot be refined; a
+    /// basis axis gets `n` functions, which does not carry the weights over).
     ///
     /// # Errors
     /// [`Error::InvalidParam`] for discrete or explicit axes, or a bad `n`.
@@ -316,6 +345,7 @@ impl Axis {
                 hi: *hi,
                 n,
             },
+            Axis::Basis(b) => Axis::Basis(Basis::new(b.kind(), b.lo(), b.hi(), n)?),
             Axis::Points(_) | Axis::Discrete(_) => {
                 return Err(Error::param(
                     "grid",
@@ -383,6 +413,10 @@ impl Domain {
     /// Node coordinates of axis `k`.
     pub fn nodes(&self, k: usize) -> &[f64] {
         &self.nodes[k]
+    }
+    /// Whether some axis is a [`Axis::Basis`].
+    pub fn has_basis(&self) -> bool {
+        self.axes.iter().any(Axis::is_basis)
     }
 
     /// Write the point of multi-index `idx` into `x`.

@@ -31,7 +31,9 @@ impl Domain {
             .iter()
             .zip(modes)
             .map(|(a, &n)| match a {
-                Axis::Discrete(_) | Axis::Points(_) if n == a.len() => Ok(a.clone()),
+                Axis::Discrete(_) | Axis::Points(_) | Axis::Basis(_) if n == a.len() => {
+                    Ok(a.clone())
+                }
                 _ => a.with_len(n),
             })
             .collect::<Result<Vec<_>>>()?;
@@ -63,7 +65,7 @@ impl Domain {
                 Axis::Chebyshev { n, .. } | Axis::GaussLegendre { n, .. } => {
                     n.checked_mul(factor).ok_or_else(too_large)
                 }
-                Axis::Points(_) | Axis::Discrete(_) => Ok(a.len()),
+                Axis::Points(_) | Axis::Discrete(_) | Axis::Basis(_) => Ok(a.len()),
             })
             .collect::<Result<Vec<_>>>()?;
         self.with_modes(&modes)
@@ -107,10 +109,11 @@ impl TensorTrain {
         for k in 0..self.ndim() {
             let (old, new) = (domain.axis(k), new_domain.axis(k));
             let c = self.core(k);
-            if old.is_discrete() || new.is_discrete() {
+            if old.is_discrete() || new.is_discrete() || new.is_basis() {
                 if old != new {
                     return Err(Error::shape(format!(
-                        "axis {k}: discrete axes must be kept as they are, got {old:?} -> {new:?}"
+                        "axis {k}: discrete and basis axes must be kept as they are, got \
+                         {old:?} -> {new:?}"
                     )));
                 }
                 cores.push(c.to_owned());
@@ -125,11 +128,20 @@ impl TensorTrain {
             }
             let m = new_nodes.len();
             let mut core = Core::zeros(c.r0, m, c.r1);
+            let mut phi = vec![0.0; c.n];
             for (i, &v) in new_nodes.iter().enumerate() {
-                let st = axis_stencil(old, domain.nodes(k), v, interp);
+                // A basis axis projects onto the new nodes: slice i is W_k(v) = sum_j
+                // phi_j(v) G_k[:, j, :], F itself at the node.
+                let pairs: Vec<(usize, f64)> = match old {
+                    Axis::Basis(bs) => {
+                        bs.eval_into(v, &mut phi);
+                        phi.iter().copied().enumerate().filter(|p| p.1 != 0.0).collect()
+                    }
+                    _ => axis_stencil(old, domain.nodes(k), v, interp).pairs().collect(),
+                };
                 for b in 0..c.r1 {
                     let dst = &mut core.data[c.r0 * (i + m * b)..c.r0 * (i + m * b + 1)];
-                    for (src_i, w) in st.pairs() {
+                    for &(src_i, w) in &pairs {
                         let off = c.r0 * (src_i + c.n * b);
                         for (o, s) in dst.iter_mut().zip(&c.data[off..off + c.r0]) {
                             *o += w * s;

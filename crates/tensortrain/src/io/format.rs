@@ -1,5 +1,6 @@
 //! The binary model-file format (layout in the [`crate::io`] module docs).
 
+use crate::basis::{Basis, BasisKind};
 use crate::domain::{Axis, Domain, MAX_AXIS_NODES};
 use crate::error::{Error, Result};
 use crate::model::TtFunction;
@@ -10,13 +11,20 @@ use std::collections::BTreeMap;
 pub const MAGIC: [u8; 8] = *b"TTMODEL\0";
 
 /// The format version this library writes, and the newest it reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 const TAG_UNIFORM: u8 = 0;
 const TAG_CHEBYSHEV: u8 = 1;
 const TAG_GAUSS_LEGENDRE: u8 = 2;
 const TAG_POINTS: u8 = 3;
 const TAG_DISCRETE: u8 = 4;
+const TAG_BASIS: u8 = 5;
+
+/// Basis kind codes after [`TAG_BASIS`].
+const BASIS_LEGENDRE: u8 = 0;
+const BASIS_CHEBYSHEV: u8 = 1;
+const BASIS_BSPLINE: u8 = 2;
+const BASIS_FOURIER: u8 = 3;
 
 /// Bytes of the fixed preamble: magic, version, `d`.
 const PREAMBLE: usize = 8 + 4 + 8;
@@ -35,6 +43,7 @@ pub fn to_bytes(model: &TtFunction) -> Vec<u8> {
         .map(|a| match a {
             Axis::Points(p) => 1 + 8 + 8 * p.len(),
             Axis::Discrete(_) => 1 + 8,
+            Axis::Basis(_) => 2 + 8 + 8 + 8 + 8,
             _ => 1 + 8 + 8 + 8,
         })
         .sum();
@@ -43,7 +52,15 @@ pub fn to_bytes(model: &TtFunction) -> Vec<u8> {
     let meta_len: usize = metadata.iter().map(|(k, v)| 16 + k.len() + v.len()).sum();
     out.reserve(meta_len + 8);
     out.extend_from_slice(&MAGIC);
-    let version: u32 = if metadata.is_empty() { 1 } else { 2 };
+    // The oldest version that can hold the file, so that files without the newer features
+    // stay readable by older readers.
+    let version: u32 = if model.domain().has_basis() {
+        3
+    } else if metadata.is_empty() {
+        1
+    } else {
+        2
+    };
     out.extend_from_slice(&version.to_le_bytes());
     put_u64(&mut out, d);
     for &n in tt.modes() {
@@ -76,6 +93,20 @@ pub fn to_bytes(model: &TtFunction) -> Vec<u8> {
             Axis::Discrete(k) => {
                 out.push(TAG_DISCRETE);
                 put_u64(&mut out, *k);
+            }
+            Axis::Basis(b) => {
+                out.push(TAG_BASIS);
+                let (code, degree) = match b.kind() {
+                    BasisKind::Legendre => (BASIS_LEGENDRE, 0),
+                    BasisKind::Chebyshev => (BASIS_CHEBYSHEV, 0),
+                    BasisKind::BSpline { degree } => (BASIS_BSPLINE, degree),
+                    BasisKind::Fourier => (BASIS_FOURIER, 0),
+                };
+                out.push(code);
+                put_u64(&mut out, degree);
+                out.extend_from_slice(&b.lo().to_le_bytes());
+                out.extend_from_slice(&b.hi().to_le_bytes());
+                put_u64(&mut out, b.len());
             }
         }
     }
@@ -315,10 +346,33 @@ fn read_axis(cur: &mut Cursor<'_>, k: usize, mode: usize) -> Result<Axis> {
             Axis::Points(p)
         }
         TAG_DISCRETE => Axis::Discrete(cur.size("a category count")?),
+        TAG_BASIS => {
+            let code = cur.u8("a basis kind")?;
+            let degree = cur.size("a B-spline degree")?;
+            let lo = cur.f64("an axis bound")?;
+            let hi = cur.f64("an axis bound")?;
+            let n = cur.size("a basis size")?;
+            let kind = match code {
+                BASIS_LEGENDRE => BasisKind::Legendre,
+                BASIS_CHEBYSHEV => BasisKind::Chebyshev,
+                BASIS_BSPLINE => BasisKind::BSpline { degree },
+                BASIS_FOURIER => BasisKind::Fourier,
+                c => {
+                    return Err(format_err(format!(
+                        "axis {k} has unknown basis kind {c} (known: 0 legendre, 1 chebyshev, \
+                         2 bspline, 3 fourier)"
+                    )))
+                }
+            };
+            Axis::Basis(
+                Basis::new(kind, lo, hi, n)
+                    .map_err(|e| format_err(format!("axis {k}: invalid basis: {e}")))?,
+            )
+        }
         t => {
             return Err(format_err(format!(
                 "axis {k} has unknown kind tag {t} (known: 0 uniform, 1 chebyshev, \
-                 2 gauss-legendre, 3 points, 4 discrete)"
+                 2 gauss-legendre, 3 points, 4 discrete, 5 basis)"
             )))
         }
     };

@@ -20,12 +20,12 @@
 //! | offset | size | field |
 //! | --- | --- | --- |
 //! | 0 | 8 | magic `b"TTMODEL\0"` (`54 54 4d 4f 44 45 4c 00`) |
-//! | 8 | 4 | format version, `u32`: 1 without metadata, 2 ([`FORMAT_VERSION`]) with it |
+//! | 8 | 4 | format version, `u32`: 1 without metadata, 2 with it, 3 ([`FORMAT_VERSION`]) when an axis is a basis axis (tag 5) |
 //! | 12 | 8 | `d`, `u64`, `1 <= d` |
 //! | 20 | 8 `d` | modes `n_0 .. n_{d-1}`, `u64` each |
 //! | 20 + 8 `d` | 8 (`d` + 1) | ranks `r_0 .. r_d`, `u64` each, `r_0 = r_d = 1` |
 //! | 28 + 16 `d` | variable | `d` axis records, see below |
-//! | after the axes | variable | version 2 only: the metadata, see below |
+//! | after the axes | variable | versions 2 and 3: the metadata, see below |
 //! | after that | 8 `P` | the cores, `P = sum_k r_{k-1} n_k r_k` entries of `f64` |
 //! | last 4 | 4 | CRC-32 (IEEE, as zlib's `crc32`) of every byte before it, `u32` |
 //!
@@ -38,11 +38,13 @@
 //! | 2 | [`Axis::GaussLegendre`](crate::Axis::GaussLegendre) | as uniform |
 //! | 3 | [`Axis::Points`](crate::Axis::Points) | `n: u64`, then `n` nodes `f64` |
 //! | 4 | [`Axis::Discrete`](crate::Axis::Discrete) | `k: u64` |
+//! | 5 | [`Axis::Basis`](crate::Axis::Basis) (version 3) | kind `u8` (0 legendre, 1 chebyshev, 2 bspline, 3 fourier), B-spline degree `u64` (0 otherwise), `lo: f64`, `hi: f64`, `n: u64` (34 bytes in all) |
 //!
 //! The metadata ([`TtFunction::metadata`], plus the reserved entries such as
 //! [`crate::model::META_INTERP`]) is a `u64` count of entries followed by, for each entry
 //! in key order, the key and then the value, each a `u64` byte length and that many UTF-8
-//! bytes. A model without metadata is written as version 1, which older readers accept.
+//! bytes. A model without metadata is written as version 1, one without basis axes as
+//! version 2 at most, so that older readers accept every file they can represent.
 //!
 //! The node count of axis `k` must equal the mode `n_k`. Core `k` is stored as in memory
 //! (see [`crate::tt`]): column-major `(r_{k-1}, n_k, r_k)`, entry `(a, i, b)` at

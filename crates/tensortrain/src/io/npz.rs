@@ -57,7 +57,7 @@ fn npz_err(msg: impl std::fmt::Display) -> Error {
 /// Write `model` as an `.npz` file (layout in the module docs), atomically.
 ///
 /// # Errors
-/// [`Error::Io`] on write failure.
+/// [`Error::Io`] on write failure; [`Error::InvalidParam`] as [`to_npz_bytes`].
 pub fn export_npz(model: &TtFunction, path: impl AsRef<Path>) -> Result<()> {
     super::write_atomic(path.as_ref(), &to_npz_bytes(model)?)
 }
@@ -73,8 +73,19 @@ pub fn import_npz(path: impl AsRef<Path>) -> Result<TtFunction> {
 /// The bytes of the `.npz` file [`export_npz`] writes.
 ///
 /// # Errors
-/// [`Error::Io`] if the zip writer fails (it writes to memory, so only on a bug).
+/// [`Error::Io`] if the zip writer fails (it writes to memory, so only on a bug);
+/// [`Error::InvalidParam`] (`format`) for a model with basis axes, which `.npz` cannot
+/// describe (its `axes.npy` has no basis kind; save such a model as `.ttm`).
 pub fn to_npz_bytes(model: &TtFunction) -> Result<Vec<u8>> {
+    if let Some(k) = model.domain().axes().iter().position(|a| a.is_basis()) {
+        return Err(Error::param(
+            "format",
+            format!(
+                "axis {k} is a basis axis, which .npz cannot describe; save the model as .ttm \
+                 (or project it onto nodes first)"
+            ),
+        ));
+    }
     let tt = model.tt();
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let mut add = |name: String, bytes: Vec<u8>| -> Result<()> {
@@ -113,6 +124,7 @@ pub fn to_npz_bytes(model: &TtFunction) -> Result<Vec<u8>> {
             Axis::GaussLegendre { .. } => KIND_GAUSS_LEGENDRE,
             Axis::Points(_) => KIND_POINTS,
             Axis::Discrete(_) => KIND_DISCRETE,
+            Axis::Basis(_) => unreachable!("basis axes are refused above"),
         };
         let (lo, hi) = axis.bounds();
         axes.extend_from_slice(&[kind, lo, hi, axis.len() as f64]);

@@ -343,6 +343,44 @@ impl TtFunction {
         Ok(TtFunction::new(tt, Domain::new(free)?)?.with_interp(self.interp))
     }
 
+    /// `int F(x)^2 dx` over the domain in closed form (thesis eq. 2.21): exact Gram matrices
+    /// on basis axes, the axis quadrature on nodal axes ([`crate::basis::squared_integral`]);
+    /// the normalizer of the density `F^2 / Z`.
+    ///
+    /// # Errors
+    /// Only for internal inconsistencies (none expected).
+    pub fn squared_integral(&self) -> Result<f64> {
+        crate::basis::squared_integral(&self.tt, &self.domain)
+    }
+
+    /// The model with every basis axis replaced by a uniform axis of
+    /// [`crate::basis::projection_nodes`] nodes on the same interval, whose core holds `F` at
+    /// those nodes (`G'[:, j, :] = sum_i phi_i(u_j) G[:, i, :]`, exact at the nodes and
+    /// interpolated between them like any nodal model). Other axes, the interpolation and the
+    /// metadata are kept; a model without basis axes is returned as is.
+    ///
+    /// # Errors
+    /// [`Error::TooLarge`] if the projected cores exceed the memory limit.
+    pub fn projected(&self) -> Result<TtFunction> {
+        if !self.domain.has_basis() {
+            return Ok(self.clone());
+        }
+        let axes = self
+            .domain
+            .axes()
+            .iter()
+            .map(|a| match a {
+                Axis::Basis(b) => Axis::uniform(b.lo(), b.hi(), crate::basis::projection_nodes(b)),
+                a => Ok(a.clone()),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let domain = Domain::new(axes)?;
+        let tt = self.tt.refine(&self.domain, &domain, self.interp)?;
+        let mut f = TtFunction::new(tt, domain)?.with_interp(self.interp);
+        f.metadata = self.metadata.clone();
+        Ok(f)
+    }
+
     /// Write to `path`: numpy's `.npz` when the extension is `npz` (cores and nodes only; the
     /// metadata is not kept there), the native model file otherwise (see [`crate::io`]).
     ///

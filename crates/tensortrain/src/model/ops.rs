@@ -1,6 +1,11 @@
 //! Conditioning, search and sampling of a [`TtFunction`]: thin, checked entry points over
 //! [`crate::sample`] and [`crate::ttgo::search`] that know the domain (points in and out,
 //! which axes are continuous) and reuse the right-orthogonal form when the function has it.
+//!
+//! On a domain with basis axes ([`crate::basis`]) the search, the distribution and the
+//! samplers act on [`TtFunction::projected`] (each basis axis replaced by a uniform axis
+//! of [`crate::basis::projection_nodes`] nodes holding `F` there); indices and points they
+//! return refer to that projected grid. Conditioning contracts basis cores with `phi(x)`.
 
 use super::TtFunction;
 use crate::domain::{Domain, Interp};
@@ -133,6 +138,9 @@ impl TtFunction {
         params: &SearchParams,
         ws: &mut SearchWorkspace,
     ) -> Result<Vec<Found>> {
+        if self.domain.has_basis() {
+            return self.projected()?.top_k_with(params, ws);
+        }
         let p = self.search_params(params);
         p.validate(self.ndim())?;
         let prepared = self.prepared()?;
@@ -147,6 +155,9 @@ impl TtFunction {
     /// # Errors
     /// As [`TtFunction::top_k`].
     pub fn argmax_abs(&self, params: &SearchParams) -> Result<Found> {
+        if self.domain.has_basis() {
+            return self.projected()?.argmax_abs(params);
+        }
         let best = self
             .top_k(&params.clone().top_k(1))?
             .into_iter()
@@ -162,6 +173,9 @@ impl TtFunction {
     /// # Errors
     /// As [`TtFunction::top_k`].
     pub fn extrema(&self, params: &SearchParams) -> Result<FoundRange> {
+        if self.domain.has_basis() {
+            return self.projected()?.extrema(params);
+        }
         let p = self.search_params(params);
         let e = crate::ttgo::optima::extrema(&self.tt, &p)?;
         Ok(FoundRange {
@@ -176,6 +190,9 @@ impl TtFunction {
     /// # Errors
     /// As [`TtDistribution::new`].
     pub fn distribution(&self, kind: DensityKind) -> Result<TtDistribution> {
+        if self.domain.has_basis() {
+            return self.projected()?.distribution(kind);
+        }
         match kind {
             DensityKind::Squared if self.right_orthogonal => {
                 TtDistribution::squared_right_orthogonal(&self.tt)
@@ -196,6 +213,9 @@ impl TtFunction {
         kind: DensityKind,
         params: &SampleParams,
     ) -> Result<Vec<f64>> {
+        if self.domain.has_basis() {
+            return self.projected()?.sample(count, kind, params);
+        }
         // Indices and points, 8 bytes each.
         memory::check("count", memory::bytes(&[count, self.ndim(), 16]))?;
         self.distribution(kind)?
@@ -212,6 +232,9 @@ impl TtFunction {
         kind: DensityKind,
         params: &SampleParams,
     ) -> Result<Vec<usize>> {
+        if self.domain.has_basis() {
+            return self.projected()?.sample_idx(count, kind, params);
+        }
         memory::check("count", memory::bytes(&[count, self.ndim(), 8]))?;
         self.distribution(kind)?.sample(count, params)
     }

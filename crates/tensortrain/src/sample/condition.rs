@@ -118,7 +118,8 @@ impl TensorTrain {
 
     /// The TT over the remaining axes with the given `(axis, value)` pairs fixed, and the
     /// domain of those axes. Continuous axes are interpolated with `interp` exactly as in
-    /// [`TensorTrain::eval_points`]; discrete axes need a category.
+    /// [`TensorTrain::eval_points`]; discrete axes need a category; on a basis axis the core
+    /// is contracted with the basis values `phi(x)` (exact).
     ///
     /// ```
     /// use tensortrain::{Domain, Interp, TensorTrain};
@@ -145,9 +146,23 @@ impl TensorTrain {
         let mut axes = Vec::with_capacity(fixed.len());
         let mut weights = Vec::with_capacity(fixed.len());
         for &(k, x) in fixed {
-            let st = stencil_at(domain, k, x, interp, None)?;
+            match domain.axes().get(k) {
+                // A basis axis: the core contracted with phi(x), F itself at x_k = x.
+                Some(crate::domain::Axis::Basis(b)) => {
+                    crate::domain::check_coord(domain.axis(k), k, x).map_err(|e| match e {
+                        Error::OutOfDomain(msg) => {
+                            Error::OutOfDomain(format!("conditioning: {msg}"))
+                        }
+                        other => other,
+                    })?;
+                    weights.push(b.eval(x));
+                }
+                _ => {
+                    let st = stencil_at(domain, k, x, interp, None)?;
+                    weights.push(dense_weights(&st, self.modes()[k]));
+                }
+            }
             axes.push(k);
-            weights.push(dense_weights(&st, self.modes()[k]));
         }
         let free: Vec<_> = (0..self.ndim())
             .filter(|k| !axes.contains(k))

@@ -94,7 +94,7 @@ impl TtDistribution {
     ///
     /// # Errors
     /// As [`TtDistribution::sample`]; [`Error::Shape`] if the domain's node counts differ from
-    /// the modes.
+    /// the modes; [`Error::InvalidParam`] (`domain`) for a domain with basis axes.
     pub fn sample_points(
         &self,
         domain: &Domain,
@@ -110,6 +110,16 @@ impl TtDistribution {
                 self.modes(),
                 domain.modes()
             )));
+        }
+        if let Some(k) = domain.axes().iter().position(|a| a.is_basis()) {
+            return Err(Error::param(
+                "domain",
+                format!(
+                    "axis {k} is a basis axis, whose indices are functions, not points; sample \
+                     the model through TtFunction::sample (which projects it onto nodes) or \
+                     TtFunction::projected"
+                ),
+            ));
         }
         let idx = self.sample(count, params)?;
         let cells: Vec<Vec<f64>> = (0..d)
