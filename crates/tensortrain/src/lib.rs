@@ -85,6 +85,7 @@ pub mod basis;
 pub mod cross;
 pub mod domain;
 mod error;
+pub mod fit;
 pub mod func;
 pub mod gmm;
 pub mod io;

@@ -1,0 +1,405 @@
+//! Density estimation `p = F^2 / Z` by maximum likelihood (see the module docs of
+//! [`crate::fit`]), and [`Density`], a fitted density ready to evaluate and sample.
+
+use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
+use super::{
+    at_cap, check_enough, check_memory, check_points, groups, grow, orthogonalize_to_first,
+    ranks_of, split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord,
+    META_FIT_KIND,
+};
+use crate::basis::mass_matrix;
+use crate::domain::{Axis, Domain};
+use crate::error::{Error, Result};
+use crate::tt::{Core, TensorTrain};
+use crate::TtFunction;
+use rand_chacha::ChaCha8Rng;
+use rand::SeedableRng;
+use rayon::prelude::*;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+/// Row-major inverse of the lower Cholesky factor of the symmetric positive definite
+/// row-major `n x n` matrix `m`.
+fn inverse_cholesky(m: &[f64], n: usize, k: usize) -> Result<Vec<f64>> {
+    let mut l = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = m[i * n + j];
+            for p in 0..j {
+                s -= l[i * n + p] * l[j * n + p];
+            }
+            if i == j {
+                if !(s > 0.0) {
+                    return Err(Error::NotPositiveDefinite(format!(
+                        "the Gram matrix of axis {k} (pivot {i})"
+                    )));
+                }
+                l[i * n + i] = s.sqrt();
+            } else {
+                l[i * n + j] = s / l[j * n + j];
+            }
+        }
+    }
+    // Forward substitution, column by column of the identity.
+    let mut t = vec![0.0; n * n];
+    for c in 0..n {
+        for i in c..n {
+            let mut s = if i == c { 1.0 } else { 0.0 };
+            for p in c..i {
+                s -= l[i * n + p] * t[p * n + c];
+            }
+            t[i * n + c] = s / l[i * n + i];
+        }
+    }
+    Ok(t)
+}
+
+/// `mean_s log (A_s . g)^2` and `mean_s A_s / (A_s . g)` over `rows` (core `k`).
+#[allow(clippy::too_many_arguments)]
+fn pass(
+    feat: &Featurizer,
+    cores: &[Core],
+    k: usize,
+    x: &[f64],
+    rows: &[usize],
+    batch: usize,
+    g: &[f64],
+    want_grad: bool,
+) -> (f64, Vec<f64>) {
+    let p = g.len();
+    let parts: Vec<(f64, Vec<f64>)> = groups(rows, batch)
+        .par_iter()
+        .map(|grp| {
+            let mut ws = BatchWs::default();
+            let mut ll = 0.0;
+            let mut v = vec![0.0; if want_grad { p } else { 0 }];
+            let mut c = vec![0.0; batch];
+            for b in grp.chunks(batch) {
+                ws.load(feat, x, b);
+                ws.design(cores, k);
+                let m = b.len();
+                c[..m].fill(0.0);
+                for (j, &gj) in g.iter().enumerate() {
+                    let col = &ws.a[j * m..j * m + m];
+                    for s in 0..m {
+                        c[s] += col[s] * gj;
+                    }
+                }
+                for &cs in &c[..m] {
+                    ll += (cs * cs).ln();
+                }
+                if want_grad {
+                    for (j, vj) in v.iter_mut().enumerate() {
+                        let col = &ws.a[j * m..j * m + m];
+                        *vj += (0..m).map(|s| col[s] / c[s]).sum::<f64>();
+                    }
+                }
+            }
+            (ll, v)
+        })
+        .collect();
+    let n = rows.len() as f64;
+    let mut ll = 0.0;
+    let mut v = vec![0.0; if want_grad { p } else { 0 }];
+    for (l, pv) in parts {
+        ll += l;
+        for (t, x) in v.iter_mut().zip(&pv) {
+            *t += x;
+        }
+    }
+    v.iter_mut().for_each(|t| *t /= n);
+    (ll / n, v)
+}
+
+fn normalize(v: &mut [f64]) {
+    let s = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if s > 0.0 {
+        v.iter_mut().for_each(|x| *x /= s);
+    }
+}
+
+/// Ascent steps on core `k` (the centre, unit norm): see the module docs.
+fn ascend(
+    feat: &Featurizer,
+    cores: &mut [Core],
+    k: usize,
+    x: &[f64],
+    rows: &[usize],
+    p: &FitParams,
+) {
+    normalize(&mut cores[k].data);
+    let mut g = cores[k].data.clone();
+    let (mut ll, mut v) = pass(feat, cores, k, x, rows, p.batch, &g, true);
+    if !ll.is_finite() {
+        return;
+    }
+    for _ in 0..p.density_steps {
+        let mut cand = v.clone();
+        normalize(&mut cand);
+        let (mut lc, _) = pass(feat, cores, k, x, rows, p.batch, &cand, false);
+        if !(lc > ll) {
+            // Projected gradient 2 (v - g) (g . v = 1 on the sphere), with backtracking.
+            let mut eta = 0.5;
+            let mut ok = false;
+            for _ in 0..6 {
+                cand = g
+                    .iter()
+                    .zip(&v)
+                    .map(|(gi, vi)| gi + eta * 2.0 * (vi - gi))
+                    .collect();
+                normalize(&mut cand);
+                lc = pass(feat, cores, k, x, rows, p.batch, &cand, false).0;
+                if lc > ll {
+                    ok = true;
+                    break;
+                }
+                eta *= 0.25;
+            }
+            if !ok {
+                break;
+            }
+        }
+        let gain = lc - ll;
+        g = cand;
+        cores[k].data.copy_from_slice(&g);
+        let r = pass(feat, cores, k, x, rows, p.batch, &g, true);
+        ll = r.0;
+        v = r.1;
+        if gain < 1e-12 * ll.abs().max(1.0) {
+            break;
+        }
+    }
+    cores[k].data.copy_from_slice(&g);
+}
+
+/// Mean log-likelihood of the cores (centre at 0, orthonormal features) on `rows`.
+fn loglik(feat: &Featurizer, cores: &[Core], x: &[f64], rows: &[usize], batch: usize) -> f64 {
+    let z: f64 = cores[0].data.iter().map(|v| v * v).sum();
+    let lz = z.ln();
+    let s: f64 = groups(rows, batch)
+        .par_iter()
+        .map(|grp| {
+            let mut ws = BatchWs::default();
+            let mut out = vec![0.0; batch];
+            let mut s = 0.0;
+            for b in grp.chunks(batch) {
+                ws.load(feat, x, b);
+                ws.values(cores, &mut out);
+                s += out[..b.len()].iter().map(|f| (f * f).ln() - lz).sum::<f64>();
+            }
+            s
+        })
+        .collect::<Vec<f64>>()
+        .iter()
+        .sum();
+    s / rows.len() as f64
+}
+
+/// Maximum-likelihood TT density `p = F^2 / Z` of the samples `x` (row-major `N x d`) on
+/// `domain`, whose axes must be basis or discrete axes (see the module docs of
+/// [`crate::fit`]). The model returned has `Z = 1` up to rounding and the metadata
+/// `fit.kind = density`; wrap it in [`Density`] to evaluate `p` or sample.
+///
+/// # Errors
+/// As [`super::regress`]; [`Error::InvalidParam`] (`domain`) for a nodal axis (its
+/// interpolated `F^2` has no closed-form normalizer).
+pub fn fit_density(
+    domain: &Domain,
+    x: &[f64],
+    params: &FitParams,
+    mut observer: Option<FitObserver<'_>>,
+) -> Result<(TtFunction, FitReport)> {
+    let start = Instant::now();
+    params.validate()?;
+    if let Some(k) = domain
+        .axes()
+        .iter()
+        .position(|a| !(a.is_basis() || a.is_discrete()))
+    {
+        return Err(Error::param(
+            "domain",
+            format!("density estimation needs basis or discrete axes, but axis {k} is nodal"),
+        ));
+    }
+    let n = check_points(domain, x)?;
+    let modes = domain.modes();
+    let (train, val) = split(n, params.validation, params.seed);
+    check_enough(&modes, params, n, train.len())?;
+    check_memory(&modes, params)?;
+    let d = domain.ndim();
+    let mut transform = Vec::with_capacity(d);
+    for (k, a) in domain.axes().iter().enumerate() {
+        transform.push(match a {
+            Axis::Basis(_) => Some(inverse_cholesky(&mass_matrix(a), a.len(), k)?),
+            _ => None,
+        });
+    }
+    // The constant function in the orthonormal features: psi-coefficients T int(phi).
+    let mut cores: Vec<Core> = domain
+        .axes()
+        .iter()
+        .enumerate()
+        .map(|(k, a)| {
+            let ints = a.weights();
+            let nk = a.len();
+            let mut c = Core::zeros(1, nk, 1);
+            for i in 0..nk {
+                c.data[i] = match &transform[k] {
+                    Some(t) => (0..nk).map(|j| t[i * nk + j] * ints[j]).sum(),
+                    None => ints[i],
+                };
+            }
+            normalize(&mut c.data);
+            c
+        })
+        .collect();
+    let feat = Featurizer::new(domain, transform.clone());
+    let caps = rank_caps(&modes, params.max_rank);
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    for _ in 1..params.initial_rank {
+        grow(&mut cores, &caps, &mut rng);
+    }
+    orthogonalize_to_first(&mut cores);
+    let val_rows: &[usize] = if val.is_empty() { &train } else { &val };
+    let mut history = Vec::new();
+    let (mut losses, mut grown) = (Vec::new(), Vec::new());
+    let mut best: Option<(f64, f64, Vec<Core>)> = None;
+    let stop = loop {
+        for k in 0..d {
+            ascend(&feat, &mut cores, k, x, &train, params);
+            if k + 1 < d {
+                move_right(&mut cores, k);
+            }
+        }
+        for k in (1..d).rev() {
+            if k + 1 < d {
+                ascend(&feat, &mut cores, k, x, &train, params);
+            }
+            move_left(&mut cores, k);
+        }
+        if d > 1 {
+            ascend(&feat, &mut cores, 0, x, &train, params);
+        }
+        let tr = loglik(&feat, &cores, x, &train, params.batch);
+        let va = if val.is_empty() {
+            tr
+        } else {
+            loglik(&feat, &cores, x, val_rows, params.batch)
+        };
+        let rec = SweepRecord {
+            sweep: history.len() + 1,
+            ranks: ranks_of(&cores),
+            train: tr,
+            validation: va,
+            seconds: start.elapsed().as_secs_f64(),
+        };
+        if va.is_finite() && best.as_ref().is_none_or(|b| va > b.0) {
+            best = Some((va, tr, cores.clone()));
+        }
+        losses.push(if va.is_finite() { -va } else { f64::INFINITY });
+        let flow = observer.as_mut().map_or(ControlFlow::Continue(()), |o| o(&rec));
+        history.push(rec);
+        let decision = stop::decide(&losses, &grown, at_cap(&cores, &caps), false, params);
+        if flow.is_break() {
+            break FitStop::Observer;
+        }
+        match decision {
+            stop::Decision::Stop(s) => break s,
+            stop::Decision::Grow => grown.push(grow(&mut cores, &caps, &mut rng)),
+            stop::Decision::Continue => grown.push(false),
+        }
+    };
+    let (va, tr, mut cores) = best.ok_or_else(|| {
+        Error::Linalg(
+            "every sweep gave a zero density at some validation sample; widen the bounds or \
+             use a larger basis"
+                .into(),
+        )
+    })?;
+    // Z = ||G_0||^2 with the centre at 0: scale to Z = 1, then map psi -> phi weights.
+    normalize(&mut cores[0].data);
+    for (k, c) in cores.iter_mut().enumerate() {
+        if let Some(t) = &transform[k] {
+            let (r0, nk, r1) = (c.r0, c.n, c.r1);
+            let mut out = vec![0.0; c.data.len()];
+            for b in 0..r1 {
+                for i in 0..nk {
+                    for a in 0..r0 {
+                        out[a + r0 * (i + nk * b)] = (0..nk)
+                            .map(|j| t[j * nk + i] * c.data[a + r0 * (j + nk * b)])
+                            .sum();
+                    }
+                }
+            }
+            c.data = out;
+        }
+    }
+    let tt = TensorTrain::from_cores(cores)?;
+    let mut model = TtFunction::new(tt, domain.clone())?;
+    model.set_meta(META_FIT_KIND, "density")?;
+    let report = FitReport {
+        stop,
+        sweeps: history.len(),
+        ranks: model.ranks().to_vec(),
+        train: tr,
+        validation: va,
+        n_train: train.len(),
+        n_validation: val.len(),
+        history,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    Ok((model, report))
+}
+
+/// A TT density `p(x) = F(x)^2 / Z` with `Z = int F^2` in closed form (eq. 2.21).
+#[derive(Clone, Debug)]
+pub struct Density {
+    model: TtFunction,
+    z: f64,
+}
+
+impl Density {
+    /// The density of `F^2` for any model (fitted or not).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] (`model`) if `int F^2` is not positive and finite.
+    pub fn from_model(model: TtFunction) -> Result<Self> {
+        let z = model.squared_integral()?;
+        if !(z.is_finite() && z > 0.0) {
+            return Err(Error::param(
+                "model",
+                format!("int F^2 = {z}: the model is not a density"),
+            ));
+        }
+        Ok(Density { model, z })
+    }
+
+    /// The model `F`.
+    pub fn model(&self) -> &TtFunction {
+        &self.model
+    }
+
+    /// The normalizer `Z = int F^2`.
+    pub fn normalizer(&self) -> f64 {
+        self.z
+    }
+
+    /// `p(x)` at a row-major batch of points.
+    ///
+    /// # Errors
+    /// As [`TtFunction::eval_points`].
+    pub fn values(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let mut v = self.model.eval_points(x)?;
+        v.iter_mut().for_each(|f| *f = *f * *f / self.z);
+        Ok(v)
+    }
+
+    /// Mean `log p(x_s)` over a row-major batch of points.
+    ///
+    /// # Errors
+    /// As [`TtFunction::eval_points`].
+    pub fn mean_log_likelihood(&self, x: &[f64]) -> Result<f64> {
+        let v = self.values(x)?;
+        Ok(v.iter().map(|p| p.ln()).sum::<f64>() / v.len().max(1) as f64)
+    }
+}

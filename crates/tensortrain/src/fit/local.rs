@@ -1,0 +1,305 @@
+//! The local problems of the sweeps: features, interface vectors, design blocks and the
+//! orthogonality moves, shared by regression and density estimation.
+//!
+//! # Layout
+//! A mini-batch of `B` samples keeps, column-major: the features `w_j(x_s)` of every axis
+//! (`B x n_j` each), the left interfaces `L[s, a]` (`B x r_{k-1}`, the product of the cores
+//! before `k` at `x_s`), the right interfaces `R[s, b]` (`B x r_k`, the cores after `k`), and
+//! the local design block `A[s, a + r_{k-1} (i + n_k b)] = L[s, a] w_k(x_s)[i] R[s, b]`
+//! (`B x P`, `P = r_{k-1} n_k r_k`), whose column index is the position of entry
+//! `(a, i, b)` in core `k` ([`crate::tt`]). So the model's value at `x_s` is `A[s, :] . vec(G_k)`
+//! and nothing of size `N x P` is ever held: memory is `O(B P + P^2)` whatever `N` is.
+
+use crate::domain::{axis_stencil, Axis, Domain, Interp};
+use crate::linalg::qr_thin;
+use crate::tt::Core;
+use faer::{Mat, MatRef};
+
+/// Features of every axis: `phi(x)` on basis axes, one-hot on discrete axes, the linear
+/// interpolation stencil on nodal axes (as [`crate::TtFunction::eval_points`] does), each
+/// optionally multiplied by a fixed `n x n` matrix (density fitting uses `L^{-1}`, the inverse
+/// Cholesky factor of the Gram matrix, so that the features are orthonormal).
+#[derive(Clone, Debug)]
+pub(crate) struct Featurizer {
+    domain: Domain,
+    /// Row-major `n x n` per axis, `psi = T phi`.
+    transform: Vec<Option<Vec<f64>>>,
+    /// Scratch length: the largest mode.
+    pub(crate) nmax: usize,
+}
+
+impl Featurizer {
+    pub(crate) fn new(domain: &Domain, transform: Vec<Option<Vec<f64>>>) -> Self {
+        let nmax = domain.modes().into_iter().max().unwrap_or(1);
+        Featurizer {
+            domain: domain.clone(),
+            transform,
+            nmax,
+        }
+    }
+
+    pub(crate) fn ndim(&self) -> usize {
+        self.domain.ndim()
+    }
+
+    pub(crate) fn len(&self, k: usize) -> usize {
+        self.domain.axis(k).len()
+    }
+
+    /// Features of coordinate `x` on axis `k` into `out[..n_k]`; `tmp` is scratch of
+    /// length `>= n_k`.
+    pub(crate) fn eval(&self, k: usize, x: f64, out: &mut [f64], tmp: &mut [f64]) {
+        let axis = self.domain.axis(k);
+        let n = axis.len();
+        let raw: &mut [f64] = if self.transform[k].is_some() {
+            &mut tmp[..n]
+        } else {
+            &mut out[..n]
+        };
+        match axis {
+            Axis::Basis(b) => b.eval_into(x, raw),
+            a => {
+                raw.fill(0.0);
+                for (i, w) in axis_stencil(a, self.domain.nodes(k), x, Interp::Linear).pairs() {
+                    raw[i] += w;
+                }
+            }
+        }
+        if let Some(t) = &self.transform[k] {
+            for i in 0..n {
+                out[i] = (0..n).map(|j| t[i * n + j] * tmp[j]).sum();
+            }
+        }
+    }
+}
+
+/// Scratch of one mini-batch (see the module docs for the layout).
+#[derive(Default)]
+pub(crate) struct BatchWs {
+    /// Features, axis after axis: axis `j` at `feat_off[j] * B`.
+    feat: Vec<f64>,
+    feat_off: Vec<usize>,
+    tmp: Vec<f64>,
+    left: Vec<f64>,
+    right: Vec<f64>,
+    next: Vec<f64>,
+    /// The design block `B x P`.
+    pub(crate) a: Vec<f64>,
+    /// Rows in the block.
+    pub(crate) rows: usize,
+}
+
+impl BatchWs {
+    /// Features of the rows `rows` of `x` (row-major, `d` columns).
+    pub(crate) fn load(&mut self, f: &Featurizer, x: &[f64], rows: &[usize]) {
+        let d = f.ndim();
+        let b = rows.len();
+        self.rows = b;
+        self.feat_off.clear();
+        let mut off = 0;
+        for k in 0..d {
+            self.feat_off.push(off);
+            off += f.len(k);
+        }
+        self.feat.resize(off * b, 0.0);
+        self.tmp.resize(f.nmax, 0.0);
+        let mut w = vec![0.0; f.nmax];
+        for k in 0..d {
+            let n = f.len(k);
+            let base = self.feat_off[k] * b;
+            for (s, &r) in rows.iter().enumerate() {
+                f.eval(k, x[r * d + k], &mut w, &mut self.tmp);
+                for i in 0..n {
+                    self.feat[base + s + b * i] = w[i];
+                }
+            }
+        }
+    }
+
+    /// Left interfaces at core `k` into `self.left` (`B x r_{k-1}`).
+    fn left_interfaces(&mut self, cores: &[Core], k: usize) {
+        let b = self.rows;
+        self.left.clear();
+        self.left.resize(b, 1.0);
+        let mut r = 1;
+        for (j, c) in cores[..k].iter().enumerate() {
+            self.next.clear();
+            self.next.resize(b * c.r1, 0.0);
+            for bb in 0..c.r1 {
+                for i in 0..c.n {
+                    let o = (self.feat_off[j] + i) * b;
+                    for a in 0..r {
+                        let g = c.data[a + c.r0 * (i + c.n * bb)];
+                        if g == 0.0 {
+                            continue;
+                        }
+                        let (dst, src) = (bb * b, a * b);
+                        for s in 0..b {
+                            self.next[dst + s] += g * self.left[src + s] * self.feat[o + s];
+                        }
+                    }
+                }
+            }
+            std::mem::swap(&mut self.left, &mut self.next);
+            r = c.r1;
+        }
+    }
+
+    /// Right interfaces at core `k` into `self.right` (`B x r_k`).
+    fn right_interfaces(&mut self, cores: &[Core], k: usize) {
+        let b = self.rows;
+        self.right.clear();
+        self.right.resize(b, 1.0);
+        for j in (k + 1..cores.len()).rev() {
+            let c = &cores[j];
+            self.next.clear();
+            self.next.resize(b * c.r0, 0.0);
+            for bb in 0..c.r1 {
+                for i in 0..c.n {
+                    let o = (self.feat_off[j] + i) * b;
+                    for a in 0..c.r0 {
+                        let g = c.data[a + c.r0 * (i + c.n * bb)];
+                        if g == 0.0 {
+                            continue;
+                        }
+                        let (dst, src) = (a * b, bb * b);
+                        for s in 0..b {
+                            self.next[dst + s] += g * self.right[src + s] * self.feat[o + s];
+                        }
+                    }
+                }
+            }
+            std::mem::swap(&mut self.right, &mut self.next);
+        }
+    }
+
+    /// The design block of core `k` into `self.a` (`B x P`, column-major).
+    pub(crate) fn design(&mut self, cores: &[Core], k: usize) {
+        self.left_interfaces(cores, k);
+        self.right_interfaces(cores, k);
+        let b = self.rows;
+        let c = &cores[k];
+        let p = c.r0 * c.n * c.r1;
+        self.a.resize(b * p, 0.0);
+        for bb in 0..c.r1 {
+            let rr = &self.right[bb * b..bb * b + b];
+            for i in 0..c.n {
+                let o = (self.feat_off[k] + i) * b;
+                let w = &self.feat[o..o + b];
+                for a in 0..c.r0 {
+                    let l = &self.left[a * b..a * b + b];
+                    let col = a + c.r0 * (i + c.n * bb);
+                    let dst = &mut self.a[col * b..col * b + b];
+                    for s in 0..b {
+                        dst[s] = l[s] * w[s] * rr[s];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The model's values at the loaded rows (full contraction) into `out[..B]`.
+    pub(crate) fn values(&mut self, cores: &[Core], out: &mut [f64]) {
+        let d = cores.len();
+        self.left_interfaces(cores, d);
+        out[..self.rows].copy_from_slice(&self.left[..self.rows]);
+    }
+}
+
+/// Move the orthogonality centre from core `k` to `k + 1`: `G_k = Q R` (left unfolding),
+/// `G_k <- Q`, `G_{k+1} <- R G_{k+1}`.
+pub(crate) fn move_right(cores: &mut [Core], k: usize) {
+    let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
+    let a = MatRef::from_column_major_slice(&cores[k].data, r0 * n, r1);
+    let (q, r) = qr_thin(a);
+    let m = q.ncols();
+    let mut gk = Core::zeros(r0, n, m);
+    for j in 0..m {
+        for i in 0..r0 * n {
+            gk.data[i + r0 * n * j] = q[(i, j)];
+        }
+    }
+    let next = &cores[k + 1];
+    let (n2, r2) = (next.n, next.r1);
+    let c = MatRef::from_column_major_slice(&next.data, r1, n2 * r2);
+    let prod: Mat<f64> = &r * c;
+    let mut g2 = Core::zeros(m, n2, r2);
+    for j in 0..n2 * r2 {
+        for i in 0..m {
+            g2.data[i + m * j] = prod[(i, j)];
+        }
+    }
+    cores[k] = gk;
+    cores[k + 1] = g2;
+}
+
+/// Move the orthogonality centre from core `k` to `k - 1`: `G_k^T = Q R` (right unfolding),
+/// `G_k <- Q^T`, `G_{k-1} <- G_{k-1} R^T`.
+pub(crate) fn move_left(cores: &mut [Core], k: usize) {
+    let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
+    let a = MatRef::from_column_major_slice(&cores[k].data, r0, n * r1);
+    let at: Mat<f64> = a.transpose().to_owned();
+    let (q, r) = qr_thin(at.as_ref());
+    let m = q.ncols();
+    let mut gk = Core::zeros(m, n, r1);
+    for j in 0..n * r1 {
+        for i in 0..m {
+            gk.data[i + m * j] = q[(j, i)];
+        }
+    }
+    let prev = &cores[k - 1];
+    let (p0, pn) = (prev.r0, prev.n);
+    let c = MatRef::from_column_major_slice(&prev.data, p0 * pn, r0);
+    let prod: Mat<f64> = c * r.transpose();
+    let mut g0 = Core::zeros(p0, pn, m);
+    for j in 0..m {
+        for i in 0..p0 * pn {
+            g0.data[i + p0 * pn * j] = prod[(i, j)];
+        }
+    }
+    cores[k] = gk;
+    cores[k - 1] = g0;
+}
+
+/// Rank caps `min(prod n_{<=k}, prod n_{>k}, max_rank)` of every inner bond.
+pub(crate) fn rank_caps(modes: &[usize], max_rank: usize) -> Vec<usize> {
+    let d = modes.len();
+    (0..d.saturating_sub(1))
+        .map(|k| {
+            let left = modes[..=k]
+                .iter()
+                .fold(1usize, |p, &n| p.saturating_mul(n));
+            let right = modes[k + 1..]
+                .iter()
+                .fold(1usize, |p, &n| p.saturating_mul(n));
+            left.min(right).min(max_rank)
+        })
+        .collect()
+}
+
+/// Grow bond `k` to `new` (> current): zero columns in core `k`, rows drawn by `fill` in core
+/// `k + 1`, so the function is unchanged and the next local solve can use the new directions.
+pub(crate) fn grow_bond(cores: &mut [Core], k: usize, new: usize, fill: &mut dyn FnMut() -> f64) {
+    let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
+    if new <= r1 {
+        return;
+    }
+    let mut gk = Core::zeros(r0, n, new);
+    gk.data[..r0 * n * r1].copy_from_slice(&cores[k].data);
+    let next = &cores[k + 1];
+    let (n2, r2) = (next.n, next.r1);
+    let mut g2 = Core::zeros(new, n2, r2);
+    for b in 0..r2 {
+        for i in 0..n2 {
+            for a in 0..new {
+                g2.data[a + new * (i + n2 * b)] = if a < r1 {
+                    next.data[a + r1 * (i + n2 * b)]
+                } else {
+                    fill()
+                };
+            }
+        }
+    }
+    cores[k] = gk;
+    cores[k + 1] = g2;
+}

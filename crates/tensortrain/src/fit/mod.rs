@@ -1,0 +1,609 @@
+//! Data-driven tensor trains (thesis 2.10): regression and density estimation from samples
+//! with a TT of basis weights.
+//!
+//! The model is a [`TtFunction`] on a [`Domain`] whose axes are usually basis axes
+//! ([`crate::basis`]: Legendre, Chebyshev, B-spline, Fourier) or discrete axes (the delta
+//! basis), `F(x) = <W, Phi(x)>` (eq. 2.19-2.20): the same model type that cross builds, so
+//! a fitted model is evaluated, integrated, conditioned, sampled, searched and saved like
+//! any other.
+//!
+//! # Regression ([`regress`])
+//!
+//! Minimizes `sum_s (F(x_s) - y_s)^2 + lambda ||G_k||^2` by alternating least squares: one
+//! core `G_k` at a time, the others fixed in orthogonal form (left-orthogonal before `k`,
+//! right-orthogonal after), so that `F(x_s) = A[s, :] . vec(G_k)` is linear in the core
+//! ([`local`] has the layout) and the core solves the normal equations
+//! `(A^T A + lambda I) g = A^T y` (Cholesky, faer). A *sweep* updates cores `0..d-1` left to
+//! right and back. `A^T A` and `A^T y` are accumulated over mini-batches of
+//! [`FitParams::batch`] samples, computing features and interface vectors on the fly, so
+//! memory is `O(batch P + P^2)` for `P = r n r` whatever the number of samples; groups of
+//! batches run on rayon threads and their sums are added in a fixed order, so the model
+//! bytes do not depend on the thread count.
+//!
+//! **Ranks** start at [`FitParams::initial_rank`]; after a sweep whose validation error
+//! improved by less than [`FitParams::min_improvement`], every bond below its cap grows by
+//! one (zero new columns in core `k`, random new rows in core `k + 1`: the function is
+//! unchanged and the next solve can use the new directions). The model returned is the one
+//! of the best validation error seen.
+//!
+//! # Density estimation ([`fit_density`])
+//!
+//! `p(x) = F(x)^2 / Z` with `Z = int F^2` in closed form (eq. 2.21). Internally every axis
+//! uses the orthonormalized features `psi = L^{-1} phi` (`M = L L^T` the Gram matrix of the
+//! axis), so with the cores outside `k` orthogonal, `Z = ||G_k||^2`. The local problem
+//! "maximize the mean of `log (A[s, :] . g)^2` over the unit sphere" is solved by
+//! [`FitParams::density_steps`] Riemannian ascent steps per core: the fixed-point step
+//! `g <- normalize(mean_s A[s, :] / (A[s, :] . g))` (the stationarity condition of the
+//! Lagrangian) when it increases the likelihood, otherwise a projected gradient step with
+//! backtracking. The weights are mapped back to the basis `phi` and scaled so that `Z = 1`;
+//! the model's metadata says `fit.kind = density`.
+//!
+//! # Stopping (in this order, after each sweep)
+//! 1. regression: the validation relative RMSE is at most [`FitParams::tolerance`]
+//!    ([`FitStop::Converged`]);
+//! 2. [`FitParams::max_sweeps`] sweeps ([`FitStop::MaxSweeps`]);
+//! 3. at the rank cap, [`FitParams::patience`] sweeps without a new best validation score
+//!    ([`FitStop::NoImprovement`]);
+//! 4. the observer returns `Break` ([`FitStop::Observer`]).
+//!
+//! Errors are relative RMSE `||F - y|| / ||y||` (absolute RMSE when every target is 0);
+//! log-likelihoods are means per sample of `log p(x_s)`.
+//!
+//! # Example
+//!
+//! ```
+//! use tensortrain::basis::BasisKind;
+//! use tensortrain::fit::{regress, FitParams};
+//! use tensortrain::{Axis, Domain};
+//!
+//! // y = x0 * x1 + x1^2 on [-1, 1]^2: rank 2 in a Legendre basis of 3 functions.
+//! let mut x = Vec::new();
+//! let mut y = Vec::new();
+//! for i in 0..400 {
+//!     let (a, b) = ((i % 20) as f64 / 9.5 - 1.0, (i / 20) as f64 / 9.5 - 1.0);
+//!     x.extend([a, b]);
+//!     y.push(a * b + b * b);
+//! }
+//! let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, -1.0, 1.0, 3)?; 2])?;
+//! let (model, report) = regress(&dom, &x, &y, &FitParams::default().max_rank(2))?;
+//! assert!(report.validation < 1e-10);
+//! assert!((model.eval_points(&[0.5, -0.5])?[0] - 0.0).abs() < 1e-10);
+//! # Ok::<(), tensortrain::Error>(())
+//! ```
+
+mod density;
+mod local;
+mod params;
+mod stop;
+
+pub use density::{fit_density, Density};
+pub use params::*;
+pub use stop::FitStop;
+
+use crate::domain::{check_coord, Domain};
+use crate::error::{Error, Result};
+use crate::memory;
+use crate::tt::{Core, TensorTrain};
+use crate::TtFunction;
+use faer::linalg::matmul::matmul;
+use faer::linalg::solvers::Solve;
+use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use local::{grow_bond, move_left, move_right, rank_caps, BatchWs, Featurizer};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+/// The metadata key that marks what a fit produced (`regression` or `density`).
+pub const META_FIT_KIND: &str = "fit.kind";
+
+/// Batches per parallel group (the unit whose partial sums are added in a fixed order).
+const GROUP_BATCHES: usize = 8;
+
+/// What the observer sees after each sweep (and what the report keeps).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRecord {
+    /// Sweep number, from 1.
+    pub sweep: usize,
+    /// Ranks `r_0..r_d` during the sweep.
+    pub ranks: Vec<usize>,
+    /// Training score: relative RMSE (regression) or mean log-likelihood (density).
+    pub train: f64,
+    /// Validation score, same unit.
+    pub validation: f64,
+    /// Seconds since the start.
+    pub seconds: f64,
+}
+
+/// What a fit returns beside the model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitReport {
+    /// Why it stopped.
+    pub stop: FitStop,
+    /// Sweeps run.
+    pub sweeps: usize,
+    /// Ranks of the returned (best) model.
+    pub ranks: Vec<usize>,
+    /// Training score of the returned model (relative RMSE or mean log-likelihood).
+    pub train: f64,
+    /// Validation score of the returned model.
+    pub validation: f64,
+    /// Samples used for training and for validation.
+    pub n_train: usize,
+    /// Held-out samples (0 when validating on the training set).
+    pub n_validation: usize,
+    /// Every sweep, in order.
+    pub history: Vec<SweepRecord>,
+    /// Wall time in seconds.
+    pub seconds: f64,
+}
+
+impl std::fmt::Display for FitReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} sweeps ({}), ranks {:?}, train {:.3e}, validation {:.3e}, {} + {} samples, {:.2} s",
+            self.sweeps,
+            self.stop.name(),
+            self.ranks,
+            self.train,
+            self.validation,
+            self.n_train,
+            self.n_validation,
+            self.seconds
+        )
+    }
+}
+
+/// An observer of the sweeps; `Break` stops the fit (the best model so far is returned).
+pub type FitObserver<'a> = &'a mut dyn FnMut(&SweepRecord) -> ControlFlow<()>;
+
+/// Check a row-major sample matrix against the domain: shape, finite values (naming the
+/// row and column), every coordinate inside its axis.
+fn check_points(domain: &Domain, x: &[f64]) -> Result<usize> {
+    let d = domain.ndim();
+    if x.is_empty() {
+        return Err(Error::param("data", "no samples"));
+    }
+    if x.len() % d != 0 {
+        return Err(Error::shape(format!(
+            "the samples have {} values, not a multiple of the {d} axes",
+            x.len()
+        )));
+    }
+    for (r, row) in x.chunks_exact(d).enumerate() {
+        for (k, &v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::param(
+                    "data",
+                    format!("row {r}, column {k} is {v}; remove or impute non-finite values"),
+                ));
+            }
+            check_coord(domain.axis(k), k, v).map_err(|e| match e {
+                Error::OutOfDomain(m) => Error::OutOfDomain(format!("row {r}: {m}")),
+                e => e,
+            })?;
+        }
+    }
+    Ok(x.len() / d)
+}
+
+/// Deterministic split: `(train, validation)` row indices, each sorted.
+fn split(n: usize, share: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
+    let nv = ((n as f64) * share).floor() as usize;
+    if nv == 0 {
+        return ((0..n).collect(), Vec::new());
+    }
+    let mut idx: Vec<usize> = (0..n).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ SPLIT_STREAM);
+    for i in (1..n).rev() {
+        let j = rng.random_range(0..=i);
+        idx.swap(i, j);
+    }
+    let mut val = idx[..nv].to_vec();
+    let mut train = idx[nv..].to_vec();
+    val.sort_unstable();
+    train.sort_unstable();
+    (train, val)
+}
+
+/// Separates the split's random stream from the initial cores'.
+const SPLIT_STREAM: u64 = 0x5eed_5011_7000_0001;
+
+/// The largest local problem `max_k r_{k-1} n_k r_k` at the rank caps: the fewest training
+/// samples that determine every core.
+pub fn min_samples(modes: &[usize], max_rank: usize) -> usize {
+    let caps = rank_caps(modes, max_rank);
+    (0..modes.len())
+        .map(|k| {
+            let r0 = if k == 0 { 1 } else { caps[k - 1] };
+            let r1 = if k + 1 == modes.len() { 1 } else { caps[k] };
+            r0 * modes[k] * r1
+        })
+        .max()
+        .unwrap_or(1)
+}
+
+/// Check that the training set determines the local problems at the largest rank.
+fn check_enough(modes: &[usize], p: &FitParams, n: usize, n_train: usize) -> Result<()> {
+    let need = min_samples(modes, p.max_rank);
+    if n_train < need {
+        let total = ((need as f64) / (1.0 - p.validation)).ceil() as usize;
+        return Err(Error::param(
+            "samples",
+            format!(
+                "{n} samples ({n_train} for training) are too few for rank {} with modes \
+                 {modes:?}: the largest core has {need} weights, so at least {total} samples \
+                 are needed ({need} for training); give more samples, or lower the rank or \
+                 the basis size",
+                p.max_rank
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The initial cores: ranks `initial_rank` (capped), entries i.i.d. normal with variance
+/// `1 / (r_{k-1} n_k)`, so that values stay O(1) whatever the basis.
+fn initial_cores(modes: &[usize], p: &FitParams, rng: &mut ChaCha8Rng) -> Vec<Core> {
+    let d = modes.len();
+    let caps = rank_caps(modes, p.initial_rank);
+    let mut ranks = vec![1];
+    ranks.extend(caps);
+    ranks.push(1);
+    (0..d)
+        .map(|k| {
+            let (r0, n, r1) = (ranks[k], modes[k], ranks[k + 1]);
+            let scale = 1.0 / ((r0 * n) as f64).sqrt();
+            let data = (0..r0 * n * r1).map(|_| scale * normal(rng)).collect();
+            Core { r0, n, r1, data }
+        })
+        .collect()
+}
+
+/// A standard normal draw (Box-Muller; the library's only need for one here).
+pub(crate) fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u: f64 = rng.random::<f64>().max(f64::MIN_POSITIVE);
+    let v: f64 = rng.random();
+    (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+}
+
+/// Bring cores `1..d` to right-orthogonal form (centre at core 0).
+fn orthogonalize_to_first(cores: &mut [Core]) {
+    for k in (1..cores.len()).rev() {
+        move_left(cores, k);
+    }
+}
+
+/// Grow every bond below its cap by one, then restore the centre at core 0.
+fn grow(cores: &mut [Core], caps: &[usize], rng: &mut ChaCha8Rng) -> bool {
+    let mut grown = false;
+    for k in 0..cores.len() - 1 {
+        let r = cores[k].r1;
+        if r < caps[k] {
+            let scale = 1.0 / (r as f64 + 1.0).sqrt();
+            grow_bond(cores, k, r + 1, &mut || 1e-2 * scale * normal(rng));
+            grown = true;
+        }
+    }
+    if grown {
+        orthogonalize_to_first(cores);
+    }
+    grown
+}
+
+fn ranks_of(cores: &[Core]) -> Vec<usize> {
+    let mut r = vec![1];
+    r.extend(cores.iter().map(|c| c.r1));
+    r
+}
+
+fn at_cap(cores: &[Core], caps: &[usize]) -> bool {
+    cores[..cores.len() - 1]
+        .iter()
+        .zip(caps)
+        .all(|(c, &cap)| c.r1 >= cap)
+}
+
+/// Groups of rows: consecutive chunks of `GROUP_BATCHES * batch` rows.
+fn groups(rows: &[usize], batch: usize) -> Vec<&[usize]> {
+    rows.chunks(batch * GROUP_BATCHES).collect()
+}
+
+/// `A^T A` (column-major `P x P`) and `A^T y` of core `k` over `rows`.
+fn normal_equations(
+    feat: &Featurizer,
+    cores: &[Core],
+    k: usize,
+    x: &[f64],
+    y: &[f64],
+    rows: &[usize],
+    batch: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let c = &cores[k];
+    let p = c.r0 * c.n * c.r1;
+    let partial = |g: &[usize]| {
+        let mut ws = BatchWs::default();
+        let mut gram = vec![0.0; p * p];
+        let mut rhs = vec![0.0; p];
+        let mut yb = Vec::with_capacity(batch);
+        for b in g.chunks(batch) {
+            ws.load(feat, x, b);
+            ws.design(cores, k);
+            let m = b.len();
+            let a = MatRef::from_column_major_slice(&ws.a[..m * p], m, p);
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut gram, p, p),
+                Accum::Add,
+                a.transpose(),
+                a,
+                1.0,
+                Par::Seq,
+            );
+            yb.clear();
+            yb.extend(b.iter().map(|&r| y[r]));
+            let yv = MatRef::from_column_major_slice(&yb, m, 1);
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut rhs, p, 1),
+                Accum::Add,
+                a.transpose(),
+                yv,
+                1.0,
+                Par::Seq,
+            );
+        }
+        (gram, rhs)
+    };
+    let gs = groups(rows, batch);
+    let mut gram = vec![0.0; p * p];
+    let mut rhs = vec![0.0; p];
+    // Waves of as many groups as threads; partial sums are added in group order, so the
+    // result does not depend on the thread count.
+    let wave = rayon::current_num_threads().max(1);
+    for w in gs.chunks(wave) {
+        let parts: Vec<(Vec<f64>, Vec<f64>)> = w.par_iter().map(|g| partial(g)).collect();
+        for (pg, pr) in parts {
+            for (t, v) in gram.iter_mut().zip(&pg) {
+                *t += v;
+            }
+            for (t, v) in rhs.iter_mut().zip(&pr) {
+                *t += v;
+            }
+        }
+    }
+    (gram, rhs)
+}
+
+/// Solve `(G + lambda I) g = rhs`, `lambda = ridge * mean(diag G)`; if the Cholesky
+/// factorization fails (a singular `G` with `ridge = 0`), the ridge grows tenfold from
+/// `eps`, at most 12 times.
+fn solve_ridge(gram: &[f64], rhs: &[f64], p: usize, ridge: f64) -> Result<Vec<f64>> {
+    let mean_diag = (0..p).map(|i| gram[i * p + i]).sum::<f64>() / p as f64;
+    let scale = if mean_diag > 0.0 { mean_diag } else { 1.0 };
+    let mut rel = ridge;
+    for _ in 0..13 {
+        let mut m = Mat::<f64>::zeros(p, p);
+        for j in 0..p {
+            for i in 0..p {
+                m[(i, j)] = gram[i + p * j];
+            }
+            m[(j, j)] += rel * scale;
+        }
+        if let Ok(llt) = m.llt(Side::Lower) {
+            let mut sol = Mat::<f64>::zeros(p, 1);
+            for i in 0..p {
+                sol[(i, 0)] = rhs[i];
+            }
+            llt.solve_in_place(sol.as_mut());
+            let g: Vec<f64> = (0..p).map(|i| sol[(i, 0)]).collect();
+            crate::linalg::clear_avx_upper();
+            if g.iter().all(|v| v.is_finite()) {
+                return Ok(g);
+            }
+        }
+        rel = if rel == 0.0 { f64::EPSILON } else { rel * 10.0 };
+    }
+    Err(Error::Linalg(format!(
+        "the {p} x {p} normal equations stay singular with a ridge of {rel:e}; the data may \
+         not determine the model (too few distinct samples per axis)"
+    )))
+}
+
+/// Relative RMSE of the cores on `rows` (absolute when the targets there are all 0).
+fn rel_rmse(
+    feat: &Featurizer,
+    cores: &[Core],
+    x: &[f64],
+    y: &[f64],
+    rows: &[usize],
+    batch: usize,
+) -> f64 {
+    let gs = groups(rows, batch);
+    let sums: Vec<(f64, f64)> = gs
+        .par_iter()
+        .map(|g| {
+            let mut ws = BatchWs::default();
+            let mut out = vec![0.0; batch];
+            let (mut e, mut t) = (0.0, 0.0);
+            for b in g.chunks(batch) {
+                ws.load(feat, x, b);
+                ws.values(cores, &mut out);
+                for (s, &r) in b.iter().enumerate() {
+                    e += (out[s] - y[r]).powi(2);
+                    t += y[r] * y[r];
+                }
+            }
+            (e, t)
+        })
+        .collect();
+    let (e, t) = sums
+        .iter()
+        .fold((0.0, 0.0), |acc, v| (acc.0 + v.0, acc.1 + v.1));
+    if t > 0.0 {
+        (e / t).sqrt()
+    } else {
+        (e / rows.len().max(1) as f64).sqrt()
+    }
+}
+
+/// Memory of one local solve: the Gram matrices of a wave of groups and their design blocks.
+fn check_memory(modes: &[usize], p: &FitParams) -> Result<()> {
+    let pmax = min_samples(modes, p.max_rank);
+    let threads = rayon::current_num_threads().max(1);
+    let bytes = memory::bytes(&[pmax, pmax, threads + 2, 8])
+        .saturating_add(memory::bytes(&[p.batch, pmax, threads, 8]));
+    memory::check("max_rank", bytes)
+}
+
+/// Least-squares TT regression of `y` on the points `x` (row-major `N x d`) over `domain`,
+/// by ALS with rank growth and early stopping (see the module docs).
+///
+/// # Errors
+/// [`Error::InvalidParam`]: parameters out of range; no samples, or a non-finite value
+/// (`data`, naming row and column); too few training samples for the largest core
+/// (`samples`, naming the minimum). [`Error::Shape`] for `x`/`y` lengths that disagree
+/// with `domain`; [`Error::OutOfDomain`] for a point outside the domain (naming the row);
+/// [`Error::TooLarge`] when the local problems exceed the memory limit;
+/// [`Error::Linalg`] if a local problem stays singular.
+pub fn regress(
+    domain: &Domain,
+    x: &[f64],
+    y: &[f64],
+    params: &FitParams,
+) -> Result<(TtFunction, FitReport)> {
+    regress_observed(domain, x, y, params, None)
+}
+
+/// [`regress`] with an observer called after every sweep.
+///
+/// # Errors
+/// As [`regress`].
+pub fn regress_observed(
+    domain: &Domain,
+    x: &[f64],
+    y: &[f64],
+    params: &FitParams,
+    mut observer: Option<FitObserver<'_>>,
+) -> Result<(TtFunction, FitReport)> {
+    let start = Instant::now();
+    params.validate()?;
+    let n = check_points(domain, x)?;
+    if y.len() != n {
+        return Err(Error::shape(format!(
+            "{n} samples but {} targets; give one target per sample",
+            y.len()
+        )));
+    }
+    if let Some(r) = y.iter().position(|v| !v.is_finite()) {
+        return Err(Error::param(
+            "data",
+            format!("the target of row {r} is {}; remove or impute it", y[r]),
+        ));
+    }
+    let modes = domain.modes();
+    let (train, val) = split(n, params.validation, params.seed);
+    check_enough(&modes, params, n, train.len())?;
+    check_memory(&modes, params)?;
+    let val_rows: &[usize] = if val.is_empty() { &train } else { &val };
+    let feat = Featurizer::new(domain, vec![None; domain.ndim()]);
+    let caps = rank_caps(&modes, params.max_rank);
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let mut cores = initial_cores(&modes, params, &mut rng);
+    orthogonalize_to_first(&mut cores);
+    let d = cores.len();
+    let mut history = Vec::new();
+    let (mut losses, mut grown) = (Vec::new(), Vec::new());
+    let mut best: Option<(f64, f64, Vec<Core>)> = None;
+    let solve = |cores: &mut Vec<Core>, k: usize| -> Result<()> {
+        let (gram, rhs) = normal_equations(&feat, cores, k, x, y, &train, params.batch);
+        let c = &cores[k];
+        let g = solve_ridge(&gram, &rhs, c.r0 * c.n * c.r1, params.ridge)?;
+        cores[k].data.copy_from_slice(&g);
+        Ok(())
+    };
+    let stop = loop {
+        // One sweep: cores 0..d-1 left to right, then back to 1 (the centre ends at 0).
+        for k in 0..d {
+            solve(&mut cores, k)?;
+            if k + 1 < d {
+                move_right(&mut cores, k);
+            }
+        }
+        for k in (1..d).rev() {
+            if k + 1 < d {
+                solve(&mut cores, k)?;
+            }
+            move_left(&mut cores, k);
+        }
+        if d > 1 {
+            solve(&mut cores, 0)?;
+        }
+        let tr = rel_rmse(&feat, &cores, x, y, &train, params.batch);
+        let va = if val.is_empty() {
+            tr
+        } else {
+            rel_rmse(&feat, &cores, x, y, val_rows, params.batch)
+        };
+        let rec = SweepRecord {
+            sweep: history.len() + 1,
+            ranks: ranks_of(&cores),
+            train: tr,
+            validation: va,
+            seconds: start.elapsed().as_secs_f64(),
+        };
+        if best.as_ref().is_none_or(|b| va < b.0) {
+            best = Some((va, tr, cores.clone()));
+        }
+        losses.push(va);
+        let flow = observer.as_mut().map_or(ControlFlow::Continue(()), |o| o(&rec));
+        history.push(rec);
+        let decision = stop::decide(
+            &losses,
+            &grown,
+            at_cap(&cores, &caps),
+            va <= params.tolerance,
+            params,
+        );
+        if flow.is_break() {
+            break FitStop::Observer;
+        }
+        match decision {
+            stop::Decision::Stop(s) => break s,
+            stop::Decision::Grow => grown.push(grow(&mut cores, &caps, &mut rng)),
+            stop::Decision::Continue => grown.push(false),
+        }
+    };
+    let (va, tr, cores) = best.expect("at least one sweep ran");
+    let tt = TensorTrain::from_cores(cores)?;
+    let mut model = TtFunction::new(tt, domain.clone())?;
+    model.set_meta(META_FIT_KIND, "regression")?;
+    let report = FitReport {
+        stop,
+        sweeps: history.len(),
+        ranks: model.ranks().to_vec(),
+        train: tr,
+        validation: va,
+        n_train: train.len(),
+        n_validation: val.len(),
+        history,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    Ok((model, report))
+}
+
+/// Evaluate a fitted model: `F(x)` for a regression, the normalized density `p(x)` for a
+/// model whose metadata says `fit.kind = density` ([`Density::values`]).
+///
+/// # Errors
+/// As [`TtFunction::eval_points`].
+pub fn fitted_values(model: &TtFunction, x: &[f64]) -> Result<Vec<f64>> {
+    if model.meta(META_FIT_KIND) == Some("density") {
+        Density::from_model(model.clone())?.values(x)
+    } else {
+        model.eval_points(x)
+    }
+}
+
+#[cfg(test)]
+mod tests;

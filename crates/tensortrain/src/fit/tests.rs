@@ -1,0 +1,225 @@
+use super::*;
+use crate::basis::BasisKind;
+use crate::domain::Axis;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// `n` uniform points on the domain's box (discrete axes: uniform categories).
+fn points(domain: &Domain, n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut x = Vec::with_capacity(n * domain.ndim());
+    for _ in 0..n {
+        for a in domain.axes() {
+            let (lo, hi) = a.bounds();
+            x.push(if a.is_discrete() {
+                rng.random_range(0..a.len()) as f64
+            } else {
+                rng.random_range(lo..=hi)
+            });
+        }
+    }
+    x
+}
+
+/// Exact-recovery fixture: a random TT of weights with inner ranks `ranks` on `domain`.
+fn target(domain: &Domain, ranks: &[usize], seed: u64) -> TtFunction {
+    let tt = TensorTrain::random(&domain.modes(), ranks, seed).unwrap();
+    TtFunction::new(tt, domain.clone()).unwrap()
+}
+
+/// The relative error that ALS through the normal equations can reach on exact data:
+/// solving `A^T A g = A^T y` loses `eps * cond(A)^2`; with orthogonal interface cores and an
+/// orthonormal (or well-conditioned) basis on uniform samples `cond(A) <~ 30` per local
+/// problem, so `1e3 eps`, and the sweeps add one such error per core: `1e3 * d * eps`.
+fn exact_tol(d: usize) -> f64 {
+    1e3 * d as f64 * f64::EPSILON
+}
+
+#[test]
+fn recovers_a_function_in_the_span_to_machine_precision() {
+    for kind in [BasisKind::Legendre, BasisKind::BSpline { degree: 2 }] {
+        let dom = Domain::new(vec![Axis::basis(kind, -1.0, 2.0, 5).unwrap(); 4]).unwrap();
+        let f = target(&dom, &[3, 3, 3], 11);
+        let x = points(&dom, 3000, 1);
+        let y = f.eval_points(&x).unwrap();
+        let p = FitParams::default().max_rank(3).ridge(0.0).seed(5);
+        let (g, rep) = regress(&dom, &x, &y, &p).unwrap();
+        assert_eq!(rep.stop, FitStop::Converged, "{kind:?}: {rep}");
+        assert!(rep.validation < exact_tol(4), "{kind:?}: {rep}");
+        assert_eq!(g.ranks(), &[1, 3, 3, 3, 1]);
+        // Off the samples too: the weights themselves are recovered.
+        let xt = points(&dom, 200, 2);
+        let (a, b) = (g.eval_points(&xt).unwrap(), f.eval_points(&xt).unwrap());
+        let num: f64 = a.iter().zip(&b).map(|(u, v)| (u - v).powi(2)).sum();
+        let den: f64 = b.iter().map(|v| v * v).sum();
+        assert!((num / den).sqrt() < 10.0 * exact_tol(4), "{kind:?}");
+    }
+}
+
+#[test]
+fn a_rank_too_small_cannot_reach_the_tolerance() {
+    let dom = Domain::new(vec![Axis::basis(BasisKind::Chebyshev, 0.0, 1.0, 4).unwrap(); 3]).unwrap();
+    let f = target(&dom, &[3, 3], 3);
+    let x = points(&dom, 1500, 4);
+    let y = f.eval_points(&x).unwrap();
+    let (_, rep) = regress(&dom, &x, &y, &FitParams::default().max_rank(2)).unwrap();
+    assert_eq!(rep.stop, FitStop::NoImprovement, "{rep}");
+    assert!(rep.validation > 1e-3, "{rep}");
+    // ...and the ranks grew from 1 to the cap on the way.
+    assert_eq!(rep.history[0].ranks, vec![1, 1, 1, 1]);
+    assert_eq!(rep.ranks, vec![1, 2, 2, 1]);
+}
+
+#[test]
+fn discrete_axis_acts_as_a_category_in_regression() {
+    // y = a different polynomial of x for each of 3 categories: rank 3, exact.
+    let dom = Domain::new(vec![
+        Axis::discrete(3).unwrap(),
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap(),
+    ])
+    .unwrap();
+    let x = points(&dom, 600, 9);
+    let f = |c: f64, t: f64| match c as usize {
+        0 => 1.0 + t,
+        1 => t * t * t - 2.0,
+        _ => 3.0 * t * t,
+    };
+    let y: Vec<f64> = x.chunks(2).map(|p| f(p[0], p[1])).collect();
+    let (g, rep) = regress(&dom, &x, &y, &FitParams::default().max_rank(3).ridge(0.0)).unwrap();
+    assert!(rep.validation < exact_tol(2), "{rep}");
+    for c in 0..3 {
+        let v = g.eval_points(&[c as f64, 0.3]).unwrap()[0];
+        assert!((v - f(c as f64, 0.3)).abs() < 1e-11);
+    }
+}
+
+#[test]
+fn same_seed_same_bytes_with_one_and_two_threads() {
+    let dom = Domain::new(vec![Axis::basis(BasisKind::Fourier, 0.0, 1.0, 5).unwrap(); 3]).unwrap();
+    let x = points(&dom, 9000, 7);
+    let y: Vec<f64> = x
+        .chunks(3)
+        .map(|p| (6.0 * p[0]).sin() * p[1] + (p[2] - 0.5).powi(2))
+        .collect();
+    let p = FitParams::default().max_rank(3).seed(42).batch(128).max_sweeps(3);
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| regress(&dom, &x, &y, &p).unwrap().0.to_bytes())
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn bad_data_is_named() {
+    let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap(); 2]).unwrap();
+    let mut x = points(&dom, 400, 1);
+    let y = vec![1.0; 400];
+    x[2 * 17 + 1] = f64::NAN;
+    let e = regress(&dom, &x, &y, &FitParams::default()).unwrap_err().to_string();
+    assert!(e.contains("row 17, column 1"), "{e}");
+    x[2 * 17 + 1] = 1.5;
+    let e = regress(&dom, &x, &y, &FitParams::default()).unwrap_err().to_string();
+    assert!(e.contains("row 17") && e.contains("outside"), "{e}");
+    let x = points(&dom, 10, 1);
+    let e = regress(&dom, &x, &y[..10], &FitParams::default().max_rank(4)).unwrap_err().to_string();
+    // Modes 4, 4 at rank 4: the largest core has 1 * 4 * 4 = 16 weights; 16 / 0.8 = 20.
+    assert!(e.contains("at least 20 samples"), "{e}");
+    let e = regress(&dom, &x, &y[..9], &FitParams::default()).unwrap_err().to_string();
+    assert!(e.contains("10 samples but 9 targets"), "{e}");
+}
+
+/// Rejection sampling of `p0(t) = 105 t^4 (1 - t)^2` (max 2.305 at 2/3) and inverse-CDF
+/// sampling of `p1(t) = 3 t^2` on `[0, 1]`: the product density `(F0 F1)^2` with
+/// `F0 = sqrt(105) t^2 (1 - t)`, `F1 = sqrt(3) t`, rank 1 and in a Legendre basis of 4.
+fn product_samples(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut x = Vec::with_capacity(2 * n);
+    while x.len() < 2 * n {
+        let t: f64 = rng.random();
+        if rng.random::<f64>() * 2.31 <= 105.0 * t.powi(4) * (1.0 - t).powi(2) {
+            x.push(t);
+            x.push(rng.random::<f64>().cbrt());
+        }
+    }
+    x
+}
+
+#[test]
+fn maximum_likelihood_on_a_product_density_recovers_its_marginals() {
+    let n = 4000;
+    let x = product_samples(n, 3);
+    let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap(); 2]).unwrap();
+    let (m, rep) = fit_density(&dom, &x, &FitParams::default().max_rank(2), None).unwrap();
+    let dens = Density::from_model(m).unwrap();
+    assert!((dens.normalizer() - 1.0).abs() < 1e-12);
+    // Moments of the fitted density by a 20 x 20 Gauss-Legendre rule (exact: degree <= 13).
+    let (t, w) = crate::domain::gauss_legendre(20);
+    let (mut m0, mut m1, mut s0, mut s1, mut tot) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (a, wa) in t.iter().zip(&w) {
+        for (b, wb) in t.iter().zip(&w) {
+            let (u, v) = (0.5 * (a + 1.0), 0.5 * (b + 1.0));
+            let p = dens.values(&[u, v]).unwrap()[0] * 0.25 * wa * wb;
+            tot += p;
+            m0 += u * p;
+            m1 += v * p;
+            s0 += u * u * p;
+            s1 += v * v * p;
+        }
+    }
+    assert!((tot - 1.0).abs() < 1e-12, "{tot}");
+    // True means 5/8 and 3/4, variances 0.026042 and 0.0375: 5 standard errors sqrt(var/N).
+    for (got, want, var) in [(m0, 0.625, 0.026042), (m1, 0.75, 0.0375)] {
+        let se = (var / n as f64).sqrt();
+        assert!((got - want).abs() < 5.0 * se, "{got} vs {want} ({rep})");
+    }
+    for (got, want) in [(s0 - m0 * m0, 0.026042), (s1 - m1 * m1, 0.0375)] {
+        // The variance of a sample variance is about 2 var^2 / N for these light tails.
+        assert!((got - want).abs() < 5.0 * want * (2.0 / n as f64).sqrt(), "{got} vs {want}");
+    }
+    // The held-out log-likelihood is close to the true density's on fresh samples.
+    let xt = product_samples(2000, 99);
+    let truth: f64 = xt
+        .chunks(2)
+        .map(|p| (105.0 * p[0].powi(4) * (1.0 - p[0]).powi(2) * 3.0 * p[1] * p[1]).ln())
+        .sum::<f64>()
+        / 2000.0;
+    let fitted = dens.mean_log_likelihood(&xt).unwrap();
+    assert!(fitted > truth - 0.05, "{fitted} vs {truth}");
+}
+
+#[test]
+fn discrete_axis_acts_as_a_categorical_variable_in_density_fits() {
+    // Category c with probabilities (0.2, 0.5, 0.3), x uniform on [0, 1], independent.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let n = 3000;
+    let mut x = Vec::new();
+    let mut counts = [0usize; 3];
+    for _ in 0..n {
+        let u: f64 = rng.random();
+        let c = if u < 0.2 { 0 } else if u < 0.7 { 1 } else { 2 };
+        x.push(c as f64);
+        x.push(rng.random::<f64>());
+    }
+    let dom = Domain::new(vec![
+        Axis::discrete(3).unwrap(),
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 3).unwrap(),
+    ])
+    .unwrap();
+    let p = FitParams::default().max_rank(1).validation(0.0);
+    let (m, _) = fit_density(&dom, &x, &p, None).unwrap();
+    for r in x.chunks(2) {
+        counts[r[0] as usize] += 1;
+    }
+    // The marginal of the category: int F^2(c, x) dx. For a rank-1 model the maximum
+    // likelihood category probabilities are the empirical frequencies exactly.
+    let marg = Density::from_model(m.clone()).unwrap();
+    for (c, &count) in counts.iter().enumerate() {
+        let cond = m.condition_idx(&[(0, c)]).unwrap();
+        let pc = cond.squared_integral().unwrap() / marg.normalizer();
+        let freq = count as f64 / n as f64;
+        assert!((pc - freq).abs() < 1e-6, "category {c}: {pc} vs {freq}");
+    }
+}
