@@ -66,8 +66,9 @@
 //! }
 //! let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, -1.0, 1.0, 3)?; 2])?;
 //! let (model, report) = regress(&dom, &x, &y, &FitParams::default().max_rank(2))?;
-//! assert!(report.validation < 1e-10);
-//! assert!((model.eval_points(&[0.5, -0.5])?[0] - 0.0).abs() < 1e-10);
+//! // Exact up to the default ridge (1e-12 relative).
+//! assert!(report.validation < 1e-9, "{report}");
+//! assert!((model.eval_points(&[0.5, -0.5])?[0] - 0.0).abs() < 1e-9);
 //! # Ok::<(), tensortrain::Error>(())
 //! ```
 

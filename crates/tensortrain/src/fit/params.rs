@@ -7,9 +7,10 @@ use crate::error::{Error, Result};
 /// 2.10, and small enough that the local Gram matrix `(r n r)^2` stays a few megabytes.
 pub const DEFAULT_MAX_RANK: usize = 8;
 /// Default ridge, relative to the mean diagonal of the local Gram matrix: far below the
-/// squared noise of any real data set, large enough to make an exactly singular local
-/// problem (more unknowns than informative samples along some direction) solvable.
-pub const DEFAULT_RIDGE: f64 = 1e-10;
+/// squared noise of any real data set (its bias on an exact fit is about this relative
+/// size), large enough to make an exactly singular local problem (more unknowns than
+/// informative samples along some direction) solvable.
+pub const DEFAULT_RIDGE: f64 = 1e-12;
 /// Default share of the samples held out for validation and early stopping.
 pub const DEFAULT_VALIDATION: f64 = 0.2;
 /// Default limit on sweeps (one sweep updates every core twice, left to right and back).

@@ -42,7 +42,9 @@ fn recovers_a_function_in_the_span_to_machine_precision() {
         let f = target(&dom, &[3, 3, 3], 11);
         let x = points(&dom, 3000, 1);
         let y = f.eval_points(&x).unwrap();
-        let p = FitParams::default().max_rank(3).ridge(0.0).seed(5);
+        // ALS converges linearly here (about a factor 2 per sweep from rank 3 on), so give
+        // it room: the stop must be the tolerance, not the sweep limit.
+        let p = FitParams::default().max_rank(3).ridge(0.0).seed(5).max_sweeps(100);
         let (g, rep) = regress(&dom, &x, &y, &p).unwrap();
         assert_eq!(rep.stop, FitStop::Converged, "{kind:?}: {rep}");
         assert!(rep.validation < exact_tol(4), "{kind:?}: {rep}");
