@@ -86,6 +86,8 @@ enum Command {
     Benchmark(cmd::benchmark::BenchmarkArgs),
     /// Ergodic exploration with TT (thesis chapter 3): run, bench, compare.
     Ergodic(cmd::ergodic::ErgodicArgs),
+    /// Fit a TT-basis model to data: regression (targets last) or a density (--density).
+    Fit(cmd::fit::FitArgs),
 }
 
 fn run(command: Command) -> anyhow::Result<()> {
@@ -103,6 +105,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Search(a) => cmd::search::run(a),
         Command::Benchmark(a) => cmd::benchmark::run(a),
         Command::Ergodic(a) => cmd::ergodic::run(a),
+        Command::Fit(a) => cmd::fit::run(a),
     }
 }
 

@@ -1,4 +1,5 @@
-//! `tt eval`: evaluate a model at points or multi-indices.
+//! `tt eval`: evaluate a model at points or multi-indices (a density fitted by
+//! `tt fit --density` gives its normalized `p(x)` at points).
 
 use crate::common::{has_ext, lib_err, load_model, num_full, outln, usage};
 use anyhow::{bail, Context, Result};
@@ -44,9 +45,66 @@ pub struct EvalArgs {
     /// six significant digits, --json all of them).
     #[arg(long, short = 'o')]
     pub output: Option<PathBuf>,
+    /// Evaluate points outside the model's bounds by extending it (polynomial, spline and
+    /// Fourier bases continue; nodal axes extend their end segment) instead of refusing them.
+    /// Discrete coordinates must still be categories.
+    #[arg(long)]
+    pub extrapolate: bool,
     /// Print one JSON object as the last line of stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The values of a model at points: `F(x)`, or for a fitted density (`tt fit --density`)
+/// the normalized `p(x) = F(x)^2 / Z`; with `extrapolate`, points outside the bounds are
+/// evaluated by the model's continuation.
+fn point_values(
+    m: &tensortrain::TtFunction,
+    x: &[f64],
+    interp: Interp,
+    extrapolate: bool,
+) -> Result<Vec<f64>> {
+    let d = m.ndim();
+    let density = m.meta(tensortrain::fit::META_FIT_KIND) == Some("density");
+    let mut v = if extrapolate {
+        for (i, &c) in x.iter().enumerate() {
+            let axis = m.domain().axis(i % d);
+            let ok = if axis.is_discrete() {
+                c >= 0.0 && c.fract() == 0.0 && c < axis.len() as f64
+            } else {
+                c.is_finite()
+            };
+            if !ok {
+                return Err(usage(format!(
+                    "row {} column {}: {c} is not {}",
+                    i / d,
+                    i % d,
+                    if axis.is_discrete() {
+                        "a category of its discrete axis"
+                    } else {
+                        "a finite number"
+                    }
+                )));
+            }
+        }
+        let r = m.tt().max_rank();
+        let (mut s0, mut s1) = (vec![0.0; r], vec![0.0; r]);
+        x.chunks_exact(d)
+            .map(|p| m.tt().eval_point_with(m.domain(), p, interp, &mut s0, &mut s1))
+            .collect()
+    } else {
+        m.tt().eval_points(m.domain(), x, interp).map_err(|e| match e {
+            tensortrain::Error::OutOfDomain(msg) => usage(format!(
+                "{msg} (give --extrapolate to evaluate outside the model's bounds)"
+            )),
+            e => lib_err(e),
+        })?
+    };
+    if density {
+        let z = m.squared_integral().map_err(lib_err)?;
+        v.iter_mut().for_each(|f| *f = *f * *f / z);
+    }
+    Ok(v)
 }
 
 /// Parse "a,b,c;d,e,f" into rows.
@@ -122,12 +180,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         (m.tt().try_eval_batch(&idx).map_err(lib_err)?, idx.len() / d)
     } else if let Some(s) = &a.points {
         let x = flatten_rows(parse_rows::<f64>(s, "--points")?, d, "--points")?;
-        (
-            m.tt()
-                .eval_points(m.domain(), &x, interp)
-                .map_err(lib_err)?,
-            x.len() / d,
-        )
+        (point_values(&m, &x, interp, a.extrapolate)?, x.len() / d)
     } else if let Some(p) = &a.input {
         let (rows, cols, data) = read_table(p)?;
         if rows == 0 {
@@ -157,12 +210,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
                 .collect::<Result<Vec<_>>>()?;
             (m.tt().try_eval_batch(&idx).map_err(lib_err)?, rows)
         } else {
-            (
-                m.tt()
-                    .eval_points(m.domain(), &data, interp)
-                    .map_err(lib_err)?,
-                rows,
-            )
+            (point_values(&m, &data, interp, a.extrapolate)?, rows)
         }
     } else {
         return Err(usage("give --points, --indices or --input"));

@@ -28,6 +28,14 @@ fn axis_json(a: &Axis) -> serde_json::Value {
             json!({"kind": "points", "n": p.len(), "lo": p[0], "hi": p[p.len() - 1]})
         }
         Axis::Discrete(k) => json!({"kind": "discrete", "n": k}),
+        Axis::Basis(b) => {
+            let mut j = json!({"kind": b.kind().name(), "basis": true, "lo": b.lo(),
+                               "hi": b.hi(), "n": b.len()});
+            if let tensortrain::basis::BasisKind::BSpline { degree } = b.kind() {
+                j["degree"] = json!(degree);
+            }
+            j
+        }
     }
 }
 
@@ -41,6 +49,18 @@ fn axis_text(a: &Axis) -> String {
         }
         Axis::Points(p) => format!("points {}, {} nodes", b(p[0], p[p.len() - 1]), p.len()),
         Axis::Discrete(k) => format!("discrete, {k} values"),
+        Axis::Basis(bs) => {
+            let deg = match bs.kind() {
+                tensortrain::basis::BasisKind::BSpline { degree } => format!(" degree {degree}"),
+                _ => String::new(),
+            };
+            format!(
+                "{}{deg} basis {}, {} functions",
+                bs.kind().name(),
+                b(bs.lo(), bs.hi()),
+                bs.len()
+            )
+        }
     }
 }
 

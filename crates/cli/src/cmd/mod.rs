@@ -7,6 +7,7 @@ pub mod cross;
 pub mod demo;
 pub mod ergodic;
 pub mod eval;
+pub mod fit;
 pub mod functions;
 pub mod info;
 pub mod optimize;

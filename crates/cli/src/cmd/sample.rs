@@ -60,6 +60,9 @@ fn bytes_per_value(output: &std::path::Path) -> usize {
 /// files' errors.
 pub fn run(a: SampleArgs) -> Result<()> {
     let m = load_model(&a.model)?;
+    // A model on basis axes (tt fit) is sampled through its projection onto nodes (see
+    // tensortrain::basis): Pr ∝ F^2 on a fine uniform grid of every basis axis.
+    let m = m.projected().map_err(lib_err)?;
     let d = m.tt().ndim();
     memory::check(
         "--count",

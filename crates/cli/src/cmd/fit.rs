@@ -1,0 +1,293 @@
+//! `tt fit`: fit a TT-basis model to data (thesis 2.10): regression of the last column on
+//! the others, or with `--density` a density `p = F^2 / Z` of the rows.
+
+use crate::common::progress::bar;
+use crate::common::{duration, has_ext, lib_err_as, num, outln, save_model, usage, Flags};
+use anyhow::{Context, Result};
+use clap::Args;
+use serde_json::json;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tensortrain::basis::BasisKind;
+use tensortrain::fit::{fit_density, regress_observed, FitParams, SweepRecord, DEFAULT_MAX_RANK};
+use tensortrain::{io, Axis, Domain};
+
+/// Arguments of `tt fit`.
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct FitArgs {
+    /// Data: a float64 .npy (or .csv) of shape (N, d + 1) with the targets in the last column,
+    /// or (N, d) with --density.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Fit a density p = F^2 / Z of the rows (maximum likelihood) instead of a regression.
+    #[arg(long)]
+    pub density: bool,
+    /// Basis per axis as KIND:N (N functions), KIND one of legendre, chebyshev, bspline
+    /// (cubic; bspline:N:DEGREE for another degree), fourier, discrete (N categories 0..N-1).
+    /// Given once it applies to every axis, or once per axis.
+    #[arg(long, required = true)]
+    pub basis: Vec<String>,
+    /// Bounds LO:HI of the inputs, once for every axis or once per axis [default: the data's
+    /// range padded by 5% on each side].
+    #[arg(long, allow_hyphen_values = true)]
+    pub bounds: Vec<String>,
+    /// Largest TT rank (ranks start at 1 and grow while validation improves).
+    #[arg(long, default_value_t = DEFAULT_MAX_RANK)]
+    pub max_rank: usize,
+    /// Seed of the validation split and the initial cores (same seed, same model bytes).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Share of the rows held out for validation and early stopping (0 validates on the
+    /// training rows).
+    #[arg(long, default_value_t = tensortrain::fit::DEFAULT_VALIDATION)]
+    pub validation: f64,
+    /// Relative ridge of the least-squares problems (regression).
+    #[arg(long, default_value_t = tensortrain::fit::DEFAULT_RIDGE)]
+    pub ridge: f64,
+    /// Most sweeps.
+    #[arg(long, default_value_t = tensortrain::fit::DEFAULT_MAX_SWEEPS)]
+    pub max_sweeps: usize,
+    /// Rows per mini-batch.
+    #[arg(long, default_value_t = tensortrain::fit::DEFAULT_BATCH)]
+    pub batch: usize,
+    /// Output model file (.ttm).
+    #[arg(long, short = 'o')]
+    pub output: PathBuf,
+    /// Print one JSON object as the last line of stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The library's names of the fit parameters and the flags that set them.
+const FLAGS: &Flags = &[
+    ("max_rank", "--max-rank"),
+    ("validation", "--validation"),
+    ("ridge", "--ridge"),
+    ("max_sweeps", "--max-sweeps"),
+    ("batch", "--batch"),
+    ("samples", "--data"),
+];
+
+/// A float64 table `(rows, cols, row-major data)` from .npy or .csv; every problem with the
+/// file is the user's input, so a usage error.
+pub fn read_data(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
+    let read = if has_ext(path, "csv") {
+        io::csv::read_csv(path)
+    } else {
+        io::npy::read_npy(path).and_then(|(shape, data)| match shape.len() {
+            1 => Ok((shape[0], 1, data)),
+            2 => Ok((shape[0], shape[1], data)),
+            n => Err(tensortrain::Error::shape(format!(
+                "it holds a {n}-dimensional array; give a 2-D (rows x columns) array"
+            ))),
+        })
+    };
+    let (rows, cols, data) = read.map_err(|e| usage(format!("--data '{}': {e}", path.display())))?;
+    if rows == 0 || cols == 0 || data.is_empty() {
+        return Err(usage(format!("--data '{}' holds no rows", path.display())));
+    }
+    Ok((rows, cols, data))
+}
+
+/// One `--basis` entry as (kind, n); `discrete` is `None`.
+fn parse_basis(s: &str) -> Result<(Option<BasisKind>, usize)> {
+    let bad = || {
+        usage(format!(
+            "--basis '{s}': expected KIND:N with KIND legendre, chebyshev, bspline (or \
+             bspline:N:DEGREE), fourier or discrete, and N >= 1 functions"
+        ))
+    };
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() < 2 || parts.len() > 3 {
+        return Err(bad());
+    }
+    let n: usize = parts[1].trim().parse().map_err(|_| bad())?;
+    if n == 0 {
+        return Err(bad());
+    }
+    let kind = match (parts[0].trim().to_ascii_lowercase().as_str(), parts.get(2)) {
+        ("legendre", None) => Some(BasisKind::Legendre),
+        ("chebyshev", None) => Some(BasisKind::Chebyshev),
+        ("fourier", None) => Some(BasisKind::Fourier),
+        ("discrete", None) => None,
+        ("bspline", None) => Some(BasisKind::BSpline { degree: 3 }),
+        ("bspline", Some(d)) => Some(BasisKind::BSpline {
+            degree: d.trim().parse().map_err(|_| bad())?,
+        }),
+        _ => return Err(bad()),
+    };
+    Ok((kind, n))
+}
+
+fn parse_bounds(s: &str) -> Result<(f64, f64)> {
+    let bad = || usage(format!("--bounds '{s}': expected LO:HI with finite LO < HI"));
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let (lo, hi): (f64, f64) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad());
+    }
+    Ok((lo, hi))
+}
+
+/// `v` once or `d` times, per axis.
+fn per_axis<'a>(v: &'a [String], d: usize, flag: &str) -> Result<Vec<&'a str>> {
+    match v.len() {
+        0 => Ok(vec![]),
+        1 => Ok(vec![v[0].as_str(); d]),
+        n if n == d => Ok(v.iter().map(String::as_str).collect()),
+        n => Err(usage(format!(
+            "{flag} is given {n} times; give it once (every axis) or once per axis ({d})"
+        ))),
+    }
+}
+
+/// The domain of the inputs: column `k` of `x` (row-major, `d` columns) on `--basis` `k`
+/// with `--bounds` `k` or the padded data range.
+fn domain(a: &FitArgs, x: &[f64], d: usize) -> Result<Domain> {
+    let bases = per_axis(&a.basis, d, "--basis")?;
+    let bounds = per_axis(&a.bounds, d, "--bounds")?;
+    let mut axes = Vec::with_capacity(d);
+    for k in 0..d {
+        let (kind, n) = parse_basis(bases[k])?;
+        // Non-finite values are reported by the library with their row; skip them here.
+        let col = x.chunks_exact(d).map(|r| r[k]).filter(|v| v.is_finite());
+        let (lo, hi) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
+        let axis = match kind {
+            None => Axis::discrete(n).map_err(|e| lib_err_as(e, FLAGS))?,
+            Some(kind) => {
+                let (lo, hi) = if let Some(b) = bounds.get(k) {
+                    parse_bounds(b)?
+                } else if !(lo < hi) {
+                    return Err(usage(if lo == hi {
+                        format!(
+                            "column {k} of --data is constant ({lo}): a basis needs an \
+                             interval; give --bounds for it, or drop the column"
+                        )
+                    } else {
+                        format!("column {k} of --data has no finite values")
+                    }));
+                } else {
+                    let pad = 0.05 * (hi - lo);
+                    (lo - pad, hi + pad)
+                };
+                Axis::basis(kind, lo, hi, n).map_err(|e| {
+                    usage(format!("--basis '{}' on axis {k}: {e}", bases[k]))
+                })?
+            }
+        };
+        axes.push(axis);
+    }
+    Domain::new(axes).map_err(|e| lib_err_as(e, FLAGS))
+}
+
+/// Runs `tt fit`.
+///
+/// # Errors
+/// Usage errors for bad arguments or data (the message names the row, the column or the
+/// flag); the files' errors.
+pub fn run(a: FitArgs) -> Result<()> {
+    let (rows, cols, data) = read_data(&a.data)?;
+    let d = if a.density { cols } else { cols.saturating_sub(1) };
+    if d == 0 {
+        return Err(usage(format!(
+            "--data '{}' has 1 column: a regression needs (N, d + 1) with the targets last \
+             (or give --density for a density of one variable)",
+            a.data.display()
+        )));
+    }
+    let (x, y): (Vec<f64>, Vec<f64>) = if a.density {
+        (data, Vec::new())
+    } else {
+        let mut x = Vec::with_capacity(rows * d);
+        let mut y = Vec::with_capacity(rows);
+        for r in data.chunks_exact(cols) {
+            x.extend_from_slice(&r[..d]);
+            y.push(r[d]);
+        }
+        (x, y)
+    };
+    let dom = domain(&a, &x, d)?;
+    let params = FitParams::default()
+        .max_rank(a.max_rank)
+        .seed(a.seed)
+        .validation(a.validation)
+        .ridge(a.ridge)
+        .max_sweeps(a.max_sweeps)
+        .batch(a.batch);
+    let progress = bar(
+        a.max_sweeps,
+        "{spinner} sweep {pos}/{len} {wide_msg} [{elapsed}]",
+    );
+    let unit = if a.density { "log-likelihood" } else { "error" };
+    let mut observe = |r: &SweepRecord| {
+        progress.set_position(r.sweep as u64);
+        progress.set_message(format!(
+            "ranks {:?}, validation {unit} {}",
+            r.ranks,
+            num(r.validation)
+        ));
+        ControlFlow::Continue(())
+    };
+    let start = Instant::now();
+    let fitted = if a.density {
+        fit_density(&dom, &x, &params, Some(&mut observe))
+    } else {
+        regress_observed(&dom, &x, &y, &params, Some(&mut observe))
+    };
+    progress.finish_and_clear();
+    let (model, report) = fitted.map_err(|e| lib_err_as(e, FLAGS))?;
+    let seconds = start.elapsed().as_secs_f64();
+    save_model(&model, &a.output)
+        .with_context(|| format!("cannot write '{}'", a.output.display()))?;
+    outln!(
+        "fitted a {} of {} variables to {} rows in {}: {} sweeps ({}), ranks {:?}, \
+         train {unit} {}, validation {unit} {}; wrote {}",
+        if a.density { "density" } else { "regression" },
+        d,
+        rows,
+        duration(seconds),
+        report.sweeps,
+        report.stop.name(),
+        report.ranks,
+        num(report.train),
+        num(report.validation),
+        a.output.display()
+    );
+    if a.json {
+        let history: Vec<_> = report
+            .history
+            .iter()
+            .map(|h| json!({"sweep": h.sweep, "ranks": h.ranks, "train": h.train,
+                            "validation": h.validation, "seconds": h.seconds}))
+            .collect();
+        let mut obj = json!({
+            "kind": if a.density { "density" } else { "regression" },
+            "ndim": d,
+            "rows": rows,
+            "n_train": report.n_train,
+            "n_validation": report.n_validation,
+            "ranks": report.ranks,
+            "sweeps": report.sweeps,
+            "stop": report.stop.name(),
+            "seconds": seconds,
+            "history": history,
+            "output": a.output.display().to_string(),
+        });
+        let (tk, vk) = if a.density {
+            ("train_loglik", "validation_loglik")
+        } else {
+            ("train_error", "validation_error")
+        };
+        obj[tk] = json!(report.train);
+        obj[vk] = json!(report.validation);
+        outln!("{obj}");
+    }
+    Ok(())
+}
