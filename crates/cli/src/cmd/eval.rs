@@ -90,15 +90,20 @@ fn point_values(
         let r = m.tt().max_rank();
         let (mut s0, mut s1) = (vec![0.0; r], vec![0.0; r]);
         x.chunks_exact(d)
-            .map(|p| m.tt().eval_point_with(m.domain(), p, interp, &mut s0, &mut s1))
+            .map(|p| {
+                m.tt()
+                    .eval_point_with(m.domain(), p, interp, &mut s0, &mut s1)
+            })
             .collect()
     } else {
-        m.tt().eval_points(m.domain(), x, interp).map_err(|e| match e {
-            tensortrain::Error::OutOfDomain(msg) => usage(format!(
-                "{msg} (give --extrapolate to evaluate outside the model's bounds)"
-            )),
-            e => lib_err(e),
-        })?
+        m.tt()
+            .eval_points(m.domain(), x, interp)
+            .map_err(|e| match e {
+                tensortrain::Error::OutOfDomain(msg) => usage(format!(
+                    "{msg} (give --extrapolate to evaluate outside the model's bounds)"
+                )),
+                e => lib_err(e),
+            })?
     };
     if density {
         let z = m.squared_integral().map_err(lib_err)?;

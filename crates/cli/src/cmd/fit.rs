@@ -84,7 +84,8 @@ pub fn read_data(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
             ))),
         })
     };
-    let (rows, cols, data) = read.map_err(|e| usage(format!("--data '{}': {e}", path.display())))?;
+    let (rows, cols, data) =
+        read.map_err(|e| usage(format!("--data '{}': {e}", path.display())))?;
     if rows == 0 || cols == 0 || data.is_empty() {
         return Err(usage(format!("--data '{}' holds no rows", path.display())));
     }
@@ -122,7 +123,11 @@ fn parse_basis(s: &str) -> Result<(Option<BasisKind>, usize)> {
 }
 
 fn parse_bounds(s: &str) -> Result<(f64, f64)> {
-    let bad = || usage(format!("--bounds '{s}': expected LO:HI with finite LO < HI"));
+    let bad = || {
+        usage(format!(
+            "--bounds '{s}': expected LO:HI with finite LO < HI"
+        ))
+    };
     let (a, b) = s.split_once(':').ok_or_else(bad)?;
     let (lo, hi): (f64, f64) = (
         a.trim().parse().map_err(|_| bad())?,
@@ -177,9 +182,8 @@ fn domain(a: &FitArgs, x: &[f64], d: usize) -> Result<Domain> {
                     let pad = 0.05 * (hi - lo);
                     (lo - pad, hi + pad)
                 };
-                Axis::basis(kind, lo, hi, n).map_err(|e| {
-                    usage(format!("--basis '{}' on axis {k}: {e}", bases[k]))
-                })?
+                Axis::basis(kind, lo, hi, n)
+                    .map_err(|e| usage(format!("--basis '{}' on axis {k}: {e}", bases[k])))?
             }
         };
         axes.push(axis);
@@ -194,7 +198,11 @@ fn domain(a: &FitArgs, x: &[f64], d: usize) -> Result<Domain> {
 /// flag); the files' errors.
 pub fn run(a: FitArgs) -> Result<()> {
     let (rows, cols, data) = read_data(&a.data)?;
-    let d = if a.density { cols } else { cols.saturating_sub(1) };
+    let d = if a.density {
+        cols
+    } else {
+        cols.saturating_sub(1)
+    };
     if d == 0 {
         return Err(usage(format!(
             "--data '{}' has 1 column: a regression needs (N, d + 1) with the targets last \
@@ -264,8 +272,10 @@ pub fn run(a: FitArgs) -> Result<()> {
         let history: Vec<_> = report
             .history
             .iter()
-            .map(|h| json!({"sweep": h.sweep, "ranks": h.ranks, "train": h.train,
-                            "validation": h.validation, "seconds": h.seconds}))
+            .map(|h| {
+                json!({"sweep": h.sweep, "ranks": h.ranks, "train": h.train,
+                            "validation": h.validation, "seconds": h.seconds})
+            })
             .collect();
         let mut obj = json!({
             "kind": if a.density { "density" } else { "regression" },

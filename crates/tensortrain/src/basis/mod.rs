@@ -354,7 +354,9 @@ impl Basis {
                 })
                 .collect(),
             BasisKind::BSpline { degree } => (0..self.n)
-                .map(|i| (self.knot(degree, i + degree + 1) - self.knot(degree, i)) / (degree + 1) as f64)
+                .map(|i| {
+                    (self.knot(degree, i + degree + 1) - self.knot(degree, i)) / (degree + 1) as f64
+                })
                 .collect(),
         }
     }

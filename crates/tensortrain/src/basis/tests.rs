@@ -151,7 +151,9 @@ fn eval_points_matches_dense_contraction_and_single_point_path() {
         let dense = dense_value(&f, &axes, xp);
         let tol = 1e-12 * (1.0 + dense.abs());
         assert!((v[p] - dense).abs() < tol, "{p}: {} vs {dense}", v[p]);
-        let one = f.tt().eval_point_with(f.domain(), xp, Interp::Linear, &mut a, &mut b);
+        let one = f
+            .tt()
+            .eval_point_with(f.domain(), xp, Interp::Linear, &mut a, &mut b);
         assert!((one - dense).abs() < tol);
     }
 }
@@ -192,8 +194,13 @@ fn integral_condition_project_and_roundtrip() {
     // Files keep the basis axes (version 3) and the values.
     let back = TtFunction::from_bytes(&f.to_bytes()).unwrap();
     assert_eq!(back, f);
-    assert_eq!(u32::from_le_bytes(f.to_bytes()[8..12].try_into().unwrap()), 3);
-    assert!(f.save(std::env::temp_dir().join("basis-refused.npz")).is_err());
+    assert_eq!(
+        u32::from_le_bytes(f.to_bytes()[8..12].try_into().unwrap()),
+        3
+    );
+    assert!(f
+        .save(std::env::temp_dir().join("basis-refused.npz"))
+        .is_err());
 }
 
 /// `int F^2` in closed form against the squared values integrated by quadrature (a

@@ -135,9 +135,15 @@ impl TensorTrain {
                 let pairs: Vec<(usize, f64)> = match old {
                     Axis::Basis(bs) => {
                         bs.eval_into(v, &mut phi);
-                        phi.iter().copied().enumerate().filter(|p| p.1 != 0.0).collect()
+                        phi.iter()
+                            .copied()
+                            .enumerate()
+                            .filter(|p| p.1 != 0.0)
+                            .collect()
                     }
-                    _ => axis_stencil(old, domain.nodes(k), v, interp).pairs().collect(),
+                    _ => axis_stencil(old, domain.nodes(k), v, interp)
+                        .pairs()
+                        .collect(),
                 };
                 for b in 0..c.r1 {
                     let dst = &mut core.data[c.r0 * (i + m * b)..c.r0 * (i + m * b + 1)];

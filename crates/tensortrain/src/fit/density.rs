@@ -4,16 +4,15 @@
 use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
 use super::{
     at_cap, check_enough, check_memory, check_points, groups, grow, orthogonalize_to_first,
-    ranks_of, split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord,
-    META_FIT_KIND,
+    ranks_of, split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord, META_FIT_KIND,
 };
 use crate::basis::mass_matrix;
 use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
 use crate::tt::{Core, TensorTrain};
 use crate::TtFunction;
-use rand_chacha::ChaCha8Rng;
 use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -185,7 +184,10 @@ fn loglik(feat: &Featurizer, cores: &[Core], x: &[f64], rows: &[usize], batch: u
             for b in grp.chunks(batch) {
                 ws.load(feat, x, b);
                 ws.values(cores, &mut out);
-                s += out[..b.len()].iter().map(|f| (f * f).ln() - lz).sum::<f64>();
+                s += out[..b.len()]
+                    .iter()
+                    .map(|f| (f * f).ln() - lz)
+                    .sum::<f64>();
             }
             s
         })
@@ -297,7 +299,9 @@ pub fn fit_density(
             best = Some((va, tr, cores.clone()));
         }
         losses.push(if va.is_finite() { -va } else { f64::INFINITY });
-        let flow = observer.as_mut().map_or(ControlFlow::Continue(()), |o| o(&rec));
+        let flow = observer
+            .as_mut()
+            .map_or(ControlFlow::Continue(()), |o| o(&rec));
         history.push(rec);
         let decision = stop::decide(&losses, &grown, at_cap(&cores, &caps), false, params);
         if flow.is_break() {

@@ -266,9 +266,7 @@ pub(crate) fn rank_caps(modes: &[usize], max_rank: usize) -> Vec<usize> {
     let d = modes.len();
     (0..d.saturating_sub(1))
         .map(|k| {
-            let left = modes[..=k]
-                .iter()
-                .fold(1usize, |p, &n| p.saturating_mul(n));
+            let left = modes[..=k].iter().fold(1usize, |p, &n| p.saturating_mul(n));
             let right = modes[k + 1..]
                 .iter()
                 .fold(1usize, |p, &n| p.saturating_mul(n));

@@ -557,7 +557,9 @@ pub fn regress_observed(
             best = Some((va, tr, cores.clone()));
         }
         losses.push(va);
-        let flow = observer.as_mut().map_or(ControlFlow::Continue(()), |o| o(&rec));
+        let flow = observer
+            .as_mut()
+            .map_or(ControlFlow::Continue(()), |o| o(&rec));
         history.push(rec);
         let decision = stop::decide(
             &losses,

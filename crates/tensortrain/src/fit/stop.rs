@@ -73,7 +73,10 @@ pub(crate) fn decide(
     let best_at = loss
         .iter()
         .enumerate()
-        .fold((0, f64::INFINITY), |b, (i, &v)| if v < b.1 { (i, v) } else { b })
+        .fold(
+            (0, f64::INFINITY),
+            |b, (i, &v)| if v < b.1 { (i, v) } else { b },
+        )
         .0;
     let since_best = s - 1 - best_at;
     if since_best.min(since_growth) >= p.patience {
@@ -110,11 +113,23 @@ mod tests {
 
     #[test]
     fn progress_continues_and_stagnation_grows_below_the_cap() {
-        assert_eq!(decide(&[1.0, 0.5], &[false; 2], false, false, &p()), Decision::Continue);
-        assert_eq!(decide(&[1.0, 0.9999], &[false; 2], false, false, &p()), Decision::Grow);
+        assert_eq!(
+            decide(&[1.0, 0.5], &[false; 2], false, false, &p()),
+            Decision::Continue
+        );
+        assert_eq!(
+            decide(&[1.0, 0.9999], &[false; 2], false, false, &p()),
+            Decision::Grow
+        );
         // Negative losses (minus log-likelihoods) use the margin on |best|.
-        assert_eq!(decide(&[-1.0, -1.5], &[false; 2], false, false, &p()), Decision::Continue);
-        assert_eq!(decide(&[-1.0, -1.0001], &[false; 2], false, false, &p()), Decision::Grow);
+        assert_eq!(
+            decide(&[-1.0, -1.5], &[false; 2], false, false, &p()),
+            Decision::Continue
+        );
+        assert_eq!(
+            decide(&[-1.0, -1.0001], &[false; 2], false, false, &p()),
+            Decision::Grow
+        );
     }
 
     #[test]

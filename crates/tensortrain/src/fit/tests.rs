@@ -44,7 +44,11 @@ fn recovers_a_function_in_the_span_to_machine_precision() {
         let y = f.eval_points(&x).unwrap();
         // ALS converges linearly here (about a factor 2 per sweep from rank 3 on), so give
         // it room: the stop must be the tolerance, not the sweep limit.
-        let p = FitParams::default().max_rank(3).ridge(0.0).seed(5).max_sweeps(100);
+        let p = FitParams::default()
+            .max_rank(3)
+            .ridge(0.0)
+            .seed(5)
+            .max_sweeps(100);
         let (g, rep) = regress(&dom, &x, &y, &p).unwrap();
         assert_eq!(rep.stop, FitStop::Converged, "{kind:?}: {rep}");
         assert!(rep.validation < exact_tol(4), "{kind:?}: {rep}");
@@ -60,7 +64,11 @@ fn recovers_a_function_in_the_span_to_machine_precision() {
 
 #[test]
 fn a_rank_too_small_cannot_reach_the_tolerance() {
-    let dom = Domain::new(vec![Axis::basis(BasisKind::Chebyshev, 0.0, 1.0, 4).unwrap(); 3]).unwrap();
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Chebyshev, 0.0, 1.0, 4).unwrap();
+        3
+    ])
+    .unwrap();
     let f = target(&dom, &[3, 3], 3);
     let x = points(&dom, 1500, 4);
     let y = f.eval_points(&x).unwrap();
@@ -97,13 +105,21 @@ fn discrete_axis_acts_as_a_category_in_regression() {
 
 #[test]
 fn same_seed_same_bytes_with_one_and_two_threads() {
-    let dom = Domain::new(vec![Axis::basis(BasisKind::Fourier, 0.0, 1.0, 5).unwrap(); 3]).unwrap();
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Fourier, 0.0, 1.0, 5).unwrap();
+        3
+    ])
+    .unwrap();
     let x = points(&dom, 9000, 7);
     let y: Vec<f64> = x
         .chunks(3)
         .map(|p| (6.0 * p[0]).sin() * p[1] + (p[2] - 0.5).powi(2))
         .collect();
-    let p = FitParams::default().max_rank(3).seed(42).batch(128).max_sweeps(3);
+    let p = FitParams::default()
+        .max_rank(3)
+        .seed(42)
+        .batch(128)
+        .max_sweeps(3);
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -116,20 +132,32 @@ fn same_seed_same_bytes_with_one_and_two_threads() {
 
 #[test]
 fn bad_data_is_named() {
-    let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap(); 2]).unwrap();
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap();
+        2
+    ])
+    .unwrap();
     let mut x = points(&dom, 400, 1);
     let y = vec![1.0; 400];
     x[2 * 17 + 1] = f64::NAN;
-    let e = regress(&dom, &x, &y, &FitParams::default()).unwrap_err().to_string();
+    let e = regress(&dom, &x, &y, &FitParams::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("row 17, column 1"), "{e}");
     x[2 * 17 + 1] = 1.5;
-    let e = regress(&dom, &x, &y, &FitParams::default()).unwrap_err().to_string();
+    let e = regress(&dom, &x, &y, &FitParams::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("row 17") && e.contains("outside"), "{e}");
     let x = points(&dom, 10, 1);
-    let e = regress(&dom, &x, &y[..10], &FitParams::default().max_rank(4)).unwrap_err().to_string();
+    let e = regress(&dom, &x, &y[..10], &FitParams::default().max_rank(4))
+        .unwrap_err()
+        .to_string();
     // Modes 4, 4 at rank 4: the largest core has 1 * 4 * 4 = 16 weights; 16 / 0.8 = 20.
     assert!(e.contains("at least 20 samples"), "{e}");
-    let e = regress(&dom, &x, &y[..9], &FitParams::default()).unwrap_err().to_string();
+    let e = regress(&dom, &x, &y[..9], &FitParams::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("10 samples but 9 targets"), "{e}");
 }
 
@@ -153,7 +181,11 @@ fn product_samples(n: usize, seed: u64) -> Vec<f64> {
 fn maximum_likelihood_on_a_product_density_recovers_its_marginals() {
     let n = 4000;
     let x = product_samples(n, 3);
-    let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap(); 2]).unwrap();
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap();
+        2
+    ])
+    .unwrap();
     let (m, rep) = fit_density(&dom, &x, &FitParams::default().max_rank(2), None).unwrap();
     let dens = Density::from_model(m).unwrap();
     assert!((dens.normalizer() - 1.0).abs() < 1e-12);
@@ -179,7 +211,10 @@ fn maximum_likelihood_on_a_product_density_recovers_its_marginals() {
     }
     for (got, want) in [(s0 - m0 * m0, 0.026042), (s1 - m1 * m1, 0.0375)] {
         // The variance of a sample variance is about 2 var^2 / N for these light tails.
-        assert!((got - want).abs() < 5.0 * want * (2.0 / n as f64).sqrt(), "{got} vs {want}");
+        assert!(
+            (got - want).abs() < 5.0 * want * (2.0 / n as f64).sqrt(),
+            "{got} vs {want}"
+        );
     }
     // The held-out log-likelihood is close to the true density's on fresh samples.
     let xt = product_samples(2000, 99);
@@ -201,7 +236,13 @@ fn discrete_axis_acts_as_a_categorical_variable_in_density_fits() {
     let mut counts = [0usize; 3];
     for _ in 0..n {
         let u: f64 = rng.random();
-        let c = if u < 0.2 { 0 } else if u < 0.7 { 1 } else { 2 };
+        let c = if u < 0.2 {
+            0
+        } else if u < 0.7 {
+            1
+        } else {
+            2
+        };
         x.push(c as f64);
         x.push(rng.random::<f64>());
     }

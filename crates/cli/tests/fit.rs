@@ -1,0 +1,201 @@
+//! `tt fit` (issue 11): the command-line contract (`--json` keys, `tt eval` and `tt sample`
+//! on fitted models) and its bad input, each a usage error (exit 2) naming what to fix.
+
+mod common;
+
+use common::Scratch;
+use std::path::Path;
+
+/// A float64 `.npy` of the given shape, C order.
+fn write_npy(path: &Path, shape: &[usize], data: &[f64]) {
+    let dims: Vec<String> = shape.iter().map(|n| n.to_string()).collect();
+    let tuple = if shape.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
+    let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {tuple}, }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(header.as_bytes());
+    for v in data {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+fn read_npy(path: &Path) -> Vec<f64> {
+    tensortrain::io::npy::read_npy(path).unwrap().1
+}
+
+/// A deterministic scattered set of `n` points in `[-1, 1]^d` (a Weyl sequence).
+fn points(n: usize, d: usize) -> Vec<f64> {
+    let primes = [2.0f64, 3.0, 5.0, 7.0, 11.0, 13.0];
+    let alpha: Vec<f64> = primes[..d].iter().map(|p| p.sqrt().fract()).collect();
+    (0..n)
+        .flat_map(|i| {
+            let alpha = &alpha;
+            (0..d).map(move |k| 2.0 * ((i as f64 + 0.5) * alpha[k]).fract() - 1.0)
+        })
+        .collect()
+}
+
+fn f(x: &[f64]) -> f64 {
+    x[0] * x[1] + x[2] * x[2] - 0.5
+}
+
+#[test]
+fn regression_contract_fit_then_eval() {
+    let s = Scratch::new("fit-regression");
+    let x = points(600, 3);
+    let data: Vec<f64> = x.chunks(3).flat_map(|p| [p[0], p[1], p[2], f(p)]).collect();
+    write_npy(&s.path("d.npy"), &[600, 4], &data);
+    let j = s.json(
+        "fit --data {dir}/d.npy --basis legendre:3 --max-rank 2 --seed 1 -o {dir}/m.ttm --json",
+    );
+    for key in ["ranks", "seconds", "train_error", "validation_error"] {
+        assert!(j.get(key).is_some(), "{key} missing: {j}");
+    }
+    // In the span of the basis at rank 2: exact up to the ridge (1e-12 relative).
+    assert!(j["validation_error"].as_f64().unwrap() < 1e-9, "{j}");
+    assert_eq!(j["ranks"], serde_json::json!([1, 2, 2, 1]));
+    // Default bounds: the data's range padded by 5% on each side.
+    let info = s.json("info {m} --json");
+    let axis = &info["axes"][0];
+    let (lo, hi) = x
+        .chunks(3)
+        .fold((f64::MAX, f64::MIN), |b, p| (b.0.min(p[0]), b.1.max(p[0])));
+    let pad = 0.05 * (hi - lo);
+    assert!(
+        (axis["lo"].as_f64().unwrap() - (lo - pad)).abs() < 1e-12,
+        "{axis}"
+    );
+    assert!(
+        (axis["hi"].as_f64().unwrap() - (hi + pad)).abs() < 1e-12,
+        "{axis}"
+    );
+    // tt eval --input/--output gives F(x).
+    let xt = points(50, 3);
+    write_npy(&s.path("x.npy"), &[50, 3], &xt);
+    s.ok("eval {m} --input {dir}/x.npy --output {dir}/y.npy");
+    for (v, p) in read_npy(&s.path("y.npy")).iter().zip(xt.chunks(3)) {
+        assert!((v - f(p)).abs() < 1e-9, "{v} vs {}", f(p));
+    }
+    // Outside the bounds: refused unless --extrapolate (then the polynomial continues).
+    s.exits(2, "eval {m} --points 2,0,0", &["outside", "--extrapolate"]);
+    let out = s.json("eval {m} --points 2,0.5,0 --extrapolate --json");
+    assert!((out["values"][0].as_f64().unwrap() - f(&[2.0, 0.5, 0.0])).abs() < 1e-8);
+}
+
+#[test]
+fn density_contract_fit_eval_sample() {
+    let s = Scratch::new("fit-density");
+    // Samples of p(t) = 3 t^2 on [0, 1] by inverse CDF at stratified levels.
+    let n = 2000;
+    let data: Vec<f64> = (0..n)
+        .map(|i| ((i as f64 + 0.5) / n as f64).cbrt())
+        .collect();
+    write_npy(&s.path("d.npy"), &[n, 1], &data);
+    let j = s.json(
+        "fit --data {dir}/d.npy --density --basis legendre:4 --bounds 0:1 -o {dir}/m.ttm --json",
+    );
+    for key in ["ranks", "seconds", "train_loglik", "validation_loglik"] {
+        assert!(j.get(key).is_some(), "{key} missing: {j}");
+    }
+    // The true mean log-likelihood of 3 t^2 is log 3 - 2/3 = 0.4319; the fit is at least
+    // that on its own samples up to the finite-sample spread (these are stratified).
+    assert!(j["validation_loglik"].as_f64().unwrap() > 0.40, "{j}");
+    // tt eval gives the normalized density: close to 3 t^2, and integrating to 1.
+    let grid: Vec<f64> = (0..1000).map(|i| (i as f64 + 0.5) / 1000.0).collect();
+    write_npy(&s.path("g.npy"), &[1000, 1], &grid);
+    s.ok("eval {m} --input {dir}/g.npy --output {dir}/p.npy");
+    let p = read_npy(&s.path("p.npy"));
+    let mass: f64 = p.iter().sum::<f64>() / 1000.0;
+    assert!((mass - 1.0).abs() < 1e-5, "{mass}");
+    let mid = p[500];
+    assert!((mid - 3.0 * 0.5005f64.powi(2)).abs() < 0.1, "{mid}");
+    // tt sample draws from p: points within the bounds, mean near 3/4.
+    s.ok("sample {m} --count 4000 --seed 3 --spread -o {dir}/s.npy");
+    let xs = read_npy(&s.path("s.npy"));
+    assert!(xs.iter().all(|&v| (0.0..=1.0).contains(&v)));
+    let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+    // Standard error sqrt(0.0375 / 4000) = 0.003; 5 of them.
+    assert!((mean - 0.75).abs() < 0.015, "{mean}");
+}
+
+#[test]
+fn bad_input_is_a_usage_error_that_names_the_problem() {
+    let s = Scratch::new("fit-bad");
+    let x = points(300, 2);
+    let mut data: Vec<f64> = x
+        .chunks(2)
+        .flat_map(|p| [p[0], p[1], p[0] + p[1]])
+        .collect();
+    let fit = "fit --data {dir}/d.npy --basis legendre:4 -o {dir}/m.ttm";
+    // NaN and infinite values, named by row and column.
+    data[3 * 7 + 1] = f64::NAN;
+    write_npy(&s.path("d.npy"), &[300, 3], &data);
+    s.exits(2, fit, &["row 7, column 1", "NaN"]);
+    data[3 * 7 + 1] = 0.0;
+    data[3 * 9 + 2] = f64::INFINITY;
+    write_npy(&s.path("d.npy"), &[300, 3], &data);
+    s.exits(2, fit, &["target of row 9", "inf"]);
+    data[3 * 9 + 2] = 0.0;
+    // Too few samples for the rank and the basis: the minimum is named.
+    write_npy(&s.path("d.npy"), &[10, 3], &data[..30]);
+    s.exits(
+        2,
+        &format!("{fit} --max-rank 4"),
+        &["too few", "at least 20 samples"],
+    );
+    // A constant column without --bounds.
+    let mut c = data.clone();
+    for r in c.chunks_mut(3) {
+        r[1] = 0.25;
+    }
+    write_npy(&s.path("d.npy"), &[300, 3], &c);
+    s.exits(2, fit, &["column 1", "constant", "--bounds"]);
+    s.ok(&format!("{fit} --bounds -1:1"));
+    // Wrong shapes: a single column for a regression, a 3-D array.
+    write_npy(&s.path("d.npy"), &[300], &data[..300]);
+    s.exits(2, fit, &["1 column", "targets last"]);
+    write_npy(&s.path("d.npy"), &[10, 10, 3], &data[..300]);
+    s.exits(2, fit, &["3-dimensional"]);
+    // Empty files: no bytes at all, and no rows.
+    std::fs::write(s.path("d.npy"), b"").unwrap();
+    s.exits(2, fit, &["--data"]);
+    write_npy(&s.path("d.npy"), &[0, 3], &[]);
+    s.exits(2, fit, &["no rows"]);
+    // Bad --basis and --bounds.
+    write_npy(&s.path("d.npy"), &[300, 3], &data);
+    s.exits(
+        2,
+        "fit --data {dir}/d.npy --basis wavelet:4 -o {dir}/m.ttm",
+        &["--basis 'wavelet:4'"],
+    );
+    s.exits(
+        2,
+        "fit --data {dir}/d.npy --basis bspline:3 -o {dir}/m.ttm",
+        &["at least 4 functions"],
+    );
+    s.exits(
+        2,
+        &format!("{fit} --bounds 0:1 --bounds 0:1 --bounds 0:1"),
+        &["--bounds is given 3 times"],
+    );
+    s.exits(2, &format!("{fit} --bounds 0:1"), &["outside"]);
+    s.exits(2, &format!("{fit} --max-rank 0"), &["--max-rank"]);
+    // A points file of the wrong width at evaluation.
+    s.ok(fit);
+    write_npy(&s.path("x.npy"), &[4, 3], &data[..12]);
+    s.exits(
+        2,
+        "eval {m} --input {dir}/x.npy",
+        &["3 columns but the model has 2 axes"],
+    );
+    s.ok("fit --help");
+}
