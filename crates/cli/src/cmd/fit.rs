@@ -169,7 +169,7 @@ fn domain(a: &FitArgs, x: &[f64], d: usize) -> Result<Domain> {
             Some(kind) => {
                 let (lo, hi) = if let Some(b) = bounds.get(k) {
                     parse_bounds(b)?
-                } else if !(lo < hi) {
+                } else if lo >= hi {
                     return Err(usage(if lo == hi {
                         format!(
                             "column {k} of --data is constant ({lo}): a basis needs an \

@@ -229,9 +229,9 @@ impl Basis {
                 out[0] = 1.0 / l.sqrt();
                 let c = (2.0 / l).sqrt();
                 let th = 2.0 * std::f64::consts::PI * u;
-                for i in 1..n {
+                for (i, o) in out.iter_mut().enumerate().skip(1) {
                     let m = i.div_ceil(2) as f64;
-                    out[i] = if i % 2 == 1 {
+                    *o = if i % 2 == 1 {
                         c * (m * th).cos()
                     } else {
                         c * (m * th).sin()

@@ -28,7 +28,7 @@ fn inverse_cholesky(m: &[f64], n: usize, k: usize) -> Result<Vec<f64>> {
                 s -= l[i * n + p] * l[j * n + p];
             }
             if i == j {
-                if !(s > 0.0) {
+                if s.is_nan() || s <= 0.0 {
                     return Err(Error::NotPositiveDefinite(format!(
                         "the Gram matrix of axis {k} (pivot {i})"
                     )));
@@ -136,7 +136,7 @@ fn ascend(
         let mut cand = v.clone();
         normalize(&mut cand);
         let (mut lc, _) = pass(feat, cores, k, x, rows, p.batch, &cand, false);
-        if !(lc > ll) {
+        if lc.is_nan() || lc <= ll {
             // Projected gradient 2 (v - g) (g . v = 1 on the sphere), with backtracking.
             let mut eta = 0.5;
             let mut ok = false;

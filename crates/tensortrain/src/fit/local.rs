@@ -109,8 +109,8 @@ impl BatchWs {
             let base = self.feat_off[k] * b;
             for (s, &r) in rows.iter().enumerate() {
                 f.eval(k, x[r * d + k], &mut w, &mut self.tmp);
-                for i in 0..n {
-                    self.feat[base + s + b * i] = w[i];
+                for (i, &wi) in w[..n].iter().enumerate() {
+                    self.feat[base + s + b * i] = wi;
                 }
             }
         }
