@@ -119,7 +119,8 @@ fn density_contract_fit_eval_sample() {
     let mid = p[500];
     assert!((mid - 3.0 * 0.5005f64.powi(2)).abs() < 0.1, "{mid}");
     // tt sample draws from p: points within the bounds, mean near 3/4.
-    s.ok("sample {m} --count 4000 --seed 3 --spread -o {dir}/s.npy");
+    let j = s.json("sample {m} --count 4000 --seed 3 -o {dir}/s.npy --json");
+    assert!(j["density"].as_str().unwrap().contains("exact"), "{j}");
     let xs = read_npy(&s.path("s.npy"));
     assert!(xs.iter().all(|&v| (0.0..=1.0).contains(&v)));
     let mean = xs.iter().sum::<f64>() / xs.len() as f64;

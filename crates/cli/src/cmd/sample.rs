@@ -1,4 +1,6 @@
-//! `tt sample`: draw samples from a model's TT distribution (Pr ∝ P^2, or Pr ∝ P).
+//! `tt sample`: draw samples from a model's TT distribution (Pr ∝ P^2, or Pr ∝ P). A density
+//! fitted by `tt fit --density` is sampled exactly and continuously (with `--alpha 0`, the
+//! default); other models with basis axes through their projection onto nodes.
 
 use crate::common::{
     count, duration, has_ext, lib_err, lib_err_as, load_model, num, outln, usage, write_table,
@@ -53,6 +55,53 @@ fn bytes_per_value(output: &std::path::Path) -> usize {
     16 + if has_ext(output, "csv") { 25 } else { 0 }
 }
 
+/// `tt sample` of a density fitted by `tt fit --density`: exact continuous draws of
+/// `p = F^2 / Z` ([`tensortrain::fit::Density::sample`]).
+fn exact_density(a: &SampleArgs, m: tensortrain::TtFunction) -> Result<()> {
+    let d = m.ndim();
+    memory::check(
+        "--count",
+        memory::bytes(&[a.count, d, bytes_per_value(&a.output)]),
+    )
+    .map_err(lib_err)?;
+    let start = Instant::now();
+    let dens = tensortrain::fit::Density::from_model(m).map_err(lib_err)?;
+    let x = dens
+        .sample(a.count, a.seed)
+        .map_err(|e| lib_err_as(e, FLAGS))?;
+    let seconds = start.elapsed().as_secs_f64();
+    write_table(
+        &a.output,
+        d,
+        &x,
+        |v| format!("{v:e}"),
+        || io::npy::write_npy_f64(&a.output, &[a.count, d], &x),
+    )?;
+    outln!(
+        "drew {} of the fitted density p = F^2 / Z exactly in {}; wrote points ({} x {}) to {}",
+        count(a.count, "sample"),
+        duration(seconds),
+        a.count,
+        d,
+        a.output.display()
+    );
+    if a.json {
+        outln!(
+            "{}",
+            json!({
+                "count": a.count,
+                "ndim": d,
+                "alpha": 0.0,
+                "density": "fitted F^2/Z (exact)",
+                "log_normalizer": dens.normalizer().ln(),
+                "output": a.output.display().to_string(),
+                "seconds": seconds,
+            })
+        );
+    }
+    Ok(())
+}
+
 /// Runs `tt sample`.
 ///
 /// # Errors
@@ -60,7 +109,14 @@ fn bytes_per_value(output: &std::path::Path) -> usize {
 /// files' errors.
 pub fn run(a: SampleArgs) -> Result<()> {
     let m = load_model(&a.model)?;
-    // A model on basis axes (tt fit) is sampled through its projection onto nodes (see
+    if m.meta(tensortrain::fit::META_FIT_KIND) == Some("density")
+        && a.alpha == 0.0
+        && !a.indices
+        && !a.linear
+    {
+        return exact_density(&a, m);
+    }
+    // Any other model on basis axes is sampled through its projection onto nodes (see
     // tensortrain::basis): Pr ∝ F^2 on a fine uniform grid of every basis axis.
     let m = m.projected().map_err(lib_err)?;
     let d = m.tt().ndim();

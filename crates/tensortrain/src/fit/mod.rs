@@ -36,7 +36,9 @@
 //! `g <- normalize(mean_s A[s, :] / (A[s, :] . g))` (the stationarity condition of the
 //! Lagrangian) when it increases the likelihood, otherwise a projected gradient step with
 //! backtracking. The weights are mapped back to the basis `phi` and scaled so that `Z = 1`;
-//! the model's metadata says `fit.kind = density`.
+//! the model's metadata says `fit.kind = density`. [`Density::sample`] draws from it
+//! exactly: sequential conditionals (thesis Algorithm 1) that are quadratic forms in
+//! `phi(x_k)`, inverted through their exact CDF.
 //!
 //! # Stopping (in this order, after each sweep)
 //! 1. regression: the validation relative RMSE is at most [`FitParams::tolerance`]
@@ -73,6 +75,7 @@
 //! ```
 
 mod density;
+mod draw;
 mod local;
 mod params;
 mod stop;

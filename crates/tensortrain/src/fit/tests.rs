@@ -266,3 +266,68 @@ fn discrete_axis_acts_as_a_categorical_variable_in_density_fits() {
         assert!((pc - freq).abs() < 1e-6, "category {c}: {pc} vs {freq}");
     }
 }
+
+#[test]
+fn exact_sampling_matches_the_density_moments_and_is_deterministic() {
+    // A fitted-like density on [Discrete(2), B-spline, Fourier]: a random rank-2 TT.
+    let dom = Domain::new(vec![
+        Axis::discrete(2).unwrap(),
+        Axis::basis(BasisKind::BSpline { degree: 2 }, 0.0, 1.0, 5).unwrap(),
+        Axis::basis(BasisKind::Fourier, -1.0, 1.0, 5).unwrap(),
+    ])
+    .unwrap();
+    let f = target(&dom, &[2, 2], 4);
+    let dens = Density::from_model(f.clone()).unwrap();
+    let n = 20000;
+    let xs = dens.sample(n, 8).unwrap();
+    assert_eq!(xs, dens.sample(n, 8).unwrap());
+    // Category probabilities and the moments of x1, x2 by exact quadrature of p.
+    let rule = |b: &crate::basis::Basis| {
+        // 4 panels per span of 20 Gauss-Legendre points: exact for these pieces.
+        let (t, w) = crate::domain::gauss_legendre(20);
+        let panels = 4 * (b.len() + 1);
+        let h = (b.hi() - b.lo()) / panels as f64;
+        let mut out = Vec::new();
+        for p in 0..panels {
+            for (tq, wq) in t.iter().zip(&w) {
+                out.push((b.lo() + p as f64 * h + 0.5 * h * (tq + 1.0), 0.5 * h * wq));
+            }
+        }
+        out
+    };
+    let (b1, b2) = match (dom.axis(1), dom.axis(2)) {
+        (Axis::Basis(a), Axis::Basis(b)) => (*a, *b),
+        _ => unreachable!(),
+    };
+    let (r1, r2) = (rule(&b1), rule(&b2));
+    let mut pts = Vec::new();
+    let mut wts = Vec::new();
+    for c in 0..2 {
+        for &(u, wu) in &r1 {
+            for &(v, wv) in &r2 {
+                pts.extend([c as f64, u, v]);
+                wts.push(wu * wv);
+            }
+        }
+    }
+    let p = dens.values(&pts).unwrap();
+    let mass: f64 = p.iter().zip(&wts).map(|(a, b)| a * b).sum();
+    assert!((mass - 1.0).abs() < 1e-10, "{mass}");
+    let moment = |g: &dyn Fn(&[f64]) -> f64| -> f64 {
+        pts.chunks(3)
+            .zip(p.iter().zip(&wts))
+            .map(|(x, (pv, w))| g(x) * pv * w)
+            .sum()
+    };
+    let emp = |g: &dyn Fn(&[f64]) -> f64| -> f64 { xs.chunks(3).map(g).sum::<f64>() / n as f64 };
+    let stats: [&dyn Fn(&[f64]) -> f64; 4] = [&|x| x[0], &|x| x[1], &|x| x[2], &|x| x[1] * x[2]];
+    for g in stats {
+        let (want, got) = (moment(g), emp(g));
+        let var = moment(&|x| g(x) * g(x)) - want * want;
+        // 5 standard errors of a mean of n independent draws.
+        assert!(
+            (got - want).abs() < 5.0 * (var / n as f64).sqrt(),
+            "{got} vs {want}"
+        );
+    }
+}
