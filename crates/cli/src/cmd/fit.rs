@@ -33,9 +33,12 @@ pub struct FitArgs {
     /// range padded by 5% on each side].
     #[arg(long, allow_hyphen_values = true)]
     pub bounds: Vec<String>,
-    /// Largest TT rank (ranks start at 1 and grow while validation improves).
+    /// Largest TT rank (ranks start at --initial-rank and grow while validation improves).
     #[arg(long, default_value_t = DEFAULT_MAX_RANK)]
     pub max_rank: usize,
+    /// Starting rank (ranks then grow by one while validation improves, up to --max-rank).
+    #[arg(long, default_value_t = 1)]
+    pub initial_rank: usize,
     /// Seed of the validation split and the initial cores (same seed, same model bytes).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -63,6 +66,7 @@ pub struct FitArgs {
 /// The library's names of the fit parameters and the flags that set them.
 const FLAGS: &Flags = &[
     ("max_rank", "--max-rank"),
+    ("initial_rank", "--initial-rank"),
     ("validation", "--validation"),
     ("ridge", "--ridge"),
     ("max_sweeps", "--max-sweeps"),
@@ -224,6 +228,7 @@ pub fn run(a: FitArgs) -> Result<()> {
     let dom = domain(&a, &x, d)?;
     let params = FitParams::default()
         .max_rank(a.max_rank)
+        .initial_rank(a.initial_rank)
         .seed(a.seed)
         .validation(a.validation)
         .ridge(a.ridge)

@@ -90,6 +90,7 @@ use crate::memory;
 use crate::tt::{Core, TensorTrain};
 use crate::TtFunction;
 use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::linalg::solvers::Solve;
 use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 use local::{grow_bond, move_left, move_right, rank_caps, BatchWs, Featurizer};
@@ -315,7 +316,7 @@ fn groups(rows: &[usize], batch: usize) -> Vec<&[usize]> {
     rows.chunks(batch * GROUP_BATCHES).collect()
 }
 
-/// `A^T A` (column-major `P x P`) and `A^T y` of core `k` over `rows`.
+/// `A^T A` (column-major `P x P`, lower triangle only) and `A^T y` of core `k` over `rows`.
 fn normal_equations(
     feat: &Featurizer,
     cores: &[Core],
@@ -337,11 +338,15 @@ fn normal_equations(
             ws.design(cores, k);
             let m = b.len();
             let a = MatRef::from_column_major_slice(&ws.a[..m * p], m, p);
-            matmul(
+            // The lower triangle only (the Cholesky solve reads no more): half the flops.
+            triangular::matmul(
                 MatMut::from_column_major_slice_mut(&mut gram, p, p),
+                BlockStructure::TriangularLower,
                 Accum::Add,
                 a.transpose(),
+                BlockStructure::Rectangular,
                 a,
+                BlockStructure::Rectangular,
                 1.0,
                 Par::Seq,
             );
@@ -379,7 +384,8 @@ fn normal_equations(
     (gram, rhs)
 }
 
-/// Solve `(G + lambda I) g = rhs`, `lambda = ridge * mean(diag G)`; if the Cholesky
+/// Solve `(G + lambda I) g = rhs` (`G` given by its lower triangle),
+/// `lambda = ridge * mean(diag G)`; if the Cholesky
 /// factorization fails (a singular `G` with `ridge = 0`), the ridge grows tenfold from
 /// `eps`, at most 12 times.
 fn solve_ridge(gram: &[f64], rhs: &[f64], p: usize, ridge: f64) -> Result<Vec<f64>> {
