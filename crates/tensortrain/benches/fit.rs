@@ -3,10 +3,12 @@
 //! `fit/als-sweep/d=10,n=4,r=10,N=...`: one full sweep (every core solved, left to right and
 //! back: `2d - 1 = 19` local problems) of [`tensortrain::fit::regress`] at rank 10 from the
 //! start (`initial_rank = max_rank = 10`), on `N` uniform samples of a smooth 10-D function in a
-//! Legendre basis of 4 functions, no validation split. Each local problem accumulates the
-//! Gram matrix `A^T A` (lower triangle: `N P^2` flops with `P = r n r = 400` for the 16
-//! inner solves, `P = 40` for the 3 end solves) and `A^T y`, so a sweep costs about
-//! `16 N 400^2 + 3 N 40^2 = 2.57e6 N` flops, the floor of any exact local solve.
+//! Legendre basis of 4 functions, no validation split. The rank caps of `n = 4` make the
+//! ranks `1, 4, 10, ..., 10, 4, 1`, so the local problems have `P = r n r` = 16, 160, 400 (six
+//! inner cores), 160, 16 weights. Each accumulates the Gram matrix `A^T A` (lower triangle,
+//! `N P^2` flops) and `A^T y`; cores 0..8 are solved twice per sweep and core 9 once, so a
+//! sweep costs `N (2 * 16^2 + 4 * 160^2 + 12 * 400^2 + 16^2) = 2.02e6 N` flops, the floor of
+//! any exact local solve.
 //!
 //! `N` is 2 * 10^4 by default (criterion repeats the sweep ten times); set `TT_FIT_BENCH_N`
 //! for another size (the 10^6 takes minutes per sweep on 2 cores: measure it once

@@ -80,6 +80,7 @@ pub(crate) struct BatchWs {
     feat: Vec<f64>,
     feat_off: Vec<usize>,
     tmp: Vec<f64>,
+    w: Vec<f64>,
     left: Vec<f64>,
     right: Vec<f64>,
     next: Vec<f64>,
@@ -103,13 +104,13 @@ impl BatchWs {
         }
         self.feat.resize(off * b, 0.0);
         self.tmp.resize(f.nmax, 0.0);
-        let mut w = vec![0.0; f.nmax];
+        self.w.resize(f.nmax, 0.0);
         for k in 0..d {
             let n = f.len(k);
             let base = self.feat_off[k] * b;
             for (s, &r) in rows.iter().enumerate() {
-                f.eval(k, x[r * d + k], &mut w, &mut self.tmp);
-                for (i, &wi) in w[..n].iter().enumerate() {
+                f.eval(k, x[r * d + k], &mut self.w, &mut self.tmp);
+                for (i, &wi) in self.w[..n].iter().enumerate() {
                     self.feat[base + s + b * i] = wi;
                 }
             }

@@ -331,3 +331,33 @@ fn exact_sampling_matches_the_density_moments_and_is_deterministic() {
         );
     }
 }
+
+#[test]
+fn a_density_conditions_like_any_tt_distribution() {
+    // p(x0, x1) = F^2 / Z on two basis axes; conditioning F on x0 = a gives the density
+    // p(x1 | x0 = a) = F(a, x1)^2 / int F(a, t)^2 dt.
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Chebyshev, -1.0, 1.0, 5).unwrap(),
+        Axis::basis(BasisKind::BSpline { degree: 3 }, 0.0, 2.0, 6).unwrap(),
+    ])
+    .unwrap();
+    let f = target(&dom, &[3], 6);
+    let a = 0.3;
+    let cond = Density::from_model(f.condition(&[(0, a)]).unwrap()).unwrap();
+    // The normalizer by a 3 x 40-point Gauss-Legendre rule per knot span (exact).
+    let (t, w) = crate::domain::gauss_legendre(40);
+    let mut z = 0.0;
+    for span in 0..3 {
+        for (tq, wq) in t.iter().zip(&w) {
+            let u = span as f64 * 2.0 / 3.0 + (tq + 1.0) / 3.0;
+            z += wq / 3.0 * f.eval_points(&[a, u]).unwrap()[0].powi(2);
+        }
+    }
+    for u in [0.1, 0.77, 1.9] {
+        let want = f.eval_points(&[a, u]).unwrap()[0].powi(2) / z;
+        let got = cond.values(&[u]).unwrap()[0];
+        assert!((got - want).abs() < 1e-12 * (1.0 + want), "{got} vs {want}");
+    }
+    // ...and its samples stay in the conditioned axis's bounds.
+    assert!(cond.sample(100, 1).unwrap().iter().all(|&v| (0.0..=2.0).contains(&v)));
+}
