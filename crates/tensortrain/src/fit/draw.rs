@@ -182,7 +182,7 @@ impl Density {
             .iter()
             .map(|a| match a {
                 Axis::Basis(b) => {
-                    let (breaks, t, w) = panels(&b);
+                    let (breaks, t, w) = panels(b);
                     Some(AxisRule { breaks, t, w })
                 }
                 _ => None,
@@ -227,7 +227,7 @@ impl Density {
                         let axis = m.domain().axis(k);
                         match (axis, &rules[k]) {
                             (Axis::Basis(bs), Some(rule)) => {
-                                let t = draw_1d(&bs, &h[..n * n], rule, v, &mut masses, &mut phi);
+                                let t = draw_1d(bs, &h[..n * n], rule, v, &mut masses, &mut phi);
                                 row[k] = t;
                                 bs.eval_into(t, &mut phi);
                             }

@@ -12,7 +12,7 @@
 //! Minimizes `sum_s (F(x_s) - y_s)^2 + lambda ||G_k||^2` by alternating least squares: one
 //! core `G_k` at a time, the others fixed in orthogonal form (left-orthogonal before `k`,
 //! right-orthogonal after), so that `F(x_s) = A[s, :] . vec(G_k)` is linear in the core
-//! ([`local`] has the layout) and the core solves the normal equations
+//! (the layout is below) and the core solves the normal equations
 //! `(A^T A + lambda I) g = A^T y` (Cholesky, faer). A *sweep* updates cores `0..d-1` left to
 //! right and back. `A^T A` and `A^T y` are accumulated over mini-batches of
 //! [`FitParams::batch`] samples, computing features and interface vectors on the fly, so
@@ -25,6 +25,17 @@
 //! one (zero new columns in core `k`, random new rows in core `k + 1`: the function is
 //! unchanged and the next solve can use the new directions). The model returned is the one
 //! of the best validation error seen.
+//!
+//! # Layout
+//!
+//! Samples are row-major `N x d` (`f64`), targets one per row. A mini-batch of `B` samples
+//! keeps, column-major: the features `w_j(x_s)` of every axis (`B x n_j`: `phi(x)` on basis
+//! axes, one-hot on discrete axes, the linear stencil on nodal axes), the left interfaces
+//! (`B x r_{k-1}`, cores before `k` at `x_s`), the right interfaces (`B x r_k`), and the
+//! local design block `A[s, a + r_{k-1} (i + n_k b)] = L[s, a] w_k(x_s)[i] R[s, b]`
+//! (`B x P`, `P = r_{k-1} n_k r_k`), whose column index is the position of entry `(a, i, b)`
+//! in core `k` (the column-major core layout of [`crate::tt`]). Nothing of size `N x P` is
+//! held.
 //!
 //! # Density estimation ([`fit_density`])
 //!

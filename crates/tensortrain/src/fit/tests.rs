@@ -320,7 +320,8 @@ fn exact_sampling_matches_the_density_moments_and_is_deterministic() {
             .sum()
     };
     let emp = |g: &dyn Fn(&[f64]) -> f64| -> f64 { xs.chunks(3).map(g).sum::<f64>() / n as f64 };
-    let stats: [&dyn Fn(&[f64]) -> f64; 4] = [&|x| x[0], &|x| x[1], &|x| x[2], &|x| x[1] * x[2]];
+    type Stat<'a> = &'a dyn Fn(&[f64]) -> f64;
+    let stats: [Stat; 4] = [&|x| x[0], &|x| x[1], &|x| x[2], &|x| x[1] * x[2]];
     for g in stats {
         let (want, got) = (moment(g), emp(g));
         let var = moment(&|x| g(x) * g(x)) - want * want;
@@ -359,5 +360,9 @@ fn a_density_conditions_like_any_tt_distribution() {
         assert!((got - want).abs() < 1e-12 * (1.0 + want), "{got} vs {want}");
     }
     // ...and its samples stay in the conditioned axis's bounds.
-    assert!(cond.sample(100, 1).unwrap().iter().all(|&v| (0.0..=2.0).contains(&v)));
+    assert!(cond
+        .sample(100, 1)
+        .unwrap()
+        .iter()
+        .all(|&v| (0.0..=2.0).contains(&v)));
 }
