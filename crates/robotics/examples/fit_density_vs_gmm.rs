@@ -1,0 +1,114 @@
+//! Thesis appendix B.5, the density part: a TT density fitted to samples (`p = F^2 / Z`,
+//! `tensortrain::fit::fit_density`) against a Gaussian mixture fitted by EM with its number
+//! of components chosen by BIC, on non-Gaussian densities of bounded support; score: the mean
+//! log-likelihood of held-out samples (higher is better), and wall time.
+//!
+//! `cargo run --release -p tt-robotics --example fit_density_vs_gmm -- [train] [test] [seed]`
+//! (defaults 4000, 4000, 1).
+//!
+//! Densities (all inside `[-1, 1]^d`, so the TT's box `[-1.05, 1.05]^d` holds every sample):
+//! - `ring` (2-D): angle uniform, radius uniform on `[0.7, 0.9]`;
+//! - `banana` (2-D): `x0 ~ U(-0.9, 0.9)`, `x1 = 0.9 x0^2 - 0.45 + 0.08 (2u - 1)`;
+//! - `arcs` (2-D): two interleaved half circles of radius 0.5 (upper at `(-0.25, -0.1)`, lower
+//!   at `(0.25, 0.1)`), radial spread `0.06 (2u - 1)`;
+//! - `ring x banana` (4-D): the product of the first two.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use robotics::gmm::{fit_em, EmParams};
+use std::time::Instant;
+use tensortrain::basis::BasisKind;
+use tensortrain::fit::{fit_density, Density, FitParams};
+use tensortrain::{Axis, Domain};
+
+fn ring(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
+    let t = r.random_range(0.0..std::f64::consts::TAU);
+    let rad = r.random_range(0.7..0.9);
+    out.extend([rad * t.cos(), rad * t.sin()]);
+}
+
+fn banana(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
+    let x0: f64 = r.random_range(-0.9..0.9);
+    out.extend([x0, 0.9 * x0 * x0 - 0.45 + 0.08 * (2.0 * r.random::<f64>() - 1.0)]);
+}
+
+fn arcs(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
+    let t = r.random_range(0.0..std::f64::consts::PI);
+    let rad = 0.5 + 0.06 * (2.0 * r.random::<f64>() - 1.0);
+    if r.random::<bool>() {
+        out.extend([-0.25 + rad * t.cos(), -0.1 + rad * t.sin()]);
+    } else {
+        out.extend([0.25 - rad * t.cos(), 0.1 - rad * t.sin()]);
+    }
+}
+
+type Sampler = fn(&mut ChaCha8Rng, &mut Vec<f64>);
+
+fn draw(parts: &[Sampler], n: usize, seed: u64) -> Vec<f64> {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    let mut x = Vec::new();
+    for _ in 0..n {
+        for p in parts {
+            p(&mut r, &mut x);
+        }
+    }
+    x
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .map(|a| a.parse())
+        .collect::<Result<_, _>>()?;
+    let ntrain = args.first().copied().unwrap_or(4000);
+    let ntest = args.get(1).copied().unwrap_or(4000);
+    let seed = args.get(2).copied().unwrap_or(1) as u64;
+    let cases: [(&str, Vec<Sampler>); 4] = [
+        ("ring", vec![ring]),
+        ("banana", vec![banana]),
+        ("arcs", vec![arcs]),
+        ("ring x banana", vec![ring, banana]),
+    ];
+    println!(
+        "| density | d | TT basis, ranks | TT test loglik | TT s | GMM k (BIC) | GMM test loglik | GMM s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for (name, parts) in cases {
+        let d = 2 * parts.len();
+        let train = draw(&parts, ntrain, seed);
+        let test = draw(&parts, ntest, seed + 1000);
+        // TT: cubic B-splines on 16 equal spans, ranks grown up to 8.
+        let t0 = Instant::now();
+        let axis = Axis::basis(BasisKind::BSpline { degree: 3 }, -1.05, 1.05, 19)?;
+        let dom = Domain::new(vec![axis; d])?;
+        let p = FitParams::default().max_rank(8).seed(seed);
+        let (model, _) = fit_density(&dom, &train, &p, None)?;
+        let ranks = model.ranks().to_vec();
+        let tt_ll = Density::from_model(model)?.mean_log_likelihood(&test)?;
+        let tt_s = t0.elapsed().as_secs_f64();
+        // GMM: EM for k = 1..=12, BIC = -2 ln L + params ln N.
+        let t0 = Instant::now();
+        let mut best: Option<(f64, usize, robotics::gmm::Gmm)> = None;
+        for k in 1..=12 {
+            let em = EmParams {
+                prior_variance: 1e-6,
+                seed,
+                ..EmParams::default()
+            };
+            let (g, rep) = fit_em(&train, d, k, &em)?;
+            let params = (k - 1) + k * d + k * d * (d + 1) / 2;
+            let bic =
+                -2.0 * rep.log_likelihood * ntrain as f64 + params as f64 * (ntrain as f64).ln();
+            if best.as_ref().is_none_or(|b| bic < b.0) {
+                best = Some((bic, k, g));
+            }
+        }
+        let (_, k, g) = best.expect("k = 1 ran");
+        let gmm_ll = test.chunks(d).map(|x| g.log_density(x)).sum::<f64>() / ntest as f64;
+        let gmm_s = t0.elapsed().as_secs_f64();
+        println!(
+            "| {name} | {d} | bspline:19 cubic, {ranks:?} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} |"
+        );
+    }
+    Ok(())
+}
