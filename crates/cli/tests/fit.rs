@@ -118,6 +118,10 @@ fn density_contract_fit_eval_sample() {
     assert!((mass - 1.0).abs() < 1e-5, "{mass}");
     let mid = p[500];
     assert!((mid - 3.0 * 0.5005f64.powi(2)).abs() < 0.1, "{mid}");
+    // tt search finds the mode of p = 3 t^2 at the upper bound (on the projected grid).
+    let j = s.json("search {m} --top-k 1 --json");
+    let x = j["candidates"][0]["x"][0].as_f64().unwrap_or(f64::NAN);
+    assert!(x > 0.99, "{j}");
     // tt sample draws from p: points within the bounds, mean near 3/4.
     let j = s.json("sample {m} --count 4000 --seed 3 -o {dir}/s.npy --json");
     assert!(j["density"].as_str().unwrap().contains("exact"), "{j}");

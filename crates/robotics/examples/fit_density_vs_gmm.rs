@@ -29,7 +29,10 @@ fn ring(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
 
 fn banana(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
     let x0: f64 = r.random_range(-0.9..0.9);
-    out.extend([x0, 0.9 * x0 * x0 - 0.45 + 0.08 * (2.0 * r.random::<f64>() - 1.0)]);
+    out.extend([
+        x0,
+        0.9 * x0 * x0 - 0.45 + 0.08 * (2.0 * r.random::<f64>() - 1.0),
+    ]);
 }
 
 fn arcs(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {

@@ -2,7 +2,9 @@
 //! (Algorithm 5).
 
 use crate::common::output::DIGITS_FULL;
-use crate::common::{duration, lib_err_as, load_model, num_full, nums, outln, usage, Flags};
+use crate::common::{
+    duration, lib_err, lib_err_as, load_model, num_full, nums, outln, usage, Flags,
+};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -53,7 +55,8 @@ pub fn run(a: SearchArgs) -> Result<()> {
         Some(b) => b,
         None => DEFAULT_BEAM.max(a.top_k),
     };
-    let m = load_model(&a.model)?;
+    // A model on basis axes (tt fit) is searched on its projection onto nodes.
+    let m = load_model(&a.model)?.projected().map_err(lib_err)?;
     let continuous: Vec<bool> = m.domain().axes().iter().map(|x| !x.is_discrete()).collect();
     let sp = SearchParams::default()
         .beam(beam)
