@@ -4,7 +4,9 @@
 //! log-likelihood of held-out samples (higher is better), and wall time.
 //!
 //! `cargo run --release -p tt-robotics --example fit_density_vs_gmm -- [train] [test] [seed]`
-//! (defaults 4000, 4000, 1).
+//! (defaults 4000, 4000, 1). Environment knobs: `TT_N` (B-spline functions per axis, 28),
+//! `TT_RANK` (largest rank, 8), `TT_STEPS` (ascent steps per core, 4), `TT_PATIENCE` (2),
+//! `GMM_KMAX` (largest number of components tried, 20).
 //!
 //! Densities (all inside `[-1, 1]^d`, so the TT's box `[-1.05, 1.05]^d` holds every sample):
 //! - `ring` (2-D): angle uniform, radius uniform on `[0.7, 0.9]`;
@@ -80,19 +82,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let d = 2 * parts.len();
         let train = draw(&parts, ntrain, seed);
         let test = draw(&parts, ntest, seed + 1000);
-        // TT: cubic B-splines on 16 equal spans, ranks grown up to 8.
+        let env = |k: &str, v: usize| {
+            std::env::var(k)
+                .ok()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(v)
+        };
+        // TT: TT_N (default 28) cubic B-splines on equal spans, ranks grown up to TT_RANK (8).
         let t0 = Instant::now();
-        let axis = Axis::basis(BasisKind::BSpline { degree: 3 }, -1.05, 1.05, 19)?;
+        let nb = env("TT_N", 28);
+        let axis = Axis::basis(BasisKind::BSpline { degree: 3 }, -1.05, 1.05, nb)?;
         let dom = Domain::new(vec![axis; d])?;
-        let p = FitParams::default().max_rank(8).seed(seed);
+        let p = FitParams::default()
+            .max_rank(env("TT_RANK", 8))
+            .density_steps(env("TT_STEPS", 4))
+            .patience(env("TT_PATIENCE", 2))
+            .seed(seed);
         let (model, _) = fit_density(&dom, &train, &p, None)?;
         let ranks = model.ranks().to_vec();
         let tt_ll = Density::from_model(model)?.mean_log_likelihood(&test)?;
         let tt_s = t0.elapsed().as_secs_f64();
-        // GMM: EM for k = 1..=12, BIC = -2 ln L + params ln N.
+        // GMM: EM for k = 1..=GMM_KMAX (20), BIC = -2 ln L + params ln N.
         let t0 = Instant::now();
         let mut best: Option<(f64, usize, robotics::gmm::Gmm)> = None;
-        for k in 1..=12 {
+        for k in 1..=env("GMM_KMAX", 20) {
             let em = EmParams {
                 prior_variance: 1e-6,
                 seed,
@@ -110,7 +123,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let gmm_ll = test.chunks(d).map(|x| g.log_density(x)).sum::<f64>() / ntest as f64;
         let gmm_s = t0.elapsed().as_secs_f64();
         println!(
-            "| {name} | {d} | bspline:19 cubic, {ranks:?} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} |"
+            "| {name} | {d} | bspline:{nb} cubic, {ranks:?} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} |"
         );
     }
     Ok(())
