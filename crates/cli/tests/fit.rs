@@ -103,6 +103,16 @@ fn density_contract_fit_eval_sample() {
     let j = s.json(
         "fit --data {dir}/d.npy --density --basis legendre:4 --bounds 0:1 -o {dir}/m.ttm --json",
     );
+    s.ok("fit --data {dir}/d.npy --density --basis legendre:4 --bounds 0:1 -o {dir}/m2.ttm --plot {dir}/curves");
+    for ext in ["svg", "png"] {
+        let f = s.path(&format!("curves.{ext}"));
+        assert!(
+            std::fs::metadata(&f)
+                .map(|m| m.len() > 1000)
+                .unwrap_or(false),
+            "{f:?}"
+        );
+    }
     for key in ["ranks", "seconds", "train_loglik", "validation_loglik"] {
         assert!(j.get(key).is_some(), "{key} missing: {j}");
     }

@@ -3,6 +3,7 @@
 
 use crate::common::progress::bar;
 use crate::common::{duration, has_ext, lib_err_as, num, outln, save_model, usage, Flags};
+use crate::plot::{self, Figure, PALETTE};
 use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
@@ -55,6 +56,10 @@ pub struct FitArgs {
     /// Rows per mini-batch.
     #[arg(long, default_value_t = tensortrain::fit::DEFAULT_BATCH)]
     pub batch: usize,
+    /// Also plot the learning curves (training and validation score by sweep) and, for one
+    /// input variable, the fitted model over the data: writes PATH.svg and PATH.png.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Output model file (.ttm).
     #[arg(long, short = 'o')]
     pub output: PathBuf,
@@ -273,6 +278,12 @@ pub fn run(a: FitArgs) -> Result<()> {
         num(report.validation),
         a.output.display()
     );
+    if let Some(path) = &a.plot {
+        let figs = figures(&a, &report, &model, &x, &y, d)?;
+        for written in plot::save(&figs, figs.len(), path)? {
+            outln!("wrote {}", written.display());
+        }
+    }
     if a.json {
         let history: Vec<_> = report
             .history
@@ -305,4 +316,71 @@ pub fn run(a: FitArgs) -> Result<()> {
         outln!("{obj}");
     }
     Ok(())
+}
+
+/// The learning curves and, for one input variable, the model over the data.
+fn figures(
+    a: &FitArgs,
+    report: &tensortrain::fit::FitReport,
+    model: &tensortrain::TtFunction,
+    x: &[f64],
+    y: &[f64],
+    d: usize,
+) -> Result<Vec<Figure>> {
+    let sweeps: Vec<f64> = report.history.iter().map(|h| h.sweep as f64).collect();
+    let train: Vec<f64> = report.history.iter().map(|h| h.train).collect();
+    let val: Vec<f64> = report.history.iter().map(|h| h.validation).collect();
+    let (what, log) = if a.density {
+        ("mean log-likelihood", false)
+    } else {
+        ("relative RMSE", true)
+    };
+    let mut curves = Figure::new("learning curves", "sweep", what)
+        .size(640.0, 420.0)
+        .log_y(log)
+        .x_range(0.5, sweeps.len() as f64 + 0.5);
+    curves.line(&sweeps, &train, PALETTE[0], "training");
+    curves.line(&sweeps, &val, PALETTE[1], "validation");
+    let mut figs = vec![curves];
+    if d == 1 {
+        let (lo, hi) = model.domain().axis(0).bounds();
+        let grid: Vec<f64> = (0..400)
+            .map(|i| lo + (hi - lo) * i as f64 / 399.0)
+            .collect();
+        let fitted =
+            tensortrain::fit::fitted_values(model, &grid).map_err(crate::common::lib_err)?;
+        let mut fig = Figure::new(
+            if a.density {
+                "fitted density"
+            } else {
+                "fitted model"
+            },
+            "x0",
+            if a.density { "p(x0)" } else { "y" },
+        )
+        .size(640.0, 420.0)
+        .x_range(lo, hi);
+        // At most 2000 data points are drawn (every k-th row).
+        let step = (x.len() / 2000).max(1);
+        if a.density {
+            // The data as a normalized histogram of 40 bins.
+            let bins = 40;
+            let mut h = vec![0.0; bins];
+            for &v in x {
+                let b = (((v - lo) / (hi - lo)) * bins as f64).floor() as usize;
+                h[b.min(bins - 1)] += 1.0;
+            }
+            let w = (hi - lo) / bins as f64;
+            let xs: Vec<f64> = (0..bins).map(|b| lo + (b as f64 + 0.5) * w).collect();
+            let ys: Vec<f64> = h.iter().map(|c| c / (x.len() as f64 * w)).collect();
+            fig.scatter(&xs, &ys, PALETTE[1], 3.0, "data (histogram)");
+        } else {
+            let xs: Vec<f64> = x.iter().step_by(step).copied().collect();
+            let ys: Vec<f64> = y.iter().step_by(step).copied().collect();
+            fig.scatter(&xs, &ys, PALETTE[1], 2.0, "data");
+        }
+        fig.line(&grid, &fitted, PALETTE[0], "TT model");
+        figs.push(fig);
+    }
+    Ok(figs)
 }
