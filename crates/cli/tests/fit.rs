@@ -204,6 +204,8 @@ fn bad_input_is_a_usage_error_that_names_the_problem() {
     );
     s.exits(2, &format!("{fit} --bounds 0:1"), &["outside"]);
     s.exits(2, &format!("{fit} --max-rank 0"), &["--max-rank"]);
+    s.exits(2, &format!("{fit} --loss huber:-1"), &["--loss 'huber:-1'"]);
+    s.ok(&format!("{fit} --loss l1 --max-rank 2"));
     // A points file of the wrong width at evaluation.
     s.ok(fit);
     write_npy(&s.path("x.npy"), &[4, 3], &data[..12]);

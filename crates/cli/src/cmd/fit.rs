@@ -11,7 +11,10 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tensortrain::basis::BasisKind;
-use tensortrain::fit::{fit_density, regress_observed, FitParams, SweepRecord, DEFAULT_MAX_RANK};
+use tensortrain::fit::{
+    fit_density, holdout, regress_loss, regress_observed, AdamParams, FitParams, Loss, SweepRecord,
+    DEFAULT_MAX_RANK,
+};
 use tensortrain::{io, Axis, Domain};
 
 /// Arguments of `tt fit`.
@@ -50,6 +53,10 @@ pub struct FitArgs {
     /// Relative ridge of the least-squares problems (regression).
     #[arg(long, default_value_t = tensortrain::fit::DEFAULT_RIDGE)]
     pub ridge: f64,
+    /// Regression loss: l2 (least squares by ALS), or huber:DELTA or l1, fitted by Adam
+    /// from the least-squares model at --max-rank (robust to outliers).
+    #[arg(long, default_value = "l2")]
+    pub loss: String,
     /// Most sweeps.
     #[arg(long, default_value_t = tensortrain::fit::DEFAULT_MAX_SWEEPS)]
     pub max_sweeps: usize,
@@ -129,6 +136,31 @@ fn parse_basis(s: &str) -> Result<(Option<BasisKind>, usize)> {
         _ => return Err(bad()),
     };
     Ok((kind, n))
+}
+
+/// `--loss`: `None` for least squares (ALS), else the loss Adam minimizes.
+fn parse_loss(s: &str) -> Result<Option<Loss>> {
+    let bad = || {
+        usage(format!(
+            "--loss '{s}': expected l2, l1 or huber:DELTA with DELTA > 0"
+        ))
+    };
+    match s.trim().to_ascii_lowercase().as_str() {
+        "l2" => Ok(None),
+        "l1" => Ok(Some(Loss::Absolute)),
+        t => {
+            let d: f64 = t
+                .strip_prefix("huber:")
+                .ok_or_else(bad)?
+                .parse()
+                .map_err(|_| bad())?;
+            if d.is_finite() && d > 0.0 {
+                Ok(Some(Loss::Huber(d)))
+            } else {
+                Err(bad())
+            }
+        }
+    }
 }
 
 fn parse_bounds(s: &str) -> Result<(f64, f64)> {
@@ -253,14 +285,50 @@ pub fn run(a: FitArgs) -> Result<()> {
         ));
         ControlFlow::Continue(())
     };
+    let loss = parse_loss(&a.loss)?;
+    if a.density && loss.is_some() {
+        return Err(usage(
+            "--loss applies to regressions; drop it with --density",
+        ));
+    }
     let start = Instant::now();
     let fitted = if a.density {
         fit_density(&dom, &x, &params, Some(&mut observe))
+    } else if let Some(loss) = loss {
+        let adam = AdamParams {
+            loss,
+            ..AdamParams::default()
+        };
+        regress_loss(&dom, &x, &y, &params, &adam)
     } else {
         regress_observed(&dom, &x, &y, &params, Some(&mut observe))
     };
     progress.finish_and_clear();
-    let (model, report) = fitted.map_err(|e| lib_err_as(e, FLAGS))?;
+    let (model, mut report) = fitted.map_err(|e| lib_err_as(e, FLAGS))?;
+    // An Adam fit reports mean losses; the contract's scores are relative RMSE on the split.
+    let mut losses = None;
+    if loss.is_some() {
+        losses = Some((report.train, report.validation));
+        let (train, val) = holdout(rows, a.validation, a.seed);
+        let val = if val.is_empty() { train.clone() } else { val };
+        let score = |idx: &[usize]| -> Result<f64> {
+            let pts: Vec<f64> = idx
+                .iter()
+                .flat_map(|&r| x[r * d..r * d + d].to_vec())
+                .collect();
+            let v = model.eval_points(&pts).map_err(crate::common::lib_err)?;
+            let (e, t) = idx.iter().zip(&v).fold((0.0, 0.0), |(e, t), (&r, f)| {
+                (e + (f - y[r]).powi(2), t + y[r] * y[r])
+            });
+            Ok(if t > 0.0 {
+                (e / t).sqrt()
+            } else {
+                (e / idx.len() as f64).sqrt()
+            })
+        };
+        report.train = score(&train)?;
+        report.validation = score(&val)?;
+    }
     let seconds = start.elapsed().as_secs_f64();
     save_model(&model, &a.output)
         .with_context(|| format!("cannot write '{}'", a.output.display()))?;
@@ -313,6 +381,11 @@ pub fn run(a: FitArgs) -> Result<()> {
         };
         obj[tk] = json!(report.train);
         obj[vk] = json!(report.validation);
+        if let Some((tl, vl)) = losses {
+            obj["loss"] = json!(a.loss);
+            obj["train_loss"] = json!(tl);
+            obj["validation_loss"] = json!(vl);
+        }
         outln!("{obj}");
     }
     Ok(())

@@ -37,6 +37,9 @@
 //! in core `k` (the column-major core layout of [`crate::tt`]). Nothing of size `N x P` is
 //! held.
 //!
+//! **Other losses** ([`regress_loss`]): Huber or absolute residuals by Adam on mini-batches,
+//! starting from the least-squares fit.
+//!
 //! # Density estimation ([`fit_density`])
 //!
 //! `p(x) = F(x)^2 / Z` with `Z = int F^2` in closed form (eq. 2.21). Internally every axis
@@ -85,12 +88,16 @@
 //! # Ok::<(), tensortrain::Error>(())
 //! ```
 
+mod adam;
 mod density;
 mod draw;
 mod local;
 mod params;
 mod stop;
 
+pub use adam::{
+    regress_loss, AdamParams, Loss, DEFAULT_ADAM_PATIENCE, DEFAULT_EPOCHS, DEFAULT_LEARNING_RATE,
+};
 pub use density::{fit_density, Density};
 pub use params::*;
 pub use stop::FitStop;
@@ -203,6 +210,13 @@ fn check_points(domain: &Domain, x: &[f64]) -> Result<usize> {
         }
     }
     Ok(x.len() / d)
+}
+
+/// The split every fit uses: `(train, validation)` row indices of `n` rows, each sorted,
+/// `floor(share n)` held out, chosen by `seed` (so a caller can score a fitted model on the
+/// same rows).
+pub fn holdout(n: usize, share: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
+    split(n, share, seed)
 }
 
 /// Deterministic split: `(train, validation)` row indices, each sorted.

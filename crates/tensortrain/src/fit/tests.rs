@@ -366,3 +366,52 @@ fn a_density_conditions_like_any_tt_distribution() {
         .iter()
         .all(|&v| (0.0..=2.0).contains(&v)));
 }
+
+#[test]
+fn a_robust_loss_resists_outliers_that_spoil_least_squares() {
+    // y = f(x) in the span of the basis, with 5% of the rows replaced by +20.
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, -1.0, 1.0, 3).unwrap();
+        2
+    ])
+    .unwrap();
+    let x = points(&dom, 2000, 13);
+    let f = |p: &[f64]| p[0] * p[1] + 0.5 * p[1] * p[1];
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let y: Vec<f64> = x
+        .chunks(2)
+        .map(|p| {
+            f(p) + if rng.random::<f64>() < 0.05 {
+                20.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let p = FitParams::default().max_rank(2).seed(1);
+    let xt = points(&dom, 500, 14);
+    let truth: Vec<f64> = xt.chunks(2).map(f).collect();
+    let err = |m: &TtFunction| {
+        let v = m.eval_points(&xt).unwrap();
+        let e: f64 = v.iter().zip(&truth).map(|(a, b)| (a - b).powi(2)).sum();
+        let t: f64 = truth.iter().map(|b| b * b).sum();
+        (e / t).sqrt()
+    };
+    let (ls, _) = regress(&dom, &x, &y, &p).unwrap();
+    let adam = AdamParams {
+        loss: Loss::Huber(0.1),
+        learning_rate: 1e-2,
+        ..AdamParams::default()
+    };
+    let (rob, rep) = regress_loss(&dom, &x, &y, &p, &adam).unwrap();
+    let (e_ls, e_rob) = (err(&ls), err(&rob));
+    // Least squares absorbs the mean outlier shift (about 0.05 * 20 = 1, against an RMS
+    // of f near 0.4); the Huber fit must be several times closer to f.
+    assert!(e_ls > 1.0, "least squares {e_ls}");
+    assert!(
+        e_rob < e_ls / 5.0,
+        "huber {e_rob} vs least squares {e_ls} ({rep})"
+    );
+    let again = regress_loss(&dom, &x, &y, &p, &adam).unwrap().0;
+    assert_eq!(again.to_bytes(), rob.to_bytes());
+}
