@@ -12,7 +12,8 @@
 //! | task | methods |
 //! | --- | --- |
 //! | evaluate | [`TtFunction::eval_points`], [`TtFunction::eval_points_with`] (another interpolation), [`TtFunction::eval_idx`]; [`BatchFn`], so a model is the black box of another cross |
-//! | integrate | [`TtFunction::integral`], [`TtFunction::integrate_axes`] (quadrature weights of the domain) |
+//! | integrate | [`TtFunction::integral`], [`TtFunction::integrate_axes`] (quadrature weights of the domain), [`TtFunction::squared_integral`] (`int F^2`, closed form on basis axes) |
+//! | basis models | [`TtFunction::projected`] (basis axes onto nodes); fitting from data in [`crate::fit`] |
 //! | condition | [`TtFunction::condition`] (one value per fixed axis, any subset of axes), [`TtFunction::condition_batch`] (many rows at once) |
 //! | search | [`TtFunction::top_k`], [`TtFunction::argmax_abs`], [`TtFunction::extrema`] (thesis Algorithm 5, 4.3.3) |
 //! | sample | [`TtFunction::distribution`], [`TtFunction::sample`], [`TtFunction::sample_idx`] (thesis 2.9, Algorithms 1 and 4) |
