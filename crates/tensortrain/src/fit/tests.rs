@@ -1,6 +1,7 @@
 use super::*;
 use crate::basis::BasisKind;
 use crate::domain::Axis;
+use crate::tt::TensorTrain;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
