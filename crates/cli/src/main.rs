@@ -94,6 +94,8 @@ enum Command {
     Ik(cmd::ik::IkArgs),
     /// Policy iteration with tensor trains (thesis chapter 5): train, eval, act, step, rollout.
     Ttpi(cmd::ttpi::TtpiArgs),
+    /// Fit a TT-basis model to data: regression (targets last) or a density (--density).
+    Fit(cmd::fit::FitArgs),
 }
 
 fn run(command: Command) -> anyhow::Result<()> {
@@ -114,6 +116,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Robot(a) => cmd::robot::run(a),
         Command::Ik(a) => cmd::ik::run(a),
         Command::Ttpi(a) => cmd::ttpi::run(a),
+        Command::Fit(a) => cmd::fit::run(a),
     }
 }
 

@@ -81,9 +81,11 @@ macro_rules! setters {
 }
 
 pub mod autodiff;
+pub mod basis;
 pub mod cross;
 pub mod domain;
 mod error;
+pub mod fit;
 pub mod func;
 pub mod gmm;
 pub mod io;

@@ -420,9 +420,18 @@ impl TtgoModel {
     /// right-orthogonal form and its metadata records `task_dims`.
     ///
     /// # Errors
-    /// [`Error::InvalidParam`] if `task_dims >= ndim`.
+    /// [`Error::InvalidParam`] if `task_dims >= ndim`, or for a model with basis axes.
     pub fn new(mut f: TtFunction, task_dims: usize) -> Result<Self> {
         check_task_dims(task_dims, f.ndim())?;
+        if let Some(k) = f.domain().axes().iter().position(|a| a.is_basis()) {
+            return Err(Error::param(
+                "model",
+                format!(
+                    "axis {k} is a basis axis: TTGO conditions, samples and searches on nodes; \
+                     project the model onto nodes first (TtFunction::projected)"
+                ),
+            ));
+        }
         f.set_meta(META_TASK_DIMS, task_dims.to_string())?;
         f.orthogonalize_right();
         let transform = Resolved::from_meta(&f);

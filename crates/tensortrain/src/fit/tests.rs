@@ -1,0 +1,418 @@
+use super::*;
+use crate::basis::BasisKind;
+use crate::domain::Axis;
+use crate::tt::TensorTrain;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// `n` uniform points on the domain's box (discrete axes: uniform categories).
+fn points(domain: &Domain, n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut x = Vec::with_capacity(n * domain.ndim());
+    for _ in 0..n {
+        for a in domain.axes() {
+            let (lo, hi) = a.bounds();
+            x.push(if a.is_discrete() {
+                rng.random_range(0..a.len()) as f64
+            } else {
+                rng.random_range(lo..=hi)
+            });
+        }
+    }
+    x
+}
+
+/// Exact-recovery fixture: a random TT of weights with inner ranks `ranks` on `domain`.
+fn target(domain: &Domain, ranks: &[usize], seed: u64) -> TtFunction {
+    let tt = TensorTrain::random(&domain.modes(), ranks, seed).unwrap();
+    TtFunction::new(tt, domain.clone()).unwrap()
+}
+
+/// The relative error that ALS through the normal equations can reach on exact data:
+/// solving `A^T A g = A^T y` loses `eps * cond(A)^2`; with orthogonal interface cores and an
+/// orthonormal (or well-conditioned) basis on uniform samples `cond(A) <~ 30` per local
+/// problem, so `1e3 eps`, and the sweeps add one such error per core: `1e3 * d * eps`.
+fn exact_tol(d: usize) -> f64 {
+    1e3 * d as f64 * f64::EPSILON
+}
+
+#[test]
+fn recovers_a_function_in_the_span_to_machine_precision() {
+    for kind in [BasisKind::Legendre, BasisKind::BSpline { degree: 2 }] {
+        let dom = Domain::new(vec![Axis::basis(kind, -1.0, 2.0, 5).unwrap(); 4]).unwrap();
+        let f = target(&dom, &[3, 3, 3], 11);
+        let x = points(&dom, 3000, 1);
+        let y = f.eval_points(&x).unwrap();
+        // ALS converges linearly here (about a factor 2 per sweep from rank 3 on), so give
+        // it room: the stop must be the tolerance, not the sweep limit.
+        let p = FitParams::default()
+            .max_rank(3)
+            .ridge(0.0)
+            .seed(5)
+            .max_sweeps(100);
+        let (g, rep) = regress(&dom, &x, &y, &p).unwrap();
+        assert_eq!(rep.stop, FitStop::Converged, "{kind:?}: {rep}");
+        assert!(rep.validation < exact_tol(4), "{kind:?}: {rep}");
+        assert_eq!(g.ranks(), &[1, 3, 3, 3, 1]);
+        // Off the samples too: the weights themselves are recovered.
+        let xt = points(&dom, 200, 2);
+        let (a, b) = (g.eval_points(&xt).unwrap(), f.eval_points(&xt).unwrap());
+        let num: f64 = a.iter().zip(&b).map(|(u, v)| (u - v).powi(2)).sum();
+        let den: f64 = b.iter().map(|v| v * v).sum();
+        assert!((num / den).sqrt() < 10.0 * exact_tol(4), "{kind:?}");
+    }
+}
+
+#[test]
+fn a_rank_too_small_cannot_reach_the_tolerance() {
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Chebyshev, 0.0, 1.0, 4).unwrap();
+        3
+    ])
+    .unwrap();
+    let f = target(&dom, &[3, 3], 3);
+    let x = points(&dom, 1500, 4);
+    let y = f.eval_points(&x).unwrap();
+    let (_, rep) = regress(&dom, &x, &y, &FitParams::default().max_rank(2)).unwrap();
+    assert_eq!(rep.stop, FitStop::NoImprovement, "{rep}");
+    assert!(rep.validation > 1e-3, "{rep}");
+    // ...and the ranks grew from 1 to the cap on the way.
+    assert_eq!(rep.history[0].ranks, vec![1, 1, 1, 1]);
+    assert_eq!(rep.ranks, vec![1, 2, 2, 1]);
+}
+
+#[test]
+fn discrete_axis_acts_as_a_category_in_regression() {
+    // y = a different polynomial of x for each of 3 categories: rank 3, exact.
+    let dom = Domain::new(vec![
+        Axis::discrete(3).unwrap(),
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap(),
+    ])
+    .unwrap();
+    let x = points(&dom, 600, 9);
+    let f = |c: f64, t: f64| match c as usize {
+        0 => 1.0 + t,
+        1 => t * t * t - 2.0,
+        _ => 3.0 * t * t,
+    };
+    let y: Vec<f64> = x.chunks(2).map(|p| f(p[0], p[1])).collect();
+    let (g, rep) = regress(&dom, &x, &y, &FitParams::default().max_rank(3).ridge(0.0)).unwrap();
+    assert!(rep.validation < exact_tol(2), "{rep}");
+    for c in 0..3 {
+        let v = g.eval_points(&[c as f64, 0.3]).unwrap()[0];
+        assert!((v - f(c as f64, 0.3)).abs() < 1e-11);
+    }
+}
+
+#[test]
+fn same_seed_same_bytes_with_one_and_two_threads() {
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Fourier, 0.0, 1.0, 5).unwrap();
+        3
+    ])
+    .unwrap();
+    let x = points(&dom, 9000, 7);
+    let y: Vec<f64> = x
+        .chunks(3)
+        .map(|p| (6.0 * p[0]).sin() * p[1] + (p[2] - 0.5).powi(2))
+        .collect();
+    let p = FitParams::default()
+        .max_rank(3)
+        .seed(42)
+        .batch(128)
+        .max_sweeps(3);
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| regress(&dom, &x, &y, &p).unwrap().0.to_bytes())
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn bad_data_is_named() {
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap();
+        2
+    ])
+    .unwrap();
+    let mut x = points(&dom, 400, 1);
+    let y = vec![1.0; 400];
+    x[2 * 17 + 1] = f64::NAN;
+    let e = regress(&dom, &x, &y, &FitParams::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 17, column 1"), "{e}");
+    x[2 * 17 + 1] = 1.5;
+    let e = regress(&dom, &x, &y, &FitParams::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("row 17") && e.contains("outside"), "{e}");
+    let x = points(&dom, 10, 1);
+    let e = regress(&dom, &x, &y[..10], &FitParams::default().max_rank(4))
+        .unwrap_err()
+        .to_string();
+    // Modes 4, 4 at rank 4: the largest core has 1 * 4 * 4 = 16 weights; 16 / 0.8 = 20.
+    assert!(e.contains("at least 20 samples"), "{e}");
+    let e = regress(&dom, &x, &y[..9], &FitParams::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("10 samples but 9 targets"), "{e}");
+}
+
+/// Rejection sampling of `p0(t) = 105 t^4 (1 - t)^2` (max 2.305 at 2/3) and inverse-CDF
+/// sampling of `p1(t) = 3 t^2` on `[0, 1]`: the product density `(F0 F1)^2` with
+/// `F0 = sqrt(105) t^2 (1 - t)`, `F1 = sqrt(3) t`, rank 1 and in a Legendre basis of 4.
+fn product_samples(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut x = Vec::with_capacity(2 * n);
+    while x.len() < 2 * n {
+        let t: f64 = rng.random();
+        if rng.random::<f64>() * 2.31 <= 105.0 * t.powi(4) * (1.0 - t).powi(2) {
+            x.push(t);
+            x.push(rng.random::<f64>().cbrt());
+        }
+    }
+    x
+}
+
+#[test]
+fn maximum_likelihood_on_a_product_density_recovers_its_marginals() {
+    let n = 4000;
+    let x = product_samples(n, 3);
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 4).unwrap();
+        2
+    ])
+    .unwrap();
+    let (m, rep) = fit_density(&dom, &x, &FitParams::default().max_rank(2), None).unwrap();
+    let dens = Density::from_model(m).unwrap();
+    assert!((dens.normalizer() - 1.0).abs() < 1e-12);
+    // Moments of the fitted density by a 20 x 20 Gauss-Legendre rule (exact: degree <= 13).
+    let (t, w) = crate::domain::gauss_legendre(20);
+    let (mut m0, mut m1, mut s0, mut s1, mut tot) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (a, wa) in t.iter().zip(&w) {
+        for (b, wb) in t.iter().zip(&w) {
+            let (u, v) = (0.5 * (a + 1.0), 0.5 * (b + 1.0));
+            let p = dens.values(&[u, v]).unwrap()[0] * 0.25 * wa * wb;
+            tot += p;
+            m0 += u * p;
+            m1 += v * p;
+            s0 += u * u * p;
+            s1 += v * v * p;
+        }
+    }
+    assert!((tot - 1.0).abs() < 1e-12, "{tot}");
+    // True means 5/8 and 3/4, variances 0.026042 and 0.0375: 5 standard errors sqrt(var/N).
+    for (got, want, var) in [(m0, 0.625, 0.026042), (m1, 0.75, 0.0375)] {
+        let se = (var / n as f64).sqrt();
+        assert!((got - want).abs() < 5.0 * se, "{got} vs {want} ({rep})");
+    }
+    for (got, want) in [(s0 - m0 * m0, 0.026042), (s1 - m1 * m1, 0.0375)] {
+        // The variance of a sample variance is about 2 var^2 / N for these light tails.
+        assert!(
+            (got - want).abs() < 5.0 * want * (2.0 / n as f64).sqrt(),
+            "{got} vs {want}"
+        );
+    }
+    // The held-out log-likelihood is close to the true density's on fresh samples.
+    let xt = product_samples(2000, 99);
+    let truth: f64 = xt
+        .chunks(2)
+        .map(|p| (105.0 * p[0].powi(4) * (1.0 - p[0]).powi(2) * 3.0 * p[1] * p[1]).ln())
+        .sum::<f64>()
+        / 2000.0;
+    let fitted = dens.mean_log_likelihood(&xt).unwrap();
+    assert!(fitted > truth - 0.05, "{fitted} vs {truth}");
+}
+
+#[test]
+fn discrete_axis_acts_as_a_categorical_variable_in_density_fits() {
+    // Category c with probabilities (0.2, 0.5, 0.3), x uniform on [0, 1], independent.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let n = 3000;
+    let mut x = Vec::new();
+    let mut counts = [0usize; 3];
+    for _ in 0..n {
+        let u: f64 = rng.random();
+        let c = if u < 0.2 {
+            0
+        } else if u < 0.7 {
+            1
+        } else {
+            2
+        };
+        x.push(c as f64);
+        x.push(rng.random::<f64>());
+    }
+    let dom = Domain::new(vec![
+        Axis::discrete(3).unwrap(),
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 3).unwrap(),
+    ])
+    .unwrap();
+    let p = FitParams::default().max_rank(1).validation(0.0);
+    let (m, _) = fit_density(&dom, &x, &p, None).unwrap();
+    for r in x.chunks(2) {
+        counts[r[0] as usize] += 1;
+    }
+    // The marginal of the category: int F^2(c, x) dx. For a rank-1 model the maximum
+    // likelihood category probabilities are the empirical frequencies exactly.
+    let marg = Density::from_model(m.clone()).unwrap();
+    for (c, &count) in counts.iter().enumerate() {
+        let cond = m.condition_idx(&[(0, c)]).unwrap();
+        let pc = cond.squared_integral().unwrap() / marg.normalizer();
+        let freq = count as f64 / n as f64;
+        assert!((pc - freq).abs() < 1e-6, "category {c}: {pc} vs {freq}");
+    }
+}
+
+#[test]
+fn exact_sampling_matches_the_density_moments_and_is_deterministic() {
+    // A fitted-like density on [Discrete(2), B-spline, Fourier]: a random rank-2 TT.
+    let dom = Domain::new(vec![
+        Axis::discrete(2).unwrap(),
+        Axis::basis(BasisKind::BSpline { degree: 2 }, 0.0, 1.0, 5).unwrap(),
+        Axis::basis(BasisKind::Fourier, -1.0, 1.0, 5).unwrap(),
+    ])
+    .unwrap();
+    let f = target(&dom, &[2, 2], 4);
+    let dens = Density::from_model(f.clone()).unwrap();
+    let n = 20000;
+    let xs = dens.sample(n, 8).unwrap();
+    assert_eq!(xs, dens.sample(n, 8).unwrap());
+    // Category probabilities and the moments of x1, x2 by exact quadrature of p.
+    let rule = |b: &crate::basis::Basis| {
+        // 4 panels per span of 20 Gauss-Legendre points: exact for these pieces.
+        let (t, w) = crate::domain::gauss_legendre(20);
+        let panels = 4 * (b.len() + 1);
+        let h = (b.hi() - b.lo()) / panels as f64;
+        let mut out = Vec::new();
+        for p in 0..panels {
+            for (tq, wq) in t.iter().zip(&w) {
+                out.push((b.lo() + p as f64 * h + 0.5 * h * (tq + 1.0), 0.5 * h * wq));
+            }
+        }
+        out
+    };
+    let (b1, b2) = match (dom.axis(1), dom.axis(2)) {
+        (Axis::Basis(a), Axis::Basis(b)) => (*a, *b),
+        _ => unreachable!(),
+    };
+    let (r1, r2) = (rule(&b1), rule(&b2));
+    let mut pts = Vec::new();
+    let mut wts = Vec::new();
+    for c in 0..2 {
+        for &(u, wu) in &r1 {
+            for &(v, wv) in &r2 {
+                pts.extend([c as f64, u, v]);
+                wts.push(wu * wv);
+            }
+        }
+    }
+    let p = dens.values(&pts).unwrap();
+    let mass: f64 = p.iter().zip(&wts).map(|(a, b)| a * b).sum();
+    assert!((mass - 1.0).abs() < 1e-10, "{mass}");
+    let moment = |g: &dyn Fn(&[f64]) -> f64| -> f64 {
+        pts.chunks(3)
+            .zip(p.iter().zip(&wts))
+            .map(|(x, (pv, w))| g(x) * pv * w)
+            .sum()
+    };
+    let emp = |g: &dyn Fn(&[f64]) -> f64| -> f64 { xs.chunks(3).map(g).sum::<f64>() / n as f64 };
+    type Stat<'a> = &'a dyn Fn(&[f64]) -> f64;
+    let stats: [Stat; 4] = [&|x| x[0], &|x| x[1], &|x| x[2], &|x| x[1] * x[2]];
+    for g in stats {
+        let (want, got) = (moment(g), emp(g));
+        let var = moment(&|x| g(x) * g(x)) - want * want;
+        // 5 standard errors of a mean of n independent draws.
+        assert!(
+            (got - want).abs() < 5.0 * (var / n as f64).sqrt(),
+            "{got} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn a_density_conditions_like_any_tt_distribution() {
+    // p(x0, x1) = F^2 / Z on two basis axes; conditioning F on x0 = a gives the density
+    // p(x1 | x0 = a) = F(a, x1)^2 / int F(a, t)^2 dt.
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Chebyshev, -1.0, 1.0, 5).unwrap(),
+        Axis::basis(BasisKind::BSpline { degree: 3 }, 0.0, 2.0, 6).unwrap(),
+    ])
+    .unwrap();
+    let f = target(&dom, &[3], 6);
+    let a = 0.3;
+    let cond = Density::from_model(f.condition(&[(0, a)]).unwrap()).unwrap();
+    // The normalizer by a 3 x 40-point Gauss-Legendre rule per knot span (exact).
+    let (t, w) = crate::domain::gauss_legendre(40);
+    let mut z = 0.0;
+    for span in 0..3 {
+        for (tq, wq) in t.iter().zip(&w) {
+            let u = span as f64 * 2.0 / 3.0 + (tq + 1.0) / 3.0;
+            z += wq / 3.0 * f.eval_points(&[a, u]).unwrap()[0].powi(2);
+        }
+    }
+    for u in [0.1, 0.77, 1.9] {
+        let want = f.eval_points(&[a, u]).unwrap()[0].powi(2) / z;
+        let got = cond.values(&[u]).unwrap()[0];
+        assert!((got - want).abs() < 1e-12 * (1.0 + want), "{got} vs {want}");
+    }
+    // ...and its samples stay in the conditioned axis's bounds.
+    assert!(cond
+        .sample(100, 1)
+        .unwrap()
+        .iter()
+        .all(|&v| (0.0..=2.0).contains(&v)));
+}
+
+#[test]
+fn a_robust_loss_resists_outliers_that_spoil_least_squares() {
+    // y = f(x) in the span of the basis, with 5% of the rows replaced by +20.
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, -1.0, 1.0, 3).unwrap();
+        2
+    ])
+    .unwrap();
+    let x = points(&dom, 2000, 13);
+    let f = |p: &[f64]| p[0] * p[1] + 0.5 * p[1] * p[1];
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let y: Vec<f64> = x
+        .chunks(2)
+        .map(|p| {
+            f(p) + if rng.random::<f64>() < 0.05 {
+                20.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let p = FitParams::default().max_rank(2).seed(1);
+    let xt = points(&dom, 500, 14);
+    let truth: Vec<f64> = xt.chunks(2).map(f).collect();
+    let err = |m: &TtFunction| {
+        let v = m.eval_points(&xt).unwrap();
+        let e: f64 = v.iter().zip(&truth).map(|(a, b)| (a - b).powi(2)).sum();
+        let t: f64 = truth.iter().map(|b| b * b).sum();
+        (e / t).sqrt()
+    };
+    let (ls, _) = regress(&dom, &x, &y, &p).unwrap();
+    let adam = AdamParams {
+        loss: Loss::Huber(0.1),
+        learning_rate: 1e-2,
+        ..AdamParams::default()
+    };
+    let (rob, rep) = regress_loss(&dom, &x, &y, &p, &adam).unwrap();
+    let (e_ls, e_rob) = (err(&ls), err(&rob));
+    // Least squares absorbs the mean outlier shift (about 0.05 * 20 = 1, against an RMS
+    // of f near 0.4); the Huber fit must be several times closer to f.
+    assert!(e_ls > 1.0, "least squares {e_ls}");
+    assert!(
+        e_rob < e_ls / 5.0,
+        "huber {e_rob} vs least squares {e_ls} ({rep})"
+    );
+    let again = regress_loss(&dom, &x, &y, &p, &adam).unwrap().0;
+    assert_eq!(again.to_bytes(), rob.to_bytes());
+}
