@@ -92,6 +92,9 @@ enum Command {
     /// Inverse kinematics with TTGO (thesis 4.5.1): train a model over a box of targets,
     /// query it for a target, evaluate it against uniform initialization (Table 4.1).
     Ik(cmd::ik::IkArgs),
+    /// Motion planning with TTGO over motion primitives (thesis 4.5.2-4.5.3): train, query
+    /// (the joint trajectory), eval.
+    Plan(cmd::plan::PlanArgs),
     /// Policy iteration with tensor trains (thesis chapter 5): train, eval, act, step, rollout.
     Ttpi(cmd::ttpi::TtpiArgs),
     /// Fit a TT-basis model to data: regression (targets last) or a density (--density).
@@ -115,6 +118,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Ergodic(a) => cmd::ergodic::run(a),
         Command::Robot(a) => cmd::robot::run(a),
         Command::Ik(a) => cmd::ik::run(a),
+        Command::Plan(a) => cmd::plan::run(a),
         Command::Ttpi(a) => cmd::ttpi::run(a),
         Command::Fit(a) => cmd::fit::run(a),
     }

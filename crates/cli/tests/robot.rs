@@ -187,3 +187,49 @@ fn bad_robot_input_is_a_named_usage_error() {
     // A model of another kind.
     s.usage("ik query --model {m} --target 0,0", &["not an IK model"]);
 }
+
+#[test]
+fn planning_between_fixed_ends_and_to_targets() {
+    let s = Scratch::new("plan");
+    // Fixed ends on the planar arm: the plan's trajectory starts and ends at the given
+    // configurations and clears the obstacles the straight motion cuts into.
+    let j = s.json(
+        "plan train --robot planar2 --task fixed --scene planar-obstacles --start 1.5,0 \
+         --goal 2.5,-2 --output {dir}/f.ttm --json",
+    );
+    assert_eq!(j["dims"], 4);
+    let q = s.json("plan query --model {dir}/f.ttm --output {dir}/traj.csv --json");
+    let best = &q["plans"][0];
+    assert!(best["clearance"].as_f64().unwrap() > 0.0, "{best}");
+    let csv = std::fs::read_to_string(s.path("traj.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len() as u64, best["points"].as_u64().unwrap());
+    let (first, last) = (&rows[0], rows.last().unwrap());
+    assert!(
+        (first[0] - 1.5).abs() < 1e-3 && first[1].abs() < 1e-3,
+        "{first:?}"
+    );
+    assert!(
+        (last[0] - 2.5).abs() < 1e-3 && (last[1] + 2.0).abs() < 1e-3,
+        "{last:?}"
+    );
+    // Reaching: a target outside the box is an error; pick-place is not built.
+    s.ok("plan train --robot planar2 --task reach --start 1.65,-1.18 --task-box 0.4:0.8,-0.4:0.4 --grid 10,15 --max-rank 10 --output {dir}/r.ttm");
+    let r = s.json("plan query --model {dir}/r.ttm --target 0.6,-0.2 --json");
+    assert!(r["plans"][0]["position_error"].as_f64().unwrap() < 1e-3);
+    s.usage(
+        "plan query --model {dir}/r.ttm --target 2,2",
+        &["outside the task box"],
+    );
+    s.usage(
+        "plan train --robot planar2 --task pick-place --start 0,0 --output {dir}/x.ttm",
+        &["not built yet"],
+    );
+    s.usage(
+        "plan train --robot planar2 --task fixed --start 0,0 --output {dir}/x.ttm",
+        &["--goal"],
+    );
+}

@@ -12,6 +12,7 @@ pub mod functions;
 pub mod ik;
 pub mod info;
 pub mod optimize;
+pub mod plan;
 pub mod plot;
 pub mod robot;
 pub mod round;

@@ -117,7 +117,8 @@ impl IkSpec {
             penalty,
         };
         let p = IkProblem::new(robot, scene, orientation, weights)?;
-        if self.task_box.len() != p.task_dims() {
+        // An empty box: no targets (planning between fixed configurations).
+        if !self.task_box.is_empty() && self.task_box.len() != p.task_dims() {
             return Err(Error::robot(format!(
                 "the task box has {} ranges but targets of {} have {} coordinates ({})",
                 self.task_box.len(),

@@ -10,8 +10,9 @@
 //! - `C_p`, `C_orient`: the IK terms ([`super::ik`]) at `q1` (zero for `Fixed`);
 //! - `C_obst`: the IK obstacle term integrated over the phase, `sum_t C_obst(tau_t) / (P - 1)`
 //!   over the `P` points of the trajectory;
-//! - `C_control`: the length of the joint path `sum |tau_{t+1} - tau_t|` (rad) plus the length
-//!   of the tip's path (m).
+//! - `C_control`: the excess of the joint path's length `sum |tau_{t+1} - tau_t|` (rad) over
+//!   the straight line `|q1 - q0|`, plus the excess of the tip path's length over the
+//!   straight line between its ends (m), as the authors' `d_control` and `d_ee`.
 //!
 //! Value and gradient are analytic: the IK gradients at each point chained through the
 //! primitive's exact Jacobian.
@@ -70,7 +71,7 @@ pub struct PlanParts {
     pub position_error: f64,
     /// The integrated obstacle cost.
     pub obstacle: f64,
-    /// Joint path length plus tip path length.
+    /// Excess joint path length plus excess tip path length (over the straight lines).
     pub control: f64,
 }
 
@@ -274,6 +275,28 @@ impl PlanProblem {
                 }
             }
         }
+        // The excess over the straight lines (the authors' `d_control`, `d_ee`): a motion
+        // that goes straight in joint space and whose tip goes straight costs nothing.
+        let dq: Vec<f64> = (0..n).map(|j| q1[j] - q0[j]).collect();
+        let sq = dq.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let (pa, pb) = (tips[0], tips[np - 1]);
+        let dp = [pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]];
+        let sp = (dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2]).sqrt();
+        control -= sq + sp;
+        let mut straight_grad = vec![0.0; n];
+        if reach && want_grad {
+            if sq > 0.0 {
+                for j in 0..n {
+                    straight_grad[j] -= dq[j] / sq / bc;
+                }
+            }
+            if sp > 0.0 {
+                let u = dp.map(|v| -v / sp / bc);
+                kin.eval(q1, ws);
+                let tip = ws.tip.expect("eval sets the tip").p;
+                kin.add_point_gradient(&ws.frames, n, &tip, &u, &mut straight_grad);
+            }
+        }
         cost += control / bc;
         // Chain dC/dtau through the primitive to (q1, w).
         if let Some(g) = grad {
@@ -287,7 +310,7 @@ impl PlanProblem {
                         .map(|t| jac[t * (1 + kb) + c] * dtau[t * n + j])
                         .sum();
                     match (c, reach) {
-                        (0, true) => g[k + j] += s,
+                        (0, true) => g[k + j] += s + straight_grad[j],
                         (0, false) => {}
                         (c, true) => g[k + n + j * kb + c - 1] += s,
                         (c, false) => g[j * kb + c - 1] += s,
@@ -441,5 +464,242 @@ mod tests {
         let r = m.query(&[], &p, &QueryParams::default()).unwrap();
         let best = min_clearance(&p, &r.solutions[0].x);
         assert!(best > 0.0, "the planned motion collides: clearance {best}");
+    }
+}
+
+/// Everything that defines a planning problem, as stored in a model file.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct PlanSpec {
+    /// Robot, scene, orientation, obstacle margin and penalty, and (for reaching) the task
+    /// box of targets.
+    pub ik: super::pipeline::IkSpec,
+    /// `"reach"` or `"fixed"`.
+    pub task: String,
+    /// Start configuration.
+    pub q0: Vec<f64>,
+    /// End configuration (`fixed` only).
+    pub q1: Option<Vec<f64>>,
+    /// Basis functions per joint.
+    pub basis: usize,
+    /// Phase intervals of the primitive.
+    pub steps: usize,
+}
+
+/// Metadata key of a plan model's description.
+pub const META_PLAN_SPEC: &str = "plan.spec";
+/// The kind recorded in [`super::pipeline::META_KIND`].
+pub const KIND_PLAN: &str = "plan";
+
+impl PlanSpec {
+    /// The problem.
+    ///
+    /// # Errors
+    /// The IK spec's errors; an unknown task; configurations that do not fit.
+    pub fn problem(&self) -> Result<PlanProblem> {
+        let ik = self.ik.problem()?;
+        let task = match (self.task.as_str(), &self.q1) {
+            ("reach", _) => PlanTask::Reach {
+                q0: self.q0.clone(),
+            },
+            ("fixed", Some(q1)) => PlanTask::Fixed {
+                q0: self.q0.clone(),
+                q1: q1.clone(),
+            },
+            ("fixed", None) => {
+                return Err(Error::robot(
+                    "a fixed-ends plan needs the end configuration (--goal)",
+                ))
+            }
+            (t, _) => {
+                return Err(Error::robot(format!(
+                    "unknown planning task `{t}`: reach or fixed (pick-place is not built yet)"
+                )))
+            }
+        };
+        PlanProblem::new(ik, Primitive::new(self.basis, self.steps)?, task)
+    }
+}
+
+/// A TTGO model of a planning problem.
+#[derive(Clone, Debug)]
+pub struct PlanModel {
+    /// The description (in the model file).
+    pub spec: PlanSpec,
+    /// The problem.
+    pub problem: PlanProblem,
+    /// The TTGO model (task axes = the target for reaching, none for fixed ends).
+    pub model: tensortrain::ttgo::pipeline::TtgoModel,
+}
+
+/// One planned motion.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The decision variables (end configuration for reaching, then the weights).
+    pub x: Vec<f64>,
+    /// The trajectory, row-major points x joints.
+    pub trajectory: Vec<f64>,
+    /// Cost parts.
+    pub parts: PlanParts,
+    /// Smallest clearance along the motion (m).
+    pub clearance: f64,
+}
+
+impl PlanModel {
+    /// The grid: the task box (reaching), the joint ranges for `q1` (reaching) and for each
+    /// joint's weights (as the authors' code: a weight's range is its joint's range).
+    ///
+    /// # Errors
+    /// Grid sizes below 2.
+    pub fn domain(
+        problem: &PlanProblem,
+        task_box: &[(f64, f64)],
+        task_nodes: usize,
+        nodes: usize,
+    ) -> Result<tensortrain::Domain> {
+        use tensortrain::domain::Axis;
+        if task_nodes < 2 || nodes < 2 {
+            return Err(Error::param("grid", "every axis needs at least 2 nodes"));
+        }
+        let mut axes = Vec::new();
+        let joints = &problem.ik.robot.joints;
+        if matches!(problem.task, PlanTask::Reach { .. }) {
+            for &(lo, hi) in task_box {
+                axes.push(Axis::uniform(lo, hi, task_nodes)?);
+            }
+            for j in joints {
+                axes.push(Axis::uniform(j.lower, j.upper, nodes)?);
+            }
+        }
+        for j in joints {
+            for _ in 0..problem.primitive.basis() {
+                axes.push(Axis::uniform(j.lower, j.upper, nodes)?);
+            }
+        }
+        Ok(tensortrain::Domain::new(axes)?)
+    }
+
+    /// Build `exp(-C^2)` by TT-cross ([`tensortrain::ttgo::pipeline::TtgoModel::build`]).
+    ///
+    /// # Errors
+    /// The spec's and the build's errors.
+    pub fn build(
+        spec: PlanSpec,
+        task_nodes: usize,
+        nodes: usize,
+        mut params: tensortrain::ttgo::pipeline::BuildParams,
+        observer: Option<&mut dyn tensortrain::cross::Observer>,
+    ) -> Result<(PlanModel, tensortrain::ttgo::pipeline::BuildReport)> {
+        use tensortrain::ttgo::pipeline::{Transform, TtgoModel};
+        let problem = spec.problem()?;
+        let dom = PlanModel::domain(&problem, &spec.ik.task_box, task_nodes, nodes)?;
+        params.task_dims = problem.task_dims();
+        if matches!(params.transform, Transform::ExpNegSquared { beta: None }) {
+            params.transform = Transform::ExpNegSquared { beta: Some(1.0) };
+        }
+        let label = format!("plan:{}:{}", spec.task, problem.ik.robot.name);
+        let (m, report) = TtgoModel::build(&problem, &dom, &params, &label, observer)?;
+        let f = m
+            .into_function()
+            .with_meta(super::pipeline::META_KIND, KIND_PLAN)?
+            .with_meta(
+                META_PLAN_SPEC,
+                serde_json::to_string(&spec)
+                    .map_err(|e| Error::robot(format!("cannot record the problem: {e}")))?,
+            )?;
+        let model = TtgoModel::from_function(f, Some(problem.task_dims()))?;
+        Ok((
+            PlanModel {
+                spec,
+                problem,
+                model,
+            },
+            report,
+        ))
+    }
+
+    /// Save to a model file.
+    ///
+    /// # Errors
+    /// I/O errors.
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
+        Ok(self.model.save(path)?)
+    }
+
+    /// Load a model written by [`PlanModel::save`].
+    ///
+    /// # Errors
+    /// The file's errors; [`Error::Robot`] for a model of another kind.
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<PlanModel> {
+        use tensortrain::ttgo::pipeline::TtgoModel;
+        let path = path.as_ref();
+        let f = tensortrain::TtFunction::load(path)?;
+        if f.meta(super::pipeline::META_KIND) != Some(KIND_PLAN) {
+            return Err(Error::robot(format!(
+                "{} is not a motion-planning model (write one with `tt plan train --output`)",
+                path.display()
+            )));
+        }
+        let spec: PlanSpec =
+            serde_json::from_str(f.meta(META_PLAN_SPEC).unwrap_or("")).map_err(|e| {
+                Error::robot(format!(
+                    "{}: unreadable plan description: {e}",
+                    path.display()
+                ))
+            })?;
+        let problem = spec.problem()?;
+        let model = TtgoModel::from_function(f, Some(problem.task_dims()))?;
+        Ok(PlanModel {
+            spec,
+            problem,
+            model,
+        })
+    }
+
+    /// Plans for a target (empty for fixed ends), sorted by cost.
+    ///
+    /// # Errors
+    /// A target of the wrong length or outside the task box; the query's errors.
+    pub fn query(
+        &self,
+        target: &[f64],
+        params: &tensortrain::ttgo::pipeline::QueryParams,
+    ) -> Result<(Vec<Plan>, tensortrain::ttgo::pipeline::QueryReport)> {
+        let k = self.problem.task_dims();
+        if target.len() != k {
+            return Err(Error::shape(format!(
+                "the target needs {k} coordinates, got {}",
+                target.len()
+            )));
+        }
+        for (i, (&t, &(lo, hi))) in target.iter().zip(&self.spec.ik.task_box).enumerate() {
+            if !(lo..=hi).contains(&t) {
+                return Err(Error::robot(format!(
+                    "target coordinate {i} = {t} is outside the task box [{lo}, {hi}] the model was trained on"
+                )));
+            }
+        }
+        let r = self.model.query(target, &self.problem, params)?;
+        let mut ws = FkWorkspace::default();
+        let n = self.problem.ik.robot.dof();
+        let plans = r
+            .solutions
+            .iter()
+            .map(|s| {
+                let mut x = target.to_vec();
+                x.extend(&s.x);
+                let trajectory = self.problem.trajectory(&x).expect("lengths fit");
+                let clearance = trajectory
+                    .chunks(n)
+                    .map(|q| self.problem.ik.clearance(q, &mut ws))
+                    .fold(f64::INFINITY, f64::min);
+                Plan {
+                    parts: self.problem.eval(&x, &mut ws, None),
+                    x: s.x.clone(),
+                    trajectory,
+                    clearance,
+                }
+            })
+            .collect();
+        Ok((plans, r))
     }
 }

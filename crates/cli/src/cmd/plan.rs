@@ -1,0 +1,446 @@
+//! `tt plan`: motion planning with TTGO over motion primitives (thesis 4.5.2-4.5.3, B.3-B.4):
+//! `train` a model (reaching a box of targets from a start, or fixed start and goal), `query`
+//! it (the joint trajectory as .npy or CSV, points x joints, and its costs), `eval` it against
+//! uniform initialization. Pick-and-place is not built yet.
+
+use crate::common::domain::parse_list;
+use crate::common::error::{rob_err, rob_err_as, usage, Flags};
+use crate::common::output::{duration, num, outln, write_table};
+use crate::common::progress::Bar;
+use crate::common::robot::RobotSel;
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand, ValueEnum};
+use robotics::robot::pipeline::{fmt_box, test_targets, IkSpec};
+use robotics::robot::plan::{PlanModel, PlanSpec};
+use robotics::robot::{IkProblem, IkWeights, Orientation, Scene};
+use robotics::ttgo_bench::{self, BenchParams, BenchProblem};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+use tensortrain::cross::CrossParams;
+use tensortrain::ttgo::pipeline::{BuildParams, QueryParams, SearchMethod};
+
+/// `tt plan` and its subcommands.
+#[derive(Args, Debug)]
+pub struct PlanArgs {
+    #[command(subcommand)]
+    pub command: PlanCommand,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum PlanCommand {
+    /// Build the TTGO model of a planning problem and save it (offline).
+    Train(TrainArgs),
+    /// Plans for a target (reach) or for the fixed ends: trajectories sorted by cost.
+    Query(QueryArgs),
+    /// TTGO samples against uniform initialization with the same re-scoring and solver.
+    Eval(EvalArgs),
+}
+
+/// `--task`.
+#[derive(Copy, Clone, Debug, ValueEnum, PartialEq)]
+pub enum TaskArg {
+    /// Reach a target of the task box from --start: decides the end configuration and the
+    /// weights.
+    Reach,
+    /// From --start to --goal: decides the weights.
+    Fixed,
+    /// Pick, place and return (not built yet).
+    PickPlace,
+}
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub robot: RobotSel,
+    /// What to plan.
+    #[arg(long, value_enum)]
+    pub task: TaskArg,
+    /// Obstacles: a built-in scene or a JSON file.
+    #[arg(long, default_value = "none")]
+    pub scene: String,
+    /// Start configuration q1,...,qn.
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: String,
+    /// Goal configuration (--task fixed).
+    #[arg(long, allow_hyphen_values = true)]
+    pub goal: Option<String>,
+    /// Box of targets (--task reach), X0:X1,Y0:Y1[,Z0:Z1] in metres.
+    #[arg(long, allow_hyphen_values = true)]
+    pub task_box: Option<String>,
+    /// Desired tip orientation at the target w,x,y,z (--task reach).
+    #[arg(long, allow_hyphen_values = true)]
+    pub orientation: Option<String>,
+    /// Basis functions per joint.
+    #[arg(long, default_value_t = 2)]
+    pub basis: usize,
+    /// Phase intervals of the trajectory (it has STEPS + 9 points).
+    #[arg(long, default_value_t = 20)]
+    pub steps: usize,
+    /// Grid nodes TASK,OTHER (task axes, then the joint and weight axes).
+    #[arg(long, default_value = "20,30")]
+    pub grid: String,
+    /// Cross: largest rank.
+    #[arg(long, default_value_t = 40)]
+    pub max_rank: usize,
+    /// Cross: evaluation budget.
+    #[arg(long)]
+    pub max_evals: Option<usize>,
+    /// Where to write the model (.ttm).
+    #[arg(long)]
+    pub output: PathBuf,
+    /// Print one JSON object as the last stdout line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+pub struct QueryArgs {
+    /// A model from `tt plan train`.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The target (reaching models).
+    #[arg(long, allow_hyphen_values = true)]
+    pub target: Option<String>,
+    /// Sample priority of prioritized sampling (with --samples; default: top-k search).
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Number of prioritized samples.
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Seed of the samples.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the best trajectory here: .csv, or .npy (points x joints).
+    #[arg(long)]
+    pub output: Option<PathBuf>,
+    /// Print one JSON object as the last stdout line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// A model from `tt plan train`.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Test cases (targets for reaching; seeds for fixed ends).
+    #[arg(long, default_value_t = 20)]
+    pub cases: usize,
+    /// Sample priorities of the TTGO rows.
+    #[arg(long, default_value = "0.9,0.75,0.5,0")]
+    pub alphas: String,
+    /// Numbers of samples N.
+    #[arg(long, default_value = "1,10,100")]
+    pub samples: String,
+    /// Success when the refined cost is at most this (Tables 4.2-4.3: 0.25).
+    #[arg(long, default_value_t = 0.25)]
+    pub threshold: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Print one JSON object as the last stdout line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+const FLAGS: &Flags = &[
+    ("max_rank", "--max-rank"),
+    ("max_evals", "--max-evals"),
+    ("basis", "--basis"),
+    ("steps", "--steps"),
+    ("grid", "--grid"),
+    ("cases", "--cases"),
+    ("samples", "--samples"),
+    ("alphas", "--alphas"),
+];
+
+/// Runs `tt plan`.
+///
+/// # Errors
+/// The subcommand's.
+pub fn run(a: PlanArgs) -> Result<()> {
+    match a.command {
+        PlanCommand::Train(a) => train(a),
+        PlanCommand::Query(a) => query(a),
+        PlanCommand::Eval(a) => eval(a),
+    }
+}
+
+fn parse_box(s: &str) -> Result<Vec<(f64, f64)>> {
+    s.split(',')
+        .map(|r| {
+            let bad = || usage(format!("--task-box: `{r}` is not LO:HI"));
+            let (lo, hi) = r.split_once(':').ok_or_else(bad)?;
+            let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
+            let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
+            if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
+                return Err(usage(format!("--task-box: `{r}` is empty or inverted")));
+            }
+            Ok((lo, hi))
+        })
+        .collect()
+}
+
+fn train(a: TrainArgs) -> Result<()> {
+    let start = Instant::now();
+    if a.task == TaskArg::PickPlace {
+        return Err(usage(
+            "--task pick-place is not built yet: use reach or fixed (see docs/ROBOTICS.md)",
+        ));
+    }
+    let robot = a.robot.load()?;
+    let n = robot.dof();
+    let scene = Scene::load(&a.scene).map_err(rob_err)?;
+    let q0: Vec<f64> = parse_list(&a.start, "--start")?;
+    let q1: Option<Vec<f64>> = a
+        .goal
+        .as_ref()
+        .map(|g| parse_list(g, "--goal"))
+        .transpose()?;
+    for (q, flag) in [(Some(&q0), "--start"), (q1.as_ref(), "--goal")] {
+        if let Some(q) = q {
+            if q.len() != n {
+                return Err(usage(format!(
+                    "{flag} has {} values, {} has {n} joints",
+                    q.len(),
+                    robot.name
+                )));
+            }
+        }
+    }
+    let (task, task_box) = match a.task {
+        TaskArg::Fixed => {
+            if q1.is_none() {
+                return Err(usage("--task fixed needs --goal q1,...,qn"));
+            }
+            ("fixed", vec![])
+        }
+        _ => {
+            let b = a
+                .task_box
+                .as_ref()
+                .ok_or_else(|| usage("--task reach needs --task-box"))?;
+            ("reach", parse_box(b)?)
+        }
+    };
+    let orientation = match &a.orientation {
+        None => Orientation::Free,
+        Some(s) => {
+            let v: Vec<f64> = parse_list(s, "--orientation")?;
+            let q = <[f64; 4]>::try_from(v.as_slice())
+                .map_err(|_| usage("--orientation takes w,x,y,z"))?;
+            Orientation::from_quaternion(q, None)
+        }
+    };
+    let ik = IkProblem::new(robot, scene, orientation, IkWeights::thesis()).map_err(rob_err)?;
+    let urdf = if robotics::robot::BUILTIN_ROBOTS.contains(&a.robot.robot.as_str()) {
+        None
+    } else {
+        Some(
+            std::fs::read_to_string(&a.robot.robot)
+                .with_context(|| format!("cannot read {}", a.robot.robot))?,
+        )
+    };
+    let mut ik_spec = IkSpec::new(&ik, urdf, a.robot.limits()?, a.robot.tip.clone(), task_box);
+    if task == "fixed" {
+        ik_spec.task_box = vec![];
+    }
+    let spec = PlanSpec {
+        ik: ik_spec,
+        task: task.into(),
+        q0,
+        q1,
+        basis: a.basis,
+        steps: a.steps,
+    };
+    let grid: Vec<usize> = parse_list(&a.grid, "--grid")?;
+    let [tn, nn] = <[usize; 2]>::try_from(grid.as_slice())
+        .map_err(|_| usage("--grid takes TASK,OTHER node counts, e.g. 20,30"))?;
+    let mut cross = CrossParams {
+        max_rank: a.max_rank,
+        ..CrossParams::default()
+    };
+    if let Some(m) = a.max_evals {
+        cross.max_evals = m;
+    }
+    let params = BuildParams::default().cross(cross.clone()).fine_nodes(None);
+    let mut bar = Bar::new(cross.max_sweeps);
+    let r = PlanModel::build(spec, tn, nn, params, Some(&mut bar));
+    bar.finish();
+    let (model, report) = r.map_err(|e| rob_err_as(e, FLAGS))?;
+    model
+        .save(&a.output)
+        .map_err(rob_err)
+        .with_context(|| format!("cannot write model '{}'", a.output.display()))?;
+    let seconds = start.elapsed().as_secs_f64();
+    let ranks = model.model.tt().ranks().to_vec();
+    if a.json {
+        outln!(
+            "{}",
+            json!({"output": a.output, "seconds": seconds, "ranks": ranks,
+                   "evaluations": report.cross_evals + report.seed_evals,
+                   "dims": model.model.function().ndim(), "task": model.spec.task})
+        );
+    } else {
+        outln!("{report}");
+        outln!(
+            "{} plan model of {} ({} variables{}): ranks up to {}, built in {}; wrote {}",
+            model.spec.task,
+            model.problem.ik.robot.name,
+            model.model.function().ndim(),
+            if model.spec.task == "reach" {
+                format!(", targets in {}", fmt_box(&model.spec.ik.task_box))
+            } else {
+                String::new()
+            },
+            ranks.iter().max().unwrap_or(&1),
+            duration(seconds),
+            a.output.display()
+        );
+    }
+    Ok(())
+}
+
+fn load(path: &std::path::Path) -> Result<PlanModel> {
+    PlanModel::load(path).map_err(|e| match e {
+        robotics::Error::Tt(t) => anyhow::Error::new(t)
+            .context(format!("cannot load the plan model '{}'", path.display())),
+        e => rob_err(e),
+    })
+}
+
+fn query(a: QueryArgs) -> Result<()> {
+    let m = load(&a.model)?;
+    let target: Vec<f64> = match &a.target {
+        Some(t) => parse_list(t, "--target")?,
+        None => vec![],
+    };
+    let mut qp = QueryParams::default()
+        .seed(a.seed)
+        .local(robotics::robot::pipeline::ik_local_params());
+    if a.samples.is_some() || a.alpha.is_some() {
+        let alpha = a.alpha.unwrap_or(0.9);
+        if !(0.0..1.0).contains(&alpha) {
+            return Err(usage(format!("--alpha must be in [0, 1), got {alpha}")));
+        }
+        qp = qp.search(SearchMethod::Sample {
+            alpha,
+            samples: a.samples.unwrap_or(100).max(1),
+            seed: a.seed,
+        });
+    }
+    let (plans, rep) = m.query(&target, &qp).map_err(|e| rob_err_as(e, FLAGS))?;
+    let n = m.problem.ik.robot.dof();
+    if let (Some(path), Some(best)) = (&a.output, plans.first()) {
+        let rows = best.trajectory.len() / n;
+        write_table(path, n, &best.trajectory, num, || {
+            tensortrain::io::npy::write_npy_f64(path, &[rows, n], &best.trajectory)
+        })?;
+    }
+    if a.json {
+        let ps: Vec<_> = plans
+            .iter()
+            .map(|p| {
+                json!({"cost": p.parts.cost, "position_error": p.parts.position_error,
+                       "obstacle": p.parts.obstacle, "control": p.parts.control,
+                       "clearance": if p.clearance.is_finite() { json!(p.clearance) } else { json!(null) },
+                       "points": p.trajectory.len() / n})
+            })
+            .collect();
+        outln!(
+            "{}",
+            json!({"plans": ps, "query_seconds": rep.condition_seconds + rep.search_seconds + rep.rescore_seconds,
+                   "refine_seconds": rep.refine_seconds, "output": a.output})
+        );
+        return Ok(());
+    }
+    outln!(
+        "{} plans from {} candidates (refine {}):",
+        plans.len(),
+        rep.candidates,
+        duration(rep.refine_seconds)
+    );
+    for (i, p) in plans.iter().take(10).enumerate() {
+        outln!(
+            "  {:>2}. cost {}  position error {} m  obstacle {}  control {}  clearance {}",
+            i + 1,
+            num(p.parts.cost),
+            num(p.parts.position_error),
+            num(p.parts.obstacle),
+            num(p.parts.control),
+            if p.clearance.is_finite() {
+                format!("{} m", num(p.clearance))
+            } else {
+                "-".into()
+            }
+        );
+    }
+    if let Some(p) = &a.output {
+        outln!("wrote the best trajectory to {}", p.display());
+    }
+    Ok(())
+}
+
+fn eval(a: EvalArgs) -> Result<()> {
+    let m = load(&a.model)?;
+    let alphas: Vec<f64> = parse_list(&a.alphas, "--alphas")?;
+    let samples: Vec<usize> = parse_list(&a.samples, "--samples")?;
+    let params = BenchParams {
+        cases: a.cases,
+        alphas,
+        samples,
+        refine_best: 1,
+        threshold: Some(a.threshold),
+        seed: a.seed,
+        local: robotics::robot::pipeline::ik_local_params(),
+    };
+    params.validate().map_err(|e| rob_err_as(e, FLAGS))?;
+    let targets = if m.problem.task_dims() > 0 {
+        Some(
+            test_targets(
+                &m.problem.ik,
+                &m.spec.ik.task_box,
+                a.cases,
+                a.seed,
+                1000 * a.cases,
+            )
+            .map_err(rob_err)?,
+        )
+    } else {
+        None
+    };
+    let label = format!("plan {} {}", m.spec.task, m.problem.ik.robot.name);
+    let start = Instant::now();
+    let report = ttgo_bench::run(
+        &BenchProblem {
+            label: &label,
+            model: &m.model,
+            cost: &m.problem,
+            maximized: false,
+            tasks: targets.as_deref(),
+        },
+        &params,
+    )
+    .map_err(|e| rob_err_as(e, FLAGS))?;
+    if a.json {
+        let rows: Vec<_> = report
+            .rows
+            .iter()
+            .map(|r| {
+                json!({"method": r.method.name(), "alpha": r.alpha, "samples": r.samples,
+                       "success": r.best_success_rate, "c_i": r.mean_initial_cost,
+                       "c_f": r.mean_final_cost, "ms_per_query": 1e3 * r.mean_query_seconds})
+            })
+            .collect();
+        outln!(
+            "{}",
+            json!({"rows": rows, "cases": report.cases, "seconds": start.elapsed().as_secs_f64()})
+        );
+    } else {
+        outln!("{report}");
+    }
+    Ok(())
+}
