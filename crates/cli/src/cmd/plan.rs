@@ -66,7 +66,8 @@ pub struct TrainArgs {
     /// Goal configuration (--task fixed).
     #[arg(long, allow_hyphen_values = true)]
     pub goal: Option<String>,
-    /// Box of targets (--task reach), X0:X1,Y0:Y1[,Z0:Z1] in metres.
+    /// Box of targets (--task reach): X0:X1,Y0:Y1 for planar arms, X0:X1,Y0:Y1,Z0:Z1 otherwise
+    /// (metres).
     #[arg(long, allow_hyphen_values = true)]
     pub task_box: Option<String>,
     /// Desired tip orientation at the target w,x,y,z (--task reach).
