@@ -6,13 +6,11 @@ use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, rob_err_as, usage, Flags};
 use crate::common::output::{duration, num, outln};
 use crate::common::progress::Bar;
-use crate::common::robot::RobotSel;
-use crate::plot::{self, Figure, Stroke, PALETTE};
+use crate::common::robot::{draw, RobotSel};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use robotics::robot::pipeline::{test_targets, IkGrid, IkModel, IkSpec};
-use robotics::robot::transform::Iso;
-use robotics::robot::{IkProblem, IkWeights, Orientation, Scene, Shape};
+use robotics::robot::{IkProblem, IkWeights, Orientation, Scene};
 use robotics::ttgo_bench::{self, BenchParams, BenchProblem};
 use serde_json::json;
 use std::path::PathBuf;
@@ -430,7 +428,7 @@ fn query(a: QueryArgs) -> Result<()> {
     let query_seconds = rep.condition_seconds + rep.search_seconds + rep.rescore_seconds;
     if let Some(p) = &a.plot {
         let qs: Vec<Vec<f64>> = r.solutions.iter().take(8).map(|s| s.q.clone()).collect();
-        let written = draw(&m.problem, &target, &qs, p)?;
+        let written = draw(&m.problem, &target, &qs, &[], None, p)?;
         if !a.json {
             outln!(
                 "wrote {}",
@@ -552,138 +550,4 @@ fn eval(a: EvalArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// Draw the robot at each configuration with the scene and the target: one panel for a
-/// planar arm (x-y), three for a 3-D robot (top x-y, side x-z, front y-z).
-fn draw(
-    problem: &IkProblem,
-    target: &[f64],
-    qs: &[Vec<f64>],
-    path: &std::path::Path,
-) -> Result<Vec<PathBuf>> {
-    let kin = problem.kinematics();
-    let views: &[(usize, usize, &str)] = if problem.robot.planar {
-        &[(0, 1, "x-y")]
-    } else {
-        &[
-            (0, 1, "top (x-y)"),
-            (0, 2, "side (x-z)"),
-            (1, 2, "front (y-z)"),
-        ]
-    };
-    let names = ["x (m)", "y (m)", "z (m)"];
-    let mut figs = Vec::new();
-    for &(u, v, title) in views {
-        let mut f = Figure::new(
-            &format!("{} solutions, {title}", qs.len()),
-            names[u],
-            names[v],
-        )
-        .size(460.0, 440.0);
-        for s in &problem.scene.shapes {
-            for (xs, ys) in outline(s, u, v) {
-                f.line_styled(&xs, &ys, Stroke::solid(crate::plot::BLACK), "");
-            }
-        }
-        let mut frames: Vec<Iso<f64>> = Vec::new();
-        let tv = |k: usize| target.get(k).copied().unwrap_or(0.0);
-        let (mut lo, mut hi) = ([tv(u), tv(v)], [tv(u), tv(v)]);
-        let mut grow = |a: f64, b: f64| {
-            lo = [lo[0].min(a), lo[1].min(b)];
-            hi = [hi[0].max(a), hi[1].max(b)];
-        };
-        for (i, q) in qs.iter().enumerate() {
-            kin.frames_into(q, &mut frames);
-            let tip = kin.tip(q);
-            let mut pts: Vec<[f64; 3]> = frames.iter().map(|t| t.p).collect();
-            pts.push(tip.p);
-            let xs: Vec<f64> = pts.iter().map(|p| p[u]).collect();
-            let ys: Vec<f64> = pts.iter().map(|p| p[v]).collect();
-            for (&a, &b) in xs.iter().zip(&ys) {
-                grow(a, b);
-            }
-            let label = if i == 0 {
-                "best".to_string()
-            } else {
-                format!("#{}", i + 1)
-            };
-            f.line(&xs, &ys, PALETTE[i % PALETTE.len()], &label);
-        }
-        for s in &problem.scene.shapes {
-            for (xs, ys) in outline(s, u, v) {
-                for (&a, &b) in xs.iter().zip(&ys) {
-                    grow(a, b);
-                }
-            }
-        }
-        // Equal scales on both axes, so that discs look round.
-        let span = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-3) * 1.08;
-        let (cu, cv) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
-        f = f
-            .x_range(cu - 0.5 * span, cu + 0.5 * span)
-            .y_range(cv - 0.5 * span, cv + 0.5 * span);
-        f.markers(
-            &[tv(u)],
-            &[tv(v)],
-            crate::plot::MarkerStyle::highlight(
-                crate::plot::Marker::Star,
-                crate::plot::Color(220, 30, 30),
-            ),
-            "target",
-        );
-        figs.push(f);
-    }
-    plot::save(&figs, figs.len(), path)
-}
-
-/// Outlines of a shape projected on axes `(u, v)`: a circle for a sphere, the two side lines
-/// and end circles of a capsule, the 12 edges of a box.
-fn outline(s: &Shape, u: usize, v: usize) -> Vec<(Vec<f64>, Vec<f64>)> {
-    let circle = |c: [f64; 3], r: f64| {
-        let n = 64;
-        let xs = (0..=n)
-            .map(|i| c[u] + r * (i as f64 * std::f64::consts::TAU / n as f64).cos())
-            .collect();
-        let ys = (0..=n)
-            .map(|i| c[v] + r * (i as f64 * std::f64::consts::TAU / n as f64).sin())
-            .collect();
-        (xs, ys)
-    };
-    match s {
-        Shape::Sphere { center, radius } => vec![circle(*center, *radius)],
-        Shape::Capsule { a, b, radius } => vec![
-            circle(*a, *radius),
-            circle(*b, *radius),
-            (vec![a[u], b[u]], vec![a[v], b[v]]),
-        ],
-        Shape::Box {
-            center,
-            size,
-            rotation,
-        } => {
-            let corner = |i: usize| -> [f64; 3] {
-                let l: [f64; 3] = std::array::from_fn(|k| {
-                    if (i >> k) & 1 == 1 {
-                        0.5 * size[k]
-                    } else {
-                        -0.5 * size[k]
-                    }
-                });
-                let w = robotics::robot::transform::mat_vec(rotation, &l);
-                [center[0] + w[0], center[1] + w[1], center[2] + w[2]]
-            };
-            let mut out = Vec::new();
-            for i in 0..8usize {
-                for k in 0..3 {
-                    let j = i | (1 << k);
-                    if j != i {
-                        let (p, q) = (corner(i), corner(j));
-                        out.push((vec![p[u], q[u]], vec![p[v], q[v]]));
-                    }
-                }
-            }
-            out
-        }
-    }
 }

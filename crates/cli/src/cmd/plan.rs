@@ -7,7 +7,7 @@ use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, rob_err_as, usage, Flags};
 use crate::common::output::{duration, num, outln, write_table};
 use crate::common::progress::Bar;
-use crate::common::robot::RobotSel;
+use crate::common::robot::{draw, RobotSel};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use robotics::robot::pipeline::{fmt_box, test_targets, IkSpec};
@@ -117,6 +117,10 @@ pub struct QueryArgs {
     /// Write the best trajectory here: .csv, or .npy (points x joints).
     #[arg(long)]
     pub output: Option<PathBuf>,
+    /// Draw the best motion (poses along it, the start, the end) with the scene (PATH.svg
+    /// and PATH.png).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Print one JSON object as the last stdout line.
     #[arg(long)]
     pub json: bool,
@@ -340,6 +344,29 @@ fn query(a: QueryArgs) -> Result<()> {
         write_table(path, n, &best.trajectory, num, || {
             tensortrain::io::npy::write_npy_f64(path, &[rows, n], &best.trajectory)
         })?;
+    }
+    if let (Some(path), Some(best)) = (&a.plot, plans.first()) {
+        let poses: Vec<Vec<f64>> = best.trajectory.chunks(n).map(<[f64]>::to_vec).collect();
+        let ends = vec![poses[poses.len() - 1].clone(), poses[0].clone()];
+        let ghosts: Vec<Vec<f64>> = poses.iter().step_by(3).cloned().collect();
+        let written = draw(
+            &m.problem.ik,
+            &target,
+            &ends,
+            &ghosts,
+            Some(("planned motion (grey: poses along it)", &["end", "start"])),
+            path,
+        )?;
+        if !a.json {
+            outln!(
+                "wrote {}",
+                written
+                    .iter()
+                    .map(|w| w.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
     }
     if a.json {
         let ps: Vec<_> = plans
