@@ -3,30 +3,10 @@
 
 mod common;
 
+use common::write_npy;
+
 use common::Scratch;
 use std::path::Path;
-
-/// A float64 `.npy` of the given shape, C order.
-fn write_npy(path: &Path, shape: &[usize], data: &[f64]) {
-    let dims: Vec<String> = shape.iter().map(|n| n.to_string()).collect();
-    let tuple = if shape.len() == 1 {
-        format!("({},)", dims[0])
-    } else {
-        format!("({})", dims.join(", "))
-    };
-    let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {tuple}, }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
-    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    bytes.extend_from_slice(header.as_bytes());
-    for v in data {
-        bytes.extend_from_slice(&v.to_le_bytes());
-    }
-    std::fs::write(path, bytes).unwrap();
-}
 
 fn read_npy(path: &Path) -> Vec<f64> {
     tensortrain::io::npy::read_npy(path).unwrap().1

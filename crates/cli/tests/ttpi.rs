@@ -11,19 +11,7 @@ use std::path::Path;
 
 /// A float64 `.npy` of shape `(rows, cols)`.
 fn write_npy(path: &Path, rows: usize, cols: usize, data: &[f64]) {
-    let mut header =
-        format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
-    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    bytes.extend_from_slice(header.as_bytes());
-    for v in data {
-        bytes.extend_from_slice(&v.to_le_bytes());
-    }
-    std::fs::write(path, bytes).unwrap();
+    common::write_npy(path, &[rows, cols], data);
 }
 
 fn read_npy(path: &Path) -> (Vec<usize>, Vec<f64>) {

@@ -7,7 +7,7 @@ use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, rob_err_as, usage, Flags};
 use crate::common::output::{duration, num, outln, write_table};
 use crate::common::progress::Bar;
-use crate::common::robot::{draw, RobotSel};
+use crate::common::robot::{draw, parse_box, RobotSel};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use robotics::robot::pipeline::{fmt_box, test_targets, IkSpec};
@@ -172,21 +172,6 @@ pub fn run(a: PlanArgs) -> Result<()> {
         PlanCommand::Query(a) => query(a),
         PlanCommand::Eval(a) => eval(a),
     }
-}
-
-fn parse_box(s: &str) -> Result<Vec<(f64, f64)>> {
-    s.split(',')
-        .map(|r| {
-            let bad = || usage(format!("--task-box: `{r}` is not LO:HI"));
-            let (lo, hi) = r.split_once(':').ok_or_else(bad)?;
-            let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
-            let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
-            if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
-                return Err(usage(format!("--task-box: `{r}` is empty or inverted")));
-            }
-            Ok((lo, hi))
-        })
-        .collect()
 }
 
 fn train(a: TrainArgs) -> Result<()> {

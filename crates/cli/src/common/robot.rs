@@ -238,3 +238,21 @@ pub fn outline(s: &Shape, u: usize, v: usize) -> Vec<(Vec<f64>, Vec<f64>)> {
         }
     }
 }
+
+/// `--task-box X0:X1,Y0:Y1[,Z0:Z1]`: non-empty ranges.
+pub fn parse_box(s: &str) -> Result<Vec<(f64, f64)>> {
+    s.split(',')
+        .map(|r| {
+            let bad = || usage(format!("--task-box: `{r}` is not LO:HI"));
+            let (lo, hi) = r.split_once(':').ok_or_else(bad)?;
+            let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
+            let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
+            if !(lo.is_finite() && hi.is_finite()) || lo >= hi {
+                return Err(usage(format!(
+                    "--task-box: `{r}` is empty or inverted; give LO:HI with LO < HI"
+                )));
+            }
+            Ok((lo, hi))
+        })
+        .collect()
+}
