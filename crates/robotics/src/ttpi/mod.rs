@@ -8,8 +8,10 @@
 //! # Pieces
 //! - [`system`]: the [`System`] trait (state/action axes, batched `step` and reward, units)
 //!   and the checks for untrusted input; the built-in systems [`Pendulum`] (swing-up),
+//!   [`CartPole`] (swing-up, our constants),
 //!   [`Pushing`] (planar pushing with face switching) and [`HardMove`] (`m` actuators with
-//!   on/off switches), [`CatchPoint`] (ours, after HyAR: heading and move or catch), found by
+//!   on/off switches), [`CatchPoint`] (ours, after HyAR: heading and move or catch),
+//!   [`PointMass`] (a disc obstacle; velocity or acceleration control), found by
 //!   name with [`system_by_name`].
 //! - [`params`]: [`TtpiParams`], validated, with the thesis's defaults.
 //! - [`train`](mod@train): Algorithm 7, the crosses' black boxes, checkpoints as
@@ -40,18 +42,21 @@
 //! # Ok::<(), robotics::Error>(())
 //! ```
 
+mod cartpole;
 mod catchpoint;
 pub mod checkpoint;
 pub mod eval;
 mod hardmove;
 pub mod params;
 mod pendulum;
+pub mod pointmass;
 pub mod policy;
 mod pushing;
 pub mod stochastic;
 pub mod system;
 pub mod train;
 
+pub use cartpole::CartPole;
 pub use catchpoint::CatchPoint;
 pub use checkpoint::{load_checkpoint, save_checkpoint, value_path};
 pub use eval::{
@@ -60,6 +65,7 @@ pub use eval::{
 pub use hardmove::HardMove;
 pub use params::TtpiParams;
 pub use pendulum::Pendulum;
+pub use pointmass::PointMass;
 pub use policy::{Policy, PolicyWorkspace};
 pub use pushing::Pushing;
 

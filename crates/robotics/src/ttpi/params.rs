@@ -119,6 +119,18 @@ impl TtpiParams {
                 max_iterations: 60,
                 ..p
             },
+            "cartpole" => TtpiParams {
+                gamma: 0.995,
+                value_sweeps: 10,
+                max_iterations: 40,
+                ..p
+            },
+            "point-mass-acceleration" => TtpiParams {
+                gamma: 0.995,
+                value_sweeps: 10,
+                max_iterations: 40,
+                ..p
+            },
             "pushing" => TtpiParams {
                 max_iterations: 30,
                 ..p

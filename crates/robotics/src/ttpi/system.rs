@@ -239,7 +239,15 @@ pub fn wrap_angle(x: f64) -> f64 {
 }
 
 /// The built-in systems' names, for help texts and error messages.
-pub const SYSTEM_NAMES: [&str; 4] = ["pendulum", "pushing", "hard-move", "catch-point"];
+pub const SYSTEM_NAMES: [&str; 7] = [
+    "pendulum",
+    "cartpole",
+    "pushing",
+    "hard-move",
+    "catch-point",
+    "point-mass-velocity",
+    "point-mass-acceleration",
+];
 
 /// A built-in system by name. `actuators` is the actuator count of `hard-move` (ignored by
 /// the others, which take `None`).
@@ -249,13 +257,29 @@ pub const SYSTEM_NAMES: [&str; 4] = ["pendulum", "pushing", "hard-move", "catch-
 /// count out of range or given to a system that has none.
 pub fn system_by_name(name: &str, actuators: Option<usize>) -> Result<Box<dyn System>> {
     match name {
-        "pendulum" | "pushing" | "catch-point" if actuators.is_some() => Err(Error::param(
-            "actuators",
-            format!("only hard-move has actuators, not '{name}'"),
-        )),
+        "pendulum"
+        | "cartpole"
+        | "pushing"
+        | "catch-point"
+        | "point-mass-velocity"
+        | "point-mass-acceleration"
+            if actuators.is_some() =>
+        {
+            Err(Error::param(
+                "actuators",
+                format!("only hard-move has actuators, not '{name}'"),
+            ))
+        }
         "pendulum" => Ok(Box::new(super::Pendulum::new())),
+        "cartpole" => Ok(Box::new(super::CartPole::new())),
         "pushing" => Ok(Box::new(super::Pushing::new())),
         "catch-point" => Ok(Box::new(super::CatchPoint::new())),
+        "point-mass-velocity" => Ok(Box::new(super::PointMass::new(
+            super::pointmass::Control::Velocity,
+        ))),
+        "point-mass-acceleration" => Ok(Box::new(super::PointMass::new(
+            super::pointmass::Control::Acceleration,
+        ))),
         "hard-move" => Ok(Box::new(super::HardMove::new(
             actuators.unwrap_or(super::hardmove::DEFAULT_ACTUATORS),
         )?)),

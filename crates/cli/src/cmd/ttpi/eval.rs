@@ -19,7 +19,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub system: Option<String>,
     /// Random starts (the system's protocol: uniform over the domain for pushing and
-    /// hard-move, near the bottom for the pendulum).
+    /// hard-move, near the bottom for the pendulum and the cart-pole).
     #[arg(long, default_value_t = 100)]
     pub starts: usize,
     /// Steps per rollout [default: the system's, 2000 for pushing, 1000 otherwise].

@@ -14,14 +14,14 @@ use std::path::PathBuf;
 /// Arguments of `tt ttpi train`.
 #[derive(Args, Debug)]
 pub struct TrainArgs {
-    /// The system: pendulum, pushing, hard-move or catch-point.
+    /// The system: pendulum, cartpole, pushing, hard-move, catch-point, point-mass-velocity or point-mass-acceleration.
     #[arg(long)]
     pub system: String,
     /// Actuators of hard-move [default: 8].
     #[arg(long)]
     pub actuators: Option<usize>,
     /// Largest number of iterations, counting those of the checkpoint on --resume
-    /// [default: per system: 60 for pendulum, 40 for hard-move, 30 otherwise].
+    /// [default: per system: 60 for pendulum, 40 for cartpole, hard-move and point-mass-acceleration, 30 otherwise].
     #[arg(long)]
     pub iterations: Option<usize>,
     /// Wall-time budget in seconds (checked after each iteration; a resumed run counts the
