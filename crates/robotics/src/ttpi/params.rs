@@ -109,7 +109,9 @@ impl TtpiParams {
     /// crosses run at `1e-5`: with `dt = 0.01` one step of an actuator changes
     /// `gamma V(f(s, a))` by less than `1e-3` of the advantage's norm, and at the thesis's
     /// `1e-3` the advantage came out of rank 1 on every action axis (the policy ignores the
-    /// actions; measured on HM(4), `docs/TTPI.md`).
+    /// actions; measured on HM(4), `docs/TTPI.md`). The cart-pole takes the pendulum's discount
+    /// and updates and stops after 11 iterations; the point mass takes 10 value updates
+    /// (with one, 30 iterations left its value far from converged and the policy at 0%).
     pub fn for_system(name: &str) -> Self {
         let p = TtpiParams::default();
         match name {
@@ -119,10 +121,17 @@ impl TtpiParams {
                 max_iterations: 60,
                 ..p
             },
+            // Past iteration 12 the cart-pole's value reaches the rank cap 100 on the bond
+            // between the cart velocity and the angle, and the iteration diverges (delta
+            // grows from 0.04 to 2.5, the quick test falls to 0%; measured, docs/TTPI.md).
             "cartpole" => TtpiParams {
                 gamma: 0.995,
                 value_sweeps: 10,
-                max_iterations: 40,
+                max_iterations: 11,
+                ..p
+            },
+            "point-mass-velocity" => TtpiParams {
+                value_sweeps: 10,
                 ..p
             },
             "point-mass-acceleration" => TtpiParams {

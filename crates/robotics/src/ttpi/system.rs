@@ -292,3 +292,20 @@ pub fn system_by_name(name: &str, actuators: Option<usize>) -> Result<Box<dyn Sy
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_listed_name_builds_its_system_and_only_hard_move_takes_actuators() {
+        for name in SYSTEM_NAMES {
+            let sys = system_by_name(name, None).unwrap();
+            assert_eq!(sys.name(), name);
+            assert_eq!(sys.state_names().len(), sys.state_axes().len());
+            assert_eq!(sys.action_names().len(), sys.action_axes().len());
+            assert_eq!(system_by_name(name, Some(4)).is_ok(), name == "hard-move");
+        }
+        assert!(system_by_name("cart-pole", None).is_err());
+    }
+}
