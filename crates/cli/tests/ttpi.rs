@@ -151,11 +151,11 @@ fn bad_input_is_a_clear_error_never_a_panic() {
     write_npy(&s.path("a9.npy"), 1, 1, &[9.0]);
     write_npy(&s.path("two.npy"), 2, 1, &[0.0, 0.0]);
     s.usage(
-        "ttpi train --system cartpole -o {dir}/x.ttm",
+        "ttpi train --system pivoting -o {dir}/x.ttm",
         &[
             "--system",
-            "unknown system 'cartpole'",
-            "pendulum, pushing, hard-move",
+            "unknown system 'pivoting'",
+            "pendulum, cartpole, pushing, hard-move",
         ],
     );
     s.usage(
