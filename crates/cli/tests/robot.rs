@@ -185,7 +185,10 @@ fn bad_robot_input_is_a_named_usage_error() {
         &["--task-box has 2 ranges", "3-D targets"],
     );
     // A model of another kind.
-    s.usage("ik query --model {m} --target 0,0", &["not an IK model"]);
+    s.usage(
+        "ik query --model {m} --target 0,0",
+        &["not a model of `tt ik train`"],
+    );
 }
 
 #[test]

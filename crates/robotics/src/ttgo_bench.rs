@@ -326,7 +326,12 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
             t.len()
         )));
     }
-    let drawn: Vec<Vec<f64>> = (0..params.cases)
+    let to_draw = if problem.tasks.is_some() {
+        0
+    } else {
+        params.cases
+    };
+    let drawn: Vec<Vec<f64>> = (0..to_draw)
         .map(|_| {
             (0..k)
                 .map(|i| {

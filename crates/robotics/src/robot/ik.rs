@@ -472,11 +472,17 @@ impl Objective for IkProblem {
         IkProblem::ndim(self)
     }
     fn value(&self, x: &[f64]) -> f64 {
-        WS.with_borrow_mut(|ws| self.eval_smoothed(x, ws, None, REFINE_DELTA).cost)
+        with_workspace(|ws| self.eval_smoothed(x, ws, None, REFINE_DELTA).cost)
     }
     fn value_grad(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        WS.with_borrow_mut(|ws| self.eval_smoothed(x, ws, Some(grad), REFINE_DELTA).cost)
+        with_workspace(|ws| self.eval_smoothed(x, ws, Some(grad), REFINE_DELTA).cost)
     }
+}
+
+/// Run `f` with this thread's forward-kinematics workspace (the local solver's objectives
+/// call one point at a time, through `&self`).
+pub(super) fn with_workspace<R>(f: impl FnOnce(&mut FkWorkspace) -> R) -> R {
+    WS.with_borrow_mut(f)
 }
 
 thread_local! {

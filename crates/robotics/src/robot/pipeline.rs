@@ -435,15 +435,7 @@ impl IkModel {
                 )?;
             (TtgoModel::new(f, k)?, report)
         };
-        let f = model
-            .into_function()
-            .with_meta(META_KIND, KIND_IK)?
-            .with_meta(
-                META_SPEC,
-                serde_json::to_string(&spec)
-                    .map_err(|e| Error::robot(format!("cannot record the problem: {e}")))?,
-            )?;
-        let model = TtgoModel::from_function(f, Some(problem.task_dims()))?;
+        let model = tag_model(model, KIND_IK, META_SPEC, &spec, problem.task_dims())?;
         Ok((
             IkModel {
                 spec,
@@ -470,7 +462,7 @@ impl IkModel {
         let path = path.as_ref();
         let what = path.display().to_string();
         let f = tensortrain::TtFunction::load(path)?;
-        check_kind(&f, &what)?;
+        check_kind(&f, &what, KIND_IK, "tt ik train")?;
         let model = TtgoModel::from_function(f, None)?;
         IkModel::from_model(model, &what)
     }
@@ -481,9 +473,8 @@ impl IkModel {
     /// [`Error::Robot`] if the model is not an IK model or its description is unreadable.
     pub fn from_model(model: TtgoModel, what: &str) -> Result<IkModel> {
         let f = model.function();
-        check_kind(f, what)?;
-        let spec: IkSpec = serde_json::from_str(f.meta(META_SPEC).unwrap_or(""))
-            .map_err(|e| Error::robot(format!("{what}: unreadable IK description: {e}")))?;
+        check_kind(f, what, KIND_IK, "tt ik train")?;
+        let spec: IkSpec = read_spec(f, META_SPEC, what)?;
         let problem = spec.problem()?;
         if model.task_dims() != problem.task_dims() || model.function().ndim() != problem.ndim() {
             return Err(Error::robot(format!(
@@ -544,21 +535,16 @@ impl IkModel {
             .zip(&self.spec.task_box)
             .map(|(&t, &(lo, hi))| t.clamp(lo, hi))
             .collect();
-        let (idx, dom, cs, ss) = self.model.candidates(
+        let report = self.model.query_conditioned(
             &clamped,
+            target,
+            &self.problem,
             params,
             &mut tensortrain::ttgo::pipeline::QueryWorkspace::new(),
         )?;
-        let m = dom.ndim();
-        let mut points = Vec::with_capacity(idx.len());
-        for row in idx.chunks_exact(m.max(1)) {
-            points.extend(row.iter().enumerate().map(|(j, &i)| dom.nodes(j)[i]));
-        }
-        let start = std::time::Instant::now();
-        let polished = self.model.polish(target, &self.problem, &points, params)?;
         let mut ws = FkWorkspace::default();
         let mut x = target.to_vec();
-        let solutions = polished
+        let solutions = report
             .solutions
             .iter()
             .map(|s| {
@@ -572,15 +558,6 @@ impl IkModel {
                 }
             })
             .collect();
-        let report = QueryReport {
-            solutions: polished.solutions,
-            candidates: points.len() / m.max(1),
-            condition_seconds: cs,
-            search_seconds: ss,
-            rescore_seconds: polished.rescore_seconds,
-            refine_seconds: polished.refine_seconds,
-            seconds: cs + ss + start.elapsed().as_secs_f64(),
-        };
         Ok(IkQuery {
             solutions,
             report,
@@ -589,18 +566,54 @@ impl IkModel {
     }
 }
 
-/// An error unless `f` was written by [`IkModel::save`].
-fn check_kind(f: &tensortrain::TtFunction, what: &str) -> Result<()> {
-    if f.meta(META_KIND) == Some(KIND_IK) {
+/// A built model tagged with its kind and its problem's description (so the file is
+/// self-contained): `kind` under [`META_KIND`], `spec` as JSON under `key`.
+pub(super) fn tag_model(
+    model: TtgoModel,
+    kind: &str,
+    key: &str,
+    spec: &impl Serialize,
+    task_dims: usize,
+) -> Result<TtgoModel> {
+    let f = model
+        .into_function()
+        .with_meta(META_KIND, kind)?
+        .with_meta(
+            key,
+            serde_json::to_string(spec)
+                .map_err(|e| Error::robot(format!("cannot record the problem: {e}")))?,
+        )?;
+    Ok(TtgoModel::from_function(f, Some(task_dims))?)
+}
+
+/// An error unless `f` was written as a model of `kind` (`command` names the command that
+/// writes those, for the message).
+pub(super) fn check_kind(
+    f: &tensortrain::TtFunction,
+    what: &str,
+    kind: &str,
+    command: &str,
+) -> Result<()> {
+    if f.meta(META_KIND) == Some(kind) {
         return Ok(());
     }
     Err(Error::robot(format!(
-        "{what} is not an IK model (it was not written by `tt ik train`{}); give a model \
-         from `tt ik train --output`",
+        "{what} is not a model of `{command}` (kind `{kind}`{}); give a model from `{command} \
+         --output`",
         f.meta(META_KIND)
             .map(|k| format!("; its kind is `{k}`"))
             .unwrap_or_default()
     )))
+}
+
+/// The description stored under `key` of a tagged model.
+pub(super) fn read_spec<T: serde::de::DeserializeOwned>(
+    f: &tensortrain::TtFunction,
+    key: &str,
+    what: &str,
+) -> Result<T> {
+    serde_json::from_str(f.meta(key).unwrap_or(""))
+        .map_err(|e| Error::robot(format!("{what}: unreadable problem description: {e}")))
 }
 
 /// Fraction of `samples` random configurations whose tip lies in the box.

@@ -237,6 +237,8 @@ impl PlanProblem {
         let kin = self.ik.kinematics();
         let mut control = 0.0;
         let mut tips = Vec::with_capacity(np);
+        // dC/d(tip position) of each point, from the tip path's length.
+        let mut gtip = vec![[0.0f64; 3]; if want_grad { np } else { 0 }];
         for t in 0..np {
             tips.push(kin.tip(&tau[t * n..(t + 1) * n]).p);
         }
@@ -261,16 +263,10 @@ impl PlanProblem {
                     }
                 }
                 if lp > 0.0 {
-                    let u = dp.map(|v| v / lp / bc);
-                    let mut gq = vec![0.0; n];
-                    for (s, sign) in [(t + 1, 1.0), (t, -1.0)] {
-                        gq.fill(0.0);
-                        kin.eval(&tau[s * n..(s + 1) * n], ws);
-                        let tip = ws.tip.expect("eval sets the tip").p;
-                        kin.add_point_gradient(&ws.frames, n, &tip, &u.map(|v| sign * v), &mut gq);
-                        for j in 0..n {
-                            dtau[s * n + j] += gq[j];
-                        }
+                    for i in 0..3 {
+                        let u = dp[i] / lp / bc;
+                        gtip[t + 1][i] += u;
+                        gtip[t][i] -= u;
                     }
                 }
             }
@@ -298,6 +294,22 @@ impl PlanProblem {
             }
         }
         cost += control / bc;
+        // The tip path's gradient, one forward-kinematics pass per point.
+        if want_grad {
+            let mut gq = vec![0.0; n];
+            for (t, g) in gtip.iter().enumerate() {
+                if *g == [0.0; 3] {
+                    continue;
+                }
+                gq.fill(0.0);
+                kin.eval(&tau[t * n..(t + 1) * n], ws);
+                let tip = ws.tip.expect("eval sets the tip").p;
+                kin.add_point_gradient(&ws.frames, n, &tip, g, &mut gq);
+                for j in 0..n {
+                    dtau[t * n + j] += gq[j];
+                }
+            }
+        }
         // Chain dC/dtau through the primitive to (q1, w).
         if let Some(g) = grad {
             for j in 0..n {
@@ -344,10 +356,10 @@ impl Objective for PlanProblem {
         PlanProblem::ndim(self)
     }
     fn value(&self, x: &[f64]) -> f64 {
-        self.eval(x, &mut FkWorkspace::default(), None).cost
+        super::ik::with_workspace(|ws| self.eval(x, ws, None).cost)
     }
     fn value_grad(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        self.eval(x, &mut FkWorkspace::default(), Some(grad)).cost
+        super::ik::with_workspace(|ws| self.eval(x, ws, Some(grad)).cost)
     }
 }
 
@@ -433,7 +445,7 @@ mod tests {
     /// Single-task planning (4.5.3) end to end on the planar arm: a TTGO model over the
     /// weights alone, queried and refined, gives a motion between the fixed ends that clears
     /// every obstacle, where the straight joint-space motion (weights 0) cuts 5.6 cm into
-    /// the disc at (-0.35, 0).
+    /// a disc.
     #[test]
     fn fixed_end_planning_finds_a_collision_free_motion() {
         use tensortrain::domain::{Axis, Domain};
@@ -598,15 +610,8 @@ impl PlanModel {
         }
         let label = format!("plan:{}:{}", spec.task, problem.ik.robot.name);
         let (m, report) = TtgoModel::build(&problem, &dom, &params, &label, observer)?;
-        let f = m
-            .into_function()
-            .with_meta(super::pipeline::META_KIND, KIND_PLAN)?
-            .with_meta(
-                META_PLAN_SPEC,
-                serde_json::to_string(&spec)
-                    .map_err(|e| Error::robot(format!("cannot record the problem: {e}")))?,
-            )?;
-        let model = TtgoModel::from_function(f, Some(problem.task_dims()))?;
+        let model =
+            super::pipeline::tag_model(m, KIND_PLAN, META_PLAN_SPEC, &spec, problem.task_dims())?;
         Ok((
             PlanModel {
                 spec,
@@ -632,20 +637,10 @@ impl PlanModel {
     pub fn load(path: impl AsRef<std::path::Path>) -> Result<PlanModel> {
         use tensortrain::ttgo::pipeline::TtgoModel;
         let path = path.as_ref();
+        let what = path.display().to_string();
         let f = tensortrain::TtFunction::load(path)?;
-        if f.meta(super::pipeline::META_KIND) != Some(KIND_PLAN) {
-            return Err(Error::robot(format!(
-                "{} is not a motion-planning model (write one with `tt plan train --output`)",
-                path.display()
-            )));
-        }
-        let spec: PlanSpec =
-            serde_json::from_str(f.meta(META_PLAN_SPEC).unwrap_or("")).map_err(|e| {
-                Error::robot(format!(
-                    "{}: unreadable plan description: {e}",
-                    path.display()
-                ))
-            })?;
+        super::pipeline::check_kind(&f, &what, KIND_PLAN, "tt plan train")?;
+        let spec: PlanSpec = super::pipeline::read_spec(&f, META_PLAN_SPEC, &what)?;
         let problem = spec.problem()?;
         let model = TtgoModel::from_function(f, Some(problem.task_dims()))?;
         Ok(PlanModel {

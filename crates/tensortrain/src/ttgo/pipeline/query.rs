@@ -404,6 +404,23 @@ impl TtgoModel {
         params: &QueryParams,
         ws: &mut QueryWorkspace,
     ) -> Result<QueryReport> {
+        self.query_conditioned(task, task, cost, params, ws)
+    }
+
+    /// [`TtgoModel::query_with`] with candidates from the model conditioned on `condition`
+    /// and re-scored and refined for `task`: for a task outside the model's task box,
+    /// conditioned on the nearest point of the box (an extrapolated answer).
+    ///
+    /// # Errors
+    /// As [`TtgoModel::query`].
+    pub fn query_conditioned(
+        &self,
+        condition: &[f64],
+        task: &[f64],
+        cost: &dyn Objective,
+        params: &QueryParams,
+        ws: &mut QueryWorkspace,
+    ) -> Result<QueryReport> {
         let start = Instant::now();
         let d = self.f.ndim();
         if cost.ndim() != d {
@@ -412,7 +429,8 @@ impl TtgoModel {
                 cost.ndim()
             )));
         }
-        let (idx, dom, condition_seconds, search_seconds) = self.candidates(task, params, ws)?;
+        let (idx, dom, condition_seconds, search_seconds) =
+            self.candidates(condition, params, ws)?;
         let m = dom.ndim();
         let count = idx.len() / m.max(1);
         let mut points = Vec::with_capacity(count * m);
