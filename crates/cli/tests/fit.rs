@@ -69,6 +69,27 @@ fn regression_contract_fit_then_eval() {
     s.exits(2, "eval {m} --points 2,0,0", &["outside", "--extrapolate"]);
     let out = s.json("eval {m} --points 2,0.5,0 --extrapolate --json");
     assert!((out["values"][0].as_f64().unwrap() - f(&[2.0, 0.5, 0.0])).abs() < 1e-8);
+    // The CG local solver fits the same function; the plot of a 3-variable fit (learning
+    // curves, fitted against observed, slices) is written.
+    let j = s.json(
+        "fit --data {dir}/d.npy --basis legendre:3 --max-rank 3 --initial-rank 3 --seed 1 \
+         --solver cg:50 -o {dir}/cg.ttm --plot {dir}/fit --json",
+    );
+    assert!(j["validation_error"].as_f64().unwrap() < 1e-7, "{j}");
+    assert!(j["local_iterations"].as_u64().unwrap() > 0, "{j}");
+    for ext in ["svg", "png"] {
+        let meta = std::fs::metadata(s.path(&format!("fit.{ext}"))).unwrap();
+        assert!(meta.len() > 1000, "fit.{ext} is {} bytes", meta.len());
+    }
+    let svg = std::fs::read_to_string(s.path("fit.svg")).unwrap();
+    for title in ["fitted against observed", "slice along x2", "over (x0, x1)"] {
+        assert!(svg.contains(title), "{title} missing from the plot");
+    }
+    s.exits(
+        2,
+        "fit --data {dir}/d.npy --basis legendre:3 --solver cg:0 -o {dir}/x.ttm",
+        &["--solver", "cg:ITERS"],
+    );
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use crate::common::progress::bar;
 use crate::common::{duration, has_ext, lib_err_as, num, outln, save_model, usage, Flags};
-use crate::plot::{self, Figure, PALETTE};
+use crate::plot::{self, Figure, Shading, PALETTE};
 use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tensortrain::basis::BasisKind;
 use tensortrain::fit::{
-    fit_density, holdout, regress_loss, regress_observed, AdamParams, FitParams, Loss, SweepRecord,
-    DEFAULT_MAX_RANK,
+    fit_density, holdout, regress_loss, regress_observed, AdamParams, FitParams, LocalSolver, Loss,
+    SweepRecord, DEFAULT_MAX_RANK,
 };
 use tensortrain::{io, Axis, Domain};
 
@@ -63,8 +63,16 @@ pub struct FitArgs {
     /// Rows per mini-batch.
     #[arg(long, default_value_t = tensortrain::fit::DEFAULT_BATCH)]
     pub batch: usize,
-    /// Also plot the learning curves (training and validation score by sweep) and, for one
-    /// input variable, the fitted model over the data: writes PATH.svg and PATH.png.
+    /// Local least-squares solver of the regression: auto (exact normal equations for
+    /// local problems of up to 128 weights, conjugate gradients above), normal, or
+    /// cg[:ITERS] (preconditioned conjugate gradients, at most ITERS per local problem).
+    #[arg(long, default_value = "auto")]
+    pub solver: String,
+    /// Also plot the learning curves (training and validation score by sweep) and the model:
+    /// for one input variable over the data; for more, the fitted against the observed
+    /// values on the validation rows (regression), 1-D slices through the data's median
+    /// along up to four variables, and a 2-D slice over the first two (with the data for
+    /// two variables). Writes PATH.svg and PATH.png.
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// Output model file (.ttm).
@@ -159,6 +167,34 @@ fn parse_loss(s: &str) -> Result<Option<Loss>> {
             } else {
                 Err(bad())
             }
+        }
+    }
+}
+
+/// `--solver`: auto, normal, cg or cg:ITERS.
+fn parse_solver(s: &str) -> Result<LocalSolver> {
+    let bad = || {
+        usage(format!(
+            "--solver '{s}': expected auto, normal, cg or cg:ITERS with ITERS >= 1"
+        ))
+    };
+    match s.trim().to_ascii_lowercase().as_str() {
+        "auto" => Ok(LocalSolver::Auto),
+        "normal" => Ok(LocalSolver::Normal),
+        "cg" => Ok(LocalSolver::cg()),
+        t => {
+            let it: usize = t
+                .strip_prefix("cg:")
+                .ok_or_else(bad)?
+                .parse()
+                .map_err(|_| bad())?;
+            if it == 0 {
+                return Err(bad());
+            }
+            Ok(LocalSolver::Cg {
+                max_iters: it,
+                reduction: tensortrain::fit::DEFAULT_CG_REDUCTION,
+            })
         }
     }
 }
@@ -263,7 +299,9 @@ pub fn run(a: FitArgs) -> Result<()> {
         (x, y)
     };
     let dom = domain(&a, &x, d)?;
+    let solver = parse_solver(&a.solver)?;
     let params = FitParams::default()
+        .solver(solver)
         .max_rank(a.max_rank)
         .initial_rank(a.initial_rank)
         .seed(a.seed)
@@ -348,7 +386,7 @@ pub fn run(a: FitArgs) -> Result<()> {
     );
     if let Some(path) = &a.plot {
         let figs = figures(&a, &report, &model, &x, &y, d)?;
-        for written in plot::save(&figs, figs.len(), path)? {
+        for written in plot::save(&figs, figs.len().min(3), path)? {
             outln!("wrote {}", written.display());
         }
     }
@@ -369,6 +407,7 @@ pub fn run(a: FitArgs) -> Result<()> {
             "n_validation": report.n_validation,
             "ranks": report.ranks,
             "sweeps": report.sweeps,
+            "local_iterations": report.local_iterations,
             "stop": report.stop.name(),
             "seconds": seconds,
             "history": history,
@@ -454,6 +493,123 @@ fn figures(
         }
         fig.line(&grid, &fitted, PALETTE[0], "TT model");
         figs.push(fig);
+    } else {
+        figs.extend(slice_figures(a, model, x, y, d)?);
     }
+    Ok(figs)
+}
+
+/// The median of column `k` of the row-major `x` (`d` columns).
+fn median(x: &[f64], d: usize, k: usize) -> f64 {
+    let mut c: Vec<f64> = x.iter().skip(k).step_by(d).copied().collect();
+    c.sort_by(f64::total_cmp);
+    c[c.len() / 2]
+}
+
+/// For two or more variables: fitted against observed (regression), 1-D slices through the
+/// data's median along up to four variables, a 2-D slice over the first two.
+fn slice_figures(
+    a: &FitArgs,
+    model: &tensortrain::TtFunction,
+    x: &[f64],
+    y: &[f64],
+    d: usize,
+) -> Result<Vec<Figure>> {
+    let eval =
+        |pts: &[f64]| tensortrain::fit::fitted_values(model, pts).map_err(crate::common::lib_err);
+    let centre: Vec<f64> = (0..d).map(|k| median(x, d, k)).collect();
+    let mut figs = Vec::new();
+    if !a.density {
+        // The rows the fit did not train on (all rows when nothing was held out).
+        let rows = x.len() / d;
+        let (train, val) = holdout(rows, a.validation, a.seed);
+        let mut idx = if val.is_empty() { train } else { val };
+        idx.truncate(2000);
+        let pts: Vec<f64> = idx
+            .iter()
+            .flat_map(|&r| x[r * d..r * d + d].iter().copied())
+            .collect();
+        let pred = eval(&pts)?;
+        let obs: Vec<f64> = idx.iter().map(|&r| y[r]).collect();
+        let (lo, hi) = obs
+            .iter()
+            .chain(&pred)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
+        let mut fig = Figure::new("fitted against observed", "observed y", "fitted F(x)")
+            .size(640.0, 420.0)
+            .x_range(lo, hi)
+            .y_range(lo, hi);
+        fig.line(&[lo, hi], &[lo, hi], PALETTE[2], "F = y");
+        fig.scatter(&obs, &pred, PALETTE[1], 2.0, "validation rows");
+        figs.push(fig);
+    }
+    let what = if a.density { "p" } else { "F" };
+    for k in 0..d.min(4) {
+        let (lo, hi) = model.domain().axis(k).bounds();
+        let ts: Vec<f64> = (0..300)
+            .map(|i| lo + (hi - lo) * i as f64 / 299.0)
+            .collect();
+        let pts: Vec<f64> = ts
+            .iter()
+            .flat_map(|&t| {
+                let mut p = centre.clone();
+                p[k] = t;
+                p
+            })
+            .collect();
+        let v = eval(&pts)?;
+        let mut fig = Figure::new(
+            &format!("slice along x{k} (others at the data's median)"),
+            &format!("x{k}"),
+            &format!("{what}(x)"),
+        )
+        .size(640.0, 420.0)
+        .x_range(lo, hi);
+        fig.line(&ts, &v, PALETTE[0], "TT model");
+        figs.push(fig);
+    }
+    let ((x0, x1), (y0, y1)) = (
+        model.domain().axis(0).bounds(),
+        model.domain().axis(1).bounds(),
+    );
+    let m = 120;
+    let mut pts = Vec::with_capacity(m * m * d);
+    for iy in 0..m {
+        for ix in 0..m {
+            let mut p = centre.clone();
+            p[0] = x0 + (x1 - x0) * (ix as f64 + 0.5) / m as f64;
+            p[1] = y0 + (y1 - y0) * (iy as f64 + 0.5) / m as f64;
+            pts.extend(p);
+        }
+    }
+    let v = eval(&pts)?;
+    let title = if d == 2 {
+        format!("{what}(x0, x1)")
+    } else {
+        format!("{what} over (x0, x1), others at the data's median")
+    };
+    let mut fig = Figure::new(&title, "x0", "x1")
+        .size(640.0, 520.0)
+        .x_range(x0, x1)
+        .y_range(y0, y1);
+    let shading = if a.density {
+        Shading::density("p(x)")
+    } else {
+        Shading {
+            label: "F(x)".into(),
+            log: false,
+            dark_high: true,
+        }
+    };
+    fig.heatmap(&v, m, m, (x0, x1), (y0, y1), shading);
+    if d == 2 {
+        let step = (x.len() / (2 * 1500)).max(1);
+        let xs: Vec<f64> = x.chunks(2).step_by(step).map(|p| p[0]).collect();
+        let ys: Vec<f64> = x.chunks(2).step_by(step).map(|p| p[1]).collect();
+        fig.scatter(&xs, &ys, PALETTE[1], 1.5, "data");
+    }
+    figs.push(fig);
     Ok(figs)
 }

@@ -259,6 +259,7 @@ pub fn regress_loss(
         n_train: train.len(),
         n_validation: val.len(),
         history,
+        local_iterations: 0,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((model, report))

@@ -1,6 +1,7 @@
 //! Least-squares regression by ALS ([`regress`]; the method is in the module docs of
 //! [`crate::fit`]).
 
+use super::cache::{cache_bytes, Cache};
 use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
 use super::{
     at_cap, check_enough, check_memory, check_points, groups, grow, initial_cores,
@@ -9,6 +10,7 @@ use super::{
 };
 use crate::domain::Domain;
 use crate::error::{Error, Result};
+use crate::memory;
 use crate::tt::{Core, TensorTrain};
 use crate::TtFunction;
 use faer::linalg::matmul::matmul;
@@ -93,7 +95,7 @@ fn normal_equations(
 /// `lambda = ridge * mean(diag G)`; if the Cholesky
 /// factorization fails (a singular `G` with `ridge = 0`), the ridge grows tenfold from
 /// `eps`, at most 12 times.
-fn solve_ridge(gram: &[f64], rhs: &[f64], p: usize, ridge: f64) -> Result<Vec<f64>> {
+pub(crate) fn solve_ridge(gram: &[f64], rhs: &[f64], p: usize, ridge: f64) -> Result<Vec<f64>> {
     let mean_diag = (0..p).map(|i| gram[i * p + i]).sum::<f64>() / p as f64;
     let scale = if mean_diag > 0.0 { mean_diag } else { 1.0 };
     let mut rel = ridge;
@@ -190,7 +192,20 @@ pub fn regress_observed(
     x: &[f64],
     y: &[f64],
     params: &FitParams,
+    observer: Option<FitObserver<'_>>,
+) -> Result<(TtFunction, FitReport)> {
+    regress_with(domain, x, y, params, observer, true)
+}
+
+/// [`regress_observed`], with the interface cache allowed (when it fits in memory) or not
+/// (the per-batch path, for tests that compare the two).
+pub(crate) fn regress_with(
+    domain: &Domain,
+    x: &[f64],
+    y: &[f64],
+    params: &FitParams,
     mut observer: Option<FitObserver<'_>>,
+    allow_cache: bool,
 ) -> Result<(TtFunction, FitReport)> {
     let start = Instant::now();
     params.validate()?;
@@ -221,35 +236,69 @@ pub fn regress_observed(
     let mut history = Vec::new();
     let (mut losses, mut grown) = (Vec::new(), Vec::new());
     let mut best: Option<(f64, f64, Vec<Core>)> = None;
-    let solve = |cores: &mut Vec<Core>, k: usize| -> Result<()> {
-        let (gram, rhs) = normal_equations(&feat, cores, k, x, y, &train, params.batch);
+    // The interface cache (cache.rs) when it fits in half the memory limit; otherwise the
+    // interfaces are recomputed per mini-batch (memory O(batch P + P^2)).
+    let cached = allow_cache && cache_bytes(n, &caps, &modes) <= memory::limit() / 2;
+    let mut cache = cached.then(|| Cache::new(&feat, x, y, &train, &val, &cores));
+    let mut local_iterations = 0;
+    let solve = |cores: &mut Vec<Core>, k: usize, cache: &mut Option<Cache>| -> Result<usize> {
         let c = &cores[k];
-        let g = solve_ridge(&gram, &rhs, c.r0 * c.n * c.r1, params.ridge)?;
+        let p = c.r0 * c.n * c.r1;
+        if let Some(cache) = cache {
+            return cache.solve(cores, k, params.solver.pick(p), params.ridge);
+        }
+        let (gram, rhs) = normal_equations(&feat, cores, k, x, y, &train, params.batch);
+        let g = solve_ridge(&gram, &rhs, p, params.ridge)?;
         cores[k].data.copy_from_slice(&g);
-        Ok(())
+        Ok(0)
     };
     let stop = loop {
         // One sweep: cores 0..d-1 left to right, then back to 1 (the centre ends at 0).
         for k in 0..d {
-            solve(&mut cores, k)?;
+            local_iterations += solve(&mut cores, k, &mut cache)?;
             if k + 1 < d {
                 move_right(&mut cores, k);
+                if let Some(c) = cache.as_mut() {
+                    c.push_left(&cores, k);
+                }
             }
         }
         for k in (1..d).rev() {
             if k + 1 < d {
-                solve(&mut cores, k)?;
+                local_iterations += solve(&mut cores, k, &mut cache)?;
             }
             move_left(&mut cores, k);
+            if let Some(c) = cache.as_mut() {
+                c.push_right(&cores, k);
+            }
         }
         if d > 1 {
-            solve(&mut cores, 0)?;
+            local_iterations += solve(&mut cores, 0, &mut cache)?;
         }
-        let tr = rel_rmse(&feat, &cores, x, y, &train, params.batch);
-        let va = if val.is_empty() {
-            tr
+        let (tr, va) = if let Some(c) = cache.as_mut() {
+            c.refresh_values(&cores, 0);
+            let rel = |(e, t): (f64, f64), rows: usize| {
+                if t > 0.0 {
+                    (e / t).sqrt()
+                } else {
+                    (e / rows.max(1) as f64).sqrt()
+                }
+            };
+            let tr = rel(c.sums(false), train.len());
+            let va = if val.is_empty() {
+                tr
+            } else {
+                rel(c.sums(true), val.len())
+            };
+            (tr, va)
         } else {
-            rel_rmse(&feat, &cores, x, y, val_rows, params.batch)
+            let tr = rel_rmse(&feat, &cores, x, y, &train, params.batch);
+            let va = if val.is_empty() {
+                tr
+            } else {
+                rel_rmse(&feat, &cores, x, y, val_rows, params.batch)
+            };
+            (tr, va)
         };
         let rec = SweepRecord {
             sweep: history.len() + 1,
@@ -278,7 +327,15 @@ pub fn regress_observed(
         }
         match decision {
             stop::Decision::Stop(s) => break s,
-            stop::Decision::Grow => grown.push(grow(&mut cores, &caps, &mut rng)),
+            stop::Decision::Grow => {
+                let g = grow(&mut cores, &caps, &mut rng);
+                if g {
+                    if let Some(c) = cache.as_mut() {
+                        c.rebuild(&cores);
+                    }
+                }
+                grown.push(g);
+            }
             stop::Decision::Continue => grown.push(false),
         }
     };
@@ -295,6 +352,7 @@ pub fn regress_observed(
         n_train: train.len(),
         n_validation: val.len(),
         history,
+        local_iterations,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((model, report))

@@ -350,6 +350,7 @@ pub fn fit_density(
         n_train: train.len(),
         n_validation: val.len(),
         history,
+        local_iterations: 0,
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((model, report))

@@ -90,6 +90,7 @@
 
 mod adam;
 mod als;
+mod cache;
 mod density;
 mod draw;
 mod local;
@@ -100,6 +101,7 @@ pub use adam::{
     regress_loss, AdamParams, Loss, DEFAULT_ADAM_PATIENCE, DEFAULT_EPOCHS, DEFAULT_LEARNING_RATE,
 };
 pub use als::{regress, regress_observed};
+pub use cache::{LocalSolver, AUTO_CG_MIN_WEIGHTS, DEFAULT_CG_MAX_ITERS, DEFAULT_CG_REDUCTION};
 pub use density::{fit_density, Density};
 pub use params::*;
 pub use stop::FitStop;
@@ -154,6 +156,9 @@ pub struct FitReport {
     pub n_validation: usize,
     /// Every sweep, in order.
     pub history: Vec<SweepRecord>,
+    /// Conjugate-gradient iterations over all local solves (0 when every local problem was
+    /// solved exactly, and for density fits).
+    pub local_iterations: usize,
     /// Wall time in seconds.
     pub seconds: f64,
 }

@@ -1,6 +1,7 @@
 //! Parameters of [`super::regress`] and [`super::fit_density`], validated once before any
 //! work.
 
+use super::cache::LocalSolver;
 use crate::error::{Error, Result};
 
 /// Default largest TT rank: enough for the smooth functions of 2-10 variables of thesis
@@ -56,6 +57,10 @@ pub struct FitParams {
     /// Seed of the split and the initial cores: the same seed gives the same model bytes
     /// with any thread count.
     pub seed: u64,
+    /// Regression only: how each local least-squares problem is solved (exact normal
+    /// equations, or preconditioned conjugate gradients; [`LocalSolver::Auto`] picks by
+    /// size).
+    pub solver: LocalSolver,
 }
 
 impl Default for FitParams {
@@ -72,6 +77,7 @@ impl Default for FitParams {
             batch: DEFAULT_BATCH,
             density_steps: DEFAULT_DENSITY_STEPS,
             seed: 0,
+            solver: LocalSolver::Auto,
         }
     }
 }
@@ -88,6 +94,7 @@ setters!(FitParams {
     batch: usize,
     density_steps: usize,
     seed: u64,
+    solver: LocalSolver,
 });
 
 impl FitParams {
@@ -147,6 +154,6 @@ impl FitParams {
         if self.density_steps == 0 {
             return Err(Error::param("density_steps", "must be at least 1"));
         }
-        Ok(())
+        self.solver.validate()
     }
 }

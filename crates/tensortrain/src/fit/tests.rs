@@ -416,3 +416,162 @@ fn a_robust_loss_resists_outliers_that_spoil_least_squares() {
     let again = regress_loss(&dom, &x, &y, &p, &adam).unwrap().0;
     assert_eq!(again.to_bytes(), rob.to_bytes());
 }
+
+/// A smooth 4-D target that no low rank represents exactly, on a Legendre basis.
+fn smooth_problem(n_samples: usize) -> (Domain, Vec<f64>, Vec<f64>) {
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, -1.0, 1.0, 6).unwrap();
+        4
+    ])
+    .unwrap();
+    let x = points(&dom, n_samples, 3);
+    let y = x
+        .chunks(4)
+        .map(|p| (p[0] * p[1] + 0.5 * p[2]).sin() * (1.0 + p[3] * p[3]).recip())
+        .collect();
+    (dom, x, y)
+}
+
+fn max_rel_diff(a: &TtFunction, b: &TtFunction, x: &[f64]) -> f64 {
+    let (u, v) = (a.eval_points(x).unwrap(), b.eval_points(x).unwrap());
+    let scale = v.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+    u.iter()
+        .zip(&v)
+        .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()))
+        / scale
+}
+
+#[test]
+fn cached_sweeps_match_the_per_batch_normal_equations() {
+    // Rank 5 from the start, so the inner local problems have 150 weights (CG under Auto).
+    let (dom, x, y) = smooth_problem(4000);
+    let base = FitParams::default()
+        .max_rank(5)
+        .initial_rank(5)
+        .max_sweeps(2)
+        .seed(9);
+    let xt = points(&dom, 300, 4);
+    let (slow, _) = als::regress_with(
+        &dom,
+        &x,
+        &y,
+        &base.clone().solver(LocalSolver::Normal),
+        None,
+        false,
+    )
+    .unwrap();
+    let (fast, rep) = regress(&dom, &x, &y, &base.clone().solver(LocalSolver::Normal)).unwrap();
+    assert_eq!(rep.local_iterations, 0);
+    // The same normal equations summed in another order: rounding apart, the same model.
+    let d = max_rel_diff(&fast, &slow, &xt);
+    assert!(d < 1e-9, "cached exact solves differ by {d:e}");
+    // CG run to a tiny residual solves the same local problems.
+    let tight = LocalSolver::Cg {
+        max_iters: 400,
+        reduction: 1e-12,
+    };
+    let (cg, rep) = regress(&dom, &x, &y, &base.clone().solver(tight)).unwrap();
+    assert!(rep.local_iterations > 0);
+    let d = max_rel_diff(&cg, &slow, &xt);
+    assert!(d < 1e-7, "tight CG differs from the exact solves by {d:e}");
+    // The default CG (residual / 20 per local problem) reaches the exact sweeps' training
+    // error (the validation error of 150 weights on 3200 samples is noisier than that).
+    let (_, rep_cg) = regress(&dom, &x, &y, &base.clone().solver(LocalSolver::cg())).unwrap();
+    let (_, rep_ex) = regress(&dom, &x, &y, &base.solver(LocalSolver::Normal)).unwrap();
+    assert!(
+        rep_cg.train < 1.05 * rep_ex.train,
+        "CG {rep_cg} against exact {rep_ex}"
+    );
+}
+
+#[test]
+fn cg_recovers_a_function_in_the_span_to_machine_precision() {
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, -1.0, 2.0, 5).unwrap();
+        4
+    ])
+    .unwrap();
+    let f = target(&dom, &[3, 3, 3], 11);
+    let x = points(&dom, 3000, 1);
+    let y = f.eval_points(&x).unwrap();
+    let p = FitParams::default()
+        .max_rank(3)
+        .ridge(0.0)
+        .seed(5)
+        .max_sweeps(100)
+        .solver(LocalSolver::cg());
+    let (g, rep) = regress(&dom, &x, &y, &p).unwrap();
+    assert_eq!(rep.stop, FitStop::Converged, "{rep}");
+    assert!(rep.validation < exact_tol(4), "{rep}");
+    assert!(rep.local_iterations > 0);
+    let xt = points(&dom, 200, 2);
+    assert!(max_rel_diff(&g, &f, &xt) < 1e3 * exact_tol(4));
+}
+
+#[test]
+fn cg_fits_are_the_same_bytes_with_one_and_two_threads() {
+    let (dom, x, y) = smooth_problem(9000);
+    let p = FitParams::default()
+        .max_rank(4)
+        .seed(42)
+        .max_sweeps(3)
+        .solver(LocalSolver::cg());
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| regress(&dom, &x, &y, &p).unwrap().0.to_bytes())
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn the_kronecker_preconditioner_inverts_its_matrix() {
+    let dims = [2usize, 3, 4];
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    // Random SPD factors F = B B^T + I.
+    let spd = |w: usize, rng: &mut ChaCha8Rng| {
+        let b: Vec<f64> = (0..w * w).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut f = vec![0.0; w * w];
+        for i in 0..w {
+            for j in 0..w {
+                f[i + w * j] = (0..w).map(|l| b[i + w * l] * b[j + w * l]).sum::<f64>()
+                    + if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        f
+    };
+    let fs: Vec<Vec<f64>> = dims.iter().map(|&w| spd(w, &mut rng)).collect();
+    let (scale, lambda) = (0.7, 0.3);
+    let pre = cache::Kron::new(&fs[0], &fs[1], &fs[2], dims, scale, lambda).unwrap();
+    let [r0, n, r1] = dims;
+    let p = r0 * n * r1;
+    let idx = |a: usize, i: usize, b: usize| a + r0 * (i + n * b);
+    // M v for a random v, then M^{-1} (M v) must give v back.
+    let v: Vec<f64> = (0..p).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let mut mv = vec![0.0; p];
+    for b in 0..r1 {
+        for i in 0..n {
+            for a in 0..r0 {
+                let mut acc = lambda * v[idx(a, i, b)];
+                for bb in 0..r1 {
+                    for ii in 0..n {
+                        for aa in 0..r0 {
+                            acc += scale
+                                * fs[0][a + r0 * aa]
+                                * fs[1][i + n * ii]
+                                * fs[2][b + r1 * bb]
+                                * v[idx(aa, ii, bb)];
+                        }
+                    }
+                }
+                mv[idx(a, i, b)] = acc;
+            }
+        }
+    }
+    let back = pre.apply(&mv);
+    for (u, w) in back.iter().zip(&v) {
+        assert!((u - w).abs() < 1e-12, "{u} vs {w}");
+    }
+}
