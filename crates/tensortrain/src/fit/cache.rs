@@ -189,11 +189,13 @@ impl Block {
     fn apply(&mut self, k: usize, d: usize, g: &[f64], r0n: usize, r1: usize, out: Apply) {
         let b = self.len();
         self.t.resize(b * r1, 0.0);
+        // T^T = G^T kr^T (`r1 x B`, the r1 values of a row together): the faster orientation
+        // of this skinny product in faer.
         matmul(
-            MatMut::from_column_major_slice_mut(&mut self.t, b, r1),
+            MatMut::from_column_major_slice_mut(&mut self.t, r1, b),
             Accum::Replace,
-            MatRef::from_column_major_slice(&self.kr, b, r0n),
-            MatRef::from_column_major_slice(g, r0n, r1),
+            MatRef::from_column_major_slice(g, r0n, r1).transpose(),
+            MatRef::from_column_major_slice(&self.kr, b, r0n).transpose(),
             1.0,
             Par::Seq,
         );
@@ -208,17 +210,18 @@ impl Block {
             dst.copy_from_slice(&self.t[..b]);
         } else {
             let rr = &self.iface[k];
-            dst.fill(0.0);
-            for j in 0..r1 {
-                let (t, r) = (&self.t[j * b..(j + 1) * b], &rr[j * b..(j + 1) * b]);
-                for s in 0..b {
-                    dst[s] += t[s] * r[s];
+            for (s, (o, t)) in dst.iter_mut().zip(self.t.chunks_exact(r1)).enumerate() {
+                let mut acc = 0.0;
+                for (j, tv) in t.iter().enumerate() {
+                    acc += tv * rr[s + b * j];
                 }
+                *o = acc;
             }
         }
     }
 
-    /// `acc += kr^T (w .* R)` (`r0 n x r1`), `w[s]` given by `weight(block, s)`.
+    /// `acc += (kr^T (w .* R))^T`, an `r1 x r0 n` column-major matrix (the transpose of the
+    /// core's layout), `w` the residual or `A dir`.
     fn adjoint(&mut self, k: usize, d: usize, r0n: usize, r1: usize, w: Weight, acc: &mut [f64]) {
         let b = self.len();
         self.t.resize(b * r1, 0.0);
@@ -244,11 +247,13 @@ impl Block {
                 }
             }
         }
+        // Into the transposed layout (`r1 x r0 n`, see [`Cache::solve_cg`]): the faster
+        // orientation of this product in faer.
         matmul(
-            MatMut::from_column_major_slice_mut(acc, r0n, r1),
+            MatMut::from_column_major_slice_mut(acc, r1, r0n),
             Accum::Add,
-            MatRef::from_column_major_slice(&self.kr, b, r0n).transpose(),
-            MatRef::from_column_major_slice(&self.t, b, r1),
+            MatRef::from_column_major_slice(&self.t, b, r1).transpose(),
+            MatRef::from_column_major_slice(&self.kr, b, r0n),
             1.0,
             Par::Seq,
         );
@@ -371,17 +376,23 @@ impl<'a> Cache<'a> {
         let c = &cores[k];
         self.blocks.par_iter_mut().for_each(|blk| {
             let b = blk.len();
-            let mut next = std::mem::take(&mut blk.iface[k]);
-            next.resize(b * c.r1, 0.0);
+            // T^T = Q^T kr^T (the faster orientation), then transposed into the interface.
+            blk.t.resize(b * c.r1, 0.0);
             matmul(
-                MatMut::from_column_major_slice_mut(&mut next, b, c.r1),
+                MatMut::from_column_major_slice_mut(&mut blk.t, c.r1, b),
                 Accum::Replace,
-                MatRef::from_column_major_slice(&blk.kr, b, c.r0 * c.n),
-                MatRef::from_column_major_slice(&c.data, c.r0 * c.n, c.r1),
+                MatRef::from_column_major_slice(&c.data, c.r0 * c.n, c.r1).transpose(),
+                MatRef::from_column_major_slice(&blk.kr, b, c.r0 * c.n).transpose(),
                 1.0,
                 Par::Seq,
             );
-            blk.iface[k] = next;
+            let next = &mut blk.iface[k];
+            next.resize(b * c.r1, 0.0);
+            for (s, t) in blk.t.chunks_exact(c.r1).enumerate() {
+                for (j, v) in t.iter().enumerate() {
+                    next[s + b * j] = *v;
+                }
+            }
         });
         self.loaded = None;
     }
@@ -603,7 +614,7 @@ impl<'a> Cache<'a> {
             lambda,
         )?;
         let mut xk = cores[k].data.clone();
-        let mut res = f[sizes..].to_vec();
+        let mut res = untranspose(&f[sizes..], r1, r0n);
         for (r, x) in res.iter_mut().zip(&xk) {
             *r -= lambda * x;
         }
@@ -614,10 +625,11 @@ impl<'a> Cache<'a> {
         let mut iters = 0;
         while iters < max_iters && rz > 0.0 && rz > reduction * reduction * rz0 {
             // q = (A^T A + lambda I) dir; the blocks keep A dir for the values.
-            let mut q = self.reduce(p, |blk, acc| {
+            let qt = self.reduce(p, |blk, acc| {
                 blk.apply(k, d, &dir, r0n, r1, Apply::Direction);
                 blk.adjoint(k, d, r0n, r1, Weight::Direction, acc);
             });
+            let mut q = untranspose(&qt, r1, r0n);
             for (qv, dv) in q.iter_mut().zip(&dir) {
                 *qv += lambda * dv;
             }
@@ -716,6 +728,17 @@ fn gram_into(m: &[f64], b: usize, w: usize, acc: &mut [f64]) {
         1.0,
         Par::Seq,
     );
+}
+
+/// The `m x n` column-major `a` as its `n x m` transpose (column-major).
+fn untranspose(a: &[f64], m: usize, n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; m * n];
+    for j in 0..n {
+        for i in 0..m {
+            out[j + n * i] = a[i + m * j];
+        }
+    }
+    out
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
