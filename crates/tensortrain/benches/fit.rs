@@ -1,18 +1,23 @@
 //! Benchmark of the ALS regression sweep (issue 11, thesis 2.10).
 //!
-//! `fit/als-sweep/d=10,n=4,r=10,N=...`: one full sweep (every core solved, left to right and
-//! back: `2d - 1 = 19` local problems) of [`tensortrain::fit::regress`] at rank 10 from the
-//! start (`initial_rank = max_rank = 10`), on `N` uniform samples of a smooth 10-D function in a
-//! Legendre basis of 4 functions, no validation split. The rank caps of `n = 4` make the
-//! ranks `1, 4, 10, ..., 10, 4, 1`, so the local problems have `P = r n r` = 16, 160, 400 (six
-//! inner cores), 160, 16 weights. Each accumulates the Gram matrix `A^T A` (lower triangle,
-//! `N P^2` flops) and `A^T y`; cores 0..8 are solved twice per sweep and core 9 once, so a
-//! sweep costs `N (2 * 16^2 + 4 * 160^2 + 12 * 400^2 + 16^2) = 2.02e6 N` flops, the floor of
-//! any exact local solve.
+//! `fit/als-sweep-{cg,normal}/d=10,n=4,r=10,N=...`: one full fit of one sweep (every core
+//! solved, left to right and back: `2d - 1 = 19` local problems, plus building the interface
+//! cache and the training error) of [`tensortrain::fit::regress`] at rank 10 from the start
+//! (`initial_rank = max_rank = 10`), on `N` uniform samples of a smooth 10-D function in a
+//! Legendre basis of 4 functions, no validation split. The rank caps of `n = 4` make the ranks
+//! `1, 4, 10, ..., 10, 4, 1`, so the local problems have `P = r n r` = 16, 160, 400 (six inner
+//! cores), 160, 16 weights, `sum P = 5488` over the 19 solves.
 //!
-//! `N` is 2 * 10^4 by default (criterion repeats the sweep ten times); set `TT_FIT_BENCH_N`
-//! for another size (the issue's 10^6 takes minutes per sweep on 2 cores: measure it once
-//! with `tt fit --initial-rank 10 --max-rank 10 --max-sweeps 1 --validation 0`).
+//! - `cg` (the default, [`LocalSolver::Auto`]: CG above 128 weights): each CG iteration is
+//!   two GEMM passes over the samples (`A dir`, then `A^T (A dir)`), `4 N P` flops; a local
+//!   problem also costs one pass for its residual and one for the interface update, so a
+//!   sweep with one iteration per local problem costs `8 N sum P = 4.4e4 N` flops.
+//! - `normal` ([`LocalSolver::Normal`]): the exact normal equations, `N P^2` flops each for the
+//!   lower triangle of `A^T A`: `N (2 * 16^2 + 4 * 160^2 + 12 * 400^2 + 16^2) = 2.02e6 N`.
+//!
+//! `N` is 2 * 10^4 by default (criterion repeats the fit ten times); set `TT_FIT_BENCH_N` for
+//! another size (the issue's 10^6: `TT_FIT_BENCH_N=1000000`, the `normal` case is then skipped
+//! as it takes a minute per sweep; `examples/fit_sweep.rs` times single sweeps).
 //!
 //! Run `cargo bench -p tensortrain --bench fit`.
 
@@ -21,7 +26,7 @@ use rand::{Rng, SeedableRng};
 use std::hint::black_box;
 use std::time::Duration;
 use tensortrain::basis::BasisKind;
-use tensortrain::fit::{regress, FitParams};
+use tensortrain::fit::{regress, FitParams, LocalSolver};
 use tensortrain::{Axis, Domain};
 
 fn bench_sweep(c: &mut Criterion) {
@@ -44,18 +49,26 @@ fn bench_sweep(c: &mut Criterion) {
         d
     ])
     .expect("domain");
-    let p = FitParams::default()
-        .max_rank(r)
-        .initial_rank(r)
-        .max_sweeps(1)
-        .validation(0.0)
-        .batch(512);
     let mut g = c.benchmark_group("fit");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
-    g.bench_function(
-        BenchmarkId::new("als-sweep", format!("d={d},n={n},r={r},N={count}")),
-        |b| b.iter(|| black_box(regress(&dom, &x, &y, &p).expect("fit"))),
-    );
+    for (name, solver) in [("cg", LocalSolver::Auto), ("normal", LocalSolver::Normal)] {
+        if solver == LocalSolver::Normal && count > 200_000 {
+            continue;
+        }
+        let p = FitParams::default()
+            .max_rank(r)
+            .initial_rank(r)
+            .max_sweeps(1)
+            .validation(0.0)
+            .solver(solver);
+        g.bench_function(
+            BenchmarkId::new(
+                format!("als-sweep-{name}"),
+                format!("d={d},n={n},r={r},N={count}"),
+            ),
+            |b| b.iter(|| black_box(regress(&dom, &x, &y, &p).expect("fit"))),
+        );
+    }
     g.finish();
 }
 
