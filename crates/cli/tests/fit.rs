@@ -73,8 +73,9 @@ fn regression_contract_fit_then_eval() {
     // curves, fitted against observed, slices) is written.
     let j = s.json(
         "fit --data {dir}/d.npy --basis legendre:3 --max-rank 3 --initial-rank 3 --seed 1 \
-         --solver cg:50 -o {dir}/cg.ttm --plot {dir}/fit --json",
+         --solver cg:50 -o {dir}/cg.ttm --plot {dir}/fit --truth 'x0 * x1 + x2^2 - 0.5' --json",
     );
+    assert!(j["truth_error"].as_f64().unwrap() < 1e-7, "{j}");
     assert!(j["validation_error"].as_f64().unwrap() < 1e-7, "{j}");
     assert!(j["local_iterations"].as_u64().unwrap() > 0, "{j}");
     for ext in ["svg", "png"] {
@@ -82,7 +83,12 @@ fn regression_contract_fit_then_eval() {
         assert!(meta.len() > 1000, "fit.{ext} is {} bytes", meta.len());
     }
     let svg = std::fs::read_to_string(s.path("fit.svg")).unwrap();
-    for title in ["fitted against observed", "slice along x2", "over (x0, x1)"] {
+    for title in [
+        "fitted against observed",
+        "slice along x2",
+        "over (x0, x1)",
+        "the truth on the same slice",
+    ] {
         assert!(svg.contains(title), "{title} missing from the plot");
     }
     s.exits(

@@ -3,7 +3,7 @@
 
 use crate::common::progress::bar;
 use crate::common::{duration, has_ext, lib_err_as, num, outln, save_model, usage, Flags};
-use crate::plot::{self, Figure, Shading, PALETTE};
+use crate::plot::{self, Figure, Shading, Stroke, PALETTE};
 use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
@@ -15,6 +15,7 @@ use tensortrain::fit::{
     fit_density, holdout, regress_loss, regress_observed, AdamParams, FitParams, LocalSolver, Loss,
     SweepRecord, DEFAULT_MAX_RANK,
 };
+use tensortrain::func::expr::Expr;
 use tensortrain::{io, Axis, Domain};
 
 /// Arguments of `tt fit`.
@@ -75,6 +76,12 @@ pub struct FitArgs {
     /// two variables). Writes PATH.svg and PATH.png.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// The true function, when known (an expression of x0, x1, ... as in `tt cross --expr`;
+    /// with --density, the true density): the plots draw it beside the model on the slices,
+    /// and the JSON adds `truth_error`, the relative RMSE of the model against it on 10^4
+    /// uniform points of the bounds.
+    #[arg(long)]
+    pub truth: Option<String>,
     /// Output model file (.ttm).
     #[arg(long, short = 'o')]
     pub output: PathBuf,
@@ -300,6 +307,11 @@ pub fn run(a: FitArgs) -> Result<()> {
     };
     let dom = domain(&a, &x, d)?;
     let solver = parse_solver(&a.solver)?;
+    let truth = a
+        .truth
+        .as_deref()
+        .map(|src| Expr::parse(src, d).map_err(|e| usage(format!("--truth: {e}"))))
+        .transpose()?;
     let params = FitParams::default()
         .solver(solver)
         .max_rank(a.max_rank)
@@ -385,7 +397,7 @@ pub fn run(a: FitArgs) -> Result<()> {
         a.output.display()
     );
     if let Some(path) = &a.plot {
-        let figs = figures(&a, &report, &model, &x, &y, d)?;
+        let figs = figures(&a, &report, &model, &x, &y, d, truth.as_ref())?;
         for written in plot::save(&figs, figs.len().min(3), path)? {
             outln!("wrote {}", written.display());
         }
@@ -420,6 +432,9 @@ pub fn run(a: FitArgs) -> Result<()> {
         };
         obj[tk] = json!(report.train);
         obj[vk] = json!(report.validation);
+        if let Some(t) = &truth {
+            obj["truth_error"] = json!(truth_error(&model, t, a.seed)?);
+        }
         if let Some((tl, vl)) = losses {
             obj["loss"] = json!(a.loss);
             obj["train_loss"] = json!(tl);
@@ -438,6 +453,7 @@ fn figures(
     x: &[f64],
     y: &[f64],
     d: usize,
+    truth: Option<&Expr>,
 ) -> Result<Vec<Figure>> {
     let sweeps: Vec<f64> = report.history.iter().map(|h| h.sweep as f64).collect();
     let train: Vec<f64> = report.history.iter().map(|h| h.train).collect();
@@ -492,11 +508,48 @@ fn figures(
             fig.scatter(&xs, &ys, PALETTE[1], 2.0, "data");
         }
         fig.line(&grid, &fitted, PALETTE[0], "TT model");
+        if let Some(t) = truth {
+            let mut tv = vec![0.0; grid.len()];
+            t.eval_batch(&grid, &mut tv);
+            fig.line_styled(&grid, &tv, Stroke::dashed(PALETTE[2]), "truth");
+        }
         figs.push(fig);
     } else {
-        figs.extend(slice_figures(a, model, x, y, d)?);
+        figs.extend(slice_figures(a, model, x, y, d, truth)?);
     }
     Ok(figs)
+}
+
+/// Relative RMSE of the model against the true function on 10^4 uniform points of the
+/// model's bounds (seeded by `--seed`).
+fn truth_error(model: &tensortrain::TtFunction, truth: &Expr, seed: u64) -> Result<f64> {
+    use rand::{Rng, SeedableRng};
+    let dom = model.domain();
+    let d = dom.ndim();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7275_7468);
+    let count = 10_000;
+    let pts: Vec<f64> = (0..count * d)
+        .map(|i| {
+            let axis = dom.axis(i % d);
+            if axis.is_discrete() {
+                rng.random_range(0..axis.len()) as f64
+            } else {
+                let (lo, hi) = axis.bounds();
+                rng.random_range(lo..=hi)
+            }
+        })
+        .collect();
+    let fitted = tensortrain::fit::fitted_values(model, &pts).map_err(crate::common::lib_err)?;
+    let mut tv = vec![0.0; count];
+    truth.eval_batch(&pts, &mut tv);
+    let (e, t) = fitted.iter().zip(&tv).fold((0.0, 0.0), |(e, t), (f, v)| {
+        (e + (f - v).powi(2), t + v * v)
+    });
+    Ok(if t > 0.0 {
+        (e / t).sqrt()
+    } else {
+        (e / count as f64).sqrt()
+    })
 }
 
 /// The median of column `k` of the row-major `x` (`d` columns).
@@ -514,6 +567,7 @@ fn slice_figures(
     x: &[f64],
     y: &[f64],
     d: usize,
+    truth: Option<&Expr>,
 ) -> Result<Vec<Figure>> {
     let eval =
         |pts: &[f64]| tensortrain::fit::fitted_values(model, pts).map_err(crate::common::lib_err);
@@ -568,6 +622,11 @@ fn slice_figures(
         .size(640.0, 420.0)
         .x_range(lo, hi);
         fig.line(&ts, &v, PALETTE[0], "TT model");
+        if let Some(t) = truth {
+            let mut tv = vec![0.0; ts.len()];
+            t.eval_batch(&pts, &mut tv);
+            fig.line_styled(&ts, &tv, Stroke::dashed(PALETTE[2]), "truth");
+        }
         figs.push(fig);
     }
     let ((x0, x1), (y0, y1)) = (
@@ -590,26 +649,34 @@ fn slice_figures(
     } else {
         format!("{what} over (x0, x1), others at the data's median")
     };
-    let mut fig = Figure::new(&title, "x0", "x1")
-        .size(640.0, 520.0)
-        .x_range(x0, x1)
-        .y_range(y0, y1);
-    let shading = if a.density {
-        Shading::density("p(x)")
-    } else {
-        Shading {
-            label: "F(x)".into(),
-            log: false,
-            dark_high: true,
-        }
-    };
-    fig.heatmap(&v, m, m, (x0, x1), (y0, y1), shading);
-    if d == 2 {
-        let step = (x.len() / (2 * 1500)).max(1);
-        let xs: Vec<f64> = x.chunks(2).step_by(step).map(|p| p[0]).collect();
-        let ys: Vec<f64> = x.chunks(2).step_by(step).map(|p| p[1]).collect();
-        fig.scatter(&xs, &ys, PALETTE[1], 1.5, "data");
+    let mut heat = vec![(title, v)];
+    if let Some(t) = truth {
+        let mut tv = vec![0.0; m * m];
+        t.eval_batch(&pts, &mut tv);
+        heat.push(("the truth on the same slice".to_string(), tv));
     }
-    figs.push(fig);
+    for (title, v) in heat {
+        let mut fig = Figure::new(&title, "x0", "x1")
+            .size(640.0, 520.0)
+            .x_range(x0, x1)
+            .y_range(y0, y1);
+        let shading = if a.density {
+            Shading::density("p(x)")
+        } else {
+            Shading {
+                label: "F(x)".into(),
+                log: false,
+                dark_high: true,
+            }
+        };
+        fig.heatmap(&v, m, m, (x0, x1), (y0, y1), shading);
+        if d == 2 {
+            let step = (x.len() / (2 * 1500)).max(1);
+            let xs: Vec<f64> = x.chunks(2).step_by(step).map(|p| p[0]).collect();
+            let ys: Vec<f64> = x.chunks(2).step_by(step).map(|p| p[1]).collect();
+            fig.scatter(&xs, &ys, PALETTE[1], 1.5, "data");
+        }
+        figs.push(fig);
+    }
     Ok(figs)
 }
