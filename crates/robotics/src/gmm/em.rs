@@ -250,12 +250,12 @@ fn weighted_cov(
     cov
 }
 
-fn dist2(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dist2(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
 /// k-means++ centres (row-major `k x dim`).
-fn kmeans_pp(points: &[f64], dim: usize, k: usize, seed: u64) -> Vec<f64> {
+pub(crate) fn kmeans_pp(points: &[f64], dim: usize, k: usize, seed: u64) -> Vec<f64> {
     let n = points.len() / dim;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut centres = Vec::with_capacity(k * dim);

@@ -6,15 +6,23 @@
 //!   can approximate the density); [`Gmm::random_exploration`] draws the thesis's comparison
 //!   mixtures (equal weights, isotropic, means uniform in the unit box).
 //! - [`fit_em`] fits a mixture to points by expectation-maximization (k-means++ start).
+//! - [`fit_vb`] fits a variational Bayesian mixture (Dirichlet or Dirichlet-process weights,
+//!   Normal-Wishart means and precisions) given an upper bound on the number of components.
 //! - [`insertion_demonstrations`] synthesizes a 6-D pose demonstration set like 3.6.3, and
 //!   [`UnitBox`] maps it into the unit box.
 
 mod demo;
 mod em;
+mod special;
+mod vb;
 
 pub use demo::{insertion_demonstrations, DemoParams, Demonstrations, UnitBox};
 pub use em::{fit_em, EmParams, EmReport, EmStop};
 pub use tensortrain::gmm::{standard_normal, Gaussian, Gmm};
+pub use vb::{
+    fit_vb, VbParams, VbReport, VbStop, WeightPrior, DEFAULT_MEAN_PRECISION, DEFAULT_REG_COVAR,
+    DEFAULT_VB_MAX_ITERS, DEFAULT_VB_TOL,
+};
 
 #[cfg(test)]
 mod tests;

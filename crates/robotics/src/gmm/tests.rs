@@ -247,3 +247,214 @@ fn insertion_demonstrations_look_like_the_thesis() {
     }
     assert!(insertion_demonstrations(&DemoParams { count: 0, ..p }).is_err());
 }
+
+/// The well-separated 3-component 2-D mixture of the EM test.
+fn three_blobs() -> Gmm {
+    Gmm::full(
+        vec![0.2, 0.3, 0.5],
+        vec![vec![0.2, 0.2], vec![0.8, 0.3], vec![0.5, 0.8]],
+        vec![
+            vec![0.004, 0.001, 0.001, 0.002],
+            vec![0.002, 0.0, 0.0, 0.003],
+            vec![0.003, -0.001, -0.001, 0.002],
+        ],
+    )
+    .unwrap()
+}
+
+#[test]
+fn vb_lower_bound_never_decreases() {
+    let pts = example(3).sample(1500, 4);
+    for prior in [WeightPrior::DirichletProcess, WeightPrior::Dirichlet] {
+        let params = VbParams {
+            weight_prior: prior,
+            seed: 5,
+            ..VbParams::default()
+        };
+        let (_, rep) = fit_vb(&pts, 3, 6, &params).unwrap();
+        assert!(
+            rep.iters > 3,
+            "{prior:?}: too few iterations to test, {rep:?}"
+        );
+        let h = &rep.elbo_history;
+        for i in 1..h.len() {
+            // Rounding of sums over the n points and K D^2 matrix entries.
+            let tol = 1e-12 * h[i].abs().max(1500.0);
+            assert!(
+                h[i] >= h[i - 1] - tol,
+                "{prior:?}: step {i}: {} -> {}",
+                h[i - 1],
+                h[i]
+            );
+        }
+        assert_eq!(rep.elbo, *h.last().unwrap());
+    }
+}
+
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn vb_prunes_an_upper_bound_of_six_to_three_components() {
+    let truth = three_blobs();
+    let n = 6000;
+    let pts = truth.sample(n, 11);
+    let params = VbParams {
+        seed: 3,
+        ..VbParams::default()
+    };
+    let (fit, rep) = fit_vb(&pts, 2, 6, &params).unwrap();
+    assert_eq!(rep.stop, VbStop::Converged, "{rep:?}");
+    let (fit2, rep2) = fit_vb(&pts, 2, 6, &params).unwrap();
+    assert_eq!(fit, fit2);
+    assert_eq!(rep.elbo_history, rep2.elbo_history);
+    let mut w = fit.weights().to_vec();
+    w.sort_by(|a, b| b.total_cmp(a));
+    assert!(w[..3].iter().sum::<f64>() >= 0.97, "weights {w:?}");
+    for k in 0..3 {
+        let mu = truth.components()[k].mean();
+        let cov = truth.components()[k].covariance();
+        let j = (0..6)
+            .min_by(|&a, &b| {
+                let d = |c: usize| {
+                    let m = fit.components()[c].mean();
+                    (m[0] - mu[0]).hypot(m[1] - mu[1])
+                };
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        let nk = truth.weights()[k] * n as f64;
+        // Five standard errors of a mean coordinate, sqrt(Sigma_aa / n_k); the prior's pull
+        // towards the data mean, b0 / (b0 + n_k) times a distance below 1, is far smaller.
+        for a in 0..2 {
+            let se = (cov[a * 2 + a] / nk).sqrt();
+            let got = fit.components()[j].mean()[a];
+            assert!(
+                (got - mu[a]).abs() <= 5.0 * se,
+                "component {k} axis {a}: {got} vs {}",
+                mu[a]
+            );
+        }
+        // Five standard errors of a weight, sqrt(w (1 - w) / n).
+        let wk = truth.weights()[k];
+        let se = (wk * (1.0 - wk) / n as f64).sqrt();
+        assert!(
+            (fit.weights()[j] - wk).abs() <= 5.0 * se,
+            "weight {k}: {}",
+            fit.weights()[j]
+        );
+    }
+    assert_eq!(rep.effective_components, 3, "{:?}", rep.counts);
+}
+
+#[test]
+fn vb_single_component_bound_is_the_normal_wishart_evidence() {
+    // With K = 1 and the Dirichlet prior, q is the exact posterior, so the bound equals the
+    // log marginal likelihood ln p(X) = -N D/2 ln pi + ln Gamma_D(nu_N/2) - ln Gamma_D(nu0/2)
+    // + nu0/2 ln|W0^-1| - nu_N/2 ln|W_N^-1| + D/2 ln(b0/b_N) (Murphy 2007, eq. 266).
+    let d = 3;
+    let pts = example(d).sample(400, 8);
+    let n = pts.len() / d;
+    let cov_prior = vec![0.5, 0.1, 0.0, 0.1, 0.4, 0.05, 0.0, 0.05, 0.3];
+    let m0 = vec![0.1, -0.2, 0.3];
+    let (b0, nu0) = (2.0, 5.0);
+    let params = VbParams {
+        weight_prior: WeightPrior::Dirichlet,
+        mean_prior: Some(m0.clone()),
+        covariance_prior: Some(cov_prior.clone()),
+        mean_precision: b0,
+        degrees_of_freedom: Some(nu0),
+        reg_covar: 0.0,
+        ..VbParams::default()
+    };
+    let (fit, rep) = fit_vb(&pts, d, 1, &params).unwrap();
+    // Closed form.
+    let mean: Vec<f64> = (0..d)
+        .map(|j| pts.iter().skip(j).step_by(d).sum::<f64>() / n as f64)
+        .collect();
+    let mut wn = cov_prior.clone();
+    let shrink = b0 * n as f64 / (b0 + n as f64);
+    for x in pts.chunks_exact(d) {
+        for a in 0..d {
+            for b in 0..d {
+                wn[a * d + b] += (x[a] - mean[a]) * (x[b] - mean[b]);
+            }
+        }
+    }
+    for a in 0..d {
+        for b in 0..d {
+            wn[a * d + b] += shrink * (mean[a] - m0[a]) * (mean[b] - m0[b]);
+        }
+    }
+    let ln_det = |m: &[f64]| {
+        Gaussian::new(vec![0.0; d], m.to_vec())
+            .unwrap()
+            .half_log_det()
+            * 2.0
+    };
+    let ln_gamma_d = |a: f64| {
+        (d * (d - 1)) as f64 / 4.0 * std::f64::consts::PI.ln()
+            + (1..=d)
+                .map(|i| super::special::ln_gamma(a + (1.0 - i as f64) / 2.0))
+                .sum::<f64>()
+    };
+    let nun = nu0 + n as f64;
+    let evidence = -((n * d) as f64) / 2.0 * std::f64::consts::PI.ln() + ln_gamma_d(nun / 2.0)
+        - ln_gamma_d(nu0 / 2.0)
+        + nu0 / 2.0 * ln_det(&cov_prior)
+        - nun / 2.0 * ln_det(&wn)
+        + d as f64 / 2.0 * (b0 / (b0 + n as f64)).ln();
+    // Sums of n terms of size |ln p| / n each, and ln Gamma of arguments near n/2.
+    let tol = 1e-10 * evidence.abs();
+    assert!(
+        (rep.elbo - evidence).abs() <= tol,
+        "{} vs {evidence}",
+        rep.elbo
+    );
+    // One iteration is exact; the second only confirms it.
+    assert_eq!(rep.stop, VbStop::Converged);
+    assert!(rep.iters <= 2, "{rep:?}");
+    assert_eq!(fit.weights(), &[1.0]);
+}
+
+#[test]
+fn vb_rejects_bad_input() {
+    let pts = three_blobs().sample(50, 1);
+    let ok = VbParams::default();
+    let is_param = |r: crate::Result<(Gmm, VbReport)>, name: &str| match r {
+        Err(Error::InvalidParam { name: n, .. }) => assert_eq!(n, name),
+        other => panic!("expected an invalid `{name}`, got {other:?}"),
+    };
+    let mut nan = pts.clone();
+    nan[7] = f64::NAN;
+    is_param(fit_vb(&nan, 2, 3, &ok), "points");
+    is_param(fit_vb(&pts[..2], 2, 1, &ok), "points");
+    is_param(fit_vb(&pts[..8], 2, 5, &ok), "points");
+    is_param(fit_vb(&pts, 2, 0, &ok), "components");
+    is_param(fit_vb(&pts, 0, 1, &ok), "dim");
+    assert!(matches!(fit_vb(&pts[..5], 2, 1, &ok), Err(Error::Shape(_))));
+    let bad = |f: fn(&mut VbParams), name: &str| {
+        let mut p = VbParams::default();
+        f(&mut p);
+        is_param(fit_vb(&pts, 2, 3, &p), name);
+    };
+    bad(|p| p.max_iters = 0, "max_iters");
+    bad(|p| p.tol = f64::NAN, "tol");
+    bad(
+        |p| p.weight_concentration = Some(0.0),
+        "weight_concentration",
+    );
+    bad(|p| p.mean_precision = -1.0, "mean_precision");
+    bad(|p| p.degrees_of_freedom = Some(1.0), "degrees_of_freedom");
+    bad(|p| p.reg_covar = -1e-3, "reg_covar");
+    // Constant data and no ridge: the covariance prior is singular.
+    let constant = vec![0.5; 40];
+    let p = VbParams {
+        reg_covar: 0.0,
+        ..VbParams::default()
+    };
+    assert!(matches!(
+        fit_vb(&constant, 2, 2, &p),
+        Err(Error::Tt(tensortrain::Error::NotPositiveDefinite(_)))
+    ));
+    // With the default ridge it runs.
+    assert!(fit_vb(&constant, 2, 2, &ok).is_ok());
+}
