@@ -31,6 +31,9 @@ pub enum Error {
     /// names the element and says how to fix it.
     #[error("{0}")]
     Robot(String),
+    /// The neural-network backend (candle) failed, e.g. out of memory.
+    #[error("{0}")]
+    Backend(String),
     /// An error from the tensor-train library.
     #[error(transparent)]
     Tt(#[from] tensortrain::Error),
