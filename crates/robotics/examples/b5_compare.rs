@@ -156,9 +156,7 @@ fn target(d: usize, k: usize, seed: u64, aniso: f64) -> Res<Gmm> {
                 q.push(v);
             }
         }
-        let u: Vec<f64> = (0..d)
-            .map(|_| rng.random_range(-spread..=spread))
-            .collect();
+        let u: Vec<f64> = (0..d).map(|_| rng.random_range(-spread..=spread)).collect();
         let mean_u = u.iter().sum::<f64>() / d as f64;
         let var: Vec<f64> = u
             .iter()
@@ -415,7 +413,6 @@ fn run_case(kn: &Knobs, d: usize, k: usize, seed: u64) -> Res<(Case, serde_json:
     Ok((case, peer))
 }
 
-#[cfg(any())]
 fn mlp_case(
     kn: &Knobs,
     g: &Gmm,
@@ -442,12 +439,6 @@ fn mlp_case(
         ("validation_error".into(), rep.validation_error.into()),
     ]);
     Ok(outcome(et, eu, s, info))
-}
-
-// TEMPORARY until i11-mlp is merged.
-#[cfg(not(any()))]
-fn mlp_case(_: &Knobs, _: &Gmm, _: usize, _: u64, _: u64, _: [&[f64]; 4]) -> Res<Outcome> {
-    Err("the MLP is not merged yet; run with B5_MLP=0".into())
 }
 
 fn outcome(

@@ -38,10 +38,7 @@ pub fn fit_mlp(x: &[f64], d: usize, y: &[f64], params: &MlpParams) -> Result<(Ml
     if let Some(i) = y.iter().position(|v| !v.is_finite()) {
         return Err(Error::param(
             "y",
-            format!(
-                "target {i} is {}; remove or impute non-finite values",
-                y[i]
-            ),
+            format!("target {i} is {}; remove or impute non-finite values", y[i]),
         ));
     }
     if n < 2 {
@@ -92,12 +89,11 @@ pub fn fit_mlp(x: &[f64], d: usize, y: &[f64], params: &MlpParams) -> Result<(Ml
         .iter()
         .map(|(w, b)| (w.as_tensor().clone(), b.as_tensor().clone()))
         .collect();
-    let view: Vec<(Tensor, Tensor)> = live
-        .iter()
-        .map(|(w, b)| (w.detach(), b.detach()))
-        .collect();
+    let view: Vec<(Tensor, Tensor)> = live.iter().map(|(w, b)| (w.detach(), b.detach())).collect();
     let mut opt = AdamW::new(
-        vars.iter().flat_map(|(w, b)| [w.clone(), b.clone()]).collect(),
+        vars.iter()
+            .flat_map(|(w, b)| [w.clone(), b.clone()])
+            .collect(),
         ParamsAdamW {
             lr: params.learning_rate,
             weight_decay: params.weight_decay,
