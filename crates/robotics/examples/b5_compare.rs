@@ -5,7 +5,8 @@
 //! `cargo run --release -p tt-robotics --example b5_compare` (the full grid, see
 //! `docs/B5.md` for the run time). Writes the table to stdout, `target/b5/results.json`,
 //! `target/b5/targets.json` (the targets and test points, for `scripts/b5_peers.py`) and the
-//! heat maps `docs/figures/b5_tt_vs_{vb,mlp,em}.{svg,png}`.
+//! heat maps `docs/figures/b5_tt_vs_{vb,mlp,em}.{svg,png}`. `B5_REPLOT=PATH` redraws the
+//! heat maps of an earlier run from its `results.json` and runs nothing else.
 //!
 //! # Targets
 //!
@@ -52,7 +53,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use robotics::gmm::{fit_em, fit_vb, standard_normal, EmParams, Gmm, VbParams};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -89,7 +90,7 @@ fn env_list(key: &str, default: &[usize]) -> Res<Vec<usize>> {
 }
 
 /// The knobs (environment variables, see the module docs).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Knobs {
     dims: Vec<usize>,
     ks: Vec<usize>,
@@ -232,6 +233,14 @@ struct PeerTarget<'a> {
 }
 
 fn main() -> Res<()> {
+    if let Ok(path) = std::env::var("B5_REPLOT") {
+        // Redraw the figures of an earlier run from its results.json.
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path)?)?;
+        let kn: Knobs = serde_json::from_value(v["knobs"].clone())?;
+        let summary: Vec<Summary> = serde_json::from_value(v["summary"].clone())?;
+        print_summary(&summary);
+        return draw_figures(&kn, &summary);
+    }
     let kn = Knobs::from_env()?;
     eprintln!("b5_compare: {kn:?}");
     let mut cases = Vec::new();
@@ -258,6 +267,13 @@ fn main() -> Res<()> {
         "target/b5/targets.json",
         serde_json::to_string(&serde_json::json!({ "lo": LO, "hi": HI, "targets": peers }))?,
     )?;
+    draw_figures(&kn, &summary)?;
+    eprintln!("wrote target/b5/results.json and target/b5/targets.json");
+    Ok(())
+}
+
+/// The heat maps of every peer in the summary, into `docs/figures/b5_tt_vs_PEER.{svg,png}`.
+fn draw_figures(kn: &Knobs, summary: &[Summary]) -> Res<()> {
     std::fs::create_dir_all("docs/figures")?;
     for (peer, title) in [
         ("vb", "TT-cross / variational Bayesian GMM (2k components)"),
@@ -265,14 +281,13 @@ fn main() -> Res<()> {
         ("em", "TT-cross / EM GMM (k components)"),
     ] {
         if summary.iter().any(|s| s.methods.contains_key(peer)) {
-            let svg = heat_maps(&kn, &summary, peer, title);
+            let svg = heat_maps(kn, summary, peer, title);
             let path = format!("docs/figures/b5_tt_vs_{peer}");
             std::fs::write(format!("{path}.svg"), &svg)?;
             std::fs::write(format!("{path}.png"), rasterize(&svg)?)?;
             eprintln!("wrote {path}.svg and .png");
         }
     }
-    eprintln!("wrote target/b5/results.json and target/b5/targets.json");
     Ok(())
 }
 
@@ -477,7 +492,7 @@ fn print_case(c: &Case) {
 }
 
 /// Means over the seeds of one `(d, k)`.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Summary {
     d: usize,
     k: usize,
@@ -651,7 +666,19 @@ fn rasterize(svg: &str) -> Res<Vec<u8>> {
     use resvg::tiny_skia::{Pixmap, Transform};
     use resvg::usvg;
     let mut opt = usvg::Options::default();
-    opt.fontdb_mut().load_system_fonts();
+    let db = opt.fontdb_mut();
+    db.load_system_fonts();
+    // fontdb maps `sans-serif` to Arial; use a sans-serif font that exists here.
+    let found = ["DejaVu Sans", "Liberation Sans", "Arial", "Noto Sans"]
+        .into_iter()
+        .find(|name| {
+            db.faces()
+                .any(|f| f.families.iter().any(|(n, _)| n == name))
+        });
+    if let Some(name) = found {
+        db.set_sans_serif_family(name);
+        opt.font_family = name.to_string();
+    }
     let tree = usvg::Tree::from_str(svg, &opt)?;
     let size = tree.size().to_int_size();
     let mut pixmap = Pixmap::new(size.width(), size.height()).ok_or("empty figure")?;

@@ -414,8 +414,8 @@ impl Posterior {
                 .sum::<f64>()
                 + d as f64 * std::f64::consts::LN_2
                 - ln_det;
-            for j in 0..d {
-                post.m[c * d + j] = (p.b0 * p.m0[j] + nk * xbar[j]) / beta;
+            for ((m, m0), x) in post.m[c * d..(c + 1) * d].iter_mut().zip(&p.m0).zip(&xbar) {
+                *m = (p.b0 * m0 + nk * x) / beta;
             }
             post.xbar[c * d..(c + 1) * d].copy_from_slice(&xbar);
             post.scatter[c * d * d..(c + 1) * d * d].copy_from_slice(&s);
@@ -652,7 +652,8 @@ fn cholesky(a: &[f64], d: usize) -> std::result::Result<Vec<f64>, String> {
         for p in 0..j {
             s -= l[j * d + p] * l[j * d + p];
         }
-        if !(s > d as f64 * f64::EPSILON * scale) || !s.is_finite() {
+        // NaN fails the finiteness test; a pivot at rounding level means singular.
+        if !s.is_finite() || s <= d as f64 * f64::EPSILON * scale {
             return Err(format!(
                 "not positive definite (pivot {j} is {s:e}, largest diagonal {scale:e})"
             ));
