@@ -130,7 +130,8 @@ def main():
             secs = time.perf_counter() - t0
             et, eu = errors(model.predict(xt), pt, model.predict(xu), pu)
             row["sk_mlp"] = {"err_target": et, "err_uniform": eu, "seconds": secs,
-                             "iters": int(net.n_iter_), "points": t["mlp_points"]}
+                             "iters": int(model.regressor_[-1].n_iter_),
+                             "points": t["mlp_points"]}
         rows.append(row)
         line = f"d={d:<2} k={k} seed={seed}"
         for name in ("sk_vb", "sk_mlp"):
