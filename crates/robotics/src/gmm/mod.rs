@@ -7,14 +7,15 @@
 //!   mixtures (equal weights, isotropic, means uniform in the unit box).
 //! - [`fit_em`] fits a mixture to points by expectation-maximization (k-means++ start).
 //! - [`fit_vb`] fits a variational Bayesian mixture (Dirichlet or Dirichlet-process weights,
-//!   Normal-Wishart means and precisions) given an upper bound on the number of components.
+//!   Normal-Wishart means and precisions) given an upper bound on the number of components;
+//!   [`vb`] documents the model, the updates and the lower bound.
 //! - [`insertion_demonstrations`] synthesizes a 6-D pose demonstration set like 3.6.3, and
 //!   [`UnitBox`] maps it into the unit box.
 
 mod demo;
 mod em;
 mod special;
-mod vb;
+pub mod vb;
 
 pub use demo::{insertion_demonstrations, DemoParams, Demonstrations, UnitBox};
 pub use em::{fit_em, EmParams, EmReport, EmStop};
