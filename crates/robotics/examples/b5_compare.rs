@@ -277,7 +277,7 @@ fn draw_figures(kn: &Knobs, summary: &[Summary]) -> Res<()> {
     std::fs::create_dir_all("docs/figures")?;
     for (peer, title) in [
         ("vb", "TT-cross / variational Bayesian GMM (2k components)"),
-        ("mlp", "TT-cross / MLP regression (same evaluations)"),
+        ("mlp", "TT-cross / MLP regression (min(E, cap) pdf values)"),
         ("em", "TT-cross / EM GMM (k components)"),
     ] {
         if summary.iter().any(|s| s.methods.contains_key(peer)) {
@@ -636,7 +636,7 @@ fn heat_maps(kn: &Knobs, summary: &[Summary], peer: &str, title: &str) -> String
     }
     let _ = write!(
         s,
-        r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">blue: TT smaller (better / faster); means over {} seeds per cell</text></svg>"#,
+        r#"<text x="{}" y="{}" font-size="11" text-anchor="middle">blue: TT smaller (better / faster); means over {} seed(s) per cell</text></svg>"#,
         width / 2.0,
         height - 12.0,
         kn.seeds
