@@ -14,17 +14,19 @@
 //! `0..B5_SEEDS` (3): `k` components of weight `1/k`, means uniform in `[-0.4, 0.4]^d`,
 //! covariances `Q diag(s^2) Q^T` with `Q` a random rotation (Gram-Schmidt of a Gaussian
 //! matrix) and axis standard deviations `s_j = sigma exp(u_j - mean(u))`,
-//! `u_j ~ U(-ln 2 / 2, ln 2 / 2)`, `sigma = 0.1`: every component has the same volume
-//! (`det Sigma = sigma^(2d)`, geometric-mean standard deviation 0.1) and principal axes up to
-//! about twice as long as each other. The domain is `[-1, 1]^d`: at least 0.6 from every
-//! mean, more than 4 standard deviations along any axis, so the mass outside it is
-//! negligible (the run prints the share of target test samples outside).
+//! `u_j ~ U(-ln(a) / 2, ln(a) / 2)`, `sigma = 0.1`, `a = B5_ANISO` (1.5): every component
+//! has the same volume (`det Sigma = sigma^(2d)`, geometric-mean standard deviation 0.1) and
+//! principal axes up to about `a` times as long as each other (`a = 1`: isotropic, TT rank
+//! `k`). The domain is `[-1, 1]^d`: at least 0.6 from every mean, which is at least
+//! `0.6 / (sigma a) = 4` standard deviations along any axis for the default `a`, so the
+//! mass outside it is negligible (the JSON records the share of target test samples
+//! outside, `outside_share`).
 //!
 //! # Methods (the time of each is its fit only)
 //!
 //! - **TT**: TT-cross (`tensortrain::cross`, one-site) of the pdf on a uniform grid of
 //!   `B5_N` (64) nodes per axis, relative tolerance `B5_TT_TOL` (`1e-3`), ranks at most
-//!   `B5_TT_RANK` (48). Evaluations off the grid use cubic (Catmull-Rom) interpolation of the
+//!   `B5_TT_RANK` (48), at most `B5_TT_EVALS` (`4e6`) evaluations. Evaluations off the grid use cubic (Catmull-Rom) interpolation of the
 //!   cores. A random grid point of a peaked `d`-variate density is zero to double precision,
 //!   so the cross also validates on 256 target samples rounded to the grid and starts from
 //!   the grid points nearest the means. `E` is its number of distinct pdf evaluations.
