@@ -5,7 +5,8 @@
 //! `cargo run --release -p tt-robotics --example b5_compare` (the full grid, see
 //! `docs/B5.md` for the run time). Writes the table to stdout, `target/b5/results.json`,
 //! `target/b5/targets.json` (the targets and test points, for `scripts/b5_peers.py`) and the
-//! heat maps `docs/figures/b5_tt_vs_{vb,mlp,em}.{svg,png}`. `B5_REPLOT=PATH` redraws the
+//! heat maps `docs/figures/b5_tt_vs_{vb,mlp,em}.{svg,png}` (another folder: `B5_FIGURES`;
+//! a sub-grid run should set it, not to overwrite the full grid's). `B5_REPLOT=PATH` redraws the
 //! heat maps of an earlier run from its `results.json` and runs nothing else.
 //!
 //! # Targets
@@ -274,9 +275,11 @@ fn main() -> Res<()> {
     Ok(())
 }
 
-/// The heat maps of every peer in the summary, into `docs/figures/b5_tt_vs_PEER.{svg,png}`.
+/// The heat maps of every peer in the summary, into `B5_FIGURES/b5_tt_vs_PEER.{svg,png}`
+/// (default `docs/figures`).
 fn draw_figures(kn: &Knobs, summary: &[Summary]) -> Res<()> {
-    std::fs::create_dir_all("docs/figures")?;
+    let dir = std::env::var("B5_FIGURES").unwrap_or_else(|_| "docs/figures".into());
+    std::fs::create_dir_all(&dir)?;
     for (peer, title) in [
         ("vb", "TT-cross / variational Bayesian GMM (2k components)"),
         ("mlp", "TT-cross / MLP regression (min(E, cap) pdf values)"),
@@ -284,7 +287,7 @@ fn draw_figures(kn: &Knobs, summary: &[Summary]) -> Res<()> {
     ] {
         if summary.iter().any(|s| s.methods.contains_key(peer)) {
             let svg = heat_maps(kn, summary, peer, title);
-            let path = format!("docs/figures/b5_tt_vs_{peer}");
+            let path = format!("{dir}/b5_tt_vs_{peer}");
             std::fs::write(format!("{path}.svg"), &svg)?;
             std::fs::write(format!("{path}.png"), rasterize(&svg)?)?;
             eprintln!("wrote {path}.svg and .png");
