@@ -7,9 +7,10 @@
 //! `cargo run --release -p tt-robotics --example fit_regression_vs_mlp -- [train] [test] [seed]`
 //! (defaults 20000, 10000, 1). Environment knobs: `FUNCS` (comma-separated names, default
 //! all), `DIMS` (default `6,8,10`), `TT_N` (Legendre functions per axis, 8), `TT_RANK`
-//! (largest rank, 6), `TT_INIT` (starting rank, 2), `MLP_EPOCHS` (300), `MLP_LR` (1e-3),
-//! `MLP_BATCH` (128), `MLP_PATIENCE` (30), `MLP_ACT` (`silu`, `tanh` or `relu`), `NPY_DIR`
-//! (where the data sets are written, default `target/fit_regression_data`; empty: none).
+//! (largest rank, 6), `TT_INIT` (starting rank, 2), `MLP_EPOCHS` (300), `MLP_LR` (3e-3, the
+//! best of the rates tried, see docs/FIT.md), `MLP_BATCH` (128), `MLP_PATIENCE` (30),
+//! `MLP_ACT` (`silu`, `tanh` or `relu`), `NPY_DIR` (where the data sets are written, default
+//! `target/fit_regression_data`; empty: none).
 //!
 //! Every data set is written as `NAME_dD_train.npy` and `NAME_dD_test.npy`, `(N, d + 1)`
 //! `f64` with the target in the last column (the layout `tt fit --data` reads), so that
@@ -112,7 +113,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mlp_params = MlpParams {
         epochs: env("MLP_EPOCHS", 300),
-        learning_rate: env("MLP_LR", 1e-3),
+        learning_rate: env("MLP_LR", 3e-3),
         batch: env("MLP_BATCH", 128),
         patience: env("MLP_PATIENCE", 30),
         activation: act,

@@ -242,6 +242,23 @@ pub struct MlpReport {
     pub n_train: usize,
     /// Held-out samples.
     pub n_validation: usize,
+    /// Every epoch, in order (learning curves).
+    pub history: Vec<MlpEpoch>,
+}
+
+/// One epoch of [`fit_mlp`], as kept in [`MlpReport::history`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MlpEpoch {
+    /// Epoch number, from 1.
+    pub epoch: usize,
+    /// Learning rate used during the epoch.
+    pub learning_rate: f64,
+    /// Mean squared error of the epoch's mini-batches, on standardized targets (as trained).
+    pub train_loss: f64,
+    /// Relative RMSE on the held-out split after the epoch.
+    pub validation_error: f64,
+    /// Seconds since the start of the fit.
+    pub seconds: f64,
 }
 
 impl std::fmt::Display for MlpReport {

@@ -5,9 +5,7 @@ use rand_chacha::ChaCha8Rng;
 /// `n` points uniform in `[-1, 1]^d` (row-major) and `f` at each.
 fn data(n: usize, d: usize, seed: u64, f: impl Fn(&[f64]) -> f64) -> (Vec<f64>, Vec<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let x: Vec<f64> = (0..n * d)
-        .map(|_| rng.random_range(-1.0..1.0))
-        .collect();
+    let x: Vec<f64> = (0..n * d).map(|_| rng.random_range(-1.0..1.0)).collect();
     let y = x.chunks_exact(d).map(f).collect();
     (x, y)
 }
@@ -49,7 +47,10 @@ fn smooth_2d_target_order_of_magnitude_below_trivial() {
     let mean = yt.iter().sum::<f64>() / yt.len() as f64;
     let trivial = relative_rmse(&vec![mean; yt.len()], &yt);
     let err = relative_rmse(&mlp.predict(&xt).unwrap(), &yt);
-    assert!(err < 0.1 * trivial, "MLP {err} vs trivial {trivial} ({report})");
+    assert!(
+        err < 0.1 * trivial,
+        "MLP {err} vs trivial {trivial} ({report})"
+    );
     assert!(report.best_epoch <= report.epochs && report.best_epoch >= 1);
     assert_eq!(report.n_train + report.n_validation, 3000);
 }
@@ -88,8 +89,19 @@ fn early_stopping_returns_the_best_validated_epoch() {
     let (mlp, report) = fit_mlp(&x, 2, &y, &params).unwrap();
     assert!(report.epochs < 500, "{report}");
     assert_eq!(report.epochs, report.best_epoch + 5, "{report}");
-    // The returned network is the best epoch's: its validation error is the report's.
-    assert!(report.validation_error.is_finite());
+    // The returned network is the best epoch's: its validation error is the report's, and
+    // no epoch of the history did better.
+    assert_eq!(report.history.len(), report.epochs);
+    let best = &report.history[report.best_epoch - 1];
+    assert_eq!(best.validation_error, report.validation_error);
+    assert!(report
+        .history
+        .iter()
+        .all(|e| e.validation_error >= report.validation_error));
+    assert!(report
+        .history
+        .windows(2)
+        .all(|w| w[1].learning_rate <= w[0].learning_rate));
     assert!(mlp.predict(&x).unwrap().iter().all(|v| v.is_finite()));
 }
 
@@ -117,9 +129,7 @@ fn bad_inputs_are_errors() {
     let (x, y) = data(50, 2, 11, |x| x[0]);
     let p = small();
     let shape = |r: Result<(Mlp, MlpReport)>| matches!(r, Err(Error::Shape(_)));
-    let param = |r: Result<(Mlp, MlpReport)>, name: &str| {
-        matches!(r, Err(Error::InvalidParam { name: n, .. }) if n == name)
-    };
+    let param = |r: Result<(Mlp, MlpReport)>, name: &str| matches!(r, Err(Error::InvalidParam { name: n, .. }) if n == name);
     assert!(shape(fit_mlp(&x[..99], 2, &y, &p)));
     assert!(shape(fit_mlp(&x, 2, &y[..49], &p)));
     assert!(param(fit_mlp(&[], 2, &[], &p), "data"));
@@ -140,8 +150,20 @@ fn bad_inputs_are_errors() {
         },
         "hidden"
     ));
-    assert!(bad(MlpParams { epochs: 0, ..small() }, "epochs"));
-    assert!(bad(MlpParams { batch: 0, ..small() }, "batch"));
+    assert!(bad(
+        MlpParams {
+            epochs: 0,
+            ..small()
+        },
+        "epochs"
+    ));
+    assert!(bad(
+        MlpParams {
+            batch: 0,
+            ..small()
+        },
+        "batch"
+    ));
     assert!(bad(
         MlpParams {
             learning_rate: f64::NAN,
@@ -189,7 +211,10 @@ fn bad_inputs_are_errors() {
     )
     .unwrap();
     assert!(matches!(mlp.predict(&[0.0; 3]), Err(Error::Shape(_))));
-    let err = mlp.predict(&[0.0, f64::NEG_INFINITY]).unwrap_err().to_string();
+    let err = mlp
+        .predict(&[0.0, f64::NEG_INFINITY])
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("row 0, column 1"), "{err}");
     assert!(mlp.predict(&[]).unwrap().is_empty());
 }

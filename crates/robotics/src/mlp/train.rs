@@ -1,6 +1,8 @@
 //! Training: the split, standardization, initialization, the Adam epochs and early stopping.
 
-use super::{backend, check_rows, forward, relative_rmse, Mlp, MlpParams, MlpReport, DTYPE};
+use super::{
+    backend, check_rows, forward, relative_rmse, Mlp, MlpEpoch, MlpParams, MlpReport, DTYPE,
+};
 use crate::error::{Error, Result};
 use candle_core::{Device, Tensor, Var};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
@@ -38,10 +40,7 @@ pub fn fit_mlp(x: &[f64], d: usize, y: &[f64], params: &MlpParams) -> Result<(Ml
     if let Some(i) = y.iter().position(|v| !v.is_finite()) {
         return Err(Error::param(
             "y",
-            format!(
-                "target {i} is {}; remove or impute non-finite values",
-                y[i]
-            ),
+            format!("target {i} is {}; remove or impute non-finite values", y[i]),
         ));
     }
     if n < 2 {
@@ -92,12 +91,11 @@ pub fn fit_mlp(x: &[f64], d: usize, y: &[f64], params: &MlpParams) -> Result<(Ml
         .iter()
         .map(|(w, b)| (w.as_tensor().clone(), b.as_tensor().clone()))
         .collect();
-    let view: Vec<(Tensor, Tensor)> = live
-        .iter()
-        .map(|(w, b)| (w.detach(), b.detach()))
-        .collect();
+    let view: Vec<(Tensor, Tensor)> = live.iter().map(|(w, b)| (w.detach(), b.detach())).collect();
     let mut opt = AdamW::new(
-        vars.iter().flat_map(|(w, b)| [w.clone(), b.clone()]).collect(),
+        vars.iter()
+            .flat_map(|(w, b)| [w.clone(), b.clone()])
+            .collect(),
         ParamsAdamW {
             lr: params.learning_rate,
             weight_decay: params.weight_decay,
@@ -112,9 +110,12 @@ pub fn fit_mlp(x: &[f64], d: usize, y: &[f64], params: &MlpParams) -> Result<(Ml
     let mut by = vec![0f32; n_train];
     let mut best = (f64::INFINITY, 0usize, snapshot(&view)?);
     let mut epochs = 0;
+    let mut history = Vec::with_capacity(params.epochs);
     for epoch in 0..params.epochs {
         epochs = epoch + 1;
-        opt.set_learning_rate(cosine(params, epoch));
+        let lr = cosine(params, epoch);
+        opt.set_learning_rate(lr);
+        let mut loss_sum = 0.0;
         perm.shuffle(&mut rng);
         for (k, &i) in perm.iter().enumerate() {
             bx[k * d..(k + 1) * d].copy_from_slice(&train_x[i * d..(i + 1) * d]);
@@ -125,16 +126,24 @@ pub fn fit_mlp(x: &[f64], d: usize, y: &[f64], params: &MlpParams) -> Result<(Ml
         let mut s = 0;
         while s < n_train {
             let len = batch.min(n_train - s);
-            let mut step = || -> candle_core::Result<()> {
+            let mut step = || -> candle_core::Result<f32> {
                 let f = forward(&live, params.activation, &ex.narrow(0, s, len)?)?;
                 let loss = (f - ey.narrow(0, s, len)?)?.sqr()?.mean_all()?;
-                opt.backward_step(&loss)
+                opt.backward_step(&loss)?;
+                loss.to_scalar::<f32>()
             };
-            step().map_err(backend)?;
+            loss_sum += step().map_err(backend)? as f64 * len as f64;
             s += len;
         }
         mlp.layers = view.clone();
         let val_err = relative_rmse(&predict_standardized(&mlp, &val_t)?, &val_y);
+        history.push(MlpEpoch {
+            epoch: epochs,
+            learning_rate: lr,
+            train_loss: loss_sum / n_train as f64,
+            validation_error: val_err,
+            seconds: start.elapsed().as_secs_f64(),
+        });
         if !val_err.is_finite() {
             return Err(Error::param(
                 "learning_rate",
@@ -162,6 +171,7 @@ pub fn fit_mlp(x: &[f64], d: usize, y: &[f64], params: &MlpParams) -> Result<(Ml
         best_epoch,
         n_train,
         n_validation: n_val,
+        history,
     };
     Ok((mlp, report))
 }
