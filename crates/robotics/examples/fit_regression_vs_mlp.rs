@@ -10,7 +10,8 @@
 //! (largest rank, 6), `TT_INIT` (starting rank, 2), `MLP_EPOCHS` (300), `MLP_LR` (3e-3, the
 //! best of the rates tried, see docs/FIT.md), `MLP_BATCH` (128), `MLP_PATIENCE` (30),
 //! `MLP_ACT` (`silu`, `tanh` or `relu`), `NPY_DIR` (where the data sets are written, default
-//! `target/fit_regression_data`; empty: none).
+//! `target/fit_regression_data`; empty: none), `METHODS` (`tt`, `mlp` or both, the default;
+//! the other's columns print `-`).
 //!
 //! Every data set is written as `NAME_dD_train.npy` and `NAME_dD_test.npy`, `(N, d + 1)`
 //! `f64` with the target in the last column (the layout `tt fit --data` reads), so that
@@ -106,6 +107,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         std::fs::create_dir_all(&npy_dir)?;
     }
     let (tt_n, tt_rank, tt_init) = (env("TT_N", 8), env("TT_RANK", 6), env("TT_INIT", 2));
+    let methods: String = env("METHODS", "tt,mlp".to_string());
+    let run_tt = methods.split(',').any(|m| m.trim() == "tt");
+    let run_mlp = methods.split(',').any(|m| m.trim() == "mlp");
     let act = match env("MLP_ACT", "silu".to_string()).as_str() {
         "tanh" => Activation::Tanh,
         "relu" => Activation::Relu,
@@ -156,27 +160,48 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 )?;
             }
 
-            let t0 = Instant::now();
-            let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, -1.0, 1.0, tt_n)?; d])?;
-            let p = FitParams::default()
-                .max_rank(tt_rank)
-                .initial_rank(tt_init.min(tt_rank))
-                .seed(seed);
-            let (model, _) = regress(&dom, &x, &y, &p)?;
-            let tt_s = t0.elapsed().as_secs_f64();
-            let tt_err = rel_rmse(&model.eval_points(&xt)?, &yt);
-
-            let t0 = Instant::now();
-            let (mlp, rep) = fit_mlp(&x, d, &y, &mlp_params)?;
-            let mlp_s = t0.elapsed().as_secs_f64();
-            let mlp_err = rel_rmse(&mlp.predict(&xt)?, &yt);
+            let tt = if run_tt {
+                let t0 = Instant::now();
+                let axis = Axis::basis(BasisKind::Legendre, -1.0, 1.0, tt_n)?;
+                let dom = Domain::new(vec![axis; d])?;
+                let p = FitParams::default()
+                    .max_rank(tt_rank)
+                    .initial_rank(tt_init.min(tt_rank))
+                    .seed(seed);
+                let (model, _) = regress(&dom, &x, &y, &p)?;
+                let tt_s = t0.elapsed().as_secs_f64();
+                let tt_err = rel_rmse(&model.eval_points(&xt)?, &yt);
+                Some((format!("{:?}", model.ranks()), tt_err, tt_s))
+            } else {
+                None
+            };
+            let mlp = if run_mlp {
+                let t0 = Instant::now();
+                let (mlp, rep) = fit_mlp(&x, d, &y, &mlp_params)?;
+                let mlp_s = t0.elapsed().as_secs_f64();
+                let mlp_err = rel_rmse(&mlp.predict(&xt)?, &yt);
+                Some((
+                    format!("{} (best {})", rep.epochs, rep.best_epoch),
+                    mlp_err,
+                    mlp_s,
+                ))
+            } else {
+                None
+            };
+            let cols = |m: &Option<(String, f64, f64)>| match m {
+                Some((a, e, s)) => format!("{a} | {e:.2e} | {s:.1}"),
+                None => "- | - | -".to_string(),
+            };
+            let ratios = match (&tt, &mlp) {
+                (Some((_, te, ts)), Some((_, me, ms))) => {
+                    format!("{:.3} | {:.2}", te / me, ts / ms)
+                }
+                _ => "- | -".to_string(),
+            };
             println!(
-                "| {name} | {d} | {:?} | {tt_err:.2e} | {tt_s:.1} | {} (best {}) | {mlp_err:.2e} | {mlp_s:.1} | {:.3} | {:.2} |",
-                model.ranks(),
-                rep.epochs,
-                rep.best_epoch,
-                tt_err / mlp_err,
-                tt_s / mlp_s
+                "| {name} | {d} | {} | {} | {ratios} |",
+                cols(&tt),
+                cols(&mlp)
             );
         }
     }
