@@ -89,8 +89,19 @@ fn early_stopping_returns_the_best_validated_epoch() {
     let (mlp, report) = fit_mlp(&x, 2, &y, &params).unwrap();
     assert!(report.epochs < 500, "{report}");
     assert_eq!(report.epochs, report.best_epoch + 5, "{report}");
-    // The returned network is the best epoch's: its validation error is the report's.
-    assert!(report.validation_error.is_finite());
+    // The returned network is the best epoch's: its validation error is the report's, and
+    // no epoch of the history did better.
+    assert_eq!(report.history.len(), report.epochs);
+    let best = &report.history[report.best_epoch - 1];
+    assert_eq!(best.validation_error, report.validation_error);
+    assert!(report
+        .history
+        .iter()
+        .all(|e| e.validation_error >= report.validation_error));
+    assert!(report
+        .history
+        .windows(2)
+        .all(|w| w[1].learning_rate <= w[0].learning_rate));
     assert!(mlp.predict(&x).unwrap().iter().all(|v| v.is_finite()));
 }
 
