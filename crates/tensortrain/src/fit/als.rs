@@ -230,7 +230,7 @@ pub(crate) fn regress_with(
     let feat = Featurizer::new(domain, vec![None; domain.ndim()]);
     let caps = rank_caps(&modes, params.max_rank);
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    let mut cores = initial_cores(&modes, params, &mut rng);
+    let mut cores = initial_cores(domain, params, &mut rng)?;
     orthogonalize_to_first(&mut cores);
     let d = cores.len();
     let mut history = Vec::new();

@@ -275,22 +275,59 @@ fn check_enough(modes: &[usize], p: &FitParams, n: usize, n_train: usize) -> Res
     Ok(())
 }
 
-/// The initial cores: ranks `initial_rank` (capped), entries i.i.d. normal with variance
-/// `1 / (r_{k-1} n_k)`, so that values stay O(1) whatever the basis.
-fn initial_cores(modes: &[usize], p: &FitParams, rng: &mut ChaCha8Rng) -> Vec<Core> {
+/// The initial cores: ranks `initial_rank` (capped); every core holds the coefficients of
+/// the constant function 1 on its axis in its diagonal slices (`(a, :, a)`, only `(0, :, 0)`
+/// in the end cores), so the start is `F = 1`, plus i.i.d. normal entries of standard
+/// deviation `1e-2 / sqrt(r_{k-1} n_k)` everywhere, the directions the first sweeps grow
+/// from.
+///
+/// (A start from random cores alone is a product of `d` random functions, whose overlap
+/// with a smooth target shrinks like `n^{-(d-1)/2}`: from 8 variables on, the first sweeps
+/// then hardly move and validation stops the fit near the trivial error.)
+fn initial_cores(domain: &Domain, p: &FitParams, rng: &mut ChaCha8Rng) -> Result<Vec<Core>> {
+    let modes = domain.modes();
     let d = modes.len();
-    let caps = rank_caps(modes, p.initial_rank);
+    let caps = rank_caps(&modes, p.initial_rank);
     let mut ranks = vec![1];
     ranks.extend(caps);
     ranks.push(1);
     (0..d)
         .map(|k| {
             let (r0, n, r1) = (ranks[k], modes[k], ranks[k + 1]);
-            let scale = 1.0 / ((r0 * n) as f64).sqrt();
-            let data = (0..r0 * n * r1).map(|_| scale * normal(rng)).collect();
-            Core { r0, n, r1, data }
+            let scale = 1e-2 / ((r0 * n) as f64).sqrt();
+            let mut data: Vec<f64> = (0..r0 * n * r1).map(|_| scale * normal(rng)).collect();
+            // The constant on every channel a -> a that both neighbours carry (only channel
+            // 0 at the ends), so that what the first and the last cores pick up reaches
+            // across the train instead of fading through products of noise.
+            let c = constant_coefficients(domain.axis(k))?;
+            for a in 0..r0.min(r1) {
+                for (i, ci) in c.iter().enumerate() {
+                    data[a + r0 * (i + n * a)] += ci;
+                }
+            }
+            Ok(Core { r0, n, r1, data })
         })
         .collect()
+}
+
+/// The coefficients `c` of the constant function 1 on an axis: `M c = int phi` (`M` the Gram
+/// matrix) on a basis axis (`e_0 sqrt(hi - lo)` for Legendre, all ones for B-splines); all
+/// ones on nodal and discrete axes (interpolation weights and one-hot features sum to 1).
+pub(crate) fn constant_coefficients(axis: &crate::domain::Axis) -> Result<Vec<f64>> {
+    let n = axis.len();
+    let crate::domain::Axis::Basis(b) = axis else {
+        return Ok(vec![1.0; n]);
+    };
+    let m = crate::basis::mass_matrix(axis);
+    let v = b.integrals();
+    let mat = faer::Mat::<f64>::from_fn(n, n, |i, j| m[i * n + j]);
+    let llt = mat
+        .llt(faer::Side::Lower)
+        .map_err(|_| Error::Linalg("the Gram matrix of a basis axis is singular".into()))?;
+    let mut c = faer::Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
+    faer::linalg::solvers::Solve::solve_in_place(&llt, c.as_mut());
+    crate::linalg::clear_avx_upper();
+    Ok((0..n).map(|i| c[(i, 0)]).collect())
 }
 
 /// A standard normal draw (Box-Muller; the library's only need for one here).

@@ -474,10 +474,12 @@ fn cached_sweeps_match_the_per_batch_normal_equations() {
     assert!(rep.local_iterations > 0);
     let d = max_rel_diff(&cg, &slow, &xt);
     assert!(d < 1e-7, "tight CG differs from the exact solves by {d:e}");
-    // The default CG (residual / 20 per local problem) reaches the exact sweeps' training
-    // error (the validation error of 150 weights on 3200 samples is noisier than that).
-    let (_, rep_cg) = regress(&dom, &x, &y, &base.clone().solver(LocalSolver::cg())).unwrap();
-    let (_, rep_ex) = regress(&dom, &x, &y, &base.solver(LocalSolver::Normal)).unwrap();
+    // The default CG (residual / 20 per local problem) converges to the exact sweeps'
+    // fixed point: after 8 sweeps both are at the same training error (the validation error
+    // of 150 weights on 3200 samples is noisier than that).
+    let eight = base.max_sweeps(8).validation(0.0);
+    let (_, rep_cg) = regress(&dom, &x, &y, &eight.clone().solver(LocalSolver::cg())).unwrap();
+    let (_, rep_ex) = regress(&dom, &x, &y, &eight.solver(LocalSolver::Normal)).unwrap();
     assert!(
         rep_cg.train < 1.05 * rep_ex.train,
         "CG {rep_cg} against exact {rep_ex}"
