@@ -4,15 +4,24 @@
 use robotics::ttpi::{train, Policy, Pushing, System, TtpiParams};
 use std::alloc::{GlobalAlloc, Layout, System as Sys};
 use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-static COUNTING: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    /// Whether allocations of this thread are counted: only the thread under test's, so that
+    /// the test harness (which prints a "running for over 60 seconds" notice from its own
+    /// thread on a slow machine) cannot spoil the count.
+    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+fn counting() -> bool {
+    COUNTING.try_with(|c| c.get()).unwrap_or(false)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if counting() {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { Sys.alloc(l) }
@@ -21,7 +30,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { Sys.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if counting() {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { Sys.realloc(p, l, n) }
@@ -35,9 +44,9 @@ static GLOBAL: Counting = Counting;
 fn acting_on_one_state_does_not_allocate() {
     assert!({
         ALLOCS.store(0, Ordering::SeqCst);
-        COUNTING.store(true, Ordering::SeqCst);
+        COUNTING.with(|c| c.set(true));
         drop(std::hint::black_box(vec![1u8; 10]));
-        COUNTING.store(false, Ordering::SeqCst);
+        COUNTING.with(|c| c.set(false));
         ALLOCS.load(Ordering::SeqCst) > 0
     });
     let sys = Pushing::new();
@@ -57,12 +66,12 @@ fn acting_on_one_state_does_not_allocate() {
     ];
     p.act_with(&states[0], &mut ws, &mut a);
     ALLOCS.store(0, Ordering::SeqCst);
-    COUNTING.store(true, Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
     for _ in 0..100 {
         for s in &states {
             std::hint::black_box(p.act_with(s, &mut ws, &mut a));
         }
     }
-    COUNTING.store(false, Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
     assert_eq!(ALLOCS.load(Ordering::SeqCst), 0);
 }
