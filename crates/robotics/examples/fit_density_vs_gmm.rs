@@ -4,7 +4,8 @@
 //! log-likelihood of held-out samples (higher is better), and wall time.
 //!
 //! `cargo run --release -p tt-robotics --example fit_density_vs_gmm -- [train] [test] [seed]`
-//! (defaults 4000, 4000, 1). Environment knobs: `TT_N` (B-spline functions per axis, 28),
+//! (defaults 4000, 4000, 1). Environment knobs: `TT_NS` (the numbers of B-spline functions
+//! per axis tried, chosen by validation log-likelihood, default `19,28,40`; `TT_N` for one),
 //! `TT_RANK` (largest rank, 8), `TT_STEPS` (ascent steps per core, 4), `TT_PATIENCE` (2),
 //! `GMM_KMAX` (largest number of components tried, 20).
 //!
@@ -88,17 +89,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .and_then(|s| s.parse().ok())
                 .unwrap_or(v)
         };
-        // TT: TT_N (default 28) cubic B-splines on equal spans, ranks grown up to TT_RANK (8).
+        // TT: cubic B-splines on equal spans, ranks grown up to TT_RANK (8); the number of
+        // splines chosen from TT_NS (default 19, 28, 40) by the fit's own validation
+        // log-likelihood (its 20% hold-out of the training samples, never the test set),
+        // as the GMM's k is chosen by BIC. The time counts every fit tried.
         let t0 = Instant::now();
-        let nb = env("TT_N", 28);
-        let axis = Axis::basis(BasisKind::BSpline { degree: 3 }, -1.05, 1.05, nb)?;
-        let dom = Domain::new(vec![axis; d])?;
-        let p = FitParams::default()
-            .max_rank(env("TT_RANK", 8))
-            .density_steps(env("TT_STEPS", 4))
-            .patience(env("TT_PATIENCE", 2))
-            .seed(seed);
-        let (model, _) = fit_density(&dom, &train, &p, None)?;
+        let sizes: Vec<usize> = std::env::var("TT_NS")
+            .ok()
+            .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect())
+            .filter(|v: &Vec<usize>| !v.is_empty())
+            .unwrap_or_else(
+                || match std::env::var("TT_N").ok().and_then(|s| s.parse().ok()) {
+                    Some(n) => vec![n],
+                    None => vec![19, 28, 40],
+                },
+            );
+        let mut chosen: Option<(f64, usize, tensortrain::TtFunction)> = None;
+        for &nb in &sizes {
+            let axis = Axis::basis(BasisKind::BSpline { degree: 3 }, -1.05, 1.05, nb)?;
+            let dom = Domain::new(vec![axis; d])?;
+            let p = FitParams::default()
+                .max_rank(env("TT_RANK", 8))
+                .density_steps(env("TT_STEPS", 4))
+                .patience(env("TT_PATIENCE", 2))
+                .seed(seed);
+            let (model, rep) = fit_density(&dom, &train, &p, None)?;
+            if chosen.as_ref().is_none_or(|c| rep.validation > c.0) {
+                chosen = Some((rep.validation, nb, model));
+            }
+        }
+        let (_, nb, model) = chosen.expect("at least one basis size");
         let ranks = model.ranks().to_vec();
         let tt_ll = Density::from_model(model)?.mean_log_likelihood(&test)?;
         let tt_s = t0.elapsed().as_secs_f64();

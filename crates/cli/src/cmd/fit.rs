@@ -66,7 +66,7 @@ pub struct FitArgs {
     pub batch: usize,
     /// Local least-squares solver of the regression: auto (exact normal equations for
     /// local problems of up to 128 weights, conjugate gradients above), normal, or
-    /// cg[:ITERS] (preconditioned conjugate gradients, at most ITERS per local problem).
+    /// cg or cg:ITERS (preconditioned conjugate gradients, at most ITERS per local problem).
     #[arg(long, default_value = "auto")]
     pub solver: String,
     /// Also plot the learning curves (training and validation score by sweep) and the model:
