@@ -508,11 +508,7 @@ fn figures(
             fig.scatter(&xs, &ys, PALETTE[1], 2.0, "data");
         }
         fig.line(&grid, &fitted, PALETTE[0], "TT model");
-        if let Some(t) = truth {
-            let mut tv = vec![0.0; grid.len()];
-            t.eval_batch(&grid, &mut tv);
-            fig.line_styled(&grid, &tv, Stroke::dashed(PALETTE[2]), "truth");
-        }
+        draw_truth(&mut fig, truth, &grid, &grid);
         figs.push(fig);
     } else {
         figs.extend(slice_figures(a, model, x, y, d, truth)?);
@@ -550,6 +546,15 @@ fn truth_error(model: &tensortrain::TtFunction, truth: &Expr, seed: u64) -> Resu
     } else {
         (e / count as f64).sqrt()
     })
+}
+
+/// The true function along a slice, dashed: `ts` the abscissae, `pts` the points (row-major).
+fn draw_truth(fig: &mut Figure, truth: Option<&Expr>, ts: &[f64], pts: &[f64]) {
+    if let Some(t) = truth {
+        let mut tv = vec![0.0; ts.len()];
+        t.eval_batch(pts, &mut tv);
+        fig.line_styled(ts, &tv, Stroke::dashed(PALETTE[2]), "truth");
+    }
 }
 
 /// The median of column `k` of the row-major `x` (`d` columns).
@@ -622,11 +627,7 @@ fn slice_figures(
         .size(640.0, 420.0)
         .x_range(lo, hi);
         fig.line(&ts, &v, PALETTE[0], "TT model");
-        if let Some(t) = truth {
-            let mut tv = vec![0.0; ts.len()];
-            t.eval_batch(&pts, &mut tv);
-            fig.line_styled(&ts, &tv, Stroke::dashed(PALETTE[2]), "truth");
-        }
+        draw_truth(&mut fig, truth, &ts, &pts);
         figs.push(fig);
     }
     let ((x0, x1), (y0, y1)) = (
