@@ -154,13 +154,19 @@ fn rel_rmse(
             (e, t)
         })
         .collect();
-    let (e, t) = sums
+    let sums = sums
         .iter()
         .fold((0.0, 0.0), |acc, v| (acc.0 + v.0, acc.1 + v.1));
+    relative(sums, rows.len())
+}
+
+/// Relative RMSE `sqrt(e / t)` from `(sum (F - y)^2, sum y^2)` over `rows` rows (absolute
+/// RMSE when the targets are all 0).
+fn relative((e, t): (f64, f64), rows: usize) -> f64 {
     if t > 0.0 {
         (e / t).sqrt()
     } else {
-        (e / rows.len().max(1) as f64).sqrt()
+        (e / rows.max(1) as f64).sqrt()
     }
 }
 
@@ -277,18 +283,11 @@ pub(crate) fn regress_with(
         }
         let (tr, va) = if let Some(c) = cache.as_mut() {
             c.refresh_values(&cores, 0);
-            let rel = |(e, t): (f64, f64), rows: usize| {
-                if t > 0.0 {
-                    (e / t).sqrt()
-                } else {
-                    (e / rows.max(1) as f64).sqrt()
-                }
-            };
-            let tr = rel(c.sums(false), train.len());
+            let tr = relative(c.sums(false), train.len());
             let va = if val.is_empty() {
                 tr
             } else {
-                rel(c.sums(true), val.len())
+                relative(c.sums(true), val.len())
             };
             (tr, va)
         } else {
