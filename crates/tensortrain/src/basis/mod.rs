@@ -247,6 +247,65 @@ impl Basis {
         }
     }
 
+    /// `phi` at every point of `xs` into the column-major `xs.len() x n` block `out`
+    /// (column `i` holds `phi_i`): the values [`Basis::eval_into`] gives point by point, bit
+    /// for bit, with the polynomial recurrences run a column at a time (vectorized).
+    ///
+    /// # Panics
+    /// If `out` is shorter than `xs.len() * n`.
+    pub fn eval_columns(&self, xs: &[f64], out: &mut [f64]) {
+        let (b, n) = (xs.len(), self.n);
+        let out = &mut out[..b * n];
+        let l = self.hi - self.lo;
+        let legendre = match self.kind {
+            BasisKind::Legendre => true,
+            BasisKind::Chebyshev => false,
+            _ => {
+                let mut phi = vec![0.0; n];
+                for (s, &x) in xs.iter().enumerate() {
+                    self.eval_into(x, &mut phi);
+                    for (i, v) in phi.iter().enumerate() {
+                        out[s + b * i] = *v;
+                    }
+                }
+                return;
+            }
+        };
+        // Unscaled polynomials first (the recurrence), then the Legendre normalization.
+        for i in 0..n {
+            let (done, rest) = out.split_at_mut(i * b);
+            let col = &mut rest[..b];
+            match i {
+                0 => col.fill(1.0),
+                1 => {
+                    for (o, &x) in col.iter_mut().zip(xs) {
+                        *o = 2.0 * (x - self.lo) / l - 1.0;
+                    }
+                }
+                _ => {
+                    let (p0, p1) = (&done[(i - 2) * b..(i - 1) * b], &done[(i - 1) * b..]);
+                    let j = (i - 1) as f64;
+                    for (((o, &x), &a), &c) in col.iter_mut().zip(xs).zip(p0).zip(p1) {
+                        let t = 2.0 * (x - self.lo) / l - 1.0;
+                        *o = if legendre {
+                            ((2.0 * j + 1.0) * t * c - j * a) / (j + 1.0)
+                        } else {
+                            2.0 * t * c - a
+                        };
+                    }
+                }
+            }
+        }
+        if legendre {
+            for i in 0..n {
+                let w = ((2 * i + 1) as f64 / l).sqrt();
+                for o in &mut out[i * b..(i + 1) * b] {
+                    *o *= w;
+                }
+            }
+        }
+    }
+
     /// `phi(x)` as a new vector (see [`Basis::eval_into`]).
     pub fn eval(&self, x: f64) -> Vec<f64> {
         let mut v = vec![0.0; self.n];

@@ -83,6 +83,29 @@ fn eval_into_agrees_with_value_and_bsplines_partition_unity() {
 }
 
 #[test]
+fn eval_columns_is_eval_into_point_by_point_bit_for_bit() {
+    for b in all_kinds() {
+        // Inside the interval and past its ends (extrapolation).
+        let xs: Vec<f64> = (0..37)
+            .map(|q| b.lo() + (b.hi() - b.lo()) * (q as f64 / 30.0 - 0.1))
+            .collect();
+        let n = b.len();
+        let mut cols = vec![f64::NAN; xs.len() * n];
+        b.eval_columns(&xs, &mut cols);
+        for (s, &x) in xs.iter().enumerate() {
+            let v = b.eval(x);
+            for i in 0..n {
+                assert_eq!(
+                    cols[s + xs.len() * i].to_bits(),
+                    v[i].to_bits(),
+                    "{b:?} at {x}, function {i}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn chebyshev_is_cos_of_acos() {
     let b = Basis::new(BasisKind::Chebyshev, -1.0, 1.0, 9).unwrap();
     for q in 0..=20 {

@@ -1,7 +1,7 @@
 //! Least-squares regression by ALS ([`regress`]; the method is in the module docs of
 //! [`crate::fit`]).
 
-use super::cache::{cache_bytes, Cache};
+use super::cache::{cache_bytes, Cache, LocalSolver};
 use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
 use super::{
     at_cap, check_enough, check_memory, check_points, groups, grow, initial_cores,
@@ -258,14 +258,22 @@ pub(crate) fn regress_with(
         cores[k].data.copy_from_slice(&g);
         Ok(0)
     };
+    // Whether the local problem of a core is solved by CG (the push that makes it the
+    // centre then computes its statistics in the same pass).
+    let uses_cg = |c: &Core| {
+        matches!(
+            params.solver.pick(c.r0 * c.n * c.r1),
+            LocalSolver::Cg { .. }
+        )
+    };
     let stop = loop {
         // One sweep: cores 0..d-1 left to right, then back to 1 (the centre ends at 0).
         for k in 0..d {
             local_iterations += solve(&mut cores, k, &mut cache)?;
             if k + 1 < d {
-                move_right(&mut cores, k);
+                let rfac = move_right(&mut cores, k);
                 if let Some(c) = cache.as_mut() {
-                    c.push_left(&cores, k);
+                    c.push_left(&cores, k, &rfac, uses_cg(&cores[k + 1]));
                 }
             }
         }
@@ -273,9 +281,9 @@ pub(crate) fn regress_with(
             if k + 1 < d {
                 local_iterations += solve(&mut cores, k, &mut cache)?;
             }
-            move_left(&mut cores, k);
+            let rfac = move_left(&mut cores, k);
             if let Some(c) = cache.as_mut() {
-                c.push_right(&cores, k);
+                c.push_right(&cores, k, &rfac, uses_cg(&cores[k - 1]));
             }
         }
         if d > 1 {

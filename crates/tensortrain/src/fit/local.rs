@@ -46,6 +46,24 @@ impl Featurizer {
         self.domain.axis(k).len()
     }
 
+    /// Features on axis `k` of the coordinates `xs` into the column-major
+    /// `xs.len() x n_k` block `out` (what [`Featurizer::eval`] gives point by point);
+    /// `tmp` is scratch.
+    pub(crate) fn eval_columns(&self, k: usize, xs: &[f64], out: &mut [f64], tmp: &mut Vec<f64>) {
+        if let (Axis::Basis(b), None) = (self.domain.axis(k), &self.transform[k]) {
+            return b.eval_columns(xs, out);
+        }
+        let (b, n) = (xs.len(), self.len(k));
+        tmp.resize(2 * self.nmax, 0.0);
+        let (w, t) = tmp.split_at_mut(self.nmax);
+        for (s, &x) in xs.iter().enumerate() {
+            self.eval(k, x, w, t);
+            for i in 0..n {
+                out[s + b * i] = w[i];
+            }
+        }
+    }
+
     /// Features of coordinate `x` on axis `k` into `out[..n_k]`; `tmp` is scratch of
     /// length `>= n_k`.
     pub(crate) fn eval(&self, k: usize, x: f64, out: &mut [f64], tmp: &mut [f64]) {
@@ -208,8 +226,8 @@ impl BatchWs {
 }
 
 /// Move the orthogonality centre from core `k` to `k + 1`: `G_k = Q R` (left unfolding),
-/// `G_k <- Q`, `G_{k+1} <- R G_{k+1}`.
-pub(crate) fn move_right(cores: &mut [Core], k: usize) {
+/// `G_k <- Q`, `G_{k+1} <- R G_{k+1}`. Returns `R` (`m x r_k` column-major).
+pub(crate) fn move_right(cores: &mut [Core], k: usize) -> Vec<f64> {
     let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
     let a = MatRef::from_column_major_slice(&cores[k].data, r0 * n, r1);
     let (q, r) = qr_thin(a);
@@ -232,11 +250,12 @@ pub(crate) fn move_right(cores: &mut [Core], k: usize) {
     }
     cores[k] = gk;
     cores[k + 1] = g2;
+    (0..m * r1).map(|t| r[(t % m, t / m)]).collect()
 }
 
 /// Move the orthogonality centre from core `k` to `k - 1`: `G_k^T = Q R` (right unfolding),
-/// `G_k <- Q^T`, `G_{k-1} <- G_{k-1} R^T`.
-pub(crate) fn move_left(cores: &mut [Core], k: usize) {
+/// `G_k <- Q^T`, `G_{k-1} <- G_{k-1} R^T`. Returns `R` (`m x r_{k-1}` column-major).
+pub(crate) fn move_left(cores: &mut [Core], k: usize) -> Vec<f64> {
     let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
     let a = MatRef::from_column_major_slice(&cores[k].data, r0, n * r1);
     let at: Mat<f64> = a.transpose().to_owned();
@@ -260,6 +279,7 @@ pub(crate) fn move_left(cores: &mut [Core], k: usize) {
     }
     cores[k] = gk;
     cores[k - 1] = g0;
+    (0..m * r0).map(|t| r[(t % m, t / m)]).collect()
 }
 
 /// Rank caps `min(prod n_{<=k}, prod n_{>k}, max_rank)` of every inner bond.

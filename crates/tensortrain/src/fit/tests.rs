@@ -479,10 +479,22 @@ fn cached_sweeps_match_the_per_batch_normal_equations() {
     // of 150 weights on 3200 samples is noisier than that).
     let eight = base.max_sweeps(8).validation(0.0);
     let (_, rep_cg) = regress(&dom, &x, &y, &eight.clone().solver(LocalSolver::cg())).unwrap();
-    let (_, rep_ex) = regress(&dom, &x, &y, &eight.solver(LocalSolver::Normal)).unwrap();
+    let (_, rep_ex) = regress(&dom, &x, &y, &eight.clone().solver(LocalSolver::Normal)).unwrap();
     assert!(
         rep_cg.train < 1.05 * rep_ex.train,
         "CG {rep_cg} against exact {rep_ex}"
+    );
+    // One CG step per local problem (its length from the curvature alone, without the
+    // residual update) is a descent method on the same problems: more sweeps, same point.
+    let one = LocalSolver::Cg {
+        max_iters: 1,
+        reduction: 0.5,
+    };
+    let (_, rep_one) = regress(&dom, &x, &y, &eight.max_sweeps(40).solver(one)).unwrap();
+    assert_eq!(rep_one.local_iterations, 40 * 7, "{rep_one}");
+    assert!(
+        rep_one.train < 1.05 * rep_ex.train,
+        "one CG step per local problem {rep_one} against exact {rep_ex}"
     );
 }
 

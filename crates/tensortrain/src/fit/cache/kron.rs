@@ -1,0 +1,104 @@
+//! The Kronecker preconditioner of the CG local solver (see the parent module's docs).
+
+use crate::error::{Error, Result};
+use faer::{Mat, Side};
+
+/// `(scale F_L (x) F_phi (x) F_R + lambda I)^{-1}` through the factors' eigendecompositions.
+pub(crate) struct Kron {
+    dims: [usize; 3],
+    /// Eigenvectors, column-major `m x m`, per mode.
+    u: [Vec<f64>; 3],
+    /// `1 / (scale l_a m_i r_b + lambda)` in the core's index order.
+    inv: Vec<f64>,
+}
+
+impl Kron {
+    pub(crate) fn new(
+        fl: &[f64],
+        fp: &[f64],
+        fr: &[f64],
+        dims: [usize; 3],
+        scale: f64,
+        lambda: f64,
+    ) -> Result<Kron> {
+        let mut u: [Vec<f64>; 3] = Default::default();
+        let mut ev: [Vec<f64>; 3] = Default::default();
+        for (m, f) in [fl, fp, fr].into_iter().enumerate() {
+            let w = dims[m];
+            let mat = Mat::<f64>::from_fn(w, w, |i, j| f[i + w * j]);
+            let e = mat.self_adjoint_eigen(Side::Lower).map_err(|e| {
+                Error::Linalg(format!(
+                    "eigendecomposition of a preconditioner factor: {e:?}"
+                ))
+            })?;
+            u[m] = (0..w * w).map(|t| e.U()[(t % w, t / w)]).collect();
+            ev[m] = (0..w).map(|i| e.S()[i].max(0.0)).collect();
+        }
+        crate::linalg::clear_avx_upper();
+        let [r0, n, r1] = dims;
+        let mut inv = vec![0.0; r0 * n * r1];
+        let top = ev
+            .iter()
+            .map(|e| e.iter().cloned().fold(0.0, f64::max))
+            .product::<f64>()
+            * scale;
+        // Guard a zero direction (an unused basis function, a zero interface column):
+        // eigenvalues below 1e-14 of the largest count as 1e-14 of it.
+        let floor = (top * 1e-14).max(f64::MIN_POSITIVE);
+        for b in 0..r1 {
+            for i in 0..n {
+                for a in 0..r0 {
+                    let v = scale * ev[0][a] * ev[1][i] * ev[2][b] + lambda;
+                    inv[a + r0 * (i + n * b)] = 1.0 / v.max(floor);
+                }
+            }
+        }
+        Ok(Kron { dims, u, inv })
+    }
+
+    /// `M^{-1} v`.
+    pub(crate) fn apply(&self, v: &[f64]) -> Vec<f64> {
+        let mut t = self.transform(v, true);
+        for (x, s) in t.iter_mut().zip(&self.inv) {
+            *x *= s;
+        }
+        self.transform(&t, false)
+    }
+
+    /// Multiply every mode by `U^T` (`forward`) or `U`.
+    fn transform(&self, v: &[f64], forward: bool) -> Vec<f64> {
+        let [r0, n, r1] = self.dims;
+        let mut cur = v.to_vec();
+        let mut next = vec![0.0; cur.len()];
+        // Mode sizes and strides in the index a + r0 (i + n b).
+        let modes = [(r0, 1), (n, r0), (r1, r0 * n)];
+        for (m, &(w, stride)) in modes.iter().enumerate() {
+            let u = &self.u[m];
+            next.fill(0.0);
+            for (idx, out) in next.iter_mut().enumerate() {
+                let j = (idx / stride) % w;
+                let base = idx - j * stride;
+                let mut acc = 0.0;
+                for l in 0..w {
+                    // forward: (U^T v)_j = sum_l U[l, j] v_l; back: (U v)_j = sum_l U[j, l] v_l.
+                    let c = if forward { u[l + w * j] } else { u[j + w * l] };
+                    acc += c * cur[base + l * stride];
+                }
+                *out = acc;
+            }
+            std::mem::swap(&mut cur, &mut next);
+        }
+        cur
+    }
+}
+
+/// The `m x n` column-major `a` as its `n x m` transpose (column-major).
+pub(super) fn untranspose(a: &[f64], m: usize, n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; m * n];
+    for j in 0..n {
+        for i in 0..m {
+            out[j + n * i] = a[i + m * j];
+        }
+    }
+    out
+}
