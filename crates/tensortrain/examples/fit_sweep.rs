@@ -1,6 +1,7 @@
 //! One ALS regression sweep over `N` samples of a smooth 10-D function at rank 10 (the
 //! issue-11 throughput case of `benches/fit.rs`), timed once per local solver, with the CG
-//! iterations and the training error: `cargo run --release -p tensortrain --example fit_sweep
+//! iterations and the training error; then two more sweeps, whose time is the sweep's alone
+//! (the first includes the one-time setup: split, features, interface cache): `cargo run --release -p tensortrain --example fit_sweep
 //! [N]` (default `10^6`; the exact solver runs only up to `2 * 10^5` samples unless
 //! `FIT_SWEEP_EXACT` is set; `FIT_SWEEP_ONLY=i` runs only the `i`-th solver).
 
@@ -57,11 +58,16 @@ fn main() -> Result<(), tensortrain::Error> {
             .solver(solver);
         let t = Instant::now();
         let (_, rep) = regress(&dom, &x, &y, &p)?;
+        let one = t.elapsed().as_secs_f64();
+        let (_, rep3) = regress(&dom, &x, &y, &p.clone().max_sweeps(3))?;
+        let h = &rep3.history;
         println!(
-            "{name}: {:.3} s, train error {:.4e}, {} CG iterations in 19 local solves",
-            t.elapsed().as_secs_f64(),
+            "{name}: {one:.3} s, train error {:.4e}, {} CG iterations in 19 local solves; \
+             sweeps 2 and 3: {:.3} s and {:.3} s",
             rep.train,
-            rep.local_iterations
+            rep.local_iterations,
+            h[1].seconds - h[0].seconds,
+            h[2].seconds - h[1].seconds,
         );
     }
     Ok(())

@@ -1,7 +1,7 @@
 //! The two local solvers on the cache: exact normal equations and preconditioned CG.
 
 use super::{
-    adjoint_into, apply_t, contract_right, grow, stats_len, sum_in_order, with_scratch, Cache,
+    adjoint_into, contract_right, forward, grow, stats_len, sum_in_order, with_scratch, Cache,
     Kron, LocalSolver, GROUP,
 };
 use crate::error::{Error, Result};
@@ -94,8 +94,8 @@ impl Cache<'_> {
         let r0n = r0 * n;
         self.reduce_train(r0n * r1, |blk, ws, acc| {
             let b = blk.len();
+            forward(blk, k, dir, [r0, n, r1], &mut ws.t);
             blk.khatri_rao(k, r0, n, &mut ws.kr);
-            apply_t(&ws.kr, b, dir, r0n, r1, &mut ws.t);
             let right = blk.right(k, d, r1);
             let ad = grow(&mut ws.w, b);
             contract_right(&ws.t, right, b, r1, ad);
@@ -107,7 +107,6 @@ impl Cache<'_> {
     fn curvature(&self, cores: &[Core], k: usize, dir: &[f64]) -> f64 {
         let d = cores.len();
         let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
-        let r0n = r0 * n;
         let parts: Vec<Vec<f64>> = self.blocks[..self.train_blocks]
             .par_chunks(GROUP)
             .map(|grp| {
@@ -115,8 +114,7 @@ impl Cache<'_> {
                     let mut sq = 0.0;
                     for blk in grp {
                         let b = blk.len();
-                        blk.khatri_rao(k, r0, n, &mut ws.kr);
-                        apply_t(&ws.kr, b, dir, r0n, r1, &mut ws.t);
+                        forward(blk, k, dir, [r0, n, r1], &mut ws.t);
                         let ad = grow(&mut ws.w, b);
                         contract_right(&ws.t, blk.right(k, d, r1), b, r1, ad);
                         sq += ad.iter().map(|v| v * v).sum::<f64>();

@@ -54,6 +54,7 @@
 //! poorer but still positive-definite preconditioner and CG takes more steps.
 
 mod cg;
+mod kernel;
 mod kron;
 mod solver;
 
@@ -62,8 +63,7 @@ pub use solver::{LocalSolver, AUTO_CG_MIN_WEIGHTS, DEFAULT_CG_MAX_ITERS, DEFAULT
 
 use super::local::Featurizer;
 use crate::tt::Core;
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use kernel::KrProduct;
 use rayon::prelude::*;
 use std::cell::RefCell;
 
@@ -166,38 +166,42 @@ impl Block {
     }
 }
 
-/// `t = (kr G)^T` (`r1 x B`, the `r1` values of a row together) for the core `G`
-/// (`r0 n x r1` column-major): the faster orientation of this skinny product in faer.
-fn apply_t(kr: &[f64], b: usize, g: &[f64], r0n: usize, r1: usize, t: &mut Vec<f64>) {
-    let t = grow(t, r1 * b);
-    matmul(
-        MatMut::from_column_major_slice_mut(t, r1, b),
-        Accum::Replace,
-        MatRef::from_column_major_slice(g, r0n, r1).transpose(),
-        MatRef::from_column_major_slice(&kr[..b * r0n], b, r0n).transpose(),
-        1.0,
-        Par::Seq,
-    );
+/// `t = (L .* phi) G` (`B x r1` column-major) at the block's rows for the core data `g`
+/// (`r0 n x r1` column-major) at centre `k`.
+fn forward(blk: &Block, k: usize, g: &[f64], [r0, n, r1]: [usize; 3], t: &mut Vec<f64>) {
+    let b = blk.len();
+    KrProduct {
+        rows: b,
+        u: (k > 0).then(|| &blk.iface[k - 1][..b * r0]),
+        np: r0,
+        v: &blk.feats[k],
+        nq: n,
+        w: g,
+        strides: [1, r0, r0 * n],
+        no: r1,
+    }
+    .run(grow(t, b * r1));
 }
 
-/// `out[s] = sum_j t[j + r1 s] R[s, j]`: the model at the rows from `t = (kr G)^T`.
+/// `out[s] = sum_j t[s, j] R[s, j]`: the model at the rows from `t = (L .* phi) G`.
 fn contract_right(t: &[f64], right: Option<&[f64]>, b: usize, r1: usize, out: &mut [f64]) {
+    let out = &mut out[..b];
     match right {
-        None => out[..b].copy_from_slice(&t[..b]),
+        None => out.copy_from_slice(&t[..b]),
         Some(rr) => {
-            for (s, (o, ts)) in out[..b].iter_mut().zip(t.chunks_exact(r1)).enumerate() {
-                let mut acc = 0.0;
-                for (j, tv) in ts.iter().enumerate() {
-                    acc += tv * rr[s + b * j];
+            out.fill(0.0);
+            for j in 0..r1 {
+                let (tj, rj) = (&t[j * b..(j + 1) * b], &rr[j * b..(j + 1) * b]);
+                for ((o, x), y) in out.iter_mut().zip(tj).zip(rj) {
+                    *o += x * y;
                 }
-                *o = acc;
             }
         }
     }
 }
 
 /// `acc += (kr^T (w .* R))^T`, an `r1 x r0 n` column-major matrix (the transpose of the
-/// core's layout, the faster orientation of this product in faer).
+/// core's layout).
 #[allow(clippy::too_many_arguments)]
 fn adjoint_into(
     kr: &[f64],
@@ -221,14 +225,7 @@ fn adjoint_into(
             }
         }
     }
-    matmul(
-        MatMut::from_column_major_slice_mut(acc, r1, r0n),
-        Accum::Add,
-        MatRef::from_column_major_slice(t, b, r1).transpose(),
-        MatRef::from_column_major_slice(&kr[..b * r0n], b, r0n),
-        1.0,
-        Par::Seq,
-    );
+    kernel::atb_add(b, t, r1, kr, r0n, acc);
 }
 
 /// The block's part of the statistics of centre `k` ([`stats_len`]); the interfaces of
@@ -282,59 +279,36 @@ fn stats_block(
 }
 
 /// The right interface of bond `k - 1` (`B x r0`) into `out`, from core `k`, the features of
-/// axis `k` and the right interface of bond `k` (ones at `k = d - 1`); `u` is scratch.
-fn right_interface(
-    blk: &Block,
-    c: &Core,
-    k: usize,
-    d: usize,
-    u: &mut Vec<f64>,
-    out: &mut Vec<f64>,
-) {
+/// axis `k` and the right interface of bond `k` (ones at `k = d - 1`).
+fn right_interface(blk: &Block, c: &Core, k: usize, d: usize, out: &mut Vec<f64>) {
     let b = blk.len();
-    let r0n = c.r0 * c.n;
-    // U = R G^T: B x (r0 n).
-    let u = grow(u, b * r0n);
-    if k + 1 == d {
-        for col in 0..r0n {
-            u[col * b..(col + 1) * b].fill(c.data[col]);
-        }
-    } else {
-        matmul(
-            MatMut::from_column_major_slice_mut(u, b, r0n),
-            Accum::Replace,
-            MatRef::from_column_major_slice(&blk.iface[k][..b * c.r1], b, c.r1),
-            MatRef::from_column_major_slice(&c.data, r0n, c.r1).transpose(),
-            1.0,
-            Par::Seq,
-        );
+    KrProduct {
+        rows: b,
+        u: blk.right(k, d, c.r1),
+        np: c.r1,
+        v: &blk.feats[k],
+        nq: c.n,
+        w: &c.data,
+        strides: [c.r0 * c.n, c.r0, 1],
+        no: c.r0,
     }
-    out.clear();
-    out.resize(b * c.r0, 0.0);
-    for i in 0..c.n {
-        let ph = &blk.feats[k][i * b..(i + 1) * b];
-        for a in 0..c.r0 {
-            let src = &u[(a + c.r0 * i) * b..(a + c.r0 * i + 1) * b];
-            let dst = &mut out[a * b..(a + 1) * b];
-            for ((o, s), p) in dst.iter_mut().zip(src).zip(ph) {
-                *o += s * p;
-            }
-        }
-    }
+    .run(grow(out, b * c.r0));
 }
 
 /// `out = M F^T` for the `b x w` column-major `m` and the `h x w` column-major `f`
 /// (`b x h`).
 fn times_transpose(m: &[f64], b: usize, w: usize, f: &[f64], h: usize, out: &mut Vec<f64>) {
-    let out = grow(out, b * h);
-    matmul(
-        MatMut::from_column_major_slice_mut(out, b, h),
-        Accum::Replace,
-        MatRef::from_column_major_slice(&m[..b * w], b, w),
-        MatRef::from_column_major_slice(f, h, w).transpose(),
-        1.0,
-        Par::Seq,
-    );
+    KrProduct {
+        rows: b,
+        u: None,
+        np: 1,
+        v: &m[..b * w],
+        nq: w,
+        w: f,
+        strides: [0, h, 1],
+        no: h,
+    }
+    .run(grow(out, b * h));
 }
 
 /// `out[s] += sum_j m[s, j]^2` for the `b x w` column-major block `m`.
@@ -348,14 +322,7 @@ fn col_sq_into(m: &[f64], b: usize, w: usize, out: &mut [f64]) {
 
 /// `acc += M^T M` for the `b x w` column-major block `m` (full `w x w`).
 fn gram_into(m: &[f64], b: usize, w: usize, acc: &mut [f64]) {
-    matmul(
-        MatMut::from_column_major_slice_mut(acc, w, w),
-        Accum::Add,
-        MatRef::from_column_major_slice(&m[..b * w], b, w).transpose(),
-        MatRef::from_column_major_slice(&m[..b * w], b, w),
-        1.0,
-        Par::Seq,
-    );
+    kernel::atb_add(b, m, w, m, w, acc);
 }
 
 /// The sum of the per-group vectors, in group order (the same bytes on any number of
@@ -474,7 +441,7 @@ impl<'a> Cache<'a> {
                 }
                 blk.iface.resize(d.saturating_sub(1), Vec::new());
                 for k in (1..d).rev() {
-                    right_interface(blk, &cores[k], k, d, &mut ws.u, &mut ws.out);
+                    right_interface(blk, &cores[k], k, d, &mut ws.out);
                     std::mem::swap(&mut blk.iface[k - 1], &mut ws.out);
                 }
                 values_block(blk, ws, &cores[0], 0, d);
@@ -520,21 +487,18 @@ impl<'a> Cache<'a> {
                 with_scratch(|ws| {
                     for (i, blk) in grp.iter_mut().enumerate() {
                         let b = blk.len();
-                        blk.khatri_rao(k, r0, n, &mut ws.kr);
-                        apply_t(&ws.kr, b, &q.data, r0 * n, m, &mut ws.t);
+                        forward(blk, k, &q.data, [r0, n, m], &mut ws.t);
                         // V = R_k rfac^T: the old core's value at row s is newL_s . V_s.
                         times_transpose(&blk.iface[k], b, r1old, rfac, m, &mut ws.v);
-                        let (t, v) = (&ws.t[..m * b], &ws.v[..b * m]);
-                        let next_l = &mut blk.iface[k];
-                        next_l.resize(b * m, 0.0);
-                        for (s, (ts, val)) in t.chunks_exact(m).zip(&mut blk.values).enumerate() {
-                            let mut acc_v = 0.0;
-                            for (a, &tv) in ts.iter().enumerate() {
-                                next_l[s + b * a] = tv;
-                                acc_v += tv * v[s + b * a];
+                        let (t, v) = (&ws.t[..b * m], &ws.v[..b * m]);
+                        blk.values.fill(0.0);
+                        for a in 0..m {
+                            let (ta, va) = (&t[a * b..(a + 1) * b], &v[a * b..(a + 1) * b]);
+                            for ((o, x), y) in blk.values.iter_mut().zip(ta).zip(va) {
+                                *o += x * y;
                             }
-                            *val = acc_v;
                         }
+                        std::mem::swap(&mut blk.iface[k], &mut ws.t);
                         if stats && g * GROUP + i < tb {
                             stats_block(blk, ws, k + 1, d, m, n2, r2, &mut acc);
                         }
@@ -572,7 +536,7 @@ impl<'a> Cache<'a> {
                 with_scratch(|ws| {
                     for (i, blk) in grp.iter_mut().enumerate() {
                         let b = blk.len();
-                        right_interface(blk, q, k, d, &mut ws.u, &mut ws.out);
+                        right_interface(blk, q, k, d, &mut ws.out);
                         // V = L_{k-1} rfac^T: the old core's value at row s is V_s . newR_s.
                         times_transpose(&blk.iface[k - 1], b, r0old, rfac, m, &mut ws.v);
                         for (s, val) in blk.values.iter_mut().enumerate() {
@@ -636,8 +600,7 @@ impl<'a> Cache<'a> {
 /// The values of the block's rows from the centre core `c` at `k`.
 fn values_block(blk: &mut Block, ws: &mut Scratch, c: &Core, k: usize, d: usize) {
     let b = blk.len();
-    blk.khatri_rao(k, c.r0, c.n, &mut ws.kr);
-    apply_t(&ws.kr, b, &c.data, c.r0 * c.n, c.r1, &mut ws.t);
+    forward(blk, k, &c.data, [c.r0, c.n, c.r1], &mut ws.t);
     let right = (k + 1 < d).then(|| &blk.iface[k][..b * c.r1]);
     contract_right(&ws.t, right, b, c.r1, &mut blk.values);
 }

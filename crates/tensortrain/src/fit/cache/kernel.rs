@@ -1,0 +1,474 @@
+//! The fused Khatri-Rao product of the cache passes, with run-time CPU-feature dispatch.
+//!
+//! # What is computed
+//! For column-major blocks `U` (`B x np`, or ones with `np = 1`) and `V` (`B x nq`) and a
+//! weight array `W` read through strides `(sp, sq, so)`,
+//!
+//! ```text
+//! out[s, o] = sum_p sum_q (U[s, p] V[s, q]) W[p sp + q sq + o so],   s < B, o < no,
+//! ```
+//!
+//! into the column-major `B x no` block `out`. With `U = L` (the left interface), `V = phi`
+//! and `W` the core (strides `1, r0, r0 n`) this is `(L .* phi) G`, the model's partial
+//! contraction at the rows; with `U = R` (the right interface), `V = phi` and the core read
+//! as `(b, i, a)` (strides `r0 n, r0, 1`) it is the new right interface. The Khatri-Rao
+//! block `L .* phi` is never stored: each product `U[s, p] V[s, q]` is formed in a register
+//! and used for all `no` outputs.
+//!
+//! # Arithmetic, and why it is deterministic
+//! Each output accumulates over `(p, q)` in increasing order (`p` outer), the product
+//! `U V` rounded once before it is multiplied by the weight; the AVX2 path fuses that multiply
+//! with the addition (rows four at a time, the `B mod 4` last rows with the same scalar
+//! fused operations), the portable path rounds both. A value depends only on its row, never
+//! on the block's other rows or on threads. [`crate::EvalKernel::detected`] picks the path
+//! once per machine.
+
+use crate::tt::kernels::EvalKernel;
+
+/// The operands of one product (see the module docs).
+pub(super) struct KrProduct<'a> {
+    pub(super) rows: usize,
+    /// `B x np` column-major, or `None` for ones (`np` must then be 1).
+    pub(super) u: Option<&'a [f64]>,
+    pub(super) np: usize,
+    pub(super) v: &'a [f64],
+    pub(super) nq: usize,
+    pub(super) w: &'a [f64],
+    /// Strides of `p`, `q` and `o` in `w`.
+    pub(super) strides: [usize; 3],
+    pub(super) no: usize,
+}
+
+impl KrProduct<'_> {
+    /// `out[..B no]` = the product.
+    ///
+    /// # Panics
+    /// If an operand is shorter than its shape needs (a bug in the caller).
+    pub(super) fn run(&self, out: &mut [f64]) {
+        let b = self.rows;
+        let [sp, sq, so] = self.strides;
+        assert!(self.u.is_none_or(|u| u.len() >= b * self.np));
+        assert!(self.u.is_some() || self.np == 1);
+        assert!(self.v.len() >= b * self.nq && out.len() >= b * self.no);
+        if b == 0 || self.no == 0 {
+            return;
+        }
+        let last = (self.np - 1) * sp + (self.nq - 1) * sq + (self.no - 1) * so;
+        assert!(last < self.w.len(), "weights too short for the strides");
+        match EvalKernel::detected() {
+            #[cfg(target_arch = "x86_64")]
+            EvalKernel::Avx2Fma => {
+                // SAFETY: the features were detected at run time (EvalKernel::detected), and
+                // the asserts above bound every index the kernel reads or writes.
+                unsafe { avx2::run(self, out) }
+            }
+            _ => self.portable(out),
+        }
+    }
+
+    fn portable(&self, out: &mut [f64]) {
+        let b = self.rows;
+        let [sp, sq, so] = self.strides;
+        out[..b * self.no].fill(0.0);
+        for p in 0..self.np {
+            for q in 0..self.nq {
+                for o in 0..self.no {
+                    let w = self.w[p * sp + q * sq + o * so];
+                    let col = &mut out[o * b..(o + 1) * b];
+                    let v = &self.v[q * b..(q + 1) * b];
+                    match self.u {
+                        None => {
+                            for (c, x) in col.iter_mut().zip(v) {
+                                *c += x * w;
+                            }
+                        }
+                        Some(u) => {
+                            let u = &u[p * b..(p + 1) * b];
+                            for ((c, x), y) in col.iter_mut().zip(u).zip(v) {
+                                *c += (x * y) * w;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::KrProduct;
+    use std::arch::x86_64::*;
+
+    /// Outputs per register tile (twice 6 accumulators for eight rows, two registers for
+    /// `U V`, one for `U`, one for the weight).
+    const TILE: usize = 6;
+
+    /// # Safety
+    /// AVX2 and FMA must be available; the operands must satisfy the asserts of
+    /// [`KrProduct::run`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn run(k: &KrProduct<'_>, out: &mut [f64]) {
+        // Balanced tiles of at most TILE outputs (10 outputs: two of 5, not 6 + 4).
+        let width = k.no.div_ceil(k.no.div_ceil(TILE));
+        let mut o0 = 0;
+        while o0 < k.no {
+            let width = (k.no - o0).min(width);
+            // SAFETY: forwarded from this function's contract; `o0 + width <= no`.
+            unsafe {
+                match width {
+                    6 => tile::<6>(k, out, o0),
+                    5 => tile::<5>(k, out, o0),
+                    4 => tile::<4>(k, out, o0),
+                    3 => tile::<3>(k, out, o0),
+                    2 => tile::<2>(k, out, o0),
+                    _ => tile::<1>(k, out, o0),
+                }
+            }
+            o0 += width;
+        }
+    }
+
+    /// Outputs `o0..o0 + T` of every row: four rows per step in registers, then the last
+    /// `B mod 4` rows one at a time with the same fused operations.
+    ///
+    /// # Safety
+    /// As [`run`], and `o0 + T <= no`.
+    #[allow(clippy::needless_range_loop)]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn tile<const T: usize>(k: &KrProduct<'_>, out: &mut [f64], o0: usize) {
+        let b = k.rows;
+        let [sp, sq, so] = k.strides;
+        let (vp, wp, op) = (k.v.as_ptr(), k.w.as_ptr(), out.as_mut_ptr());
+        let full = b / 4 * 4;
+        // SAFETY: rows `s..s + 4 <= B` of columns `p < np`, `q < nq` of U and V, weights at
+        // `p sp + q sq + (o0 + o) so <= last < w.len()`, outputs `(o0 + o) B + s + 4 <= no B`
+        // (the asserts of `KrProduct::run`).
+        unsafe {
+            let mut s = 0;
+            // Eight rows per step: each broadcast weight serves two registers.
+            while s + 8 <= full {
+                let mut lo = [_mm256_setzero_pd(); T];
+                let mut hi = [_mm256_setzero_pd(); T];
+                for p in 0..k.np {
+                    let (u0, u1) = match k.u {
+                        Some(u) => (
+                            _mm256_loadu_pd(u.as_ptr().add(s + b * p)),
+                            _mm256_loadu_pd(u.as_ptr().add(s + 4 + b * p)),
+                        ),
+                        None => (_mm256_set1_pd(1.0), _mm256_set1_pd(1.0)),
+                    };
+                    for q in 0..k.nq {
+                        let x0 = _mm256_mul_pd(u0, _mm256_loadu_pd(vp.add(s + b * q)));
+                        let x1 = _mm256_mul_pd(u1, _mm256_loadu_pd(vp.add(s + 4 + b * q)));
+                        let wb = wp.add(p * sp + q * sq + o0 * so);
+                        for o in 0..T {
+                            let w = _mm256_broadcast_sd(&*wb.add(o * so));
+                            lo[o] = _mm256_fmadd_pd(x0, w, lo[o]);
+                            hi[o] = _mm256_fmadd_pd(x1, w, hi[o]);
+                        }
+                    }
+                }
+                for o in 0..T {
+                    _mm256_storeu_pd(op.add(s + b * (o0 + o)), lo[o]);
+                    _mm256_storeu_pd(op.add(s + 4 + b * (o0 + o)), hi[o]);
+                }
+                s += 8;
+            }
+            while s < full {
+                let mut acc = [_mm256_setzero_pd(); T];
+                for p in 0..k.np {
+                    let u = match k.u {
+                        Some(u) => _mm256_loadu_pd(u.as_ptr().add(s + b * p)),
+                        None => _mm256_set1_pd(1.0),
+                    };
+                    for q in 0..k.nq {
+                        let x = _mm256_mul_pd(u, _mm256_loadu_pd(vp.add(s + b * q)));
+                        let wb = wp.add(p * sp + q * sq + o0 * so);
+                        for o in 0..T {
+                            let w = _mm256_broadcast_sd(&*wb.add(o * so));
+                            acc[o] = _mm256_fmadd_pd(x, w, acc[o]);
+                        }
+                    }
+                }
+                for o in 0..T {
+                    _mm256_storeu_pd(op.add(s + b * (o0 + o)), acc[o]);
+                }
+                s += 4;
+            }
+            while s < b {
+                let mut acc = [0.0f64; T];
+                for p in 0..k.np {
+                    let u = match k.u {
+                        Some(u) => *u.get_unchecked(s + b * p),
+                        None => 1.0,
+                    };
+                    for q in 0..k.nq {
+                        let x = u * *vp.add(s + b * q);
+                        let wb = wp.add(p * sp + q * sq + o0 * so);
+                        for o in 0..T {
+                            acc[o] = x.mul_add(*wb.add(o * so), acc[o]);
+                        }
+                    }
+                }
+                for o in 0..T {
+                    *op.add(s + b * (o0 + o)) = acc[o];
+                }
+                s += 1;
+            }
+        }
+    }
+}
+
+/// `out[i + m j] += sum_s X[s, i] K[s, j]` (`out = X^T K` added into the column-major
+/// `m x nk` block) for the column-major `B x m` block `X` and `B x nk` block `K`: the adjoint
+/// products of the passes, a long reduction over the rows. Each output is summed over the
+/// rows in four lanes (row `s` in lane `s mod 4`, the last `B mod 4` rows in a fifth scalar
+/// sum), combined as `((l0 + l1) + (l2 + l3)) + tail`, then added to `out`: the same order
+/// on any thread.
+///
+/// # Panics
+/// If an operand is shorter than its shape needs.
+pub(super) fn atb_add(b: usize, x: &[f64], m: usize, k: &[f64], nk: usize, out: &mut [f64]) {
+    assert!(x.len() >= b * m && k.len() >= b * nk && out.len() >= m * nk);
+    match EvalKernel::detected() {
+        #[cfg(target_arch = "x86_64")]
+        EvalKernel::Avx2Fma => {
+            // SAFETY: the features were detected at run time, and the assert above bounds
+            // every index the kernel touches.
+            unsafe { avx2_atb::run(b, x, m, k, nk, out) }
+        }
+        _ => {
+            for j in 0..nk {
+                for i in 0..m {
+                    let (xi, kj) = (&x[i * b..(i + 1) * b], &k[j * b..(j + 1) * b]);
+                    out[i + m * j] += xi.iter().zip(kj).map(|(p, q)| p * q).sum::<f64>();
+                }
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2_atb {
+    use std::arch::x86_64::*;
+
+    /// Register tile: `MI x NJ` outputs (12 accumulators).
+    const MI: usize = 4;
+    const NJ: usize = 3;
+
+    /// # Safety
+    /// AVX2 and FMA must be available; the operands as asserted by [`super::atb_add`].
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn run(b: usize, x: &[f64], m: usize, k: &[f64], nk: usize, out: &mut [f64]) {
+        let mut j0 = 0;
+        while j0 < nk {
+            let nj = (nk - j0).min(NJ);
+            let mut i0 = 0;
+            while i0 < m {
+                let mi = (m - i0).min(MI);
+                // SAFETY: forwarded; the tile `i0..i0 + mi`, `j0..j0 + nj` is in range.
+                unsafe { tile(b, x, m, k, out, i0, mi, j0, nj) };
+                i0 += mi;
+            }
+            j0 += nj;
+        }
+    }
+
+    /// One tile of at most `MI x NJ` outputs; missing rows or columns of a partial tile
+    /// repeat the tile's first ones (same operations, results not stored).
+    ///
+    /// # Safety
+    /// As [`run`], with `i0 + mi <= m`, `j0 + nj <= nk`.
+    #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn tile(
+        b: usize,
+        x: &[f64],
+        m: usize,
+        k: &[f64],
+        out: &mut [f64],
+        i0: usize,
+        mi: usize,
+        j0: usize,
+        nj: usize,
+    ) {
+        let xc: [usize; MI] = std::array::from_fn(|t| (i0 + if t < mi { t } else { 0 }) * b);
+        let kc: [usize; NJ] = std::array::from_fn(|t| (j0 + if t < nj { t } else { 0 }) * b);
+        let (xp, kp) = (x.as_ptr(), k.as_ptr());
+        let full = b / 4 * 4;
+        // SAFETY: columns `i0 + t < m` of X and `j0 + t < nk` of K, rows `< B`.
+        unsafe {
+            let mut acc = [[_mm256_setzero_pd(); NJ]; MI];
+            let mut s = 0;
+            while s < full {
+                let kv: [__m256d; NJ] = std::array::from_fn(|j| _mm256_loadu_pd(kp.add(kc[j] + s)));
+                for i in 0..MI {
+                    let xv = _mm256_loadu_pd(xp.add(xc[i] + s));
+                    for j in 0..NJ {
+                        acc[i][j] = _mm256_fmadd_pd(xv, kv[j], acc[i][j]);
+                    }
+                }
+                s += 4;
+            }
+            for i in 0..mi {
+                for j in 0..nj {
+                    let mut lanes = [0.0f64; 4];
+                    _mm256_storeu_pd(lanes.as_mut_ptr(), acc[i][j]);
+                    let mut tail = 0.0f64;
+                    for r in full..b {
+                        tail = (*xp.add(xc[i] + r)).mul_add(*kp.add(kc[j] + r), tail);
+                    }
+                    out[i0 + i + m * (j0 + j)] +=
+                        ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + tail;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(len: usize, seed: f64) -> Vec<f64> {
+        (0..len).map(|i| (i as f64 * seed + 0.3).sin()).collect()
+    }
+
+    /// `out[s, o]` by the definition, in plain f64.
+    fn naive(k: &KrProduct<'_>) -> Vec<f64> {
+        let b = k.rows;
+        let [sp, sq, so] = k.strides;
+        let mut out = vec![0.0; b * k.no];
+        for s in 0..b {
+            for o in 0..k.no {
+                let mut acc = 0.0;
+                for p in 0..k.np {
+                    let u = k.u.map_or(1.0, |u| u[s + b * p]);
+                    for q in 0..k.nq {
+                        acc += u * k.v[s + b * q] * k.w[p * sp + q * sq + o * so];
+                    }
+                }
+                out[s + b * o] = acc;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_kr_product_is_its_definition_and_a_row_does_not_depend_on_its_block() {
+        for (b, np, nq, no, ones) in [
+            (13, 3, 4, 10, false),
+            (29, 1, 5, 7, true),
+            (8, 10, 4, 13, false),
+            (37, 4, 2, 1, false),
+            (5, 6, 3, 6, false),
+        ] {
+            let u = data(b * np, 0.37);
+            let v = data(b * nq, 0.11);
+            let w = data(np * nq * no * 2, 0.7);
+            // Both orders of the weights' strides (the forward product and the right
+            // interface read the core differently).
+            for strides in [[1, np, np * nq], [nq * no, no, 1]] {
+                let k = KrProduct {
+                    rows: b,
+                    u: (!ones).then_some(&u[..]),
+                    np,
+                    v: &v,
+                    nq,
+                    w: &w,
+                    strides,
+                    no,
+                };
+                let mut out = vec![f64::NAN; b * no];
+                k.run(&mut out);
+                let want = naive(&k);
+                let mut port = vec![f64::NAN; b * no];
+                k.portable(&mut port);
+                let scale = (np * nq) as f64;
+                for ((x, y), z) in out.iter().zip(&want).zip(&port) {
+                    assert!((x - y).abs() <= 1e-14 * scale, "{x} vs {y}");
+                    assert!((z - y).abs() <= 1e-14 * scale, "portable {z} vs {y}");
+                }
+                // Row s alone (a block of one row, the scalar path) gives the same bytes.
+                for s in [0, b / 2, b - 1] {
+                    let u1: Vec<f64> = (0..np).map(|p| u[s + b * p]).collect();
+                    let v1: Vec<f64> = (0..nq).map(|q| v[s + b * q]).collect();
+                    let one = KrProduct {
+                        rows: 1,
+                        u: (!ones).then_some(&u1[..]),
+                        v: &v1,
+                        ..k
+                    };
+                    let mut o1 = vec![0.0; no];
+                    one.run(&mut o1);
+                    for o in 0..no {
+                        assert_eq!(o1[o].to_bits(), out[s + b * o].to_bits(), "row {s}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn atb_adds_the_transposed_product() {
+        for (b, m, nk) in [(13, 10, 40), (1024, 4, 3), (7, 1, 1), (9, 5, 7)] {
+            let x = data(b * m, 0.29);
+            let k = data(b * nk, 0.13);
+            let mut out = data(m * nk, 0.5);
+            let start = out.clone();
+            atb_add(b, &x, m, &k, nk, &mut out);
+            for i in 0..m {
+                for j in 0..nk {
+                    let want: f64 =
+                        start[i + m * j] + (0..b).map(|s| x[s + b * i] * k[s + b * j]).sum::<f64>();
+                    let got = out[i + m * j];
+                    assert!((got - want).abs() <= 1e-13 * b as f64, "{got} vs {want}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    #[ignore = "timing, run by hand"]
+    fn kernel_rates() {
+        let (b, np, nq, no) = (1024, 10, 4, 10);
+        let u: Vec<f64> = (0..b * np).map(|i| (i as f64 * 0.37).sin()).collect();
+        let v: Vec<f64> = (0..b * nq).map(|i| (i as f64 * 0.11).cos()).collect();
+        let w: Vec<f64> = (0..np * nq * no).map(|i| (i as f64 * 0.7).sin()).collect();
+        let mut out = vec![0.0; b * no];
+        let k = KrProduct {
+            rows: b,
+            u: Some(&u),
+            np,
+            v: &v,
+            nq,
+            w: &w,
+            strides: [1, np, np * nq],
+            no,
+        };
+        let reps = 20000;
+        let t = std::time::Instant::now();
+        for _ in 0..reps {
+            k.run(&mut out);
+            std::hint::black_box(&mut out);
+        }
+        let s = t.elapsed().as_secs_f64();
+        println!(
+            "kr product: {:.1} GFLOP/s",
+            2.0 * (b * np * nq * no * reps) as f64 / s / 1e9
+        );
+        let kr: Vec<f64> = (0..b * np * nq).map(|i| (i as f64 * 0.3).sin()).collect();
+        let mut acc = vec![0.0; no * np * nq];
+        let t = std::time::Instant::now();
+        for _ in 0..reps {
+            atb_add(b, &out, no, &kr, np * nq, &mut acc);
+            std::hint::black_box(&mut acc);
+        }
+        let s = t.elapsed().as_secs_f64();
+        println!(
+            "atb: {:.1} GFLOP/s",
+            2.0 * (b * np * nq * no * reps) as f64 / s / 1e9
+        );
+    }
+}
