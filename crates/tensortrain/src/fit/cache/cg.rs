@@ -1,8 +1,8 @@
 //! The two local solvers on the cache: exact normal equations and preconditioned CG.
 
 use super::{
-    adjoint_into, contract_right, forward, grow, stats_len, sum_in_order, with_scratch, Cache,
-    Kron, LocalSolver, GROUP,
+    adjoint_into, contract_right, forward, grow, kernel, stats_len, sum_in_order, with_scratch,
+    Cache, Kron, LocalSolver, GROUP,
 };
 use crate::error::{Error, Result};
 use crate::tt::Core;
@@ -95,11 +95,10 @@ impl Cache<'_> {
         self.reduce_train(r0n * r1, |blk, ws, acc| {
             let b = blk.len();
             forward(blk, k, dir, [r0, n, r1], &mut ws.t);
-            blk.khatri_rao(k, r0, n, &mut ws.kr);
             let right = blk.right(k, d, r1);
             let ad = grow(&mut ws.w, b);
             contract_right(&ws.t, right, b, r1, ad);
-            adjoint_into(&ws.kr, &ws.w, right, b, r0n, r1, &mut ws.t, acc);
+            adjoint_into(blk, k, [r0, n, r1], right, &ws.w, &mut ws.t, acc);
         })
     }
 
@@ -139,10 +138,12 @@ impl Cache<'_> {
         let len = stats_len(r0, r1, p);
         // The Kronecker factors, the trace of A^T A and A^T (y - A x): from the push that
         // made `k` the centre, or a pass of their own.
-        let f = match self.pending.take() {
+        let mut f = match self.pending.take() {
             Some((c, v)) if c == k && v.len() == len => v,
             _ => self.stats(cores, k),
         };
+        kernel::symmetrize(&mut f[..r0 * r0], r0);
+        kernel::symmetrize(&mut f[r0 * r0..r0 * r0 + r1 * r1], r1);
         let (fl, rest) = f.split_at(r0 * r0);
         let (fr, rest) = rest.split_at(r1 * r1);
         let (trace, adj) = rest.split_at(1);

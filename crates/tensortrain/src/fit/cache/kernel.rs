@@ -220,55 +220,117 @@ mod avx2 {
     }
 }
 
+/// The columns of `K` in [`atb_add`]: `K[s, p + np q] = U[s, p] V[s, q]` (the Khatri-Rao
+/// block, never stored), or `K = V` without `U` (`np = 1`).
+#[derive(Clone, Copy)]
+pub(super) struct KrCols<'a> {
+    pub(super) u: Option<&'a [f64]>,
+    pub(super) np: usize,
+    pub(super) v: &'a [f64],
+    pub(super) nq: usize,
+}
+
 /// `out[i + m j] += sum_s X[s, i] K[s, j]` (`out = X^T K` added into the column-major
-/// `m x nk` block) for the column-major `B x m` block `X` and `B x nk` block `K`: the adjoint
-/// products of the passes, a long reduction over the rows. Each output is summed over the
-/// rows in four lanes (row `s` in lane `s mod 4`, the last `B mod 4` rows in a fifth scalar
-/// sum), combined as `((l0 + l1) + (l2 + l3)) + tail`, then added to `out`: the same order
-/// on any thread.
+/// `m x (np nq)` block) for the column-major `B x m` block `X` and the columns `k`: the
+/// adjoint products and Gram matrices of the passes, long reductions over the rows. Each
+/// output is summed over the rows in four lanes (row `s` in lane `s mod 4`, the last
+/// `B mod 4` rows in a fifth scalar sum), combined as `((l0 + l1) + (l2 + l3)) + tail`,
+/// then added to `out`: the same order on any thread. `K`'s entries are the rounded products
+/// `U V`, multiplied into the sums with fused operations on the AVX2 path.
+///
+/// With `upper`, only the outputs `i <= j` are guaranteed (Gram matrices, `X = K`: the
+/// register tiles strictly below the diagonal are skipped; see [`symmetrize`]).
 ///
 /// # Panics
 /// If an operand is shorter than its shape needs.
-pub(super) fn atb_add(b: usize, x: &[f64], m: usize, k: &[f64], nk: usize, out: &mut [f64]) {
-    assert!(x.len() >= b * m && k.len() >= b * nk && out.len() >= m * nk);
+pub(super) fn atb_add(
+    b: usize,
+    x: &[f64],
+    m: usize,
+    k: KrCols<'_>,
+    out: &mut [f64],
+    upper: bool,
+) {
+    let nk = k.np * k.nq;
+    assert!(x.len() >= b * m && k.v.len() >= b * k.nq && out.len() >= m * nk);
+    assert!(k.u.map_or(k.np == 1, |u| u.len() >= b * k.np));
     match EvalKernel::detected() {
         #[cfg(target_arch = "x86_64")]
         EvalKernel::Avx2Fma => {
-            // SAFETY: the features were detected at run time, and the assert above bounds
+            // SAFETY: the features were detected at run time, and the asserts above bound
             // every index the kernel touches.
-            unsafe { avx2_atb::run(b, x, m, k, nk, out) }
+            unsafe {
+                if k.u.is_some() {
+                    avx2_atb::run::<true>(b, x, m, k, out, upper)
+                } else {
+                    avx2_atb::run::<false>(b, x, m, k, out, upper)
+                }
+            }
         }
         _ => {
             for j in 0..nk {
-                for i in 0..m {
-                    let (xi, kj) = (&x[i * b..(i + 1) * b], &k[j * b..(j + 1) * b]);
-                    out[i + m * j] += xi.iter().zip(kj).map(|(p, q)| p * q).sum::<f64>();
+                let (p, q) = (j % k.np, j / k.np);
+                let v = &k.v[q * b..(q + 1) * b];
+                for i in 0..if upper { m.min(j + 1) } else { m } {
+                    let xi = &x[i * b..(i + 1) * b];
+                    out[i + m * j] += match k.u {
+                        None => xi.iter().zip(v).map(|(a, c)| a * c).sum::<f64>(),
+                        Some(u) => {
+                            let u = &u[p * b..(p + 1) * b];
+                            xi.iter()
+                                .zip(u)
+                                .zip(v)
+                                .map(|((a, c), e)| a * (c * e))
+                                .sum::<f64>()
+                        }
+                    };
                 }
             }
         }
     }
 }
 
+/// Copy the upper triangle of the column-major `w x w` matrix `f` onto its lower one.
+pub(super) fn symmetrize(f: &mut [f64], w: usize) {
+    for j in 0..w {
+        for i in j + 1..w {
+            f[i + w * j] = f[j + w * i];
+        }
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2_atb {
+    use super::KrCols;
     use std::arch::x86_64::*;
 
-    /// Register tile: `MI x NJ` outputs (12 accumulators).
+    /// Register tile: `MI x NJ` outputs (12 accumulators, three `K` columns, one `X`).
     const MI: usize = 4;
     const NJ: usize = 3;
 
     /// # Safety
-    /// AVX2 and FMA must be available; the operands as asserted by [`super::atb_add`].
+    /// AVX2 and FMA must be available; the operands as asserted by [`super::atb_add`];
+    /// `KR` is whether `k.u` is present.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn run(b: usize, x: &[f64], m: usize, k: &[f64], nk: usize, out: &mut [f64]) {
+    pub(super) unsafe fn run<const KR: bool>(
+        b: usize,
+        x: &[f64],
+        m: usize,
+        k: KrCols<'_>,
+        out: &mut [f64],
+        upper: bool,
+    ) {
+        let nk = k.np * k.nq;
         let mut j0 = 0;
         while j0 < nk {
             let nj = (nk - j0).min(NJ);
             let mut i0 = 0;
-            while i0 < m {
+            // With `upper`, rows past the tile's last column are below the diagonal.
+            let rows = if upper { m.min(j0 + nj) } else { m };
+            while i0 < rows {
                 let mi = (m - i0).min(MI);
                 // SAFETY: forwarded; the tile `i0..i0 + mi`, `j0..j0 + nj` is in range.
-                unsafe { tile(b, x, m, k, out, i0, mi, j0, nj) };
+                unsafe { tile::<KR>(b, x, m, k, out, [i0, mi, j0, nj]) };
                 i0 += mi;
             }
             j0 += nj;
@@ -279,30 +341,38 @@ mod avx2_atb {
     /// repeat the tile's first ones (same operations, results not stored).
     ///
     /// # Safety
-    /// As [`run`], with `i0 + mi <= m`, `j0 + nj <= nk`.
-    #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+    /// As [`run`], with `i0 + mi <= m`, `j0 + nj <= np nq`.
+    #[allow(clippy::needless_range_loop)]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn tile(
+    unsafe fn tile<const KR: bool>(
         b: usize,
         x: &[f64],
         m: usize,
-        k: &[f64],
+        k: KrCols<'_>,
         out: &mut [f64],
-        i0: usize,
-        mi: usize,
-        j0: usize,
-        nj: usize,
+        [i0, mi, j0, nj]: [usize; 4],
     ) {
         let xc: [usize; MI] = std::array::from_fn(|t| (i0 + if t < mi { t } else { 0 }) * b);
-        let kc: [usize; NJ] = std::array::from_fn(|t| (j0 + if t < nj { t } else { 0 }) * b);
-        let (xp, kp) = (x.as_ptr(), k.as_ptr());
+        let col = |t: usize| j0 + if t < nj { t } else { 0 };
+        let uc: [usize; NJ] = std::array::from_fn(|t| col(t) % k.np * b);
+        let vc: [usize; NJ] = std::array::from_fn(|t| col(t) / k.np * b);
+        let (xp, vp) = (x.as_ptr(), k.v.as_ptr());
+        let up = k.u.map_or(vp, |u| u.as_ptr());
         let full = b / 4 * 4;
-        // SAFETY: columns `i0 + t < m` of X and `j0 + t < nk` of K, rows `< B`.
+        // SAFETY: columns `i0 + t < m` of X, `p < np` of U and `q < nq` of V, rows `< B`.
         unsafe {
+            let kcol = |j: usize, s: usize| {
+                let v = _mm256_loadu_pd(vp.add(vc[j] + s));
+                if KR {
+                    _mm256_mul_pd(_mm256_loadu_pd(up.add(uc[j] + s)), v)
+                } else {
+                    v
+                }
+            };
             let mut acc = [[_mm256_setzero_pd(); NJ]; MI];
             let mut s = 0;
             while s < full {
-                let kv: [__m256d; NJ] = std::array::from_fn(|j| _mm256_loadu_pd(kp.add(kc[j] + s)));
+                let kv: [__m256d; NJ] = std::array::from_fn(|j| kcol(j, s));
                 for i in 0..MI {
                     let xv = _mm256_loadu_pd(xp.add(xc[i] + s));
                     for j in 0..NJ {
@@ -317,7 +387,12 @@ mod avx2_atb {
                     _mm256_storeu_pd(lanes.as_mut_ptr(), acc[i][j]);
                     let mut tail = 0.0f64;
                     for r in full..b {
-                        tail = (*xp.add(xc[i] + r)).mul_add(*kp.add(kc[j] + r), tail);
+                        let kv = if KR {
+                            *up.add(uc[j] + r) * *vp.add(vc[j] + r)
+                        } else {
+                            *vp.add(vc[j] + r)
+                        };
+                        tail = (*xp.add(xc[i] + r)).mul_add(kv, tail);
                     }
                     out[i0 + i + m * (j0 + j)] +=
                         ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + tail;
@@ -417,7 +492,13 @@ mod tests {
             let k = data(b * nk, 0.13);
             let mut out = data(m * nk, 0.5);
             let start = out.clone();
-            atb_add(b, &x, m, &k, nk, &mut out);
+            let cols = KrCols {
+                u: None,
+                np: 1,
+                v: &k,
+                nq: nk,
+            };
+            atb_add(b, &x, m, cols, &mut out, false);
             for i in 0..m {
                 for j in 0..nk {
                     let want: f64 =
@@ -462,7 +543,13 @@ mod tests {
         let mut acc = vec![0.0; no * np * nq];
         let t = std::time::Instant::now();
         for _ in 0..reps {
-            atb_add(b, &out, no, &kr, np * nq, &mut acc);
+            let cols = KrCols {
+                u: Some(&u),
+                np,
+                v: &v,
+                nq,
+            };
+            atb_add(b, &out, no, cols, &mut acc, false);
             std::hint::black_box(&mut acc);
         }
         let s = t.elapsed().as_secs_f64();

@@ -201,18 +201,17 @@ fn contract_right(t: &[f64], right: Option<&[f64]>, b: usize, r1: usize, out: &m
 }
 
 /// `acc += (kr^T (w .* R))^T`, an `r1 x r0 n` column-major matrix (the transpose of the
-/// core's layout).
-#[allow(clippy::too_many_arguments)]
+/// core's layout), `kr = L .* phi` the Khatri-Rao block of centre `k` (formed in registers).
 fn adjoint_into(
-    kr: &[f64],
-    w: &[f64],
+    blk: &Block,
+    k: usize,
+    [r0, n, r1]: [usize; 3],
     right: Option<&[f64]>,
-    b: usize,
-    r0n: usize,
-    r1: usize,
+    w: &[f64],
     t: &mut Vec<f64>,
     acc: &mut [f64],
 ) {
+    let b = blk.len();
     let t = grow(t, b * r1);
     match right {
         None => t.copy_from_slice(&w[..b]),
@@ -225,7 +224,13 @@ fn adjoint_into(
             }
         }
     }
-    kernel::atb_add(b, t, r1, kr, r0n, acc);
+    let cols = kernel::KrCols {
+        u: (k > 0).then(|| &blk.iface[k - 1][..b * r0]),
+        np: r0,
+        v: &blk.feats[k],
+        nq: n,
+    };
+    kernel::atb_add(b, t, r1, cols, acc, false);
 }
 
 /// The block's part of the statistics of centre `k` ([`stats_len`]); the interfaces of
@@ -274,8 +279,7 @@ fn stats_block(
     for ((o, y), v) in w.iter_mut().zip(&blk.y).zip(&blk.values) {
         *o = y - v;
     }
-    blk.khatri_rao(k, r0, n, &mut ws.kr);
-    adjoint_into(&ws.kr, &ws.w, right, b, r0 * n, r1, &mut ws.t, adj);
+    adjoint_into(blk, k, [r0, n, r1], right, &ws.w, &mut ws.t, adj);
 }
 
 /// The right interface of bond `k - 1` (`B x r0`) into `out`, from core `k`, the features of
@@ -320,9 +324,16 @@ fn col_sq_into(m: &[f64], b: usize, w: usize, out: &mut [f64]) {
     }
 }
 
-/// `acc += M^T M` for the `b x w` column-major block `m` (full `w x w`).
+/// `acc += M^T M` for the `b x w` column-major block `m`: the upper triangle of the
+/// `w x w` result (the sums get [`kernel::symmetrize`]d).
 fn gram_into(m: &[f64], b: usize, w: usize, acc: &mut [f64]) {
-    kernel::atb_add(b, m, w, m, w, acc);
+    let cols = kernel::KrCols {
+        u: None,
+        np: 1,
+        v: &m[..b * w],
+        nq: w,
+    };
+    kernel::atb_add(b, m, w, cols, acc, true);
 }
 
 /// The sum of the per-group vectors, in group order (the same bytes on any number of
@@ -399,9 +410,11 @@ impl<'a> Cache<'a> {
         cache.fphi = (0..cores.len())
             .map(|k| {
                 let n = feat.len(k);
-                cache.reduce_train(n * n, |blk, _, acc| {
+                let mut f = cache.reduce_train(n * n, |blk, _, acc| {
                     gram_into(&blk.feats[k], blk.len(), n, acc)
-                })
+                });
+                kernel::symmetrize(&mut f, n);
+                f
             })
             .collect();
         cache
