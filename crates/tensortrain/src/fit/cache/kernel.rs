@@ -243,14 +243,7 @@ pub(super) struct KrCols<'a> {
 ///
 /// # Panics
 /// If an operand is shorter than its shape needs.
-pub(super) fn atb_add(
-    b: usize,
-    x: &[f64],
-    m: usize,
-    k: KrCols<'_>,
-    out: &mut [f64],
-    upper: bool,
-) {
+pub(super) fn atb_add(b: usize, x: &[f64], m: usize, k: KrCols<'_>, out: &mut [f64], upper: bool) {
     let nk = k.np * k.nq;
     assert!(x.len() >= b * m && k.v.len() >= b * k.nq && out.len() >= m * nk);
     assert!(k.u.map_or(k.np == 1, |u| u.len() >= b * k.np));

@@ -234,7 +234,8 @@ fn adjoint_into(
 }
 
 /// The block's part of the statistics of centre `k` ([`stats_len`]); the interfaces of
-/// bonds `k - 1` (left) and `k` (right) and the values must be current.
+/// bonds `k - 1` (left) and `k` (right) and the values must be current. `skip` leaves out
+/// the left and right Gram matrices (known from [`Cache::grams`]).
 #[allow(clippy::too_many_arguments)]
 fn stats_block(
     blk: &Block,
@@ -245,6 +246,7 @@ fn stats_block(
     n: usize,
     r1: usize,
     acc: &mut [f64],
+    skip: [bool; 2],
 ) {
     let b = blk.len();
     let (fl, rest) = acc.split_at_mut(r0 * r0);
@@ -253,10 +255,12 @@ fn stats_block(
     let left = (k > 0).then(|| &blk.iface[k - 1][..b * r0]);
     let right = blk.right(k, d, r1);
     match left {
+        Some(_) if skip[0] => {}
         Some(l) => gram_into(l, b, r0, fl),
         None => fl[0] += b as f64,
     }
     match right {
+        Some(_) if skip[1] => {}
         Some(r) => gram_into(r, b, r1, fr),
         None => fr[0] += b as f64,
     }
@@ -360,6 +364,11 @@ pub(crate) struct Cache<'a> {
     /// The statistics ([`stats_len`]) of the next centre, computed by the last push:
     /// `(centre, vector)`.
     pending: Option<(usize, Vec<f64>)>,
+    /// The Gram matrix `sum_s I_s I_s^T` over the training rows of every bond's current
+    /// interface `I` (left or right), once a statistics pass has summed it; cleared when the
+    /// interface is rewritten. Each interface serves two local problems (its bond's cores),
+    /// so its Gram matrix is summed once instead of twice (the same bytes either way).
+    grams: Vec<Option<Vec<f64>>>,
 }
 
 /// Bytes of the cache for `rows` rows: the interfaces of the bonds (ranks `bonds`), the
@@ -405,6 +414,7 @@ impl<'a> Cache<'a> {
             train_blocks,
             fphi: Vec::new(),
             pending: None,
+            grams: Vec::new(),
         };
         cache.rebuild(cores);
         cache.fphi = (0..cores.len())
@@ -461,6 +471,7 @@ impl<'a> Cache<'a> {
             })
         });
         self.pending = None;
+        self.grams = vec![None; d.saturating_sub(1)];
     }
 
     /// Recompute the values at every row from the centre core `k` (exact; training and
@@ -491,6 +502,8 @@ impl<'a> Cache<'a> {
             0
         };
         let tb = self.train_blocks;
+        self.grams[k] = None;
+        let skip = self.skip(k + 1, d);
         let parts: Vec<Vec<f64>> = self
             .blocks
             .par_chunks_mut(GROUP)
@@ -513,14 +526,18 @@ impl<'a> Cache<'a> {
                         }
                         std::mem::swap(&mut blk.iface[k], &mut ws.t);
                         if stats && g * GROUP + i < tb {
-                            stats_block(blk, ws, k + 1, d, m, n2, r2, &mut acc);
+                            stats_block(blk, ws, k + 1, d, m, n2, r2, &mut acc, skip);
                         }
                     }
                 });
                 acc
             })
             .collect();
-        self.pending = stats.then(|| (k + 1, sum_in_order(parts, len)));
+        self.pending = stats.then(|| {
+            let mut v = sum_in_order(parts, len);
+            self.finish_stats(k + 1, d, m, r2, &mut v);
+            (k + 1, v)
+        });
     }
 
     /// After `move_left(cores, k)` with the factor `rfac` it returned (`m x r0_old`, the
@@ -540,6 +557,8 @@ impl<'a> Cache<'a> {
             0
         };
         let tb = self.train_blocks;
+        self.grams[k - 1] = None;
+        let skip = self.skip(k - 1, d);
         let parts: Vec<Vec<f64>> = self
             .blocks
             .par_chunks_mut(GROUP)
@@ -561,25 +580,60 @@ impl<'a> Cache<'a> {
                         }
                         std::mem::swap(&mut blk.iface[k - 1], &mut ws.out);
                         if stats && g * GROUP + i < tb {
-                            stats_block(blk, ws, k - 1, d, p0, pn, m, &mut acc);
+                            stats_block(blk, ws, k - 1, d, p0, pn, m, &mut acc, skip);
                         }
                     }
                 });
                 acc
             })
             .collect();
-        self.pending = stats.then(|| (k - 1, sum_in_order(parts, len)));
+        self.pending = stats.then(|| {
+            let mut v = sum_in_order(parts, len);
+            self.finish_stats(k - 1, d, p0, m, &mut v);
+            (k - 1, v)
+        });
     }
 
     /// The statistics of centre `k` ([`stats_len`]) from the current interfaces and
     /// values, in a pass of their own.
-    fn stats(&self, cores: &[Core], k: usize) -> Vec<f64> {
+    fn stats(&mut self, cores: &[Core], k: usize) -> Vec<f64> {
         let d = cores.len();
         let c = &cores[k];
         let (r0, n, r1) = (c.r0, c.n, c.r1);
-        self.reduce_train(stats_len(r0, r1, r0 * n * r1), |blk, ws, acc| {
-            stats_block(blk, ws, k, d, r0, n, r1, acc)
-        })
+        let skip = self.skip(k, d);
+        let mut v = self.reduce_train(stats_len(r0, r1, r0 * n * r1), |blk, ws, acc| {
+            stats_block(blk, ws, k, d, r0, n, r1, acc, skip)
+        });
+        self.finish_stats(k, d, r0, r1, &mut v);
+        v
+    }
+
+    /// Which Gram matrices of centre `k`'s bonds (left, right) are known.
+    fn skip(&self, k: usize, d: usize) -> [bool; 2] {
+        [
+            k > 0 && self.grams[k - 1].is_some(),
+            k + 1 < d && self.grams[k].is_some(),
+        ]
+    }
+
+    /// Complete the statistics `v` of centre `k` with the known Gram matrices, and keep
+    /// the ones it summed (symmetrized).
+    fn finish_stats(&mut self, k: usize, d: usize, r0: usize, r1: usize, v: &mut [f64]) {
+        let (fl, rest) = v.split_at_mut(r0 * r0);
+        let fr = &mut rest[..r1 * r1];
+        for (bond, f, w) in [
+            (k.checked_sub(1), fl, r0),
+            ((k + 1 < d).then_some(k), fr, r1),
+        ] {
+            let Some(bond) = bond else { continue };
+            match &self.grams[bond] {
+                Some(g) => f.copy_from_slice(g),
+                None => {
+                    kernel::symmetrize(f, w);
+                    self.grams[bond] = Some(f.to_vec());
+                }
+            }
+        }
     }
 
     /// `(sum (F - y)^2, sum y^2)` over the training or the validation blocks.
