@@ -8,10 +8,12 @@
 //! `1, 4, 10, ..., 10, 4, 1`, so the local problems have `P = r n r` = 16, 160, 400 (six inner
 //! cores), 160, 16 weights, `sum P = 5488` over the 19 solves.
 //!
-//! - `cg` (the default, [`LocalSolver::Auto`]: CG above 128 weights): each CG iteration is
-//!   two GEMM passes over the samples (`A dir`, then `A^T (A dir)`), `4 N P` flops; a local
-//!   problem also costs one pass for its residual and one for the interface update, so a
-//!   sweep with one iteration per local problem costs `8 N sum P = 4.4e4 N` flops.
+//! - `cg` (the default, [`LocalSolver::Auto`]: CG above 128 weights): a local problem costs
+//!   one pass over the samples that moves the centre onto it and sums its gradient (two
+//!   products, `4 N P` flops), one pass per CG iteration for `(A^T A) dir` (two products),
+//!   except the last allowed iteration, which needs only `|A dir|^2` (one product): a sweep
+//!   with one iteration per local problem costs `6 N sum P = 3.3e4 N` flops
+//!   (`src/fit/cache/mod.rs`, "Passes per local problem").
 //! - `normal` ([`LocalSolver::Normal`]): the exact normal equations, `N P^2` flops each for the
 //!   lower triangle of `A^T A`: `N (2 * 16^2 + 4 * 160^2 + 12 * 400^2 + 16^2) = 2.02e6 N`.
 //!

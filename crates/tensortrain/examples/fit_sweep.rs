@@ -4,6 +4,9 @@
 //! (the first includes the one-time setup: split, features, interface cache): `cargo run --release -p tensortrain --example fit_sweep
 //! [N]` (default `10^6`; the exact solver runs only up to `2 * 10^5` samples unless
 //! `FIT_SWEEP_EXACT` is set; `FIT_SWEEP_ONLY=i` runs only the `i`-th solver).
+//! `FIT_SWEEP_HISTORY=1` instead fits to convergence with one, at most two and the default
+//! CG iterations per local problem (12, 8 and 5 sweeps) and prints the training error and
+//! the elapsed time after every sweep: time to accuracy, not time per sweep.
 
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -26,6 +29,34 @@ fn main() -> Result<(), tensortrain::Error> {
         .map(|p| (p.iter().map(|v| v * v).sum::<f64>() / d as f64).exp() * (p[0] - p[9]).cos())
         .collect();
     let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, -1.0, 1.0, n)?; d])?;
+    if std::env::var("FIT_SWEEP_HISTORY").is_ok() {
+        let runs = [
+            ("cg, 1 iteration", 1, 0.5, 12),
+            ("cg, at most 2 iterations", 2, 0.05, 8),
+            ("cg (default)", 25, 0.05, 5),
+        ];
+        for (name, max_iters, reduction, sweeps) in runs {
+            let solver = LocalSolver::Cg {
+                max_iters,
+                reduction,
+            };
+            let p = FitParams::default()
+                .max_rank(r)
+                .initial_rank(r)
+                .max_sweeps(sweeps)
+                .validation(0.0)
+                .tolerance(0.0)
+                .solver(solver);
+            let (_, rep) = regress(&dom, &x, &y, &p)?;
+            for h in &rep.history {
+                println!(
+                    "{name}: sweep {} at {:.2} s, train error {:.4e}",
+                    h.sweep, h.seconds, h.train
+                );
+            }
+        }
+        return Ok(());
+    }
     let solvers = [
         ("cg (default)", LocalSolver::cg()),
         (

@@ -48,10 +48,13 @@
 //! are independent (uniform or product-distributed data), its expectation factorizes:
 //! `A^T A ~ F_L (x) F_phi (x) F_R / N^2` with `F_L = sum_s L_s L_s^T` and so on. The
 //! preconditioner `M = F_L (x) F_phi (x) F_R / N^2 + lambda I` is inverted exactly through the
-//! eigendecompositions of the three small factors. For such data `M` differs from `A^T A` by
-//! the sampling noise (`O(sqrt(P / N))` relative), so one CG step from the warm start (the
-//! current core) already solves the local problem to that order; for correlated data it is a
-//! poorer but still positive-definite preconditioner and CG takes more steps.
+//! eigendecompositions of the three small factors. In expectation `M` is `A^T A` for such
+//! data, but not sample by sample: a few rows with far larger interfaces than the rest (high
+//! leverage) dominate `A^T A` along some directions, so the exact length of the first step
+//! ranged from 0.1 to 1.0 times `M`'s Newton step across the local problems of one sweep on
+//! uniform data (`examples/fit_sweep.rs`, `10^6` samples; 0.04 to 1.3 with `2 * 10^4`). CG therefore always takes exact step lengths; for
+//! correlated data `M` is a poorer but still positive-definite preconditioner and CG takes
+//! more steps.
 
 mod cg;
 mod kernel;
