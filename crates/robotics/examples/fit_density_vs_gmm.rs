@@ -7,7 +7,8 @@
 //! (defaults 4000, 4000, 1). Environment knobs: `TT_NS` (the numbers of B-spline functions
 //! per axis tried, chosen by validation log-likelihood, default `19,28,40`; `TT_N` for one),
 //! `TT_RANK` (largest rank, 8), `TT_STEPS` (ascent steps per core, 4), `TT_PATIENCE` (2),
-//! `GMM_KMAX` (largest number of components tried, 20).
+//! `GMM_KMAX` (largest number of components tried, 20), `TT_DEGREE` (the B-splines' degree,
+//! 3), `CASES` (a comma-separated subset of the densities' names, e.g. `banana`).
 //!
 //! Densities (all inside `[-1, 1]^d`, so the TT's box `[-1.05, 1.05]^d` holds every sample):
 //! - `ring` (2-D): angle uniform, radius uniform on `[0.7, 0.9]`;
@@ -79,7 +80,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| density | d | TT basis, ranks | TT test loglik | TT s | GMM k (BIC) | GMM test loglik | GMM s |"
     );
     println!("|---|---|---|---|---|---|---|---|");
+    let only: Option<Vec<String>> = std::env::var("CASES")
+        .ok()
+        .map(|s| s.split(',').map(|t| t.trim().to_string()).collect());
     for (name, parts) in cases {
+        if only.as_ref().is_some_and(|o| !o.iter().any(|c| c == name)) {
+            continue;
+        }
         let d = 2 * parts.len();
         let train = draw(&parts, ntrain, seed);
         let test = draw(&parts, ntest, seed + 1000);
@@ -89,7 +96,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .and_then(|s| s.parse().ok())
                 .unwrap_or(v)
         };
-        // TT: cubic B-splines on equal spans, ranks grown up to TT_RANK (8); the number of
+        // TT: B-splines (cubic unless TT_DEGREE) on equal spans, ranks grown up to TT_RANK (8); the number of
         // splines chosen from TT_NS (default 19, 28, 40) by the fit's own validation
         // log-likelihood (its 20% hold-out of the training samples, never the test set),
         // as the GMM's k is chosen by BIC. The time counts every fit tried.
@@ -106,7 +113,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
         let mut chosen: Option<(f64, usize, tensortrain::TtFunction)> = None;
         for &nb in &sizes {
-            let axis = Axis::basis(BasisKind::BSpline { degree: 3 }, -1.05, 1.05, nb)?;
+            let degree = env("TT_DEGREE", 3);
+            let axis = Axis::basis(BasisKind::BSpline { degree }, -1.05, 1.05, nb)?;
             let dom = Domain::new(vec![axis; d])?;
             let p = FitParams::default()
                 .max_rank(env("TT_RANK", 8))
@@ -143,7 +151,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let gmm_ll = test.chunks(d).map(|x| g.log_density(x)).sum::<f64>() / ntest as f64;
         let gmm_s = t0.elapsed().as_secs_f64();
         println!(
-            "| {name} | {d} | bspline:{nb} cubic, {ranks:?} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} |"
+            "| {name} | {d} | bspline:{nb} degree {}, {ranks:?} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} |",
+            env("TT_DEGREE", 3)
         );
     }
     Ok(())
