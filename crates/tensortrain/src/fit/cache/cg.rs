@@ -1,9 +1,9 @@
 //! The two local solvers on the cache: exact normal equations and preconditioned CG.
 
-use super::{
-    adjoint_into, contract_right, forward, grow, kernel, stats_len, sum_in_order, with_scratch,
-    Cache, Kron, LocalSolver, GROUP,
+use super::block::{
+    adjoint_into, contract_right, forward, grow, stats_len, sum_in_order, with_scratch,
 };
+use super::{kernel, Cache, Kron, LocalSolver, GROUP};
 use crate::error::{Error, Result};
 use crate::tt::Core;
 use faer::linalg::matmul::matmul;

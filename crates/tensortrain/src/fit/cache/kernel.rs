@@ -532,7 +532,6 @@ mod tests {
             "kr product: {:.1} GFLOP/s",
             2.0 * (b * np * nq * no * reps) as f64 / s / 1e9
         );
-        let kr: Vec<f64> = (0..b * np * nq).map(|i| (i as f64 * 0.3).sin()).collect();
         let mut acc = vec![0.0; no * np * nq];
         let t = std::time::Instant::now();
         for _ in 0..reps {
