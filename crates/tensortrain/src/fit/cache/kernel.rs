@@ -260,25 +260,28 @@ pub(super) fn atb_add(b: usize, x: &[f64], m: usize, k: KrCols<'_>, out: &mut [f
                 }
             }
         }
-        _ => {
-            for j in 0..nk {
-                let (p, q) = (j % k.np, j / k.np);
-                let v = &k.v[q * b..(q + 1) * b];
-                for i in 0..if upper { m.min(j + 1) } else { m } {
-                    let xi = &x[i * b..(i + 1) * b];
-                    out[i + m * j] += match k.u {
-                        None => xi.iter().zip(v).map(|(a, c)| a * c).sum::<f64>(),
-                        Some(u) => {
-                            let u = &u[p * b..(p + 1) * b];
-                            xi.iter()
-                                .zip(u)
-                                .zip(v)
-                                .map(|((a, c), e)| a * (c * e))
-                                .sum::<f64>()
-                        }
-                    };
+        _ => atb_portable(b, x, m, k, out, upper),
+    }
+}
+
+/// The portable path of [`atb_add`] (sums in row order, products rounded).
+fn atb_portable(b: usize, x: &[f64], m: usize, k: KrCols<'_>, out: &mut [f64], upper: bool) {
+    for j in 0..k.np * k.nq {
+        let (p, q) = (j % k.np, j / k.np);
+        let v = &k.v[q * b..(q + 1) * b];
+        for i in 0..if upper { m.min(j + 1) } else { m } {
+            let xi = &x[i * b..(i + 1) * b];
+            out[i + m * j] += match k.u {
+                None => xi.iter().zip(v).map(|(a, c)| a * c).sum::<f64>(),
+                Some(u) => {
+                    let u = &u[p * b..(p + 1) * b];
+                    xi.iter()
+                        .zip(u)
+                        .zip(v)
+                        .map(|((a, c), e)| a * (c * e))
+                        .sum::<f64>()
                 }
-            }
+            };
         }
     }
 }
@@ -479,25 +482,45 @@ mod tests {
     }
 
     #[test]
-    fn atb_adds_the_transposed_product() {
-        for (b, m, nk) in [(13, 10, 40), (1024, 4, 3), (7, 1, 1), (9, 5, 7)] {
+    fn atb_adds_the_transposed_product_on_both_paths() {
+        for (b, m, np, nq) in [(13, 10, 3, 4), (1024, 4, 1, 3), (7, 1, 1, 1), (9, 5, 2, 7)] {
             let x = data(b * m, 0.29);
-            let k = data(b * nk, 0.13);
-            let mut out = data(m * nk, 0.5);
-            let start = out.clone();
-            let cols = KrCols {
-                u: None,
-                np: 1,
-                v: &k,
-                nq: nk,
-            };
-            atb_add(b, &x, m, cols, &mut out, false);
-            for i in 0..m {
-                for j in 0..nk {
-                    let want: f64 =
-                        start[i + m * j] + (0..b).map(|s| x[s + b * i] * k[s + b * j]).sum::<f64>();
-                    let got = out[i + m * j];
-                    assert!((got - want).abs() <= 1e-13 * b as f64, "{got} vs {want}");
+            let u = data(b * np, 0.17);
+            let v = data(b * nq, 0.13);
+            let start = data(m * (np * nq).max(m), 0.5);
+            for (ones, upper) in [(false, false), (true, false), (true, true)] {
+                // The Gram case (`upper`) multiplies X by itself.
+                let (cu, cnp, cv, cnq) = if upper {
+                    (None, 1, &x[..], m)
+                } else if ones {
+                    (None, 1, &v[..], nq)
+                } else {
+                    (Some(&u[..]), np, &v[..], nq)
+                };
+                let cols = KrCols {
+                    u: cu,
+                    np: cnp,
+                    v: cv,
+                    nq: cnq,
+                };
+                let nk = cnp * cnq;
+                let mut fast = start[..m * nk].to_vec();
+                let mut port = start[..m * nk].to_vec();
+                atb_add(b, &x, m, cols, &mut fast, upper);
+                atb_portable(b, &x, m, cols, &mut port, upper);
+                for i in 0..m {
+                    for j in 0..nk {
+                        if upper && i > j {
+                            continue;
+                        }
+                        let (p, q) = (j % cnp, j / cnp);
+                        let kcol = |s: usize| cu.map_or(1.0, |u| u[s + b * p]) * cv[s + b * q];
+                        let want: f64 =
+                            start[i + m * j] + (0..b).map(|s| x[s + b * i] * kcol(s)).sum::<f64>();
+                        for got in [fast[i + m * j], port[i + m * j]] {
+                            assert!((got - want).abs() <= 1e-13 * b as f64, "{got} vs {want}");
+                        }
+                    }
                 }
             }
         }

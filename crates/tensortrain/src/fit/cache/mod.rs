@@ -10,7 +10,7 @@
 //! (`P = r_{k-1} n_k r_k`) to form `A^T A`; conjugate gradients on the normal equations cost
 //! `4 N P` flops per iteration instead, and converge in one to a few iterations with the
 //! Kronecker preconditioner below (a sweep over `10^6` samples at rank 10 in 10-D: `2e12`
-//! flops exact, about `5e10` by CG).
+//! flops exact, `3.3e10` by CG with one iteration per local problem).
 //!
 //! # Layout
 //! The rows (training rows first, then validation rows) are cut into blocks of
@@ -24,13 +24,15 @@
 //!   and at the end of every sweep; the solves leave them stale;
 //! - `feats[j]` (`B x n_j`): the features of every axis, computed once.
 //!
-//! Scratch lives per worker thread ([`Scratch`], reused across passes): the Khatri-Rao block
-//! `kr[s, a + r_{k-1} i] = L[s, a] phi[s, i]` (`B x r_{k-1} n_k`) of the centre `k` is
-//! rebuilt in every pass (`B r n` multiplies against the `2 B P` of a product) so that it
-//! stays in the core's cache instead of streaming through memory. With the core as the
-//! `r_{k-1} n_k x r_k` matrix `G` (its column-major layout, [`crate::tt`]), the model at the
-//! rows is `A g = rowsum((kr G) .* R)` and the adjoint is `A^T w = kr^T (w .* R)`: two GEMMs
-//! of `2 B P` flops.
+//! Scratch lives per worker thread (`block::Scratch`, reused across passes). With the core
+//! as the `r_{k-1} n_k x r_k` matrix `G` (its column-major layout, [`crate::tt`]) and the
+//! Khatri-Rao block `kr[s, a + r_{k-1} i] = L[s, a] phi[s, i]` (`B x r_{k-1} n_k`) of the
+//! centre `k`, the model at the rows is `A g = rowsum((kr G) .* R)` and the adjoint is
+//! `A^T w = kr^T (w .* R)`: two products of `2 B P` flops, run by the fused kernels of
+//! `kernel.rs`, which form each entry of `kr` in a register and never store the block
+//! (storing it per block cost a memory stream of `B r n` values per pass and a GEMM packing
+//! copy; faer's GEMMs also ran these skinny shapes at about half the kernels' rate). The
+//! exact solver still builds `kr` (and the `B x P` design block) per block.
 //!
 //! # Passes per local problem
 //! Moving the centre from `k` to `k + 1` (`G_k = Q rfac`) updates the interface of bond `k`
@@ -73,7 +75,7 @@ use block::{
 };
 use rayon::prelude::*;
 
-/// Rows per block: large enough for the GEMMs to run at speed, small enough that a pass's
+/// Rows per block: large enough for the kernels to run at speed, small enough that a pass's
 /// per-thread scratch (`B (r n + 2 r)` values) stays in the core's L2 cache.
 pub(crate) const BLOCK: usize = 1024;
 /// Blocks per group of the parallel reductions.
