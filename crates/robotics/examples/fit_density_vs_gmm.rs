@@ -15,7 +15,10 @@
 //! - `banana` (2-D): `x0 ~ U(-0.9, 0.9)`, `x1 = 0.9 x0^2 - 0.45 + 0.08 (2u - 1)`;
 //! - `arcs` (2-D): two interleaved half circles of radius 0.5 (upper at `(-0.25, -0.1)`, lower
 //!   at `(0.25, 0.1)`), radial spread `0.06 (2u - 1)`;
-//! - `ring x banana` (4-D): the product of the first two.
+//! - `ring x banana` (4-D): the product of the first two;
+//! - `twisted gaussian` (2-D): the classic "banana" (Haario et al.): `x0 ~ N(0, 0.35^2)`,
+//!   `x1 = 1.2 (x0^2 - 0.35^2) + N(0, 0.08^2)`, kept when inside `[-1, 1]^2` (about 0.5% of
+//!   the draws fall outside and are drawn again), smooth where `banana` has sharp edges.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -37,6 +40,24 @@ fn banana(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
         x0,
         0.9 * x0 * x0 - 0.45 + 0.08 * (2.0 * r.random::<f64>() - 1.0),
     ]);
+}
+
+/// A standard normal draw (Box-Muller; one of the pair).
+fn normal(r: &mut ChaCha8Rng) -> f64 {
+    let u: f64 = 1.0 - r.random::<f64>();
+    let v: f64 = r.random::<f64>();
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
+
+fn twisted_gaussian(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
+    loop {
+        let x0 = 0.35 * normal(r);
+        let x1 = 1.2 * (x0 * x0 - 0.35 * 0.35) + 0.08 * normal(r);
+        if x0.abs() <= 1.0 && x1.abs() <= 1.0 {
+            out.extend([x0, x1]);
+            return;
+        }
+    }
 }
 
 fn arcs(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
@@ -70,11 +91,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ntrain = args.first().copied().unwrap_or(4000);
     let ntest = args.get(1).copied().unwrap_or(4000);
     let seed = args.get(2).copied().unwrap_or(1) as u64;
-    let cases: [(&str, Vec<Sampler>); 4] = [
+    let cases: [(&str, Vec<Sampler>); 5] = [
         ("ring", vec![ring]),
         ("banana", vec![banana]),
         ("arcs", vec![arcs]),
         ("ring x banana", vec![ring, banana]),
+        ("twisted gaussian", vec![twisted_gaussian]),
     ];
     println!(
         "| density | d | TT basis, ranks | TT test loglik | TT s | GMM k (BIC) | GMM test loglik | GMM s |"
