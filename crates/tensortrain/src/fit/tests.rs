@@ -541,6 +541,25 @@ fn cg_fits_are_the_same_bytes_with_one_and_two_threads() {
 }
 
 #[test]
+fn a_fit_releases_the_threads_scratch() {
+    let (dom, x, y) = smooth_problem(3000);
+    let p = FitParams::default()
+        .max_rank(4)
+        .max_sweeps(2)
+        .solver(LocalSolver::Normal);
+    // A pool of its own: no other test's fit runs on these threads.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let held = pool.install(|| {
+        regress(&dom, &x, &y, &p).unwrap();
+        cache::scratch_held()
+    });
+    assert_eq!(held, 0);
+}
+
+#[test]
 fn the_kronecker_preconditioner_inverts_its_matrix() {
     let dims = [2usize, 3, 4];
     let mut rng = ChaCha8Rng::seed_from_u64(8);

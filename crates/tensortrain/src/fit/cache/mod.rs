@@ -112,6 +112,32 @@ pub(crate) fn cache_bytes(rows: usize, bonds: &[usize], modes: &[usize]) -> usiz
         .saturating_mul(8)
 }
 
+/// The worker threads' scratch is released with the cache: it grows to a pass's largest
+/// blocks (the exact solver's `B x P` design block among them), which a long-running
+/// program should not keep after the fit.
+impl Drop for Cache<'_> {
+    fn drop(&mut self) {
+        rayon::broadcast(|_| with_scratch(|ws| *ws = Scratch::default()));
+    }
+}
+
+/// Values of scratch the current pool's threads hold (for tests).
+#[cfg(test)]
+pub(crate) fn scratch_held() -> usize {
+    rayon::broadcast(|_| {
+        with_scratch(|ws| {
+            [
+                &ws.kr, &ws.t, &ws.u, &ws.v, &ws.w, &ws.out, &ws.norms, &ws.other, &ws.design,
+            ]
+            .iter()
+            .map(|v| v.capacity())
+            .sum::<usize>()
+        })
+    })
+    .into_iter()
+    .sum()
+}
+
 impl<'a> Cache<'a> {
     /// Blocks over `train` then `val`, interfaces of `cores` with the centre at core 0.
     pub(crate) fn new(
