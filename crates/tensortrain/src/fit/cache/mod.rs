@@ -70,8 +70,8 @@ pub use solver::{LocalSolver, AUTO_CG_MIN_WEIGHTS, DEFAULT_CG_MAX_ITERS, DEFAULT
 use super::local::Featurizer;
 use crate::tt::Core;
 use block::{
-    forward, gram_into, right_interface, stats_block, stats_len, sum_in_order, times_transpose,
-    values_block, with_scratch, Block, Scratch,
+    contract_right, forward, gram_into, right_interface, stats_block, stats_len, sum_in_order,
+    times_transpose, values_block, with_scratch, Block, Scratch,
 };
 use rayon::prelude::*;
 
@@ -250,48 +250,14 @@ impl<'a> Cache<'a> {
         let (r0, n, m) = (q.r0, q.n, q.r1);
         let r1old = rfac.len() / m;
         let next = &cores[k + 1];
-        let (n2, r2) = (next.n, next.r1);
-        let len = if stats {
-            stats_len(m, r2, m * n2 * r2)
-        } else {
-            0
-        };
-        let tb = self.train_blocks;
         self.grams[k] = None;
-        let skip = self.skip(k + 1, d);
-        let parts: Vec<Vec<f64>> = self
-            .blocks
-            .par_chunks_mut(GROUP)
-            .enumerate()
-            .map(|(g, grp)| {
-                let mut acc = vec![0.0; len];
-                with_scratch(|ws| {
-                    for (i, blk) in grp.iter_mut().enumerate() {
-                        let b = blk.len();
-                        forward(blk, k, &q.data, [r0, n, m], &mut ws.t);
-                        // V = R_k rfac^T: the old core's value at row s is newL_s . V_s.
-                        times_transpose(&blk.iface[k], b, r1old, rfac, m, &mut ws.v);
-                        let (t, v) = (&ws.t[..b * m], &ws.v[..b * m]);
-                        blk.values.fill(0.0);
-                        for a in 0..m {
-                            let (ta, va) = (&t[a * b..(a + 1) * b], &v[a * b..(a + 1) * b]);
-                            for ((o, x), y) in blk.values.iter_mut().zip(ta).zip(va) {
-                                *o += x * y;
-                            }
-                        }
-                        std::mem::swap(&mut blk.iface[k], &mut ws.t);
-                        if stats && g * GROUP + i < tb {
-                            stats_block(blk, ws, k + 1, d, m, n2, r2, &mut acc, skip);
-                        }
-                    }
-                });
-                acc
-            })
-            .collect();
-        self.pending = stats.then(|| {
-            let mut v = sum_in_order(parts, len);
-            self.finish_stats(k + 1, d, m, r2, &mut v);
-            (k + 1, v)
+        self.push_pass(k + 1, d, [m, next.n, next.r1], stats, |blk, ws| {
+            let b = blk.len();
+            forward(blk, k, &q.data, [r0, n, m], &mut ws.t);
+            // V = R_k rfac^T: the old core's value at row s is newL_s . V_s.
+            times_transpose(&blk.iface[k], b, r1old, rfac, m, &mut ws.v);
+            contract_right(&ws.t, Some(&ws.v[..b * m]), b, m, &mut blk.values);
+            std::mem::swap(&mut blk.iface[k], &mut ws.t);
         });
     }
 
@@ -305,15 +271,32 @@ impl<'a> Cache<'a> {
         let m = q.r0;
         let r0old = rfac.len() / m;
         let prev = &cores[k - 1];
-        let (p0, pn) = (prev.r0, prev.n);
+        self.grams[k - 1] = None;
+        self.push_pass(k - 1, d, [prev.r0, prev.n, m], stats, |blk, ws| {
+            let b = blk.len();
+            right_interface(blk, q, k, d, &mut ws.out);
+            // V = L_{k-1} rfac^T: the old core's value at row s is V_s . newR_s.
+            times_transpose(&blk.iface[k - 1], b, r0old, rfac, m, &mut ws.v);
+            contract_right(&ws.out, Some(&ws.v[..b * m]), b, m, &mut blk.values);
+            std::mem::swap(&mut blk.iface[k - 1], &mut ws.out);
+        });
+    }
+
+    /// One pass of a push over every block: `update` rewrites the block's moved interface
+    /// and values, then, when `stats`, the training blocks add the statistics of the new
+    /// centre (ranks and mode `dims`) in the same pass; they become [`Cache::pending`].
+    fn push_pass<F>(&mut self, centre: usize, d: usize, dims: [usize; 3], stats: bool, update: F)
+    where
+        F: Fn(&mut Block, &mut Scratch) + Sync,
+    {
+        let [r0, n, r1] = dims;
         let len = if stats {
-            stats_len(p0, m, p0 * pn * m)
+            stats_len(r0, r1, r0 * n * r1)
         } else {
             0
         };
         let tb = self.train_blocks;
-        self.grams[k - 1] = None;
-        let skip = self.skip(k - 1, d);
+        let skip = self.skip(centre, d);
         let parts: Vec<Vec<f64>> = self
             .blocks
             .par_chunks_mut(GROUP)
@@ -322,20 +305,9 @@ impl<'a> Cache<'a> {
                 let mut acc = vec![0.0; len];
                 with_scratch(|ws| {
                     for (i, blk) in grp.iter_mut().enumerate() {
-                        let b = blk.len();
-                        right_interface(blk, q, k, d, &mut ws.out);
-                        // V = L_{k-1} rfac^T: the old core's value at row s is V_s . newR_s.
-                        times_transpose(&blk.iface[k - 1], b, r0old, rfac, m, &mut ws.v);
-                        for (s, val) in blk.values.iter_mut().enumerate() {
-                            let mut acc_v = 0.0;
-                            for a in 0..m {
-                                acc_v += ws.v[s + b * a] * ws.out[s + b * a];
-                            }
-                            *val = acc_v;
-                        }
-                        std::mem::swap(&mut blk.iface[k - 1], &mut ws.out);
+                        update(blk, ws);
                         if stats && g * GROUP + i < tb {
-                            stats_block(blk, ws, k - 1, d, p0, pn, m, &mut acc, skip);
+                            stats_block(blk, ws, centre, d, r0, n, r1, &mut acc, skip);
                         }
                     }
                 });
@@ -344,8 +316,8 @@ impl<'a> Cache<'a> {
             .collect();
         self.pending = stats.then(|| {
             let mut v = sum_in_order(parts, len);
-            self.finish_stats(k - 1, d, p0, m, &mut v);
-            (k - 1, v)
+            self.finish_stats(centre, d, r0, r1, &mut v);
+            (centre, v)
         });
     }
 
