@@ -111,6 +111,14 @@ fn density_contract_fit_eval_sample() {
         "fit --data {dir}/d.npy --density --basis legendre:4 --bounds 0:1 -o {dir}/m.ttm --json",
     );
     s.ok("fit --data {dir}/d.npy --density --basis legendre:4 --bounds 0:1 -o {dir}/m2.ttm --plot {dir}/curves");
+    // A roughness penalty flattens the density: far above the plain fit's, its
+    // log-likelihood tends to the uniform density's, 0 on [0, 1].
+    let smooth = s.json(
+        "fit --data {dir}/d.npy --density --basis legendre:4 --bounds 0:1 --smoothness 100 \
+         -o {dir}/m3.ttm --json",
+    );
+    let ll = smooth["validation_loglik"].as_f64().unwrap();
+    assert!(ll.abs() < 0.05, "{smooth}");
     for ext in ["svg", "png"] {
         let f = s.path(&format!("curves.{ext}"));
         assert!(
@@ -211,6 +219,12 @@ fn bad_input_is_a_usage_error_that_names_the_problem() {
     );
     s.exits(2, &format!("{fit} --bounds 0:1"), &["outside"]);
     s.exits(2, &format!("{fit} --max-rank 0"), &["--max-rank"]);
+    s.exits(2, &format!("{fit} --smoothness 1e-3"), &["--smoothness", "density fits only"]);
+    s.exits(
+        2,
+        &format!("{fit} --density --smoothness -1"),
+        &["--smoothness", ">= 0"],
+    );
     s.exits(2, &format!("{fit} --loss huber:-1"), &["--loss 'huber:-1'"]);
     s.ok(&format!("{fit} --loss l1 --max-rank 2"));
     // A points file of the wrong width at evaluation.

@@ -133,8 +133,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     None => vec![19, 28, 40],
                 },
             );
-        let mut chosen: Option<(f64, usize, tensortrain::TtFunction)> = None;
-        for &nb in &sizes {
+        let smooths: Vec<f64> = std::env::var("TT_SMOOTH")
+            .ok()
+            .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect())
+            .filter(|v: &Vec<f64>| !v.is_empty())
+            .unwrap_or_else(|| vec![0.0]);
+        let mut chosen: Option<(f64, usize, f64, tensortrain::TtFunction)> = None;
+        for (&nb, &lambda) in sizes
+            .iter()
+            .flat_map(|n| smooths.iter().map(move |l| (n, l)))
+        {
             let degree = env("TT_DEGREE", 3);
             let axis = Axis::basis(BasisKind::BSpline { degree }, -1.05, 1.05, nb)?;
             let dom = Domain::new(vec![axis; d])?;
@@ -142,13 +150,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .max_rank(env("TT_RANK", 8))
                 .density_steps(env("TT_STEPS", 4))
                 .patience(env("TT_PATIENCE", 2))
+                .smoothness(lambda)
                 .seed(seed);
             let (model, rep) = fit_density(&dom, &train, &p, None)?;
+            if std::env::var("TT_VERBOSE").is_ok() {
+                eprintln!(
+                    "{name}: n {nb} lambda {lambda:e}: validation {:.4}, ranks {:?}, {:.1} s",
+                    rep.validation, rep.ranks, rep.seconds
+                );
+            }
             if chosen.as_ref().is_none_or(|c| rep.validation > c.0) {
-                chosen = Some((rep.validation, nb, model));
+                chosen = Some((rep.validation, nb, lambda, model));
             }
         }
-        let (_, nb, model) = chosen.expect("at least one basis size");
+        let (_, nb, lambda, model) = chosen.expect("at least one basis size");
         let ranks = model.ranks().to_vec();
         let tt_ll = Density::from_model(model)?.mean_log_likelihood(&test)?;
         let tt_s = t0.elapsed().as_secs_f64();
@@ -173,7 +188,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let gmm_ll = test.chunks(d).map(|x| g.log_density(x)).sum::<f64>() / ntest as f64;
         let gmm_s = t0.elapsed().as_secs_f64();
         println!(
-            "| {name} | {d} | bspline:{nb} degree {}, {ranks:?} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} |",
+            "| {name} | {d} | bspline:{nb} degree {}, {ranks:?}, lambda {lambda:e} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} |",
             env("TT_DEGREE", 3)
         );
     }

@@ -54,6 +54,12 @@ pub struct FitArgs {
     /// Relative ridge of the least-squares problems (regression).
     #[arg(long, default_value_t = tensortrain::fit::DEFAULT_RIDGE)]
     pub ridge: f64,
+    /// Density only: weight LAMBDA >= 0 of the roughness penalty LAMBDA * int |grad sqrt p|^2
+    /// subtracted from the mean log-likelihood (in squared units of the inputs; try a grid
+    /// such as 1e-4, 1e-3, 1e-2 and keep the best validation log-likelihood). 0 fits by
+    /// maximum likelihood alone.
+    #[arg(long, default_value_t = 0.0)]
+    pub smoothness: f64,
     /// Regression loss: l2 (least squares by ALS), or huber:DELTA or l1, fitted by Adam
     /// from the least-squares model at --max-rank (robust to outliers).
     #[arg(long, default_value = "l2")]
@@ -96,6 +102,7 @@ const FLAGS: &Flags = &[
     ("initial_rank", "--initial-rank"),
     ("validation", "--validation"),
     ("ridge", "--ridge"),
+    ("smoothness", "--smoothness"),
     ("max_sweeps", "--max-sweeps"),
     ("batch", "--batch"),
     ("samples", "--data"),
@@ -319,6 +326,7 @@ pub fn run(a: FitArgs) -> Result<()> {
         .seed(a.seed)
         .validation(a.validation)
         .ridge(a.ridge)
+        .smoothness(a.smoothness)
         .max_sweeps(a.max_sweeps)
         .batch(a.batch);
     let progress = bar(

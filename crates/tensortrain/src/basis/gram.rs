@@ -1,4 +1,5 @@
-//! Gram ("mass") matrices and the closed-form `int F^2` of thesis eq. 2.21.
+//! Gram ("mass") matrices, roughness matrices (Gram matrices of the derivatives) and the
+//! closed-form `int F^2` of thesis eq. 2.21.
 
 use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
@@ -31,6 +32,32 @@ pub fn mass_matrix(axis: &Axis) -> Vec<f64> {
         _ => {
             for (i, w) in axis.weights().into_iter().enumerate() {
                 m[i * n + i] = w;
+            }
+        }
+    }
+    m
+}
+
+/// The `n x n` roughness matrix `S[i, j] = int phi_i' phi_j'` of a basis axis, row-major,
+/// by the same exact rule as [`mass_matrix`] (the products of derivatives have at most the
+/// degree, or frequency, of the products of the functions), so that `int (dF/dx_k)^2` of a
+/// TT is the contraction of eq. 2.21 with `S` on axis `k`. Zero on discrete axes (no
+/// derivative) and on nodal axes (their interpolant's derivative is not penalized).
+pub fn roughness_matrix(axis: &Axis) -> Vec<f64> {
+    let n = axis.len();
+    let mut m = vec![0.0; n * n];
+    if let Axis::Basis(b) = axis {
+        let (xs, ws) = b.product_rule();
+        let mut dphi = vec![0.0; n];
+        for (&x, &w) in xs.iter().zip(&ws) {
+            b.derivative_into(x, &mut dphi);
+            for i in 0..n {
+                let wi = w * dphi[i];
+                if wi != 0.0 {
+                    for j in 0..n {
+                        m[i * n + j] += wi * dphi[j];
+                    }
+                }
             }
         }
     }

@@ -38,10 +38,11 @@
 //! [`projection_nodes`] nodes whose core holds `F` at those nodes, exact there). A fitted
 //! density has an exact continuous sampler as well ([`crate::fit::Density::sample`]).
 
+mod deriv;
 mod eval;
 mod gram;
 
-pub use gram::{mass_matrix, squared_integral};
+pub use gram::{mass_matrix, roughness_matrix, squared_integral};
 
 pub(crate) use eval::{basis_eval_points, basis_point_with};
 
@@ -316,6 +317,19 @@ impl Basis {
     /// The `p + 1` B-splines that may be nonzero at `x` into `local[..=p]`; returns the index
     /// of the first (Cox-de Boor recursion on the span holding `x`).
     fn bspline_local(&self, p: usize, x: f64, local: &mut [f64; MAX_BSPLINE_DEGREE + 1]) -> usize {
+        self.bspline_local_to(p, p, x, local)
+    }
+
+    /// [`Basis::bspline_local`] stopped at degree `depth <= p` on the knot vector of degree
+    /// `p`: `local[..=depth]` holds `N_{i - depth .. i, depth}(x)`, `i` the knot span of `x`
+    /// (the returned first index of degree `p` is `i - p`).
+    fn bspline_local_to(
+        &self,
+        p: usize,
+        depth: usize,
+        x: f64,
+        local: &mut [f64; MAX_BSPLINE_DEGREE + 1],
+    ) -> usize {
         let s = self.spans();
         let u = (x - self.lo) / (self.hi - self.lo) * s as f64;
         // `as` saturates negative and NaN values to 0.
@@ -324,7 +338,7 @@ impl Basis {
         let mut left = [0.0; MAX_BSPLINE_DEGREE + 1];
         let mut right = [0.0; MAX_BSPLINE_DEGREE + 1];
         local[0] = 1.0;
-        for j in 1..=p {
+        for j in 1..=depth {
             left[j] = x - self.knot(p, i + 1 - j);
             right[j] = self.knot(p, i + j) - x;
             let mut saved = 0.0;

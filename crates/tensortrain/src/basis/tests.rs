@@ -65,6 +65,89 @@ fn mass_matrix_matches_quadrature_and_orthonormal_kinds_are_identity() {
 }
 
 #[test]
+fn derivatives_integrate_back_to_the_functions_and_match_differences() {
+    for b in all_kinds() {
+        let n = b.len();
+        let mut d = vec![0.0; n];
+        // Fundamental theorem on [lo, x]: int phi_i' = phi_i(x) - phi_i(lo), by 20-point
+        // Gauss-Legendre on panels that refine the knot spans, so the piecewise
+        // polynomials are smooth on every panel.
+        let panels = 16 * b.spans();
+        let (t, w) = crate::domain::gauss_legendre(20);
+        for end in [panels / 3, panels / 2 + 1, panels] {
+            let x = b.lo() + (b.hi() - b.lo()) * end as f64 / panels as f64;
+            let h = (x - b.lo()) / end as f64;
+            let mut ints = vec![0.0; n];
+            for p in 0..end {
+                let a = b.lo() + p as f64 * h;
+                for (tq, wq) in t.iter().zip(&w) {
+                    b.derivative_into(a + 0.5 * h * (tq + 1.0), &mut d);
+                    for (s, v) in ints.iter_mut().zip(&d) {
+                        *s += 0.5 * h * wq * v;
+                    }
+                }
+            }
+            for (i, s) in ints.iter().enumerate() {
+                let want = b.value(i, x) - b.value(i, b.lo());
+                assert!((s - want).abs() < 1e-10, "{b:?} i={i} x={x}: {s} vs {want}");
+            }
+        }
+        // Central differences inside a span (step 1e-5: truncation about 1e-10 times the
+        // third derivative, rounding about 1e-11).
+        for j in 0..7 {
+            let x = b.lo() + (b.hi() - b.lo()) * (j as f64 + 0.37) / 7.0;
+            b.derivative_into(x, &mut d);
+            let e = 1e-5;
+            for (i, &di) in d.iter().enumerate() {
+                let fd = (b.value(i, x + e) - b.value(i, x - e)) / (2.0 * e);
+                assert!(
+                    (di - fd).abs() < 1e-6 * (1.0 + di.abs()),
+                    "{b:?} i={i} x={x}: {di} vs {fd}"
+                );
+            }
+        }
+    }
+    // Degree-0 splines are piecewise constant: zero derivative.
+    let b0 = Basis::new(BasisKind::BSpline { degree: 0 }, 0.0, 1.0, 3).unwrap();
+    let mut d = vec![1.0; 3];
+    b0.derivative_into(0.4, &mut d);
+    assert_eq!(d, vec![0.0; 3]);
+}
+
+#[test]
+fn roughness_matrix_matches_quadrature_and_is_diagonal_for_fourier() {
+    for b in all_kinds() {
+        let n = b.len();
+        let s = roughness_matrix(&Axis::Basis(b));
+        let deriv = |i: usize, x: f64| {
+            let mut d = vec![0.0; n];
+            b.derivative_into(x, &mut d);
+            d[i]
+        };
+        for i in 0..n {
+            for j in 0..n {
+                let r = reference_integral(&b, |x| deriv(i, x) * deriv(j, x));
+                let tol = 1e-12 * (1.0 + r.abs());
+                assert!((s[i * n + j] - r).abs() < tol, "{b:?} ({i},{j})");
+            }
+        }
+        if b.kind() == BasisKind::Fourier {
+            let l = b.hi() - b.lo();
+            for i in 0..n {
+                for j in 0..n {
+                    let m = i.div_ceil(2) as f64;
+                    let w = 2.0 * std::f64::consts::PI * m / l;
+                    let want = if i == j { w * w } else { 0.0 };
+                    assert!((s[i * n + j] - want).abs() < 1e-11 * (1.0 + want), "({i},{j})");
+                }
+            }
+        }
+    }
+    let disc = roughness_matrix(&Axis::discrete(3).unwrap());
+    assert_eq!(disc, vec![0.0; 9]);
+}
+
+#[test]
 fn eval_into_agrees_with_value_and_bsplines_partition_unity() {
     for b in all_kinds() {
         for q in 0..=40 {

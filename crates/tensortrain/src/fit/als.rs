@@ -215,6 +215,12 @@ pub(crate) fn regress_with(
 ) -> Result<(TtFunction, FitReport)> {
     let start = Instant::now();
     params.validate()?;
+    if params.smoothness > 0.0 {
+        return Err(Error::param(
+            "smoothness",
+            "the roughness penalty applies to density fits only; use ridge for a regression",
+        ));
+    }
     let n = check_points(domain, x)?;
     if y.len() != n {
         return Err(Error::shape(format!(

@@ -6,6 +6,7 @@ use super::{
     at_cap, check_enough, check_memory, check_points, groups, grow, orthogonalize_to_first,
     ranks_of, split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord, META_FIT_KIND,
 };
+use super::smooth::{CentrePenalty, Smoothness};
 use crate::basis::mass_matrix;
 use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
@@ -19,7 +20,7 @@ use std::time::Instant;
 
 /// Row-major inverse of the lower Cholesky factor of the symmetric positive definite
 /// row-major `n x n` matrix `m`.
-fn inverse_cholesky(m: &[f64], n: usize, k: usize) -> Result<Vec<f64>> {
+pub(super) fn inverse_cholesky(m: &[f64], n: usize, k: usize) -> Result<Vec<f64>> {
     let mut l = vec![0.0; n * n];
     for i in 0..n {
         for j in 0..=i {
@@ -117,7 +118,9 @@ fn normalize(v: &mut [f64]) {
     }
 }
 
-/// Ascent steps on core `k` (the centre, unit norm): see the module docs.
+/// Ascent steps on core `k` (the centre, unit norm) of the mean log-likelihood, less the
+/// roughness penalty `pen` if any: see the module docs.
+#[allow(clippy::too_many_arguments)]
 fn ascend(
     feat: &Featurizer,
     cores: &mut [Core],
@@ -125,30 +128,59 @@ fn ascend(
     x: &[f64],
     rows: &[usize],
     p: &FitParams,
+    sm: Option<&Smoothness>,
 ) {
     normalize(&mut cores[k].data);
+    let pen = sm.map(|sm| CentrePenalty::new(sm, cores, k));
+    // The objective and, with a penalty, `(lambda Omega g, lambda g^T Omega g)`.
+    let penalty = |g: &[f64]| -> (f64, Vec<f64>) {
+        match &pen {
+            Some(pen) => {
+                let (q, mut og) = pen.omega(g);
+                og.iter_mut().for_each(|v| *v *= pen.lambda);
+                (pen.lambda * q, og)
+            }
+            None => (0.0, Vec::new()),
+        }
+    };
     let mut g = cores[k].data.clone();
-    let (mut ll, mut v) = pass(feat, cores, k, x, rows, p.batch, &g, true);
-    if !ll.is_finite() {
+    let (ll, mut v) = pass(feat, cores, k, x, rows, p.batch, &g, true);
+    let (mut q, mut og) = penalty(&g);
+    let mut obj = ll - q;
+    if !obj.is_finite() {
         return;
     }
     for _ in 0..p.density_steps {
-        let mut cand = v.clone();
+        // The fixed point of the stationarity condition `v - lambda Omega g = mu g`.
+        let mut cand: Vec<f64> = if og.is_empty() {
+            v.clone()
+        } else {
+            v.iter().zip(&og).map(|(a, b)| a - b).collect()
+        };
         normalize(&mut cand);
-        let (mut lc, _) = pass(feat, cores, k, x, rows, p.batch, &cand, false);
-        if lc.is_nan() || lc <= ll {
-            // Projected gradient 2 (v - g) (g . v = 1 on the sphere), with backtracking.
+        let score = |c: &[f64]| pass(feat, cores, k, x, rows, p.batch, c, false).0 - penalty(c).0;
+        let mut oc = score(&cand);
+        if oc.is_nan() || oc <= obj {
+            // Projected gradient 2 (v - g) - 2 lambda (Omega g - q g) (g . v = 1 on the
+            // sphere), with backtracking.
             let mut eta = 0.5;
             let mut ok = false;
             for _ in 0..6 {
-                cand = g
-                    .iter()
-                    .zip(&v)
-                    .map(|(gi, vi)| gi + eta * 2.0 * (vi - gi))
-                    .collect();
+                cand = if og.is_empty() {
+                    g.iter()
+                        .zip(&v)
+                        .map(|(gi, vi)| gi + eta * 2.0 * (vi - gi))
+                        .collect()
+                } else {
+                    g.iter()
+                        .zip(&v)
+                        .zip(&og)
+                        .map(|((gi, vi), oi)| gi + eta * 2.0 * ((vi - gi) - (oi - q * gi)))
+                        .collect()
+                };
                 normalize(&mut cand);
-                lc = pass(feat, cores, k, x, rows, p.batch, &cand, false).0;
-                if lc > ll {
+                oc = score(&cand);
+                if oc > obj {
                     ok = true;
                     break;
                 }
@@ -158,17 +190,39 @@ fn ascend(
                 break;
             }
         }
-        let gain = lc - ll;
+        let gain = oc - obj;
         g = cand;
         cores[k].data.copy_from_slice(&g);
         let r = pass(feat, cores, k, x, rows, p.batch, &g, true);
-        ll = r.0;
         v = r.1;
-        if gain < 1e-12 * ll.abs().max(1.0) {
+        (q, og) = penalty(&g);
+        obj = r.0 - q;
+        if gain < 1e-12 * obj.abs().max(1.0) {
             break;
         }
     }
     cores[k].data.copy_from_slice(&g);
+}
+
+/// Maps cores on the orthonormal features `psi = T phi` to weights of the basis `phi`
+/// (`W[a, i, b] = sum_j T[j, i] G[a, j, b]`).
+pub(super) fn to_basis_weights(cores: &mut [Core], transform: &[Option<Vec<f64>>]) {
+    for (c, t) in cores.iter_mut().zip(transform) {
+        if let Some(t) = t {
+            let (r0, nk, r1) = (c.r0, c.n, c.r1);
+            let mut out = vec![0.0; c.data.len()];
+            for b in 0..r1 {
+                for i in 0..nk {
+                    for a in 0..r0 {
+                        out[a + r0 * (i + nk * b)] = (0..nk)
+                            .map(|j| t[j * nk + i] * c.data[a + r0 * (j + nk * b)])
+                            .sum();
+                    }
+                }
+            }
+            c.data = out;
+        }
+    }
 }
 
 /// Mean log-likelihood of the cores (centre at 0, orthonormal features) on `rows`.
@@ -255,6 +309,8 @@ pub fn fit_density(
             c
         })
         .collect();
+    let smooth = (params.smoothness > 0.0)
+        .then(|| Smoothness::new(domain, &transform, params.smoothness));
     let feat = Featurizer::new(domain, transform.clone());
     let caps = rank_caps(&modes, params.max_rank);
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
@@ -268,19 +324,19 @@ pub fn fit_density(
     let mut best: Option<(f64, f64, Vec<Core>)> = None;
     let stop = loop {
         for k in 0..d {
-            ascend(&feat, &mut cores, k, x, &train, params);
+            ascend(&feat, &mut cores, k, x, &train, params, smooth.as_ref());
             if k + 1 < d {
                 move_right(&mut cores, k);
             }
         }
         for k in (1..d).rev() {
             if k + 1 < d {
-                ascend(&feat, &mut cores, k, x, &train, params);
+                ascend(&feat, &mut cores, k, x, &train, params, smooth.as_ref());
             }
             move_left(&mut cores, k);
         }
         if d > 1 {
-            ascend(&feat, &mut cores, 0, x, &train, params);
+            ascend(&feat, &mut cores, 0, x, &train, params, smooth.as_ref());
         }
         let tr = loglik(&feat, &cores, x, &train, params.batch);
         let va = if val.is_empty() {
@@ -322,22 +378,7 @@ pub fn fit_density(
     })?;
     // Z = ||G_0||^2 with the centre at 0: scale to Z = 1, then map psi -> phi weights.
     normalize(&mut cores[0].data);
-    for (k, c) in cores.iter_mut().enumerate() {
-        if let Some(t) = &transform[k] {
-            let (r0, nk, r1) = (c.r0, c.n, c.r1);
-            let mut out = vec![0.0; c.data.len()];
-            for b in 0..r1 {
-                for i in 0..nk {
-                    for a in 0..r0 {
-                        out[a + r0 * (i + nk * b)] = (0..nk)
-                            .map(|j| t[j * nk + i] * c.data[a + r0 * (j + nk * b)])
-                            .sum();
-                    }
-                }
-            }
-            c.data = out;
-        }
-    }
+    to_basis_weights(&mut cores, &transform);
     let tt = TensorTrain::from_cores(cores)?;
     let mut model = TtFunction::new(tt, domain.clone())?;
     model.set_meta(META_FIT_KIND, "density")?;

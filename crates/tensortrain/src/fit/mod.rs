@@ -49,7 +49,12 @@
 //! [`FitParams::density_steps`] Riemannian ascent steps per core: the fixed-point step
 //! `g <- normalize(mean_s A[s, :] / (A[s, :] . g))` (the stationarity condition of the
 //! Lagrangian) when it increases the likelihood, otherwise a projected gradient step with
-//! backtracking. The weights are mapped back to the basis `phi` and scaled so that `Z = 1`;
+//! backtracking. With [`FitParams::smoothness`] `lambda > 0` the local objective is the
+//! penalized likelihood `mean_s log (A[s, :] . g)^2 - lambda g^T Omega g`, `g^T Omega g =
+//! int |grad F|^2 / int F^2` (Good and Gaskins' roughness penalty, a quadratic form of the
+//! centre, see `smooth.rs`), and the fixed-point step becomes `normalize(v - lambda Omega g)`;
+//! the reported and validated scores stay the plain log-likelihood, so `lambda` can be
+//! chosen on the validation split. The weights are mapped back to the basis `phi` and scaled so that `Z = 1`;
 //! the model's metadata says `fit.kind = density`. [`Density::sample`] draws from it
 //! exactly: sequential conditionals (thesis Algorithm 1) that are quadratic forms in
 //! `phi(x_k)`, inverted through their exact CDF.
@@ -95,6 +100,7 @@ mod density;
 mod draw;
 mod local;
 mod params;
+mod smooth;
 mod stop;
 
 pub use adam::{

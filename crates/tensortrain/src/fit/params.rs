@@ -54,6 +54,12 @@ pub struct FitParams {
     pub batch: usize,
     /// Density only: ascent steps per core visit (>= 1).
     pub density_steps: usize,
+    /// Density only: the weight `lambda >= 0` of the roughness penalty
+    /// `lambda int |grad F|^2 / int F^2 = lambda int |grad sqrt(p)|^2` subtracted from the
+    /// mean log-likelihood (Good and Gaskins' penalty: a quarter of `p`'s Fisher
+    /// information), in squared units of the inputs; 0 (the default) fits by maximum
+    /// likelihood alone. Discrete axes are not penalized.
+    pub smoothness: f64,
     /// Seed of the split and the initial cores: the same seed gives the same model bytes
     /// with any thread count.
     pub seed: u64,
@@ -76,6 +82,7 @@ impl Default for FitParams {
             tolerance: DEFAULT_TOLERANCE,
             batch: DEFAULT_BATCH,
             density_steps: DEFAULT_DENSITY_STEPS,
+            smoothness: 0.0,
             seed: 0,
             solver: LocalSolver::Auto,
         }
@@ -93,6 +100,7 @@ setters!(FitParams {
     tolerance: f64,
     batch: usize,
     density_steps: usize,
+    smoothness: f64,
     seed: u64,
     solver: LocalSolver,
 });
@@ -153,6 +161,12 @@ impl FitParams {
         }
         if self.density_steps == 0 {
             return Err(Error::param("density_steps", "must be at least 1"));
+        }
+        if !(self.smoothness.is_finite() && self.smoothness >= 0.0) {
+            return Err(Error::param(
+                "smoothness",
+                format!("must be finite and >= 0, got {}", self.smoothness),
+            ));
         }
         self.solver.validate()
     }
