@@ -138,7 +138,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect())
             .filter(|v: &Vec<f64>| !v.is_empty())
             .unwrap_or_else(|| vec![0.0]);
-        let mut chosen: Option<(f64, usize, f64, tensortrain::TtFunction)> = None;
+        let mut chosen: Option<(f64, usize, f64, tensortrain::TtFunction, usize)> = None;
         for (&nb, &lambda) in sizes
             .iter()
             .flat_map(|n| smooths.iter().map(move |l| (n, l)))
@@ -150,6 +150,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .max_rank(env("TT_RANK", 8))
                 .density_steps(env("TT_STEPS", 4))
                 .patience(env("TT_PATIENCE", 2))
+                .max_sweeps(env("TT_SWEEPS", 40))
                 .smoothness(lambda)
                 .seed(seed);
             let (model, rep) = fit_density(&dom, &train, &p, None)?;
@@ -160,10 +161,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 );
             }
             if chosen.as_ref().is_none_or(|c| rep.validation > c.0) {
-                chosen = Some((rep.validation, nb, lambda, model));
+                // The sweep that gave the best validation score (the model kept).
+                let best = rep
+                    .history
+                    .iter()
+                    .position(|h| h.validation == rep.validation)
+                    .map_or(rep.sweeps, |i| i + 1);
+                chosen = Some((rep.validation, nb, lambda, model, best));
             }
         }
-        let (_, nb, lambda, model) = chosen.expect("at least one basis size");
+        let (_, nb, lambda, mut model, sweeps) = chosen.expect("at least one basis size");
+        if env("TT_REFIT", 1) == 1 {
+            // The chosen basis size, penalty, ranks and sweep count, refitted on all the
+            // training samples (the GMM, too, is fitted on all of them).
+            let r = model.ranks().iter().copied().max().unwrap_or(1);
+            let axis = Axis::basis(
+                BasisKind::BSpline {
+                    degree: env("TT_DEGREE", 3),
+                },
+                -1.05,
+                1.05,
+                nb,
+            )?;
+            let dom = Domain::new(vec![axis; d])?;
+            let p = FitParams::default()
+                .max_rank(r)
+                .initial_rank(r)
+                .validation(0.0)
+                .max_sweeps(sweeps)
+                .density_steps(env("TT_STEPS", 4))
+                .smoothness(lambda)
+                .seed(seed);
+            model = fit_density(&dom, &train, &p, None)?.0;
+        }
         let ranks = model.ranks().to_vec();
         let tt_ll = Density::from_model(model)?.mean_log_likelihood(&test)?;
         let tt_s = t0.elapsed().as_secs_f64();

@@ -151,11 +151,14 @@ fn ascend(
         return;
     }
     for _ in 0..p.density_steps {
-        // The fixed point of the stationarity condition `v - lambda Omega g = mu g`.
-        let mut cand: Vec<f64> = if og.is_empty() {
-            v.clone()
-        } else {
-            v.iter().zip(&og).map(|(a, b)| a - b).collect()
+        // The fixed point of the stationarity condition `v = (mu I + lambda Omega) g`,
+        // `mu = 1 - lambda g^T Omega g` (from `g . v = 1`), solved for `g` with the current
+        // `mu` (kept at least 1/2): the penalty damps the rough components of `v`.
+        let mut cand: Vec<f64> = match &pen {
+            None => v.clone(),
+            Some(pen) => pen
+                .solve_shifted(&v, (1.0 - q).max(0.5))
+                .unwrap_or_else(|| v.iter().zip(&og).map(|(a, b)| a - b).collect()),
         };
         normalize(&mut cand);
         let score = |c: &[f64]| pass(feat, cores, k, x, rows, p.batch, c, false).0 - penalty(c).0;

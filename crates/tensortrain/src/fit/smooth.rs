@@ -16,6 +16,7 @@
 //! (likewise `E_R` from the right). Applying `Omega` costs `O(r^2 n (2 r + n))`, nothing
 //! beside the likelihood's pass over the samples.
 
+use super::cache::Kron;
 use crate::basis::roughness_matrix;
 use crate::domain::Domain;
 use crate::tt::Core;
@@ -164,6 +165,14 @@ impl<'a> CentrePenalty<'a> {
             dk: &sm.d[k],
             shape: [c.r0, c.n, c.r1],
         }
+    }
+
+    /// `(mu I + lambda Omega)^{-1} v` (a Kronecker sum: exact through the eigenvectors of
+    /// `E_L`, `D_k` and `E_R`), or `None` if an eigendecomposition fails.
+    pub(super) fn solve_shifted(&self, v: &[f64], mu: f64) -> Option<Vec<f64>> {
+        Kron::sum(&self.el, self.dk, &self.er, self.shape, mu, self.lambda)
+            .ok()
+            .map(|k| k.apply(v))
     }
 
     /// `(g^T Omega g, Omega g)`.

@@ -12,7 +12,52 @@ pub(crate) struct Kron {
     inv: Vec<f64>,
 }
 
+/// Eigenvectors (column-major) and eigenvalues of the symmetric `w x w` matrix `f`.
+fn eigen(f: &[f64], w: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+    let mat = Mat::<f64>::from_fn(w, w, |i, j| f[i + w * j]);
+    let e = mat.self_adjoint_eigen(Side::Lower).map_err(|e| {
+        Error::Linalg(format!(
+            "eigendecomposition of a Kronecker factor: {e:?}"
+        ))
+    })?;
+    let u = (0..w * w).map(|t| e.U()[(t % w, t / w)]).collect();
+    let ev = (0..w).map(|i| e.S()[i]).collect();
+    Ok((u, ev))
+}
+
 impl Kron {
+    /// `(mu I + lambda (F_L (+) F_phi (+) F_R))^{-1}` for the Kronecker sum
+    /// `F_L (x) I (x) I + I (x) F_phi (x) I + I (x) I (x) F_R` of three symmetric positive
+    /// semi-definite factors (`mu > 0`, `lambda >= 0`).
+    pub(crate) fn sum(
+        fl: &[f64],
+        fp: &[f64],
+        fr: &[f64],
+        dims: [usize; 3],
+        mu: f64,
+        lambda: f64,
+    ) -> Result<Kron> {
+        let mut u: [Vec<f64>; 3] = Default::default();
+        let mut ev: [Vec<f64>; 3] = Default::default();
+        for (m, f) in [fl, fp, fr].into_iter().enumerate() {
+            let (um, e) = eigen(f, dims[m])?;
+            u[m] = um;
+            ev[m] = e.into_iter().map(|v| v.max(0.0)).collect();
+        }
+        crate::linalg::clear_avx_upper();
+        let [r0, n, r1] = dims;
+        let mut inv = vec![0.0; r0 * n * r1];
+        for b in 0..r1 {
+            for i in 0..n {
+                for a in 0..r0 {
+                    inv[a + r0 * (i + n * b)] =
+                        1.0 / (mu + lambda * (ev[0][a] + ev[1][i] + ev[2][b]));
+                }
+            }
+        }
+        Ok(Kron { dims, u, inv })
+    }
+
     pub(crate) fn new(
         fl: &[f64],
         fp: &[f64],
@@ -24,15 +69,9 @@ impl Kron {
         let mut u: [Vec<f64>; 3] = Default::default();
         let mut ev: [Vec<f64>; 3] = Default::default();
         for (m, f) in [fl, fp, fr].into_iter().enumerate() {
-            let w = dims[m];
-            let mat = Mat::<f64>::from_fn(w, w, |i, j| f[i + w * j]);
-            let e = mat.self_adjoint_eigen(Side::Lower).map_err(|e| {
-                Error::Linalg(format!(
-                    "eigendecomposition of a preconditioner factor: {e:?}"
-                ))
-            })?;
-            u[m] = (0..w * w).map(|t| e.U()[(t % w, t / w)]).collect();
-            ev[m] = (0..w).map(|i| e.S()[i].max(0.0)).collect();
+            let (um, e) = eigen(f, dims[m])?;
+            u[m] = um;
+            ev[m] = e.into_iter().map(|v| v.max(0.0)).collect();
         }
         crate::linalg::clear_avx_upper();
         let [r0, n, r1] = dims;
