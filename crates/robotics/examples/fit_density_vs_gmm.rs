@@ -5,10 +5,16 @@
 //!
 //! `cargo run --release -p tt-robotics --example fit_density_vs_gmm -- [train] [test] [seed]`
 //! (defaults 4000, 4000, 1). Environment knobs: `TT_NS` (the numbers of B-spline functions
-//! per axis tried, chosen by validation log-likelihood, default `19,28,40`; `TT_N` for one),
-//! `TT_RANK` (largest rank, 8), `TT_STEPS` (ascent steps per core, 4), `TT_PATIENCE` (2),
-//! `GMM_KMAX` (largest number of components tried, 20), `TT_DEGREE` (the B-splines' degree,
-//! 3), `CASES` (a comma-separated subset of the densities' names, e.g. `banana`).
+//! per axis tried, default `40,56`; `TT_N` for one) and `TT_SMOOTH` (the roughness
+//! penalties `lambda` tried, default `1e-4,1e-3`; `0` for plain maximum likelihood): every
+//! pair is fitted and the best validation log-likelihood is kept; `TT_RANK` (largest rank,
+//! 24), `TT_SWEEPS` (most sweeps, 150), `TT_STEPS` (ascent steps per core, 4),
+//! `TT_PATIENCE` (2), `TT_REFIT` (1: refit the chosen basis size, penalty, ranks and sweep
+//! count on all the training samples, as the GMM uses all of them; 0: keep the model fitted
+//! on 80%), `TT_DEGREE` (the B-splines' degree, 3), `TT_VERBOSE` (print every fit tried),
+//! `GMM_KMAX` (largest number of components tried, 20), `CASES` (a comma-separated subset
+//! of the densities' names, e.g. `banana`). The last column is the true density's mean
+//! log-likelihood on the same test samples, where it is known in closed form.
 //!
 //! Densities (all inside `[-1, 1]^d`, so the TT's box `[-1.05, 1.05]^d` holds every sample):
 //! - `ring` (2-D): angle uniform, radius uniform on `[0.7, 0.9]`;
@@ -72,6 +78,46 @@ fn arcs(r: &mut ChaCha8Rng, out: &mut Vec<f64>) {
 
 type Sampler = fn(&mut ChaCha8Rng, &mut Vec<f64>);
 
+fn ln_normal(v: f64, s: f64) -> f64 {
+    -0.5 * (v / s).powi(2) - (s * std::f64::consts::TAU.sqrt()).ln()
+}
+
+/// True `log p` of a 2-D part at `x` (`accept`: the twisted Gaussian's share of draws
+/// inside the box).
+type LogDensity = fn(&[f64], f64) -> f64;
+
+fn ring_log_p(_: &[f64], _: f64) -> f64 {
+    -(std::f64::consts::PI * (0.9f64.powi(2) - 0.7f64.powi(2))).ln()
+}
+
+fn banana_log_p(_: &[f64], _: f64) -> f64 {
+    -(1.8f64 * 0.16).ln()
+}
+
+fn twisted_log_p(x: &[f64], accept: f64) -> f64 {
+    let (x0, x1) = (x[0], x[1]);
+    ln_normal(x0, 0.35) + ln_normal(x1 - 1.2 * (x0 * x0 - 0.35 * 0.35), 0.08) - accept.ln()
+}
+
+/// One 2-D factor of a test density: its sampler and, where known in closed form, its
+/// `log p` (not for the arcs, whose two bands overlap).
+struct Part(Sampler, Option<LogDensity>);
+
+/// The twisted Gaussian's share of untruncated draws inside `[-1, 1]^2` (Monte Carlo,
+/// `10^6` draws: standard error below `10^-4`).
+fn twisted_acceptance() -> f64 {
+    let mut r = ChaCha8Rng::seed_from_u64(77);
+    let n = 1_000_000;
+    let inside = (0..n)
+        .filter(|_| {
+            let x0 = 0.35 * normal(&mut r);
+            let x1 = 1.2 * (x0 * x0 - 0.35 * 0.35) + 0.08 * normal(&mut r);
+            x0.abs() <= 1.0 && x1.abs() <= 1.0
+        })
+        .count();
+    inside as f64 / n as f64
+}
+
 fn draw(parts: &[Sampler], n: usize, seed: u64) -> Vec<f64> {
     let mut r = ChaCha8Rng::seed_from_u64(seed);
     let mut x = Vec::new();
@@ -91,17 +137,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ntrain = args.first().copied().unwrap_or(4000);
     let ntest = args.get(1).copied().unwrap_or(4000);
     let seed = args.get(2).copied().unwrap_or(1) as u64;
-    let cases: [(&str, Vec<Sampler>); 5] = [
-        ("ring", vec![ring]),
-        ("banana", vec![banana]),
-        ("arcs", vec![arcs]),
-        ("ring x banana", vec![ring, banana]),
-        ("twisted gaussian", vec![twisted_gaussian]),
+    let ring_part = || Part(ring, Some(ring_log_p));
+    let banana_part = || Part(banana, Some(banana_log_p));
+    let cases: [(&str, Vec<Part>); 5] = [
+        ("ring", vec![ring_part()]),
+        ("banana", vec![banana_part()]),
+        ("arcs", vec![Part(arcs, None)]),
+        ("ring x banana", vec![ring_part(), banana_part()]),
+        (
+            "twisted gaussian",
+            vec![Part(twisted_gaussian, Some(twisted_log_p))],
+        ),
     ];
     println!(
-        "| density | d | TT basis, ranks | TT test loglik | TT s | GMM k (BIC) | GMM test loglik | GMM s |"
+        "| density | d | TT basis, ranks | TT test loglik | TT s | GMM k (BIC) | GMM test loglik | GMM s | true test loglik |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let accept = twisted_acceptance();
     let only: Option<Vec<String>> = std::env::var("CASES")
         .ok()
         .map(|s| s.split(',').map(|t| t.trim().to_string()).collect());
@@ -110,18 +162,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             continue;
         }
         let d = 2 * parts.len();
-        let train = draw(&parts, ntrain, seed);
-        let test = draw(&parts, ntest, seed + 1000);
+        let samplers: Vec<Sampler> = parts.iter().map(|p| p.0).collect();
+        let train = draw(&samplers, ntrain, seed);
+        let test = draw(&samplers, ntest, seed + 1000);
         let env = |k: &str, v: usize| {
             std::env::var(k)
                 .ok()
                 .and_then(|s| s.parse().ok())
                 .unwrap_or(v)
         };
-        // TT: B-splines (cubic unless TT_DEGREE) on equal spans, ranks grown up to TT_RANK (8); the number of
-        // splines chosen from TT_NS (default 19, 28, 40) by the fit's own validation
-        // log-likelihood (its 20% hold-out of the training samples, never the test set),
-        // as the GMM's k is chosen by BIC. The time counts every fit tried.
+        // TT: B-splines (cubic unless TT_DEGREE) on equal spans, ranks grown up to TT_RANK;
+        // the number of splines (TT_NS) and the penalty (TT_SMOOTH) chosen by the fit's own
+        // validation log-likelihood (its 20% hold-out of the training samples, never the
+        // test set), as the GMM's k is chosen by BIC. The time counts every fit tried and
+        // the refit.
         let t0 = Instant::now();
         let sizes: Vec<usize> = std::env::var("TT_NS")
             .ok()
@@ -130,14 +184,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap_or_else(
                 || match std::env::var("TT_N").ok().and_then(|s| s.parse().ok()) {
                     Some(n) => vec![n],
-                    None => vec![19, 28, 40],
+                    None => vec![40, 56],
                 },
             );
         let smooths: Vec<f64> = std::env::var("TT_SMOOTH")
             .ok()
             .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect())
             .filter(|v: &Vec<f64>| !v.is_empty())
-            .unwrap_or_else(|| vec![0.0]);
+            .unwrap_or_else(|| vec![1e-4, 1e-3]);
         let mut chosen: Option<(f64, usize, f64, tensortrain::TtFunction, usize)> = None;
         for (&nb, &lambda) in sizes
             .iter()
@@ -147,10 +201,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let axis = Axis::basis(BasisKind::BSpline { degree }, -1.05, 1.05, nb)?;
             let dom = Domain::new(vec![axis; d])?;
             let p = FitParams::default()
-                .max_rank(env("TT_RANK", 8))
+                .max_rank(env("TT_RANK", 24))
                 .density_steps(env("TT_STEPS", 4))
                 .patience(env("TT_PATIENCE", 2))
-                .max_sweeps(env("TT_SWEEPS", 40))
+                .max_sweeps(env("TT_SWEEPS", 150))
                 .smoothness(lambda)
                 .seed(seed);
             let (model, rep) = fit_density(&dom, &train, &p, None)?;
@@ -217,8 +271,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (_, k, g) = best.expect("k = 1 ran");
         let gmm_ll = test.chunks(d).map(|x| g.log_density(x)).sum::<f64>() / ntest as f64;
         let gmm_s = t0.elapsed().as_secs_f64();
+        // The true density's mean log-likelihood on the same test samples (a product of the
+        // parts' densities), where every part's is known.
+        let truth = test
+            .chunks(d)
+            .map(|x| {
+                parts
+                    .iter()
+                    .zip(x.chunks(2))
+                    .map(|(p, xp)| p.1.map(|f| f(xp, accept)))
+                    .sum::<Option<f64>>()
+            })
+            .sum::<Option<f64>>()
+            .map_or("-".to_string(), |s| format!("{:.3}", s / ntest as f64));
         println!(
-            "| {name} | {d} | bspline:{nb} degree {}, {ranks:?}, lambda {lambda:e} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} |",
+            "| {name} | {d} | bspline:{nb} degree {}, {ranks:?}, lambda {lambda:e} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} | {truth} |",
             env("TT_DEGREE", 3)
         );
     }

@@ -15,6 +15,7 @@
 mod demo;
 mod em;
 mod special;
+mod spd;
 pub mod vb;
 
 pub use demo::{insertion_demonstrations, DemoParams, Demonstrations, UnitBox};
