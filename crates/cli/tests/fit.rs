@@ -219,7 +219,11 @@ fn bad_input_is_a_usage_error_that_names_the_problem() {
     );
     s.exits(2, &format!("{fit} --bounds 0:1"), &["outside"]);
     s.exits(2, &format!("{fit} --max-rank 0"), &["--max-rank"]);
-    s.exits(2, &format!("{fit} --smoothness 1e-3"), &["--smoothness", "density fits only"]);
+    s.exits(
+        2,
+        &format!("{fit} --smoothness 1e-3"),
+        &["--smoothness", "density fits only"],
+    );
     s.exits(
         2,
         &format!("{fit} --density --smoothness -1"),

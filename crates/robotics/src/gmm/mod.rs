@@ -14,8 +14,8 @@
 
 mod demo;
 mod em;
-mod special;
 mod spd;
+mod special;
 pub mod vb;
 
 pub use demo::{insertion_demonstrations, DemoParams, Demonstrations, UnitBox};

@@ -1,7 +1,12 @@
 //! Dense symmetric positive definite helpers of the variational Bayesian mixture
 //! (row-major `d x d` matrices; `d` is a point's dimension, small).
 
-pub(super) fn weighted_mean(points: &[f64], d: usize, w: impl Fn(usize) -> f64, total: f64) -> Vec<f64> {
+pub(super) fn weighted_mean(
+    points: &[f64],
+    d: usize,
+    w: impl Fn(usize) -> f64,
+    total: f64,
+) -> Vec<f64> {
     let mut mu = vec![0.0; d];
     for (i, x) in points.chunks_exact(d).enumerate() {
         let wi = w(i);

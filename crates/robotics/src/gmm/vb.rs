@@ -48,7 +48,8 @@
 
 use super::em::{dist2, kmeans_pp};
 use super::spd::{
-    cholesky, ln_det_chol, quad_form, scatter, spd_inverse, symmetrize, trace_product, weighted_mean,
+    cholesky, ln_det_chol, quad_form, scatter, spd_inverse, symmetrize, trace_product,
+    weighted_mean,
 };
 use super::special::{digamma, ln_beta, ln_gamma};
 use super::{Gaussian, Gmm};

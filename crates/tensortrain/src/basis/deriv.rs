@@ -85,12 +85,12 @@ impl Basis {
                     }
                 };
                 let pf = p as f64;
-                for m in first..=first + p {
+                for (m, o) in out.iter_mut().enumerate().skip(first).take(p + 1) {
                     let g0 = self.knot(p, m + p) - self.knot(p, m);
                     let g1 = self.knot(p, m + p + 1) - self.knot(p, m + 1);
                     let a = if g0 > 0.0 { lower(m) / g0 } else { 0.0 };
                     let b = if g1 > 0.0 { lower(m + 1) / g1 } else { 0.0 };
-                    out[m] = pf * (a - b);
+                    *o = pf * (a - b);
                 }
             }
         }

@@ -138,7 +138,10 @@ fn roughness_matrix_matches_quadrature_and_is_diagonal_for_fourier() {
                     let m = i.div_ceil(2) as f64;
                     let w = 2.0 * std::f64::consts::PI * m / l;
                     let want = if i == j { w * w } else { 0.0 };
-                    assert!((s[i * n + j] - want).abs() < 1e-11 * (1.0 + want), "({i},{j})");
+                    assert!(
+                        (s[i * n + j] - want).abs() < 1e-11 * (1.0 + want),
+                        "({i},{j})"
+                    );
                 }
             }
         }

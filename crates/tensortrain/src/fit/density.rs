@@ -2,11 +2,11 @@
 //! [`crate::fit`]), and [`Density`], a fitted density ready to evaluate and sample.
 
 use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
+use super::smooth::{CentrePenalty, Smoothness};
 use super::{
     at_cap, check_enough, check_memory, check_points, groups, grow, orthogonalize_to_first,
     ranks_of, split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord, META_FIT_KIND,
 };
-use super::smooth::{CentrePenalty, Smoothness};
 use crate::basis::mass_matrix;
 use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
@@ -312,8 +312,8 @@ pub fn fit_density(
             c
         })
         .collect();
-    let smooth = (params.smoothness > 0.0)
-        .then(|| Smoothness::new(domain, &transform, params.smoothness));
+    let smooth =
+        (params.smoothness > 0.0).then(|| Smoothness::new(domain, &transform, params.smoothness));
     let feat = Featurizer::new(domain, transform.clone());
     let caps = rank_caps(&modes, params.max_rank);
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);

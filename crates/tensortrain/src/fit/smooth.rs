@@ -54,8 +54,7 @@ impl Smoothness {
                         let mut out = vec![0.0; n * n];
                         for i in 0..n {
                             for l in 0..n {
-                                out[i * n + l] =
-                                    (0..n).map(|m| ts[i * n + m] * t[l * n + m]).sum();
+                                out[i * n + l] = (0..n).map(|m| ts[i * n + m] * t[l * n + m]).sum();
                             }
                         }
                         out
@@ -288,8 +287,11 @@ mod tests {
 
     #[test]
     fn the_penalty_smooths_the_fit_and_a_huge_one_gives_the_uniform_density() {
-        let dom =
-            Domain::new(vec![Axis::basis(BasisKind::Legendre, 0.0, 1.0, 10).unwrap(); 2]).unwrap();
+        let dom = Domain::new(vec![
+            Axis::basis(BasisKind::Legendre, 0.0, 1.0, 10).unwrap();
+            2
+        ])
+        .unwrap();
         let x = bumps(1500, 3);
         let mut last = f64::INFINITY;
         for lambda in [0.0, 1e-3, 1e-2] {
@@ -297,7 +299,10 @@ mod tests {
             let (m, rep) = fit_density(&dom, &x, &p, None).unwrap();
             let (z, rough) = dense_roughness(m.tt(), &dom);
             let fisher = rough / z;
-            assert!(fisher < last, "lambda {lambda}: {fisher} after {last} ({rep})");
+            assert!(
+                fisher < last,
+                "lambda {lambda}: {fisher} after {last} ({rep})"
+            );
             last = fisher;
         }
         // lambda = 1e4: F is constant to about 1/lambda, p uniform on the unit square.

@@ -2,8 +2,8 @@
 
 use super::FitArgs;
 use crate::plot::{Figure, Shading, Stroke, PALETTE};
-use tensortrain::fit::holdout;
 use anyhow::Result;
+use tensortrain::fit::holdout;
 use tensortrain::func::expr::Expr;
 
 /// The learning curves and, for one input variable, the model over the data.

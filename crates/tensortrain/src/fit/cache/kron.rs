@@ -15,11 +15,9 @@ pub(crate) struct Kron {
 /// Eigenvectors (column-major) and eigenvalues of the symmetric `w x w` matrix `f`.
 fn eigen(f: &[f64], w: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     let mat = Mat::<f64>::from_fn(w, w, |i, j| f[i + w * j]);
-    let e = mat.self_adjoint_eigen(Side::Lower).map_err(|e| {
-        Error::Linalg(format!(
-            "eigendecomposition of a Kronecker factor: {e:?}"
-        ))
-    })?;
+    let e = mat
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| Error::Linalg(format!("eigendecomposition of a Kronecker factor: {e:?}")))?;
     let u = (0..w * w).map(|t| e.U()[(t % w, t / w)]).collect();
     let ev = (0..w).map(|i| e.S()[i]).collect();
     Ok((u, ev))
