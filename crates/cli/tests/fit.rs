@@ -119,6 +119,20 @@ fn density_contract_fit_eval_sample() {
     );
     let ll = smooth["validation_loglik"].as_f64().unwrap();
     assert!(ll.abs() < 0.05, "{smooth}");
+    assert_eq!(smooth["smoothness"], serde_json::json!(100.0));
+    // `auto` keeps the best of four penalties on the validation split: at least as good as
+    // the plain fit (lambda = 0 is one of them).
+    let auto = s.json(
+        "fit --data {dir}/d.npy --density --basis legendre:4 --bounds 0:1 --smoothness auto \
+         -o {dir}/m4.ttm --json",
+    );
+    let (va, v0) = (
+        auto["validation_loglik"].as_f64().unwrap(),
+        j["validation_loglik"].as_f64().unwrap(),
+    );
+    assert!(va >= v0, "{auto} vs {j}");
+    let lam = auto["smoothness"].as_f64().unwrap();
+    assert!([0.0, 0.25e-4, 0.25e-3, 0.25e-2].contains(&lam), "{auto}");
     for ext in ["svg", "png"] {
         let f = s.path(&format!("curves.{ext}"));
         assert!(

@@ -11,11 +11,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tensortrain::basis::BasisKind;
 use tensortrain::fit::{
-    fit_density, holdout, regress_loss, regress_observed, AdamParams, FitParams, LocalSolver, Loss,
-    SweepRecord, DEFAULT_MAX_RANK,
+    fit_density, holdout, regress_loss, regress_observed, AdamParams, FitParams, FitReport,
+    LocalSolver, Loss, SweepRecord, DEFAULT_MAX_RANK,
 };
 use tensortrain::func::expr::Expr;
-use tensortrain::{io, Axis, Domain};
+use tensortrain::{io, Axis, Domain, TtFunction};
 
 mod figures;
 
@@ -58,11 +58,12 @@ pub struct FitArgs {
     #[arg(long, default_value_t = tensortrain::fit::DEFAULT_RIDGE)]
     pub ridge: f64,
     /// Density only: weight LAMBDA >= 0 of the roughness penalty LAMBDA * int |grad sqrt p|^2
-    /// subtracted from the mean log-likelihood (in squared units of the inputs; try a grid
-    /// such as 1e-4, 1e-3, 1e-2 and keep the best validation log-likelihood). 0 fits by
-    /// maximum likelihood alone.
-    #[arg(long, default_value_t = 0.0)]
-    pub smoothness: f64,
+    /// subtracted from the mean log-likelihood (in squared units of the inputs), or `auto`:
+    /// fit with LAMBDA = 0, 1e-4, 1e-3 and 1e-2 times the squared mean half-width of the
+    /// bounds and keep the best validation log-likelihood (the JSON's `smoothness` says
+    /// which). 0 fits by maximum likelihood alone.
+    #[arg(long, default_value = "0")]
+    pub smoothness: String,
     /// Regression loss: l2 (least squares by ALS), or huber:DELTA or l1, fitted by Adam
     /// from the least-squares model at --max-rank (robust to outliers).
     #[arg(long, default_value = "l2")]
@@ -105,7 +106,6 @@ const FLAGS: &Flags = &[
     ("initial_rank", "--initial-rank"),
     ("validation", "--validation"),
     ("ridge", "--ridge"),
-    ("smoothness", "--smoothness"),
     ("max_sweeps", "--max-sweeps"),
     ("batch", "--batch"),
     ("samples", "--data"),
@@ -131,6 +131,31 @@ pub fn read_data(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
         return Err(usage(format!("--data '{}' holds no rows", path.display())));
     }
     Ok((rows, cols, data))
+}
+
+/// The penalties `--smoothness` asks for: one number, or the `auto` grid scaled by the
+/// squared mean half-width of the basis axes' bounds.
+fn parse_smoothness(s: &str, dom: &Domain) -> Result<Vec<f64>> {
+    if s.trim() == "auto" {
+        let widths: Vec<f64> = dom
+            .axes()
+            .iter()
+            .filter(|a| a.is_basis())
+            .map(|a| {
+                let (lo, hi) = a.bounds();
+                0.5 * (hi - lo)
+            })
+            .collect();
+        let h = widths.iter().sum::<f64>() / widths.len().max(1) as f64;
+        let h2 = if h > 0.0 { h * h } else { 1.0 };
+        return Ok([0.0, 1e-4, 1e-3, 1e-2].iter().map(|l| l * h2).collect());
+    }
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(vec![v]),
+        _ => Err(usage(format!(
+            "--smoothness '{s}': expected a number >= 0 or auto"
+        ))),
+    }
 }
 
 /// One `--basis` entry as (kind, n); `discrete` is `None`.
@@ -329,7 +354,6 @@ pub fn run(a: FitArgs) -> Result<()> {
         .seed(a.seed)
         .validation(a.validation)
         .ridge(a.ridge)
-        .smoothness(a.smoothness)
         .max_sweeps(a.max_sweeps)
         .batch(a.batch);
     let progress = bar(
@@ -352,9 +376,26 @@ pub fn run(a: FitArgs) -> Result<()> {
             "--loss applies to regressions; drop it with --density",
         ));
     }
+    let smoothness = parse_smoothness(&a.smoothness, &dom)?;
+    if !a.density && smoothness.iter().any(|&l| l > 0.0) {
+        return Err(usage(
+            "--smoothness applies to density fits only; use --ridge for a regression",
+        ));
+    }
     let start = Instant::now();
+    let mut chosen_smoothness = smoothness[0];
     let fitted = if a.density {
-        fit_density(&dom, &x, &params, Some(&mut observe))
+        let mut best: Option<(TtFunction, FitReport)> = None;
+        for &lambda in &smoothness {
+            let p = params.clone().smoothness(lambda);
+            let (m, r) = fit_density(&dom, &x, &p, Some(&mut observe))
+                .map_err(|e| lib_err_as(e, FLAGS))?;
+            if best.as_ref().is_none_or(|b| r.validation > b.1.validation) {
+                chosen_smoothness = lambda;
+                best = Some((m, r));
+            }
+        }
+        Ok(best.expect("at least one penalty"))
     } else if let Some(loss) = loss {
         let adam = AdamParams {
             loss,
@@ -441,6 +482,9 @@ pub fn run(a: FitArgs) -> Result<()> {
         } else {
             ("train_error", "validation_error")
         };
+        if a.density {
+            obj["smoothness"] = json!(chosen_smoothness);
+        }
         obj[tk] = json!(report.train);
         obj[vk] = json!(report.validation);
         if let Some(t) = &truth {
