@@ -5,10 +5,10 @@
 //!
 //! `cargo run --release -p tt-robotics --example fit_density_vs_gmm -- [train] [test] [seed]`
 //! (defaults 4000, 4000, 1). Environment knobs: `TT_NS` (the numbers of B-spline functions
-//! per axis tried, default `40,56`; `TT_N` for one) and `TT_SMOOTH` (the roughness
+//! per axis tried, default `40,56` in 2-D and `19,28` in 4-D; `TT_N` for one) and `TT_SMOOTH` (the roughness
 //! penalties `lambda` tried, default `1e-4,1e-3`; `0` for plain maximum likelihood): every
 //! pair is fitted and the best validation log-likelihood is kept; `TT_RANK` (largest rank,
-//! 24), `TT_SWEEPS` (most sweeps, 150), `TT_STEPS` (ascent steps per core, 4),
+//! 24, lowered to what the training samples allow for a core), `TT_SWEEPS` (most sweeps, 150), `TT_STEPS` (ascent steps per core, 4),
 //! `TT_PATIENCE` (2), `TT_REFIT` (1: refit the chosen basis size, penalty, ranks and sweep
 //! count on all the training samples, as the GMM uses all of them; 0: keep the model fitted
 //! on 80%), `TT_DEGREE` (the B-splines' degree, 3), `TT_VERBOSE` (print every fit tried),
@@ -184,6 +184,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .unwrap_or_else(
                 || match std::env::var("TT_N").ok().and_then(|s| s.parse().ok()) {
                     Some(n) => vec![n],
+                    // 4-D: a rank-r middle core has r n r weights and must stay below the
+                    // training samples, so smaller bases.
+                    None if d > 2 => vec![19, 28],
                     None => vec![40, 56],
                 },
             );
@@ -200,8 +203,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let degree = env("TT_DEGREE", 3);
             let axis = Axis::basis(BasisKind::BSpline { degree }, -1.05, 1.05, nb)?;
             let dom = Domain::new(vec![axis; d])?;
+            // The largest rank the training samples (80%) allow for the middle cores.
+            let fit_rows = ntrain * 4 / 5;
+            let cap = if d > 2 {
+                ((fit_rows / nb) as f64).sqrt() as usize
+            } else {
+                fit_rows / nb
+            };
             let p = FitParams::default()
-                .max_rank(env("TT_RANK", 24))
+                .max_rank(env("TT_RANK", 24).min(cap.max(1)))
                 .density_steps(env("TT_STEPS", 4))
                 .patience(env("TT_PATIENCE", 2))
                 .max_sweeps(env("TT_SWEEPS", 150))
