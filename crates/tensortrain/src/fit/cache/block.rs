@@ -11,8 +11,13 @@ pub(super) struct Block {
     pub(super) rows: Vec<usize>,
     pub(super) y: Vec<f64>,
     pub(super) iface: Vec<Vec<f64>>,
+    /// `|iface[j]_s|^2` per bond and row (for the trace of `A^T A` without a pass over the
+    /// interfaces).
+    pub(super) inorm: Vec<Vec<f64>>,
     pub(super) values: Vec<f64>,
     pub(super) feats: Vec<Vec<f64>>,
+    /// `|phi_k(x_s)|^2` per axis and row.
+    pub(super) fnorm: Vec<Vec<f64>>,
 }
 
 /// Per-thread scratch of the passes (one per worker thread, reused across passes and
@@ -26,7 +31,6 @@ pub(super) struct Scratch {
     pub(super) w: Vec<f64>,
     pub(super) out: Vec<f64>,
     pub(super) norms: Vec<f64>,
-    pub(super) other: Vec<f64>,
     pub(super) design: Vec<f64>,
 }
 
@@ -71,6 +75,27 @@ impl Block {
                 phi
             })
             .collect();
+        self.fnorm = (0..d)
+            .map(|k| {
+                let mut v = vec![0.0; b];
+                col_sq_into(&self.feats[k], b, feat.len(k), &mut v);
+                v
+            })
+            .collect();
+    }
+
+    /// Recompute `inorm[j]` from the (just written) interface of bond `j`, `w` wide.
+    pub(super) fn refresh_norm(&mut self, j: usize, w: usize) {
+        let b = self.len();
+        let v = &mut self.inorm[j];
+        v.resize(b, 0.0);
+        let m = &self.iface[j];
+        // The first column assigns (0 + x^2 = x^2 exactly), the others add: the sums of
+        // `col_sq_into` without zeroing first.
+        for (o, x) in v.iter_mut().zip(&m[..b]) {
+            *o = x * x;
+        }
+        col_sq_into(&m[b..], b, w.saturating_sub(1), v);
     }
 
     /// `kr = L .* phi` for centre `k` (`B x r0 n`, `L` = ones at `k = 0`).
@@ -203,16 +228,13 @@ pub(super) fn stats_block(
         Some(r) => gram_into(r, b, r1, fr),
         None => fr[0] += b as f64,
     }
-    // The trace of the block's A^T A: sum_s |L_s|^2 |phi_s|^2 |R_s|^2.
+    // The trace of the block's A^T A: sum_s |L_s|^2 |phi_s|^2 |R_s|^2, from the row norms
+    // kept beside the features and interfaces.
     let norms = grow(&mut ws.norms, b);
-    norms.fill(0.0);
-    col_sq_into(&blk.feats[k], b, n, norms);
-    for (m, w) in [(left, r0), (right, r1)] {
-        if let Some(m) = m {
-            let other = grow(&mut ws.other, b);
-            other.fill(0.0);
-            col_sq_into(m, b, w, other);
-            for (t, o) in norms.iter_mut().zip(other.iter()) {
+    norms.copy_from_slice(&blk.fnorm[k][..b]);
+    for (bond, present) in [(k.wrapping_sub(1), left.is_some()), (k, right.is_some())] {
+        if present {
+            for (t, o) in norms.iter_mut().zip(&blk.inorm[bond]) {
                 *t *= o;
             }
         }

@@ -105,7 +105,8 @@ pub(crate) struct Cache<'a> {
 pub(crate) fn cache_bytes(rows: usize, bonds: &[usize], modes: &[usize]) -> usize {
     let rmax = bonds.iter().copied().max().unwrap_or(1);
     let nmax = modes.iter().copied().max().unwrap_or(1);
-    let per_row = bonds.iter().sum::<usize>() + modes.iter().sum::<usize>() + 4;
+    // Interfaces and their row norms, features and theirs, y, values, row index.
+    let per_row = bonds.iter().sum::<usize>() + modes.iter().sum::<usize>() + 2 * modes.len() + 4;
     let scratch = BLOCK * (rmax * nmax * (rmax + 1) + 6 * rmax) * rayon::current_num_threads();
     rows.saturating_mul(per_row)
         .saturating_add(scratch)
@@ -127,7 +128,7 @@ pub(crate) fn scratch_held() -> usize {
     rayon::broadcast(|_| {
         with_scratch(|ws| {
             [
-                &ws.kr, &ws.t, &ws.u, &ws.v, &ws.w, &ws.out, &ws.norms, &ws.other, &ws.design,
+                &ws.kr, &ws.t, &ws.u, &ws.v, &ws.w, &ws.out, &ws.norms, &ws.design,
             ]
             .iter()
             .map(|v| v.capacity())
@@ -154,8 +155,10 @@ impl<'a> Cache<'a> {
                     rows: c.to_vec(),
                     y: c.iter().map(|&r| y[r]).collect(),
                     iface: Vec::new(),
+                    inorm: Vec::new(),
                     values: vec![0.0; c.len()],
                     feats: Vec::new(),
+                    fnorm: Vec::new(),
                 })
                 .collect()
         };
@@ -218,9 +221,11 @@ impl<'a> Cache<'a> {
                     blk.features(feat, x, ws);
                 }
                 blk.iface.resize(d.saturating_sub(1), Vec::new());
+                blk.inorm.resize(d.saturating_sub(1), Vec::new());
                 for k in (1..d).rev() {
                     right_interface(blk, &cores[k], k, d, &mut ws.out);
                     std::mem::swap(&mut blk.iface[k - 1], &mut ws.out);
+                    blk.refresh_norm(k - 1, cores[k].r0);
                 }
                 values_block(blk, ws, &cores[0], 0, d);
             })
@@ -258,6 +263,7 @@ impl<'a> Cache<'a> {
             times_transpose(&blk.iface[k], b, r1old, rfac, m, &mut ws.v);
             contract_right(&ws.t, Some(&ws.v[..b * m]), b, m, &mut blk.values);
             std::mem::swap(&mut blk.iface[k], &mut ws.t);
+            blk.refresh_norm(k, m);
         });
     }
 
@@ -279,6 +285,7 @@ impl<'a> Cache<'a> {
             times_transpose(&blk.iface[k - 1], b, r0old, rfac, m, &mut ws.v);
             contract_right(&ws.out, Some(&ws.v[..b * m]), b, m, &mut blk.values);
             std::mem::swap(&mut blk.iface[k - 1], &mut ws.out);
+            blk.refresh_norm(k - 1, m);
         });
     }
 
