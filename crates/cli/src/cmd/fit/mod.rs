@@ -388,8 +388,8 @@ pub fn run(a: FitArgs) -> Result<()> {
         let mut best: Option<(TtFunction, FitReport)> = None;
         for &lambda in &smoothness {
             let p = params.clone().smoothness(lambda);
-            let (m, r) = fit_density(&dom, &x, &p, Some(&mut observe))
-                .map_err(|e| lib_err_as(e, FLAGS))?;
+            let (m, r) =
+                fit_density(&dom, &x, &p, Some(&mut observe)).map_err(|e| lib_err_as(e, FLAGS))?;
             if best.as_ref().is_none_or(|b| r.validation > b.1.validation) {
                 chosen_smoothness = lambda;
                 best = Some((m, r));
