@@ -22,10 +22,13 @@
 pub mod fk;
 pub mod geometry;
 pub mod ik;
+mod ik_eval;
 pub mod model;
 pub mod motion;
 pub mod pipeline;
 pub mod plan;
+mod plan_model;
+mod tagging;
 pub mod transform;
 
 pub use fk::{FkWorkspace, Kinematics};

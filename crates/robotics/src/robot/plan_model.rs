@@ -1,0 +1,227 @@
+//! The TTGO planning pipeline's model: [`PlanSpec`] (the problem as stored in a model
+//! file) and [`PlanModel`] (build, save, load, query). Re-exported from [`super::plan`].
+
+use super::fk::FkWorkspace;
+use super::motion::Primitive;
+use super::plan::{PlanParts, PlanProblem, PlanTask};
+use crate::error::{Error, Result};
+
+/// Everything that defines a planning problem, as stored in a model file.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct PlanSpec {
+    /// Robot, scene, orientation, obstacle margin and penalty, and (for reaching) the task
+    /// box of targets.
+    pub ik: super::pipeline::IkSpec,
+    /// `"reach"` or `"fixed"`.
+    pub task: String,
+    /// Start configuration.
+    pub q0: Vec<f64>,
+    /// End configuration (`fixed` only).
+    pub q1: Option<Vec<f64>>,
+    /// Basis functions per joint.
+    pub basis: usize,
+    /// Phase intervals of the primitive.
+    pub steps: usize,
+}
+
+/// Metadata key of a plan model's description.
+pub const META_PLAN_SPEC: &str = "plan.spec";
+/// The kind recorded in [`super::pipeline::META_KIND`].
+pub const KIND_PLAN: &str = "plan";
+
+impl PlanSpec {
+    /// The problem.
+    ///
+    /// # Errors
+    /// The IK spec's errors; an unknown task; configurations that do not fit.
+    pub fn problem(&self) -> Result<PlanProblem> {
+        let ik = self.ik.problem()?;
+        let task = match (self.task.as_str(), &self.q1) {
+            ("reach", _) => PlanTask::Reach {
+                q0: self.q0.clone(),
+            },
+            ("fixed", Some(q1)) => PlanTask::Fixed {
+                q0: self.q0.clone(),
+                q1: q1.clone(),
+            },
+            ("fixed", None) => {
+                return Err(Error::robot(
+                    "a fixed-ends plan needs the end configuration (--goal)",
+                ))
+            }
+            (t, _) => {
+                return Err(Error::robot(format!(
+                    "unknown planning task `{t}`: reach or fixed (pick-place is not built yet)"
+                )))
+            }
+        };
+        PlanProblem::new(ik, Primitive::new(self.basis, self.steps)?, task)
+    }
+}
+
+/// A TTGO model of a planning problem.
+#[derive(Clone, Debug)]
+pub struct PlanModel {
+    /// The description (in the model file).
+    pub spec: PlanSpec,
+    /// The problem.
+    pub problem: PlanProblem,
+    /// The TTGO model (task axes = the target for reaching, none for fixed ends).
+    pub model: tensortrain::ttgo::pipeline::TtgoModel,
+}
+
+/// One planned motion.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The decision variables (end configuration for reaching, then the weights).
+    pub x: Vec<f64>,
+    /// The trajectory, row-major points x joints.
+    pub trajectory: Vec<f64>,
+    /// Cost parts.
+    pub parts: PlanParts,
+    /// Smallest clearance along the motion (m).
+    pub clearance: f64,
+}
+
+impl PlanModel {
+    /// The grid: the task box (reaching), the joint ranges for `q1` (reaching) and for each
+    /// joint's weights (as the authors' code: a weight's range is its joint's range).
+    ///
+    /// # Errors
+    /// Grid sizes below 2.
+    pub fn domain(
+        problem: &PlanProblem,
+        task_box: &[(f64, f64)],
+        task_nodes: usize,
+        nodes: usize,
+    ) -> Result<tensortrain::Domain> {
+        use tensortrain::domain::Axis;
+        if task_nodes < 2 || nodes < 2 {
+            return Err(Error::param("grid", "every axis needs at least 2 nodes"));
+        }
+        let mut axes = Vec::new();
+        let joints = &problem.ik.robot.joints;
+        if matches!(problem.task, PlanTask::Reach { .. }) {
+            for &(lo, hi) in task_box {
+                axes.push(Axis::uniform(lo, hi, task_nodes)?);
+            }
+            for j in joints {
+                axes.push(Axis::uniform(j.lower, j.upper, nodes)?);
+            }
+        }
+        for j in joints {
+            for _ in 0..problem.primitive.basis() {
+                axes.push(Axis::uniform(j.lower, j.upper, nodes)?);
+            }
+        }
+        Ok(tensortrain::Domain::new(axes)?)
+    }
+
+    /// Build `exp(-C^2)` by TT-cross ([`tensortrain::ttgo::pipeline::TtgoModel::build`]).
+    ///
+    /// # Errors
+    /// The spec's and the build's errors.
+    pub fn build(
+        spec: PlanSpec,
+        task_nodes: usize,
+        nodes: usize,
+        mut params: tensortrain::ttgo::pipeline::BuildParams,
+        observer: Option<&mut dyn tensortrain::cross::Observer>,
+    ) -> Result<(PlanModel, tensortrain::ttgo::pipeline::BuildReport)> {
+        use tensortrain::ttgo::pipeline::{Transform, TtgoModel};
+        let problem = spec.problem()?;
+        let dom = PlanModel::domain(&problem, &spec.ik.task_box, task_nodes, nodes)?;
+        params.task_dims = problem.task_dims();
+        if matches!(params.transform, Transform::ExpNegSquared { beta: None }) {
+            params.transform = Transform::ExpNegSquared { beta: Some(1.0) };
+        }
+        let label = format!("plan:{}:{}", spec.task, problem.ik.robot.name);
+        let (m, report) = TtgoModel::build(&problem, &dom, &params, &label, observer)?;
+        let model =
+            super::pipeline::tag_model(m, KIND_PLAN, META_PLAN_SPEC, &spec, problem.task_dims())?;
+        Ok((
+            PlanModel {
+                spec,
+                problem,
+                model,
+            },
+            report,
+        ))
+    }
+
+    /// Save to a model file.
+    ///
+    /// # Errors
+    /// I/O errors.
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
+        Ok(self.model.save(path)?)
+    }
+
+    /// Load a model written by [`PlanModel::save`].
+    ///
+    /// # Errors
+    /// The file's errors; [`Error::Robot`] for a model of another kind.
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<PlanModel> {
+        use tensortrain::ttgo::pipeline::TtgoModel;
+        let path = path.as_ref();
+        let what = path.display().to_string();
+        let f = tensortrain::TtFunction::load(path)?;
+        super::pipeline::check_kind(&f, &what, KIND_PLAN, "tt plan train")?;
+        let spec: PlanSpec = super::pipeline::read_spec(&f, META_PLAN_SPEC, &what)?;
+        let problem = spec.problem()?;
+        let model = TtgoModel::from_function(f, Some(problem.task_dims()))?;
+        Ok(PlanModel {
+            spec,
+            problem,
+            model,
+        })
+    }
+
+    /// Plans for a target (empty for fixed ends), sorted by cost.
+    ///
+    /// # Errors
+    /// A target of the wrong length or outside the task box; the query's errors.
+    pub fn query(
+        &self,
+        target: &[f64],
+        params: &tensortrain::ttgo::pipeline::QueryParams,
+    ) -> Result<(Vec<Plan>, tensortrain::ttgo::pipeline::QueryReport)> {
+        let k = self.problem.task_dims();
+        if target.len() != k {
+            return Err(Error::shape(format!(
+                "the target needs {k} coordinates, got {}",
+                target.len()
+            )));
+        }
+        for (i, (&t, &(lo, hi))) in target.iter().zip(&self.spec.ik.task_box).enumerate() {
+            if !(lo..=hi).contains(&t) {
+                return Err(Error::robot(format!(
+                    "target coordinate {i} = {t} is outside the task box [{lo}, {hi}] the model was trained on"
+                )));
+            }
+        }
+        let r = self.model.query(target, &self.problem, params)?;
+        let mut ws = FkWorkspace::default();
+        let n = self.problem.ik.robot.dof();
+        let plans = r
+            .solutions
+            .iter()
+            .map(|s| {
+                let mut x = target.to_vec();
+                x.extend(&s.x);
+                let trajectory = self.problem.trajectory(&x).expect("lengths fit");
+                let clearance = trajectory
+                    .chunks(n)
+                    .map(|q| self.problem.ik.clearance(q, &mut ws))
+                    .fold(f64::INFINITY, f64::min);
+                Plan {
+                    parts: self.problem.eval(&x, &mut ws, None),
+                    x: s.x.clone(),
+                    trajectory,
+                    clearance,
+                }
+            })
+            .collect();
+        Ok((plans, r))
+    }
+}
