@@ -47,6 +47,7 @@ mod catchpoint;
 pub mod checkpoint;
 pub mod eval;
 mod hardmove;
+mod meta;
 pub mod params;
 mod pendulum;
 pub mod pointmass;

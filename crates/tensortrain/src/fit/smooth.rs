@@ -21,8 +21,8 @@ use crate::basis::roughness_matrix;
 use crate::domain::Domain;
 use crate::tt::Core;
 
-/// The roughness penalty `lambda int |grad F|^2` of the centre (see the module docs of
-/// [`crate::fit`], "Smoothness"): with the centre's interfaces orthonormal in `L2` and the
+/// The roughness penalty `lambda int |grad F|^2` of the centre (see this module's docs):
+/// with the centre's interfaces orthonormal in `L2` and the
 /// features orthonormal, it is the quadratic form `g^T Omega g` of the centre's weights,
 /// `Omega = E_L (x) I (x) I + I (x) D_k (x) I + I (x) I (x) E_R`: `D_k` the roughness matrix
 /// of axis `k` in the orthonormal features, `E_L` (`E_R`) the roughness of the left
