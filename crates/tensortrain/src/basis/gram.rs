@@ -14,21 +14,7 @@ pub fn mass_matrix(axis: &Axis) -> Vec<f64> {
     let n = axis.len();
     let mut m = vec![0.0; n * n];
     match axis {
-        Axis::Basis(b) => {
-            let (xs, ws) = b.product_rule();
-            let mut phi = vec![0.0; n];
-            for (&x, &w) in xs.iter().zip(&ws) {
-                b.eval_into(x, &mut phi);
-                for i in 0..n {
-                    let wi = w * phi[i];
-                    if wi != 0.0 {
-                        for j in 0..n {
-                            m[i * n + j] += wi * phi[j];
-                        }
-                    }
-                }
-            }
-        }
+        Axis::Basis(b) => product_gram(b, |x, out| b.eval_into(x, out), &mut m),
         _ => {
             for (i, w) in axis.weights().into_iter().enumerate() {
                 m[i * n + i] = w;
@@ -47,21 +33,28 @@ pub fn roughness_matrix(axis: &Axis) -> Vec<f64> {
     let n = axis.len();
     let mut m = vec![0.0; n * n];
     if let Axis::Basis(b) = axis {
-        let (xs, ws) = b.product_rule();
-        let mut dphi = vec![0.0; n];
-        for (&x, &w) in xs.iter().zip(&ws) {
-            b.derivative_into(x, &mut dphi);
-            for i in 0..n {
-                let wi = w * dphi[i];
-                if wi != 0.0 {
-                    for j in 0..n {
-                        m[i * n + j] += wi * dphi[j];
-                    }
+        product_gram(b, |x, out| b.derivative_into(x, out), &mut m);
+    }
+    m
+}
+
+/// `m[i n + j] += int f_i f_j` by the basis's exact product rule, `f(x, out)` writing the
+/// `n` functions at `x`.
+fn product_gram(b: &crate::basis::Basis, f: impl Fn(f64, &mut [f64]), m: &mut [f64]) {
+    let n = b.len();
+    let (xs, ws) = b.product_rule();
+    let mut v = vec![0.0; n];
+    for (&x, &w) in xs.iter().zip(&ws) {
+        f(x, &mut v);
+        for i in 0..n {
+            let wi = w * v[i];
+            if wi != 0.0 {
+                for j in 0..n {
+                    m[i * n + j] += wi * v[j];
                 }
             }
         }
     }
-    m
 }
 
 /// `int F(x)^2 dx` over the domain in closed form (eq. 2.21): the contraction of two copies

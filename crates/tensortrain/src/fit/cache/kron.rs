@@ -23,6 +23,38 @@ fn eigen(f: &[f64], w: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     Ok((u, ev))
 }
 
+/// The eigenvectors and (clamped at 0) eigenvalues of the three factors.
+type Factors = ([Vec<f64>; 3], [Vec<f64>; 3]);
+
+fn factors(fs: [&[f64]; 3], dims: [usize; 3]) -> Result<Factors> {
+    let mut u: [Vec<f64>; 3] = Default::default();
+    let mut ev: [Vec<f64>; 3] = Default::default();
+    for (m, f) in fs.into_iter().enumerate() {
+        let (um, e) = eigen(f, dims[m])?;
+        u[m] = um;
+        ev[m] = e.into_iter().map(|v| v.max(0.0)).collect();
+    }
+    crate::linalg::clear_avx_upper();
+    Ok((u, ev))
+}
+
+/// `f(l_a, m_i, r_b)` for every index of the core layout `a + r0 (i + n b)`.
+fn over_eigenvalues(
+    [r0, n, r1]: [usize; 3],
+    ev: &[Vec<f64>; 3],
+    f: impl Fn(f64, f64, f64) -> f64,
+) -> Vec<f64> {
+    let mut out = vec![0.0; r0 * n * r1];
+    for b in 0..r1 {
+        for i in 0..n {
+            for a in 0..r0 {
+                out[a + r0 * (i + n * b)] = f(ev[0][a], ev[1][i], ev[2][b]);
+            }
+        }
+    }
+    out
+}
+
 impl Kron {
     /// `(mu I + lambda (F_L (+) F_phi (+) F_R))^{-1}` for the Kronecker sum
     /// `F_L (x) I (x) I + I (x) F_phi (x) I + I (x) I (x) F_R` of three symmetric positive
@@ -35,24 +67,8 @@ impl Kron {
         mu: f64,
         lambda: f64,
     ) -> Result<Kron> {
-        let mut u: [Vec<f64>; 3] = Default::default();
-        let mut ev: [Vec<f64>; 3] = Default::default();
-        for (m, f) in [fl, fp, fr].into_iter().enumerate() {
-            let (um, e) = eigen(f, dims[m])?;
-            u[m] = um;
-            ev[m] = e.into_iter().map(|v| v.max(0.0)).collect();
-        }
-        crate::linalg::clear_avx_upper();
-        let [r0, n, r1] = dims;
-        let mut inv = vec![0.0; r0 * n * r1];
-        for b in 0..r1 {
-            for i in 0..n {
-                for a in 0..r0 {
-                    inv[a + r0 * (i + n * b)] =
-                        1.0 / (mu + lambda * (ev[0][a] + ev[1][i] + ev[2][b]));
-                }
-            }
-        }
+        let (u, ev) = factors([fl, fp, fr], dims)?;
+        let inv = over_eigenvalues(dims, &ev, |l, m, r| 1.0 / (mu + lambda * (l + m + r)));
         Ok(Kron { dims, u, inv })
     }
 
@@ -64,16 +80,7 @@ impl Kron {
         scale: f64,
         lambda: f64,
     ) -> Result<Kron> {
-        let mut u: [Vec<f64>; 3] = Default::default();
-        let mut ev: [Vec<f64>; 3] = Default::default();
-        for (m, f) in [fl, fp, fr].into_iter().enumerate() {
-            let (um, e) = eigen(f, dims[m])?;
-            u[m] = um;
-            ev[m] = e.into_iter().map(|v| v.max(0.0)).collect();
-        }
-        crate::linalg::clear_avx_upper();
-        let [r0, n, r1] = dims;
-        let mut inv = vec![0.0; r0 * n * r1];
+        let (u, ev) = factors([fl, fp, fr], dims)?;
         let top = ev
             .iter()
             .map(|e| e.iter().cloned().fold(0.0, f64::max))
@@ -82,14 +89,9 @@ impl Kron {
         // Guard a zero direction (an unused basis function, a zero interface column):
         // eigenvalues below 1e-14 of the largest count as 1e-14 of it.
         let floor = (top * 1e-14).max(f64::MIN_POSITIVE);
-        for b in 0..r1 {
-            for i in 0..n {
-                for a in 0..r0 {
-                    let v = scale * ev[0][a] * ev[1][i] * ev[2][b] + lambda;
-                    inv[a + r0 * (i + n * b)] = 1.0 / v.max(floor);
-                }
-            }
-        }
+        let inv = over_eigenvalues(dims, &ev, |l, m, r| {
+            1.0 / (scale * l * m * r + lambda).max(floor)
+        });
         Ok(Kron { dims, u, inv })
     }
 
