@@ -219,7 +219,7 @@ fn planning_between_fixed_ends_and_to_targets() {
         (last[0] - 2.5).abs() < 1e-3 && (last[1] + 2.0).abs() < 1e-3,
         "{last:?}"
     );
-    // Reaching: a target outside the box is an error; pick-place is not built.
+    // Reaching: a target outside the box is an error.
     s.ok("plan train --robot planar2 --task reach --start 1.65,-1.18 --task-box 0.4:0.8,-0.4:0.4 --grid 10,15 --max-rank 10 --output {dir}/r.ttm");
     let r = s.json("plan query --model {dir}/r.ttm --target 0.6,-0.2 --json");
     assert!(r["plans"][0]["position_error"].as_f64().unwrap() < 1e-3);
@@ -227,10 +227,70 @@ fn planning_between_fixed_ends_and_to_targets() {
         "plan query --model {dir}/r.ttm --target 2,2",
         &["outside the task box"],
     );
-    s.usage(
-        "plan train --robot planar2 --task pick-place --start 0,0 --output {dir}/x.ttm",
-        &["not built yet"],
+    // Pick-and-place: both targets reached, the motion returns to the start.
+    let j = s.json(
+        "plan train --robot planar2 --task pick-place --start 0,0 --task-box 0.5:0.8,-0.3:0.1 \
+         --place-box=-0.8:-0.5,0.1:0.4 --grid 8,12 --max-rank 8 --output {dir}/pp.ttm --json",
     );
+    assert_eq!(j["dims"], 4 + 4 + 12, "{j}");
+    assert_eq!(j["task"], "pick-place");
+    let q = s.json(
+        "plan query --model {dir}/pp.ttm --target 0.7,-0.1,-0.7,0.3 --output {dir}/pp.csv \
+         --plot {dir}/pp --json",
+    );
+    let best = &q["plans"][0];
+    assert!(best["position_error"].as_f64().unwrap() < 1e-3, "{best}");
+    let configs = best["configurations"].as_array().unwrap();
+    assert_eq!(configs.len(), 2, "{best}");
+    let csv = std::fs::read_to_string(s.path("pp.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len() as u64, best["points"].as_u64().unwrap());
+    assert_eq!(rows.len() % 3, 0, "three motions of equal length");
+    let third = rows.len() / 3;
+    let cfg = |i: usize| -> Vec<f64> {
+        configs[i]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    // The CSV holds every digit.
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+    assert!(close(&rows[0], &[0.0, 0.0]), "{:?}", rows[0]);
+    assert!(
+        close(&rows[third - 1], &cfg(0)),
+        "pick {:?}",
+        rows[third - 1]
+    );
+    assert!(close(&rows[2 * third - 1], &cfg(1)), "place");
+    assert!(
+        close(rows.last().unwrap(), &[0.0, 0.0]),
+        "back at the start"
+    );
+    assert!(s.path("pp.png").exists() && s.path("pp.svg").exists());
+    s.usage(
+        "plan query --model {dir}/pp.ttm --target 0.7,-0.1",
+        &["needs 4 coordinates"],
+    );
+    s.usage(
+        "plan query --model {dir}/pp.ttm --target 0.7,-0.1,0.7,0.3",
+        &["coordinate 2", "outside the task box"],
+    );
+    s.usage(
+        "plan train --robot planar2 --task pick-place --start 0,0 --task-box 0.5:0.8,-0.3:0.1 \
+         --output {dir}/x.ttm",
+        &["--place-box"],
+    );
+    s.usage(
+        "plan train --robot planar2 --task reach --start 0,0 --task-box 0.5:0.8,-0.3:0.1 \
+         --place-box 0:1,0:1 --output {dir}/x.ttm",
+        &["--place-box is for --task pick-place"],
+    );
+    s.ok("plan eval --model {dir}/pp.ttm --cases 3 --alphas 0.9 --samples 1,10");
     s.usage(
         "plan train --robot planar2 --task fixed --start 0,0 --output {dir}/x.ttm",
         &["--goal"],

@@ -251,6 +251,40 @@ fn three(s: &Option<String>, flag: &str) -> Result<Option<[f64; 3]>> {
     }
 }
 
+/// `--orientation w,x,y,z` (a unit quaternion) with an optional `--free-axis`; none: free.
+///
+/// # Errors
+/// A usage error for a list that is not a unit quaternion.
+pub(crate) fn parse_orientation(
+    orientation: Option<&str>,
+    free_axis: Option<AxisArg>,
+) -> Result<Orientation> {
+    Ok(match orientation {
+        None => Orientation::Free,
+        Some(s) => {
+            let v: Vec<f64> = parse_list(s, "--orientation")?;
+            let q = <[f64; 4]>::try_from(v.as_slice()).map_err(|_| {
+                usage(format!(
+                    "--orientation takes w,x,y,z, got {} values",
+                    v.len()
+                ))
+            })?;
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(n.is_finite() && (n - 1.0).abs() < 1e-3) {
+                return Err(usage(format!(
+                    "--orientation must be a unit quaternion w,x,y,z, its norm is {n}"
+                )));
+            }
+            let axis = free_axis.map(|ax| match ax {
+                AxisArg::X => [1.0, 0.0, 0.0],
+                AxisArg::Y => [0.0, 1.0, 0.0],
+                AxisArg::Z => [0.0, 0.0, 1.0],
+            });
+            Orientation::from_quaternion(q, axis)
+        }
+    })
+}
+
 fn train(a: TrainArgs) -> Result<()> {
     let start = Instant::now();
     let robot = a.robot.load()?;
@@ -269,30 +303,7 @@ fn train(a: TrainArgs) -> Result<()> {
             }
         )));
     }
-    let orientation = match &a.orientation {
-        None => Orientation::Free,
-        Some(s) => {
-            let v: Vec<f64> = parse_list(s, "--orientation")?;
-            let q = <[f64; 4]>::try_from(v.as_slice()).map_err(|_| {
-                usage(format!(
-                    "--orientation takes w,x,y,z, got {} values",
-                    v.len()
-                ))
-            })?;
-            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if !(n.is_finite() && (n - 1.0).abs() < 1e-3) {
-                return Err(usage(format!(
-                    "--orientation must be a unit quaternion w,x,y,z, its norm is {n}"
-                )));
-            }
-            let axis = a.free_axis.map(|ax| match ax {
-                AxisArg::X => [1.0, 0.0, 0.0],
-                AxisArg::Y => [0.0, 1.0, 0.0],
-                AxisArg::Z => [0.0, 0.0, 1.0],
-            });
-            Orientation::from_quaternion(q, axis)
-        }
-    };
+    let orientation = parse_orientation(a.orientation.as_deref(), a.free_axis)?;
     let mut weights = IkWeights::for_robot(&robot);
     if let Some(w) = three(&a.weights, "--weights")? {
         weights.w = w;

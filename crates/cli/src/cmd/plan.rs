@@ -1,7 +1,8 @@
 //! `tt plan`: motion planning with TTGO over motion primitives (thesis 4.5.2-4.5.3, B.3-B.4):
 //! `train` a model (reaching a box of targets from a start, or fixed start and goal), `query`
 //! it (the joint trajectory as .npy or CSV, points x joints, and its costs), `eval` it against
-//! uniform initialization. Pick-and-place is not built yet.
+//! uniform initialization. Tasks: `reach` (a box of targets from a start), `pick-place` (a
+//! pick target, then a place target, then back to the start), `fixed` (start and goal).
 
 use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, rob_err_as, usage, Flags};
@@ -12,7 +13,7 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand, ValueEnum};
 use robotics::robot::pipeline::{fmt_box, test_targets, IkSpec};
 use robotics::robot::plan::{PlanModel, PlanSpec};
-use robotics::robot::{IkProblem, IkWeights, Orientation, Scene};
+use robotics::robot::{IkProblem, IkWeights, Scene};
 use robotics::ttgo_bench::{self, BenchParams, BenchProblem};
 use serde_json::json;
 use std::path::PathBuf;
@@ -45,7 +46,8 @@ pub enum TaskArg {
     Reach,
     /// From --start to --goal: decides the weights.
     Fixed,
-    /// Pick, place and return (not built yet).
+    /// From --start reach a target of the task box (pick), then one of --place-box (place),
+    /// then return to --start: decides both configurations and the three motions' weights.
     PickPlace,
 }
 
@@ -66,13 +68,19 @@ pub struct TrainArgs {
     /// Goal configuration (--task fixed).
     #[arg(long, allow_hyphen_values = true)]
     pub goal: Option<String>,
-    /// Box of targets (--task reach): X0:X1,Y0:Y1 for planar arms, X0:X1,Y0:Y1,Z0:Z1 otherwise
-    /// (metres).
+    /// Box of targets (--task reach; the pick targets of --task pick-place): X0:X1,Y0:Y1 for
+    /// planar arms, X0:X1,Y0:Y1,Z0:Z1 otherwise (metres).
     #[arg(long, allow_hyphen_values = true)]
     pub task_box: Option<String>,
-    /// Desired tip orientation at the target w,x,y,z (--task reach).
+    /// Box of place targets (--task pick-place), in the form of --task-box.
+    #[arg(long, allow_hyphen_values = true)]
+    pub place_box: Option<String>,
+    /// Desired tip orientation at the targets w,x,y,z (--task reach, pick-place).
     #[arg(long, allow_hyphen_values = true)]
     pub orientation: Option<String>,
+    /// Leave the orientation free about this world axis (with --orientation).
+    #[arg(long, value_enum, requires = "orientation")]
+    pub free_axis: Option<crate::cmd::ik::AxisArg>,
     /// Basis functions per joint.
     #[arg(long, default_value_t = 2)]
     pub basis: usize,
@@ -176,11 +184,6 @@ pub fn run(a: PlanArgs) -> Result<()> {
 
 fn train(a: TrainArgs) -> Result<()> {
     let start = Instant::now();
-    if a.task == TaskArg::PickPlace {
-        return Err(usage(
-            "--task pick-place is not built yet: use reach or fixed (see docs/ROBOTICS.md)",
-        ));
-    }
     let robot = a.robot.load()?;
     let n = robot.dof();
     let scene = Scene::load(&a.scene).map_err(rob_err)?;
@@ -201,30 +204,35 @@ fn train(a: TrainArgs) -> Result<()> {
             }
         }
     }
-    let (task, task_box) = match a.task {
-        TaskArg::Fixed => {
-            if q1.is_none() {
-                return Err(usage("--task fixed needs --goal q1,...,qn"));
-            }
-            ("fixed", vec![])
-        }
-        _ => {
-            let b = a
-                .task_box
-                .as_ref()
-                .ok_or_else(|| usage("--task reach needs --task-box"))?;
-            ("reach", parse_box(b)?)
-        }
+    let task = match a.task {
+        TaskArg::Fixed => "fixed",
+        TaskArg::Reach => "reach",
+        TaskArg::PickPlace => "pick-place",
     };
-    let orientation = match &a.orientation {
-        None => Orientation::Free,
-        Some(s) => {
-            let v: Vec<f64> = parse_list(s, "--orientation")?;
-            let q = <[f64; 4]>::try_from(v.as_slice())
-                .map_err(|_| usage("--orientation takes w,x,y,z"))?;
-            Orientation::from_quaternion(q, None)
-        }
+    if task == "fixed" && q1.is_none() {
+        return Err(usage("--task fixed needs --goal q1,...,qn"));
+    }
+    if task != "fixed" && a.goal.is_some() {
+        return Err(usage(format!(
+            "--goal is for --task fixed; --task {task} decides its end configurations"
+        )));
+    }
+    let task_box = match (&a.task_box, task) {
+        (_, "fixed") => vec![],
+        (Some(b), _) => parse_box(b)?,
+        (None, _) => return Err(usage(format!("--task {task} needs --task-box"))),
     };
+    let place_box = match (&a.place_box, task) {
+        (Some(b), "pick-place") => parse_box(b)?,
+        (None, "pick-place") => {
+            return Err(usage(
+                "--task pick-place needs --place-box (the box of place targets)",
+            ))
+        }
+        (Some(_), _) => return Err(usage("--place-box is for --task pick-place")),
+        (None, _) => vec![],
+    };
+    let orientation = crate::cmd::ik::parse_orientation(a.orientation.as_deref(), a.free_axis)?;
     let ik = IkProblem::new(robot, scene, orientation, IkWeights::thesis()).map_err(rob_err)?;
     let urdf = if robotics::robot::BUILTIN_ROBOTS.contains(&a.robot.robot.as_str()) {
         None
@@ -241,6 +249,7 @@ fn train(a: TrainArgs) -> Result<()> {
     let spec = PlanSpec {
         ik: ik_spec,
         task: task.into(),
+        place_box,
         q0,
         q1,
         basis: a.basis,
@@ -281,10 +290,14 @@ fn train(a: TrainArgs) -> Result<()> {
             model.spec.task,
             model.problem.ik.robot.name,
             model.model.function().ndim(),
-            if model.spec.task == "reach" {
-                format!(", targets in {}", fmt_box(&model.spec.ik.task_box))
-            } else {
-                String::new()
+            match model.spec.task.as_str() {
+                "reach" => format!(", targets in {}", fmt_box(&model.spec.ik.task_box)),
+                "pick-place" => format!(
+                    ", pick targets in {}, place targets in {}",
+                    fmt_box(&model.spec.ik.task_box),
+                    fmt_box(&model.spec.place_box)
+                ),
+                _ => String::new(),
             },
             ranks.iter().max().unwrap_or(&1),
             duration(seconds),
@@ -326,20 +339,36 @@ fn query(a: QueryArgs) -> Result<()> {
     let n = m.problem.ik.robot.dof();
     if let (Some(path), Some(best)) = (&a.output, plans.first()) {
         let rows = best.trajectory.len() / n;
-        write_table(path, n, &best.trajectory, num, || {
-            tensortrain::io::npy::write_npy_f64(path, &[rows, n], &best.trajectory)
-        })?;
+        write_table(
+            path,
+            n,
+            &best.trajectory,
+            |v| format!("{v:e}"),
+            || tensortrain::io::npy::write_npy_f64(path, &[rows, n], &best.trajectory),
+        )?;
     }
     if let (Some(path), Some(best)) = (&a.plot, plans.first()) {
         let poses: Vec<Vec<f64>> = best.trajectory.chunks(n).map(<[f64]>::to_vec).collect();
-        let ends = vec![poses[poses.len() - 1].clone(), poses[0].clone()];
+        // The decided configurations, then the start.
+        let mut ends: Vec<Vec<f64>> = best.x[..m.problem.task.targets() * n]
+            .chunks(n)
+            .map(<[f64]>::to_vec)
+            .collect();
+        if ends.is_empty() {
+            ends.push(poses[poses.len() - 1].clone());
+        }
+        ends.push(poses[0].clone());
+        let names: &[&str] = match ends.len() {
+            3 => &["pick", "place", "start"],
+            _ => &["end", "start"],
+        };
         let ghosts: Vec<Vec<f64>> = poses.iter().step_by(3).cloned().collect();
         let written = draw(
             &m.problem.ik,
             &target,
             &ends,
             &ghosts,
-            Some(("planned motion (grey: poses along it)", &["end", "start"])),
+            Some(("planned motion (grey: poses along it)", names)),
             path,
         )?;
         if !a.json {
@@ -357,7 +386,10 @@ fn query(a: QueryArgs) -> Result<()> {
         let ps: Vec<_> = plans
             .iter()
             .map(|p| {
+                let configs: Vec<&[f64]> =
+                    p.x[..m.problem.task.targets() * n].chunks(n).collect();
                 json!({"cost": p.parts.cost, "position_error": p.parts.position_error,
+                       "configurations": configs,
                        "obstacle": p.parts.obstacle, "control": p.parts.control,
                        "clearance": if p.clearance.is_finite() { json!(p.clearance) } else { json!(null) },
                        "points": p.trajectory.len() / n})
@@ -412,16 +444,7 @@ fn eval(a: EvalArgs) -> Result<()> {
     };
     params.validate().map_err(|e| rob_err_as(e, FLAGS))?;
     let targets = if m.problem.task_dims() > 0 {
-        Some(
-            test_targets(
-                &m.problem.ik,
-                &m.spec.ik.task_box,
-                a.cases,
-                a.seed,
-                1000 * a.cases,
-            )
-            .map_err(rob_err)?,
-        )
+        Some(plan_targets(&m, a.cases, a.seed)?)
     } else {
         None
     };
@@ -456,4 +479,30 @@ fn eval(a: EvalArgs) -> Result<()> {
         outln!("{report}");
     }
     Ok(())
+}
+
+/// Test targets of a plan model: reachable targets of the task box (reaching), or a pick
+/// target and a place target, each reachable in its box, joined (pick-and-place).
+fn plan_targets(m: &PlanModel, cases: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    let ik = &m.problem.ik;
+    let pick = test_targets(ik, &m.spec.ik.task_box, cases, seed, 1000 * cases).map_err(rob_err)?;
+    if m.spec.task != "pick-place" {
+        return Ok(pick);
+    }
+    let place = test_targets(
+        ik,
+        &m.spec.place_box,
+        cases,
+        seed ^ 0x9e37_79b9_7f4a_7c15,
+        1000 * cases,
+    )
+    .map_err(rob_err)?;
+    Ok(pick
+        .into_iter()
+        .zip(place)
+        .map(|(mut p, q)| {
+            p.extend(q);
+            p
+        })
+        .collect())
 }

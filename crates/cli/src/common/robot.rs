@@ -59,8 +59,9 @@ impl RobotSel {
 }
 
 /// Draw the robot at each configuration of `qs` (labelled, the first with its collision
-/// spheres) and of `ghosts` (thin grey: the poses along a planned motion) with the scene and
-/// the target (none if empty): one panel for a planar arm (x-y), three for a 3-D robot (top
+/// spheres; `labels` names them, else "best", "#2", ...) and of `ghosts` (thin grey: the
+/// poses along a planned motion) with the scene and the targets (`target` holds them one
+/// after another; none if empty): one panel for a planar arm (x-y), three for a 3-D robot (top
 /// x-y, side x-z, front y-z), written as PATH.svg and PATH.png.
 pub fn draw(
     problem: &IkProblem,
@@ -98,6 +99,8 @@ pub fn draw(
             }
         }
         let mut frames: Vec<Iso<f64>> = Vec::new();
+        // `target` holds one or more targets (a pick-and-place plan's two) one after another.
+        let td = problem.task_dims().max(1);
         let tv = |k: usize| target.get(k).copied().unwrap_or(0.0);
         let origin = kin.tip(qs.first().or(ghosts.first()).map_or(&[][..], |q| &q[..]));
         let (t0, t1) = if target.is_empty() {
@@ -110,6 +113,14 @@ pub fn draw(
             lo = [lo[0].min(a), lo[1].min(b)];
             hi = [hi[0].max(a), hi[1].max(b)];
         };
+        let tx: Vec<f64> = target.chunks(td).map(|t| t[u]).collect();
+        let ty: Vec<f64> = target
+            .chunks(td)
+            .map(|t| t.get(v).copied().unwrap_or(0.0))
+            .collect();
+        for (&a, &b) in tx.iter().zip(&ty) {
+            grow(a, b);
+        }
         for q in ghosts {
             kin.frames_into(q, &mut frames);
             let tip = kin.tip(q);
@@ -152,10 +163,10 @@ pub fn draw(
             for (&a, &b) in xs.iter().zip(&ys) {
                 grow(a, b);
             }
-            let label = if i == 0 {
-                "best".to_string()
-            } else {
-                format!("#{}", i + 1)
+            let label = match labels.and_then(|(_, names)| names.get(i)) {
+                Some(name) => (*name).to_string(),
+                None if i == 0 => "best".to_string(),
+                None => format!("#{}", i + 1),
             };
             f.line(&xs, &ys, PALETTE[i % PALETTE.len()], &label);
         }
@@ -174,13 +185,13 @@ pub fn draw(
             .y_range(cv - 0.5 * span, cv + 0.5 * span);
         if !target.is_empty() {
             f.markers(
-                &[tv(u)],
-                &[tv(v)],
+                &tx,
+                &ty,
                 crate::plot::MarkerStyle::highlight(
                     crate::plot::Marker::Star,
                     crate::plot::Color(220, 30, 30),
                 ),
-                "target",
+                if tx.len() > 1 { "targets" } else { "target" },
             );
         }
         figs.push(f);

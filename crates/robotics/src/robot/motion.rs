@@ -16,7 +16,7 @@
 //!    and stays within the limits (a weighted average of points within them).
 //!
 //! Every step is linear in `(q0, q1, w)` except the clip, whose derivative is 1 inside and 0
-//! where it clips, so [`Primitive::joint_jacobian`] gives `d tau / d (q1, w)` exactly
+//! where it clips, so [`Primitive::joint_jacobian`] gives `d tau / d (q0, q1, w)` exactly
 //! (almost everywhere) for the costs' gradients.
 
 use crate::error::{Error, Result};
@@ -175,8 +175,10 @@ impl Primitive {
         Ok(out)
     }
 
-    /// `d tau / d (q1_j, w_j)` of joint `j`: row-major `points() x (1 + k)` (column 0 the
-    /// end configuration, then the weights); joints do not interact.
+    /// `d tau / d (q0_j, q1_j, w_j)` of joint `j`: row-major `points() x (2 + k)` (column 0
+    /// the start configuration, column 1 the end configuration, then the weights); joints
+    /// do not interact. A motion between two decided configurations (the middle segment of a
+    /// pick-and-place plan) needs both end columns.
     ///
     /// # Errors
     /// As [`Primitive::trajectory`].
@@ -200,43 +202,35 @@ impl Primitive {
         let mut z = vec![0.0; np];
         let mut inside = vec![true; np];
         self.z_joint(q0, q1, w, lo, hi, &mut z, &mut inside);
-        // dz/d(q1, w) column by column, then smoothed (the filter is linear).
+        // dz/d(q0, q1, w) column by column, then smoothed (the filter is linear).
         let mut dz = vec![0.0; np];
-        let mut jac = vec![0.0; np * (1 + k)];
-        for c in 0..=k {
+        let cols = 2 + k;
+        let mut jac = vec![0.0; np * cols];
+        for c in 0..cols {
             for p in 0..np {
-                dz[p] = if p < PAD {
+                // The start's padding and first point are q0, the end's are q1.
+                let at_start = p <= PAD;
+                let at_end = p >= PAD + self.steps;
+                dz[p] = if at_start || at_end {
+                    f64::from(u8::from((c == 0 && at_start) || (c == 1 && at_end)))
+                } else if !inside[p] {
                     0.0
-                } else if p > PAD + self.steps {
-                    if c == 0 {
-                        1.0
-                    } else {
-                        0.0
-                    }
                 } else {
                     let i = p - PAD;
                     let t = i as f64 / self.steps as f64;
-                    if i == 0 {
-                        0.0
-                    } else if i == self.steps {
-                        if c == 0 {
-                            1.0
-                        } else {
-                            0.0
+                    match c {
+                        0 => 1.0 - t,
+                        1 => t,
+                        c => {
+                            let j = c - 2;
+                            let (p0, p1) = (self.phi[j], self.phi[self.steps * k + j]);
+                            self.phi[i * k + j] - p0 + t * (p0 - p1)
                         }
-                    } else if !inside[p] {
-                        0.0
-                    } else if c == 0 {
-                        t
-                    } else {
-                        let j = c - 1;
-                        let (p0, p1) = (self.phi[j], self.phi[self.steps * k + j]);
-                        self.phi[i * k + j] - p0 + t * (p0 - p1)
                     }
                 };
             }
             for p in 0..np {
-                jac[p * (1 + k) + c] = smooth_at(&dz, p);
+                jac[p * cols + c] = smooth_at(&dz, p);
             }
         }
         Ok(jac)
@@ -307,23 +301,31 @@ mod tests {
             let w: Vec<f64> = (0..3).map(|_| rng.random_range(-3.0..3.0)).collect();
             let jac = p.joint_jacobian(q0, q1, &w, lo, hi).unwrap();
             let h = 1e-6;
-            let traj = |q1: f64, w: &[f64]| p.trajectory(&[q0], &[q1], w, &[lo], &[hi]).unwrap();
-            for c in 0..4 {
+            let traj =
+                |q0: f64, q1: f64, w: &[f64]| p.trajectory(&[q0], &[q1], w, &[lo], &[hi]).unwrap();
+            for c in 0..5 {
                 let (mut wp, mut wm) = (w.clone(), w.clone());
-                let (mut q1p, mut q1m) = (q1, q1);
-                if c == 0 {
-                    q1p += h;
-                    q1m -= h;
-                } else {
-                    wp[c - 1] += h;
-                    wm[c - 1] -= h;
+                let (mut q0p, mut q0m, mut q1p, mut q1m) = (q0, q0, q1, q1);
+                match c {
+                    0 => {
+                        q0p += h;
+                        q0m -= h;
+                    }
+                    1 => {
+                        q1p += h;
+                        q1m -= h;
+                    }
+                    c => {
+                        wp[c - 2] += h;
+                        wm[c - 2] -= h;
+                    }
                 }
-                let (tp, tm) = (traj(q1p, &wp), traj(q1m, &wm));
+                let (tp, tm) = (traj(q0p, q1p, &wp), traj(q0m, q1m, &wm));
                 for t in 0..p.points() {
                     let fd = (tp[t] - tm[t]) / (2.0 * h);
                     // Linear pieces: exact up to rounding (a point crossing the clip within h
                     // would show as an O(1) difference; with these seeds none does).
-                    let a = jac[t * 4 + c];
+                    let a = jac[t * 5 + c];
                     assert!((fd - a).abs() < 1e-6, "c {c} t {t}: {fd} vs {a}");
                 }
             }

@@ -3,19 +3,28 @@
 //! Variables, in this order:
 //! - [`PlanTask::Reach`]: the target (`task_dims`), the final configuration `q1` (`n`), the
 //!   weights (`n K`); the start `q0` is fixed;
-//! - [`PlanTask::Fixed`] (single-task planning, 4.5.3): the weights only; `q0` and `q1` fixed.
+//! - [`PlanTask::Fixed`] (single-task planning, 4.5.3): the weights only; `q0` and `q1` fixed;
+//! - [`PlanTask::PickPlace`] (4.5.2): the pick target and the place target (`2 task_dims`),
+//!   the pick and place configurations `q1`, `q2` (`2 n`), then the weights of the three
+//!   motions `q0 -> q1`, `q1 -> q2`, `q2 -> q0` (`3 n K`): for the Panda
+//!   `2 * 3 + 2 * 7 + 3 * 2 * 7 = 62` variables, as in the thesis.
 //!
+//! A plan is a list of motions (segments) between configurations that are either fixed or
+//! decided (variables), and a list of (target, configuration) pairs the tip must reach.
 //! `C = (C_p / beta_p + C_obst / beta_obst + C_orient / beta_orient + C_control /
 //! beta_control) / 4` with `beta = (0.05, 0.1, 0.2, 2)` (B.3):
-//! - `C_p`, `C_orient`: the IK terms ([`super::ik`]) at `q1` (zero for `Fixed`);
-//! - `C_obst`: the IK obstacle term integrated over the phase, `sum_t C_obst(tau_t) / (P - 1)`
-//!   over the `P` points of the trajectory;
-//! - `C_control`: the excess of the joint path's length `sum |tau_{t+1} - tau_t|` (rad) over
-//!   the straight line `|q1 - q0|`, plus the excess of the tip path's length over the
-//!   straight line between its ends (m), as the authors' `d_control` and `d_ee`.
+//! - `C_p`, `C_orient`: the IK terms ([`super::ik`]) at each reached configuration, summed
+//!   over the targets (none for `Fixed`);
+//! - `C_obst`: the IK obstacle term integrated over the phase of each motion,
+//!   `sum_t C_obst(tau_t) / (P - 1)` over the `P` points of its trajectory, summed over the
+//!   motions;
+//! - `C_control`: for each motion, the excess of the joint path's length
+//!   `sum |tau_{t+1} - tau_t|` (rad) over the straight line between its ends, plus the excess
+//!   of the tip path's length over the straight line between its ends (m), as the authors'
+//!   `d_control` and `d_ee`; summed over the motions.
 //!
 //! Value and gradient are analytic: the IK gradients at each point chained through the
-//! primitive's exact Jacobian.
+//! primitive's exact Jacobian (both ends and the weights).
 
 use super::fk::FkWorkspace;
 use super::ik::IkProblem;
@@ -44,6 +53,118 @@ pub enum PlanTask {
         /// End configuration.
         q1: Vec<f64>,
     },
+    /// From `q0` reach the pick target, then the place target, then return to `q0`: decide
+    /// the pick and place configurations and the three motions' weights.
+    PickPlace {
+        /// Start (and return) configuration.
+        q0: Vec<f64>,
+    },
+}
+
+impl PlanTask {
+    /// The start configuration.
+    pub fn start(&self) -> &[f64] {
+        match self {
+            PlanTask::Reach { q0 } | PlanTask::Fixed { q0, .. } | PlanTask::PickPlace { q0 } => q0,
+        }
+    }
+
+    /// The name stored in model files and taken by `tt plan --task`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlanTask::Reach { .. } => "reach",
+            PlanTask::Fixed { .. } => "fixed",
+            PlanTask::PickPlace { .. } => "pick-place",
+        }
+    }
+
+    /// Number of targets the tip must reach.
+    pub fn targets(&self) -> usize {
+        match self {
+            PlanTask::Reach { .. } => 1,
+            PlanTask::Fixed { .. } => 0,
+            PlanTask::PickPlace { .. } => 2,
+        }
+    }
+}
+
+/// One end of a motion.
+#[derive(Copy, Clone, Debug, PartialEq)]
+enum End {
+    /// The task's start `q0`.
+    Start,
+    /// The fixed end `q1` of [`PlanTask::Fixed`].
+    Goal,
+    /// Decided: `n` variables from this offset of `x`.
+    Var(usize),
+}
+
+/// One motion of a plan: its ends and the offset of its `n K` weights in `x`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Segment {
+    from: End,
+    to: End,
+    weights: usize,
+}
+
+/// Where things are in `x`: the motions, and the (target offset, configuration offset) pairs
+/// the tip must reach.
+#[derive(Clone, Debug, PartialEq)]
+struct Layout {
+    segments: Vec<Segment>,
+    reached: Vec<(usize, usize)>,
+    ndim: usize,
+}
+
+impl Layout {
+    fn new(task: &PlanTask, k: usize, n: usize, kb: usize) -> Layout {
+        let w = n * kb;
+        match task {
+            PlanTask::Reach { .. } => Layout {
+                segments: vec![Segment {
+                    from: End::Start,
+                    to: End::Var(k),
+                    weights: k + n,
+                }],
+                reached: vec![(0, k)],
+                ndim: k + n + w,
+            },
+            PlanTask::Fixed { .. } => Layout {
+                segments: vec![Segment {
+                    from: End::Start,
+                    to: End::Goal,
+                    weights: 0,
+                }],
+                reached: vec![],
+                ndim: w,
+            },
+            PlanTask::PickPlace { .. } => {
+                let (q1, q2) = (2 * k, 2 * k + n);
+                let w0 = 2 * k + 2 * n;
+                Layout {
+                    segments: vec![
+                        Segment {
+                            from: End::Start,
+                            to: End::Var(q1),
+                            weights: w0,
+                        },
+                        Segment {
+                            from: End::Var(q1),
+                            to: End::Var(q2),
+                            weights: w0 + w,
+                        },
+                        Segment {
+                            from: End::Var(q2),
+                            to: End::Start,
+                            weights: w0 + 2 * w,
+                        },
+                    ],
+                    reached: vec![(0, q1), (k, q2)],
+                    ndim: w0 + 3 * w,
+                }
+            }
+        }
+    }
 }
 
 /// A planning problem: the IK problem (robot, scene, orientation, obstacle penalty and
@@ -58,10 +179,13 @@ pub struct PlanProblem {
     pub task: PlanTask,
     /// Scales of position, obstacle, orientation and control ([`PLAN_BETAS`]).
     betas: [f64; 4],
-    /// The IK terms at `q1`: position / beta_p and orientation / beta_orient.
+    /// The IK terms at a reached configuration: position / beta_p and orientation /
+    /// beta_orient.
     at_end: IkProblem,
     /// The IK obstacle term alone.
     along: IkProblem,
+    /// Where the motions and the reached configurations are in `x`.
+    layout: Layout,
 }
 
 /// The parts of a plan's cost.
@@ -69,11 +193,12 @@ pub struct PlanProblem {
 pub struct PlanParts {
     /// The total.
     pub cost: f64,
-    /// `|p(q1) - target|` (m).
+    /// The largest `|p(q_i) - target_i|` over the targets (m); 0 for fixed ends.
     pub position_error: f64,
-    /// The integrated obstacle cost.
+    /// The integrated obstacle cost, summed over the motions.
     pub obstacle: f64,
-    /// Excess joint path length plus excess tip path length (over the straight lines).
+    /// Excess joint path length plus excess tip path length (over the straight lines),
+    /// summed over the motions.
     pub control: f64,
 }
 
@@ -103,12 +228,9 @@ impl PlanProblem {
             }
             Ok(())
         };
-        match &task {
-            PlanTask::Reach { q0 } => check(q0, "the start configuration")?,
-            PlanTask::Fixed { q0, q1 } => {
-                check(q0, "the start configuration")?;
-                check(q1, "the end configuration")?;
-            }
+        check(task.start(), "the start configuration")?;
+        if let PlanTask::Fixed { q1, .. } = &task {
+            check(q1, "the end configuration")?;
         }
         let [bp, _, br, _] = PLAN_BETAS;
         let mut at_end = ik.clone();
@@ -117,6 +239,7 @@ impl PlanProblem {
         let mut along = ik.clone();
         along.weights.w = [0.0, 1.0, 0.0];
         along.weights.beta = [1.0, 1.0, 1.0];
+        let layout = Layout::new(&task, ik.task_dims(), n, primitive.basis());
         Ok(PlanProblem {
             ik,
             primitive,
@@ -124,40 +247,40 @@ impl PlanProblem {
             betas: PLAN_BETAS,
             at_end,
             along,
+            layout,
         })
     }
 
-    /// Number of task variables (the target for reaching, none for fixed ends).
+    /// Number of task variables (the target for reaching, both targets for pick-and-place,
+    /// none for fixed ends).
     pub fn task_dims(&self) -> usize {
-        match self.task {
-            PlanTask::Reach { .. } => self.ik.task_dims(),
-            PlanTask::Fixed { .. } => 0,
-        }
+        self.task.targets() * self.ik.task_dims()
     }
 
     /// Number of variables.
     pub fn ndim(&self) -> usize {
+        self.layout.ndim
+    }
+
+    /// Number of motions (one, or three for pick-and-place).
+    pub fn motions(&self) -> usize {
+        self.layout.segments.len()
+    }
+
+    /// The configuration at one end of a motion.
+    fn end<'a>(&'a self, e: End, x: &'a [f64]) -> &'a [f64] {
         let n = self.ik.robot.dof();
-        let w = n * self.primitive.basis();
-        match self.task {
-            PlanTask::Reach { .. } => self.ik.task_dims() + n + w,
-            PlanTask::Fixed { .. } => w,
+        match (e, &self.task) {
+            (End::Start, t) => t.start(),
+            (End::Goal, PlanTask::Fixed { q1, .. }) => q1,
+            (End::Goal, _) => unreachable!("only fixed-ends plans have a fixed goal"),
+            (End::Var(o), _) => &x[o..o + n],
         }
     }
 
-    /// Split `x` into (target, q0, q1, weights).
-    fn parts<'a>(&'a self, x: &'a [f64]) -> (&'a [f64], &'a [f64], &'a [f64], &'a [f64]) {
-        let n = self.ik.robot.dof();
-        match &self.task {
-            PlanTask::Reach { q0 } => {
-                let k = self.ik.task_dims();
-                (&x[..k], q0, &x[k..k + n], &x[k + n..])
-            }
-            PlanTask::Fixed { q0, q1 } => (&[], q0, q1, x),
-        }
-    }
-
-    /// The trajectory of `x` (row-major points x joints).
+    /// The trajectory of `x` (row-major points x joints): the motions one after the other
+    /// (each [`Primitive::points`] long, so a pick-and-place plan has three times as many
+    /// points; each motion starts and ends at rest).
     ///
     /// # Errors
     /// Wrong length.
@@ -169,9 +292,19 @@ impl PlanProblem {
                 self.ndim()
             )));
         }
-        let (_, q0, q1, w) = self.parts(x);
         let (lo, hi) = self.ik.robot.limits();
-        self.primitive.trajectory(q0, q1, w, &lo, &hi)
+        let nw = self.ik.robot.dof() * self.primitive.basis();
+        let mut out = Vec::new();
+        for s in &self.layout.segments {
+            out.extend(self.primitive.trajectory(
+                self.end(s.from, x),
+                self.end(s.to, x),
+                &x[s.weights..s.weights + nw],
+                &lo,
+                &hi,
+            )?);
+        }
+        Ok(out)
     }
 
     /// Cost and parts at `x`; with `grad`, also the gradient (overwritten).
@@ -181,51 +314,88 @@ impl PlanProblem {
     pub fn eval(&self, x: &[f64], ws: &mut FkWorkspace, mut grad: Option<&mut [f64]>) -> PlanParts {
         assert_eq!(x.len(), self.ndim(), "plan variables");
         let n = self.ik.robot.dof();
-        let kb = self.primitive.basis();
-        let (target, q0, q1, w) = self.parts(x);
-        let (lo, hi) = self.ik.robot.limits();
-        let tau = self
-            .primitive
-            .trajectory(q0, q1, w, &lo, &hi)
-            .expect("lengths checked");
-        let np = self.primitive.points();
-        let [_, bo, _, bc] = self.betas;
         let k = self.ik.task_dims();
-        let reach = matches!(self.task, PlanTask::Reach { .. });
-        // dC/dtau, points x joints.
-        let mut dtau = vec![0.0; np * n];
         let want_grad = grad.is_some();
         if let Some(g) = grad.as_deref_mut() {
+            assert_eq!(g.len(), x.len(), "gradient length");
             g.fill(0.0);
         }
-        // Terms at q1 (reaching only): position and orientation of the IK cost with weights
-        // 1/beta_p and 1/beta_orient, obstacle weight 0.
-        let mut cost = 0.0;
-        let mut position_error = 0.0;
         let mut ik_x = vec![0.0; k + n];
         let mut ik_g = vec![0.0; k + n];
-        if reach {
-            let p1 = &self.at_end;
-            ik_x[..k].copy_from_slice(target);
-            ik_x[k..].copy_from_slice(q1);
-            let parts = p1.eval(&ik_x, ws, want_grad.then_some(&mut ik_g[..]));
+        // Terms at each reached configuration: position and orientation of the IK cost with
+        // weights 1/beta_p and 1/beta_orient, obstacle weight 0.
+        let mut cost = 0.0;
+        let mut position_error = 0.0f64;
+        for &(t, q) in &self.layout.reached {
+            ik_x[..k].copy_from_slice(&x[t..t + k]);
+            ik_x[k..].copy_from_slice(&x[q..q + n]);
+            let parts = self
+                .at_end
+                .eval(&ik_x, ws, want_grad.then_some(&mut ik_g[..]));
             cost += parts.cost;
-            position_error = parts.position_error;
+            position_error = position_error.max(parts.position_error);
             if let Some(g) = grad.as_deref_mut() {
-                g[..k].copy_from_slice(&ik_g[..k]);
+                for i in 0..k {
+                    g[t + i] += ik_g[i];
+                }
                 for j in 0..n {
-                    g[k + j] += ik_g[k + j];
+                    g[q + j] += ik_g[k + j];
                 }
             }
         }
+        let (mut obstacle, mut control) = (0.0, 0.0);
+        for s in &self.layout.segments {
+            let (o, c) = self.segment(*s, x, ws, &mut ik_x, &mut ik_g, grad.as_deref_mut());
+            obstacle += o;
+            control += c;
+        }
+        let [_, bo, _, bc] = self.betas;
+        cost += obstacle / bo + control / bc;
+        if let Some(g) = grad {
+            g.iter_mut().for_each(|v| *v /= 4.0);
+        }
+        PlanParts {
+            cost: cost / 4.0,
+            position_error,
+            obstacle,
+            control,
+        }
+    }
+
+    /// One motion's integrated obstacle cost and excess path length; with `grad`, adds
+    /// their gradients (scaled by `1/beta_obst`, `1/beta_control`, before the final `/4`)
+    /// to the entries of the motion's decided ends and weights.
+    fn segment(
+        &self,
+        s: Segment,
+        x: &[f64],
+        ws: &mut FkWorkspace,
+        ik_x: &mut [f64],
+        ik_g: &mut [f64],
+        grad: Option<&mut [f64]>,
+    ) -> (f64, f64) {
+        let n = self.ik.robot.dof();
+        let kb = self.primitive.basis();
+        let k = self.ik.task_dims();
+        let (qa, qb) = (self.end(s.from, x), self.end(s.to, x));
+        let w = &x[s.weights..s.weights + n * kb];
+        let (lo, hi) = self.ik.robot.limits();
+        let tau = self
+            .primitive
+            .trajectory(qa, qb, w, &lo, &hi)
+            .expect("lengths checked");
+        let np = self.primitive.points();
+        let [_, bo, _, bc] = self.betas;
+        let want_grad = grad.is_some();
+        // dC/dtau, points x joints.
+        let mut dtau = vec![0.0; if want_grad { np * n } else { 0 }];
         // Obstacles along the motion: the IK obstacle term alone at each point.
-        let po = &self.along;
         let dt = 1.0 / (np - 1) as f64;
         let mut obstacle = 0.0;
         if !self.ik.scene.shapes.is_empty() {
             for t in 0..np {
                 ik_x[k..].copy_from_slice(&tau[t * n..(t + 1) * n]);
-                let parts = po.eval(&ik_x, ws, want_grad.then_some(&mut ik_g[..]));
+                let parts = self.along.eval(ik_x, ws, want_grad.then_some(&mut *ik_g));
                 obstacle += parts.obstacle * dt;
                 if want_grad {
                     for j in 0..n {
@@ -234,27 +404,22 @@ impl PlanProblem {
                 }
             }
         }
-        cost += obstacle / bo;
         // Control: joint path and tip path lengths.
         let kin = self.ik.kinematics();
         let mut control = 0.0;
-        let mut tips = Vec::with_capacity(np);
+        let tips: Vec<[f64; 3]> = (0..np)
+            .map(|t| kin.tip(&tau[t * n..(t + 1) * n]).p)
+            .collect();
         // dC/d(tip position) of each point, from the tip path's length.
         let mut gtip = vec![[0.0f64; 3]; if want_grad { np } else { 0 }];
-        for t in 0..np {
-            tips.push(kin.tip(&tau[t * n..(t + 1) * n]).p);
-        }
+        let mut dq = vec![0.0; n];
         for t in 0..np - 1 {
-            let dq: Vec<f64> = (0..n)
-                .map(|j| tau[(t + 1) * n + j] - tau[t * n + j])
-                .collect();
+            for j in 0..n {
+                dq[j] = tau[(t + 1) * n + j] - tau[t * n + j];
+            }
             let lq = dq.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let dp = [
-                tips[t + 1][0] - tips[t][0],
-                tips[t + 1][1] - tips[t][1],
-                tips[t + 1][2] - tips[t][2],
-            ];
-            let lp = (dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2]).sqrt();
+            let dp = sub3(tips[t + 1], tips[t]);
+            let lp = norm3(dp);
             control += lq + lp;
             if want_grad {
                 if lq > 0.0 {
@@ -274,72 +439,77 @@ impl PlanProblem {
             }
         }
         // The excess over the straight lines (the authors' `d_control`, `d_ee`): a motion
-        // that goes straight in joint space and whose tip goes straight costs nothing.
-        let dq: Vec<f64> = (0..n).map(|j| q1[j] - q0[j]).collect();
+        // that goes straight in joint space and whose tip goes straight costs nothing. The
+        // ends of the trajectory are `qa` and `qb` exactly (the primitive's Jacobian there
+        // is the identity on that end and zero otherwise), so the straight lines' gradients
+        // enter at the first and last points and reach the decided ends through the chain.
+        for j in 0..n {
+            dq[j] = qb[j] - qa[j];
+        }
         let sq = dq.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let (pa, pb) = (tips[0], tips[np - 1]);
-        let dp = [pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]];
-        let sp = (dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2]).sqrt();
+        let dp = sub3(tips[np - 1], tips[0]);
+        let sp = norm3(dp);
         control -= sq + sp;
-        let mut straight_grad = vec![0.0; n];
-        if reach && want_grad {
-            if sq > 0.0 {
-                for j in 0..n {
-                    straight_grad[j] -= dq[j] / sq / bc;
-                }
-            }
-            if sp > 0.0 {
-                let u = dp.map(|v| -v / sp / bc);
-                kin.eval(q1, ws);
-                let tip = ws.tip.expect("eval sets the tip").p;
-                kin.add_point_gradient(&ws.frames, n, &tip, &u, &mut straight_grad);
-            }
-        }
-        cost += control / bc;
-        // The tip path's gradient, one forward-kinematics pass per point.
-        if want_grad {
-            let mut gq = vec![0.0; n];
-            for (t, g) in gtip.iter().enumerate() {
-                if *g == [0.0; 3] {
-                    continue;
-                }
-                gq.fill(0.0);
-                kin.eval(&tau[t * n..(t + 1) * n], ws);
-                let tip = ws.tip.expect("eval sets the tip").p;
-                kin.add_point_gradient(&ws.frames, n, &tip, g, &mut gq);
-                for j in 0..n {
-                    dtau[t * n + j] += gq[j];
-                }
-            }
-        }
-        // Chain dC/dtau through the primitive to (q1, w).
-        if let Some(g) = grad {
+        let Some(g) = grad else {
+            return (obstacle, control);
+        };
+        if sq > 0.0 {
             for j in 0..n {
-                let jac = self
-                    .primitive
-                    .joint_jacobian(q0[j], q1[j], &w[j * kb..(j + 1) * kb], lo[j], hi[j])
-                    .expect("lengths checked");
-                for c in 0..=kb {
-                    let s: f64 = (0..np)
-                        .map(|t| jac[t * (1 + kb) + c] * dtau[t * n + j])
-                        .sum();
-                    match (c, reach) {
-                        (0, true) => g[k + j] += s + straight_grad[j],
-                        (0, false) => {}
-                        (c, true) => g[k + n + j * kb + c - 1] += s,
-                        (c, false) => g[j * kb + c - 1] += s,
+                let u = dq[j] / sq / bc;
+                dtau[(np - 1) * n + j] -= u;
+                dtau[j] += u;
+            }
+        }
+        if sp > 0.0 {
+            for i in 0..3 {
+                let u = dp[i] / sp / bc;
+                gtip[np - 1][i] -= u;
+                gtip[0][i] += u;
+            }
+        }
+        // The tip path's gradient, one forward-kinematics pass per point.
+        let mut gq = vec![0.0; n];
+        for (t, gt) in gtip.iter().enumerate() {
+            if *gt == [0.0; 3] {
+                continue;
+            }
+            gq.fill(0.0);
+            kin.eval(&tau[t * n..(t + 1) * n], ws);
+            let tip = ws.tip.expect("eval sets the tip").p;
+            kin.add_point_gradient(&ws.frames, n, &tip, gt, &mut gq);
+            for j in 0..n {
+                dtau[t * n + j] += gq[j];
+            }
+        }
+        // Chain dC/dtau through the primitive to (qa, qb, w).
+        let cols = 2 + kb;
+        for j in 0..n {
+            let jac = self
+                .primitive
+                .joint_jacobian(qa[j], qb[j], &w[j * kb..(j + 1) * kb], lo[j], hi[j])
+                .expect("lengths checked");
+            for c in 0..cols {
+                let v: f64 = (0..np).map(|t| jac[t * cols + c] * dtau[t * n + j]).sum();
+                match c {
+                    0 | 1 => {
+                        if let End::Var(o) = if c == 0 { s.from } else { s.to } {
+                            g[o + j] += v;
+                        }
                     }
+                    c => g[s.weights + j * kb + c - 2] += v,
                 }
             }
-            g.iter_mut().for_each(|v| *v /= 4.0);
         }
-        PlanParts {
-            cost: cost / 4.0,
-            position_error,
-            obstacle,
-            control,
-        }
+        (obstacle, control)
     }
+}
+
+fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn norm3(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 impl BatchFn for PlanProblem {
@@ -399,17 +569,18 @@ mod tests {
                 q0: q0.clone(),
                 q1: vec![-1.0, 1.2],
             },
+            PlanTask::PickPlace { q0: q0.clone() },
         ] {
             let p = PlanProblem::new(planar(), Primitive::new(2, 20).unwrap(), task).unwrap();
+            let (kt, nq) = (p.task_dims(), 2 * p.task.targets());
+            assert_eq!(p.ndim(), kt + nq + 4 * p.motions());
             let mut ws = FkWorkspace::default();
             let mut checked = 0;
             while checked < 10 {
                 let mut x: Vec<f64> = vec![];
-                if p.task_dims() > 0 {
-                    x.extend([rng.random_range(-0.8..0.8), rng.random_range(-0.8..0.8)]);
-                    x.extend([rng.random_range(-2.5..2.5), rng.random_range(-2.5..2.5)]);
-                }
-                x.extend((0..4).map(|_| rng.random_range(-1.0..1.0)));
+                x.extend((0..kt).map(|_| rng.random_range(-0.8..0.8)));
+                x.extend((0..nq).map(|_| rng.random_range(-2.5..2.5)));
+                x.extend((0..4 * p.motions()).map(|_| rng.random_range(-1.0..1.0)));
                 let mut g = vec![0.0; x.len()];
                 let parts = p.eval(&x, &mut ws, Some(&mut g));
                 if parts.obstacle == 0.0 {
@@ -430,6 +601,67 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// A pick-and-place plan is its three motions: its cost is the sum of the reaching
+    /// plans of each leg (pick from the start, place from the pick configuration, the return
+    /// as a fixed-ends motion), each with its own targets, over the same variables.
+    #[test]
+    fn pick_place_cost_is_the_sum_of_its_three_legs() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let prim = Primitive::new(2, 20).unwrap();
+        let q0 = vec![0.4, -0.9];
+        let pp = PlanProblem::new(
+            planar(),
+            prim.clone(),
+            PlanTask::PickPlace { q0: q0.clone() },
+        )
+        .unwrap();
+        assert_eq!(pp.ndim(), 4 + 4 + 12);
+        assert_eq!(pp.task_dims(), 4);
+        let mut ws = FkWorkspace::default();
+        for _ in 0..20 {
+            let x: Vec<f64> = (0..20)
+                .map(|i| match i {
+                    0..4 => rng.random_range(-0.8..0.8),
+                    4..8 => rng.random_range(-2.5..2.5),
+                    _ => rng.random_range(-1.0..1.0),
+                })
+                .collect();
+            let (t1, t2, q1, q2) = (&x[0..2], &x[2..4], &x[4..6], &x[6..8]);
+            let (w01, w12, w20) = (&x[8..12], &x[12..16], &x[16..20]);
+            let leg1 = PlanProblem::new(planar(), prim.clone(), PlanTask::Reach { q0: q0.clone() })
+                .unwrap();
+            let leg2 =
+                PlanProblem::new(planar(), prim.clone(), PlanTask::Reach { q0: q1.to_vec() })
+                    .unwrap();
+            let leg3 = PlanProblem::new(
+                planar(),
+                prim.clone(),
+                PlanTask::Fixed {
+                    q0: q2.to_vec(),
+                    q1: q0.clone(),
+                },
+            )
+            .unwrap();
+            let a = leg1.eval(&[t1, q1, w01].concat(), &mut ws, None);
+            let b = leg2.eval(&[t2, q2, w12].concat(), &mut ws, None);
+            let c = leg3.eval(w20, &mut ws, None);
+            let all = pp.eval(&x, &mut ws, None);
+            let tol = 1e-12 * (1.0 + all.cost);
+            assert!((all.cost - (a.cost + b.cost + c.cost)).abs() < tol);
+            assert!((all.obstacle - (a.obstacle + b.obstacle + c.obstacle)).abs() < tol);
+            assert!((all.control - (a.control + b.control + c.control)).abs() < tol);
+            assert_eq!(all.position_error, a.position_error.max(b.position_error));
+            let traj = pp.trajectory(&x).unwrap();
+            let np = prim.points();
+            assert_eq!(traj.len(), 3 * np * 2);
+            // The legs join: pick, place, and back at the start.
+            assert_eq!(&traj[2 * (np - 1)..2 * np], q1);
+            assert_eq!(&traj[2 * np..2 * np + 2], q1);
+            assert_eq!(&traj[2 * (2 * np - 1)..2 * 2 * np], q2);
+            assert_eq!(&traj[2 * (3 * np - 1)..], &q0[..]);
         }
     }
 

@@ -9,11 +9,14 @@ use crate::error::{Error, Result};
 /// Everything that defines a planning problem, as stored in a model file.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct PlanSpec {
-    /// Robot, scene, orientation, obstacle margin and penalty, and (for reaching) the task
-    /// box of targets.
+    /// Robot, scene, orientation, obstacle margin and penalty, and (for reaching and
+    /// pick-and-place) the task box of (pick) targets.
     pub ik: super::pipeline::IkSpec,
-    /// `"reach"` or `"fixed"`.
+    /// `"reach"`, `"fixed"` or `"pick-place"`.
     pub task: String,
+    /// The box of place targets (`pick-place` only; empty otherwise).
+    #[serde(default)]
+    pub place_box: Vec<(f64, f64)>,
     /// Start configuration.
     pub q0: Vec<f64>,
     /// End configuration (`fixed` only).
@@ -33,13 +36,32 @@ impl PlanSpec {
     /// The problem.
     ///
     /// # Errors
-    /// The IK spec's errors; an unknown task; configurations that do not fit.
+    /// The IK spec's errors; an unknown task; configurations or boxes that do not fit.
     pub fn problem(&self) -> Result<PlanProblem> {
         let ik = self.ik.problem()?;
         let task = match (self.task.as_str(), &self.q1) {
             ("reach", _) => PlanTask::Reach {
                 q0: self.q0.clone(),
             },
+            ("pick-place", _) => {
+                let k = ik.task_dims();
+                if self.place_box.len() != k {
+                    return Err(Error::robot(format!(
+                        "a pick-and-place plan needs a place box of {k} ranges (--place-box), got {}",
+                        self.place_box.len()
+                    )));
+                }
+                for &(lo, hi) in &self.place_box {
+                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                        return Err(Error::robot(format!(
+                            "the place box range [{lo}, {hi}] is empty, inverted or not finite"
+                        )));
+                    }
+                }
+                PlanTask::PickPlace {
+                    q0: self.q0.clone(),
+                }
+            }
             ("fixed", Some(q1)) => PlanTask::Fixed {
                 q0: self.q0.clone(),
                 q1: q1.clone(),
@@ -51,11 +73,25 @@ impl PlanSpec {
             }
             (t, _) => {
                 return Err(Error::robot(format!(
-                    "unknown planning task `{t}`: reach or fixed (pick-place is not built yet)"
+                    "unknown planning task `{t}`: reach, fixed or pick-place"
                 )))
             }
         };
         PlanProblem::new(ik, Primitive::new(self.basis, self.steps)?, task)
+    }
+
+    /// The box of the task variables: the targets' box for reaching, the pick box then the
+    /// place box for pick-and-place, empty for fixed ends.
+    pub fn task_box(&self) -> Vec<(f64, f64)> {
+        match self.task.as_str() {
+            "fixed" => vec![],
+            "pick-place" => {
+                let mut b = self.ik.task_box.clone();
+                b.extend(&self.place_box);
+                b
+            }
+            _ => self.ik.task_box.clone(),
+        }
     }
 }
 
@@ -66,14 +102,15 @@ pub struct PlanModel {
     pub spec: PlanSpec,
     /// The problem.
     pub problem: PlanProblem,
-    /// The TTGO model (task axes = the target for reaching, none for fixed ends).
+    /// The TTGO model (task axes = the target for reaching, the pick and place targets for
+    /// pick-and-place, none for fixed ends).
     pub model: tensortrain::ttgo::pipeline::TtgoModel,
 }
 
 /// One planned motion.
 #[derive(Clone, Debug)]
 pub struct Plan {
-    /// The decision variables (end configuration for reaching, then the weights).
+    /// The decision variables (the decided configurations, then the weights).
     pub x: Vec<f64>,
     /// The trajectory, row-major points x joints.
     pub trajectory: Vec<f64>,
@@ -84,11 +121,12 @@ pub struct Plan {
 }
 
 impl PlanModel {
-    /// The grid: the task box (reaching), the joint ranges for `q1` (reaching) and for each
-    /// joint's weights (as the authors' code: a weight's range is its joint's range).
+    /// The grid: the task box (`task_box`, all task variables: see [`PlanSpec::task_box`]),
+    /// the joint ranges for each decided configuration, and for each motion's weights of
+    /// each joint (as the authors' code: a weight's range is its joint's range).
     ///
     /// # Errors
-    /// Grid sizes below 2.
+    /// Grid sizes below 2; a task box of the wrong length.
     pub fn domain(
         problem: &PlanProblem,
         task_box: &[(f64, f64)],
@@ -99,19 +137,29 @@ impl PlanModel {
         if task_nodes < 2 || nodes < 2 {
             return Err(Error::param("grid", "every axis needs at least 2 nodes"));
         }
+        if task_box.len() != problem.task_dims() {
+            return Err(Error::shape(format!(
+                "the {} task needs a box of {} ranges, got {}",
+                problem.task.name(),
+                problem.task_dims(),
+                task_box.len()
+            )));
+        }
         let mut axes = Vec::new();
         let joints = &problem.ik.robot.joints;
-        if matches!(problem.task, PlanTask::Reach { .. }) {
-            for &(lo, hi) in task_box {
-                axes.push(Axis::uniform(lo, hi, task_nodes)?);
-            }
+        for &(lo, hi) in task_box {
+            axes.push(Axis::uniform(lo, hi, task_nodes)?);
+        }
+        for _ in 0..problem.task.targets() {
             for j in joints {
                 axes.push(Axis::uniform(j.lower, j.upper, nodes)?);
             }
         }
-        for j in joints {
-            for _ in 0..problem.primitive.basis() {
-                axes.push(Axis::uniform(j.lower, j.upper, nodes)?);
+        for _ in 0..problem.motions() {
+            for j in joints {
+                for _ in 0..problem.primitive.basis() {
+                    axes.push(Axis::uniform(j.lower, j.upper, nodes)?);
+                }
             }
         }
         Ok(tensortrain::Domain::new(axes)?)
@@ -130,7 +178,7 @@ impl PlanModel {
     ) -> Result<(PlanModel, tensortrain::ttgo::pipeline::BuildReport)> {
         use tensortrain::ttgo::pipeline::{Transform, TtgoModel};
         let problem = spec.problem()?;
-        let dom = PlanModel::domain(&problem, &spec.ik.task_box, task_nodes, nodes)?;
+        let dom = PlanModel::domain(&problem, &spec.task_box(), task_nodes, nodes)?;
         params.task_dims = problem.task_dims();
         if matches!(params.transform, Transform::ExpNegSquared { beta: None }) {
             params.transform = Transform::ExpNegSquared { beta: Some(1.0) };
@@ -177,7 +225,8 @@ impl PlanModel {
         })
     }
 
-    /// Plans for a target (empty for fixed ends), sorted by cost.
+    /// Plans for a target (the pick then the place target for pick-and-place; empty for
+    /// fixed ends), sorted by cost.
     ///
     /// # Errors
     /// A target of the wrong length or outside the task box; the query's errors.
@@ -193,7 +242,7 @@ impl PlanModel {
                 target.len()
             )));
         }
-        for (i, (&t, &(lo, hi))) in target.iter().zip(&self.spec.ik.task_box).enumerate() {
+        for (i, (&t, &(lo, hi))) in target.iter().zip(&self.spec.task_box()).enumerate() {
             if !(lo..=hi).contains(&t) {
                 return Err(Error::robot(format!(
                     "target coordinate {i} = {t} is outside the task box [{lo}, {hi}] the model was trained on"
