@@ -7,6 +7,8 @@
 //! `2 N sum_k n_k r_k r_{k+1}` flops on the joint axes; `matmul` times one such product at
 //! the sampler's shape so the rate is measured on the same machine.
 //!
+//! `pick_place` times one sample of a 62-D Panda pick-and-place model and its cost.
+//!
 //! `cargo bench -p tt-robotics --bench robot`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -134,5 +136,86 @@ fn query(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kinematics, query);
+/// The online side of a Panda pick-and-place model (62 axes: the pick and place targets,
+/// the two configurations, 3 x 14 weights): one sample (condition + draw + re-score with the
+/// true cost of the three motions), one thread. A random TT with the shapes of
+/// `tt plan train --robot panda --task pick-place --grid 20,30 --max-rank 40`.
+fn pick_place(c: &mut Criterion) {
+    use robotics::robot::motion::Primitive;
+    use robotics::robot::plan::{PlanProblem, PlanTask};
+    let q0 = vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let p = PlanProblem::new(
+        problem(),
+        Primitive::new(2, 20).unwrap(),
+        PlanTask::PickPlace { q0 },
+    )
+    .unwrap();
+    let bounds = [
+        (0.45, 0.75),
+        (-0.35, 0.35),
+        (0.05, 0.85),
+        (-0.1, 0.1),
+        (0.45, 0.65),
+        (0.3, 0.4),
+    ];
+    let mut axes: Vec<Axis> = bounds
+        .iter()
+        .map(|&(lo, hi)| Axis::uniform(lo, hi, 20).unwrap())
+        .collect();
+    let (lo, hi) = p.ik.robot.limits();
+    for i in 0..p.ndim() - 6 {
+        let j = if i < 14 { i % 7 } else { ((i - 14) / 2) % 7 };
+        axes.push(Axis::uniform(lo[j], hi[j], 30).unwrap());
+    }
+    let dom = Domain::new(axes).unwrap();
+    let d = dom.ndim();
+    let mut ranks = vec![40; d - 1];
+    ranks[0] = 20;
+    ranks[d - 2] = 30;
+    let tt = TensorTrain::random(&dom.modes(), &ranks, 1).unwrap();
+    let m = TtgoModel::new(TtFunction::new(tt, dom).unwrap(), 6).unwrap();
+    let task = [0.6, 0.1, 0.4, 0.0, 0.55, 0.35];
+    let qp = QueryParams::default()
+        .search(SearchMethod::Sample {
+            alpha: 0.9,
+            samples: 1,
+            seed: 3,
+        })
+        .explore_samples(0)
+        .refine(false);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let mut g = c.benchmark_group("pick_place_query");
+    g.bench_function("sample_rescore_1thread", |b| {
+        pool.install(|| {
+            b.iter(|| {
+                let mut ws = tensortrain::ttgo::pipeline::QueryWorkspace::new();
+                let (idx, dom, _, _) = m.candidates(&task, &qp, &mut ws).unwrap();
+                let pts: Vec<f64> = idx
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &i)| dom.nodes(j)[i])
+                    .collect();
+                m.polish(&task, &p, &pts, &qp).unwrap()
+            })
+        })
+    });
+    let mut ws = FkWorkspace::default();
+    let mut x = task.to_vec();
+    x.extend(Q);
+    x.extend(Q);
+    x.extend(std::iter::repeat_n(0.1, 42));
+    g.bench_function("cost", |b| {
+        b.iter(|| p.eval(black_box(&x), &mut ws, None).cost)
+    });
+    let mut grad = vec![0.0; x.len()];
+    g.bench_function("cost_and_gradient", |b| {
+        b.iter(|| p.eval(black_box(&x), &mut ws, Some(&mut grad)).cost)
+    });
+    g.finish();
+}
+
+criterion_group!(benches, kinematics, query, pick_place);
 criterion_main!(benches);

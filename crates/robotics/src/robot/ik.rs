@@ -302,7 +302,11 @@ impl IkProblem {
         }
         // Obstacles. A shape farther from a sphere's centre than its bounding radius plus
         // `margin + r` cannot contribute (both penalties vanish beyond the margin), so only the
-        // shapes whose bounding sphere comes that close are measured exactly.
+        // shapes whose bounding sphere comes that close are measured exactly. A frame's group
+        // of spheres is culled the same way, then by the exact signed distance at the
+        // group's centre: signed distances are 1-Lipschitz and every sphere of the group lies
+        // within `R - r` of its centre, so `sd(centre) >= R + margin` puts every sphere
+        // beyond the margin (this prunes most of the shelf's large, thin boards).
         let mut obstacle = 0.0;
         if wo > 0.0 && !self.scene.shapes.is_empty() {
             let eps = self.weights.margin;
@@ -318,7 +322,9 @@ impl IkProblem {
                 let mut count = 0;
                 let mut overflow = false;
                 for o in 0..self.scene.shapes.len() {
-                    if !far(&gc, g.radius, o) {
+                    if !far(&gc, g.radius, o)
+                        && self.scene.shapes[o].distance(&gc).0 < g.radius + eps
+                    {
                         if count < MAX_NEAR {
                             near[count] = o;
                             count += 1;

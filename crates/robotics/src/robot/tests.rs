@@ -240,6 +240,58 @@ fn ik_gradient_matches_central_differences() {
     }
 }
 
+/// The culled obstacle cost (bounding spheres, then exact distances at the groups' centres)
+/// against brute force: every collision sphere against every shape, CHOMP's penalty of the
+/// nearest (module docs of `ik`), on random Panda configurations in and around the shelf.
+#[test]
+fn culled_obstacle_cost_matches_brute_force() {
+    let p = IkProblem::new(
+        Robot::builtin("panda", None).unwrap(),
+        Scene::builtin("panda-shelf").unwrap(),
+        Orientation::Free,
+        IkWeights::thesis(),
+    )
+    .unwrap();
+    let eps = p.weights.margin;
+    let kin = p.kinematics();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut ws = FkWorkspace::default();
+    let (mut active, mut zero) = (0, 0);
+    for _ in 0..400 {
+        let mut x = vec![0.6, 0.0, 0.4];
+        x.extend(random_q(&p.robot, &mut rng));
+        let got = p.eval(&x, &mut ws, None).obstacle;
+        kin.eval(&x[3..], &mut ws);
+        let mut want = 0.0;
+        for (c, &(_, _, r)) in ws.centers.iter().zip(kin.spheres()) {
+            let d = p
+                .scene
+                .shapes
+                .iter()
+                .map(|s| s.distance(c).0)
+                .fold(f64::INFINITY, f64::min)
+                - r;
+            want += if d < 0.0 {
+                -d + 0.5 * eps
+            } else if d < eps {
+                (d - eps) * (d - eps) / (2.0 * eps)
+            } else {
+                0.0
+            };
+        }
+        assert!(
+            (got - want).abs() <= 1e-12 * (1.0 + want),
+            "{got} vs {want}"
+        );
+        if want > 0.0 {
+            active += 1;
+        } else {
+            zero += 1;
+        }
+    }
+    assert!(active > 50 && zero > 50, "{active} active, {zero} free");
+}
+
 /// Signed distances against brute force: the nearest of many surface points (outside) and
 /// the nearest face (inside).
 #[test]
