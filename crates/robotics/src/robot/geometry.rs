@@ -213,6 +213,35 @@ impl Shape {
         }
     }
 
+    /// The signed distance of [`Shape::distance`] without its gradient (the same value to
+    /// the last bit: the same operations in the same order), for costs evaluated without
+    /// derivatives, where the distance is most of the time of a planning cost.
+    pub fn signed_distance(&self, x: &Vec3<f64>) -> f64 {
+        match self {
+            Shape::Sphere { center, radius } => norm(&sub(x, center)) - radius,
+            Shape::Capsule { .. } => self.distance(x).0,
+            Shape::Box {
+                center,
+                size,
+                rotation,
+            } => {
+                let v = sub(x, center);
+                // local = R^T v, written out (the same sums as `mat_vec(&transpose(R), v)`).
+                let local: Vec3<f64> = std::array::from_fn(|i| {
+                    rotation[0][i] * v[0] + rotation[1][i] * v[1] + rotation[2][i] * v[2]
+                });
+                let q: Vec3<f64> = std::array::from_fn(|i| local[i].abs() - 0.5 * size[i]);
+                let outside: Vec3<f64> = q.map(|v| v.max(0.0));
+                let no = norm(&outside);
+                if no > 0.0 {
+                    no
+                } else {
+                    q[0].max(q[1]).max(q[2])
+                }
+            }
+        }
+    }
+
     /// Signed distance from `x` to the surface (negative inside) and its gradient in `x`.
     pub fn distance(&self, x: &Vec3<f64>) -> (f64, Vec3<f64>) {
         match self {

@@ -323,7 +323,7 @@ impl IkProblem {
                 let mut overflow = false;
                 for o in 0..self.scene.shapes.len() {
                     if !far(&gc, g.radius, o)
-                        && self.scene.shapes[o].distance(&gc).0 < g.radius + eps
+                        && self.scene.shapes[o].signed_distance(&gc) < g.radius + eps
                     {
                         if count < MAX_NEAR {
                             near[count] = o;
@@ -352,7 +352,12 @@ impl IkProblem {
                         if far(&c, r, o) {
                             continue;
                         }
-                        let (sd, gsd) = self.scene.shapes[o].distance(&c);
+                        let shape = &self.scene.shapes[o];
+                        let (sd, gsd) = if grad.is_some() {
+                            shape.distance(&c)
+                        } else {
+                            (shape.signed_distance(&c), [0.0; 3])
+                        };
                         match self.weights.penalty {
                             Penalty::Chomp => {
                                 if sd < nearest.0 {

@@ -19,9 +19,16 @@
 //!   `sum_t C_obst(tau_t) / (P - 1)` over the `P` points of its trajectory, summed over the
 //!   motions;
 //! - `C_control`: for each motion, the excess of the joint path's length
-//!   `sum |tau_{t+1} - tau_t|` (rad) over the straight line between its ends, plus the excess
-//!   of the tip path's length over the straight line between its ends (m), as the authors'
-//!   `d_control` and `d_ee`; summed over the motions.
+//!   `sum |tau_{t+1} - tau_t|` over the straight line between its ends, in units of
+//!   `theta_ref = |theta_max - theta_min| / 2` (half the diagonal of the joint box: the
+//!   authors' Panda code measures its joint sweep `d_control` in this unit), plus the excess
+//!   of the tip path's length over the straight line between its ends, in units of
+//!   `l_ref`, half the chain's reach (the sum of the joint and tip offsets after the first
+//!   joint; our choice: the authors' `d_ee` divides by the straight distance, which blows up
+//!   on short motions, and their Panda cost gives it weight 0); summed over the motions.
+//!   Both parts are dimensionless, so that `beta_control = 2` means the same for every
+//!   robot, and a motion that goes straight in joint space with a straight tip path costs
+//!   nothing.
 //!
 //! Value and gradient are analytic: the IK gradients at each point chained through the
 //! primitive's exact Jacobian (both ends and the weights).
@@ -186,6 +193,8 @@ pub struct PlanProblem {
     along: IkProblem,
     /// Where the motions and the reached configurations are in `x`.
     layout: Layout,
+    /// The control term's units: `theta_ref` (rad) and `l_ref` (m), see the module docs.
+    control_units: [f64; 2],
 }
 
 /// The parts of a plan's cost.
@@ -197,8 +206,8 @@ pub struct PlanParts {
     pub position_error: f64,
     /// The integrated obstacle cost, summed over the motions.
     pub obstacle: f64,
-    /// Excess joint path length plus excess tip path length (over the straight lines),
-    /// summed over the motions.
+    /// Excess joint path length (in units of `theta_ref`) plus excess tip path length (in
+    /// units of `l_ref`) over the straight lines, summed over the motions (module docs).
     pub control: f64,
 }
 
@@ -240,6 +249,29 @@ impl PlanProblem {
         along.weights.w = [0.0, 1.0, 0.0];
         along.weights.beta = [1.0, 1.0, 1.0];
         let layout = Layout::new(&task, ik.task_dims(), n, primitive.basis());
+        let theta_ref = 0.5
+            * lo.iter()
+                .zip(&hi)
+                .map(|(a, b)| (b - a) * (b - a))
+                .sum::<f64>()
+                .sqrt();
+        let reach: f64 = ik
+            .robot
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| j.origin.p)
+            .chain(std::iter::once(ik.robot.tip_offset.p))
+            .map(norm3)
+            .sum();
+        if !(theta_ref > 0.0 && reach > 0.0) {
+            return Err(Error::robot(format!(
+                "{} has no joint range or no reach after its first joint: a motion's length \
+                 has no scale",
+                ik.robot.name
+            )));
+        }
+        let control_units = [theta_ref, 0.5 * reach];
         Ok(PlanProblem {
             ik,
             primitive,
@@ -248,6 +280,7 @@ impl PlanProblem {
             at_end,
             along,
             layout,
+            control_units,
         })
     }
 
@@ -386,6 +419,8 @@ impl PlanProblem {
             .expect("lengths checked");
         let np = self.primitive.points();
         let [_, bo, _, bc] = self.betas;
+        // Joint lengths count in units of theta_ref, tip lengths in units of l_ref.
+        let [uq, up] = self.control_units;
         let want_grad = grad.is_some();
         // dC/dtau, points x joints.
         let mut dtau = vec![0.0; if want_grad { np * n } else { 0 }];
@@ -420,18 +455,18 @@ impl PlanProblem {
             let lq = dq.iter().map(|v| v * v).sum::<f64>().sqrt();
             let dp = sub3(tips[t + 1], tips[t]);
             let lp = norm3(dp);
-            control += lq + lp;
+            control += lq / uq + lp / up;
             if want_grad {
                 if lq > 0.0 {
                     for j in 0..n {
-                        let g = dq[j] / lq / bc;
+                        let g = dq[j] / lq / (bc * uq);
                         dtau[(t + 1) * n + j] += g;
                         dtau[t * n + j] -= g;
                     }
                 }
                 if lp > 0.0 {
                     for i in 0..3 {
-                        let u = dp[i] / lp / bc;
+                        let u = dp[i] / lp / (bc * up);
                         gtip[t + 1][i] += u;
                         gtip[t][i] -= u;
                     }
@@ -449,20 +484,20 @@ impl PlanProblem {
         let sq = dq.iter().map(|v| v * v).sum::<f64>().sqrt();
         let dp = sub3(tips[np - 1], tips[0]);
         let sp = norm3(dp);
-        control -= sq + sp;
+        control -= sq / uq + sp / up;
         let Some(g) = grad else {
             return (obstacle, control);
         };
         if sq > 0.0 {
             for j in 0..n {
-                let u = dq[j] / sq / bc;
+                let u = dq[j] / sq / (bc * uq);
                 dtau[(np - 1) * n + j] -= u;
                 dtau[j] += u;
             }
         }
         if sp > 0.0 {
             for i in 0..3 {
-                let u = dp[i] / sp / bc;
+                let u = dp[i] / sp / (bc * up);
                 gtip[np - 1][i] -= u;
                 gtip[0][i] += u;
             }

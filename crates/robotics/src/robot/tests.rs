@@ -340,6 +340,16 @@ fn signed_distances_match_brute_force() {
             rng.random_range(-0.4..0.9),
         ];
         let (d, g) = boxed.distance(&x);
+        // The value-only path gives the same bits.
+        assert_eq!(boxed.signed_distance(&x).to_bits(), d.to_bits());
+        let ball = Shape::Sphere {
+            center: [0.2, 0.1, -0.1],
+            radius: 0.3,
+        };
+        assert_eq!(
+            ball.signed_distance(&x).to_bits(),
+            ball.distance(&x).0.to_bits()
+        );
         let brute = surface
             .iter()
             .map(|s| ((s[0] - x[0]).powi(2) + (s[1] - x[1]).powi(2) + (s[2] - x[2]).powi(2)).sqrt())
