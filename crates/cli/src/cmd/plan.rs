@@ -32,7 +32,8 @@ pub struct PlanArgs {
 pub enum PlanCommand {
     /// Build the TTGO model of a planning problem and save it (offline).
     Train(TrainArgs),
-    /// Plans for a target (reach) or for the fixed ends: trajectories sorted by cost.
+    /// Plans for a target (reach), a pick and a place target (pick-place) or the fixed ends:
+    /// trajectories sorted by cost.
     Query(QueryArgs),
     /// TTGO samples against uniform initialization with the same re-scoring and solver.
     Eval(EvalArgs),
@@ -110,7 +111,8 @@ pub struct QueryArgs {
     /// A model from `tt plan train`.
     #[arg(long)]
     pub model: PathBuf,
-    /// The target (reaching models).
+    /// The target (reaching models: x,y[,z]); pick-and-place models: the pick target then
+    /// the place target, x1,y1[,z1],x2,y2[,z2].
     #[arg(long, allow_hyphen_values = true)]
     pub target: Option<String>,
     /// Sample priority of prioritized sampling (with --samples; default: top-k search).
@@ -139,7 +141,8 @@ pub struct EvalArgs {
     /// A model from `tt plan train`.
     #[arg(long)]
     pub model: PathBuf,
-    /// Test cases (targets for reaching; seeds for fixed ends).
+    /// Test cases (targets for reaching, pairs of targets for pick-and-place; seeds for
+    /// fixed ends).
     #[arg(long, default_value_t = 20)]
     pub cases: usize,
     /// Sample priorities of the TTGO rows.
