@@ -111,8 +111,8 @@ pub struct QueryArgs {
     /// A model from `tt plan train`.
     #[arg(long)]
     pub model: PathBuf,
-    /// The target (reaching models: x,y[,z]); pick-and-place models: the pick target then
-    /// the place target, x1,y1[,z1],x2,y2[,z2].
+    /// The target (reaching models: x,y,z, or x,y for planar arms); pick-and-place models:
+    /// the pick target then the place target, x1,y1,z1,x2,y2,z2 (planar: x1,y1,x2,y2).
     #[arg(long, allow_hyphen_values = true)]
     pub target: Option<String>,
     /// Sample priority of prioritized sampling (with --samples; default: top-k search).
