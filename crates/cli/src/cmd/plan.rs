@@ -151,6 +151,9 @@ pub struct EvalArgs {
     /// Numbers of samples N.
     #[arg(long, default_value = "1,10,100")]
     pub samples: String,
+    /// Refine the best this many of the N candidates (the thesis refines the best one).
+    #[arg(long, default_value_t = 1)]
+    pub refine_best: usize,
     /// Success when the refined cost is at most this (Tables 4.2-4.3: 0.25).
     #[arg(long, default_value_t = 0.25)]
     pub threshold: f64,
@@ -171,6 +174,7 @@ const FLAGS: &Flags = &[
     ("cases", "--cases"),
     ("samples", "--samples"),
     ("alphas", "--alphas"),
+    ("refine_best", "--refine-best"),
 ];
 
 /// Runs `tt plan`.
@@ -440,7 +444,7 @@ fn eval(a: EvalArgs) -> Result<()> {
         cases: a.cases,
         alphas,
         samples,
-        refine_best: 1,
+        refine_best: a.refine_best,
         threshold: Some(a.threshold),
         seed: a.seed,
         local: robotics::robot::pipeline::ik_local_params(),
