@@ -290,7 +290,7 @@ fn planning_between_fixed_ends_and_to_targets() {
          --place-box 0:1,0:1 --output {dir}/x.ttm",
         &["--place-box is for --task pick-place"],
     );
-    s.ok("plan eval --model {dir}/pp.ttm --cases 3 --alphas 0.9 --samples 1,10");
+    s.ok("plan eval --model {dir}/pp.ttm --cases 3 --alphas 0.9 --samples 1,10 --refine-best 2");
     s.usage(
         "plan train --robot planar2 --task fixed --start 0,0 --output {dir}/x.ttm",
         &["--goal"],
