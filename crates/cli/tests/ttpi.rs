@@ -124,6 +124,30 @@ fn step_writes_the_simulators_next_states_and_rewards() {
     s.ok("ttpi step --system hard-move --actuators 3 --states {dir}/hs.npy --actions {dir}/ha.npy -o {dir}/hn.npy");
     let (_, hn) = read_npy(&s.path("hn.npy"));
     assert!((hn[2] - 0.25 * 0.01).abs() < 1e-15, "{hn:?}");
+    // Pivoting: a lying box held down by gravity stays put (the ground stop); lifted by the
+    // largest forces it starts to turn, the finger offset and the target unchanged.
+    write_npy(
+        &s.path("ps.npy"),
+        2,
+        4,
+        &[0.0, 0.0, 0.01, 1.0, 0.0, 0.0, 0.01, 1.0],
+    );
+    write_npy(
+        &s.path("pa.npy"),
+        2,
+        3,
+        &[0.0, 0.0, 0.0, 6.2784, 1.88352, 0.05],
+    );
+    s.ok(
+        "ttpi step --system pivoting --states {dir}/ps.npy --actions {dir}/pa.npy -o {dir}/pn.npy",
+    );
+    let (shape, pn) = read_npy(&s.path("pn.npy"));
+    assert_eq!(shape, vec![2, 4]);
+    assert_eq!(&pn[..4], &[0.0, 0.0, 0.01, 1.0]);
+    assert!(
+        pn[4] == 0.0 && pn[5] > 0.0 && pn[6] == 0.01 && pn[7] == 1.0,
+        "{pn:?}"
+    );
 }
 
 #[test]
@@ -139,10 +163,10 @@ fn bad_input_is_a_clear_error_never_a_panic() {
     write_npy(&s.path("a9.npy"), 1, 1, &[9.0]);
     write_npy(&s.path("two.npy"), 2, 1, &[0.0, 0.0]);
     s.usage(
-        "ttpi train --system pivoting -o {dir}/x.ttm",
+        "ttpi train --system box-pivoting -o {dir}/x.ttm",
         &[
             "--system",
-            "unknown system 'pivoting'",
+            "unknown system 'box-pivoting'",
             "pendulum, cartpole, pushing, hard-move",
         ],
     );

@@ -11,7 +11,8 @@
 //!   [`CartPole`] (swing-up, our constants),
 //!   [`Pushing`] (planar pushing with face switching) and [`HardMove`] (`m` actuators with
 //!   on/off switches), [`CatchPoint`] (ours, after HyAR: heading and move or catch),
-//!   [`PointMass`] (a disc obstacle; velocity or acceleration control), found by
+//!   [`PointMass`] (a disc obstacle; velocity or acceleration control), [`Pivoting`] (a box
+//!   pivoted against a wall by a finger), found by
 //!   name with [`system_by_name`].
 //! - [`params`]: [`TtpiParams`], validated, with the thesis's defaults.
 //! - [`train`](mod@train): Algorithm 7, the crosses' black boxes, checkpoints as
@@ -50,6 +51,7 @@ mod hardmove;
 mod meta;
 pub mod params;
 mod pendulum;
+pub mod pivoting;
 pub mod pointmass;
 pub mod policy;
 mod pushing;
@@ -66,6 +68,7 @@ pub use eval::{
 pub use hardmove::HardMove;
 pub use params::TtpiParams;
 pub use pendulum::Pendulum;
+pub use pivoting::Pivoting;
 pub use pointmass::PointMass;
 pub use policy::{Policy, PolicyWorkspace};
 pub use pushing::Pushing;

@@ -110,7 +110,8 @@ impl TtpiParams {
     /// `gamma V(f(s, a))` by less than `1e-3` of the advantage's norm, and at the thesis's
     /// `1e-3` the advantage came out of rank 1 on every action axis (the policy ignores the
     /// actions; measured on HM(4), `docs/TTPI.md`). The cart-pole takes the pendulum's discount
-    /// and updates and stops after 11 iterations; the point mass takes 10 value updates
+    /// and updates and stops after 11 iterations, pivoting after 9 (both degrade past that);
+    /// the point mass takes 10 value updates
     /// (with one, 30 iterations left its value far from converged and the policy at 0%).
     pub fn for_system(name: &str) -> Self {
         let p = TtpiParams::default();
@@ -138,6 +139,14 @@ impl TtpiParams {
                 gamma: 0.995,
                 value_sweeps: 10,
                 max_iterations: 40,
+                ..p
+            },
+            // Pivoting's success swings from iteration to iteration (31-85% over iterations
+            // 5-9 on 100 targets) and falls to 3-16% past 10 as the value's ranks grow to the
+            // cap; iteration 9 is the best measured (78-85% on four sets of targets;
+            // docs/TTPI.md).
+            "pivoting" => TtpiParams {
+                max_iterations: 9,
                 ..p
             },
             "pushing" => TtpiParams {

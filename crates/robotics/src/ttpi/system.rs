@@ -239,7 +239,7 @@ pub fn wrap_angle(x: f64) -> f64 {
 }
 
 /// The built-in systems' names, for help texts and error messages.
-pub const SYSTEM_NAMES: [&str; 7] = [
+pub const SYSTEM_NAMES: [&str; 8] = [
     "pendulum",
     "cartpole",
     "pushing",
@@ -247,6 +247,7 @@ pub const SYSTEM_NAMES: [&str; 7] = [
     "catch-point",
     "point-mass-velocity",
     "point-mass-acceleration",
+    "pivoting",
 ];
 
 /// A built-in system by name. `actuators` is the actuator count of `hard-move` (ignored by
@@ -263,6 +264,7 @@ pub fn system_by_name(name: &str, actuators: Option<usize>) -> Result<Box<dyn Sy
         | "catch-point"
         | "point-mass-velocity"
         | "point-mass-acceleration"
+        | "pivoting"
             if actuators.is_some() =>
         {
             Err(Error::param(
@@ -280,6 +282,7 @@ pub fn system_by_name(name: &str, actuators: Option<usize>) -> Result<Box<dyn Sy
         "point-mass-acceleration" => Ok(Box::new(super::PointMass::new(
             super::pointmass::Control::Acceleration,
         ))),
+        "pivoting" => Ok(Box::new(super::Pivoting::new())),
         "hard-move" => Ok(Box::new(super::HardMove::new(
             actuators.unwrap_or(super::hardmove::DEFAULT_ACTUATORS),
         )?)),

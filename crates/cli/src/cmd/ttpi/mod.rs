@@ -23,7 +23,7 @@ pub struct TtpiArgs {
 
 #[derive(Subcommand, Debug)]
 pub enum TtpiCommand {
-    /// Train a policy on a built-in system (pendulum, cartpole, pushing, hard-move, catch-point, point-mass-velocity, point-mass-acceleration); checkpoints after
+    /// Train a policy on a built-in system (pendulum, cartpole, pushing, hard-move, catch-point, point-mass-velocity, point-mass-acceleration, pivoting); checkpoints after
     /// each iteration, --resume continues.
     Train(train::TrainArgs),
     /// Success rate, return, path efficiency and time per step of a policy from random starts.

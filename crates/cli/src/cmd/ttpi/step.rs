@@ -11,7 +11,7 @@ use std::path::PathBuf;
 /// Arguments of `tt ttpi step`.
 #[derive(Args, Debug)]
 pub struct StepArgs {
-    /// The system: pendulum, cartpole, pushing, hard-move, catch-point, point-mass-velocity or point-mass-acceleration.
+    /// The system: pendulum, cartpole, pushing, hard-move, catch-point, point-mass-velocity, point-mass-acceleration or pivoting.
     #[arg(long)]
     pub system: String,
     /// Actuators of hard-move [default: 8].

@@ -14,14 +14,14 @@ use std::path::PathBuf;
 /// Arguments of `tt ttpi train`.
 #[derive(Args, Debug)]
 pub struct TrainArgs {
-    /// The system: pendulum, cartpole, pushing, hard-move, catch-point, point-mass-velocity or point-mass-acceleration.
+    /// The system: pendulum, cartpole, pushing, hard-move, catch-point, point-mass-velocity, point-mass-acceleration or pivoting.
     #[arg(long)]
     pub system: String,
     /// Actuators of hard-move [default: 8].
     #[arg(long)]
     pub actuators: Option<usize>,
     /// Largest number of iterations, counting those of the checkpoint on --resume
-    /// [default: per system: 60 for pendulum, 11 for cartpole, 40 for hard-move and point-mass-acceleration, 30 otherwise].
+    /// [default: per system: 60 for pendulum, 11 for cartpole, 9 for pivoting, 40 for hard-move and point-mass-acceleration, 30 otherwise].
     #[arg(long)]
     pub iterations: Option<usize>,
     /// Wall-time budget in seconds (checked after each iteration; a resumed run counts the
@@ -51,6 +51,10 @@ pub struct TrainArgs {
     /// Relative tolerance of the value and advantage crosses [default: per system].
     #[arg(long)]
     pub tolerance: Option<f64>,
+    /// TT-round tolerance of the value and the advantage after their crosses [default: per
+    /// system, lowered to --tolerance when that is smaller].
+    #[arg(long)]
+    pub round: Option<f64>,
     /// Beam width of the policy search.
     #[arg(long)]
     pub beam: Option<usize>,
@@ -120,7 +124,9 @@ fn figures(
     Ok(figs)
 }
 
-const FLAGS: [(&str, &str); 9] = [
+const FLAGS: [(&str, &str); 11] = [
+    ("value_round", "--round"),
+    ("advantage_round", "--round"),
     ("value_tolerance", "--tolerance"),
     ("advantage_tolerance", "--tolerance"),
     ("gamma", "--gamma"),
@@ -165,6 +171,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
         p.advantage_tolerance = t;
         p.advantage_round = p.advantage_round.min(t);
         p.value_round = p.value_round.min(t);
+    }
+    if let Some(t) = a.round {
+        p.value_round = t;
+        p.advantage_round = t;
     }
     if let Some(t) = a.test_starts {
         p.test_starts = t;
