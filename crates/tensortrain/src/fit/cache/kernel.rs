@@ -544,33 +544,36 @@ mod tests {
             strides: [1, np, np * nq],
             no,
         };
-        let reps = 20000;
-        let t = std::time::Instant::now();
-        for _ in 0..reps {
+        // The best of 10 rounds of 2000 products each: this VM's rate drifts over seconds,
+        // and the best round is the kernel's, not its neighbours'.
+        let (rounds, reps) = (10, 2000);
+        let flops = 2.0 * (b * np * nq * no * reps) as f64;
+        let best = |f: &mut dyn FnMut()| {
+            (0..rounds)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    for _ in 0..reps {
+                        f();
+                    }
+                    flops / t.elapsed().as_secs_f64() / 1e9
+                })
+                .fold(0.0, f64::max)
+        };
+        let kr = best(&mut || {
             k.run(&mut out);
             std::hint::black_box(&mut out);
-        }
-        let s = t.elapsed().as_secs_f64();
-        println!(
-            "kr product: {:.1} GFLOP/s",
-            2.0 * (b * np * nq * no * reps) as f64 / s / 1e9
-        );
+        });
         let mut acc = vec![0.0; no * np * nq];
-        let t = std::time::Instant::now();
-        for _ in 0..reps {
-            let cols = KrCols {
-                u: Some(&u),
-                np,
-                v: &v,
-                nq,
-            };
+        let cols = KrCols {
+            u: Some(&u),
+            np,
+            v: &v,
+            nq,
+        };
+        let atb = best(&mut || {
             atb_add(b, &out, no, cols, &mut acc, false);
             std::hint::black_box(&mut acc);
-        }
-        let s = t.elapsed().as_secs_f64();
-        println!(
-            "atb: {:.1} GFLOP/s",
-            2.0 * (b * np * nq * no * reps) as f64 / s / 1e9
-        );
+        });
+        println!("kr product: {kr:.1} GFLOP/s, atb: {atb:.1} GFLOP/s (best of {rounds} rounds)");
     }
 }
