@@ -183,6 +183,10 @@ fn bad_input_is_a_clear_error_never_a_panic() {
         &["--actuators", "1..=32"],
     );
     s.usage(
+        "ttpi train --system pendulum --max-rank 0 -o {dir}/x.ttm",
+        &["--max-rank", ">= 1"],
+    );
+    s.usage(
         "ttpi train --system pendulum --round=-1 -o {dir}/x.ttm",
         &["--round", ">= 0"],
     );

@@ -55,6 +55,9 @@ pub struct TrainArgs {
     /// system, lowered to --tolerance when that is smaller].
     #[arg(long)]
     pub round: Option<f64>,
+    /// Rank cap of the value and the advantage [default: 100, the thesis's r_max].
+    #[arg(long)]
+    pub max_rank: Option<usize>,
     /// Beam width of the policy search.
     #[arg(long)]
     pub beam: Option<usize>,
@@ -124,7 +127,9 @@ fn figures(
     Ok(figs)
 }
 
-const FLAGS: [(&str, &str); 11] = [
+const FLAGS: [(&str, &str); 13] = [
+    ("value_max_rank", "--max-rank"),
+    ("advantage_max_rank", "--max-rank"),
     ("value_round", "--round"),
     ("advantage_round", "--round"),
     ("value_tolerance", "--tolerance"),
@@ -171,6 +176,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
         p.advantage_tolerance = t;
         p.advantage_round = p.advantage_round.min(t);
         p.value_round = p.value_round.min(t);
+    }
+    if let Some(r) = a.max_rank {
+        p.value_max_rank = r;
+        p.advantage_max_rank = r;
     }
     if let Some(t) = a.round {
         p.value_round = t;
