@@ -51,7 +51,7 @@ use super::spd::{
     cholesky, ln_det_chol, quad_form, scatter, spd_inverse, symmetrize, trace_product,
     weighted_mean,
 };
-use super::special::{digamma, ln_beta, ln_gamma};
+use super::special::{digamma, kl_beta, ln_dirichlet_norm, ln_wishart_norm};
 use super::{Gaussian, Gmm};
 use crate::error::{Error, Result};
 
@@ -578,27 +578,4 @@ impl Posterior {
             .collect::<Result<Vec<_>>>()?;
         Ok(Gmm::new(weights, comps)?)
     }
-}
-
-/// `ln B(W, nu) = -nu/2 ln |W| - nu D/2 ln 2 - ln Gamma_D(nu/2)` from `ln |W^-1|`.
-fn ln_wishart_norm(ln_det_winv: f64, nu: f64, d: usize) -> f64 {
-    let df = d as f64;
-    let ln_gamma_d = 0.25 * df * (df - 1.0) * std::f64::consts::PI.ln()
-        + (1..=d)
-            .map(|i| ln_gamma(0.5 * (nu + 1.0 - i as f64)))
-            .sum::<f64>();
-    0.5 * nu * ln_det_winv - 0.5 * nu * df * std::f64::consts::LN_2 - ln_gamma_d
-}
-
-/// `ln C(a) = ln Gamma(sum a) - sum ln Gamma(a_k)`, the Dirichlet normalizer.
-fn ln_dirichlet_norm(a: &[f64]) -> f64 {
-    ln_gamma(a.iter().sum()) - a.iter().map(|&v| ln_gamma(v)).sum::<f64>()
-}
-
-/// `KL(Beta(a, b) || Beta(a0, b0))`.
-fn kl_beta(a: f64, b: f64, a0: f64, b0: f64) -> f64 {
-    ln_beta(a0, b0) - ln_beta(a, b)
-        + (a - a0) * digamma(a)
-        + (b - b0) * digamma(b)
-        + (a0 - a + b0 - b) * digamma(a + b)
 }

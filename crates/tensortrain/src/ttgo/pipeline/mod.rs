@@ -548,7 +548,8 @@ pub(super) fn continuous_axes(domain: &Domain) -> Vec<bool> {
 }
 
 mod query;
-pub use query::*;
+mod query_types;
+pub use query_types::*;
 
 #[cfg(test)]
 mod tests;
