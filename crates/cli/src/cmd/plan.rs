@@ -124,6 +124,10 @@ pub struct QueryArgs {
     /// Seed of the samples.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Iteration cap of each plan's refinement (the local solver; ten evaluations per
+    /// iteration at most). Larger: slower queries, lower costs on long plans.
+    #[arg(long, default_value_t = robotics::robot::plan::PLAN_REFINE_ITERS)]
+    pub refine_iters: usize,
     /// Write the best trajectory here: .csv, or .npy (points x joints).
     #[arg(long)]
     pub output: Option<PathBuf>,
@@ -154,6 +158,10 @@ pub struct EvalArgs {
     /// Refine the best this many of the N candidates (the thesis refines the best one).
     #[arg(long, default_value_t = 1)]
     pub refine_best: usize,
+    /// Iteration cap of each plan's refinement (the local solver; ten evaluations per
+    /// iteration at most). Larger: slower queries, lower costs on long plans.
+    #[arg(long, default_value_t = robotics::robot::plan::PLAN_REFINE_ITERS)]
+    pub refine_iters: usize,
     /// Success when the refined cost is at most this (Tables 4.2-4.3: 0.25).
     #[arg(long, default_value_t = 0.25)]
     pub threshold: f64,
@@ -176,6 +184,17 @@ const FLAGS: &Flags = &[
     ("alphas", "--alphas"),
     ("refine_best", "--refine-best"),
 ];
+
+/// The local solver's parameters for `--refine-iters`.
+fn refine_params(iters: usize) -> Result<tensortrain::ttgo::local::LocalParams> {
+    if iters == 0 {
+        return Err(usage("--refine-iters must be at least 1"));
+    }
+    let mut p = robotics::robot::plan::plan_local_params();
+    p.max_iters = iters;
+    p.max_evals = iters.saturating_mul(10);
+    Ok(p)
+}
 
 /// Runs `tt plan`.
 ///
@@ -330,7 +349,7 @@ fn query(a: QueryArgs) -> Result<()> {
     };
     let mut qp = QueryParams::default()
         .seed(a.seed)
-        .local(robotics::robot::pipeline::ik_local_params());
+        .local(refine_params(a.refine_iters)?);
     if a.samples.is_some() || a.alpha.is_some() {
         let alpha = a.alpha.unwrap_or(0.9);
         if !(0.0..1.0).contains(&alpha) {
@@ -447,7 +466,7 @@ fn eval(a: EvalArgs) -> Result<()> {
         refine_best: a.refine_best,
         threshold: Some(a.threshold),
         seed: a.seed,
-        local: robotics::robot::pipeline::ik_local_params(),
+        local: refine_params(a.refine_iters)?,
     };
     params.validate().map_err(|e| rob_err_as(e, FLAGS))?;
     let targets = if m.problem.task_dims() > 0 {

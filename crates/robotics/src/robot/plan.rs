@@ -42,6 +42,30 @@ use tensortrain::ttgo::local::Objective;
 
 pub use super::plan_model::{Plan, PlanModel, PlanSpec, KIND_PLAN, META_PLAN_SPEC};
 
+/// Huber radius (m) of the position terms in the objective the local solver refines
+/// ([`PlanProblem::eval_smoothed`]). Ten times the IK's [`super::ik::REFINE_DELTA`]: a plan's
+/// refinement trades the end configurations against its motions, and at 1 mm the position
+/// term's curvature (`1 / (delta beta_p)` = 2e4 against about 1 for the other terms) slows the
+/// quasi-Newton steps along the set of configurations that reach the target. Measured on the
+/// Table 4.3 model (12 candidates for each of two pick-and-place targets, 1000 iterations):
+/// mean refined cost 0.268 and 0.307 at 1 cm against 0.316 and 0.338 at 1 mm. At the refined
+/// optimum the position error is where the quadratic's slope `|d| / (delta beta_p)` meets
+/// the other terms' pull, well under a millimetre.
+pub const PLAN_REFINE_DELTA: f64 = 1e-2;
+
+/// Default iteration cap of a plan's refinement (see [`plan_local_params`]).
+pub const PLAN_REFINE_ITERS: usize = 1000;
+
+/// The local solver's parameters for plan refinement: [`PLAN_REFINE_ITERS`] iterations (a
+/// 62-D pick-and-place plan was still improving after 500), ten evaluations per iteration.
+pub fn plan_local_params() -> tensortrain::ttgo::local::LocalParams {
+    tensortrain::ttgo::local::LocalParams {
+        max_iters: PLAN_REFINE_ITERS,
+        max_evals: 10 * PLAN_REFINE_ITERS,
+        ..tensortrain::ttgo::local::LocalParams::default()
+    }
+}
+
 /// Scales of B.3: position, obstacle, orientation, control.
 pub const PLAN_BETAS: [f64; 4] = [0.05, 0.1, 0.2, 2.0];
 
@@ -348,7 +372,29 @@ impl PlanProblem {
     ///
     /// # Panics
     /// If `x` (or `grad`) does not have [`PlanProblem::ndim`] entries.
-    pub fn eval(&self, x: &[f64], ws: &mut FkWorkspace, mut grad: Option<&mut [f64]>) -> PlanParts {
+    pub fn eval(&self, x: &[f64], ws: &mut FkWorkspace, grad: Option<&mut [f64]>) -> PlanParts {
+        self.eval_smoothed(x, ws, grad, 0.0)
+    }
+
+    /// [`PlanProblem::eval`] with the position terms' norms Huber-smoothed at `delta` (m), as
+    /// [`IkProblem::eval_smoothed`]: the local solver refines on this
+    /// ([`PLAN_REFINE_DELTA`]). The exact `|p(q) - target|` is a cone along the set of
+    /// configurations that reach the target; once the solver is on it, every step that trades
+    /// the end configuration for a shorter or safer motion leaves the cone at first order, so
+    /// the line search fails and the refinement stops where the sample's motion happened to
+    /// be (measured on the Table 4.2 model: 1-2 iterations, the detours kept, refined costs
+    /// 0.18-0.29 where the smoothed refinement reaches 0.010-0.016). The smoothed cost is
+    /// below the exact one by at most `delta / (2 beta_p) / 4` per target.
+    ///
+    /// # Panics
+    /// As [`PlanProblem::eval`].
+    pub fn eval_smoothed(
+        &self,
+        x: &[f64],
+        ws: &mut FkWorkspace,
+        mut grad: Option<&mut [f64]>,
+        delta: f64,
+    ) -> PlanParts {
         assert_eq!(x.len(), self.ndim(), "plan variables");
         let n = self.ik.robot.dof();
         let k = self.ik.task_dims();
@@ -366,9 +412,9 @@ impl PlanProblem {
         for &(t, q) in &self.layout.reached {
             ik_x[..k].copy_from_slice(&x[t..t + k]);
             ik_x[k..].copy_from_slice(&x[q..q + n]);
-            let parts = self
-                .at_end
-                .eval(&ik_x, ws, want_grad.then_some(&mut ik_g[..]));
+            let parts =
+                self.at_end
+                    .eval_smoothed(&ik_x, ws, want_grad.then_some(&mut ik_g[..]), delta);
             cost += parts.cost;
             position_error = position_error.max(parts.position_error);
             if let Some(g) = grad.as_deref_mut() {
@@ -562,15 +608,20 @@ impl BatchFn for PlanProblem {
     }
 }
 
+/// The local solver's objective: the cost with the position norms smoothed at
+/// [`PLAN_REFINE_DELTA`] ([`PlanProblem::eval_smoothed`]); the reported plans carry the exact cost.
 impl Objective for PlanProblem {
     fn ndim(&self) -> usize {
         PlanProblem::ndim(self)
     }
     fn value(&self, x: &[f64]) -> f64 {
-        super::ik::with_workspace(|ws| self.eval(x, ws, None).cost)
+        super::ik::with_workspace(|ws| self.eval_smoothed(x, ws, None, PLAN_REFINE_DELTA).cost)
     }
     fn value_grad(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        super::ik::with_workspace(|ws| self.eval(x, ws, Some(grad)).cost)
+        super::ik::with_workspace(|ws| {
+            self.eval_smoothed(x, ws, Some(grad), PLAN_REFINE_DELTA)
+                .cost
+        })
     }
 }
 

@@ -173,3 +173,76 @@ fn fixed_end_planning_finds_a_collision_free_motion() {
     let best = min_clearance(&p, &r.solutions[0].x);
     assert!(best > 0.0, "the planned motion collides: clearance {best}");
 }
+
+/// The refinement trades the end configuration against the motion: started on the set of
+/// configurations that reach the target (position error 0) but at one whose motion from `q0`
+/// swings the tip out and back, it slides along that set to a short motion. On the exact
+/// cost, whose position norm is a cone along that set, the quasi-Newton steps cannot follow
+/// it (the reason for [`PlanProblem::eval_smoothed`]).
+#[test]
+fn refinement_slides_the_end_configuration_along_the_target_set() {
+    use tensortrain::ttgo::local::minimize_box;
+    let r = Robot::builtin("planar3", None).unwrap();
+    let l = 1.4 / 3.0;
+    let ik = IkProblem::new(
+        r,
+        Scene::builtin("none").unwrap(),
+        Orientation::Free,
+        IkWeights::thesis(),
+    )
+    .unwrap();
+    let q0 = vec![0.2, 0.6, 0.6];
+    let near = [0.3, 0.7, 0.5];
+    let tip = |q: &[f64]| {
+        let (mut a, mut p) = (0.0, [0.0, 0.0]);
+        for &qi in q {
+            a += qi;
+            p[0] += l * a.cos();
+            p[1] += l * a.sin();
+        }
+        p
+    };
+    let target = tip(&near);
+    // The same tip position with the last link turned by -1 rad: two-link IK of the wrist.
+    let phi = near.iter().sum::<f64>() - 1.0;
+    let w = [target[0] - l * phi.cos(), target[1] - l * phi.sin()];
+    let c2 = (w[0] * w[0] + w[1] * w[1] - 2.0 * l * l) / (2.0 * l * l);
+    let q2 = c2.acos();
+    let q1 = w[1].atan2(w[0]) - (l * q2.sin()).atan2(l + l * q2.cos());
+    let far = [q1, q2, phi - q1 - q2];
+    let reached = tip(&far);
+    assert!((reached[0] - target[0]).hypot(reached[1] - target[1]) < 1e-12);
+    let lim = std::f64::consts::PI / 1.1;
+    assert!(far.iter().all(|v| v.abs() < lim));
+    let p = PlanProblem::new(
+        ik,
+        Primitive::new(2, 20).unwrap(),
+        PlanTask::Reach { q0: q0.clone() },
+    )
+    .unwrap();
+    let mut x = target.to_vec();
+    x.extend(far);
+    x.extend([0.0; 6]);
+    let (mut lo, mut hi) = (vec![-lim; x.len()], vec![lim; x.len()]);
+    lo[..2].copy_from_slice(&target);
+    hi[..2].copy_from_slice(&target);
+    let mut ws = FkWorkspace::default();
+    let before = p.eval(&x, &mut ws, None);
+    assert!(
+        before.position_error < 1e-12 && before.control > 0.1,
+        "{before:?}"
+    );
+    let r = minimize_box(&p, &x, &lo, &hi, &plan_local_params()).unwrap();
+    let after = p.eval(&r.x, &mut ws, None);
+    let moved = |q: &[f64]| q.iter().zip(&q0).map(|(a, b)| (a - b).abs()).sum::<f64>();
+    assert!(after.position_error < 1e-3, "{after:?}");
+    assert!(
+        after.control < 0.2 * before.control,
+        "{before:?} -> {after:?}"
+    );
+    assert!(
+        moved(&r.x[2..5]) < 0.5 * moved(&far),
+        "the end configuration stayed: {:?} (from {far:?})",
+        &r.x[2..5]
+    );
+}
