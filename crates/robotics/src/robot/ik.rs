@@ -259,7 +259,7 @@ impl IkProblem {
     /// at the target, where a quasi-Newton method cannot follow the curved set of
     /// configurations that reach it while it reduces the orientation error (its line search
     /// fails with the gradient far from zero). The smoothed cost is below the exact one by at
-    /// most `w_p delta / (2 beta_p)` (0.0033 with the B.2 weights).
+    /// most `w_p delta / (2 beta_p)` (0.033 with the B.2 weights and `delta` = 1 cm).
     pub fn eval_smoothed(
         &self,
         x: &[f64],
@@ -472,8 +472,12 @@ impl BatchFn for IkProblem {
     }
 }
 
-/// Huber radius of the position term in the objective the local solver refines (m).
-pub const REFINE_DELTA: f64 = 1e-3;
+/// Huber radius of the position term in the objective the local solver refines (m). 1 cm:
+/// on the Table 4.1 model (100 targets, 20 cells) it gave 0-2 points more success than 1 mm
+/// in 19 cells and 1 less in one (docs/ROBOTICS.md); the refined solution's position error
+/// stays far below it (the quadratic's slope `|d| / (delta beta_p)` balances the other
+/// terms' pull), and the reported cost is the exact one.
+pub const REFINE_DELTA: f64 = 1e-2;
 
 /// The local solver's objective: the cost with the position norm smoothed at
 /// [`REFINE_DELTA`] (see [`IkProblem::eval_smoothed`]); re-scoring and refinement use it, the

@@ -43,7 +43,7 @@ use tensortrain::ttgo::local::Objective;
 pub use super::plan_model::{Plan, PlanModel, PlanSpec, KIND_PLAN, META_PLAN_SPEC};
 
 /// Huber radius (m) of the position terms in the objective the local solver refines
-/// ([`PlanProblem::eval_smoothed`]). Ten times the IK's [`super::ik::REFINE_DELTA`]: a plan's
+/// ([`PlanProblem::eval_smoothed`]), as the IK's [`super::ik::REFINE_DELTA`]: a plan's
 /// refinement trades the end configurations against its motions, and at 1 mm the position
 /// term's curvature (`1 / (delta beta_p)` = 2e4 against about 1 for the other terms) slows the
 /// quasi-Newton steps along the set of configurations that reach the target. Measured on the

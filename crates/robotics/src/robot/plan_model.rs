@@ -226,7 +226,9 @@ impl PlanModel {
     }
 
     /// Plans for a target (the pick then the place target for pick-and-place; empty for
-    /// fixed ends), sorted by cost.
+    /// fixed ends), sorted by cost. The candidates are refined with `params.local`:
+    /// [`super::plan::plan_local_params`] is what `tt plan` uses (the solver's default 100
+    /// iterations leave long plans unconverged).
     ///
     /// # Errors
     /// A target of the wrong length or outside the task box; the query's errors.
