@@ -107,6 +107,14 @@ fn planar_ik_trains_queries_and_evaluates() {
     );
     let x = s.json("ik query --model {dir}/p.ttm --target 1.5,0 --extrapolate --json");
     assert_eq!(x["extrapolated"], true);
+    // --keep caps the refined candidates, hence the solutions.
+    let k = s.json("ik query --model {dir}/p.ttm --target 0.8,0.3 --keep 2 --json");
+    let n = k["solutions"].as_array().unwrap().len();
+    assert!((1..=2).contains(&n), "{n} solutions");
+    s.usage(
+        "ik query --model {dir}/p.ttm --target 0.8,0.3 --keep 0",
+        &["--keep"],
+    );
     // Table 4.1's rows.
     let e = s.json("ik eval --model {dir}/p.ttm --cases 5 --alphas 0.9 --samples 1,10 --json");
     let rows = e["rows"].as_array().unwrap();
@@ -226,6 +234,20 @@ fn planning_between_fixed_ends_and_to_targets() {
     s.usage(
         "plan query --model {dir}/r.ttm --target 2,2",
         &["outside the task box"],
+    );
+    let one = s
+        .json("plan query --model {dir}/r.ttm --target 0.6,-0.2 --keep 1 --refine-iters 50 --json");
+    assert_eq!(one["plans"].as_array().unwrap().len(), 1);
+    for bad in ["--keep 0", "--refine-iters 0"] {
+        let flag = bad.split(' ').next().unwrap();
+        s.usage(
+            &format!("plan query --model {{dir}}/r.ttm --target 0.6,-0.2 {bad}"),
+            &[flag],
+        );
+    }
+    s.usage(
+        "plan eval --model {dir}/r.ttm --cases 2 --refine-iters 0",
+        &["--refine-iters"],
     );
     // Pick-and-place: both targets reached, the motion returns to the start.
     let j = s.json(

@@ -2,7 +2,8 @@
 //! position. For random positions of the model's task box, the distinct solutions found by
 //! numerical IK from many random starts (the independent reference) against those of one
 //! default TTGO query.
-//! `cargo run --release -p tt-robotics --example ur10_solutions -- UR10_MODEL.ttm [TARGETS] [STARTS]`
+//! `cargo run --release -p tt-robotics --example ur10_solutions -- UR10_MODEL.ttm [TARGETS] [STARTS] [KEEP]`
+//! (KEEP: how many candidates the query refines, default 16 as `tt ik query --keep`).
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use robotics::robot::pipeline::{multistart, IkModel};
@@ -13,6 +14,10 @@ fn main() {
     let m = IkModel::load(&a[1]).expect("an IK model");
     let targets: usize = a.get(2).map_or(10, |s| s.parse().unwrap());
     let starts: usize = a.get(3).map_or(2000, |s| s.parse().unwrap());
+    let mut params = QueryParams::default().local(robotics::robot::pipeline::ik_local_params());
+    if let Some(k) = a.get(4) {
+        params.keep = k.parse().unwrap();
+    }
     let tol = 1e-4;
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let (mut sum_ref, mut sum_found, mut done) = (0, 0, 0);
@@ -30,13 +35,7 @@ fn main() {
             continue; // not reachable with this orientation
         }
         done += 1;
-        let q = m
-            .query(
-                &t,
-                &QueryParams::default().local(robotics::robot::pipeline::ik_local_params()),
-                false,
-            )
-            .unwrap();
+        let q = m.query(&t, &params, false).unwrap();
         let good: Vec<&Vec<f64>> = q
             .solutions
             .iter()

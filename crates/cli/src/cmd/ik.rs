@@ -123,6 +123,11 @@ pub struct SearchArgs {
     /// Do not refine the candidates with the local solver.
     #[arg(long)]
     pub no_refine: bool,
+    /// Refine at most this many of the re-scored candidates, the best that lie apart
+    /// (at most this many solutions come back). More finds more of a position's solution
+    /// branches: on the UR10, 16 found 57% of them, 64 found 82% (docs/ROBOTICS.md).
+    #[arg(long, default_value_t = tensortrain::ttgo::pipeline::DEFAULT_KEEP)]
+    pub keep: usize,
     /// Seed of the samples.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -130,9 +135,13 @@ pub struct SearchArgs {
 
 impl SearchArgs {
     fn params(&self) -> Result<QueryParams> {
+        if self.keep == 0 {
+            return Err(usage("--keep must be at least 1"));
+        }
         let mut q = QueryParams::default()
             .refine(!self.no_refine)
             .seed(self.seed);
+        q.keep = self.keep;
         if self.samples.is_some() || self.alpha.is_some() {
             let alpha = self.alpha.unwrap_or(0.9);
             if !(0.0..1.0).contains(&alpha) {

@@ -124,6 +124,10 @@ pub struct QueryArgs {
     /// Seed of the samples.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Refine at most this many of the re-scored candidates, the best that lie apart (at
+    /// most this many plans come back); fewer: a faster query.
+    #[arg(long, default_value_t = tensortrain::ttgo::pipeline::DEFAULT_KEEP)]
+    pub keep: usize,
     /// Iteration cap of each plan's refinement (the local solver; ten evaluations per
     /// iteration at most). Larger: slower queries, lower costs on long plans.
     #[arg(long, default_value_t = robotics::robot::plan::PLAN_REFINE_ITERS)]
@@ -347,9 +351,13 @@ fn query(a: QueryArgs) -> Result<()> {
         Some(t) => parse_list(t, "--target")?,
         None => vec![],
     };
+    if a.keep == 0 {
+        return Err(usage("--keep must be at least 1"));
+    }
     let mut qp = QueryParams::default()
         .seed(a.seed)
         .local(refine_params(a.refine_iters)?);
+    qp.keep = a.keep;
     if a.samples.is_some() || a.alpha.is_some() {
         let alpha = a.alpha.unwrap_or(0.9);
         if !(0.0..1.0).contains(&alpha) {
