@@ -256,6 +256,29 @@ fn bad_input_is_a_clear_error_never_a_panic() {
         "ttpi eval --policy {dir}/p.ttm --kick nan",
         &["--kick", ">= 0"],
     );
+    // Added mass: pushing only, on the slider.
+    s.usage(
+        "ttpi eval --policy {dir}/p.ttm --added-mass 0.5",
+        &["--added-mass is for pushing", "pendulum"],
+    );
+    s.ok("ttpi train --system pushing --iterations 1 --test-starts 0 -o {dir}/push.ttm");
+    let j = s.json(
+        "ttpi eval --policy {dir}/push.ttm --starts 2 --steps 20 --added-mass 1 --mass-offset 0.05,0 --json",
+    );
+    assert_eq!(j["added_mass"], 1.0);
+    assert_eq!(j["mass_offset"], serde_json::json!([0.05, 0.0]));
+    s.usage(
+        "ttpi eval --policy {dir}/push.ttm --added-mass 1 --mass-offset 0.1,0",
+        &["--mass-offset", "on the slider"],
+    );
+    s.usage(
+        "ttpi eval --policy {dir}/push.ttm --added-mass 1 --mass-offset 0.01",
+        &["--mass-offset", "X,Y"],
+    );
+    s.usage(
+        "ttpi eval --policy {dir}/push.ttm --added-mass=-1",
+        &["--added-mass", ">= 0"],
+    );
     // Unreadable and corrupt files are failures (exit 1), and nothing is overwritten.
     s.fails(
         "ttpi eval --policy {dir}/missing.ttm",

@@ -38,6 +38,21 @@
 //! (uniform faces).
 //!
 //! Note: since `v_n >= 0`, `p_x` never decreases; a pusher that touches stays in touch.
+//!
+//! # Added mass (a robustness test, ours)
+//!
+//! [`Pushing::with_added_mass`] puts a point mass `rho m` (a fraction `rho` of the slider's
+//! mass) at `o` in the slider frame, for evaluating a policy trained on the nominal slider
+//! (the thesis tested its pushing policy on the robot with added mass). In the quasi-static
+//! model the mass itself does not enter (friction scales with it); what changes is the
+//! pressure distribution: its centre moves to `delta = rho o / (1 + rho)`, and the
+//! limit-surface constant becomes `c' = (E|r - delta| + rho |o - delta|) / (1 + rho)`
+//! (`E` over the uniform square; `c' = c` for `rho = 0`). The motion-cone equations above are
+//! then written about `delta`: `x0`, `y`, `p_x`, `p_y` are taken relative to it (in the face
+//! frame), they give the velocity of the point `delta` and `theta_dot`, and the centre's
+//! velocity adds `theta_dot z x (centre - delta)`. Success and reward stay on the slider's
+//! geometric centre. A push through `delta` translates the slider without turning it
+//! (tested).
 
 use super::system::{clamp_to, names, wrap_angle, System};
 use std::f64::consts::PI;
@@ -69,6 +84,29 @@ pub struct Pushing {
     state_axes: Vec<Axis>,
     action_axes: Vec<Axis>,
     c2: f64,
+    /// Centre of pressure in the slider frame (m); 0 for the nominal slider.
+    cop: [f64; 2],
+}
+
+/// `int_0^x int_0^y sqrt(u^2 + v^2) dv du` for `x, y >= 0`.
+fn corner_integral(x: f64, y: f64) -> f64 {
+    let r = x.hypot(y);
+    let mut g = x * y * r / 3.0;
+    if x > 0.0 && y > 0.0 {
+        g += (x.powi(3) * (y / x).asinh() + y.powi(3) * (x / y).asinh()) / 6.0;
+    }
+    g
+}
+
+/// Mean distance from `d` of a point uniform on the square `[-h, h]^2` (`|d_i| <= h`).
+fn mean_distance_square(h: f64, d: [f64; 2]) -> f64 {
+    let mut sum = 0.0;
+    for x in [h - d[0], h + d[0]] {
+        for y in [h - d[1], h + d[1]] {
+            sum += corner_integral(x, y);
+        }
+    }
+    sum / (4.0 * h * h)
 }
 
 impl Default for Pushing {
@@ -124,18 +162,72 @@ impl Pushing {
                 },
             ],
             c2: limit_surface_c().powi(2),
+            cop: [0.0, 0.0],
         }
+    }
+
+    /// The slider with an added point mass, `ratio` times its own, at `offset` (m, slider
+    /// frame, inside the slider); see the module docs. `ratio = 0` is the nominal slider.
+    ///
+    /// # Errors
+    /// [`crate::Error::InvalidParam`] (`added_mass`, `mass_offset`) for a negative or
+    /// non-finite ratio, or an offset outside the slider.
+    pub fn with_added_mass(ratio: f64, offset: [f64; 2]) -> crate::Result<Self> {
+        if !(ratio.is_finite() && ratio >= 0.0) {
+            return Err(crate::Error::param(
+                "added_mass",
+                format!("must be finite and >= 0, got {ratio}"),
+            ));
+        }
+        if !offset
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= SLIDER_HALF)
+        {
+            return Err(crate::Error::param(
+                "mass_offset",
+                format!(
+                    "must lie on the slider, each coordinate in [-{SLIDER_HALF}, {SLIDER_HALF}] m, got ({}, {})",
+                    offset[0], offset[1]
+                ),
+            ));
+        }
+        let mut p = Pushing::new();
+        if ratio > 0.0 {
+            let delta = offset.map(|v| ratio * v / (1.0 + ratio));
+            let point = (offset[0] - delta[0]).hypot(offset[1] - delta[1]);
+            let c = (mean_distance_square(SLIDER_HALF, delta) + ratio * point) / (1.0 + ratio);
+            p.c2 = c * c;
+            p.cop = delta;
+        }
+        Ok(p)
+    }
+
+    /// The centre of pressure in the slider frame (m) and the limit-surface constant `c`
+    /// about it (m).
+    pub fn support(&self) -> ([f64; 2], f64) {
+        (self.cop, self.c2.sqrt())
     }
 
     /// The velocities `(x_dot, y_dot, theta_dot, p_x_dot, p_y_dot)` of state `s` under
     /// action `a` (see the module docs).
     pub fn velocities(&self, s: &[f64], a: &[f64]) -> [f64; 5] {
-        let (px, py) = (s[3], s[4]);
         let (face, vn, vt) = (a[0], a[1], a[2]);
-        if (px - X0).abs() > CONTACT_TOL {
+        if (s[3] - X0).abs() > CONTACT_TOL {
             return [0.0, 0.0, 0.0, vn, vt];
         }
-        let (c2, y, x0) = (self.c2, py, X0);
+        // The centre of pressure in the frame of the pushed face (0 for the nominal slider),
+        // and the contact relative to it.
+        let d = if self.cop == [0.0, 0.0] {
+            [0.0, 0.0]
+        } else {
+            let (sf, cf) = (face * PI / 2.0).sin_cos();
+            [
+                cf * self.cop[0] + sf * self.cop[1],
+                -sf * self.cop[0] + cf * self.cop[1],
+            ]
+        };
+        let (px, py) = (s[3] - d[0], s[4] - d[1]);
+        let (c2, y, x0) = (self.c2, py, X0 - d[0]);
         let gt = (MU * c2 - x0 * y + MU * x0 * x0) / (c2 + y * y - MU * x0 * y);
         let gb = (-MU * c2 - x0 * y - MU * x0 * x0) / (c2 + y * y + MU * x0 * y);
         let den = c2 + x0 * x0 + y * y;
@@ -154,7 +246,12 @@ impl Pushing {
             px * py / qd,
             (c2 + py * py) / qd,
         ];
-        let b = [q[0] * pu[0] + q[1] * pu[1], q[2] * pu[0] + q[3] * pu[1]];
+        let mut b = [q[0] * pu[0] + q[1] * pu[1], q[2] * pu[0] + q[3] * pu[1]];
+        if d != [0.0, 0.0] {
+            // The centre's velocity: theta_dot z x (centre - delta), centre - delta = -d.
+            b[0] += thd * d[1];
+            b[1] -= thd * d[0];
+        }
         let ang = s[2] + face * PI / 2.0;
         let (sn, cs) = ang.sin_cos();
         [cs * b[0] - sn * b[1], sn * b[0] + cs * b[1], thd, 0.0, pyd]
@@ -279,5 +376,81 @@ mod tests {
         assert!((n[4] - (0.02 - 0.02 * DT)).abs() < 1e-15);
         assert_eq!(n[5], 3.0);
         assert_eq!(r, -1.0, "only the face switch costs at the origin");
+    }
+
+    #[test]
+    fn the_mean_distance_of_the_square_matches_quadrature_and_the_limit_surface_constant() {
+        // About the centre: the closed form c = r (sqrt 2 + asinh 1) / 3.
+        let c0 = mean_distance_square(SLIDER_HALF, [0.0, 0.0]);
+        assert!((c0 - limit_surface_c()).abs() < 1e-15, "{c0}");
+        // Off the centre: a 2000 x 2000 midpoint rule (error O(h^2) ~ 1e-9 here).
+        for d in [[0.02, -0.035], [-0.059, 0.0], [0.0, 0.06]] {
+            let m = 2000;
+            let h = 2.0 * SLIDER_HALF / m as f64;
+            let mut sum = 0.0;
+            for i in 0..m {
+                for j in 0..m {
+                    let x = -SLIDER_HALF + (i as f64 + 0.5) * h;
+                    let y = -SLIDER_HALF + (j as f64 + 0.5) * h;
+                    sum += (x - d[0]).hypot(y - d[1]);
+                }
+            }
+            let q = sum / (m * m) as f64;
+            let exact = mean_distance_square(SLIDER_HALF, d);
+            assert!((q - exact).abs() < 1e-8, "{d:?}: {q} {exact}");
+        }
+    }
+
+    #[test]
+    fn added_mass_moves_the_centre_of_pressure() {
+        // No added mass: the nominal slider, bit for bit.
+        let nominal = Pushing::new();
+        let same = Pushing::with_added_mass(0.0, [0.03, -0.02]).unwrap();
+        let heavy = Pushing::with_added_mass(1.0, [0.0, 0.04]).unwrap();
+        let (cop, c) = heavy.support();
+        assert_eq!(cop, [0.0, 0.02]);
+        let want_c = (mean_distance_square(SLIDER_HALF, [0.0, 0.02]) + 0.02) / 2.0;
+        assert!((c - want_c).abs() < 1e-15);
+        let states = [
+            [0.1, -0.2, 0.3, X0, 0.01, 1.0],
+            [-0.3, 0.05, -2.0, X0 + 0.002, -0.03, 0.0],
+        ];
+        for s in &states {
+            for a in [
+                [1.0, 0.05, 0.0],
+                [2.0, 0.03, 0.09],
+                [0.0, 0.08, -0.1],
+                [3.0, 0.0, 0.05],
+            ] {
+                assert_eq!(nominal.velocities(s, &a), same.velocities(s, &a));
+            }
+        }
+        // Pushing face 0 straight through the centre of pressure (p_y = 0.02, v_t = 0,
+        // sticking): the slider translates along the push without turning. Through the
+        // geometric centre it turns counterclockwise (the push passes below the centre of
+        // pressure; the light side, away from the mass, advances).
+        let through_cop = heavy.velocities(&[0.0, 0.0, 0.0, X0, 0.02, 0.0], &[0.0, 0.05, 0.0]);
+        assert!(through_cop[2].abs() < 1e-15, "{through_cop:?}");
+        assert!(
+            through_cop[1].abs() < 1e-15 && through_cop[0] > 0.0,
+            "{through_cop:?}"
+        );
+        let through_centre = heavy.velocities(&[0.0, 0.0, 0.0, X0, 0.0, 0.0], &[0.0, 0.05, 0.0]);
+        assert!(through_centre[2] > 1e-3, "{through_centre:?}");
+        assert!(nominal.velocities(&[0.0, 0.0, 0.0, X0, 0.0, 0.0], &[0.0, 0.05, 0.0])[2] == 0.0);
+        // The same mass seen from face 1 (rotated 90 degrees): its centre of pressure is at
+        // (0.02, 0) in that face's frame (x along the face normal, into the slider).
+        let f1 = heavy.velocities(&[0.0, 0.0, 0.0, X0, 0.0, 1.0], &[1.0, 0.05, 0.0]);
+        assert!(
+            f1[2].abs() < 1e-15,
+            "pushing face 1 through its centre line: {f1:?}"
+        );
+        // Bad input.
+        assert!(Pushing::with_added_mass(-0.1, [0.0, 0.0]).is_err());
+        assert!(Pushing::with_added_mass(f64::NAN, [0.0, 0.0]).is_err());
+        let e = Pushing::with_added_mass(0.5, [0.0, 0.07])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mass_offset"), "{e}");
     }
 }

@@ -36,6 +36,15 @@ pub struct EvalArgs {
     /// fraction of each continuous state axis's range.
     #[arg(long, default_value_t = 0.0)]
     pub kick: f64,
+    /// Pushing only: evaluate on a slider with an added point mass, this fraction of the
+    /// slider's own, at --mass-offset (the policy was trained on the nominal slider). In the
+    /// quasi-static model only where the mass sits matters: it moves the centre of pressure.
+    #[arg(long, default_value_t = 0.0)]
+    pub added_mass: f64,
+    /// Where the added mass sits, X,Y in metres in the slider frame (inside the slider,
+    /// |X|, |Y| <= 0.06).
+    #[arg(long, allow_hyphen_values = true, default_value = "0.04,0.04")]
+    pub mass_offset: String,
     /// Print a JSON summary as the last line of stdout.
     #[arg(long)]
     pub json: bool,
@@ -46,7 +55,34 @@ pub struct EvalArgs {
 /// # Errors
 /// Usage errors for bad arguments; failures for unreadable policies or simulator errors.
 pub fn run(a: EvalArgs) -> Result<()> {
-    let (p, sys) = policy(&a.policy, a.system.as_deref())?;
+    let (p, mut sys) = policy(&a.policy, a.system.as_deref())?;
+    let offset: Vec<f64> = crate::common::parse_list(&a.mass_offset, "--mass-offset")?;
+    if offset.len() != 2 {
+        return Err(crate::common::usage(format!(
+            "--mass-offset takes X,Y (two numbers), got {} of them",
+            offset.len()
+        )));
+    }
+    if a.added_mass != 0.0 {
+        if sys.name() != "pushing" {
+            return Err(crate::common::usage(format!(
+                "--added-mass is for pushing policies; this policy is for {}",
+                sys.name()
+            )));
+        }
+        sys = Box::new(
+            robotics::ttpi::Pushing::with_added_mass(a.added_mass, [offset[0], offset[1]])
+                .map_err(|e| {
+                    crate::common::rob_err_as(
+                        e,
+                        &[
+                            ("added_mass", "--added-mass"),
+                            ("mass_offset", "--mass-offset"),
+                        ],
+                    )
+                })?,
+        );
+    }
     let ep = EvalParams {
         starts: a.starts,
         steps: a.steps.unwrap_or(sys.eval_steps()),
@@ -68,6 +104,22 @@ pub fn run(a: EvalArgs) -> Result<()> {
         )
     })?;
     outln!("{}", sys.description());
+    if a.added_mass != 0.0 {
+        let (cop, c) =
+            robotics::ttpi::Pushing::with_added_mass(a.added_mass, [offset[0], offset[1]])
+                .map(|p| p.support())
+                .unwrap_or(([0.0, 0.0], 0.0));
+        outln!(
+            "added mass {} of the slider's at ({}, {}) m: centre of pressure ({}, {}) m, limit-surface c {} m (nominal {})",
+            num(a.added_mass),
+            num(offset[0]),
+            num(offset[1]),
+            num(cop[0]),
+            num(cop[1]),
+            num(c),
+            num(robotics::ttpi::Pushing::new().support().1)
+        );
+    }
     outln!(
         "{} starts x {} steps: success {}, mean return {}, path efficiency {}, {} s per step",
         rep.starts,
@@ -91,6 +143,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
                 "seconds_per_step": rep.seconds_per_step,
                 "action_noise": a.action_noise,
                 "kick": a.kick,
+                "added_mass": a.added_mass,
+                "mass_offset": if a.added_mass != 0.0 { json!(offset) } else { json!(null) },
             })
         );
     }
