@@ -79,6 +79,18 @@ fn train_resume_eval_act_and_rollout_follow_the_contract() {
     let (p, _) = robotics::ttpi::Policy::load(s.path("p.ttm")).unwrap();
     let (want, _) = p.try_act_batch(&[0.0, 0.0, 1.0, -2.0, -3.0, 5.0]).unwrap();
     assert_eq!(a, want);
+    // --refine-actions: the library's refined actions, never worse by the model.
+    s.ok("ttpi act --policy {dir}/p.ttm --states {dir}/s.npy -o {dir}/ar.npy --refine-actions");
+    let (_, ar) = read_npy(&s.path("ar.npy"));
+    let mut pr = p.clone();
+    pr.set_refine(true);
+    let (want_r, vr) = pr.try_act_batch(&[0.0, 0.0, 1.0, -2.0, -3.0, 5.0]).unwrap();
+    assert_eq!(ar, want_r);
+    let (_, vg) = p.try_act_batch(&[0.0, 0.0, 1.0, -2.0, -3.0, 5.0]).unwrap();
+    assert!(vr.iter().zip(&vg).all(|(r, g)| r >= g), "{vr:?} {vg:?}");
+    assert!(ar.iter().all(|u| u.abs() <= umax + 1e-12), "{ar:?}");
+    let j = s.json("ttpi eval --policy {dir}/p.ttm --starts 4 --steps 50 --refine-actions --json");
+    assert_eq!(j["refine_actions"], true);
 
     let out = s.ok("ttpi rollout --policy {dir}/p.ttm --state 0.1,-0.5 --steps 30 -o {dir}/roll");
     assert!(out.contains("30 steps"), "{out}");

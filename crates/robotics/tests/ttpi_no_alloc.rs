@@ -57,7 +57,7 @@ fn acting_on_one_state_does_not_allocate() {
         ControlFlow::Continue(())
     })
     .unwrap();
-    let p = Policy::new(rep.state.advantage, sys.state_axes().len(), params.beam).unwrap();
+    let mut p = Policy::new(rep.state.advantage, sys.state_axes().len(), params.beam).unwrap();
     let mut ws = p.workspace(1);
     let mut a = [0.0; 3];
     let states = [
@@ -74,4 +74,16 @@ fn acting_on_one_state_does_not_allocate() {
     }
     COUNTING.with(|c| c.set(false));
     assert_eq!(ALLOCS.load(Ordering::SeqCst), 0);
+    // With the continuous actions refined between nodes, too.
+    p.set_refine(true);
+    p.act_with(&states[0], &mut ws, &mut a);
+    ALLOCS.store(0, Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    for _ in 0..100 {
+        for s in &states {
+            std::hint::black_box(p.act_with(s, &mut ws, &mut a));
+        }
+    }
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(ALLOCS.load(Ordering::SeqCst), 0, "refined");
 }

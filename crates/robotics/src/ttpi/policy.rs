@@ -18,8 +18,9 @@
 //! node). On the last axis the scores are the exact values `A(s, a)` of the final beam's
 //! candidates, and the best of them is the action. The beam is exact (the grid argmax) when
 //! `B` is at least the number of grid prefixes of every length below the action dimension;
-//! the tests check it against brute force on small grids. Continuous actions are not refined
-//! between nodes.
+//! the tests check it against brute force on small grids. [`Policy::refine_action`]
+//! optionally refines the continuous actions between nodes (coordinate ascent on the cubic
+//! interpolant of `A(s, .)`, module `refine`).
 //!
 //! `|A|`-based top-k (the library's [`tensortrain::ttgo::search`]) does not fit here: an
 //! advantage is mostly negative and its largest magnitude is the *worst* action.
@@ -70,6 +71,9 @@ pub struct Policy {
     modes: Vec<usize>,
     /// For action axis `k`: `G_k w_{k+1}`, column-major `r_{k-1} x n_k`.
     score_mats: Vec<Vec<f64>>,
+    /// Refine continuous actions between nodes in [`Policy::act_with`] and
+    /// [`Policy::act_batch`] ([`Policy::set_refine`]; off by default).
+    refine: bool,
 }
 
 /// Scratch memory of the search: sized at construction for a chunk of states, reused.
@@ -87,6 +91,12 @@ pub struct PolicyWorkspace {
     start_next: Vec<usize>,
     v: Vec<f64>,
     v2: Vec<f64>,
+    /// Refinement ([`Policy::refine_action`]): a left and a right vector, a scratch vector,
+    /// the node values along one action axis.
+    rl: Vec<f64>,
+    rr: Vec<f64>,
+    rt: Vec<f64>,
+    cn: Vec<f64>,
 }
 
 impl Policy {
@@ -170,7 +180,21 @@ impl Policy {
             ranks,
             modes,
             score_mats,
+            refine: false,
         })
+    }
+
+    /// Refine the continuous actions between grid nodes from now on (off: the grid action
+    /// of the search). Each action then costs one more `O(n r^2)` contraction per continuous
+    /// action axis and pass ([`Policy::refine_action`]); the training's value crosses use
+    /// policies with it off.
+    pub fn set_refine(&mut self, on: bool) {
+        self.refine = on;
+    }
+
+    /// Whether [`Policy::set_refine`] is on.
+    pub fn refines(&self) -> bool {
+        self.refine
     }
 
     /// The advantage model.
@@ -222,11 +246,16 @@ impl Policy {
             start_next: vec![0; chunk + 1],
             v: vec![0.0; rmax],
             v2: vec![0.0; rmax],
+            rl: vec![0.0; rmax],
+            rr: vec![0.0; rmax],
+            rt: vec![0.0; rmax],
+            cn: vec![0.0; nmax],
         }
     }
 
     /// The action for one state, written into `action` (`action_dim` values: nodes of the
-    /// action axes, categories as floats); returns `A(s, action)` as the model computes it.
+    /// action axes, categories as floats; between nodes on continuous axes with
+    /// [`Policy::set_refine`]); returns `A(s, action)` as the model computes it.
     /// Continuous state coordinates outside the domain are clamped to it. Allocates nothing.
     ///
     /// # Panics
@@ -239,6 +268,9 @@ impl Policy {
         self.search_chunk(state, ws, &mut value, false);
         for (m, a) in action.iter_mut().enumerate() {
             *a = self.model.domain().nodes(self.ds + m)[ws.prefix[m]];
+        }
+        if self.refine {
+            return self.refine_action(state, ws, action);
         }
         value[0]
     }
@@ -291,6 +323,11 @@ impl Policy {
                         let p = &ws.prefix[ws.start[j] * da..ws.start[j] * da + da];
                         for (m, a) in row.iter_mut().enumerate() {
                             *a = self.model.domain().nodes(ds + m)[p[m]];
+                        }
+                    }
+                    if self.refine {
+                        for (j, row) in act.chunks_exact_mut(da).enumerate() {
+                            val[j] = self.refine_action(&st[j * ds..(j + 1) * ds], ws, row);
                         }
                     }
                 },
@@ -542,5 +579,6 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     t
 }
 
+mod refine;
 #[cfg(test)]
 mod tests;

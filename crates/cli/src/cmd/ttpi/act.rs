@@ -23,6 +23,11 @@ pub struct ActArgs {
     /// The actions, one row per state (.npy, or .csv by extension).
     #[arg(long, short = 'o')]
     pub output: PathBuf,
+    /// Refine continuous actions between grid nodes (coordinate ascent on the advantage's
+    /// cubic interpolant; never worse than the grid action by the model). Off: grid actions,
+    /// as in training.
+    #[arg(long)]
+    pub refine_actions: bool,
 }
 
 /// Runs `tt ttpi act`.
@@ -30,7 +35,8 @@ pub struct ActArgs {
 /// # Errors
 /// Usage errors for states of the wrong width or outside the domain.
 pub fn run(a: ActArgs) -> Result<()> {
-    let (p, sys) = policy(&a.policy, a.system.as_deref())?;
+    let (mut p, sys) = policy(&a.policy, a.system.as_deref())?;
+    p.set_refine(a.refine_actions);
     let ds = p.state_dim();
     let states = read_rows(&a.states, ds, "--states", "state coordinates")?;
     let (actions, _) = p.try_act_batch(&states).map_err(|e| match e {

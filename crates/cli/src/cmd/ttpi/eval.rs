@@ -48,6 +48,11 @@ pub struct EvalArgs {
     /// Print a JSON summary as the last line of stdout.
     #[arg(long)]
     pub json: bool,
+    /// Refine continuous actions between grid nodes (coordinate ascent on the advantage's
+    /// cubic interpolant; never worse than the grid action by the model). Off: grid actions,
+    /// as in training.
+    #[arg(long)]
+    pub refine_actions: bool,
 }
 
 /// Runs `tt ttpi eval`.
@@ -55,7 +60,8 @@ pub struct EvalArgs {
 /// # Errors
 /// Usage errors for bad arguments; failures for unreadable policies or simulator errors.
 pub fn run(a: EvalArgs) -> Result<()> {
-    let (p, mut sys) = policy(&a.policy, a.system.as_deref())?;
+    let (mut p, mut sys) = policy(&a.policy, a.system.as_deref())?;
+    p.set_refine(a.refine_actions);
     let offset: Vec<f64> = crate::common::parse_list(&a.mass_offset, "--mass-offset")?;
     if offset.len() != 2 {
         return Err(crate::common::usage(format!(
@@ -143,6 +149,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
                 "seconds_per_step": rep.seconds_per_step,
                 "action_noise": a.action_noise,
                 "kick": a.kick,
+                "refine_actions": a.refine_actions,
                 "added_mass": a.added_mass,
                 "mass_offset": if a.added_mass != 0.0 { json!(offset) } else { json!(null) },
             })

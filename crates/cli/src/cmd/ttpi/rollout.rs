@@ -32,6 +32,11 @@ pub struct RolloutArgs {
     /// Do not draw plots.
     #[arg(long)]
     pub no_plot: bool,
+    /// Refine continuous actions between grid nodes (coordinate ascent on the advantage's
+    /// cubic interpolant; never worse than the grid action by the model). Off: grid actions,
+    /// as in training.
+    #[arg(long)]
+    pub refine_actions: bool,
 }
 
 /// Runs `tt ttpi rollout`.
@@ -39,7 +44,8 @@ pub struct RolloutArgs {
 /// # Errors
 /// Usage errors for a start of the wrong width or outside the domain.
 pub fn run(a: RolloutArgs) -> Result<()> {
-    let (p, sys) = policy(&a.policy, None)?;
+    let (mut p, sys) = policy(&a.policy, None)?;
+    p.set_refine(a.refine_actions);
     let steps = a.steps.unwrap_or(sys.eval_steps());
     if steps == 0 {
         return Err(usage("--steps must be >= 1"));

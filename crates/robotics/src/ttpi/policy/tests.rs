@@ -143,3 +143,104 @@ fn untrusted_states_are_checked() {
     assert!(Policy::new(model(1, &[2, 2, 2, 2]), 0, 3).is_err());
     assert!(Policy::new(model(1, &[2, 2, 2, 2]), 2, 0).is_err());
 }
+
+/// The refined action: discrete coordinates kept, continuous ones inside their axes, its
+/// value the model's own evaluation there, never below the grid action's, and a local
+/// maximum along each continuous coordinate (no step of 1e-4 either way gains).
+#[test]
+fn refined_actions_are_local_maxima_of_the_interpolant_and_never_worse() {
+    for seed in 0..5 {
+        let m = model(seed, &[3, 4, 5, 3]);
+        let p = Policy::new(m.clone(), 2, 12).unwrap();
+        let mut ws = p.workspace(1);
+        let dom = m.domain().clone();
+        let eval = |s: &[f64], a: &[f64]| {
+            let x: Vec<f64> = s.iter().chain(a).copied().collect();
+            m.eval_points(&x).unwrap()[0]
+        };
+        let mut moved = 0;
+        for s in states().chunks_exact(2) {
+            let mut a = [0.0; 3];
+            let v_grid = p.act_with(s, &mut ws, &mut a);
+            let grid = a;
+            let v = p.refine_action(s, &mut ws, &mut a);
+            assert_eq!(a[0], grid[0], "the discrete coordinate stays");
+            let want = eval(s, &a);
+            assert!(
+                (v - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "{v} {want}"
+            );
+            assert!(
+                v >= v_grid - 1e-12,
+                "seed {seed}: refined {v} < grid {v_grid}"
+            );
+            if a != grid {
+                moved += 1;
+            }
+            for k in 1..3 {
+                let (lo, hi) = dom.axis(2 + k).bounds();
+                assert!((lo..=hi).contains(&a[k]));
+                for h in [-1e-4, 1e-4] {
+                    let mut b = a;
+                    b[k] = (a[k] + h).clamp(lo, hi);
+                    assert!(
+                        eval(s, &b) <= v + 1e-9 * v.abs().max(1.0),
+                        "seed {seed}, axis {k}: a step of {h} gains"
+                    );
+                }
+            }
+        }
+        assert!(moved > 0, "seed {seed}: no action moved off the grid");
+    }
+}
+
+/// One continuous action: the refined coordinate is the maximum of the interpolant over the
+/// two cells around the grid argmax (a dense scan), and a quadratic advantage sampled on the
+/// nodes is maximized near its true peak, between nodes.
+#[test]
+fn refinement_finds_the_peak_between_nodes() {
+    let axes = vec![
+        Axis::uniform(-1.0, 1.0, 3).unwrap(),
+        Axis::uniform(0.0, 1.0, 11).unwrap(),
+    ];
+    let dom = Domain::new(axes).unwrap();
+    let peak = 0.37;
+    // A(s, a) = -(a - peak)^2, the same for every state: rank 1.
+    let mut c0 = tensortrain::Core::zeros(1, 3, 1);
+    for i in 0..3 {
+        *c0.at_mut(0, i, 0) = 1.0;
+    }
+    let mut c1 = tensortrain::Core::zeros(1, 11, 1);
+    for (i, a) in dom.nodes(1).iter().enumerate() {
+        *c1.at_mut(0, i, 0) = -(a - peak) * (a - peak);
+    }
+    let tt = TensorTrain::from_cores(vec![c0, c1]).unwrap();
+    let m = TtFunction::new(tt, dom.clone())
+        .unwrap()
+        .with_interp(Interp::Cubic);
+    let p = Policy::new(m.clone(), 1, 4).unwrap();
+    let mut ws = p.workspace(1);
+    let mut a = [0.0];
+    p.act_with(&[0.2], &mut ws, &mut a);
+    assert!((a[0] - 0.4).abs() < 1e-12, "grid argmax {a:?}");
+    let v = p.refine_action(&[0.2], &mut ws, &mut a);
+    let scan = (0..=20_000)
+        .map(|i| 0.3 + 0.2 * i as f64 / 20_000.0)
+        .map(|x| (x, m.eval_points(&[0.2, x]).unwrap()[0]))
+        .fold(
+            (0.0, f64::NEG_INFINITY),
+            |b, c| if c.1 > b.1 { c } else { b },
+        );
+    assert!(
+        (a[0] - scan.0).abs() < 2e-5,
+        "refined {} scan {}",
+        a[0],
+        scan.0
+    );
+    assert!(v >= scan.1 - 1e-12);
+    assert!(
+        (a[0] - peak).abs() < 0.01,
+        "refined {} against the peak {peak}",
+        a[0]
+    );
+}
