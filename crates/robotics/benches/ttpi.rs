@@ -64,6 +64,15 @@ fn benches(c: &mut Criterion) {
             black_box(p.act_with(&one[i * 6..i * 6 + 6], &mut ws, &mut a))
         })
     });
+    let mut pr = p.clone();
+    pr.set_refine(true);
+    let mut wr = pr.workspace(1);
+    g.bench_function("act_refined/pushing", |b| {
+        b.iter(|| {
+            i = (i + 1) % 64;
+            black_box(pr.act_with(&one[i * 6..i * 6 + 6], &mut wr, &mut a))
+        })
+    });
     let many = states(&sys, BATCH);
     let mut acts = vec![0.0; BATCH * 3];
     let mut vals = vec![0.0; BATCH];
