@@ -141,8 +141,12 @@ pub struct BenchProblem<'a> {
     pub label: &'a str,
     /// The TTGO model of the function (task axes first).
     pub model: &'a TtgoModel,
-    /// The true cost over `task ++ decision`, with its gradient.
+    /// The cost over `task ++ decision` that the local solver minimizes, with its gradient
+    /// (and that ranks the candidates).
     pub cost: &'a dyn Objective,
+    /// The cost that scores the results (`c_i`, `c_f`, success), where `cost` is a surrogate:
+    /// the robot pipelines refine a smoothed cost and report the exact one. `None`: `cost`.
+    pub exact: Option<&'a (dyn Fn(&[f64]) -> f64 + Sync)>,
     /// Whether `cost` is the negative of a function to maximize (a density): the default
     /// threshold is then relative to the best value found, and the table prints the
     /// function's values (`-cost`).
@@ -270,22 +274,39 @@ struct Tally {
     seconds: f64,
 }
 
+/// The (initial, final) costs of the solutions, by `exact` at `task ++ x` where given.
+fn scored(
+    sols: &[Solution],
+    task: &[f64],
+    exact: Option<&(dyn Fn(&[f64]) -> f64 + Sync)>,
+) -> Vec<(f64, f64)> {
+    let at = |x: &[f64]| {
+        let mut p = task.to_vec();
+        p.extend_from_slice(x);
+        p
+    };
+    sols.iter()
+        .map(|s| match exact {
+            Some(f) => (f(&at(&s.initial_x)), f(&at(&s.x))),
+            None => (s.initial_cost, s.cost),
+        })
+        .collect()
+}
+
 impl Tally {
-    fn add(&mut self, sols: &[Solution], threshold: f64, seconds: f64) {
+    fn add(&mut self, costs: &[(f64, f64)], threshold: f64, seconds: f64) {
         self.runs += 1;
         self.seconds += seconds;
-        if let Some(best) = sols.first() {
-            self.ci_sum += sols
-                .iter()
-                .map(|s| s.initial_cost)
-                .fold(f64::INFINITY, f64::min);
-            self.cf_sum += best.cost;
-            if best.cost <= threshold {
+        if !costs.is_empty() {
+            self.ci_sum += costs.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+            let best = costs.iter().map(|c| c.1).fold(f64::INFINITY, f64::min);
+            self.cf_sum += best;
+            if best <= threshold {
                 self.best_success += 1;
             }
         }
-        self.refined += sols.len();
-        self.refined_success += sols.iter().filter(|s| s.cost <= threshold).count();
+        self.refined += costs.len();
+        self.refined_success += costs.iter().filter(|c| c.1 <= threshold).count();
     }
 
     fn row(&self, method: Method, samples: usize, alpha: Option<f64>) -> BenchRow {
@@ -383,7 +404,8 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
             let t = Instant::now();
             let qp = b1_query().keep(keep).local(params.local.clone());
             let p = model.polish(task, cost, &pts, &qp)?;
-            uni.add(&p.solutions, threshold, t.elapsed().as_secs_f64());
+            let secs = t.elapsed().as_secs_f64();
+            uni.add(&scored(&p.solutions, task, problem.exact), threshold, secs);
         }
         rows.push(uni.row(Method::Uniform, n, None));
         for &alpha in &params.alphas {
@@ -399,7 +421,8 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
                     .local(params.local.clone());
                 let t = Instant::now();
                 let r = model.query(task, cost, &qp)?;
-                tt.add(&r.solutions, threshold, t.elapsed().as_secs_f64());
+                let secs = t.elapsed().as_secs_f64();
+                tt.add(&scored(&r.solutions, task, problem.exact), threshold, secs);
             }
             rows.push(tt.row(Method::Ttgo, n, Some(alpha)));
         }
@@ -448,6 +471,7 @@ mod tests {
     fn ttgo_candidates_beat_a_single_uniform_point_and_runs_repeat() {
         let (cost, model) = himmelblau();
         let problem = BenchProblem {
+            exact: None,
             tasks: None,
             label: "himmelblau",
             model: &model,
@@ -500,6 +524,41 @@ mod tests {
         // Every draw is seeded: the same parameters give the same numbers.
         let again = run(&problem, &params).unwrap();
         assert_eq!(without_times(again), without_times(report));
+    }
+
+    #[test]
+    fn results_are_scored_by_the_exact_cost_where_one_is_given() {
+        // The solver minimizes `cost`; the table scores `exact` = cost + 1 at the same
+        // points: the same runs, every mean cost one higher, and no success (the
+        // threshold 1e-3 is below every exact value).
+        let (cost, model) = himmelblau();
+        let shifted = |x: &[f64]| cost.value(x) + 1.0;
+        let problem = |exact: Option<&(dyn Fn(&[f64]) -> f64 + Sync)>| {
+            let p = BenchProblem {
+                exact,
+                tasks: None,
+                label: "himmelblau",
+                model: &model,
+                cost: &cost,
+                maximized: false,
+            };
+            let params = BenchParams {
+                cases: 3,
+                alphas: vec![0.9],
+                samples: vec![1, 10],
+                ..BenchParams::default()
+            };
+            run(&p, &params).unwrap()
+        };
+        let plain = problem(None);
+        let scored = problem(Some(&shifted));
+        assert_eq!(plain.rows.len(), scored.rows.len());
+        assert!(plain.rows.iter().any(|r| r.best_success_rate > 0.0));
+        for (p, s) in plain.rows.iter().zip(&scored.rows) {
+            assert!((s.mean_initial_cost - p.mean_initial_cost - 1.0).abs() < 1e-9);
+            assert!((s.mean_final_cost - p.mean_final_cost - 1.0).abs() < 1e-9);
+            assert_eq!((s.success_rate, s.best_success_rate), (0.0, 0.0), "{s:?}");
+        }
     }
 
     #[test]

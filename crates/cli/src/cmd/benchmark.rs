@@ -156,6 +156,7 @@ pub fn run(a: BenchmarkArgs) -> Result<()> {
             model: &prob.model,
             cost: &prob.cost,
             maximized: prob.is_density,
+            exact: None,
         },
         &params,
     )

@@ -517,11 +517,14 @@ fn eval(a: EvalArgs) -> Result<()> {
     .map_err(rob_err)?;
     let label = format!("IK {} (tip {})", m.problem.robot.name, m.problem.robot.tip);
     let start = Instant::now();
+    // The solver refines the smoothed cost; results are scored on the exact one.
+    let exact = |x: &[f64]| exact_cost(&m.problem, x);
     let report = ttgo_bench::run(
         &BenchProblem {
             label: &label,
             model: &m.model,
             cost: &m.problem,
+            exact: Some(&exact),
             maximized: false,
             tasks: Some(&targets),
         },
@@ -552,4 +555,14 @@ fn eval(a: EvalArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The exact cost at one point (the problems' batch evaluation; their `Objective` is the
+/// smoothed cost the local solver refines). A failed evaluation scores infinite.
+pub(crate) fn exact_cost(f: &dyn tensortrain::func::BatchFn, x: &[f64]) -> f64 {
+    let mut out = [0.0];
+    match f.eval_points(x, &mut out) {
+        Ok(()) => out[0],
+        Err(_) => f64::INFINITY,
+    }
 }

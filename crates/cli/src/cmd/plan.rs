@@ -484,11 +484,14 @@ fn eval(a: EvalArgs) -> Result<()> {
     };
     let label = format!("plan {} {}", m.spec.task, m.problem.ik.robot.name);
     let start = Instant::now();
+    // The solver refines the smoothed cost; results are scored on the exact one.
+    let exact = |x: &[f64]| super::ik::exact_cost(&m.problem, x);
     let report = ttgo_bench::run(
         &BenchProblem {
             label: &label,
             model: &m.model,
             cost: &m.problem,
+            exact: Some(&exact),
             maximized: false,
             tasks: targets.as_deref(),
         },

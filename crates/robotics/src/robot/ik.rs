@@ -472,11 +472,12 @@ impl BatchFn for IkProblem {
     }
 }
 
-/// Huber radius of the position term in the objective the local solver refines (m). 1 cm:
-/// on the Table 4.1 model (100 targets, 20 cells) it gave 0-2 points more success than 1 mm
-/// in 19 cells and 1 less in one (docs/ROBOTICS.md); the refined solution's position error
-/// stays far below it (the quadratic's slope `|d| / (delta beta_p)` balances the other
-/// terms' pull), and the reported cost is the exact one.
+/// Huber radius of the position term in the objective the local solver refines (m). 1 cm,
+/// as the plans' [`super::plan::PLAN_REFINE_DELTA`]: on the Table 4.1 model (100 targets,
+/// scored on the exact cost) 1 mm, 1 cm and 3 cm solve the same share within 2 targets per
+/// cell, 10 cm within 4 (docs/ROBOTICS.md); the refined solution's position error stays far
+/// below it (the quadratic's slope `|d| / (delta beta_p)` balances the other terms' pull),
+/// and the reported cost is the exact one.
 pub const REFINE_DELTA: f64 = 1e-2;
 
 /// The local solver's objective: the cost with the position norm smoothed at

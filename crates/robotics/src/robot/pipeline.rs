@@ -260,7 +260,7 @@ pub struct IkSolution {
     pub parts: IkParts,
     /// The candidate before refinement.
     pub initial_q: Vec<f64>,
-    /// Its cost.
+    /// Its exact cost.
     pub initial_cost: f64,
 }
 
@@ -545,20 +545,25 @@ impl IkModel {
         )?;
         let mut ws = FkWorkspace::default();
         let mut x = target.to_vec();
-        let solutions = report
+        // The query ranked and refined on the smoothed cost (the local solver's objective);
+        // the solutions carry the exact cost, before and after refinement, and are sorted
+        // by it.
+        let mut exact = |q: &[f64], ws: &mut FkWorkspace| {
+            x.truncate(k);
+            x.extend_from_slice(q);
+            self.problem.report(&x, ws)
+        };
+        let mut solutions: Vec<IkSolution> = report
             .solutions
             .iter()
-            .map(|s| {
-                x.truncate(k);
-                x.extend_from_slice(&s.x);
-                IkSolution {
-                    q: s.x.clone(),
-                    parts: self.problem.report(&x, &mut ws),
-                    initial_q: s.initial_x.clone(),
-                    initial_cost: s.initial_cost,
-                }
+            .map(|s| IkSolution {
+                q: s.x.clone(),
+                parts: exact(&s.x, &mut ws),
+                initial_q: s.initial_x.clone(),
+                initial_cost: exact(&s.initial_x, &mut ws).cost,
             })
             .collect();
+        solutions.sort_by(|a, b| a.parts.cost.total_cmp(&b.parts.cost));
         Ok(IkQuery {
             solutions,
             report,

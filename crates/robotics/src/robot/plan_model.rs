@@ -254,7 +254,8 @@ impl PlanModel {
         let r = self.model.query(target, &self.problem, params)?;
         let mut ws = FkWorkspace::default();
         let n = self.problem.ik.robot.dof();
-        let plans = r
+        // Ranked and refined on the smoothed cost; reported and sorted by the exact one.
+        let mut plans: Vec<Plan> = r
             .solutions
             .iter()
             .map(|s| {
@@ -273,6 +274,7 @@ impl PlanModel {
                 }
             })
             .collect();
+        plans.sort_by(|a, b| a.parts.cost.total_cmp(&b.parts.cost));
         Ok((plans, r))
     }
 }
