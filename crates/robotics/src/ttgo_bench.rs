@@ -134,6 +134,9 @@ impl BenchParams {
     }
 }
 
+/// A cost at one point `task ++ x` (see [`BenchProblem::exact`]).
+pub type ExactCost<'a> = dyn Fn(&[f64]) -> f64 + Sync + 'a;
+
 /// What the comparison runs on.
 #[derive(Clone, Copy)]
 pub struct BenchProblem<'a> {
@@ -146,7 +149,7 @@ pub struct BenchProblem<'a> {
     pub cost: &'a dyn Objective,
     /// The cost that scores the results (`c_i`, `c_f`, success), where `cost` is a surrogate:
     /// the robot pipelines refine a smoothed cost and report the exact one. `None`: `cost`.
-    pub exact: Option<&'a (dyn Fn(&[f64]) -> f64 + Sync)>,
+    pub exact: Option<&'a ExactCost<'a>>,
     /// Whether `cost` is the negative of a function to maximize (a density): the default
     /// threshold is then relative to the best value found, and the table prints the
     /// function's values (`-cost`).
@@ -275,11 +278,7 @@ struct Tally {
 }
 
 /// The (initial, final) costs of the solutions, by `exact` at `task ++ x` where given.
-fn scored(
-    sols: &[Solution],
-    task: &[f64],
-    exact: Option<&(dyn Fn(&[f64]) -> f64 + Sync)>,
-) -> Vec<(f64, f64)> {
+fn scored(sols: &[Solution], task: &[f64], exact: Option<&ExactCost<'_>>) -> Vec<(f64, f64)> {
     let at = |x: &[f64]| {
         let mut p = task.to_vec();
         p.extend_from_slice(x);
@@ -533,7 +532,7 @@ mod tests {
         // threshold 1e-3 is below every exact value).
         let (cost, model) = himmelblau();
         let shifted = |x: &[f64]| cost.value(x) + 1.0;
-        let problem = |exact: Option<&(dyn Fn(&[f64]) -> f64 + Sync)>| {
+        let problem = |exact: Option<&ExactCost<'_>>| {
             let p = BenchProblem {
                 exact,
                 tasks: None,
