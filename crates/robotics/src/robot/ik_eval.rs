@@ -115,8 +115,8 @@ pub fn fmt_box(b: &[(f64, f64)]) -> String {
 }
 
 /// Numerical IK without a model: the local solver from `starts` uniform random
-/// configurations (seeded), on the true cost with the target frozen; the converged ones (cost
-/// at most `tol`) merged into distinct solutions (no two closer than `radius` rad in every
+/// configurations (seeded), refining the smoothed cost with the target frozen as the queries
+/// do; the converged ones (exact cost at most `tol`) merged into distinct solutions (no two closer than `radius` rad in every
 /// joint, max-norm), sorted by cost. The independent reference for what a TTGO query should
 /// find (all the solution branches of a 6-joint arm, for instance).
 ///
@@ -153,10 +153,15 @@ pub fn multistart(
     }
     let params = ik_local_params();
     let reports = minimize_many(problem, &x0, &lower, &upper, &params)?;
+    // The solver minimized the smoothed cost (`Objective for IkProblem`); the solutions are
+    // kept and sorted by the exact one.
     let mut found: Vec<(Vec<f64>, f64)> = reports
         .into_iter()
-        .filter(|r| r.value <= tol)
-        .map(|r| (r.x[k..].to_vec(), r.value))
+        .map(|r| {
+            let c = super::ik::with_workspace(|ws| problem.eval(&r.x, ws, None).cost);
+            (r.x[k..].to_vec(), c)
+        })
+        .filter(|(_, c)| *c <= tol)
         .collect();
     found.sort_by(|a, b| a.1.total_cmp(&b.1));
     let mut distinct: Vec<(Vec<f64>, f64)> = Vec::new();
