@@ -118,6 +118,39 @@ fn train_resume_eval_act_and_rollout_follow_the_contract() {
 }
 
 #[test]
+fn keep_best_writes_the_policy_of_the_best_quick_test() {
+    let s = Scratch::new("ttpi-best");
+    let j = s.json(&format!(
+        "{TRAIN} --test-starts 4 --iterations 3 -o {{dir}}/p.ttm --keep-best --json"
+    ));
+    let history = j["history"].as_array().unwrap();
+    let rates: Vec<f64> = history
+        .iter()
+        .map(|h| h["test_success"].as_f64().unwrap())
+        .collect();
+    let top = rates.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    // The latest of the iterations with the best quick test.
+    let it = 1 + rates.iter().rposition(|&r| r == top).unwrap();
+    assert_eq!(j["best"]["iteration"].as_u64(), Some(it as u64), "{j}");
+    assert_eq!(j["best"]["test_success"].as_f64(), Some(top));
+    assert!(s.path("p.best.ttm").exists() && s.path("p.best.value.ttm").exists());
+    if it == 3 {
+        assert_eq!(
+            std::fs::read(s.path("p.ttm")).unwrap(),
+            std::fs::read(s.path("p.best.ttm")).unwrap()
+        );
+    }
+    // The kept policy is a policy file like the checkpoint.
+    let e = s.json("ttpi eval --policy {dir}/p.best.ttm --starts 2 --steps 10 --json");
+    assert!(e["success_rate"].as_f64().is_some(), "{e}");
+    // Without the quick test there is nothing to rank by.
+    s.usage(
+        &format!("{TRAIN} --test-starts 0 --iterations 1 -o {{dir}}/q.ttm --keep-best"),
+        &["--keep-best", "--test-starts"],
+    );
+}
+
+#[test]
 fn step_writes_the_simulators_next_states_and_rewards() {
     let s = Scratch::new("ttpi-step");
     write_npy(&s.path("s.npy"), 2, 2, &[0.5, -1.0, 0.0, 0.0]);

@@ -69,9 +69,25 @@ pub struct TrainArgs {
     /// their axes).
     #[arg(long, value_name = "PREFIX")]
     pub plot: Option<PathBuf>,
+    /// Also keep the policy of the iteration with the best quick-test success (the latest
+    /// of equals) in P.best.ttm (its value in P.best.value.ttm): policy iteration on a grid
+    /// can degrade once the value reaches its rank cap, and the checkpoint is always the
+    /// last iteration. Needs --test-starts > 0 (the default); after --resume, counts the
+    /// resumed iterations only.
+    #[arg(long)]
+    pub keep_best: bool,
     /// Print a JSON summary as the last line of stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Where `--keep-best` writes: `P.best.ttm` beside `P.ttm`.
+pub fn best_path(policy: &std::path::Path) -> PathBuf {
+    let stem = policy
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    policy.with_file_name(format!("{stem}.best.ttm"))
 }
 
 /// The figures of `--plot` (see [`TrainArgs::plot`]).
@@ -188,6 +204,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
     if let Some(t) = a.test_starts {
         p.test_starts = t;
     }
+    if a.keep_best && p.test_starts == 0 {
+        return Err(usage(
+            "--keep-best ranks the iterations by the quick rollout test: give --test-starts > 0",
+        ));
+    }
     let named = |e: robotics::Error| crate::common::rob_err_as(e, &FLAGS);
     p.validate().map_err(named)?;
     let grid = match a.grid.as_slice() {
@@ -232,6 +253,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let output = a.output.clone();
     let (beam, gamma) = (p.beam, p.gamma);
     let mut lines: Vec<String> = Vec::new();
+    let best_out = best_path(&a.output);
+    // (iteration, quick-test success) of the policy in `best_out`.
+    let mut best: Option<(usize, f64)> = None;
     let result = train(sys.as_ref(), &p, grid, start, &mut |rec, st| {
         let test = rec.test_success.map_or(String::new(), |s| {
             format!(", test success {:.0}%", 100.0 * s)
@@ -252,14 +276,23 @@ pub fn run(a: TrainArgs) -> Result<()> {
         }
         lines.push(line);
         if let Err(e) = save_checkpoint(&output, sys.as_ref(), beam, gamma, st) {
-            save_err = Some(e);
+            save_err = Some((e, output.clone()));
             return ControlFlow::Break(());
+        }
+        if let (true, Some(s)) = (a.keep_best, rec.test_success) {
+            if best.is_none_or(|(_, b)| s >= b) {
+                if let Err(e) = save_checkpoint(&best_out, sys.as_ref(), beam, gamma, st) {
+                    save_err = Some((e, best_out.clone()));
+                    return ControlFlow::Break(());
+                }
+                best = Some((rec.iteration, s));
+            }
         }
         ControlFlow::Continue(())
     });
-    if let Some(e) = save_err {
+    if let Some((e, path)) = save_err {
         return Err(rob_err(e))
-            .with_context(|| format!("cannot write the checkpoint '{}'", a.output.display()));
+            .with_context(|| format!("cannot write the checkpoint '{}'", path.display()));
     }
     let rep = result.map_err(named)?;
     let st = &rep.state;
@@ -289,6 +322,14 @@ pub fn run(a: TrainArgs) -> Result<()> {
             value_path(&a.output).display()
         );
     }
+    if let Some((it, s)) = best {
+        outln!(
+            "best quick test: {:.0}% at iteration {it}; wrote {} and {}",
+            100.0 * s,
+            best_out.display(),
+            value_path(&best_out).display()
+        );
+    }
     if let Some(prefix) = &a.plot {
         for w in plot::save(&figures(sys.as_ref(), &rep)?, 2, prefix)? {
             outln!("wrote {}", w.display());
@@ -303,6 +344,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
             "stop": rep.stop.name(),
             "value_ranks": st.value.as_ref().map(|v| v.ranks().to_vec()),
             "advantage_ranks": st.advantage.ranks(),
+            "best": best.map(|(it, s)| json!({
+                "iteration": it,
+                "test_success": s,
+                "output": best_out.display().to_string(),
+            })),
             "history": rep.history.iter().map(|h| json!({
                 "iteration": h.iteration,
                 "delta": if h.delta.is_finite() { json!(h.delta) } else { json!(null) },
