@@ -40,15 +40,18 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Allocations of this thread while `f` runs.
+fn allocations(f: impl FnOnce()) -> usize {
+    ALLOCS.store(0, Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCS.load(Ordering::SeqCst)
+}
+
 #[test]
 fn acting_on_one_state_does_not_allocate() {
-    assert!({
-        ALLOCS.store(0, Ordering::SeqCst);
-        COUNTING.with(|c| c.set(true));
-        drop(std::hint::black_box(vec![1u8; 10]));
-        COUNTING.with(|c| c.set(false));
-        ALLOCS.load(Ordering::SeqCst) > 0
-    });
+    assert!(allocations(|| drop(std::hint::black_box(vec![1u8; 10]))) > 0);
     let sys = Pushing::new();
     let params = TtpiParams::for_system("pushing")
         .max_iterations(2)
@@ -64,26 +67,18 @@ fn acting_on_one_state_does_not_allocate() {
         [0.1, -0.2, 0.3, -0.065, 0.01, 1.0],
         [-0.45, 0.33, -2.9, -0.09, -0.05, 3.0],
     ];
-    p.act_with(&states[0], &mut ws, &mut a);
-    ALLOCS.store(0, Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    for _ in 0..100 {
-        for s in &states {
-            std::hint::black_box(p.act_with(s, &mut ws, &mut a));
-        }
+    // Grid actions, then with the continuous actions refined between nodes (each after one
+    // uncounted call).
+    for refine in [false, true] {
+        p.set_refine(refine);
+        p.act_with(&states[0], &mut ws, &mut a);
+        let n = allocations(|| {
+            for _ in 0..100 {
+                for s in &states {
+                    std::hint::black_box(p.act_with(s, &mut ws, &mut a));
+                }
+            }
+        });
+        assert_eq!(n, 0, "refine {refine}");
     }
-    COUNTING.with(|c| c.set(false));
-    assert_eq!(ALLOCS.load(Ordering::SeqCst), 0);
-    // With the continuous actions refined between nodes, too.
-    p.set_refine(true);
-    p.act_with(&states[0], &mut ws, &mut a);
-    ALLOCS.store(0, Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    for _ in 0..100 {
-        for s in &states {
-            std::hint::black_box(p.act_with(s, &mut ws, &mut a));
-        }
-    }
-    COUNTING.with(|c| c.set(false));
-    assert_eq!(ALLOCS.load(Ordering::SeqCst), 0, "refined");
 }

@@ -548,19 +548,21 @@ impl IkModel {
         // The query ranked and refined on the smoothed cost (the local solver's objective);
         // the solutions carry the exact cost, before and after refinement, and are sorted
         // by it.
-        let mut exact = |q: &[f64], ws: &mut FkWorkspace| {
-            x.truncate(k);
-            x.extend_from_slice(q);
-            self.problem.report(&x, ws)
-        };
+        let mut x0 = target.to_vec();
         let mut solutions: Vec<IkSolution> = report
             .solutions
             .iter()
-            .map(|s| IkSolution {
-                q: s.x.clone(),
-                parts: exact(&s.x, &mut ws),
-                initial_q: s.initial_x.clone(),
-                initial_cost: exact(&s.initial_x, &mut ws).cost,
+            .map(|s| {
+                x.truncate(k);
+                x.extend_from_slice(&s.x);
+                x0.truncate(k);
+                x0.extend_from_slice(&s.initial_x);
+                IkSolution {
+                    q: s.x.clone(),
+                    parts: self.problem.report(&x, &mut ws),
+                    initial_q: s.initial_x.clone(),
+                    initial_cost: self.problem.eval(&x0, &mut ws, None).cost,
+                }
             })
             .collect();
         solutions.sort_by(|a, b| a.parts.cost.total_cmp(&b.parts.cost));

@@ -180,44 +180,12 @@ fn min_term(i: usize) -> f64 {
                 );
         let lo = a + h * (j.saturating_sub(1)) as f64;
         let hi = (a + h * (j + 1) as f64).min(b);
-        let x = golden(f, lo, hi);
-        let v = f(x);
+        let (x, v) = crate::ttgo::local::golden_section(f, lo, hi, 200);
         if v < best.0 {
             best = (v, x);
         }
     }
     best.1
-}
-
-/// Golden-section minimization of a unimodal `f` on `[a, b]` to rounding level.
-fn golden(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..200 {
-        if b - a <= 4.0 * f64::EPSILON * b.abs().max(1.0) {
-            break;
-        }
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
-        }
-    }
-    if fc < fd {
-        c
-    } else {
-        d
-    }
 }
 
 /// Rastrigin: `10 d + sum (x_i^2 - 10 cos(2 pi x_i))` on `[-5.12, 5.12]^d`; minimum 0 at the

@@ -12,6 +12,7 @@
 
 use super::{axpy, dot, Policy, PolicyWorkspace};
 use tensortrain::domain::axis_stencil;
+use tensortrain::ttgo::local::golden_section;
 use tensortrain::Interp;
 
 /// Golden-section steps per axis and pass (the bracket, two cells wide, shrinks by
@@ -61,26 +62,8 @@ impl Policy {
                 let x0 = action[k];
                 let i = nodes.partition_point(|&v| v < x0).min(n - 1);
                 let (lo, hi) = (nodes[i.saturating_sub(1)], nodes[(i + 1).min(n - 1)]);
-                let g = 0.5 * (5f64.sqrt() - 1.0);
-                let (mut a, mut b) = (lo, hi);
-                let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
-                let (mut f1, mut f2) = (f(x1), f(x2));
-                for _ in 0..GOLDEN_STEPS {
-                    if f1 >= f2 {
-                        b = x2;
-                        x2 = x1;
-                        f2 = f1;
-                        x1 = b - g * (b - a);
-                        f1 = f(x1);
-                    } else {
-                        a = x1;
-                        x1 = x2;
-                        f1 = f2;
-                        x2 = a + g * (b - a);
-                        f2 = f(x2);
-                    }
-                }
-                let (xb, fb) = if f1 >= f2 { (x1, f1) } else { (x2, f2) };
+                let (xb, neg) = golden_section(|x| -f(x), lo, hi, GOLDEN_STEPS);
+                let fb = -neg;
                 if fb > f(x0) {
                     action[k] = xb;
                 }
@@ -98,17 +81,7 @@ impl Policy {
         let r = self.ranks[ds];
         ws.rl[..r].copy_from_slice(&ws.phi[..r]);
         for m in ds..ds + k {
-            let (r0, r1) = (self.ranks[m], self.ranks[m + 1]);
-            let st = axis_stencil(dom.axis(m), dom.nodes(m), action[m - ds], Interp::Cubic);
-            let out = &mut ws.rt[..r1];
-            out.fill(0.0);
-            for (i, wi) in st.pairs() {
-                let block = &self.cores_t[m][i * r0 * r1..(i + 1) * r0 * r1];
-                for (row, &va) in block.chunks_exact(r1).zip(&ws.rl[..r0]) {
-                    axpy(wi * va, row, out);
-                }
-            }
-            std::mem::swap(&mut ws.rl, &mut ws.rt);
+            self.left_step(m, action[m - ds], ws);
         }
         // Right: the all-ones end through the action axes after k.
         ws.rr[0] = 1.0;
@@ -140,24 +113,29 @@ impl Policy {
 
     /// `A(s, action)` by the model's interpolation; needs `q(s)` in `ws.phi`.
     fn action_value(&self, action: &[f64], ws: &mut PolicyWorkspace) -> f64 {
-        let dom = self.model.domain();
         let ds = self.ds;
         let r = self.ranks[ds];
         ws.rl[..r].copy_from_slice(&ws.phi[..r]);
         for (k, &x) in action.iter().enumerate() {
-            let m = ds + k;
-            let (r0, r1) = (self.ranks[m], self.ranks[m + 1]);
-            let st = axis_stencil(dom.axis(m), dom.nodes(m), x, Interp::Cubic);
-            let out = &mut ws.rt[..r1];
-            out.fill(0.0);
-            for (i, wi) in st.pairs() {
-                let block = &self.cores_t[m][i * r0 * r1..(i + 1) * r0 * r1];
-                for (row, &va) in block.chunks_exact(r1).zip(&ws.rl[..r0]) {
-                    axpy(wi * va, row, out);
-                }
-            }
-            std::mem::swap(&mut ws.rl, &mut ws.rt);
+            self.left_step(ds + k, x, ws);
         }
         ws.rl[0]
+    }
+
+    /// `ws.rl <- ws.rl G_m(x)`: the left vector through axis `m` at coordinate `x` (cubic
+    /// stencil); `ws.rt` is scratch.
+    fn left_step(&self, m: usize, x: f64, ws: &mut PolicyWorkspace) {
+        let dom = self.model.domain();
+        let (r0, r1) = (self.ranks[m], self.ranks[m + 1]);
+        let st = axis_stencil(dom.axis(m), dom.nodes(m), x, Interp::Cubic);
+        let out = &mut ws.rt[..r1];
+        out.fill(0.0);
+        for (i, wi) in st.pairs() {
+            let block = &self.cores_t[m][i * r0 * r1..(i + 1) * r0 * r1];
+            for (row, &va) in block.chunks_exact(r1).zip(&ws.rl[..r0]) {
+                axpy(wi * va, row, out);
+            }
+        }
+        std::mem::swap(&mut ws.rl, &mut ws.rt);
     }
 }

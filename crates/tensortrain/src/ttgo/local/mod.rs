@@ -94,6 +94,7 @@
 
 mod batch_objective;
 mod fd;
+mod golden;
 mod lbfgsb;
 mod objective;
 mod params;
@@ -105,6 +106,7 @@ mod tests;
 pub use crate::autodiff::{Dual, Real};
 pub use batch_objective::BatchObjective;
 pub use fd::FiniteDiff;
+pub use golden::golden_section;
 pub use objective::{DualFn, Objective, WithGradient};
 pub use params::{
     LocalParams, LocalReport, LocalStop, DEFAULT_F_TOL, DEFAULT_GRAD_TOL, DEFAULT_MAX_EVALS,

@@ -1,0 +1,177 @@
+//! Tests of the TTGO-against-uniform comparison on Himmelblau's function.
+
+use super::*;
+use tensortrain::testfns::{by_name, TestFunction};
+use tensortrain::ttgo::local::BatchObjective;
+use tensortrain::ttgo::pipeline::BuildParams;
+use tensortrain::Domain;
+
+/// Himmelblau (2-D, no task axes) on a 48-node grid refined to 200 nodes.
+fn himmelblau() -> (BatchObjective<Box<dyn TestFunction>>, TtgoModel) {
+    let f = by_name("himmelblau", 2).unwrap();
+    let transform = f.preferred_transform().with_beta(Some(1.0));
+    let cost = BatchObjective::minimize(f, vec![-5.0; 2], vec![5.0; 2]).unwrap();
+    let coarse = Domain::uniform(2, -5.0, 5.0, 48).unwrap();
+    let params = BuildParams::default()
+        .transform(transform)
+        .fine_nodes(Some(200));
+    let (model, _) = TtgoModel::build(&cost, &coarse, &params, "himmelblau", None).unwrap();
+    (cost, model)
+}
+
+/// The comparison on `cost` and its model, scored on `cost` itself.
+fn plain<'a>(cost: &'a dyn Objective, model: &'a TtgoModel) -> BenchProblem<'a> {
+    BenchProblem {
+        exact: None,
+        tasks: None,
+        label: "himmelblau",
+        model,
+        cost,
+        maximized: false,
+    }
+}
+
+fn without_times(mut r: BenchReport) -> BenchReport {
+    r.rows
+        .iter_mut()
+        .for_each(|row| row.mean_query_seconds = 0.0);
+    r
+}
+
+#[test]
+fn ttgo_candidates_beat_a_single_uniform_point_and_runs_repeat() {
+    let (cost, model) = himmelblau();
+    let problem = plain(&cost, &model);
+    let params = BenchParams {
+        cases: 3,
+        alphas: vec![0.0, 0.9],
+        samples: vec![1, 10],
+        ..BenchParams::default()
+    };
+    let report = run(&problem, &params).unwrap();
+    let shape: Vec<(Method, usize, Option<f64>)> = report
+        .rows
+        .iter()
+        .map(|r| (r.method, r.samples, r.alpha))
+        .collect();
+    assert_eq!(
+        shape,
+        [
+            (Method::Uniform, 1, None),
+            (Method::Ttgo, 1, Some(0.0)),
+            (Method::Ttgo, 1, Some(0.9)),
+            (Method::Uniform, 10, None),
+            (Method::Ttgo, 10, Some(0.0)),
+            (Method::Ttgo, 10, Some(0.9)),
+        ]
+    );
+    assert_eq!(report.threshold, DEFAULT_THRESHOLD);
+    for r in &report.rows {
+        assert_eq!(r.runs, 3);
+        assert!((0.0..=1.0).contains(&r.success_rate), "{r:?}");
+        assert!(r.mean_final_cost <= r.mean_initial_cost, "{r:?}");
+    }
+    // Ten samples of the model land in the basins of the four minima: every case is
+    // solved, and the candidates start lower than ten uniform points.
+    for r in &report.rows[4..] {
+        assert_eq!(r.best_success_rate, 1.0, "{r:?}");
+        assert!(
+            r.mean_initial_cost < report.rows[3].mean_initial_cost,
+            "{r:?}"
+        );
+    }
+    // The table: a caption, a header, a rule and one line per row.
+    let text = report.to_string();
+    assert_eq!(text.lines().count(), 3 + report.rows.len());
+    assert!(text.starts_with("himmelblau (d = 2, 0 task axes), 3 cases"));
+    assert!(text.contains("| uniform | - | 1 |"));
+    // Every draw is seeded: the same parameters give the same numbers.
+    let again = run(&problem, &params).unwrap();
+    assert_eq!(without_times(again), without_times(report));
+}
+
+#[test]
+fn results_are_scored_by_the_exact_cost_where_one_is_given() {
+    // The solver minimizes `cost`; the table scores `exact` = cost + 1 at the same
+    // points: the same runs, every mean cost one higher, and no success (the
+    // threshold 1e-3 is below every exact value).
+    let (cost, model) = himmelblau();
+    let shifted = |x: &[f64]| cost.value(x) + 1.0;
+    let problem = |exact: Option<&ExactCost<'_>>| {
+        let p = BenchProblem {
+            exact,
+            ..plain(&cost, &model)
+        };
+        let params = BenchParams {
+            cases: 3,
+            alphas: vec![0.9],
+            samples: vec![1, 10],
+            ..BenchParams::default()
+        };
+        run(&p, &params).unwrap()
+    };
+    let plain = problem(None);
+    let scored = problem(Some(&shifted));
+    assert_eq!(plain.rows.len(), scored.rows.len());
+    assert!(plain.rows.iter().any(|r| r.best_success_rate > 0.0));
+    for (p, s) in plain.rows.iter().zip(&scored.rows) {
+        assert!((s.mean_initial_cost - p.mean_initial_cost - 1.0).abs() < 1e-9);
+        assert!((s.mean_final_cost - p.mean_final_cost - 1.0).abs() < 1e-9);
+        assert_eq!((s.success_rate, s.best_success_rate), (0.0, 0.0), "{s:?}");
+    }
+}
+
+#[test]
+fn bad_parameters_are_errors_naming_the_parameter() {
+    let cases: [(BenchParams, &str); 6] = [
+        (
+            BenchParams {
+                cases: 0,
+                ..BenchParams::default()
+            },
+            "cases",
+        ),
+        (
+            BenchParams {
+                refine_best: 0,
+                ..BenchParams::default()
+            },
+            "refine_best",
+        ),
+        (
+            BenchParams {
+                samples: vec![],
+                ..BenchParams::default()
+            },
+            "samples",
+        ),
+        (
+            BenchParams {
+                samples: vec![10, 0],
+                ..BenchParams::default()
+            },
+            "samples",
+        ),
+        (
+            BenchParams {
+                alphas: vec![1.0],
+                ..BenchParams::default()
+            },
+            "alphas",
+        ),
+        (
+            BenchParams {
+                threshold: Some(f64::NAN),
+                ..BenchParams::default()
+            },
+            "threshold",
+        ),
+    ];
+    for (p, name) in cases {
+        match p.validate() {
+            Err(Error::InvalidParam { name: n, .. }) => assert_eq!(n, name),
+            other => panic!("{p:?}: {other:?}"),
+        }
+    }
+    assert!(BenchParams::default().validate().is_ok());
+}
