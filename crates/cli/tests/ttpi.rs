@@ -236,6 +236,14 @@ fn bad_input_is_a_clear_error_never_a_panic() {
         &["--round", ">= 0"],
     );
     s.usage(
+        "ttpi train --system pendulum --value-max-rank 0 -o {dir}/x.ttm",
+        &["--value-max-rank", ">= 1"],
+    );
+    s.usage(
+        "ttpi train --system pendulum --value-round=-1 -o {dir}/x.ttm",
+        &["--value-round", ">= 0"],
+    );
+    s.usage(
         "ttpi train --system pendulum --gamma 1.5 -o {dir}/x.ttm",
         &["--gamma", "(0, 1)"],
     );

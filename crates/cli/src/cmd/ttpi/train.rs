@@ -58,6 +58,13 @@ pub struct TrainArgs {
     /// Rank cap of the value and the advantage [default: 100, the thesis's r_max].
     #[arg(long)]
     pub max_rank: Option<usize>,
+    /// TT-round tolerance of the value alone, after its updates (overrides --round for the
+    /// value; a looser value keeps it smoother than the advantage) [default: per system].
+    #[arg(long)]
+    pub value_round: Option<f64>,
+    /// Rank cap of the value alone (overrides --max-rank for the value) [default: 100].
+    #[arg(long)]
+    pub value_max_rank: Option<usize>,
     /// Beam width of the policy search.
     #[arg(long)]
     pub beam: Option<usize>,
@@ -144,9 +151,9 @@ fn figures(
 }
 
 const FLAGS: [(&str, &str); 13] = [
-    ("value_max_rank", "--max-rank"),
+    ("value_max_rank", "--max-rank or --value-max-rank"),
     ("advantage_max_rank", "--max-rank"),
-    ("value_round", "--round"),
+    ("value_round", "--round or --value-round"),
     ("advantage_round", "--round"),
     ("value_tolerance", "--tolerance"),
     ("advantage_tolerance", "--tolerance"),
@@ -200,6 +207,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
     if let Some(t) = a.round {
         p.value_round = t;
         p.advantage_round = t;
+    }
+    if let Some(t) = a.value_round {
+        p.value_round = t;
+    }
+    if let Some(r) = a.value_max_rank {
+        p.value_max_rank = r;
     }
     if let Some(t) = a.test_starts {
         p.test_starts = t;
