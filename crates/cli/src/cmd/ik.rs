@@ -100,6 +100,13 @@ pub struct TrainArgs {
     /// (on the Panda in the shelf the one cross gives the better model, docs/ROBOTICS.md).
     #[arg(long)]
     pub hierarchical: bool,
+    /// Start the cross also from numerical-IK solutions at this many random task-grid nodes
+    /// (pivots and validation points all over the task box, so that the cross learns the
+    /// hard regions too; 0: off; not used by --hierarchical). On the Panda in the shelf 200
+    /// seeds cost 2.5 s and raise Table 4.1's success from 83-90% to 95-96% at N >= 100
+    /// (docs/ROBOTICS.md).
+    #[arg(long, default_value_t = 200)]
+    pub seeds: usize,
     /// Where to write the model (.ttm).
     #[arg(long)]
     pub output: PathBuf,
@@ -376,6 +383,7 @@ fn train(a: TrainArgs) -> Result<()> {
         },
         params,
         a.hierarchical,
+        a.seeds,
         Some(&mut bar),
     );
     bar.finish();

@@ -28,6 +28,7 @@ pub mod motion;
 pub mod pipeline;
 pub mod plan;
 mod plan_model;
+pub mod seeds;
 mod tagging;
 pub mod transform;
 

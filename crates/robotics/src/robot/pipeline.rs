@@ -322,6 +322,10 @@ impl IkModel {
     /// is `exp(-beta (C_goal^2 + C_rest^2))`, not `exp(-beta C^2)`: the same good
     /// configurations, which the query then re-scores with the true cost.
     ///
+    /// With `seeds > 0` (one cross only), the cross also starts from the solutions of
+    /// numerical IK at `seeds` random task-grid nodes ([`super::seeds`]), which are added
+    /// to its pivots and validation points.
+    ///
     /// # Errors
     /// The spec's errors; an unreachable task box (no configuration of `reach_samples`
     /// random ones has its tip in the box); the build's errors.
@@ -330,6 +334,7 @@ impl IkModel {
         grid: IkGrid,
         mut params: BuildParams,
         hierarchical: bool,
+        seeds: usize,
         observer: Option<&mut dyn Observer>,
     ) -> Result<(IkModel, BuildReport)> {
         let problem = spec.problem()?;
@@ -357,7 +362,29 @@ impl IkModel {
             && (wo > 0.0 && !problem.scene.shapes.is_empty()
                 || wr > 0.0 && problem.orientation != Orientation::Free);
         let (model, report) = if !split {
-            TtgoModel::build(&problem, &coarse, &params, &label, observer)?
+            let seed_note = if seeds > 0 {
+                let t0 = std::time::Instant::now();
+                let found = super::seeds::solution_seeds(
+                    &problem,
+                    &coarse,
+                    seeds,
+                    super::seeds::SEED_STARTS,
+                    params.cross.seed,
+                )?;
+                let n = found.len();
+                let cross_seed = params.cross.seed;
+                add_seeds(&mut params.cross, found, coarse.modes(), k, cross_seed);
+                Some(format!(
+                    "solution seeds: {n} distinct from numerical IK at {seeds} task-grid nodes \
+                     ({:.1} s)",
+                    t0.elapsed().as_secs_f64()
+                ))
+            } else {
+                None
+            };
+            let (m, mut r) = TtgoModel::build(&problem, &coarse, &params, &label, observer)?;
+            r.notes.extend(seed_note);
+            (m, r)
         } else {
             // Goal part over (target, q); the rest over q only; P = P_goal P_rest.
             let part = |w: [f64; 3]| -> Result<IkProblem> {
@@ -571,5 +598,41 @@ impl IkModel {
             report,
             extrapolated: !inside,
         })
+    }
+}
+
+/// Validation points added around each solution seed (the seed itself and this many
+/// neighbours, one or two joints moved by one node).
+const SEED_NEIGHBOURS: usize = 8;
+
+/// Add `seeds` to the cross's starting pivots and validation points (each with
+/// [`SEED_NEIGHBOURS`] neighbours along the joint axes, which start at axis `k`).
+fn add_seeds(
+    cross: &mut tensortrain::cross::CrossParams,
+    seeds: Vec<Vec<usize>>,
+    modes: Vec<usize>,
+    k: usize,
+    seed: u64,
+) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_7a1);
+    let d = modes.len();
+    for p in seeds {
+        for _ in 0..SEED_NEIGHBOURS {
+            let mut q = p.clone();
+            for _ in 0..rng.random_range(1..=2) {
+                let j = rng.random_range(k..d);
+                q[j] = if rng.random_bool(0.5) {
+                    q[j].saturating_sub(1)
+                } else {
+                    (q[j] + 1).min(modes[j] - 1)
+                };
+            }
+            cross.extra_validation.push(q);
+        }
+        cross.extra_validation.push(p.clone());
+        if !cross.init_pivots.contains(&p) {
+            cross.init_pivots.push(p);
+        }
     }
 }

@@ -575,3 +575,51 @@ fn cost_is_zero_at_forward_kinematics() {
         .orientation_error;
     assert!((e - 0.7).abs() < 1e-9, "angle {e}");
 }
+
+/// The solution seeds of the IK cross: grid multi-indices (task node, joint cell corner) in
+/// range, deterministic, and good points of the cost: far below the cost at random grid
+/// points (a numerical-IK solution lies in the cell of each).
+#[test]
+fn solution_seeds_are_low_cost_grid_points() {
+    use super::pipeline::{IkGrid, IkModel};
+    use super::seeds::{solution_seeds, SEED_STARTS};
+    let robot = Robot::builtin("planar3", None).unwrap();
+    let weights = IkWeights::for_robot(&robot);
+    let p = IkProblem::new(
+        robot,
+        Scene::builtin("planar-obstacles").unwrap(),
+        Orientation::Free,
+        weights,
+    )
+    .unwrap();
+    let grid = IkGrid {
+        task_nodes: 15,
+        joint_nodes: 20,
+    };
+    let dom = IkModel::domain(&p, &[(-1.4, 1.4), (-1.4, 1.4)], grid).unwrap();
+    let seeds = solution_seeds(&p, &dom, 40, SEED_STARTS, 3).unwrap();
+    assert_eq!(seeds, solution_seeds(&p, &dom, 40, SEED_STARTS, 3).unwrap());
+    // Targets out of reach or inside an obstacle give none; most of the box is reachable.
+    assert!(seeds.len() >= 10, "{} seeds", seeds.len());
+    let modes = dom.modes();
+    let mut ws = FkWorkspace::default();
+    let mut cost = |idx: &[usize]| {
+        let x: Vec<f64> = idx.iter().enumerate().map(|(k, &i)| dom.nodes(k)[i]).collect();
+        p.eval(&x, &mut ws, None).cost
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let mut random: Vec<f64> = (0..400)
+        .map(|_| {
+            let idx: Vec<usize> = modes.iter().map(|&n| rng.random_range(0..n)).collect();
+            cost(&idx)
+        })
+        .collect();
+    random.sort_by(f64::total_cmp);
+    let median = random[200];
+    for s in &seeds {
+        assert_eq!(s.len(), modes.len());
+        assert!(s.iter().zip(&modes).all(|(&i, &n)| i < n));
+        let c = cost(s);
+        assert!(c < median / 4.0, "seed {s:?}: cost {c} against the median {median}");
+    }
+}

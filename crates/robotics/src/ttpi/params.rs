@@ -50,6 +50,11 @@ pub struct TtpiParams {
     pub advantage_round: f64,
     /// Rank cap of the value (`>= 1`).
     pub value_max_rank: usize,
+    /// The value's crosses run at this multiple of [`TtpiParams::value_max_rank`] (`>= 1`),
+    /// and the TT-rounding after them truncates to the cap: an SVD truncation, the best
+    /// approximation of its rank in the grid's Frobenius norm, instead of the cross's
+    /// interpolation on its pivots, where a capped cross leaves its error.
+    pub value_oversample: usize,
     /// Rank cap of the advantage (`>= 1`).
     pub advantage_max_rank: usize,
     /// Sweeps per cross (`>= 1`).
@@ -86,6 +91,7 @@ impl Default for TtpiParams {
             value_round: 1e-4,
             advantage_round: DEFAULT_TOLERANCE,
             value_max_rank: DEFAULT_MAX_RANK,
+            value_oversample: 1,
             advantage_max_rank: DEFAULT_MAX_RANK,
             cross_sweeps: DEFAULT_CROSS_SWEEPS,
             value_kick: DEFAULT_KICK_RANK,
@@ -202,6 +208,7 @@ impl TtpiParams {
         for (name, v) in [
             ("value_sweeps", self.value_sweeps),
             ("value_max_rank", self.value_max_rank),
+            ("value_oversample", self.value_oversample),
             ("advantage_max_rank", self.advantage_max_rank),
             ("cross_sweeps", self.cross_sweeps),
             ("beam", self.beam),
@@ -231,6 +238,7 @@ setters!(TtpiParams {
     value_round: f64,
     advantage_round: f64,
     value_max_rank: usize,
+    value_oversample: usize,
     advantage_max_rank: usize,
     cross_sweeps: usize,
     value_kick: usize,

@@ -65,6 +65,11 @@ pub struct TrainArgs {
     /// Rank cap of the value alone (overrides --max-rank for the value) [default: 100].
     #[arg(long)]
     pub value_max_rank: Option<usize>,
+    /// Run the value's crosses at this multiple of its rank cap and let the TT-rounding
+    /// after them truncate to the cap (an SVD truncation instead of the capped cross's
+    /// interpolation) [default: 1].
+    #[arg(long)]
+    pub value_oversample: Option<usize>,
     /// Beam width of the policy search.
     #[arg(long)]
     pub beam: Option<usize>,
@@ -150,7 +155,8 @@ fn figures(
     Ok(figs)
 }
 
-const FLAGS: [(&str, &str); 13] = [
+const FLAGS: [(&str, &str); 14] = [
+    ("value_oversample", "--value-oversample"),
     ("value_max_rank", "--max-rank or --value-max-rank"),
     ("advantage_max_rank", "--max-rank"),
     ("value_round", "--round or --value-round"),
@@ -213,6 +219,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
     }
     if let Some(r) = a.value_max_rank {
         p.value_max_rank = r;
+    }
+    if let Some(f) = a.value_oversample {
+        p.value_oversample = f;
     }
     if let Some(t) = a.test_starts {
         p.test_starts = t;
