@@ -240,6 +240,10 @@ fn bad_input_is_a_clear_error_never_a_panic() {
         &["--value-max-rank", ">= 1"],
     );
     s.usage(
+        "ttpi train --system pendulum --value-oversample 0 -o {dir}/x.ttm",
+        &["--value-oversample", ">= 1"],
+    );
+    s.usage(
         "ttpi train --system pendulum --value-round=-1 -o {dir}/x.ttm",
         &["--value-round", ">= 0"],
     );

@@ -65,7 +65,10 @@ fn main() {
             );
         }
     }
-    println!("{fails} of {} failed (N = {n}, alpha = {alpha})", targets.len());
+    println!(
+        "{fails} of {} failed (N = {n}, alpha = {alpha})",
+        targets.len()
+    );
 }
 
 /// The model against the truth at a numerical-IK solution `qs` and at the candidate `qc`:
@@ -85,7 +88,9 @@ fn grid_view(m: &IkModel, t: &[f64], qs: &[f64], qc: &[f64]) {
     for mask in 0..(1usize << d) {
         for j in 0..d {
             let nodes = dom.nodes(k + j);
-            let i = nodes.partition_point(|&v| v <= qs[j]).clamp(1, nodes.len() - 1);
+            let i = nodes
+                .partition_point(|&v| v <= qs[j])
+                .clamp(1, nodes.len() - 1);
             q[j] = nodes[i - 1 + ((mask >> j) & 1)];
         }
         let c = m.problem.eval(&at(&q), &mut ws, None).cost;

@@ -615,7 +615,7 @@ fn add_seeds(
     seed: u64,
 ) {
     use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_7a1);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x05ee_d7a1);
     let d = modes.len();
     for p in seeds {
         for _ in 0..SEED_NEIGHBOURS {

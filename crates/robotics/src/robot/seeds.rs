@@ -53,7 +53,7 @@ pub fn solution_seeds(
 ) -> Result<Vec<Vec<usize>>> {
     let k = problem.task_dims();
     let modes = domain.modes();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_1c);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed1c);
     let targets: Vec<Vec<usize>> = (0..count)
         .map(|_| (0..k).map(|j| rng.random_range(0..modes[j])).collect())
         .collect();
@@ -61,8 +61,19 @@ pub fn solution_seeds(
         .par_iter()
         .enumerate()
         .map(|(i, ti)| -> Result<Option<Vec<usize>>> {
-            let t: Vec<f64> = ti.iter().enumerate().map(|(j, &n)| domain.nodes(j)[n]).collect();
-            let sols = multistart(problem, &t, starts, seed.wrapping_add(i as u64), SEED_MAX_COST, 0.1)?;
+            let t: Vec<f64> = ti
+                .iter()
+                .enumerate()
+                .map(|(j, &n)| domain.nodes(j)[n])
+                .collect();
+            let sols = multistart(
+                problem,
+                &t,
+                starts,
+                seed.wrapping_add(i as u64),
+                SEED_MAX_COST,
+                0.1,
+            )?;
             Ok(sols.first().map(|(q, _)| {
                 let mut idx = ti.clone();
                 idx.extend(best_corner(problem, domain, &t, q));
@@ -88,7 +99,10 @@ fn best_corner(problem: &IkProblem, domain: &Domain, t: &[f64], q: &[f64]) -> Ve
     let lo: Vec<usize> = (0..n)
         .map(|j| {
             let nodes = domain.nodes(k + j);
-            nodes.partition_point(|&v| v <= q[j]).clamp(1, nodes.len() - 1) - 1
+            nodes
+                .partition_point(|&v| v <= q[j])
+                .clamp(1, nodes.len() - 1)
+                - 1
         })
         .collect();
     let cost = |idx: &[usize]| -> f64 {

@@ -604,7 +604,11 @@ fn solution_seeds_are_low_cost_grid_points() {
     let modes = dom.modes();
     let mut ws = FkWorkspace::default();
     let mut cost = |idx: &[usize]| {
-        let x: Vec<f64> = idx.iter().enumerate().map(|(k, &i)| dom.nodes(k)[i]).collect();
+        let x: Vec<f64> = idx
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| dom.nodes(k)[i])
+            .collect();
         p.eval(&x, &mut ws, None).cost
     };
     let mut rng = ChaCha8Rng::seed_from_u64(9);
@@ -620,6 +624,9 @@ fn solution_seeds_are_low_cost_grid_points() {
         assert_eq!(s.len(), modes.len());
         assert!(s.iter().zip(&modes).all(|(&i, &n)| i < n));
         let c = cost(s);
-        assert!(c < median / 4.0, "seed {s:?}: cost {c} against the median {median}");
+        assert!(
+            c < median / 4.0,
+            "seed {s:?}: cost {c} against the median {median}"
+        );
     }
 }

@@ -29,6 +29,8 @@ pub const DEFAULT_CROSS_SWEEPS: usize = 5;
 pub const DEFAULT_KICK_RANK: usize = 10;
 /// Default convergence threshold `delta_max` on `|V^k - V^{k-1}| / |V^{k-1}|` (Algorithm 7).
 pub const DEFAULT_CONVERGENCE: f64 = 1e-4;
+/// Hard-Move's default rank cap of the value (see [`TtpiParams::for_system`]).
+pub const HARD_MOVE_VALUE_RANK: usize = 40;
 /// Default starts of the quick rollout test after each iteration.
 pub const DEFAULT_TEST_STARTS: usize = 20;
 
@@ -159,7 +161,12 @@ impl TtpiParams {
                 max_iterations: 30,
                 ..p
             },
+            // Hard-Move's value at rank 40 instead of 100: HM(8) and HM(12) then hold 100%
+            // test success over iterations 14-30 and 18-30 (at 100 the value reached the cap
+            // by iteration 9-28 and the policy collapsed after it), HM(16) reaches 100% by
+            // iteration 11, and iterations are 2-4 times cheaper (docs/TTPI.md).
             "hard-move" => TtpiParams {
+                value_max_rank: HARD_MOVE_VALUE_RANK,
                 value_tolerance: 1e-5,
                 advantage_tolerance: 1e-5,
                 value_round: 1e-5,

@@ -209,7 +209,9 @@ pub fn train(
             let seed = params.seed ^ ((k as u64) << 20) ^ ((j as u64) << 8) ^ 1;
             let mut cp = cross_params(
                 params.value_tolerance,
-                params.value_max_rank.saturating_mul(params.value_oversample),
+                params
+                    .value_max_rank
+                    .saturating_mul(params.value_oversample),
                 params.value_kick,
                 seed,
             );

@@ -55,14 +55,16 @@ pub struct TrainArgs {
     /// system, lowered to --tolerance when that is smaller].
     #[arg(long)]
     pub round: Option<f64>,
-    /// Rank cap of the value and the advantage [default: 100, the thesis's r_max].
+    /// Rank cap of the value and the advantage [default: 100, the thesis's r_max; the value
+    /// of hard-move 40].
     #[arg(long)]
     pub max_rank: Option<usize>,
     /// TT-round tolerance of the value alone, after its updates (overrides --round for the
     /// value; a looser value keeps it smoother than the advantage) [default: per system].
     #[arg(long)]
     pub value_round: Option<f64>,
-    /// Rank cap of the value alone (overrides --max-rank for the value) [default: 100].
+    /// Rank cap of the value alone (overrides --max-rank for the value) [default: per
+    /// system: 40 for hard-move, 100 otherwise].
     #[arg(long)]
     pub value_max_rank: Option<usize>,
     /// Run the value's crosses at this multiple of its rank cap and let the TT-rounding
