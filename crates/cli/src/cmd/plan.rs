@@ -97,6 +97,12 @@ pub struct TrainArgs {
     /// Cross: evaluation budget.
     #[arg(long)]
     pub max_evals: Option<usize>,
+    /// Start the cross also from refined plans at this many random task-grid nodes
+    /// (numerical IK at each target, the plan refined with the task fixed; pivots and
+    /// validation points all over the task box; 0: off; ignored by --task fixed, which has
+    /// no task axes).
+    #[arg(long, default_value_t = 0)]
+    pub seeds: usize,
     /// Where to write the model (.ttm).
     #[arg(long)]
     pub output: PathBuf,
@@ -297,7 +303,7 @@ fn train(a: TrainArgs) -> Result<()> {
     }
     let params = BuildParams::default().cross(cross.clone()).fine_nodes(None);
     let mut bar = Bar::new(cross.max_sweeps);
-    let r = PlanModel::build(spec, tn, nn, params, Some(&mut bar));
+    let r = PlanModel::build(spec, tn, nn, params, a.seeds, Some(&mut bar));
     bar.finish();
     let (model, report) = r.map_err(|e| rob_err_as(e, FLAGS))?;
     model

@@ -165,7 +165,9 @@ impl PlanModel {
         Ok(tensortrain::Domain::new(axes)?)
     }
 
-    /// Build `exp(-C^2)` by TT-cross ([`tensortrain::ttgo::pipeline::TtgoModel::build`]).
+    /// Build `exp(-C^2)` by TT-cross ([`tensortrain::ttgo::pipeline::TtgoModel::build`]);
+    /// with `seeds > 0`, the cross also starts from refined plans at that many random
+    /// task-grid nodes ([`super::seeds::plan_seeds`]).
     ///
     /// # Errors
     /// The spec's and the build's errors.
@@ -174,6 +176,7 @@ impl PlanModel {
         task_nodes: usize,
         nodes: usize,
         mut params: tensortrain::ttgo::pipeline::BuildParams,
+        seeds: usize,
         observer: Option<&mut dyn tensortrain::cross::Observer>,
     ) -> Result<(PlanModel, tensortrain::ttgo::pipeline::BuildReport)> {
         use tensortrain::ttgo::pipeline::{Transform, TtgoModel};
@@ -184,7 +187,26 @@ impl PlanModel {
             params.transform = Transform::ExpNegSquared { beta: Some(1.0) };
         }
         let label = format!("plan:{}:{}", spec.task, problem.ik.robot.name);
-        let (m, report) = TtgoModel::build(&problem, &dom, &params, &label, observer)?;
+        let seed_note = if seeds > 0 && problem.task_dims() > 0 {
+            let t0 = std::time::Instant::now();
+            let found = super::seeds::plan_seeds(&problem, &dom, seeds, params.cross.seed)?;
+            let n = found.len();
+            for p in found {
+                params.cross.extra_validation.push(p.clone());
+                if !params.cross.init_pivots.contains(&p) {
+                    params.cross.init_pivots.push(p);
+                }
+            }
+            Some(format!(
+                "plan seeds: {n} distinct from numerical IK and refined plans at {seeds} \
+                 task-grid nodes ({:.1} s)",
+                t0.elapsed().as_secs_f64()
+            ))
+        } else {
+            None
+        };
+        let (m, mut report) = TtgoModel::build(&problem, &dom, &params, &label, observer)?;
+        report.notes.extend(seed_note);
         let model =
             super::pipeline::tag_model(m, KIND_PLAN, META_PLAN_SPEC, &spec, problem.task_dims())?;
         Ok((
