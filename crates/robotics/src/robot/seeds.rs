@@ -22,8 +22,8 @@
 //! obstacle, out of reach) give none.
 
 use super::ik::{with_workspace, IkProblem};
-use super::plan::PlanProblem;
 use super::pipeline::multistart;
+use super::plan::PlanProblem;
 use crate::error::Result;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -33,6 +33,11 @@ use tensortrain::domain::Domain;
 /// Largest exact cost of a numerical-IK solution kept as a seed (Table 4.1's success
 /// threshold).
 pub const SEED_MAX_COST: f64 = 0.25;
+/// Largest exact cost of a refined plan kept as a seed: a seed need not be a solution, only
+/// a point where the density is high (`exp(-1)`, 37% of its peak; the refined plans from
+/// the seeds' simple starts reach 0.08-0.6 on the planar arm's reaching and 0.5-2 on its
+/// pick-and-place, where 0.25 would have kept none).
+pub const PLAN_SEED_MAX_COST: f64 = 1.0;
 /// Random starts of the numerical IK at each seed target.
 pub const SEED_STARTS: usize = 16;
 /// Joints above which the best cell corner is searched coordinate by coordinate instead of
@@ -114,7 +119,10 @@ fn snap(domain: &Domain, first: usize, x: &[f64], cost: impl Fn(&[usize]) -> f64
     let lo: Vec<usize> = (0..n)
         .map(|j| {
             let nodes = domain.nodes(first + j);
-            nodes.partition_point(|&v| v <= x[j]).clamp(1, nodes.len() - 1) - 1
+            nodes
+                .partition_point(|&v| v <= x[j])
+                .clamp(1, nodes.len() - 1)
+                - 1
         })
         .collect();
     let mut best: Vec<usize> = lo.clone();
@@ -147,7 +155,7 @@ fn snap(domain: &Domain, first: usize, x: &[f64], cost: impl Fn(&[usize]) -> f64
 /// `count` random task-grid nodes, numerical IK ([`SEED_STARTS`] starts) at each target the
 /// plan must reach, the weights of every motion at the midpoint of its two ends, the whole
 /// plan refined by the local solver with the task fixed (as a query refines), and a plan of
-/// exact cost at most [`SEED_MAX_COST`] snapped to its grid cell ([`snap`], axis by axis).
+/// exact cost at most [`PLAN_SEED_MAX_COST`] snapped to its grid cell ([`snap`], axis by axis).
 /// Deterministic for a seed.
 ///
 /// # Errors
@@ -176,7 +184,11 @@ pub fn plan_seeds(
         .par_iter()
         .enumerate()
         .map(|(i, ti)| -> Result<Option<Vec<f64>>> {
-            let t: Vec<f64> = ti.iter().enumerate().map(|(j, &v)| domain.nodes(j)[v]).collect();
+            let t: Vec<f64> = ti
+                .iter()
+                .enumerate()
+                .map(|(j, &v)| domain.nodes(j)[v])
+                .collect();
             let mut x = t.clone();
             for r in 0..targets {
                 let sols = multistart(
@@ -245,7 +257,7 @@ pub fn plan_seeds(
             continue;
         }
         let exact = with_workspace(|ws| problem.eval(&x, ws, None).cost);
-        if exact > SEED_MAX_COST {
+        if exact > PLAN_SEED_MAX_COST {
             continue;
         }
         let t = &x[..k];

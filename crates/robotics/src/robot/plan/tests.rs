@@ -246,3 +246,57 @@ fn refinement_slides_the_end_configuration_along_the_target_set() {
         &r.x[2..5]
     );
 }
+
+/// The plan seeds of a model's cross: multi-indices in range, deterministic, each a good
+/// plan on the grid (far below the cost at random grid points), for reaching and
+/// pick-and-place.
+#[test]
+fn plan_seeds_are_low_cost_grid_points() {
+    use super::super::plan_model::PlanModel;
+    use super::super::seeds::plan_seeds;
+    let q0 = vec![1.65, -1.18];
+    for task in [
+        PlanTask::Reach { q0: q0.clone() },
+        PlanTask::PickPlace { q0: q0.clone() },
+    ] {
+        let p = PlanProblem::new(planar(), Primitive::new(2, 20).unwrap(), task).unwrap();
+        let boxes = vec![(-1.0, 1.0); p.task_dims()];
+        let dom = PlanModel::domain(&p, &boxes, 11, 15).unwrap();
+        let seeds = plan_seeds(&p, &dom, 48, 5).unwrap();
+        assert_eq!(seeds, plan_seeds(&p, &dom, 48, 5).unwrap());
+        assert!(
+            seeds.len() >= 3,
+            "{} seeds for {}",
+            seeds.len(),
+            p.task.name()
+        );
+        let modes = dom.modes();
+        let mut ws = FkWorkspace::default();
+        let mut cost = |idx: &[usize]| {
+            let x: Vec<f64> = idx
+                .iter()
+                .enumerate()
+                .map(|(k, &i)| dom.nodes(k)[i])
+                .collect();
+            p.eval(&x, &mut ws, None).cost
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut random: Vec<f64> = (0..200)
+            .map(|_| {
+                let idx: Vec<usize> = modes.iter().map(|&n| rng.random_range(0..n)).collect();
+                cost(&idx)
+            })
+            .collect();
+        random.sort_by(f64::total_cmp);
+        let median = random[100];
+        for s in &seeds {
+            assert_eq!(s.len(), modes.len());
+            assert!(s.iter().zip(&modes).all(|(&i, &n)| i < n));
+            let c = cost(s);
+            assert!(
+                c < median / 4.0,
+                "seed {s:?}: cost {c} against the median {median}"
+            );
+        }
+    }
+}
