@@ -100,8 +100,9 @@ pub struct TrainArgs {
     /// Start the cross also from refined plans at this many random task-grid nodes
     /// (numerical IK at each target, the plan refined with the task fixed; pivots and
     /// validation points all over the task box; 0: off; ignored by --task fixed, which has
-    /// no task axes).
-    #[arg(long, default_value_t = 0)]
+    /// no task axes). On the Panda 100 seeds cost 8 s (reaching) and 19 s (pick-and-place)
+    /// and raise Table 4.2's success to 95-100% at N >= 100 (docs/ROBOTICS.md).
+    #[arg(long, default_value_t = 100)]
     pub seeds: usize,
     /// Where to write the model (.ttm).
     #[arg(long)]
