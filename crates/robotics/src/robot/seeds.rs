@@ -155,7 +155,8 @@ fn snap(domain: &Domain, first: usize, x: &[f64], cost: impl Fn(&[usize]) -> f64
 /// `count` random task-grid nodes, numerical IK ([`SEED_STARTS`] starts) at each target the
 /// plan must reach, the weights of every motion at the midpoint of its two ends, the whole
 /// plan refined by the local solver with the task fixed (as a query refines), and a plan of
-/// exact cost at most [`PLAN_SEED_MAX_COST`] snapped to its grid cell ([`snap`], axis by axis).
+/// exact cost at most [`PLAN_SEED_MAX_COST`] snapped to its grid cell (axis by axis, each to the better of its two
+/// nodes).
 /// Deterministic for a seed.
 ///
 /// # Errors
@@ -211,9 +212,8 @@ pub fn plan_seeds(
                 .chain((targets > 1).then(|| q0.clone()))
                 .collect();
             for m in 0..problem.motions() {
-                for j in 0..n {
-                    let mid = 0.5 * (ends[m][j] + ends[m + 1][j]);
-                    x.extend(std::iter::repeat_n(mid, kb));
+                for (a, b) in ends[m].iter().zip(&ends[m + 1]) {
+                    x.extend(std::iter::repeat_n(0.5 * (a + b), kb));
                 }
             }
             Ok((x.len() == d).then_some(x))
