@@ -107,6 +107,10 @@ pub struct TrainArgs {
     /// (docs/ROBOTICS.md).
     #[arg(long, default_value_t = 200)]
     pub seeds: usize,
+    /// Seed of every random choice of the build (the survey, the solution seeds, the
+    /// cross's validation points and kicks): the same seed gives the same model.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Where to write the model (.ttm).
     #[arg(long)]
     pub output: PathBuf,
@@ -359,6 +363,7 @@ fn train(a: TrainArgs) -> Result<()> {
     let mut cross = CrossParams {
         tolerance: a.tol,
         max_rank: a.max_rank,
+        seed: a.seed,
         ..CrossParams::default()
     };
     if let Some(m) = a.max_evals {

@@ -104,6 +104,10 @@ pub struct TrainArgs {
     /// and raise Table 4.2's success to 95-100% at N >= 100 (docs/ROBOTICS.md).
     #[arg(long, default_value_t = 100)]
     pub seeds: usize,
+    /// Seed of every random choice of the build (the survey, the solution seeds, the
+    /// cross's validation points and kicks): the same seed gives the same model.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Where to write the model (.ttm).
     #[arg(long)]
     pub output: PathBuf,
@@ -297,6 +301,7 @@ fn train(a: TrainArgs) -> Result<()> {
         .map_err(|_| usage("--grid takes TASK,OTHER node counts, e.g. 20,30"))?;
     let mut cross = CrossParams {
         max_rank: a.max_rank,
+        seed: a.seed,
         ..CrossParams::default()
     };
     if let Some(m) = a.max_evals {
