@@ -318,3 +318,22 @@ fn planning_between_fixed_ends_and_to_targets() {
         &["--goal"],
     );
 }
+
+/// `--seed` fixes the build: the same seed writes the same model file, another seed
+/// another model; `--seeds 0` turns the solution seeds off (another model again).
+#[test]
+fn ik_build_is_reproducible_for_its_seed() {
+    let s = Scratch::new("ik-seed");
+    let train = "ik train --robot planar3 --scene planar-obstacles --task-box=-1.4:1.4,-1.4:1.4 \
+                 --grid 12,20";
+    s.ok(&format!("{train} --seed 5 --output {{dir}}/a.ttm"));
+    s.ok(&format!("{train} --seed 5 --output {{dir}}/b.ttm"));
+    s.ok(&format!("{train} --seed 6 --output {{dir}}/c.ttm"));
+    s.ok(&format!(
+        "{train} --seed 5 --seeds 0 --output {{dir}}/d.ttm"
+    ));
+    let read = |f: &str| std::fs::read(s.path(f)).unwrap();
+    assert_eq!(read("a.ttm"), read("b.ttm"));
+    assert_ne!(read("a.ttm"), read("c.ttm"));
+    assert_ne!(read("a.ttm"), read("d.ttm"));
+}
