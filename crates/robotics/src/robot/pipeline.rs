@@ -363,22 +363,12 @@ impl IkModel {
                 || wr > 0.0 && problem.orientation != Orientation::Free);
         let (model, report) = if !split {
             let seed_note = if seeds > 0 {
-                let t0 = std::time::Instant::now();
-                let found = super::seeds::solution_seeds(
+                Some(super::seeds::seed_ik_cross(
                     &problem,
                     &coarse,
                     seeds,
-                    super::seeds::SEED_STARTS,
-                    params.cross.seed,
-                )?;
-                let n = found.len();
-                let cross_seed = params.cross.seed;
-                add_seeds(&mut params.cross, found, coarse.modes(), k, cross_seed);
-                Some(format!(
-                    "solution seeds: {n} distinct from numerical IK at {seeds} task-grid nodes \
-                     ({:.1} s)",
-                    t0.elapsed().as_secs_f64()
-                ))
+                    &mut params.cross,
+                )?)
             } else {
                 None
             };
@@ -598,41 +588,5 @@ impl IkModel {
             report,
             extrapolated: !inside,
         })
-    }
-}
-
-/// Validation points added around each solution seed (the seed itself and this many
-/// neighbours, one or two joints moved by one node).
-const SEED_NEIGHBOURS: usize = 8;
-
-/// Add `seeds` to the cross's starting pivots and validation points (each with
-/// [`SEED_NEIGHBOURS`] neighbours along the joint axes, which start at axis `k`).
-fn add_seeds(
-    cross: &mut tensortrain::cross::CrossParams,
-    seeds: Vec<Vec<usize>>,
-    modes: Vec<usize>,
-    k: usize,
-    seed: u64,
-) {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x05ee_d7a1);
-    let d = modes.len();
-    for p in seeds {
-        for _ in 0..SEED_NEIGHBOURS {
-            let mut q = p.clone();
-            for _ in 0..rng.random_range(1..=2) {
-                let j = rng.random_range(k..d);
-                q[j] = if rng.random_bool(0.5) {
-                    q[j].saturating_sub(1)
-                } else {
-                    (q[j] + 1).min(modes[j] - 1)
-                };
-            }
-            cross.extra_validation.push(q);
-        }
-        cross.extra_validation.push(p.clone());
-        if !cross.init_pivots.contains(&p) {
-            cross.init_pivots.push(p);
-        }
     }
 }

@@ -188,20 +188,12 @@ impl PlanModel {
         }
         let label = format!("plan:{}:{}", spec.task, problem.ik.robot.name);
         let seed_note = if seeds > 0 && problem.task_dims() > 0 {
-            let t0 = std::time::Instant::now();
-            let found = super::seeds::plan_seeds(&problem, &dom, seeds, params.cross.seed)?;
-            let n = found.len();
-            for p in found {
-                params.cross.extra_validation.push(p.clone());
-                if !params.cross.init_pivots.contains(&p) {
-                    params.cross.init_pivots.push(p);
-                }
-            }
-            Some(format!(
-                "plan seeds: {n} distinct from numerical IK and refined plans at {seeds} \
-                 task-grid nodes ({:.1} s)",
-                t0.elapsed().as_secs_f64()
-            ))
+            Some(super::seeds::seed_plan_cross(
+                &problem,
+                &dom,
+                seeds,
+                &mut params.cross,
+            )?)
         } else {
             None
         };

@@ -1,5 +1,6 @@
-//! Solution seeds for the IK cross: numerical IK at task-grid nodes spread over the task
-//! box, snapped to the grid, as starting pivots and validation points.
+//! Solution seeds for the IK and planning crosses: numerical IK (and, for plans, refined
+//! plans) at task-grid nodes spread over the task box, snapped to the grid, as starting
+//! pivots and validation points ([`seed_ik_cross`], [`seed_plan_cross`]).
 //!
 //! # Why
 //! `exp(-C^2)` of a 7-joint arm in a cluttered scene is a thin sheet over (target, q): for
@@ -28,6 +29,7 @@ use crate::error::Result;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use tensortrain::cross::CrossParams;
 use tensortrain::domain::Domain;
 
 /// Largest exact cost of a numerical-IK solution kept as a seed (Table 4.1's success
@@ -44,6 +46,128 @@ pub const SEED_STARTS: usize = 16;
 /// over all `2^n` corners.
 const FULL_CORNER_JOINTS: usize = 10;
 
+/// Validation points added around each IK seed (the seed itself and this many neighbours,
+/// one or two joints moved by one node).
+const IK_SEED_NEIGHBOURS: usize = 8;
+
+/// Seed the IK cross `cross` over `domain` with [`solution_seeds`] at `count` task-grid
+/// nodes ([`SEED_STARTS`] starts each, the cross's seed), each with [`IK_SEED_NEIGHBOURS`]
+/// validation neighbours; returns the build report's note.
+///
+/// # Errors
+/// As [`solution_seeds`].
+pub fn seed_ik_cross(
+    problem: &IkProblem,
+    domain: &Domain,
+    count: usize,
+    cross: &mut CrossParams,
+) -> Result<String> {
+    let t0 = std::time::Instant::now();
+    let found = solution_seeds(problem, domain, count, SEED_STARTS, cross.seed)?;
+    let n = found.len();
+    add_to_cross(
+        cross,
+        found,
+        domain,
+        problem.task_dims(),
+        IK_SEED_NEIGHBOURS,
+    );
+    Ok(format!(
+        "solution seeds: {n} distinct from numerical IK at {count} task-grid nodes ({:.1} s)",
+        t0.elapsed().as_secs_f64()
+    ))
+}
+
+/// Seed a plan model's cross `cross` over `domain` with [`plan_seeds`] at `count`
+/// task-grid nodes (the cross's seed; no validation neighbours); returns the build
+/// report's note.
+///
+/// # Errors
+/// As [`plan_seeds`].
+pub fn seed_plan_cross(
+    problem: &PlanProblem,
+    domain: &Domain,
+    count: usize,
+    cross: &mut CrossParams,
+) -> Result<String> {
+    let t0 = std::time::Instant::now();
+    let found = plan_seeds(problem, domain, count, cross.seed)?;
+    let n = found.len();
+    add_to_cross(cross, found, domain, problem.task_dims(), 0);
+    Ok(format!(
+        "plan seeds: {n} distinct from numerical IK and refined plans at {count} task-grid \
+         nodes ({:.1} s)",
+        t0.elapsed().as_secs_f64()
+    ))
+}
+
+/// Add `seeds` to the cross's starting pivots and validation points, each with
+/// `neighbours` more validation points (one or two of the axes from `first` on moved by
+/// one node, drawn from the cross's seed).
+fn add_to_cross(
+    cross: &mut CrossParams,
+    seeds: Vec<Vec<usize>>,
+    domain: &Domain,
+    first: usize,
+    neighbours: usize,
+) {
+    let modes = domain.modes();
+    let d = modes.len();
+    let mut rng = ChaCha8Rng::seed_from_u64(cross.seed ^ 0x05ee_d7a1);
+    for p in seeds {
+        for _ in 0..neighbours {
+            let mut q = p.clone();
+            for _ in 0..rng.random_range(1..=2) {
+                let j = rng.random_range(first..d);
+                q[j] = if rng.random_bool(0.5) {
+                    q[j].saturating_sub(1)
+                } else {
+                    (q[j] + 1).min(modes[j] - 1)
+                };
+            }
+            cross.extra_validation.push(q);
+        }
+        cross.extra_validation.push(p.clone());
+        if !cross.init_pivots.contains(&p) {
+            cross.init_pivots.push(p);
+        }
+    }
+}
+
+/// `count` random task-grid multi-indices over the first `k` axes of `domain`.
+fn random_task_nodes(
+    domain: &Domain,
+    k: usize,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Vec<usize>> {
+    let modes = domain.modes();
+    (0..count)
+        .map(|_| (0..k).map(|j| rng.random_range(0..modes[j])).collect())
+        .collect()
+}
+
+/// The point `prefix` followed by the nodes `idx` of the axes from `prefix.len()` on.
+pub fn grid_point(domain: &Domain, prefix: &[f64], idx: &[usize]) -> Vec<f64> {
+    let k = prefix.len();
+    prefix
+        .iter()
+        .copied()
+        .chain(idx.iter().enumerate().map(|(j, &i)| domain.nodes(k + j)[i]))
+        .collect()
+}
+
+/// The distinct seeds of `found`, in order.
+fn distinct(found: impl IntoIterator<Item = Vec<usize>>) -> Vec<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for s in found {
+        if !out.contains(&s) {
+            out.push(s);
+        }
+    }
+    out
+}
+
 /// Seeds of the cross over `domain` (task axes first, then the joints, as
 /// [`super::pipeline::IkModel::domain`]): see the module docs. Deterministic for a seed
 /// (targets in parallel, results in target order).
@@ -58,20 +182,13 @@ pub fn solution_seeds(
     seed: u64,
 ) -> Result<Vec<Vec<usize>>> {
     let k = problem.task_dims();
-    let modes = domain.modes();
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed1c);
-    let targets: Vec<Vec<usize>> = (0..count)
-        .map(|_| (0..k).map(|j| rng.random_range(0..modes[j])).collect())
-        .collect();
+    let targets = random_task_nodes(domain, k, count, &mut rng);
     let found: Vec<Option<Vec<usize>>> = targets
         .par_iter()
         .enumerate()
         .map(|(i, ti)| -> Result<Option<Vec<usize>>> {
-            let t: Vec<f64> = ti
-                .iter()
-                .enumerate()
-                .map(|(j, &n)| domain.nodes(j)[n])
-                .collect();
+            let t = grid_point(domain, &[], ti);
             let sols = multistart(
                 problem,
                 &t,
@@ -82,32 +199,14 @@ pub fn solution_seeds(
             )?;
             Ok(sols.first().map(|(q, _)| {
                 let mut idx = ti.clone();
-                idx.extend(best_corner(problem, domain, &t, q));
+                idx.extend(snap(domain, k, q, |c| {
+                    with_workspace(|ws| problem.eval(&grid_point(domain, &t, c), ws, None).cost)
+                }));
                 idx
             }))
         })
         .collect::<Result<_>>()?;
-    let mut out: Vec<Vec<usize>> = Vec::new();
-    for s in found.into_iter().flatten() {
-        if !out.contains(&s) {
-            out.push(s);
-        }
-    }
-    Ok(out)
-}
-
-/// The grid indices of the joints' cell corner around `q` with the lowest exact cost at
-/// target `t`.
-fn best_corner(problem: &IkProblem, domain: &Domain, t: &[f64], q: &[f64]) -> Vec<usize> {
-    let k = t.len();
-    snap(domain, k, q, |idx| {
-        let x: Vec<f64> = t
-            .iter()
-            .copied()
-            .chain(idx.iter().enumerate().map(|(j, &i)| domain.nodes(k + j)[i]))
-            .collect();
-        with_workspace(|ws| problem.eval(&x, ws, None).cost)
-    })
+    Ok(distinct(found.into_iter().flatten()))
 }
 
 /// The corner of the grid cell around `x` (the axes from `first` on) with the lowest
@@ -140,11 +239,14 @@ fn snap(domain: &Domain, first: usize, x: &[f64], cost: impl Fn(&[usize]) -> f64
             }
         }
     } else {
+        let mut best_c = cost(&best);
         for j in 0..n {
-            let c0 = cost(&best);
             best[j] = lo[j] + 1;
-            if cost(&best) >= c0 {
+            let c = cost(&best);
+            if c >= best_c {
                 best[j] = lo[j];
+            } else {
+                best_c = c;
             }
         }
     }
@@ -155,9 +257,9 @@ fn snap(domain: &Domain, first: usize, x: &[f64], cost: impl Fn(&[usize]) -> f64
 /// `count` random task-grid nodes, numerical IK ([`SEED_STARTS`] starts) at each target the
 /// plan must reach, the weights of every motion at the midpoint of its two ends, the whole
 /// plan refined by the local solver with the task fixed (as a query refines), and a plan of
-/// exact cost at most [`PLAN_SEED_MAX_COST`] snapped to its grid cell (axis by axis, each to the better of its two
-/// nodes).
-/// Deterministic for a seed.
+/// exact cost at most [`PLAN_SEED_MAX_COST`] snapped to its grid cell (axis by axis, each
+/// to the better of its two nodes). Deterministic for a seed (task nodes in parallel,
+/// results in their order).
 ///
 /// # Errors
 /// The numerical IK's and the solver's errors.
@@ -167,29 +269,21 @@ pub fn plan_seeds(
     count: usize,
     seed: u64,
 ) -> Result<Vec<Vec<usize>>> {
-    use tensortrain::ttgo::local::minimize_many;
+    use tensortrain::ttgo::local::minimize_box;
     let k = problem.task_dims();
     let ik = &problem.ik;
     let kt = ik.task_dims();
     let n = ik.robot.joints.len();
     let kb = problem.primitive.basis();
     let targets = problem.task.targets();
-    let modes = domain.modes();
     let d = domain.ndim();
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x0917_a45e);
-    let tasks: Vec<Vec<usize>> = (0..count)
-        .map(|_| (0..k).map(|j| rng.random_range(0..modes[j])).collect())
-        .collect();
-    // The start of each seed's refinement (None where a target has no IK solution).
-    let starts: Vec<Option<Vec<f64>>> = tasks
+    let tasks = random_task_nodes(domain, k, count, &mut rng);
+    let found: Vec<Option<Vec<usize>>> = tasks
         .par_iter()
         .enumerate()
-        .map(|(i, ti)| -> Result<Option<Vec<f64>>> {
-            let t: Vec<f64> = ti
-                .iter()
-                .enumerate()
-                .map(|(j, &v)| domain.nodes(j)[v])
-                .collect();
+        .map(|(i, ti)| -> Result<Option<Vec<usize>>> {
+            let t = grid_point(domain, &[], ti);
             let mut x = t.clone();
             for r in 0..targets {
                 let sols = multistart(
@@ -216,74 +310,68 @@ pub fn plan_seeds(
                     x.extend(std::iter::repeat_n(0.5 * (a + b), kb));
                 }
             }
-            Ok((x.len() == d).then_some(x))
-        })
-        .collect::<Result<_>>()?;
-    let x0: Vec<f64> = starts.iter().flatten().flatten().copied().collect();
-    if x0.is_empty() {
-        return Ok(Vec::new());
-    }
-    let (mut lower, mut upper): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
-    let rows = x0.len() / d;
-    for r in 0..rows {
-        for j in 0..d {
-            let (lo, hi) = if j < k {
-                (x0[r * d + j], x0[r * d + j])
-            } else {
-                domain.axis(j).bounds()
-            };
-            lower.push(lo);
-            upper.push(hi);
-        }
-    }
-    // One box per row is what minimize_many takes when the task differs between rows: run
-    // each row with its own bounds.
-    let refined: Vec<Vec<f64>> = (0..rows)
-        .into_par_iter()
-        .map(|r| -> Result<Vec<f64>> {
-            let rep = minimize_many(
+            if x.len() != d {
+                return Ok(None);
+            }
+            // The task fixed, every other variable within its axis.
+            let (lower, upper): (Vec<f64>, Vec<f64>) = (0..d)
+                .map(|j| {
+                    if j < k {
+                        (t[j], t[j])
+                    } else {
+                        domain.axis(j).bounds()
+                    }
+                })
+                .unzip();
+            let x = minimize_box(
                 problem,
-                &x0[r * d..(r + 1) * d],
-                &lower[r * d..(r + 1) * d],
-                &upper[r * d..(r + 1) * d],
+                &x,
+                &lower,
+                &upper,
                 &super::plan::plan_local_params(),
-            )?;
-            Ok(rep.into_iter().next().map_or_else(Vec::new, |rp| rp.x))
+            )?
+            .x;
+            if with_workspace(|ws| problem.eval(&x, ws, None).cost) > PLAN_SEED_MAX_COST {
+                return Ok(None);
+            }
+            let mut idx = ti.clone();
+            idx.extend(snap(domain, k, &x[k..], |c| {
+                with_workspace(|ws| problem.eval(&grid_point(domain, &t, c), ws, None).cost)
+            }));
+            Ok(Some(idx))
         })
         .collect::<Result<_>>()?;
-    let mut out: Vec<Vec<usize>> = Vec::new();
-    for x in refined {
-        if x.len() != d {
-            continue;
-        }
-        let exact = with_workspace(|ws| problem.eval(&x, ws, None).cost);
-        if exact > PLAN_SEED_MAX_COST {
-            continue;
-        }
-        let t = &x[..k];
-        let mut idx: Vec<usize> = t
-            .iter()
-            .enumerate()
-            .map(|(j, &v)| {
-                let nodes = domain.nodes(j);
-                nodes
-                    .iter()
-                    .enumerate()
-                    .min_by(|a, b| (a.1 - v).abs().total_cmp(&(b.1 - v).abs()))
-                    .map_or(0, |(i, _)| i)
-            })
-            .collect();
-        idx.extend(snap(domain, k, &x[k..], |c| {
-            let y: Vec<f64> = t
-                .iter()
-                .copied()
-                .chain(c.iter().enumerate().map(|(j, &i)| domain.nodes(k + j)[i]))
-                .collect();
-            with_workspace(|ws| problem.eval(&y, ws, None).cost)
-        }));
-        if !out.contains(&idx) {
-            out.push(idx);
-        }
+    Ok(distinct(found.into_iter().flatten()))
+}
+
+/// For tests: every seed is a multi-index of `domain` with a cost (`cost` of its grid point)
+/// below a quarter of the median cost at `samples` random grid points (drawn from
+/// `rng_seed`).
+#[cfg(test)]
+pub(crate) fn assert_low_cost(
+    domain: &Domain,
+    seeds: &[Vec<usize>],
+    samples: usize,
+    rng_seed: u64,
+    mut cost: impl FnMut(&[f64]) -> f64,
+) {
+    let modes = domain.modes();
+    let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
+    let mut random: Vec<f64> = (0..samples)
+        .map(|_| {
+            let idx: Vec<usize> = modes.iter().map(|&n| rng.random_range(0..n)).collect();
+            cost(&grid_point(domain, &[], &idx))
+        })
+        .collect();
+    random.sort_by(f64::total_cmp);
+    let median = random[samples / 2];
+    for s in seeds {
+        assert_eq!(s.len(), modes.len());
+        assert!(s.iter().zip(&modes).all(|(&i, &n)| i < n));
+        let c = cost(&grid_point(domain, &[], s));
+        assert!(
+            c < median / 4.0,
+            "seed {s:?}: cost {c} against the median {median}"
+        );
     }
-    Ok(out)
 }

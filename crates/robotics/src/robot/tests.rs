@@ -601,32 +601,6 @@ fn solution_seeds_are_low_cost_grid_points() {
     assert_eq!(seeds, solution_seeds(&p, &dom, 40, SEED_STARTS, 3).unwrap());
     // Targets out of reach or inside an obstacle give none; most of the box is reachable.
     assert!(seeds.len() >= 10, "{} seeds", seeds.len());
-    let modes = dom.modes();
     let mut ws = FkWorkspace::default();
-    let mut cost = |idx: &[usize]| {
-        let x: Vec<f64> = idx
-            .iter()
-            .enumerate()
-            .map(|(k, &i)| dom.nodes(k)[i])
-            .collect();
-        p.eval(&x, &mut ws, None).cost
-    };
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
-    let mut random: Vec<f64> = (0..400)
-        .map(|_| {
-            let idx: Vec<usize> = modes.iter().map(|&n| rng.random_range(0..n)).collect();
-            cost(&idx)
-        })
-        .collect();
-    random.sort_by(f64::total_cmp);
-    let median = random[200];
-    for s in &seeds {
-        assert_eq!(s.len(), modes.len());
-        assert!(s.iter().zip(&modes).all(|(&i, &n)| i < n));
-        let c = cost(s);
-        assert!(
-            c < median / 4.0,
-            "seed {s:?}: cost {c} against the median {median}"
-        );
-    }
+    super::seeds::assert_low_cost(&dom, &seeds, 400, 9, |x| p.eval(x, &mut ws, None).cost);
 }

@@ -270,33 +270,9 @@ fn plan_seeds_are_low_cost_grid_points() {
             seeds.len(),
             p.task.name()
         );
-        let modes = dom.modes();
         let mut ws = FkWorkspace::default();
-        let mut cost = |idx: &[usize]| {
-            let x: Vec<f64> = idx
-                .iter()
-                .enumerate()
-                .map(|(k, &i)| dom.nodes(k)[i])
-                .collect();
-            p.eval(&x, &mut ws, None).cost
-        };
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let mut random: Vec<f64> = (0..200)
-            .map(|_| {
-                let idx: Vec<usize> = modes.iter().map(|&n| rng.random_range(0..n)).collect();
-                cost(&idx)
-            })
-            .collect();
-        random.sort_by(f64::total_cmp);
-        let median = random[100];
-        for s in &seeds {
-            assert_eq!(s.len(), modes.len());
-            assert!(s.iter().zip(&modes).all(|(&i, &n)| i < n));
-            let c = cost(s);
-            assert!(
-                c < median / 4.0,
-                "seed {s:?}: cost {c} against the median {median}"
-            );
-        }
+        super::super::seeds::assert_low_cost(&dom, &seeds, 200, 2, |x| {
+            p.eval(x, &mut ws, None).cost
+        });
     }
 }
