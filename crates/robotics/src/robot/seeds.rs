@@ -48,7 +48,7 @@ const FULL_CORNER_JOINTS: usize = 10;
 
 /// Validation points added around each IK seed (the seed itself and this many neighbours,
 /// one or two joints moved by one node).
-const IK_SEED_NEIGHBOURS: usize = 8;
+pub const IK_SEED_NEIGHBOURS: usize = 8;
 
 /// Seed the IK cross `cross` over `domain` with [`solution_seeds`] at `count` task-grid
 /// nodes ([`SEED_STARTS`] starts each, the cross's seed), each with [`IK_SEED_NEIGHBOURS`]
