@@ -192,6 +192,10 @@ fn bad_robot_input_is_a_named_usage_error() {
         "ik train --robot panda --task-box 0:1,0:1 --output {dir}/x.ttm",
         &["--task-box has 2 ranges", "3-D targets"],
     );
+    s.usage(
+        "ik train --robot planar3 --task-box=-1:1,-1:1 --seeds 1000000000 --output {dir}/x.ttm",
+        &["--seeds 1000000000 is more than 100000"],
+    );
     // A model of another kind.
     s.usage(
         "ik query --model {m} --target 0,0",

@@ -18,6 +18,9 @@ use std::time::Instant;
 use tensortrain::cross::CrossParams;
 use tensortrain::ttgo::pipeline::{BuildParams, QueryParams, SearchMethod};
 
+/// Largest `--seeds` of `tt ik train` and `tt plan train`.
+pub const MAX_SEEDS: usize = 100_000;
+
 /// `tt ik` and its subcommands.
 #[derive(Args, Debug)]
 pub struct IkArgs {
@@ -358,6 +361,13 @@ fn train(a: TrainArgs) -> Result<()> {
         return Err(usage(format!(
             "--tol must be a positive number, got {}",
             a.tol
+        )));
+    }
+    if a.seeds > MAX_SEEDS {
+        return Err(usage(format!(
+            "--seeds {} is more than {MAX_SEEDS}: each seed is a numerical-IK solve before the \
+             cross; a few hundred cover a task box",
+            a.seeds
         )));
     }
     let mut cross = CrossParams {

@@ -299,6 +299,14 @@ fn train(a: TrainArgs) -> Result<()> {
     let grid: Vec<usize> = parse_list(&a.grid, "--grid")?;
     let [tn, nn] = <[usize; 2]>::try_from(grid.as_slice())
         .map_err(|_| usage("--grid takes TASK,OTHER node counts, e.g. 20,30"))?;
+    if a.seeds > super::ik::MAX_SEEDS {
+        return Err(usage(format!(
+            "--seeds {} is more than {}: each seed is a numerical-IK solve before the \
+             cross; a few hundred cover a task box",
+            a.seeds,
+            super::ik::MAX_SEEDS
+        )));
+    }
     let mut cross = CrossParams {
         max_rank: a.max_rank,
         seed: a.seed,
