@@ -20,10 +20,63 @@
 //! `U V` rounded once before it is multiplied by the weight; the AVX2 path fuses that multiply
 //! with the addition (rows four at a time, the `B mod 4` last rows with the same scalar
 //! fused operations), the portable path rounds both. A value depends only on its row, never
-//! on the block's other rows or on threads. [`crate::EvalKernel::detected`] picks the path
-//! once per machine.
+//! on the block's other rows or on threads. The AVX-512 path (CPUs with `avx512f`, eight rows
+//! per register) performs the same operations in the same order for every row, so its
+//! products are the AVX2 path's bytes; its sums over rows ([`atb_add`]) use eight lanes and
+//! round differently. [`Path::detected`] picks the path once per machine (the environment
+//! variable `TT_FIT_KERNEL=avx2` or `portable` forces a slower one, for benchmarks).
 
 use crate::tt::kernels::EvalKernel;
+use std::sync::OnceLock;
+
+/// The implementation of the products.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Path {
+    /// Plain Rust (products rounded before the addition).
+    Portable,
+    /// AVX2 + FMA, four rows per register.
+    Avx2,
+    /// AVX-512F (+ AVX2 + FMA), eight rows per register.
+    Avx512,
+}
+
+impl Path {
+    /// The fastest path this CPU runs, unless `TT_FIT_KERNEL` names a slower one (detected
+    /// once, then cached).
+    pub(crate) fn detected() -> Path {
+        static DETECTED: OnceLock<Path> = OnceLock::new();
+        *DETECTED.get_or_init(|| {
+            let best = Path::all().into_iter().last().unwrap_or(Path::Portable);
+            match std::env::var("TT_FIT_KERNEL").as_deref() {
+                Ok("portable") => Path::Portable,
+                Ok("avx2") if best == Path::Avx512 => Path::Avx2,
+                _ => best,
+            }
+        })
+    }
+
+    /// Every path this CPU runs, slowest first.
+    pub(crate) fn all() -> Vec<Path> {
+        let mut v = vec![Path::Portable];
+        if EvalKernel::Avx2Fma.is_available() {
+            v.push(Path::Avx2);
+            if avx512_available() {
+                v.push(Path::Avx512);
+            }
+        }
+        v
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn avx512_available() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn avx512_available() -> bool {
+    false
+}
 
 /// The operands of one product (see the module docs).
 pub(super) struct KrProduct<'a> {
@@ -45,6 +98,11 @@ impl KrProduct<'_> {
     /// # Panics
     /// If an operand is shorter than its shape needs (a bug in the caller).
     pub(super) fn run(&self, out: &mut [f64]) {
+        self.run_on(Path::detected(), out);
+    }
+
+    /// [`KrProduct::run`] on the given path (one of [`Path::all`]).
+    pub(super) fn run_on(&self, path: Path, out: &mut [f64]) {
         let b = self.rows;
         let [sp, sq, so] = self.strides;
         assert!(self.u.is_none_or(|u| u.len() >= b * self.np));
@@ -55,12 +113,21 @@ impl KrProduct<'_> {
         }
         let last = (self.np - 1) * sp + (self.nq - 1) * sq + (self.no - 1) * so;
         assert!(last < self.w.len(), "weights too short for the strides");
-        match EvalKernel::detected() {
+        assert!(
+            Path::all().contains(&path),
+            "{path:?} is not available on this CPU"
+        );
+        match path {
             #[cfg(target_arch = "x86_64")]
-            EvalKernel::Avx2Fma => {
-                // SAFETY: the features were detected at run time (EvalKernel::detected), and
-                // the asserts above bound every index the kernel reads or writes.
+            Path::Avx2 => {
+                // SAFETY: the features were detected at run time (Path::all), and the
+                // asserts above bound every index the kernel reads or writes.
                 unsafe { avx2::run(self, out) }
+            }
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => {
+                // SAFETY: as above.
+                unsafe { avx512::run(self, out) }
             }
             _ => self.portable(out),
         }
@@ -244,12 +311,29 @@ pub(super) struct KrCols<'a> {
 /// # Panics
 /// If an operand is shorter than its shape needs.
 pub(super) fn atb_add(b: usize, x: &[f64], m: usize, k: KrCols<'_>, out: &mut [f64], upper: bool) {
+    atb_add_on(Path::detected(), b, x, m, k, out, upper);
+}
+
+/// [`atb_add`] on the given path (one of [`Path::all`]).
+pub(super) fn atb_add_on(
+    path: Path,
+    b: usize,
+    x: &[f64],
+    m: usize,
+    k: KrCols<'_>,
+    out: &mut [f64],
+    upper: bool,
+) {
     let nk = k.np * k.nq;
     assert!(x.len() >= b * m && k.v.len() >= b * k.nq && out.len() >= m * nk);
     assert!(k.u.map_or(k.np == 1, |u| u.len() >= b * k.np));
-    match EvalKernel::detected() {
+    assert!(
+        Path::all().contains(&path),
+        "{path:?} is not available on this CPU"
+    );
+    match path {
         #[cfg(target_arch = "x86_64")]
-        EvalKernel::Avx2Fma => {
+        Path::Avx2 => {
             // SAFETY: the features were detected at run time, and the asserts above bound
             // every index the kernel touches.
             unsafe {
@@ -257,6 +341,17 @@ pub(super) fn atb_add(b: usize, x: &[f64], m: usize, k: KrCols<'_>, out: &mut [f
                     avx2_atb::run::<true>(b, x, m, k, out, upper)
                 } else {
                     avx2_atb::run::<false>(b, x, m, k, out, upper)
+                }
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx512 => {
+            // SAFETY: as above.
+            unsafe {
+                if k.u.is_some() {
+                    avx512_atb::run::<true>(b, x, m, k, out, upper)
+                } else {
+                    avx512_atb::run::<false>(b, x, m, k, out, upper)
                 }
             }
         }
@@ -398,6 +493,242 @@ mod avx2_atb {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::KrProduct;
+    use std::arch::x86_64::*;
+
+    /// Most outputs per register tile: twice 12 accumulators for sixteen rows, two registers
+    /// for `U V`, two for `U` (of 32).
+    const TILE: usize = 12;
+
+    /// # Safety
+    /// AVX-512F, AVX2 and FMA must be available; the operands must satisfy the asserts of
+    /// [`KrProduct::run_on`].
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) unsafe fn run(k: &KrProduct<'_>, out: &mut [f64]) {
+        // Balanced tiles of at most TILE outputs (10 outputs: one tile).
+        let width = k.no.div_ceil(k.no.div_ceil(TILE));
+        let mut o0 = 0;
+        while o0 < k.no {
+            let width = (k.no - o0).min(width);
+            // SAFETY: forwarded from this function's contract; `o0 + width <= no`.
+            unsafe {
+                match width {
+                    12 => tile::<12>(k, out, o0),
+                    11 => tile::<11>(k, out, o0),
+                    10 => tile::<10>(k, out, o0),
+                    9 => tile::<9>(k, out, o0),
+                    8 => tile::<8>(k, out, o0),
+                    7 => tile::<7>(k, out, o0),
+                    6 => tile::<6>(k, out, o0),
+                    5 => tile::<5>(k, out, o0),
+                    4 => tile::<4>(k, out, o0),
+                    3 => tile::<3>(k, out, o0),
+                    2 => tile::<2>(k, out, o0),
+                    _ => tile::<1>(k, out, o0),
+                }
+            }
+            o0 += width;
+        }
+    }
+
+    /// Outputs `o0..o0 + T` of every row: sixteen, then eight rows per step in registers,
+    /// then the last `B mod 8` rows one at a time with the same fused operations (the AVX2
+    /// path's operations, row by row).
+    ///
+    /// # Safety
+    /// As [`run`], and `o0 + T <= no`.
+    #[allow(clippy::needless_range_loop)]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn tile<const T: usize>(k: &KrProduct<'_>, out: &mut [f64], o0: usize) {
+        let b = k.rows;
+        let [sp, sq, so] = k.strides;
+        let (vp, wp, op) = (k.v.as_ptr(), k.w.as_ptr(), out.as_mut_ptr());
+        let full = b / 8 * 8;
+        // SAFETY: rows `s..s + 8 <= B` of columns `p < np`, `q < nq` of U and V, weights at
+        // `p sp + q sq + (o0 + o) so <= last < w.len()`, outputs `(o0 + o) B + s + 8 <= no B`
+        // (the asserts of `KrProduct::run_on`).
+        unsafe {
+            let mut s = 0;
+            while s + 16 <= full {
+                let mut lo = [_mm512_setzero_pd(); T];
+                let mut hi = [_mm512_setzero_pd(); T];
+                for p in 0..k.np {
+                    let (u0, u1) = match k.u {
+                        Some(u) => (
+                            _mm512_loadu_pd(u.as_ptr().add(s + b * p)),
+                            _mm512_loadu_pd(u.as_ptr().add(s + 8 + b * p)),
+                        ),
+                        None => (_mm512_set1_pd(1.0), _mm512_set1_pd(1.0)),
+                    };
+                    for q in 0..k.nq {
+                        let x0 = _mm512_mul_pd(u0, _mm512_loadu_pd(vp.add(s + b * q)));
+                        let x1 = _mm512_mul_pd(u1, _mm512_loadu_pd(vp.add(s + 8 + b * q)));
+                        let wb = wp.add(p * sp + q * sq + o0 * so);
+                        for o in 0..T {
+                            let w = _mm512_set1_pd(*wb.add(o * so));
+                            lo[o] = _mm512_fmadd_pd(x0, w, lo[o]);
+                            hi[o] = _mm512_fmadd_pd(x1, w, hi[o]);
+                        }
+                    }
+                }
+                for o in 0..T {
+                    _mm512_storeu_pd(op.add(s + b * (o0 + o)), lo[o]);
+                    _mm512_storeu_pd(op.add(s + 8 + b * (o0 + o)), hi[o]);
+                }
+                s += 16;
+            }
+            while s < full {
+                let mut acc = [_mm512_setzero_pd(); T];
+                for p in 0..k.np {
+                    let u = match k.u {
+                        Some(u) => _mm512_loadu_pd(u.as_ptr().add(s + b * p)),
+                        None => _mm512_set1_pd(1.0),
+                    };
+                    for q in 0..k.nq {
+                        let x = _mm512_mul_pd(u, _mm512_loadu_pd(vp.add(s + b * q)));
+                        let wb = wp.add(p * sp + q * sq + o0 * so);
+                        for o in 0..T {
+                            let w = _mm512_set1_pd(*wb.add(o * so));
+                            acc[o] = _mm512_fmadd_pd(x, w, acc[o]);
+                        }
+                    }
+                }
+                for o in 0..T {
+                    _mm512_storeu_pd(op.add(s + b * (o0 + o)), acc[o]);
+                }
+                s += 8;
+            }
+            while s < b {
+                let mut acc = [0.0f64; T];
+                for p in 0..k.np {
+                    let u = match k.u {
+                        Some(u) => *u.get_unchecked(s + b * p),
+                        None => 1.0,
+                    };
+                    for q in 0..k.nq {
+                        let x = u * *vp.add(s + b * q);
+                        let wb = wp.add(p * sp + q * sq + o0 * so);
+                        for o in 0..T {
+                            acc[o] = x.mul_add(*wb.add(o * so), acc[o]);
+                        }
+                    }
+                }
+                for o in 0..T {
+                    *op.add(s + b * (o0 + o)) = acc[o];
+                }
+                s += 1;
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512_atb {
+    use super::KrCols;
+    use std::arch::x86_64::*;
+
+    /// Register tile: `MI x NJ` outputs (25 accumulators, five `K` columns, one `X`, of 32).
+    const MI: usize = 5;
+    const NJ: usize = 5;
+
+    /// # Safety
+    /// AVX-512F, AVX2 and FMA must be available; the operands as asserted by
+    /// [`super::atb_add_on`]; `KR` is whether `k.u` is present.
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub(super) unsafe fn run<const KR: bool>(
+        b: usize,
+        x: &[f64],
+        m: usize,
+        k: KrCols<'_>,
+        out: &mut [f64],
+        upper: bool,
+    ) {
+        let nk = k.np * k.nq;
+        let mut j0 = 0;
+        while j0 < nk {
+            let nj = (nk - j0).min(NJ);
+            let mut i0 = 0;
+            // With `upper`, rows past the tile's last column are below the diagonal.
+            let rows = if upper { m.min(j0 + nj) } else { m };
+            while i0 < rows {
+                let mi = (m - i0).min(MI);
+                // SAFETY: forwarded; the tile `i0..i0 + mi`, `j0..j0 + nj` is in range.
+                unsafe { tile::<KR>(b, x, m, k, out, [i0, mi, j0, nj]) };
+                i0 += mi;
+            }
+            j0 += nj;
+        }
+    }
+
+    /// One tile of at most `MI x NJ` outputs; missing rows or columns of a partial tile
+    /// repeat the tile's first ones (same operations, results not stored). Row `s` is summed
+    /// in lane `s mod 8`; the lanes are combined as `((l0 + l4) + (l1 + l5)) + ((l2 + l6) +
+    /// (l3 + l7))`, then the last `B mod 8` rows (a scalar sum) are added.
+    ///
+    /// # Safety
+    /// As [`run`], with `i0 + mi <= m`, `j0 + nj <= np nq`.
+    #[allow(clippy::needless_range_loop)]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    unsafe fn tile<const KR: bool>(
+        b: usize,
+        x: &[f64],
+        m: usize,
+        k: KrCols<'_>,
+        out: &mut [f64],
+        [i0, mi, j0, nj]: [usize; 4],
+    ) {
+        let xc: [usize; MI] = std::array::from_fn(|t| (i0 + if t < mi { t } else { 0 }) * b);
+        let col = |t: usize| j0 + if t < nj { t } else { 0 };
+        let uc: [usize; NJ] = std::array::from_fn(|t| col(t) % k.np * b);
+        let vc: [usize; NJ] = std::array::from_fn(|t| col(t) / k.np * b);
+        let (xp, vp) = (x.as_ptr(), k.v.as_ptr());
+        let up = k.u.map_or(vp, |u| u.as_ptr());
+        let full = b / 8 * 8;
+        // SAFETY: columns `i0 + t < m` of X, `p < np` of U and `q < nq` of V, rows `< B`.
+        unsafe {
+            let kcol = |j: usize, s: usize| {
+                let v = _mm512_loadu_pd(vp.add(vc[j] + s));
+                if KR {
+                    _mm512_mul_pd(_mm512_loadu_pd(up.add(uc[j] + s)), v)
+                } else {
+                    v
+                }
+            };
+            let mut acc = [[_mm512_setzero_pd(); NJ]; MI];
+            let mut s = 0;
+            while s < full {
+                let kv: [__m512d; NJ] = std::array::from_fn(|j| kcol(j, s));
+                for i in 0..MI {
+                    let xv = _mm512_loadu_pd(xp.add(xc[i] + s));
+                    for j in 0..NJ {
+                        acc[i][j] = _mm512_fmadd_pd(xv, kv[j], acc[i][j]);
+                    }
+                }
+                s += 8;
+            }
+            for i in 0..mi {
+                for j in 0..nj {
+                    let mut l = [0.0f64; 8];
+                    _mm512_storeu_pd(l.as_mut_ptr(), acc[i][j]);
+                    let mut tail = 0.0f64;
+                    for r in full..b {
+                        let kv = if KR {
+                            *up.add(uc[j] + r) * *vp.add(vc[j] + r)
+                        } else {
+                            *vp.add(vc[j] + r)
+                        };
+                        tail = (*xp.add(xc[i] + r)).mul_add(kv, tail);
+                    }
+                    out[i0 + i + m * (j0 + j)] +=
+                        (((l[0] + l[4]) + (l[1] + l[5])) + ((l[2] + l[6]) + (l[3] + l[7]))) + tail;
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -451,30 +782,40 @@ mod tests {
                     strides,
                     no,
                 };
-                let mut out = vec![f64::NAN; b * no];
-                k.run(&mut out);
                 let want = naive(&k);
-                let mut port = vec![f64::NAN; b * no];
-                k.portable(&mut port);
                 let scale = (np * nq) as f64;
-                for ((x, y), z) in out.iter().zip(&want).zip(&port) {
-                    assert!((x - y).abs() <= 1e-14 * scale, "{x} vs {y}");
-                    assert!((z - y).abs() <= 1e-14 * scale, "portable {z} vs {y}");
-                }
-                // Row s alone (a block of one row, the scalar path) gives the same bytes.
-                for s in [0, b / 2, b - 1] {
-                    let u1: Vec<f64> = (0..np).map(|p| u[s + b * p]).collect();
-                    let v1: Vec<f64> = (0..nq).map(|q| v[s + b * q]).collect();
-                    let one = KrProduct {
-                        rows: 1,
-                        u: (!ones).then_some(&u1[..]),
-                        v: &v1,
-                        ..k
-                    };
-                    let mut o1 = vec![0.0; no];
-                    one.run(&mut o1);
-                    for o in 0..no {
-                        assert_eq!(o1[o].to_bits(), out[s + b * o].to_bits(), "row {s}");
+                let mut fused: Option<Vec<f64>> = None;
+                for path in Path::all() {
+                    let mut out = vec![f64::NAN; b * no];
+                    k.run_on(path, &mut out);
+                    for (x, y) in out.iter().zip(&want) {
+                        assert!((x - y).abs() <= 1e-14 * scale, "{path:?}: {x} vs {y}");
+                    }
+                    // Row s alone (a block of one row, the scalar tail) gives the same bytes.
+                    for s in [0, b / 2, b - 1] {
+                        let u1: Vec<f64> = (0..np).map(|p| u[s + b * p]).collect();
+                        let v1: Vec<f64> = (0..nq).map(|q| v[s + b * q]).collect();
+                        let one = KrProduct {
+                            rows: 1,
+                            u: (!ones).then_some(&u1[..]),
+                            v: &v1,
+                            ..k
+                        };
+                        let mut o1 = vec![0.0; no];
+                        one.run_on(path, &mut o1);
+                        for o in 0..no {
+                            assert_eq!(o1[o].to_bits(), out[s + b * o].to_bits(), "row {s}");
+                        }
+                    }
+                    // The AVX2 and AVX-512 paths perform the same operations per row.
+                    if path != Path::Portable {
+                        match &fused {
+                            None => fused = Some(out),
+                            Some(f) => assert!(
+                                f.iter().zip(&out).all(|(a, c)| a.to_bits() == c.to_bits()),
+                                "{path:?} differs from AVX2"
+                            ),
+                        }
                     }
                 }
             }
@@ -482,8 +823,15 @@ mod tests {
     }
 
     #[test]
-    fn atb_adds_the_transposed_product_on_both_paths() {
-        for (b, m, np, nq) in [(13, 10, 3, 4), (1024, 4, 1, 3), (7, 1, 1, 1), (9, 5, 2, 7)] {
+    fn atb_adds_the_transposed_product_on_every_path() {
+        for (b, m, np, nq) in [
+            (13, 10, 3, 4),
+            (1024, 4, 1, 3),
+            (7, 1, 1, 1),
+            (9, 5, 2, 7),
+            (1021, 10, 10, 4),
+            (37, 12, 1, 12),
+        ] {
             let x = data(b * m, 0.29);
             let u = data(b * np, 0.17);
             let v = data(b * nq, 0.13);
@@ -504,10 +852,14 @@ mod tests {
                     nq: cnq,
                 };
                 let nk = cnp * cnq;
-                let mut fast = start[..m * nk].to_vec();
-                let mut port = start[..m * nk].to_vec();
-                atb_add(b, &x, m, cols, &mut fast, upper);
-                atb_portable(b, &x, m, cols, &mut port, upper);
+                let outs: Vec<Vec<f64>> = Path::all()
+                    .into_iter()
+                    .map(|path| {
+                        let mut o = start[..m * nk].to_vec();
+                        atb_add_on(path, b, &x, m, cols, &mut o, upper);
+                        o
+                    })
+                    .collect();
                 for i in 0..m {
                     for j in 0..nk {
                         if upper && i > j {
@@ -517,7 +869,7 @@ mod tests {
                         let kcol = |s: usize| cu.map_or(1.0, |u| u[s + b * p]) * cv[s + b * q];
                         let want: f64 =
                             start[i + m * j] + (0..b).map(|s| x[s + b * i] * kcol(s)).sum::<f64>();
-                        for got in [fast[i + m * j], port[i + m * j]] {
+                        for got in outs.iter().map(|o| o[i + m * j]) {
                             assert!((got - want).abs() <= 1e-13 * b as f64, "{got} vs {want}");
                         }
                     }
@@ -559,21 +911,25 @@ mod tests {
                 })
                 .fold(0.0, f64::max)
         };
-        let kr = best(&mut || {
-            k.run(&mut out);
-            std::hint::black_box(&mut out);
-        });
-        let mut acc = vec![0.0; no * np * nq];
-        let cols = KrCols {
-            u: Some(&u),
-            np,
-            v: &v,
-            nq,
-        };
-        let atb = best(&mut || {
-            atb_add(b, &out, no, cols, &mut acc, false);
-            std::hint::black_box(&mut acc);
-        });
-        println!("kr product: {kr:.1} GFLOP/s, atb: {atb:.1} GFLOP/s (best of {rounds} rounds)");
+        for path in Path::all().into_iter().filter(|&p| p != Path::Portable) {
+            let kr = best(&mut || {
+                k.run_on(path, &mut out);
+                std::hint::black_box(&mut out);
+            });
+            let mut acc = vec![0.0; no * np * nq];
+            let cols = KrCols {
+                u: Some(&u),
+                np,
+                v: &v,
+                nq,
+            };
+            let atb = best(&mut || {
+                atb_add_on(path, b, &out, no, cols, &mut acc, false);
+                std::hint::black_box(&mut acc);
+            });
+            println!(
+                "{path:?}: kr product {kr:.1} GFLOP/s, atb {atb:.1} GFLOP/s (best of {rounds} rounds)"
+            );
+        }
     }
 }
