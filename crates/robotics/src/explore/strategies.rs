@@ -126,7 +126,7 @@ impl PathStrategy {
     /// # Panics
     /// If `points` is empty or not a multiple of `dim`.
     pub fn new(dim: usize, points: Vec<f64>, speed: f64, dt: f64) -> Self {
-        assert!(dim > 0 && !points.is_empty() && points.len() % dim == 0);
+        assert!(dim > 0 && !points.is_empty() && points.len().is_multiple_of(dim));
         PathStrategy {
             dim,
             points,

@@ -159,7 +159,7 @@ impl UnitBox {
     /// [`Error::Shape`] for no points or a length that is not a multiple of `dim`;
     /// [`Error::InvalidParam`] for a negative margin or non-finite points.
     pub fn fit(points: &[f64], dim: usize, margin: f64) -> Result<Self> {
-        if dim == 0 || points.is_empty() || points.len() % dim != 0 {
+        if dim == 0 || points.is_empty() || !points.len().is_multiple_of(dim) {
             return Err(Error::shape(format!(
                 "{} numbers are not a nonempty set of {dim}-D points",
                 points.len()

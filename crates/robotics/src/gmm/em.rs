@@ -84,7 +84,7 @@ pub fn fit_em(
     if dim == 0 {
         return Err(Error::param("dim", "must be at least 1"));
     }
-    if points.len() % dim != 0 {
+    if !points.len().is_multiple_of(dim) {
         return Err(Error::shape(format!(
             "{} numbers are not a whole number of {dim}-D points",
             points.len()

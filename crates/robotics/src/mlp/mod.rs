@@ -364,7 +364,7 @@ fn backend(e: candle_core::Error) -> Error {
 /// Check a row-major batch: `x.len()` a multiple of `d`, every value finite. Returns the
 /// row count.
 fn check_rows(name: &'static str, x: &[f64], d: usize) -> Result<usize> {
-    if x.len() % d != 0 {
+    if !x.len().is_multiple_of(d) {
         return Err(Error::shape(format!(
             "`{name}` has {} values, not a multiple of the input dimension {d}",
             x.len()

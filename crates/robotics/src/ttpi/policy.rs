@@ -339,7 +339,7 @@ impl Policy {
     /// # Errors
     /// As [`Policy::try_act`], naming the row.
     pub fn try_act_batch(&self, states: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
-        if states.len() % self.ds != 0 {
+        if !states.len().is_multiple_of(self.ds) {
             return Err(Error::param(
                 "states",
                 format!(

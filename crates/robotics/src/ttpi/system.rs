@@ -115,7 +115,7 @@ pub fn sample_axis(a: &Axis, rng: &mut dyn rand::RngCore) -> f64 {
 /// [`Error::InvalidParam`] (`what`) naming the row, the column and the allowed range.
 pub fn check_rows(what: &'static str, x: &[f64], axes: &[Axis], names: &[String]) -> Result<()> {
     let w = axes.len();
-    if x.len() % w != 0 {
+    if !x.len().is_multiple_of(w) {
         return Err(Error::shape(format!(
             "{what}: {} numbers are not rows of {w} ({})",
             x.len(),

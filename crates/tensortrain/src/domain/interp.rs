@@ -235,7 +235,7 @@ impl TensorTrain {
     /// Shape mismatch between TT and domain, points outside the domain.
     pub fn eval_points(&self, domain: &Domain, x: &[f64], interp: Interp) -> Result<Vec<f64>> {
         let d = self.ndim();
-        if x.len() % d != 0 {
+        if !x.len().is_multiple_of(d) {
             return Err(Error::shape(format!(
                 "a batch of points must have a multiple of ndim = {d} entries, got {}",
                 x.len()

@@ -196,7 +196,7 @@ fn check_points(domain: &Domain, x: &[f64]) -> Result<usize> {
     if x.is_empty() {
         return Err(Error::param("data", "no samples"));
     }
-    if x.len() % d != 0 {
+    if !x.len().is_multiple_of(d) {
         return Err(Error::shape(format!(
             "the samples have {} values, not a multiple of the {d} axes",
             x.len()

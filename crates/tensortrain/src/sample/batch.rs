@@ -109,7 +109,7 @@ impl ConditionedBatch {
         }
         check_fixed_axes(tt.ndim(), axes.iter().copied())?;
         let nf = axes.len();
-        if values.len() % nf != 0 {
+        if !values.len().is_multiple_of(nf) {
             return Err(Error::shape(format!(
                 "conditioning: values must be rows x {nf} (one column per fixed axis), got {} \
                  values",

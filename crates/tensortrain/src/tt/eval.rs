@@ -137,7 +137,7 @@ impl TensorTrain {
     /// of range (the message names the row).
     pub fn try_eval_batch(&self, idx: &[usize]) -> Result<Vec<f64>> {
         let d = self.ndim();
-        if idx.len() % d != 0 {
+        if !idx.len().is_multiple_of(d) {
             return Err(Error::shape(format!(
                 "a batch of multi-indices must have a multiple of ndim = {d} entries, got {}",
                 idx.len()

@@ -217,7 +217,7 @@ pub fn minimize_many(
 ) -> Result<Vec<LocalReport>> {
     let d = obj.ndim();
     validate(d, lower, upper, params)?;
-    if d == 0 || starts.len() % d != 0 {
+    if d == 0 || !starts.len().is_multiple_of(d) {
         return Err(Error::shape(format!(
             "starts of length {} is not a whole number of rows of {d} variables",
             starts.len()

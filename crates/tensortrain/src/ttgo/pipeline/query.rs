@@ -211,7 +211,7 @@ impl TtgoModel {
         params.validate()?;
         let d = self.f.ndim();
         let m = d - self.task_dims;
-        if task.len() != self.task_dims || points.len() % m != 0 {
+        if task.len() != self.task_dims || !points.len().is_multiple_of(m) {
             return Err(Error::shape(format!(
                 "{} task values and {} candidate coordinates for a model with {} task and {m} \
                  decision axes",
