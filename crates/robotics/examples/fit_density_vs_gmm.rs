@@ -9,9 +9,11 @@
 //! penalties `lambda` tried, default `1e-4,1e-3`; `0` for plain maximum likelihood): every
 //! pair is fitted and the best validation log-likelihood is kept; `TT_RANK` (largest rank,
 //! 24, lowered to what the training samples allow for a core), `TT_SWEEPS` (most sweeps, 150), `TT_STEPS` (ascent steps per core, 4),
-//! `TT_PATIENCE` (2), `TT_REFIT` (1: refit the chosen basis size, penalty, ranks and sweep
+//! `TT_PATIENCE` (2), `TT_RESTARTS` (fits per basis size and penalty, from different random
+//! starts, 1; the best validation score is kept as for the other choices), `TT_REFIT` (1: refit the chosen basis size, penalty, ranks and sweep
 //! count on all the training samples, as the GMM uses all of them; 0: keep the model fitted
-//! on 80%), `TT_DEGREE` (the B-splines' degree, 3), `TT_VERBOSE` (print every fit tried),
+//! on 80%), `TT_DEGREE` (the B-splines' degree, 3), `TT_VERBOSE` (print every fit tried; `2`: and its
+//! sweeps),
 //! `GMM_KMAX` (largest number of components tried, 20), `CASES` (a comma-separated subset
 //! of the densities' names, e.g. `banana`). The last column is the true density's mean
 //! log-likelihood on the same test samples, where it is known in closed form.
@@ -22,6 +24,7 @@
 //! - `arcs` (2-D): two interleaved half circles of radius 0.5 (upper at `(-0.25, -0.1)`, lower
 //!   at `(0.25, 0.1)`), radial spread `0.06 (2u - 1)`;
 //! - `ring x banana` (4-D): the product of the first two;
+//! - `ring x banana x arcs` (6-D): the product of the first three (no closed-form `log p`);
 //! - `twisted gaussian` (2-D): the classic "banana" (Haario et al.): `x0 ~ N(0, 0.35^2)`,
 //!   `x1 = 1.2 (x0^2 - 0.35^2) + N(0, 0.08^2)`, kept when inside `[-1, 1]^2` (about 0.5% of
 //!   the draws fall outside and are drawn again), smooth where `banana` has sharp edges.
@@ -139,11 +142,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed = args.get(2).copied().unwrap_or(1) as u64;
     let ring_part = || Part(ring, Some(ring_log_p));
     let banana_part = || Part(banana, Some(banana_log_p));
-    let cases: [(&str, Vec<Part>); 5] = [
+    let cases: [(&str, Vec<Part>); 6] = [
         ("ring", vec![ring_part()]),
         ("banana", vec![banana_part()]),
         ("arcs", vec![Part(arcs, None)]),
         ("ring x banana", vec![ring_part(), banana_part()]),
+        (
+            "ring x banana x arcs",
+            vec![ring_part(), banana_part(), Part(arcs, None)],
+        ),
         (
             "twisted gaussian",
             vec![Part(twisted_gaussian, Some(twisted_log_p))],
@@ -195,11 +202,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect())
             .filter(|v: &Vec<f64>| !v.is_empty())
             .unwrap_or_else(|| vec![1e-4, 1e-3]);
-        let mut chosen: Option<(f64, usize, f64, tensortrain::TtFunction, usize)> = None;
-        for (&nb, &lambda) in sizes
+        let mut chosen: Option<(f64, usize, f64, tensortrain::TtFunction, usize, u64)> = None;
+        let restarts = env("TT_RESTARTS", 1).max(1) as u64;
+        for ((&nb, &lambda), restart) in sizes
             .iter()
             .flat_map(|n| smooths.iter().map(move |l| (n, l)))
+            .flat_map(|c| (0..restarts).map(move |r| (c, r)))
         {
+            // Restart `r` > 0: another seed of the fit's random start (the data stay).
+            let fit_seed = seed + 7919 * restart;
             let degree = env("TT_DEGREE", 3);
             let axis = Axis::basis(BasisKind::BSpline { degree }, -1.05, 1.05, nb)?;
             let dom = Domain::new(vec![axis; d])?;
@@ -216,13 +227,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .patience(env("TT_PATIENCE", 2))
                 .max_sweeps(env("TT_SWEEPS", 150))
                 .smoothness(lambda)
-                .seed(seed);
+                .seed(fit_seed);
             let (model, rep) = fit_density(&dom, &train, &p, None)?;
             if std::env::var("TT_VERBOSE").is_ok() {
                 eprintln!(
-                    "{name}: n {nb} lambda {lambda:e}: validation {:.4}, ranks {:?}, {:.1} s",
+                    "{name}: n {nb} lambda {lambda:e} restart {restart}: validation {:.4}, \
+                     ranks {:?}, {:.1} s",
                     rep.validation, rep.ranks, rep.seconds
                 );
+                if std::env::var("TT_VERBOSE").as_deref() == Ok("2") {
+                    for h in &rep.history {
+                        eprintln!(
+                            "  sweep {}: ranks {:?}, train {:.4}, validation {:.4}",
+                            h.sweep, h.ranks, h.train, h.validation
+                        );
+                    }
+                }
             }
             if chosen.as_ref().is_none_or(|c| rep.validation > c.0) {
                 // The sweep that gave the best validation score (the model kept).
@@ -231,10 +251,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .iter()
                     .position(|h| h.validation == rep.validation)
                     .map_or(rep.sweeps, |i| i + 1);
-                chosen = Some((rep.validation, nb, lambda, model, best));
+                chosen = Some((rep.validation, nb, lambda, model, best, fit_seed));
             }
         }
-        let (_, nb, lambda, mut model, sweeps) = chosen.expect("at least one basis size");
+        let (_, nb, lambda, mut model, sweeps, fit_seed) = chosen.expect("at least one basis size");
         if env("TT_REFIT", 1) == 1 {
             // The chosen basis size, penalty, ranks and sweep count, refitted on all the
             // training samples (the GMM, too, is fitted on all of them).
@@ -255,7 +275,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .max_sweeps(sweeps)
                 .density_steps(env("TT_STEPS", 4))
                 .smoothness(lambda)
-                .seed(seed);
+                .seed(fit_seed);
             model = fit_density(&dom, &train, &p, None)?.0;
         }
         let ranks = model.ranks().to_vec();

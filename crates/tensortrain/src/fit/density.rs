@@ -1,6 +1,7 @@
 //! Density estimation `p = F^2 / Z` by maximum likelihood (see the module docs of
 //! [`crate::fit`]), and [`Density`], a fitted density ready to evaluate and sample.
 
+use super::cache::{atb_add, KrCols, KrProduct};
 use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
 use super::smooth::{CentrePenalty, Smoothness};
 use super::{
@@ -54,61 +55,136 @@ pub(super) fn inverse_cholesky(m: &[f64], n: usize, k: usize) -> Result<Vec<f64>
     Ok(t)
 }
 
-/// `mean_s log (A_s . g)^2` and `mean_s A_s / (A_s . g)` over `rows` (core `k`).
-#[allow(clippy::too_many_arguments)]
-fn pass(
-    feat: &Featurizer,
-    cores: &[Core],
+/// The design blocks of core `k` over `rows`: one `m x P` column-major block per mini-batch
+/// of [`groups`], the same for every ascent step on `k` (only the centre changes), so they
+/// are formed once per core and sweep when they fit in [`DESIGN_CACHE_FRACTION`] of the
+/// memory limit, and per pass otherwise.
+struct Design<'a> {
+    feat: &'a Featurizer,
+    cores: &'a [Core],
     k: usize,
-    x: &[f64],
-    rows: &[usize],
+    x: &'a [f64],
+    rows: &'a [usize],
     batch: usize,
-    g: &[f64],
-    want_grad: bool,
-) -> (f64, Vec<f64>) {
-    let p = g.len();
-    let parts: Vec<(f64, Vec<f64>)> = groups(rows, batch)
-        .par_iter()
-        .map(|grp| {
-            let mut ws = BatchWs::default();
-            let mut ll = 0.0;
-            let mut v = vec![0.0; if want_grad { p } else { 0 }];
-            let mut c = vec![0.0; batch];
-            for b in grp.chunks(batch) {
-                ws.load(feat, x, b);
-                ws.design(cores, k);
-                let m = b.len();
-                c[..m].fill(0.0);
-                for (j, &gj) in g.iter().enumerate() {
-                    let col = &ws.a[j * m..j * m + m];
-                    for s in 0..m {
-                        c[s] += col[s] * gj;
-                    }
-                }
-                for &cs in &c[..m] {
-                    ll += (cs * cs).ln();
-                }
-                if want_grad {
-                    for (j, vj) in v.iter_mut().enumerate() {
-                        let col = &ws.a[j * m..j * m + m];
-                        *vj += (0..m).map(|s| col[s] / c[s]).sum::<f64>();
-                    }
-                }
-            }
-            (ll, v)
-        })
-        .collect();
-    let n = rows.len() as f64;
-    let mut ll = 0.0;
-    let mut v = vec![0.0; if want_grad { p } else { 0 }];
-    for (l, pv) in parts {
-        ll += l;
-        for (t, x) in v.iter_mut().zip(&pv) {
-            *t += x;
+    /// Per group, its batches' blocks (empty when not cached).
+    blocks: Vec<Vec<Vec<f64>>>,
+}
+
+/// Share of the memory limit the cached design blocks of one core may take.
+const DESIGN_CACHE_FRACTION: usize = 4;
+
+impl<'a> Design<'a> {
+    fn new(
+        feat: &'a Featurizer,
+        cores: &'a [Core],
+        k: usize,
+        x: &'a [f64],
+        rows: &'a [usize],
+        batch: usize,
+        allow_cache: bool,
+    ) -> Self {
+        let c = &cores[k];
+        let p = c.r0 * c.n * c.r1;
+        let bytes = rows.len().saturating_mul(p).saturating_mul(8);
+        let blocks = if allow_cache && bytes <= crate::memory::limit() / DESIGN_CACHE_FRACTION {
+            groups(rows, batch)
+                .par_iter()
+                .map(|grp| {
+                    let mut ws = BatchWs::default();
+                    grp.chunks(batch)
+                        .map(|b| {
+                            ws.load(feat, x, b);
+                            ws.design(cores, k);
+                            ws.a[..b.len() * p].to_vec()
+                        })
+                        .collect()
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Design {
+            feat,
+            cores,
+            k,
+            x,
+            rows,
+            batch,
+            blocks,
         }
     }
-    v.iter_mut().for_each(|t| *t /= n);
-    (ll / n, v)
+
+    /// `mean_s log (A_s . g)^2` and, when `want_grad`, `mean_s A_s / (A_s . g)`.
+    fn pass(&self, g: &[f64], want_grad: bool) -> (f64, Vec<f64>) {
+        let p = g.len();
+        let batch = self.batch;
+        // Per mini-batch: `c = A g` and `A^T (1 / c)` by the cache's fused products.
+        let one = |a: &[f64], m: usize, c: &mut [f64], ll: &mut f64, v: &mut [f64]| {
+            let c = &mut c[..m];
+            KrProduct {
+                rows: m,
+                u: None,
+                np: 1,
+                v: a,
+                nq: p,
+                w: g,
+                strides: [0, 1, 0],
+                no: 1,
+            }
+            .run(c);
+            for &cv in c.iter() {
+                *ll += (cv * cv).ln();
+            }
+            if want_grad {
+                // 1 / (A_s . g) once per row, not once per row and weight.
+                c.iter_mut().for_each(|cv| *cv = 1.0 / *cv);
+                let inv = KrCols {
+                    u: None,
+                    np: 1,
+                    v: c,
+                    nq: 1,
+                };
+                atb_add(m, a, p, inv, v, false);
+            }
+        };
+        let gs = groups(self.rows, batch);
+        let parts: Vec<(f64, Vec<f64>)> = gs
+            .par_iter()
+            .enumerate()
+            .map(|(gi, grp)| {
+                let mut ll = 0.0;
+                let mut v = vec![0.0; if want_grad { p } else { 0 }];
+                let mut c = vec![0.0; batch];
+                match self.blocks.get(gi) {
+                    Some(blocks) => {
+                        for (b, a) in grp.chunks(batch).zip(blocks) {
+                            one(a, b.len(), &mut c, &mut ll, &mut v);
+                        }
+                    }
+                    None => {
+                        let mut ws = BatchWs::default();
+                        for b in grp.chunks(batch) {
+                            ws.load(self.feat, self.x, b);
+                            ws.design(self.cores, self.k);
+                            one(&ws.a, b.len(), &mut c, &mut ll, &mut v);
+                        }
+                    }
+                }
+                (ll, v)
+            })
+            .collect();
+        let n = self.rows.len() as f64;
+        let mut ll = 0.0;
+        let mut v = vec![0.0; if want_grad { p } else { 0 }];
+        for (l, pv) in parts {
+            ll += l;
+            for (t, x) in v.iter_mut().zip(&pv) {
+                *t += x;
+            }
+        }
+        v.iter_mut().for_each(|t| *t /= n);
+        (ll / n, v)
+    }
 }
 
 fn normalize(v: &mut [f64]) {
@@ -129,6 +205,7 @@ fn ascend(
     rows: &[usize],
     p: &FitParams,
     sm: Option<&Smoothness>,
+    allow_cache: bool,
 ) {
     normalize(&mut cores[k].data);
     let pen = sm.map(|sm| CentrePenalty::new(sm, cores, k));
@@ -144,7 +221,9 @@ fn ascend(
         }
     };
     let mut g = cores[k].data.clone();
-    let (ll, mut v) = pass(feat, cores, k, x, rows, p.batch, &g, true);
+    // The design of core `k` does not depend on core `k` itself: formed once for all steps.
+    let design = Design::new(feat, cores, k, x, rows, p.batch, allow_cache);
+    let (ll, mut v) = design.pass(&g, true);
     let (mut q, mut og) = penalty(&g);
     let mut obj = ll - q;
     if !obj.is_finite() {
@@ -161,7 +240,7 @@ fn ascend(
                 .unwrap_or_else(|| v.iter().zip(&og).map(|(a, b)| a - b).collect()),
         };
         normalize(&mut cand);
-        let score = |c: &[f64]| pass(feat, cores, k, x, rows, p.batch, c, false).0 - penalty(c).0;
+        let score = |c: &[f64]| design.pass(c, false).0 - penalty(c).0;
         let mut oc = score(&cand);
         if oc.is_nan() || oc <= obj {
             // Projected gradient 2 (v - g) - 2 lambda (Omega g - q g) (g . v = 1 on the
@@ -195,8 +274,7 @@ fn ascend(
         }
         let gain = oc - obj;
         g = cand;
-        cores[k].data.copy_from_slice(&g);
-        let r = pass(feat, cores, k, x, rows, p.batch, &g, true);
+        let r = design.pass(&g, true);
         v = r.1;
         (q, og) = penalty(&g);
         obj = r.0 - q;
@@ -266,7 +344,19 @@ pub fn fit_density(
     domain: &Domain,
     x: &[f64],
     params: &FitParams,
+    observer: Option<FitObserver<'_>>,
+) -> Result<(TtFunction, FitReport)> {
+    fit_density_with(domain, x, params, observer, true)
+}
+
+/// [`fit_density`], with the per-core design cache allowed or not (the uncached passes
+/// recompute the design blocks per pass; tests compare the two).
+pub(crate) fn fit_density_with(
+    domain: &Domain,
+    x: &[f64],
+    params: &FitParams,
     mut observer: Option<FitObserver<'_>>,
+    allow_cache: bool,
 ) -> Result<(TtFunction, FitReport)> {
     let start = Instant::now();
     params.validate()?;
@@ -327,19 +417,46 @@ pub fn fit_density(
     let mut best: Option<(f64, f64, Vec<Core>)> = None;
     let stop = loop {
         for k in 0..d {
-            ascend(&feat, &mut cores, k, x, &train, params, smooth.as_ref());
+            ascend(
+                &feat,
+                &mut cores,
+                k,
+                x,
+                &train,
+                params,
+                smooth.as_ref(),
+                allow_cache,
+            );
             if k + 1 < d {
                 move_right(&mut cores, k);
             }
         }
         for k in (1..d).rev() {
             if k + 1 < d {
-                ascend(&feat, &mut cores, k, x, &train, params, smooth.as_ref());
+                ascend(
+                    &feat,
+                    &mut cores,
+                    k,
+                    x,
+                    &train,
+                    params,
+                    smooth.as_ref(),
+                    allow_cache,
+                );
             }
             move_left(&mut cores, k);
         }
         if d > 1 {
-            ascend(&feat, &mut cores, 0, x, &train, params, smooth.as_ref());
+            ascend(
+                &feat,
+                &mut cores,
+                0,
+                x,
+                &train,
+                params,
+                smooth.as_ref(),
+                allow_cache,
+            );
         }
         let tr = loglik(&feat, &cores, x, &train, params.batch);
         let va = if val.is_empty() {

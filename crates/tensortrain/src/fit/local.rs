@@ -84,8 +84,19 @@ impl Featurizer {
             }
         }
         if let Some(t) = &self.transform[k] {
-            for i in 0..n {
-                out[i] = (0..n).map(|j| t[i * n + j] * tmp[j]).sum();
+            // Only the raw features' nonzero span contributes (a B-spline has degree + 1
+            // nonzeros of n): the terms outside it are exact zeros, so the sums are those
+            // over all of `0..n`.
+            let raw = &tmp[..n];
+            match raw.iter().position(|&v| v != 0.0) {
+                None => out[..n].fill(0.0),
+                Some(lo) => {
+                    let hi = n - raw.iter().rev().position(|&v| v != 0.0).unwrap_or(0);
+                    for i in 0..n {
+                        let row = &t[i * n + lo..i * n + hi];
+                        out[i] = row.iter().zip(&raw[lo..hi]).map(|(a, b)| a * b).sum();
+                    }
+                }
             }
         }
     }

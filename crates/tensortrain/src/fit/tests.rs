@@ -608,3 +608,44 @@ fn the_kronecker_preconditioner_inverts_its_matrix() {
         assert!((u - w).abs() < 1e-12, "{u} vs {w}");
     }
 }
+
+#[test]
+fn the_density_design_cache_changes_no_byte_of_the_fit() {
+    // A curved 3-D density (the cached design blocks and the per-pass ones feed the same
+    // arithmetic), B-splines with the roughness penalty, ranks grown over the sweeps.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let n = 1500;
+    let mut x = Vec::with_capacity(3 * n);
+    for _ in 0..n {
+        let t: f64 = rng.random_range(-0.8..0.8);
+        let u: f64 = rng.random_range(-0.1..0.1);
+        x.extend([t, t * t - 0.3 + u, rng.random_range(-0.9..0.9) * t.abs()]);
+    }
+    let dom = Domain::new(vec![
+        Axis::basis(
+            BasisKind::BSpline { degree: 3 },
+            -1.0,
+            1.0,
+            9
+        )
+        .unwrap();
+        3
+    ])
+    .unwrap();
+    let p = FitParams::default()
+        .max_rank(4)
+        .max_sweeps(8)
+        .smoothness(1e-3)
+        .seed(3);
+    let (a, ra) = super::density::fit_density_with(&dom, &x, &p, None, true).unwrap();
+    let (b, rb) = super::density::fit_density_with(&dom, &x, &p, None, false).unwrap();
+    assert!(ra.history.len() >= 4 && ra.ranks.iter().any(|&r| r > 1));
+    assert_eq!(ra.history.len(), rb.history.len());
+    for (h, g) in ra.history.iter().zip(&rb.history) {
+        assert_eq!(h.train.to_bits(), g.train.to_bits());
+        assert_eq!(h.validation.to_bits(), g.validation.to_bits());
+    }
+    let pts = &x[..300];
+    let (va, vb) = (a.eval_points(pts).unwrap(), b.eval_points(pts).unwrap());
+    assert!(va.iter().zip(&vb).all(|(u, v)| u.to_bits() == v.to_bits()));
+}

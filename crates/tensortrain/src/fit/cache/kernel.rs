@@ -79,17 +79,17 @@ fn avx512_available() -> bool {
 }
 
 /// The operands of one product (see the module docs).
-pub(super) struct KrProduct<'a> {
-    pub(super) rows: usize,
+pub(in crate::fit) struct KrProduct<'a> {
+    pub(in crate::fit) rows: usize,
     /// `B x np` column-major, or `None` for ones (`np` must then be 1).
-    pub(super) u: Option<&'a [f64]>,
-    pub(super) np: usize,
-    pub(super) v: &'a [f64],
-    pub(super) nq: usize,
-    pub(super) w: &'a [f64],
+    pub(in crate::fit) u: Option<&'a [f64]>,
+    pub(in crate::fit) np: usize,
+    pub(in crate::fit) v: &'a [f64],
+    pub(in crate::fit) nq: usize,
+    pub(in crate::fit) w: &'a [f64],
     /// Strides of `p`, `q` and `o` in `w`.
-    pub(super) strides: [usize; 3],
-    pub(super) no: usize,
+    pub(in crate::fit) strides: [usize; 3],
+    pub(in crate::fit) no: usize,
 }
 
 impl KrProduct<'_> {
@@ -97,7 +97,7 @@ impl KrProduct<'_> {
     ///
     /// # Panics
     /// If an operand is shorter than its shape needs (a bug in the caller).
-    pub(super) fn run(&self, out: &mut [f64]) {
+    pub(in crate::fit) fn run(&self, out: &mut [f64]) {
         self.run_on(Path::detected(), out);
     }
 
@@ -290,11 +290,11 @@ mod avx2 {
 /// The columns of `K` in [`atb_add`]: `K[s, p + np q] = U[s, p] V[s, q]` (the Khatri-Rao
 /// block, never stored), or `K = V` without `U` (`np = 1`).
 #[derive(Clone, Copy)]
-pub(super) struct KrCols<'a> {
-    pub(super) u: Option<&'a [f64]>,
-    pub(super) np: usize,
-    pub(super) v: &'a [f64],
-    pub(super) nq: usize,
+pub(in crate::fit) struct KrCols<'a> {
+    pub(in crate::fit) u: Option<&'a [f64]>,
+    pub(in crate::fit) np: usize,
+    pub(in crate::fit) v: &'a [f64],
+    pub(in crate::fit) nq: usize,
 }
 
 /// `out[i + m j] += sum_s X[s, i] K[s, j]` (`out = X^T K` added into the column-major
@@ -310,7 +310,14 @@ pub(super) struct KrCols<'a> {
 ///
 /// # Panics
 /// If an operand is shorter than its shape needs.
-pub(super) fn atb_add(b: usize, x: &[f64], m: usize, k: KrCols<'_>, out: &mut [f64], upper: bool) {
+pub(in crate::fit) fn atb_add(
+    b: usize,
+    x: &[f64],
+    m: usize,
+    k: KrCols<'_>,
+    out: &mut [f64],
+    upper: bool,
+) {
     atb_add_on(Path::detected(), b, x, m, k, out, upper);
 }
 

@@ -64,6 +64,7 @@ mod kernel;
 mod kron;
 mod solver;
 
+pub(in crate::fit) use kernel::{atb_add, KrCols, KrProduct};
 pub(crate) use kron::Kron;
 pub use solver::{LocalSolver, AUTO_CG_MIN_WEIGHTS, DEFAULT_CG_MAX_ITERS, DEFAULT_CG_REDUCTION};
 
