@@ -5,8 +5,8 @@ use super::cache::{atb_add, KrCols, KrProduct};
 use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
 use super::smooth::{CentrePenalty, Smoothness};
 use super::{
-    at_cap, check_enough, check_memory, check_points, groups, grow, orthogonalize_to_first,
-    ranks_of, split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord, META_FIT_KIND,
+    at_cap, check_enough, check_memory, check_points, groups, orthogonalize_to_first, ranks_of,
+    split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord, META_FIT_KIND,
 };
 use crate::basis::mass_matrix;
 use crate::domain::{Axis, Domain};
@@ -407,10 +407,10 @@ pub(crate) fn fit_density_with(
     let feat = Featurizer::new(domain, transform.clone());
     let caps = rank_caps(&modes, params.max_rank);
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    for _ in 1..params.initial_rank {
-        grow(&mut cores, &caps, &mut rng);
-    }
     orthogonalize_to_first(&mut cores);
+    for _ in 1..params.initial_rank {
+        grow_along_gradient(&feat, &mut cores, &caps, x, &train, params.batch, &mut rng);
+    }
     let val_rows: &[usize] = if val.is_empty() { &train } else { &val };
     let mut history = Vec::new();
     let (mut losses, mut grown) = (Vec::new(), Vec::new());
@@ -485,7 +485,15 @@ pub(crate) fn fit_density_with(
         }
         match decision {
             stop::Decision::Stop(s) => break s,
-            stop::Decision::Grow => grown.push(grow(&mut cores, &caps, &mut rng)),
+            stop::Decision::Grow => grown.push(grow_along_gradient(
+                &feat,
+                &mut cores,
+                &caps,
+                x,
+                &train,
+                params.batch,
+                &mut rng,
+            )),
             stop::Decision::Continue => grown.push(false),
         }
     };
@@ -568,4 +576,97 @@ impl Density {
         let v = self.values(x)?;
         Ok(v.iter().map(|p| p.ln()).sum::<f64>() / v.len().max(1) as f64)
     }
+}
+
+/// Grow every bond below its cap by one channel whose right part is the direction of steepest
+/// ascent of the log-likelihood among those orthogonal to the current right channels: the
+/// top right singular vector of the two-site gradient `M` at the bond, projected
+/// (`M (I - Q^T Q)`, `Q` the right-orthonormal rows of core `k + 1`; the centre is at core 0
+/// between sweeps). The left part starts at zero (the density is unchanged), as in
+/// [`super::grow`], whose random right part this replaces.
+fn grow_along_gradient(
+    feat: &Featurizer,
+    cores: &mut [Core],
+    caps: &[usize],
+    x: &[f64],
+    rows: &[usize],
+    batch: usize,
+    rng: &mut ChaCha8Rng,
+) -> bool {
+    let d = cores.len();
+    let mut dirs: Vec<Option<Vec<f64>>> = vec![None; d.saturating_sub(1)];
+    for k in 0..d.saturating_sub(1) {
+        if cores[k].r1 >= caps[k] {
+            continue;
+        }
+        let rows_m = cores[k].r0 * cores[k].n;
+        let (r1, cols_m) = (cores[k].r1, cores[k + 1].n * cores[k + 1].r1);
+        let view: &[Core] = cores;
+        let parts: Vec<Vec<f64>> = groups(rows, batch)
+            .par_iter()
+            .map(|grp| {
+                let mut ws = BatchWs::default();
+                let mut m = vec![0.0; rows_m * cols_m];
+                for b in grp.chunks(batch) {
+                    ws.load(feat, x, b);
+                    ws.bond_gradient_into(view, k, &mut m);
+                }
+                m
+            })
+            .collect();
+        let mut m = vec![0.0; rows_m * cols_m];
+        for pm in parts {
+            for (o, v) in m.iter_mut().zip(&pm) {
+                *o += v;
+            }
+        }
+        // Project the columns' space onto the complement of the rows of core k + 1.
+        let q = &cores[k + 1].data;
+        for p in 0..rows_m {
+            for a in 0..r1 {
+                let dotp: f64 = (0..cols_m).map(|c| m[p + rows_m * c] * q[a + r1 * c]).sum();
+                for c in 0..cols_m {
+                    m[p + rows_m * c] -= dotp * q[a + r1 * c];
+                }
+            }
+        }
+        // Power iteration for the top right singular vector of the projected M.
+        let mut v: Vec<f64> = (0..cols_m).map(|_| super::normal(rng)).collect();
+        let mut mv = vec![0.0; rows_m];
+        for _ in 0..60 {
+            for (p, o) in mv.iter_mut().enumerate() {
+                *o = (0..cols_m).map(|c| m[p + rows_m * c] * v[c]).sum();
+            }
+            for (c, o) in v.iter_mut().enumerate() {
+                *o = (0..rows_m).map(|p| m[p + rows_m * c] * mv[p]).sum();
+            }
+            normalize(&mut v);
+        }
+        if v.iter().all(|x| x.is_finite()) && v.iter().any(|&x| x != 0.0) {
+            dirs[k] = Some(v);
+        }
+    }
+    let mut grown = false;
+    for (k, dir) in dirs.into_iter().enumerate() {
+        let r = cores[k].r1;
+        if r >= caps[k] {
+            continue;
+        }
+        let scale = 1e-2 / (r as f64 + 1.0).sqrt();
+        match dir {
+            Some(v) => {
+                let len = (v.len() as f64).sqrt();
+                let mut it = v.into_iter();
+                super::local::grow_bond(cores, k, r + 1, &mut || {
+                    scale * len * it.next().unwrap_or(0.0)
+                });
+            }
+            None => super::local::grow_bond(cores, k, r + 1, &mut || scale * super::normal(rng)),
+        }
+        grown = true;
+    }
+    if grown {
+        orthogonalize_to_first(cores);
+    }
+    grown
 }

@@ -203,6 +203,58 @@ impl BatchWs {
         }
     }
 
+    /// `m += sum_s (L_s (x) phi_k(s)) (phi_{k+1}(s) (x) R_s)^T / F(s)` over the batch (after
+    /// [`BatchWs::load`]): the two-site gradient of `sum_s log F(s)^2` at bond `k`, up to the
+    /// factor 2, as an `r_{k-1} n_k x n_{k+1} r_{k+1}` column-major matrix (row `a + r_{k-1}
+    /// i`, column `j + n_{k+1} c`). Rows where `F` is zero are skipped.
+    pub(crate) fn bond_gradient_into(&mut self, cores: &[Core], k: usize, m: &mut [f64]) {
+        self.left_interfaces(cores, k);
+        self.right_interfaces(cores, k + 1);
+        let b = self.rows;
+        let (c0, c1) = (&cores[k], &cores[k + 1]);
+        let (rows_m, r1) = (c0.r0 * c0.n, c0.r1);
+        let (n1, r2) = (c1.n, c1.r1);
+        let cols_m = n1 * r2;
+        let (f0, f1) = (self.feat_off[k] * b, self.feat_off[k + 1] * b);
+        let mut a = vec![0.0; rows_m];
+        let mut bv = vec![0.0; cols_m];
+        let mut t = vec![0.0; r1];
+        for s in 0..b {
+            for i in 0..c0.n {
+                for q in 0..c0.r0 {
+                    a[q + c0.r0 * i] = self.left[q * b + s] * self.feat[f0 + i * b + s];
+                }
+            }
+            for c in 0..r2 {
+                for j in 0..n1 {
+                    bv[j + n1 * c] = self.feat[f1 + j * b + s] * self.right[c * b + s];
+                }
+            }
+            for (q, tq) in t.iter_mut().enumerate() {
+                let col = &c0.data[rows_m * q..rows_m * (q + 1)];
+                *tq = col.iter().zip(&a).map(|(g, x)| g * x).sum();
+            }
+            let f: f64 = (0..cols_m)
+                .map(|col| {
+                    let g = &c1.data[r1 * col..r1 * (col + 1)];
+                    bv[col] * g.iter().zip(&t).map(|(x, y)| x * y).sum::<f64>()
+                })
+                .sum();
+            if f == 0.0 || !f.is_finite() {
+                continue;
+            }
+            for (col, &bc) in bv.iter().enumerate() {
+                let w = bc / f;
+                if w == 0.0 {
+                    continue;
+                }
+                for (o, x) in m[col * rows_m..(col + 1) * rows_m].iter_mut().zip(&a) {
+                    *o += x * w;
+                }
+            }
+        }
+    }
+
     /// The design block of core `k` into `self.a` (`B x P`, column-major).
     pub(crate) fn design(&mut self, cores: &[Core], k: usize) {
         self.left_interfaces(cores, k);

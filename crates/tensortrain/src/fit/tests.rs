@@ -649,3 +649,93 @@ fn the_density_design_cache_changes_no_byte_of_the_fit() {
     let (va, vb) = (a.eval_points(pts).unwrap(), b.eval_points(pts).unwrap());
     assert!(va.iter().zip(&vb).all(|(u, v)| u.to_bits() == v.to_bits()));
 }
+
+#[test]
+fn the_bond_gradient_is_the_brute_force_sum() {
+    // M[(a, i), (j, c)] = sum_s L_a(s) phi_{k,i}(s) phi_{k+1,j}(s) R_c(s) / F(s) at both bonds
+    // of a random 3-D TT (ranks 1, 2, 3, 1), against explicit contractions point by point.
+    use super::local::{BatchWs, Featurizer};
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, 0.0, 1.0, 3).unwrap();
+        3
+    ])
+    .unwrap();
+    let ranks = [1, 2, 3, 1];
+    let cores: Vec<Core> = (0..3)
+        .map(|k| {
+            let mut c = Core::zeros(ranks[k], 3, ranks[k + 1]);
+            c.data.iter_mut().for_each(|v| *v = rng.random_range(0.5..1.5));
+            c
+        })
+        .collect();
+    let n = 40;
+    let x: Vec<f64> = (0..3 * n).map(|_| rng.random::<f64>()).collect();
+    let rows: Vec<usize> = (0..n).collect();
+    let feat = Featurizer::new(&dom, vec![None; 3]);
+    let phi = |k: usize, s: usize| {
+        let (mut out, mut tmp) = (vec![0.0; 3], vec![0.0; 3]);
+        feat.eval(k, x[3 * s + k], &mut out, &mut tmp);
+        out
+    };
+    // Row vector times core k at the point's features: the next left interface.
+    let step = |l: &[f64], k: usize, s: usize| -> Vec<f64> {
+        let c = &cores[k];
+        let f = phi(k, s);
+        (0..c.r1)
+            .map(|b| {
+                let mut t = 0.0;
+                for i in 0..c.n {
+                    for a in 0..c.r0 {
+                        t += l[a] * f[i] * c.data[a + c.r0 * (i + c.n * b)];
+                    }
+                }
+                t
+            })
+            .collect()
+    };
+    for k in 0..2 {
+        let mut ws = BatchWs::default();
+        ws.load(&feat, &x, &rows);
+        let (r0, r2) = (ranks[k], ranks[k + 2]);
+        let (rows_m, cols_m) = (r0 * 3, 3 * r2);
+        let mut m = vec![0.0; rows_m * cols_m];
+        ws.bond_gradient_into(&cores, k, &mut m);
+        let mut want = vec![0.0; rows_m * cols_m];
+        for s in 0..n {
+            let mut l = vec![1.0];
+            for j in 0..k {
+                l = step(&l, j, s);
+            }
+            let mut full = l.clone();
+            for j in k..3 {
+                full = step(&full, j, s);
+            }
+            let f = full[0];
+            // Right interface of core k + 1 (ones at the last core).
+            let r: Vec<f64> = if k + 2 < 3 {
+                let c = &cores[2];
+                let p = phi(2, s);
+                (0..c.r0)
+                    .map(|a| (0..c.n).map(|i| c.data[a + c.r0 * i] * p[i]).sum())
+                    .collect()
+            } else {
+                vec![1.0]
+            };
+            let (pk, pk1) = (phi(k, s), phi(k + 1, s));
+            for a in 0..r0 {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        for c in 0..r2 {
+                            want[a + r0 * i + rows_m * (j + 3 * c)] +=
+                                l[a] * pk[i] * pk1[j] * r[c] / f;
+                        }
+                    }
+                }
+            }
+        }
+        for (g, w) in m.iter().zip(&want) {
+            assert!((g - w).abs() <= 1e-12 * w.abs().max(1.0), "bond {k}: {g} vs {w}");
+        }
+    }
+}
