@@ -665,7 +665,9 @@ fn the_bond_gradient_is_the_brute_force_sum() {
     let cores: Vec<Core> = (0..3)
         .map(|k| {
             let mut c = Core::zeros(ranks[k], 3, ranks[k + 1]);
-            c.data.iter_mut().for_each(|v| *v = rng.random_range(0.5..1.5));
+            c.data
+                .iter_mut()
+                .for_each(|v| *v = rng.random_range(0.5..1.5));
             c
         })
         .collect();
@@ -735,7 +737,10 @@ fn the_bond_gradient_is_the_brute_force_sum() {
             }
         }
         for (g, w) in m.iter().zip(&want) {
-            assert!((g - w).abs() <= 1e-12 * w.abs().max(1.0), "bond {k}: {g} vs {w}");
+            assert!(
+                (g - w).abs() <= 1e-12 * w.abs().max(1.0),
+                "bond {k}: {g} vs {w}"
+            );
         }
     }
 }
