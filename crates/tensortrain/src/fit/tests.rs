@@ -651,6 +651,7 @@ fn the_density_design_cache_changes_no_byte_of_the_fit() {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn the_bond_gradient_is_the_brute_force_sum() {
     // M[(a, i), (j, c)] = sum_s L_a(s) phi_{k,i}(s) phi_{k+1,j}(s) R_c(s) / F(s) at both bonds
     // of a random 3-D TT (ranks 1, 2, 3, 1), against explicit contractions point by point.
