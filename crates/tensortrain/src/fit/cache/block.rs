@@ -15,6 +15,9 @@ pub(super) struct Block {
     /// interfaces).
     pub(super) inorm: Vec<Vec<f64>>,
     pub(super) values: Vec<f64>,
+    /// `A dir` at the rows for the last CG direction (training blocks), until its step
+    /// length is applied to `values` ([`super::Cache`]'s `deferred`).
+    pub(super) step: Vec<f64>,
     pub(super) feats: Vec<Vec<f64>>,
     /// `|phi_k(x_s)|^2` per axis and row.
     pub(super) fnorm: Vec<Vec<f64>>,
@@ -82,6 +85,13 @@ impl Block {
                 v
             })
             .collect();
+    }
+
+    /// `values += alpha step` (a deferred CG step; see [`Block::step`]).
+    pub(super) fn apply_step(&mut self, alpha: f64) {
+        for (v, s) in self.values.iter_mut().zip(&self.step) {
+            *v += alpha * s;
+        }
     }
 
     /// Recompute `inorm[j]` from the (just written) interface of bond `j`, `w` wide.

@@ -30,6 +30,9 @@ impl Cache<'_> {
             } => self.solve_cg(cores, k, ridge, max_iters, reduction),
             _ => {
                 self.pending = None;
+                debug_assert!(self.deferred.is_none(), "a CG step left unapplied");
+                self.values_current = false;
+                self.deferred = None;
                 self.solve_normal(cores, k, ridge).map(|()| 0)
             }
         }
@@ -87,36 +90,61 @@ impl Cache<'_> {
         Ok(())
     }
 
-    /// `(A^T A) dir` (transposed, `r1 x r0 n`) over the training rows.
-    fn normal_product(&self, cores: &[Core], k: usize, dir: &[f64]) -> Vec<f64> {
+    /// `(A^T A) dir` (transposed, `r1 x r0 n`) over the training rows; each training block
+    /// first adds the deferred step to its values, then keeps `A dir` as its `step`.
+    fn normal_product(&mut self, cores: &[Core], k: usize, dir: &[f64]) -> Vec<f64> {
         let d = cores.len();
         let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
-        let r0n = r0 * n;
-        self.reduce_train(r0n * r1, |blk, ws, acc| {
-            let b = blk.len();
-            forward(blk, k, dir, [r0, n, r1], &mut ws.t);
-            let right = blk.right(k, d, r1);
-            let ad = grow(&mut ws.w, b);
-            contract_right(&ws.t, right, b, r1, ad);
-            adjoint_into(blk, k, [r0, n, r1], right, &ws.w, &mut ws.t, acc);
-        })
+        let len = r0 * n * r1;
+        let deferred = self.deferred.take();
+        let tb = self.train_blocks;
+        let parts: Vec<Vec<f64>> = self.blocks[..tb]
+            .par_chunks_mut(GROUP)
+            .map(|grp| {
+                let mut acc = vec![0.0; len];
+                with_scratch(|ws| {
+                    for blk in grp {
+                        if let Some(alpha) = deferred {
+                            blk.apply_step(alpha);
+                        }
+                        let b = blk.len();
+                        forward(blk, k, dir, [r0, n, r1], &mut ws.t);
+                        let mut ad = std::mem::take(&mut blk.step);
+                        let right = blk.right(k, d, r1);
+                        contract_right(&ws.t, right, b, r1, grow(&mut ad, b));
+                        adjoint_into(blk, k, [r0, n, r1], right, &ad, &mut ws.t, &mut acc);
+                        blk.step = ad;
+                    }
+                });
+                acc
+            })
+            .collect();
+        sum_in_order(parts, len)
     }
 
-    /// `|A dir|^2` over the training rows.
-    fn curvature(&self, cores: &[Core], k: usize, dir: &[f64]) -> f64 {
+    /// `|A dir|^2` over the training rows; each training block first adds the deferred step
+    /// to its values, then keeps `A dir` as its `step`.
+    fn curvature(&mut self, cores: &[Core], k: usize, dir: &[f64]) -> f64 {
         let d = cores.len();
         let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
-        let parts: Vec<Vec<f64>> = self.blocks[..self.train_blocks]
-            .par_chunks(GROUP)
+        let deferred = self.deferred.take();
+        let tb = self.train_blocks;
+        let parts: Vec<Vec<f64>> = self.blocks[..tb]
+            .par_chunks_mut(GROUP)
             .map(|grp| {
                 with_scratch(|ws| {
                     let mut sq = 0.0;
                     for blk in grp {
+                        if let Some(alpha) = deferred {
+                            blk.apply_step(alpha);
+                        }
                         let b = blk.len();
                         forward(blk, k, dir, [r0, n, r1], &mut ws.t);
-                        let ad = grow(&mut ws.w, b);
-                        contract_right(&ws.t, blk.right(k, d, r1), b, r1, ad);
-                        sq += ad.iter().map(|v| v * v).sum::<f64>();
+                        let mut ad = std::mem::take(&mut blk.step);
+                        let right = blk.right(k, d, r1);
+                        contract_right(&ws.t, right, b, r1, grow(&mut ad, b));
+                        sq += ad[..b].iter().map(|v| v * v).sum::<f64>();
+                        blk.step = ad;
                     }
                     vec![sq]
                 })
@@ -183,6 +211,8 @@ impl Cache<'_> {
             for (x, dv) in xk.iter_mut().zip(&dir) {
                 *x += alpha * dv;
             }
+            // The values follow the core: `alpha A dir`, added by the next pass.
+            self.deferred = Some(alpha);
             iters += 1;
             let Some(q) = q else { break };
             for (r, qv) in res.iter_mut().zip(&q) {

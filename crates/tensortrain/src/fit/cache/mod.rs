@@ -99,6 +99,13 @@ pub(crate) struct Cache<'a> {
     /// interface is rewritten. Each interface serves two local problems (its bond's cores),
     /// so its Gram matrix is summed once instead of twice (the same bytes either way).
     grams: Vec<Option<Vec<f64>>>,
+    /// Whether the training blocks' values are those of the current cores once `deferred`
+    /// is applied: true after a CG solve (which adds `alpha A dir` as it goes), a push or a
+    /// refresh; false after an exact solve (the next push recomputes them).
+    values_current: bool,
+    /// A CG step length whose `alpha A dir` (each training block's `step`) is still to be
+    /// added to the values, by the next pass over the blocks.
+    deferred: Option<f64>,
 }
 
 /// Bytes of the cache for `rows` rows: the interfaces of the bonds (ranks `bonds`), the
@@ -106,8 +113,8 @@ pub(crate) struct Cache<'a> {
 pub(crate) fn cache_bytes(rows: usize, bonds: &[usize], modes: &[usize]) -> usize {
     let rmax = bonds.iter().copied().max().unwrap_or(1);
     let nmax = modes.iter().copied().max().unwrap_or(1);
-    // Interfaces and their row norms, features and theirs, y, values, row index.
-    let per_row = bonds.iter().sum::<usize>() + modes.iter().sum::<usize>() + 2 * modes.len() + 4;
+    // Interfaces and their row norms, features and theirs, y, values, the CG step, row index.
+    let per_row = bonds.iter().sum::<usize>() + modes.iter().sum::<usize>() + 2 * modes.len() + 5;
     let scratch = BLOCK * (rmax * nmax * (rmax + 1) + 6 * rmax) * rayon::current_num_threads();
     rows.saturating_mul(per_row)
         .saturating_add(scratch)
@@ -158,6 +165,7 @@ impl<'a> Cache<'a> {
                     iface: Vec::new(),
                     inorm: Vec::new(),
                     values: vec![0.0; c.len()],
+                    step: Vec::new(),
                     feats: Vec::new(),
                     fnorm: Vec::new(),
                 })
@@ -174,6 +182,8 @@ impl<'a> Cache<'a> {
             fphi: Vec::new(),
             pending: None,
             grams: Vec::new(),
+            values_current: true,
+            deferred: None,
         };
         cache.rebuild(cores);
         cache.fphi = (0..cores.len())
@@ -233,6 +243,8 @@ impl<'a> Cache<'a> {
         });
         self.pending = None;
         self.grams = vec![None; d.saturating_sub(1)];
+        self.values_current = true;
+        self.deferred = None;
     }
 
     /// Recompute the values at every row from the centre core `k` (exact; training and
@@ -244,6 +256,8 @@ impl<'a> Cache<'a> {
             with_scratch(|ws| values_block(blk, ws, c, k, d));
         });
         self.pending = None;
+        self.values_current = true;
+        self.deferred = None;
     }
 
     /// After `move_right(cores, k)` with the factor `rfac` it returned (`m x r1_old`, the
@@ -257,15 +271,23 @@ impl<'a> Cache<'a> {
         let r1old = rfac.len() / m;
         let next = &cores[k + 1];
         self.grams[k] = None;
-        self.push_pass(k + 1, d, [m, next.n, next.r1], stats, |blk, ws| {
-            let b = blk.len();
-            forward(blk, k, &q.data, [r0, n, m], &mut ws.t);
-            // V = R_k rfac^T: the old core's value at row s is newL_s . V_s.
-            times_transpose(&blk.iface[k], b, r1old, rfac, m, &mut ws.v);
-            contract_right(&ws.t, Some(&ws.v[..b * m]), b, m, &mut blk.values);
-            std::mem::swap(&mut blk.iface[k], &mut ws.t);
-            blk.refresh_norm(k, m);
-        });
+        self.push_pass(
+            k + 1,
+            d,
+            [m, next.n, next.r1],
+            stats,
+            |blk, ws, recompute| {
+                let b = blk.len();
+                forward(blk, k, &q.data, [r0, n, m], &mut ws.t);
+                if recompute {
+                    // V = R_k rfac^T: the old core's value at row s is newL_s . V_s.
+                    times_transpose(&blk.iface[k], b, r1old, rfac, m, &mut ws.v);
+                    contract_right(&ws.t, Some(&ws.v[..b * m]), b, m, &mut blk.values);
+                }
+                std::mem::swap(&mut blk.iface[k], &mut ws.t);
+                blk.refresh_norm(k, m);
+            },
+        );
     }
 
     /// After `move_left(cores, k)` with the factor `rfac` it returned (`m x r0_old`, the
@@ -279,24 +301,38 @@ impl<'a> Cache<'a> {
         let r0old = rfac.len() / m;
         let prev = &cores[k - 1];
         self.grams[k - 1] = None;
-        self.push_pass(k - 1, d, [prev.r0, prev.n, m], stats, |blk, ws| {
-            let b = blk.len();
-            right_interface(blk, q, k, d, &mut ws.out);
-            // V = L_{k-1} rfac^T: the old core's value at row s is V_s . newR_s.
-            times_transpose(&blk.iface[k - 1], b, r0old, rfac, m, &mut ws.v);
-            contract_right(&ws.out, Some(&ws.v[..b * m]), b, m, &mut blk.values);
-            std::mem::swap(&mut blk.iface[k - 1], &mut ws.out);
-            blk.refresh_norm(k - 1, m);
-        });
+        self.push_pass(
+            k - 1,
+            d,
+            [prev.r0, prev.n, m],
+            stats,
+            |blk, ws, recompute| {
+                let b = blk.len();
+                right_interface(blk, q, k, d, &mut ws.out);
+                if recompute {
+                    // V = L_{k-1} rfac^T: the old core's value at row s is V_s . newR_s.
+                    times_transpose(&blk.iface[k - 1], b, r0old, rfac, m, &mut ws.v);
+                    contract_right(&ws.out, Some(&ws.v[..b * m]), b, m, &mut blk.values);
+                }
+                std::mem::swap(&mut blk.iface[k - 1], &mut ws.out);
+                blk.refresh_norm(k - 1, m);
+            },
+        );
     }
 
     /// One pass of a push over every block: `update` rewrites the block's moved interface
-    /// and values, then, when `stats`, the training blocks add the statistics of the new
-    /// centre (ranks and mode `dims`) in the same pass; they become [`Cache::pending`].
+    /// and, when told to, recomputes its values (training blocks after an exact solve; after
+    /// a CG solve their values are brought up to date by the deferred step instead, and the
+    /// validation blocks' values wait for [`Cache::refresh_values`] at the end of the sweep);
+    /// then, when `stats`, the training blocks add the statistics of the new centre (ranks
+    /// and mode `dims`) in the same pass; they become [`Cache::pending`].
     fn push_pass<F>(&mut self, centre: usize, d: usize, dims: [usize; 3], stats: bool, update: F)
     where
-        F: Fn(&mut Block, &mut Scratch) + Sync,
+        F: Fn(&mut Block, &mut Scratch, bool) + Sync,
     {
+        let recompute = !self.values_current;
+        let deferred = self.deferred.take();
+        self.values_current = true;
         let [r0, n, r1] = dims;
         let len = if stats {
             stats_len(r0, r1, r0 * n * r1)
@@ -313,8 +349,14 @@ impl<'a> Cache<'a> {
                 let mut acc = vec![0.0; len];
                 with_scratch(|ws| {
                     for (i, blk) in grp.iter_mut().enumerate() {
-                        update(blk, ws);
-                        if stats && g * GROUP + i < tb {
+                        let train = g * GROUP + i < tb;
+                        update(blk, ws, recompute && train);
+                        if train {
+                            if let Some(alpha) = deferred {
+                                blk.apply_step(alpha);
+                            }
+                        }
+                        if stats && train {
                             stats_block(blk, ws, centre, d, r0, n, r1, &mut acc, skip);
                         }
                     }
