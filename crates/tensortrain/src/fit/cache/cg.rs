@@ -13,9 +13,10 @@ use rayon::prelude::*;
 
 impl Cache<'_> {
     /// Solve the local problem of centre `k` with `solver` (already picked for its size),
-    /// writing the new core into `cores[k]`. The values are left as they were: the next
-    /// push (or [`Cache::refresh_values`]) recomputes them. Returns the CG iterations (0
-    /// for the exact solve).
+    /// writing the new core into `cores[k]`. CG carries the training rows' values along (its
+    /// last step is added by the next pass); after the exact solve the next push (or
+    /// [`Cache::refresh_values`]) recomputes them. Returns the CG iterations (0 for the exact
+    /// solve).
     pub(crate) fn solve(
         &mut self,
         cores: &mut [Core],

@@ -20,8 +20,11 @@
 //! - `iface[j]` (`B x r_j`) for every bond `j` (between cores `j` and `j + 1`): the *left*
 //!   interface (cores `0..=j` at the block's points) when `j` is left of the centre core `k`
 //!   (`j < k`), the *right* interface (cores `j + 1..d`) when `j >= k`;
-//! - `values` (`B`): the model at the block's rows, recomputed exactly by every push (below)
-//!   and at the end of every sweep; the solves leave them stale;
+//! - `values` (`B`): the model at the block's rows, recomputed exactly at the end of every
+//!   sweep; between, the training rows' values follow the cores (below), the validation
+//!   rows' wait for that refresh;
+//! - `step` (`B`, training blocks): `A dir` of the last CG direction, whose step is added to
+//!   `values` by the next pass;
 //! - `feats[j]` (`B x n_j`): the features of every axis, computed once.
 //!
 //! Scratch lives per worker thread (`block::Scratch`, reused across passes). With the core
@@ -36,8 +39,10 @@
 //!
 //! # Passes per local problem
 //! Moving the centre from `k` to `k + 1` (`G_k = Q rfac`) updates the interface of bond `k`
-//! (`kr Q`, one product) and gives the exact values for free (`newL_s . (R_s rfac^T)`); the
-//! same pass then computes, block by block while the rows are in cache, everything the CG
+//! (`kr Q`, one product). The training rows' values are already those of the moved cores: a
+//! CG solve adds `alpha A dir` for each of its steps (the `A dir` it computes for the step
+//! length, kept per row, added by the next pass); only after an exact solve does the push
+//! recompute them (`newL_s . (R_s rfac^T)`, `2 B r^2` flops). The same pass then computes, block by block while the rows are in cache, everything the CG
 //! solve of the new centre starts from: `F_L`, `F_R`, the trace of `A^T A` and the gradient
 //! `A^T (y - values)` (one more product). A CG iteration then costs one pass with two
 //! products (`(A^T A) dir`), except the last allowed one, which needs only the step length
@@ -262,8 +267,8 @@ impl<'a> Cache<'a> {
 
     /// After `move_right(cores, k)` with the factor `rfac` it returned (`m x r1_old`, the
     /// core was `Q rfac`): the left interface of bond `k` from the new (left-orthogonal)
-    /// core `k`, the values (exact, from `Q rfac` and the old right interface of bond `k`),
-    /// and, when `stats`, the statistics of the new centre `k + 1` in the same pass.
+    /// core `k`, the training rows' values (after an exact solve: from `Q rfac` and the old
+    /// right interface of bond `k`; after a CG solve: its deferred step), and, when `stats`, the statistics of the new centre `k + 1` in the same pass.
     pub(crate) fn push_left(&mut self, cores: &[Core], k: usize, rfac: &[f64], stats: bool) {
         let d = cores.len();
         let q = &cores[k];
@@ -292,8 +297,9 @@ impl<'a> Cache<'a> {
 
     /// After `move_left(cores, k)` with the factor `rfac` it returned (`m x r0_old`, the
     /// core's right unfolding was `rfac^T Q^T`): the right interface of bond `k - 1` from the
-    /// new (right-orthogonal) core `k`, the values (exact, from the old left interface of
-    /// bond `k - 1`), and, when `stats`, the statistics of the new centre `k - 1`.
+    /// new (right-orthogonal) core `k`, the training rows' values (after an exact solve: from
+    /// the old left interface of bond `k - 1`; after a CG solve: its deferred step), and, when
+    /// `stats`, the statistics of the new centre `k - 1`.
     pub(crate) fn push_right(&mut self, cores: &[Core], k: usize, rfac: &[f64], stats: bool) {
         let d = cores.len();
         let q = &cores[k];
