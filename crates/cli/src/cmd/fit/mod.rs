@@ -77,6 +77,8 @@ pub struct FitArgs {
     /// Local least-squares solver of the regression: auto (exact normal equations for
     /// local problems of up to 128 weights, conjugate gradients above), normal, or
     /// cg or cg:ITERS (preconditioned conjugate gradients, at most ITERS per local problem).
+    /// On large data cg:1 and cg:2 are the fastest per sweep and to a given accuracy (10^6
+    /// samples, rank 10, 10-D: 0.5-0.8 s per cg:1 sweep on 2 cores; docs/PERFORMANCE.md).
     #[arg(long, default_value = "auto")]
     pub solver: String,
     /// Also plot the learning curves (training and validation score by sweep) and the model:
