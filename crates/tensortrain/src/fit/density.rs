@@ -415,48 +415,34 @@ pub(crate) fn fit_density_with(
     let mut history = Vec::new();
     let (mut losses, mut grown) = (Vec::new(), Vec::new());
     let mut best: Option<(f64, f64, Vec<Core>)> = None;
+    // One ascent on core `k` (the centre).
+    let step = |cores: &mut [Core], k: usize| {
+        ascend(
+            &feat,
+            cores,
+            k,
+            x,
+            &train,
+            params,
+            smooth.as_ref(),
+            allow_cache,
+        );
+    };
     let stop = loop {
         for k in 0..d {
-            ascend(
-                &feat,
-                &mut cores,
-                k,
-                x,
-                &train,
-                params,
-                smooth.as_ref(),
-                allow_cache,
-            );
+            step(&mut cores, k);
             if k + 1 < d {
                 move_right(&mut cores, k);
             }
         }
         for k in (1..d).rev() {
             if k + 1 < d {
-                ascend(
-                    &feat,
-                    &mut cores,
-                    k,
-                    x,
-                    &train,
-                    params,
-                    smooth.as_ref(),
-                    allow_cache,
-                );
+                step(&mut cores, k);
             }
             move_left(&mut cores, k);
         }
         if d > 1 {
-            ascend(
-                &feat,
-                &mut cores,
-                0,
-                x,
-                &train,
-                params,
-                smooth.as_ref(),
-                allow_cache,
-            );
+            step(&mut cores, 0);
         }
         let tr = loglik(&feat, &cores, x, &train, params.batch);
         let va = if val.is_empty() {

@@ -91,12 +91,14 @@ impl Cache<'_> {
         Ok(())
     }
 
-    /// `(A^T A) dir` (transposed, `r1 x r0 n`) over the training rows; each training block
-    /// first adds the deferred step to its values, then keeps `A dir` as its `step`.
-    fn normal_product(&mut self, cores: &[Core], k: usize, dir: &[f64]) -> Vec<f64> {
+    /// One pass over the training blocks for the CG direction `dir`: each block adds the
+    /// deferred step to its values, keeps `A dir` as its `step`, and adds either
+    /// `A^T (A dir)` (`adjoint`; the sum is `(A^T A) dir` transposed, `r1 x r0 n`) or
+    /// `|A dir|^2` (a vector of one).
+    fn direction_pass(&mut self, cores: &[Core], k: usize, dir: &[f64], adjoint: bool) -> Vec<f64> {
         let d = cores.len();
         let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
-        let len = r0 * n * r1;
+        let len = if adjoint { r0 * n * r1 } else { 1 };
         let deferred = self.deferred.take();
         let tb = self.train_blocks;
         let parts: Vec<Vec<f64>> = self.blocks[..tb]
@@ -113,7 +115,11 @@ impl Cache<'_> {
                         let mut ad = std::mem::take(&mut blk.step);
                         let right = blk.right(k, d, r1);
                         contract_right(&ws.t, right, b, r1, grow(&mut ad, b));
-                        adjoint_into(blk, k, [r0, n, r1], right, &ad, &mut ws.t, &mut acc);
+                        if adjoint {
+                            adjoint_into(blk, k, [r0, n, r1], right, &ad, &mut ws.t, &mut acc);
+                        } else {
+                            acc[0] += ad[..b].iter().map(|v| v * v).sum::<f64>();
+                        }
                         blk.step = ad;
                     }
                 });
@@ -121,37 +127,6 @@ impl Cache<'_> {
             })
             .collect();
         sum_in_order(parts, len)
-    }
-
-    /// `|A dir|^2` over the training rows; each training block first adds the deferred step
-    /// to its values, then keeps `A dir` as its `step`.
-    fn curvature(&mut self, cores: &[Core], k: usize, dir: &[f64]) -> f64 {
-        let d = cores.len();
-        let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
-        let deferred = self.deferred.take();
-        let tb = self.train_blocks;
-        let parts: Vec<Vec<f64>> = self.blocks[..tb]
-            .par_chunks_mut(GROUP)
-            .map(|grp| {
-                with_scratch(|ws| {
-                    let mut sq = 0.0;
-                    for blk in grp {
-                        if let Some(alpha) = deferred {
-                            blk.apply_step(alpha);
-                        }
-                        let b = blk.len();
-                        forward(blk, k, dir, [r0, n, r1], &mut ws.t);
-                        let mut ad = std::mem::take(&mut blk.step);
-                        let right = blk.right(k, d, r1);
-                        contract_right(&ws.t, right, b, r1, grow(&mut ad, b));
-                        sq += ad[..b].iter().map(|v| v * v).sum::<f64>();
-                        blk.step = ad;
-                    }
-                    vec![sq]
-                })
-            })
-            .collect();
-        sum_in_order(parts, 1)[0]
     }
 
     fn solve_cg(
@@ -197,9 +172,13 @@ impl Cache<'_> {
             // earlier steps need `(A^T A) dir` itself for the next residual (two).
             let last = iters + 1 == max_iters;
             let (pq, q) = if last {
-                (self.curvature(cores, k, &dir) + lambda * dd, None)
+                (
+                    self.direction_pass(cores, k, &dir, false)[0] + lambda * dd,
+                    None,
+                )
             } else {
-                let mut q = super::kron::untranspose(&self.normal_product(cores, k, &dir), r1, r0n);
+                let mut q =
+                    super::kron::untranspose(&self.direction_pass(cores, k, &dir, true), r1, r0n);
                 for (qv, dv) in q.iter_mut().zip(&dir) {
                     *qv += lambda * dv;
                 }

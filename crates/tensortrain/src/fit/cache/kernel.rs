@@ -55,16 +55,21 @@ impl Path {
         })
     }
 
+    /// Whether this CPU runs the path (no allocation: checked on every product).
+    pub(crate) fn is_available(self) -> bool {
+        match self {
+            Path::Portable => true,
+            Path::Avx2 => EvalKernel::Avx2Fma.is_available(),
+            Path::Avx512 => EvalKernel::Avx2Fma.is_available() && avx512_available(),
+        }
+    }
+
     /// Every path this CPU runs, slowest first.
     pub(crate) fn all() -> Vec<Path> {
-        let mut v = vec![Path::Portable];
-        if EvalKernel::Avx2Fma.is_available() {
-            v.push(Path::Avx2);
-            if avx512_available() {
-                v.push(Path::Avx512);
-            }
-        }
-        v
+        [Path::Portable, Path::Avx2, Path::Avx512]
+            .into_iter()
+            .filter(|p| p.is_available())
+            .collect()
     }
 }
 
@@ -113,10 +118,7 @@ impl KrProduct<'_> {
         }
         let last = (self.np - 1) * sp + (self.nq - 1) * sq + (self.no - 1) * so;
         assert!(last < self.w.len(), "weights too short for the strides");
-        assert!(
-            Path::all().contains(&path),
-            "{path:?} is not available on this CPU"
-        );
+        assert!(path.is_available(), "{path:?} is not available on this CPU");
         match path {
             #[cfg(target_arch = "x86_64")]
             Path::Avx2 => {
@@ -163,129 +165,7 @@ impl KrProduct<'_> {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
-    use super::KrProduct;
-    use std::arch::x86_64::*;
-
-    /// Outputs per register tile (twice 6 accumulators for eight rows, two registers for
-    /// `U V`, one for `U`, one for the weight).
-    const TILE: usize = 6;
-
-    /// # Safety
-    /// AVX2 and FMA must be available; the operands must satisfy the asserts of
-    /// [`KrProduct::run`].
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn run(k: &KrProduct<'_>, out: &mut [f64]) {
-        // Balanced tiles of at most TILE outputs (10 outputs: two of 5, not 6 + 4).
-        let width = k.no.div_ceil(k.no.div_ceil(TILE));
-        let mut o0 = 0;
-        while o0 < k.no {
-            let width = (k.no - o0).min(width);
-            // SAFETY: forwarded from this function's contract; `o0 + width <= no`.
-            unsafe {
-                match width {
-                    6 => tile::<6>(k, out, o0),
-                    5 => tile::<5>(k, out, o0),
-                    4 => tile::<4>(k, out, o0),
-                    3 => tile::<3>(k, out, o0),
-                    2 => tile::<2>(k, out, o0),
-                    _ => tile::<1>(k, out, o0),
-                }
-            }
-            o0 += width;
-        }
-    }
-
-    /// Outputs `o0..o0 + T` of every row: four rows per step in registers, then the last
-    /// `B mod 4` rows one at a time with the same fused operations.
-    ///
-    /// # Safety
-    /// As [`run`], and `o0 + T <= no`.
-    #[allow(clippy::needless_range_loop)]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn tile<const T: usize>(k: &KrProduct<'_>, out: &mut [f64], o0: usize) {
-        let b = k.rows;
-        let [sp, sq, so] = k.strides;
-        let (vp, wp, op) = (k.v.as_ptr(), k.w.as_ptr(), out.as_mut_ptr());
-        let full = b / 4 * 4;
-        // SAFETY: rows `s..s + 4 <= B` of columns `p < np`, `q < nq` of U and V, weights at
-        // `p sp + q sq + (o0 + o) so <= last < w.len()`, outputs `(o0 + o) B + s + 4 <= no B`
-        // (the asserts of `KrProduct::run`).
-        unsafe {
-            let mut s = 0;
-            // Eight rows per step: each broadcast weight serves two registers.
-            while s + 8 <= full {
-                let mut lo = [_mm256_setzero_pd(); T];
-                let mut hi = [_mm256_setzero_pd(); T];
-                for p in 0..k.np {
-                    let (u0, u1) = match k.u {
-                        Some(u) => (
-                            _mm256_loadu_pd(u.as_ptr().add(s + b * p)),
-                            _mm256_loadu_pd(u.as_ptr().add(s + 4 + b * p)),
-                        ),
-                        None => (_mm256_set1_pd(1.0), _mm256_set1_pd(1.0)),
-                    };
-                    for q in 0..k.nq {
-                        let x0 = _mm256_mul_pd(u0, _mm256_loadu_pd(vp.add(s + b * q)));
-                        let x1 = _mm256_mul_pd(u1, _mm256_loadu_pd(vp.add(s + 4 + b * q)));
-                        let wb = wp.add(p * sp + q * sq + o0 * so);
-                        for o in 0..T {
-                            let w = _mm256_broadcast_sd(&*wb.add(o * so));
-                            lo[o] = _mm256_fmadd_pd(x0, w, lo[o]);
-                            hi[o] = _mm256_fmadd_pd(x1, w, hi[o]);
-                        }
-                    }
-                }
-                for o in 0..T {
-                    _mm256_storeu_pd(op.add(s + b * (o0 + o)), lo[o]);
-                    _mm256_storeu_pd(op.add(s + 4 + b * (o0 + o)), hi[o]);
-                }
-                s += 8;
-            }
-            while s < full {
-                let mut acc = [_mm256_setzero_pd(); T];
-                for p in 0..k.np {
-                    let u = match k.u {
-                        Some(u) => _mm256_loadu_pd(u.as_ptr().add(s + b * p)),
-                        None => _mm256_set1_pd(1.0),
-                    };
-                    for q in 0..k.nq {
-                        let x = _mm256_mul_pd(u, _mm256_loadu_pd(vp.add(s + b * q)));
-                        let wb = wp.add(p * sp + q * sq + o0 * so);
-                        for o in 0..T {
-                            let w = _mm256_broadcast_sd(&*wb.add(o * so));
-                            acc[o] = _mm256_fmadd_pd(x, w, acc[o]);
-                        }
-                    }
-                }
-                for o in 0..T {
-                    _mm256_storeu_pd(op.add(s + b * (o0 + o)), acc[o]);
-                }
-                s += 4;
-            }
-            while s < b {
-                let mut acc = [0.0f64; T];
-                for p in 0..k.np {
-                    let u = match k.u {
-                        Some(u) => *u.get_unchecked(s + b * p),
-                        None => 1.0,
-                    };
-                    for q in 0..k.nq {
-                        let x = u * *vp.add(s + b * q);
-                        let wb = wp.add(p * sp + q * sq + o0 * so);
-                        for o in 0..T {
-                            acc[o] = x.mul_add(*wb.add(o * so), acc[o]);
-                        }
-                    }
-                }
-                for o in 0..T {
-                    *op.add(s + b * (o0 + o)) = acc[o];
-                }
-                s += 1;
-            }
-        }
-    }
-}
+mod avx2;
 
 /// The columns of `K` in [`atb_add`]: `K[s, p + np q] = U[s, p] V[s, q]` (the Khatri-Rao
 /// block, never stored), or `K = V` without `U` (`np = 1`).
@@ -334,10 +214,7 @@ pub(super) fn atb_add_on(
     let nk = k.np * k.nq;
     assert!(x.len() >= b * m && k.v.len() >= b * k.nq && out.len() >= m * nk);
     assert!(k.u.map_or(k.np == 1, |u| u.len() >= b * k.np));
-    assert!(
-        Path::all().contains(&path),
-        "{path:?} is not available on this CPU"
-    );
+    assert!(path.is_available(), "{path:?} is not available on this CPU");
     match path {
         #[cfg(target_arch = "x86_64")]
         Path::Avx2 => {
@@ -388,6 +265,32 @@ fn atb_portable(b: usize, x: &[f64], m: usize, k: KrCols<'_>, out: &mut [f64], u
     }
 }
 
+/// The register tiles `[i0, mi, j0, nj]` (at most `tile = [MI, NJ]`) of an `m x nk` output
+/// of [`atb_add`], columns outer; with `upper`, the tiles strictly below the diagonal are
+/// skipped.
+#[cfg(target_arch = "x86_64")]
+fn for_tiles(
+    m: usize,
+    nk: usize,
+    upper: bool,
+    [mi_max, nj_max]: [usize; 2],
+    mut f: impl FnMut([usize; 4]),
+) {
+    let mut j0 = 0;
+    while j0 < nk {
+        let nj = (nk - j0).min(nj_max);
+        // With `upper`, rows past the tile's last column are below the diagonal.
+        let rows = if upper { m.min(j0 + nj) } else { m };
+        let mut i0 = 0;
+        while i0 < rows {
+            let mi = (m - i0).min(mi_max);
+            f([i0, mi, j0, nj]);
+            i0 += mi;
+        }
+        j0 += nj;
+    }
+}
+
 /// Copy the upper triangle of the column-major `w x w` matrix `f` onto its lower one.
 pub(super) fn symmetrize(f: &mut [f64], w: usize) {
     for j in 0..w {
@@ -398,343 +301,13 @@ pub(super) fn symmetrize(f: &mut [f64], w: usize) {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx2_atb {
-    use super::KrCols;
-    use std::arch::x86_64::*;
-
-    /// Register tile: `MI x NJ` outputs (12 accumulators, three `K` columns, one `X`).
-    const MI: usize = 4;
-    const NJ: usize = 3;
-
-    /// # Safety
-    /// AVX2 and FMA must be available; the operands as asserted by [`super::atb_add`];
-    /// `KR` is whether `k.u` is present.
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn run<const KR: bool>(
-        b: usize,
-        x: &[f64],
-        m: usize,
-        k: KrCols<'_>,
-        out: &mut [f64],
-        upper: bool,
-    ) {
-        let nk = k.np * k.nq;
-        let mut j0 = 0;
-        while j0 < nk {
-            let nj = (nk - j0).min(NJ);
-            let mut i0 = 0;
-            // With `upper`, rows past the tile's last column are below the diagonal.
-            let rows = if upper { m.min(j0 + nj) } else { m };
-            while i0 < rows {
-                let mi = (m - i0).min(MI);
-                // SAFETY: forwarded; the tile `i0..i0 + mi`, `j0..j0 + nj` is in range.
-                unsafe { tile::<KR>(b, x, m, k, out, [i0, mi, j0, nj]) };
-                i0 += mi;
-            }
-            j0 += nj;
-        }
-    }
-
-    /// One tile of at most `MI x NJ` outputs; missing rows or columns of a partial tile
-    /// repeat the tile's first ones (same operations, results not stored).
-    ///
-    /// # Safety
-    /// As [`run`], with `i0 + mi <= m`, `j0 + nj <= np nq`.
-    #[allow(clippy::needless_range_loop)]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn tile<const KR: bool>(
-        b: usize,
-        x: &[f64],
-        m: usize,
-        k: KrCols<'_>,
-        out: &mut [f64],
-        [i0, mi, j0, nj]: [usize; 4],
-    ) {
-        let xc: [usize; MI] = std::array::from_fn(|t| (i0 + if t < mi { t } else { 0 }) * b);
-        let col = |t: usize| j0 + if t < nj { t } else { 0 };
-        let uc: [usize; NJ] = std::array::from_fn(|t| col(t) % k.np * b);
-        let vc: [usize; NJ] = std::array::from_fn(|t| col(t) / k.np * b);
-        let (xp, vp) = (x.as_ptr(), k.v.as_ptr());
-        let up = k.u.map_or(vp, |u| u.as_ptr());
-        let full = b / 4 * 4;
-        // SAFETY: columns `i0 + t < m` of X, `p < np` of U and `q < nq` of V, rows `< B`.
-        unsafe {
-            let kcol = |j: usize, s: usize| {
-                let v = _mm256_loadu_pd(vp.add(vc[j] + s));
-                if KR {
-                    _mm256_mul_pd(_mm256_loadu_pd(up.add(uc[j] + s)), v)
-                } else {
-                    v
-                }
-            };
-            let mut acc = [[_mm256_setzero_pd(); NJ]; MI];
-            let mut s = 0;
-            while s < full {
-                let kv: [__m256d; NJ] = std::array::from_fn(|j| kcol(j, s));
-                for i in 0..MI {
-                    let xv = _mm256_loadu_pd(xp.add(xc[i] + s));
-                    for j in 0..NJ {
-                        acc[i][j] = _mm256_fmadd_pd(xv, kv[j], acc[i][j]);
-                    }
-                }
-                s += 4;
-            }
-            for i in 0..mi {
-                for j in 0..nj {
-                    let mut lanes = [0.0f64; 4];
-                    _mm256_storeu_pd(lanes.as_mut_ptr(), acc[i][j]);
-                    let mut tail = 0.0f64;
-                    for r in full..b {
-                        let kv = if KR {
-                            *up.add(uc[j] + r) * *vp.add(vc[j] + r)
-                        } else {
-                            *vp.add(vc[j] + r)
-                        };
-                        tail = (*xp.add(xc[i] + r)).mul_add(kv, tail);
-                    }
-                    out[i0 + i + m * (j0 + j)] +=
-                        ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + tail;
-                }
-            }
-        }
-    }
-}
+mod avx2_atb;
 
 #[cfg(target_arch = "x86_64")]
-mod avx512 {
-    use super::KrProduct;
-    use std::arch::x86_64::*;
-
-    /// Most outputs per register tile: twice 12 accumulators for sixteen rows, two registers
-    /// for `U V`, two for `U` (of 32).
-    const TILE: usize = 12;
-
-    /// # Safety
-    /// AVX-512F, AVX2 and FMA must be available; the operands must satisfy the asserts of
-    /// [`KrProduct::run_on`].
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) unsafe fn run(k: &KrProduct<'_>, out: &mut [f64]) {
-        // Balanced tiles of at most TILE outputs (10 outputs: one tile).
-        let width = k.no.div_ceil(k.no.div_ceil(TILE));
-        let mut o0 = 0;
-        while o0 < k.no {
-            let width = (k.no - o0).min(width);
-            // SAFETY: forwarded from this function's contract; `o0 + width <= no`.
-            unsafe {
-                match width {
-                    12 => tile::<12>(k, out, o0),
-                    11 => tile::<11>(k, out, o0),
-                    10 => tile::<10>(k, out, o0),
-                    9 => tile::<9>(k, out, o0),
-                    8 => tile::<8>(k, out, o0),
-                    7 => tile::<7>(k, out, o0),
-                    6 => tile::<6>(k, out, o0),
-                    5 => tile::<5>(k, out, o0),
-                    4 => tile::<4>(k, out, o0),
-                    3 => tile::<3>(k, out, o0),
-                    2 => tile::<2>(k, out, o0),
-                    _ => tile::<1>(k, out, o0),
-                }
-            }
-            o0 += width;
-        }
-    }
-
-    /// Outputs `o0..o0 + T` of every row: sixteen, then eight rows per step in registers,
-    /// then the last `B mod 8` rows one at a time with the same fused operations (the AVX2
-    /// path's operations, row by row).
-    ///
-    /// # Safety
-    /// As [`run`], and `o0 + T <= no`.
-    #[allow(clippy::needless_range_loop)]
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    unsafe fn tile<const T: usize>(k: &KrProduct<'_>, out: &mut [f64], o0: usize) {
-        let b = k.rows;
-        let [sp, sq, so] = k.strides;
-        let (vp, wp, op) = (k.v.as_ptr(), k.w.as_ptr(), out.as_mut_ptr());
-        let full = b / 8 * 8;
-        // SAFETY: rows `s..s + 8 <= B` of columns `p < np`, `q < nq` of U and V, weights at
-        // `p sp + q sq + (o0 + o) so <= last < w.len()`, outputs `(o0 + o) B + s + 8 <= no B`
-        // (the asserts of `KrProduct::run_on`).
-        unsafe {
-            let mut s = 0;
-            while s + 16 <= full {
-                let mut lo = [_mm512_setzero_pd(); T];
-                let mut hi = [_mm512_setzero_pd(); T];
-                for p in 0..k.np {
-                    let (u0, u1) = match k.u {
-                        Some(u) => (
-                            _mm512_loadu_pd(u.as_ptr().add(s + b * p)),
-                            _mm512_loadu_pd(u.as_ptr().add(s + 8 + b * p)),
-                        ),
-                        None => (_mm512_set1_pd(1.0), _mm512_set1_pd(1.0)),
-                    };
-                    for q in 0..k.nq {
-                        let x0 = _mm512_mul_pd(u0, _mm512_loadu_pd(vp.add(s + b * q)));
-                        let x1 = _mm512_mul_pd(u1, _mm512_loadu_pd(vp.add(s + 8 + b * q)));
-                        let wb = wp.add(p * sp + q * sq + o0 * so);
-                        for o in 0..T {
-                            let w = _mm512_set1_pd(*wb.add(o * so));
-                            lo[o] = _mm512_fmadd_pd(x0, w, lo[o]);
-                            hi[o] = _mm512_fmadd_pd(x1, w, hi[o]);
-                        }
-                    }
-                }
-                for o in 0..T {
-                    _mm512_storeu_pd(op.add(s + b * (o0 + o)), lo[o]);
-                    _mm512_storeu_pd(op.add(s + 8 + b * (o0 + o)), hi[o]);
-                }
-                s += 16;
-            }
-            while s < full {
-                let mut acc = [_mm512_setzero_pd(); T];
-                for p in 0..k.np {
-                    let u = match k.u {
-                        Some(u) => _mm512_loadu_pd(u.as_ptr().add(s + b * p)),
-                        None => _mm512_set1_pd(1.0),
-                    };
-                    for q in 0..k.nq {
-                        let x = _mm512_mul_pd(u, _mm512_loadu_pd(vp.add(s + b * q)));
-                        let wb = wp.add(p * sp + q * sq + o0 * so);
-                        for o in 0..T {
-                            let w = _mm512_set1_pd(*wb.add(o * so));
-                            acc[o] = _mm512_fmadd_pd(x, w, acc[o]);
-                        }
-                    }
-                }
-                for o in 0..T {
-                    _mm512_storeu_pd(op.add(s + b * (o0 + o)), acc[o]);
-                }
-                s += 8;
-            }
-            while s < b {
-                let mut acc = [0.0f64; T];
-                for p in 0..k.np {
-                    let u = match k.u {
-                        Some(u) => *u.get_unchecked(s + b * p),
-                        None => 1.0,
-                    };
-                    for q in 0..k.nq {
-                        let x = u * *vp.add(s + b * q);
-                        let wb = wp.add(p * sp + q * sq + o0 * so);
-                        for o in 0..T {
-                            acc[o] = x.mul_add(*wb.add(o * so), acc[o]);
-                        }
-                    }
-                }
-                for o in 0..T {
-                    *op.add(s + b * (o0 + o)) = acc[o];
-                }
-                s += 1;
-            }
-        }
-    }
-}
+mod avx512;
 
 #[cfg(target_arch = "x86_64")]
-mod avx512_atb {
-    use super::KrCols;
-    use std::arch::x86_64::*;
-
-    /// Register tile: `MI x NJ` outputs (25 accumulators, five `K` columns, one `X`, of 32).
-    const MI: usize = 5;
-    const NJ: usize = 5;
-
-    /// # Safety
-    /// AVX-512F, AVX2 and FMA must be available; the operands as asserted by
-    /// [`super::atb_add_on`]; `KR` is whether `k.u` is present.
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    pub(super) unsafe fn run<const KR: bool>(
-        b: usize,
-        x: &[f64],
-        m: usize,
-        k: KrCols<'_>,
-        out: &mut [f64],
-        upper: bool,
-    ) {
-        let nk = k.np * k.nq;
-        let mut j0 = 0;
-        while j0 < nk {
-            let nj = (nk - j0).min(NJ);
-            let mut i0 = 0;
-            // With `upper`, rows past the tile's last column are below the diagonal.
-            let rows = if upper { m.min(j0 + nj) } else { m };
-            while i0 < rows {
-                let mi = (m - i0).min(MI);
-                // SAFETY: forwarded; the tile `i0..i0 + mi`, `j0..j0 + nj` is in range.
-                unsafe { tile::<KR>(b, x, m, k, out, [i0, mi, j0, nj]) };
-                i0 += mi;
-            }
-            j0 += nj;
-        }
-    }
-
-    /// One tile of at most `MI x NJ` outputs; missing rows or columns of a partial tile
-    /// repeat the tile's first ones (same operations, results not stored). Row `s` is summed
-    /// in lane `s mod 8`; the lanes are combined as `((l0 + l4) + (l1 + l5)) + ((l2 + l6) +
-    /// (l3 + l7))`, then the last `B mod 8` rows (a scalar sum) are added.
-    ///
-    /// # Safety
-    /// As [`run`], with `i0 + mi <= m`, `j0 + nj <= np nq`.
-    #[allow(clippy::needless_range_loop)]
-    #[target_feature(enable = "avx512f,avx2,fma")]
-    unsafe fn tile<const KR: bool>(
-        b: usize,
-        x: &[f64],
-        m: usize,
-        k: KrCols<'_>,
-        out: &mut [f64],
-        [i0, mi, j0, nj]: [usize; 4],
-    ) {
-        let xc: [usize; MI] = std::array::from_fn(|t| (i0 + if t < mi { t } else { 0 }) * b);
-        let col = |t: usize| j0 + if t < nj { t } else { 0 };
-        let uc: [usize; NJ] = std::array::from_fn(|t| col(t) % k.np * b);
-        let vc: [usize; NJ] = std::array::from_fn(|t| col(t) / k.np * b);
-        let (xp, vp) = (x.as_ptr(), k.v.as_ptr());
-        let up = k.u.map_or(vp, |u| u.as_ptr());
-        let full = b / 8 * 8;
-        // SAFETY: columns `i0 + t < m` of X, `p < np` of U and `q < nq` of V, rows `< B`.
-        unsafe {
-            let kcol = |j: usize, s: usize| {
-                let v = _mm512_loadu_pd(vp.add(vc[j] + s));
-                if KR {
-                    _mm512_mul_pd(_mm512_loadu_pd(up.add(uc[j] + s)), v)
-                } else {
-                    v
-                }
-            };
-            let mut acc = [[_mm512_setzero_pd(); NJ]; MI];
-            let mut s = 0;
-            while s < full {
-                let kv: [__m512d; NJ] = std::array::from_fn(|j| kcol(j, s));
-                for i in 0..MI {
-                    let xv = _mm512_loadu_pd(xp.add(xc[i] + s));
-                    for j in 0..NJ {
-                        acc[i][j] = _mm512_fmadd_pd(xv, kv[j], acc[i][j]);
-                    }
-                }
-                s += 8;
-            }
-            for i in 0..mi {
-                for j in 0..nj {
-                    let mut l = [0.0f64; 8];
-                    _mm512_storeu_pd(l.as_mut_ptr(), acc[i][j]);
-                    let mut tail = 0.0f64;
-                    for r in full..b {
-                        let kv = if KR {
-                            *up.add(uc[j] + r) * *vp.add(vc[j] + r)
-                        } else {
-                            *vp.add(vc[j] + r)
-                        };
-                        tail = (*xp.add(xc[i] + r)).mul_add(kv, tail);
-                    }
-                    out[i0 + i + m * (j0 + j)] +=
-                        (((l[0] + l[4]) + (l[1] + l[5])) + ((l[2] + l[6]) + (l[3] + l[7]))) + tail;
-                }
-            }
-        }
-    }
-}
+mod avx512_atb;
 
 #[cfg(test)]
 mod tests {
