@@ -3,7 +3,8 @@
 //! iterations and the training error; then two more sweeps, whose time is the sweep's alone
 //! (the first includes the one-time setup: split, features, interface cache): `cargo run --release -p tensortrain --example fit_sweep
 //! [N]` (default `10^6`; the exact solver runs only up to `2 * 10^5` samples unless
-//! `FIT_SWEEP_EXACT` is set; `FIT_SWEEP_ONLY=i` runs only the `i`-th solver).
+//! `FIT_SWEEP_EXACT` is set; `FIT_SWEEP_ONLY=i` runs only the `i`-th solver: 0 the default, 1 one CG
+//! iteration, 2 exact, 3 at most two CG iterations).
 //! `FIT_SWEEP_HISTORY=1` instead fits to convergence with one, at most two and the default
 //! CG iterations per local problem (12, 8 and 5 sweeps) and prints the training error and
 //! the elapsed time after every sweep: time to accuracy, not time per sweep.
@@ -67,6 +68,13 @@ fn main() -> Result<(), tensortrain::Error> {
             },
         ),
         ("normal equations", LocalSolver::Normal),
+        (
+            "cg, at most 2 iterations",
+            LocalSolver::Cg {
+                max_iters: 2,
+                reduction: 0.05,
+            },
+        ),
     ];
     let skip_exact = count > 200_000 && std::env::var("FIT_SWEEP_EXACT").is_err();
     // FIT_SWEEP_ONLY=i runs only the i-th solver of the list (for profiling).

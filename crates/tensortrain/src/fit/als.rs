@@ -257,7 +257,7 @@ pub(crate) fn regress_with(
         let c = &cores[k];
         let p = c.r0 * c.n * c.r1;
         if let Some(cache) = cache {
-            return cache.solve(cores, k, params.solver.pick(p), params.ridge);
+            return cache.solve(cores, k, params.solver.pick(p, train.len()), params.ridge);
         }
         let (gram, rhs) = normal_equations(&feat, cores, k, x, y, &train, params.batch);
         let g = solve_ridge(&gram, &rhs, p, params.ridge)?;
@@ -268,7 +268,7 @@ pub(crate) fn regress_with(
     // centre then computes its statistics in the same pass).
     let uses_cg = |c: &Core| {
         matches!(
-            params.solver.pick(c.r0 * c.n * c.r1),
+            params.solver.pick(c.r0 * c.n * c.r1, train.len()),
             LocalSolver::Cg { .. }
         )
     };

@@ -107,7 +107,10 @@ pub use adam::{
     regress_loss, AdamParams, Loss, DEFAULT_ADAM_PATIENCE, DEFAULT_EPOCHS, DEFAULT_LEARNING_RATE,
 };
 pub use als::{regress, regress_observed};
-pub use cache::{LocalSolver, AUTO_CG_MIN_WEIGHTS, DEFAULT_CG_MAX_ITERS, DEFAULT_CG_REDUCTION};
+pub use cache::{
+    LocalSolver, AUTO_CG_MIN_WEIGHTS, AUTO_EXACT_MAX_FLOPS, DEFAULT_CG_MAX_ITERS,
+    DEFAULT_CG_REDUCTION,
+};
 pub use density::{fit_density, Density};
 pub use params::*;
 pub use stop::FitStop;

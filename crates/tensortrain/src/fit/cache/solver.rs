@@ -6,7 +6,14 @@ use crate::error::{Error, Result};
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum LocalSolver {
     /// Exact normal equations (Cholesky) for small local problems, preconditioned conjugate
-    /// gradients for large ones (`P = r_{k-1} n_k r_k > `[`AUTO_CG_MIN_WEIGHTS`]).
+    /// gradients ([`LocalSolver::cg`]) for large ones: exact when the local problem has
+    /// `P = r_{k-1} n_k r_k <= `[`AUTO_CG_MIN_WEIGHTS`] weights and its Gram matrix costs
+    /// `N P^2 <= `[`AUTO_EXACT_MAX_FLOPS`] over the `N` training rows. Per sweep the exact
+    /// solve costs `N P^2` flops against CG's `4 N P` per iteration (2-3 iterations on
+    /// well-posed data): at a few times `10^4` rows every problem up to 128 weights is
+    /// solved exactly (a few milliseconds each), at `10^6` rows only those up to 26
+    /// weights, where the exact sweeps had cost 3 times the CG sweeps for the same
+    /// progress (`docs/PERFORMANCE.md`).
     #[default]
     Auto,
     /// Exact: form `A^T A` (`N P^2` flops) and factor it.
@@ -25,6 +32,9 @@ pub enum LocalSolver {
 
 /// [`LocalSolver::Auto`] uses CG above this many weights in the local problem.
 pub const AUTO_CG_MIN_WEIGHTS: usize = 128;
+/// [`LocalSolver::Auto`] uses CG where forming the exact Gram matrix (`N P^2` multiply-adds
+/// over `N` training rows) would cost more than this (`2^29`, about 10 ms on one core).
+pub const AUTO_EXACT_MAX_FLOPS: f64 = 536_870_912.0;
 /// Default iteration cap of the CG local solver.
 pub const DEFAULT_CG_MAX_ITERS: usize = 25;
 /// Default residual reduction of the CG local solver: each local solve gets the residual
@@ -42,11 +52,16 @@ impl LocalSolver {
         }
     }
 
-    /// The solver for a local problem of `p` weights.
-    pub(crate) fn pick(self, p: usize) -> LocalSolver {
+    /// The solver for a local problem of `p` weights over `rows` training rows.
+    pub(crate) fn pick(self, p: usize, rows: usize) -> LocalSolver {
         match self {
-            LocalSolver::Auto if p > AUTO_CG_MIN_WEIGHTS => LocalSolver::cg(),
-            LocalSolver::Auto => LocalSolver::Normal,
+            LocalSolver::Auto
+                if p <= AUTO_CG_MIN_WEIGHTS
+                    && rows as f64 * (p * p) as f64 <= AUTO_EXACT_MAX_FLOPS =>
+            {
+                LocalSolver::Normal
+            }
+            LocalSolver::Auto => LocalSolver::cg(),
             s => s,
         }
     }
@@ -69,5 +84,29 @@ impl LocalSolver {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_solves_exactly_only_where_the_gram_matrix_is_cheap() {
+        // Small data: every problem up to 128 weights exactly (the results of small fits
+        // do not depend on the row count).
+        assert_eq!(LocalSolver::Auto.pick(128, 16_000), LocalSolver::Normal);
+        assert_eq!(LocalSolver::Auto.pick(129, 16_000), LocalSolver::cg());
+        // 8 * 10^5 rows: 25 weights (5e8 flops) exactly, 26 (5.4e8) by CG.
+        assert_eq!(LocalSolver::Auto.pick(25, 800_000), LocalSolver::Normal);
+        assert_eq!(LocalSolver::Auto.pick(26, 800_000), LocalSolver::cg());
+        assert_eq!(LocalSolver::Auto.pick(100, 800_000), LocalSolver::cg());
+        // An explicit choice is kept.
+        assert_eq!(LocalSolver::Normal.pick(400, 800_000), LocalSolver::Normal);
+        let one = LocalSolver::Cg {
+            max_iters: 1,
+            reduction: 0.5,
+        };
+        assert_eq!(one.pick(4, 10), one);
     }
 }
