@@ -120,7 +120,8 @@ impl TtpiParams {
     /// actions; measured on HM(4), `docs/TTPI.md`). The cart-pole takes the pendulum's discount
     /// and updates and stops after 11 iterations, pivoting after 9 (both degrade past that);
     /// the point mass takes 10 value updates
-    /// (with one, 30 iterations left its value far from converged and the policy at 0%).
+    /// (with one, 30 iterations left its value far from converged and the policy at 0%) and
+    /// crosses at 1e-5, acceleration control 20 iterations.
     pub fn for_system(name: &str) -> Self {
         let p = TtpiParams::default();
         match name {
@@ -139,14 +140,27 @@ impl TtpiParams {
                 max_iterations: 11,
                 ..p
             },
+            // The point mass's crosses and roundings at 1e-5, as Hard-Move's: at 1e-3 the
+            // value near the target (where one step changes it by less than 1e-3 of its
+            // norm) was too coarse to stop on: velocity control 94% success (stuck behind
+            // the obstacle), acceleration control 2% (it drifted about the target); at
+            // 1e-5, 99-100% and 100% (docs/TTPI.md).
             "point-mass-velocity" => TtpiParams {
                 value_sweeps: 10,
+                value_tolerance: 1e-5,
+                advantage_tolerance: 1e-5,
+                value_round: 1e-5,
+                advantage_round: 1e-5,
                 ..p
             },
             "point-mass-acceleration" => TtpiParams {
                 gamma: 0.995,
                 value_sweeps: 10,
-                max_iterations: 40,
+                value_tolerance: 1e-5,
+                advantage_tolerance: 1e-5,
+                value_round: 1e-5,
+                advantage_round: 1e-5,
+                max_iterations: 20,
                 ..p
             },
             // Pivoting's success swings from iteration to iteration (31-85% over iterations

@@ -21,7 +21,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub actuators: Option<usize>,
     /// Largest number of iterations, counting those of the checkpoint on --resume
-    /// [default: per system: 60 for pendulum, 11 for cartpole, 9 for pivoting, 40 for hard-move and point-mass-acceleration, 30 otherwise].
+    /// [default: per system: 60 for pendulum, 11 for cartpole, 9 for pivoting, 40 for hard-move, 20 for point-mass-acceleration, 30 otherwise].
     #[arg(long)]
     pub iterations: Option<usize>,
     /// Wall-time budget in seconds (checked after each iteration; a resumed run counts the
