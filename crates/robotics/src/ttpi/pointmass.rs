@@ -275,4 +275,32 @@ mod tests {
         assert_eq!(vel.success(&[0.04, 0.04]), Some(false));
         assert!(PointMass::in_obstacle([0.1, -0.3]) && !PointMass::in_obstacle([0.0, 0.0]));
     }
+
+    /// The velocity-controlled point mass with its defaults (30 iterations, crosses at
+    /// 1e-5) steers 100 seeded starts to the target: 99 of them (measured; at the former
+    /// 1e-3 crosses 94, the failures stuck behind the obstacle), so at least 97.
+    #[test]
+    fn the_velocity_controlled_point_mass_reaches_the_target_with_its_defaults() {
+        use crate::ttpi::{evaluate, train, EvalParams, Policy, TtpiParams};
+        let sys = PointMass::new(Control::Velocity);
+        let params = TtpiParams::for_system(sys.name()).test_starts(0);
+        let report = train(&sys, &params, None, None, &mut |_, _| {
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap();
+        let policy = Policy::new(report.state.advantage.clone(), 2, params.beam).unwrap();
+        let ev = evaluate(
+            &policy,
+            &sys,
+            &EvalParams {
+                starts: 100,
+                steps: sys.eval_steps(),
+                seed: 0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let success = ev.success_rate.unwrap();
+        assert!(success >= 0.97, "success {success}");
+    }
 }
