@@ -358,6 +358,32 @@ impl Policy {
         Ok((a, v))
     }
 
+    /// [`Policy::left_vectors`], compiled for AVX2 + FMA where the CPU has them (as the
+    /// search is; the same arithmetic in the same order).
+    pub(crate) fn left_vectors_dispatch(&self, states: &[f64], ws: &mut PolicyWorkspace) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                unsafe { self.left_vectors_avx2(states, ws) };
+                return;
+            }
+        }
+        self.left_vectors(states, ws);
+    }
+
+    /// [`Policy::left_vectors`] compiled for AVX2 + FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn left_vectors_avx2(&self, states: &[f64], ws: &mut PolicyWorkspace) {
+        self.left_vectors(states, ws);
+    }
+
     /// The left vector `q(s)` of each state of the chunk into `ws.phi` (row `j` of width
     /// `r_ds`).
     // Index loops over several parallel arrays read best as indices here.
@@ -379,14 +405,13 @@ impl Policy {
                 };
                 let st = axis_stencil(axis, dom.nodes(k), x, Interp::Cubic);
                 let g = &self.cores_t[k];
-                let out = &mut ws.v2[..r1];
-                out.fill(0.0);
+                let mut blocks = [(&g[..0], 0.0); 4];
+                let mut len = 0;
                 for (i, wi) in st.pairs() {
-                    let block = &g[i * r0 * r1..(i + 1) * r0 * r1];
-                    for (row, &va) in block.chunks_exact(r1).zip(&ws.v[..r0]) {
-                        axpy(wi * va, row, out);
-                    }
+                    blocks[len] = (&g[i * r0 * r1..(i + 1) * r0 * r1], wi);
+                    len += 1;
                 }
+                vecmat_into(&blocks[..len], &ws.v[..r0], r1, &mut ws.v2[..r1]);
                 std::mem::swap(&mut ws.v, &mut ws.v2);
             }
             ws.phi[j * r..(j + 1) * r].copy_from_slice(&ws.v[..r]);
@@ -509,10 +534,7 @@ impl Policy {
                         let block = &self.cores_t[k][i * r0 * r1..(i + 1) * r0 * r1];
                         let p = &ws.phi[parent * r0..(parent + 1) * r0];
                         let out = &mut ws.phi_next[dst * r1..(dst + 1) * r1];
-                        out.fill(0.0);
-                        for (row, &pa) in block.chunks_exact(r1).zip(p) {
-                            axpy(pa, row, out);
-                        }
+                        vecmat_into(&[(block, 1.0)], p, r1, out);
                     }
                 }
                 ws.start_next[j + 1] = o + kept;
@@ -550,6 +572,56 @@ impl Policy {
 }
 
 /// `out += c x` (the same order on every run).
+/// `out = sum_t sum_a (w_t v_a) B_t[a, :]` for row-major `r0 x r1` blocks `B_t` with weights
+/// `w_t` (`r0 = v.len()`), the terms added to each element in the order `t`, then `a`:
+/// exactly the bytes of `out = 0` followed by one [`axpy`] per `(t, a)`, but with each group
+/// of up to [`VECMAT_LANES`] outputs held in registers over the whole sum (one store each,
+/// where the axpys stored and reloaded every output once per term).
+#[inline(always)]
+fn vecmat_into(blocks: &[(&[f64], f64)], v: &[f64], r1: usize, out: &mut [f64]) {
+    let mut b0 = 0;
+    while b0 + VECMAT_LANES <= r1 {
+        vecmat_lanes::<VECMAT_LANES>(blocks, v, r1, b0, out);
+        b0 += VECMAT_LANES;
+    }
+    if b0 + 4 <= r1 {
+        vecmat_lanes::<4>(blocks, v, r1, b0, out);
+        b0 += 4;
+    }
+    match r1 - b0 {
+        0 => {}
+        1 => vecmat_lanes::<1>(blocks, v, r1, b0, out),
+        2 => vecmat_lanes::<2>(blocks, v, r1, b0, out),
+        3 => vecmat_lanes::<3>(blocks, v, r1, b0, out),
+        _ => unreachable!("fewer than 4 outputs left"),
+    }
+}
+
+/// Outputs per register group of [`vecmat_into`] (two AVX2 registers).
+const VECMAT_LANES: usize = 8;
+
+/// Outputs `b0..b0 + W` of [`vecmat_into`].
+#[inline(always)]
+fn vecmat_lanes<const W: usize>(
+    blocks: &[(&[f64], f64)],
+    v: &[f64],
+    r1: usize,
+    b0: usize,
+    out: &mut [f64],
+) {
+    let mut acc = [0.0f64; W];
+    for &(block, w) in blocks {
+        for (row, &va) in block.chunks_exact(r1).zip(v) {
+            let c = w * va;
+            let row = &row[b0..b0 + W];
+            for l in 0..W {
+                acc[l] += c * row[l];
+            }
+        }
+    }
+    out[b0..b0 + W].copy_from_slice(&acc);
+}
+
 #[inline(always)]
 fn axpy(c: f64, x: &[f64], out: &mut [f64]) {
     for (o, v) in out.iter_mut().zip(x) {

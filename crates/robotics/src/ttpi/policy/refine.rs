@@ -39,7 +39,7 @@ impl Policy {
         let dom = self.model.domain();
         let da = self.action_dim();
         // q(s) into ws.phi[..r_ds].
-        self.left_vectors(state, ws);
+        self.left_vectors_dispatch(state, ws);
         for _ in 0..PASSES {
             for k in 0..da {
                 let axis = dom.axis(self.ds + k);
