@@ -571,7 +571,6 @@ impl Policy {
     }
 }
 
-/// `out += c x` (the same order on every run).
 /// `out = sum_t sum_a (w_t v_a) B_t[a, :]` for row-major `r0 x r1` blocks `B_t` with weights
 /// `w_t` (`r0 = v.len()`), the terms added to each element in the order `t`, then `a`:
 /// exactly the bytes of `out = 0` followed by one [`axpy`] per `(t, a)`, but with each group
@@ -622,6 +621,7 @@ fn vecmat_lanes<const W: usize>(
     out[b0..b0 + W].copy_from_slice(&acc);
 }
 
+/// `out += c x` (the same order on every run).
 #[inline(always)]
 fn axpy(c: f64, x: &[f64], out: &mut [f64]) {
     for (o, v) in out.iter_mut().zip(x) {

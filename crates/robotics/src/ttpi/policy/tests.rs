@@ -244,3 +244,40 @@ fn refinement_finds_the_peak_between_nodes() {
         a[0]
     );
 }
+
+/// The register-blocked vector-matrix sum gives the bytes of the axpy sequence it replaced
+/// (`out = 0`, then one axpy per stencil weight and row), for every width's tail.
+#[test]
+fn vecmat_into_gives_the_bytes_of_the_axpys() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    for r0 in [1, 2, 3, 5, 11, 17] {
+        for r1 in (1..=20).chain([26, 30]) {
+            for nb in 1..=4 {
+                let data: Vec<Vec<f64>> = (0..nb)
+                    .map(|_| (0..r0 * r1).map(|_| rng.random_range(-1.0..1.0)).collect())
+                    .collect();
+                let w: Vec<f64> = (0..nb).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let v: Vec<f64> = (0..r0).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let blocks: Vec<(&[f64], f64)> = data
+                    .iter()
+                    .zip(&w)
+                    .map(|(d, &wi)| (d.as_slice(), wi))
+                    .collect();
+                let mut want = vec![0.0; r1];
+                for &(block, wi) in &blocks {
+                    for (row, &va) in block.chunks_exact(r1).zip(&v) {
+                        super::axpy(wi * va, row, &mut want);
+                    }
+                }
+                let mut got = vec![f64::NAN; r1];
+                super::vecmat_into(&blocks, &v, r1, &mut got);
+                let same = want
+                    .iter()
+                    .zip(&got)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "r0 {r0} r1 {r1} blocks {nb}: {want:?} vs {got:?}");
+            }
+        }
+    }
+}
