@@ -10,7 +10,8 @@
 //! its current value, so the refined action is never worse than the grid action by the
 //! model's own evaluation. Two passes over the continuous action axes.
 
-use super::{axpy, dot, Policy, PolicyWorkspace};
+use super::kernels::{dot, stencil_into};
+use super::{Policy, PolicyWorkspace};
 use tensortrain::domain::axis_stencil;
 use tensortrain::ttgo::local::golden_section;
 use tensortrain::Interp;
@@ -128,14 +129,14 @@ impl Policy {
         let dom = self.model.domain();
         let (r0, r1) = (self.ranks[m], self.ranks[m + 1]);
         let st = axis_stencil(dom.axis(m), dom.nodes(m), x, Interp::Cubic);
-        let out = &mut ws.rt[..r1];
-        out.fill(0.0);
-        for (i, wi) in st.pairs() {
-            let block = &self.cores_t[m][i * r0 * r1..(i + 1) * r0 * r1];
-            for (row, &va) in block.chunks_exact(r1).zip(&ws.rl[..r0]) {
-                axpy(wi * va, row, out);
-            }
-        }
+        stencil_into(
+            &self.cores_t[m],
+            r0,
+            r1,
+            &st,
+            &ws.rl[..r0],
+            &mut ws.rt[..r1],
+        );
         std::mem::swap(&mut ws.rl, &mut ws.rt);
     }
 }

@@ -267,11 +267,13 @@ fn vecmat_into_gives_the_bytes_of_the_axpys() {
                 let mut want = vec![0.0; r1];
                 for &(block, wi) in &blocks {
                     for (row, &va) in block.chunks_exact(r1).zip(&v) {
-                        super::axpy(wi * va, row, &mut want);
+                        for (o, x) in want.iter_mut().zip(row) {
+                            *o += wi * va * x;
+                        }
                     }
                 }
                 let mut got = vec![f64::NAN; r1];
-                super::vecmat_into(&blocks, &v, r1, &mut got);
+                super::kernels::vecmat_into(&blocks, &v, r1, &mut got);
                 let same = want
                     .iter()
                     .zip(&got)
