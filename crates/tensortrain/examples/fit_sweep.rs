@@ -3,11 +3,13 @@
 //! iterations and the training error; then two more sweeps, whose time is the sweep's alone
 //! (the first includes the one-time setup: split, features, interface cache): `cargo run --release -p tensortrain --example fit_sweep
 //! [N]` (default `10^6`; the exact solver runs only up to `2 * 10^5` samples unless
-//! `FIT_SWEEP_EXACT` is set; `FIT_SWEEP_ONLY=i` runs only the `i`-th solver: 0 the default, 1 one CG
-//! iteration, 2 exact, 3 at most two CG iterations).
-//! `FIT_SWEEP_HISTORY=1` instead fits to convergence with one, at most two and the default
-//! CG iterations per local problem (12, 8 and 5 sweeps) and prints the training error and
-//! the elapsed time after every sweep: time to accuracy, not time per sweep.
+//! `FIT_SWEEP_EXACT` is set; `FIT_SWEEP_ONLY=i` runs only the `i`-th solver: 0 the default
+//! (`Auto`: at most two CG iterations per local problem until the sweeps stall), 1 one CG
+//! iteration, 2 exact, 3 at most two CG iterations, 4 CG to the default residual reduction).
+//! `FIT_SWEEP_HISTORY=1` instead fits to convergence with one, at most two and the full
+//! CG iterations per local problem and the default (12, 8, 5 and 8 sweeps) and prints the
+//! training error and the elapsed time after every sweep: time to accuracy, not time per
+//! sweep.
 
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
@@ -31,16 +33,17 @@ fn main() -> Result<(), tensortrain::Error> {
         .collect();
     let dom = Domain::new(vec![Axis::basis(BasisKind::Legendre, -1.0, 1.0, n)?; d])?;
     if std::env::var("FIT_SWEEP_HISTORY").is_ok() {
+        let cg = |max_iters, reduction| LocalSolver::Cg {
+            max_iters,
+            reduction,
+        };
         let runs = [
-            ("cg, 1 iteration", 1, 0.5, 12),
-            ("cg, at most 2 iterations", 2, 0.05, 8),
-            ("cg (default)", 25, 0.05, 5),
+            ("cg, 1 iteration", cg(1, 0.5), 12),
+            ("cg, at most 2 iterations", cg(2, 0.05), 8),
+            ("cg (full)", LocalSolver::cg(), 5),
+            ("auto (default)", LocalSolver::Auto, 8),
         ];
-        for (name, max_iters, reduction, sweeps) in runs {
-            let solver = LocalSolver::Cg {
-                max_iters,
-                reduction,
-            };
+        for (name, solver, sweeps) in runs {
             let p = FitParams::default()
                 .max_rank(r)
                 .initial_rank(r)
@@ -59,7 +62,7 @@ fn main() -> Result<(), tensortrain::Error> {
         return Ok(());
     }
     let solvers = [
-        ("cg (default)", LocalSolver::cg()),
+        ("auto (default)", LocalSolver::Auto),
         (
             "cg, 1 iteration",
             LocalSolver::Cg {
@@ -75,6 +78,7 @@ fn main() -> Result<(), tensortrain::Error> {
                 reduction: 0.05,
             },
         ),
+        ("cg (full: residual / 20)", LocalSolver::cg()),
     ];
     let skip_exact = count > 200_000 && std::env::var("FIT_SWEEP_EXACT").is_err();
     // FIT_SWEEP_ONLY=i runs only the i-th solver of the list (for profiling).

@@ -1,7 +1,7 @@
 //! Least-squares regression by ALS ([`regress`]; the method is in the module docs of
 //! [`crate::fit`]).
 
-use super::cache::{cache_bytes, Cache, LocalSolver};
+use super::cache::{cache_bytes, AutoStage, Cache, LocalSolve, LocalSolver};
 use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
 use super::{
     at_cap, check_enough, check_memory, check_points, groups, grow, initial_cores,
@@ -253,11 +253,18 @@ pub(crate) fn regress_with(
     let cached = allow_cache && cache_bytes(n, &caps, &modes) <= memory::limit() / 2;
     let mut cache = cached.then(|| Cache::new(&feat, x, y, &train, &val, &cores));
     let mut local_iterations = 0;
-    let solve = |cores: &mut Vec<Core>, k: usize, cache: &mut Option<Cache>| -> Result<usize> {
+    // Auto's stage: CG solves may end early until the fit would stop at its largest ranks.
+    let mut stage = AutoStage::Early;
+    let solve = |cores: &mut Vec<Core>,
+                 k: usize,
+                 cache: &mut Option<Cache>,
+                 stage: AutoStage|
+     -> Result<usize> {
         let c = &cores[k];
         let p = c.r0 * c.n * c.r1;
         if let Some(cache) = cache {
-            return cache.solve(cores, k, params.solver.pick(p, train.len()), params.ridge);
+            let solver = params.solver.pick(p, train.len(), stage);
+            return cache.solve(cores, k, solver, params.ridge);
         }
         let (gram, rhs) = normal_equations(&feat, cores, k, x, y, &train, params.batch);
         let g = solve_ridge(&gram, &rhs, p, params.ridge)?;
@@ -266,34 +273,34 @@ pub(crate) fn regress_with(
     };
     // Whether the local problem of a core is solved by CG (the push that makes it the
     // centre then computes its statistics in the same pass).
-    let uses_cg = |c: &Core| {
+    let uses_cg = |c: &Core, stage: AutoStage| {
         matches!(
-            params.solver.pick(c.r0 * c.n * c.r1, train.len()),
-            LocalSolver::Cg { .. }
+            params.solver.pick(c.r0 * c.n * c.r1, train.len(), stage),
+            LocalSolve::Cg { .. }
         )
     };
     let stop = loop {
         // One sweep: cores 0..d-1 left to right, then back to 1 (the centre ends at 0).
         for k in 0..d {
-            local_iterations += solve(&mut cores, k, &mut cache)?;
+            local_iterations += solve(&mut cores, k, &mut cache, stage)?;
             if k + 1 < d {
                 let rfac = move_right(&mut cores, k);
                 if let Some(c) = cache.as_mut() {
-                    c.push_left(&cores, k, &rfac, uses_cg(&cores[k + 1]));
+                    c.push_left(&cores, k, &rfac, uses_cg(&cores[k + 1], stage));
                 }
             }
         }
         for k in (1..d).rev() {
             if k + 1 < d {
-                local_iterations += solve(&mut cores, k, &mut cache)?;
+                local_iterations += solve(&mut cores, k, &mut cache, stage)?;
             }
             let rfac = move_left(&mut cores, k);
             if let Some(c) = cache.as_mut() {
-                c.push_right(&cores, k, &rfac, uses_cg(&cores[k - 1]));
+                c.push_right(&cores, k, &rfac, uses_cg(&cores[k - 1], stage));
             }
         }
         if d > 1 {
-            local_iterations += solve(&mut cores, 0, &mut cache)?;
+            local_iterations += solve(&mut cores, 0, &mut cache, stage)?;
         }
         let (tr, va) = if let Some(c) = cache.as_mut() {
             c.refresh_values(&cores, 0);
@@ -328,13 +335,23 @@ pub(crate) fn regress_with(
             .as_mut()
             .map_or(ControlFlow::Continue(()), |o| o(&rec));
         history.push(rec);
-        let decision = stop::decide(
+        let mut decision = stop::decide(
             &losses,
             &grown,
             at_cap(&cores, &caps),
             va <= params.tolerance,
             params,
         );
+        // A fit stops only at full CG accuracy: the first stall at the largest ranks ends
+        // Auto's early stage instead (where a local problem of this sweep was solved by CG).
+        if decision == stop::Decision::Stop(FitStop::NoImprovement)
+            && params.solver == LocalSolver::Auto
+            && stage == AutoStage::Early
+            && cores.iter().any(|c| uses_cg(c, stage))
+        {
+            stage = AutoStage::Full;
+            decision = stop::Decision::Continue;
+        }
         if flow.is_break() {
             break FitStop::Observer;
         }

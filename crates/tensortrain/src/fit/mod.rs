@@ -108,8 +108,8 @@ pub use adam::{
 };
 pub use als::{regress, regress_observed};
 pub use cache::{
-    LocalSolver, AUTO_CG_MIN_WEIGHTS, AUTO_EXACT_MAX_FLOPS, DEFAULT_CG_MAX_ITERS,
-    DEFAULT_CG_REDUCTION,
+    LocalSolver, AUTO_CG_EARLY_RATIO, AUTO_CG_MIN_WEIGHTS, AUTO_EXACT_MAX_FLOPS,
+    DEFAULT_CG_MAX_ITERS, DEFAULT_CG_REDUCTION,
 };
 pub use density::{fit_density, Density};
 pub use params::*;

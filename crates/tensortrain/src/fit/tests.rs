@@ -499,6 +499,37 @@ fn cached_sweeps_match_the_per_batch_normal_equations() {
 }
 
 #[test]
+fn auto_ends_cheap_solves_early_and_stops_at_the_full_solvers_accuracy() {
+    // 150-weight inner problems: CG under Auto. Its early stage ends the well-conditioned
+    // solves after a sized second step, so it spends fewer iterations than the full CG over
+    // the same sweeps, and lands on the same fixed point.
+    let (dom, x, y) = smooth_problem(4000);
+    let base = FitParams::default()
+        .max_rank(5)
+        .initial_rank(5)
+        .seed(9)
+        .validation(0.0);
+    let fixed = base.clone().max_sweeps(8).tolerance(0.0);
+    let (_, auto) = regress(&dom, &x, &y, &fixed.clone().solver(LocalSolver::Auto)).unwrap();
+    let (_, full) = regress(&dom, &x, &y, &fixed.clone().solver(LocalSolver::cg())).unwrap();
+    let (_, exact) = regress(&dom, &x, &y, &fixed.solver(LocalSolver::Normal)).unwrap();
+    assert!(
+        auto.local_iterations < full.local_iterations,
+        "auto {} against full CG {} iterations",
+        auto.local_iterations,
+        full.local_iterations
+    );
+    assert!(auto.train < 1.05 * exact.train, "{auto} against {exact}");
+    // Left to stop by itself, Auto runs its last sweeps at full CG accuracy: its error is
+    // the full solver's (both at the exact sweeps' fixed point, to 1%).
+    let free = base.max_sweeps(1000).patience(2);
+    let (_, auto) = regress(&dom, &x, &y, &free.clone().solver(LocalSolver::Auto)).unwrap();
+    let (_, full) = regress(&dom, &x, &y, &free.solver(LocalSolver::cg())).unwrap();
+    assert_eq!(auto.stop, FitStop::NoImprovement, "{auto}");
+    assert!(auto.train < 1.01 * full.train, "{auto} against {full}");
+}
+
+#[test]
 fn cg_recovers_a_function_in_the_span_to_machine_precision() {
     let dom = Domain::new(vec![
         Axis::basis(BasisKind::Legendre, -1.0, 2.0, 5).unwrap();

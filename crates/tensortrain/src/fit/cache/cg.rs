@@ -3,7 +3,7 @@
 use super::block::{
     adjoint_into, contract_right, forward, grow, stats_len, sum_in_order, with_scratch,
 };
-use super::{kernel, Cache, Kron, LocalSolver, GROUP};
+use super::{kernel, Cache, Kron, LocalSolve, GROUP};
 use crate::error::{Error, Result};
 use crate::tt::Core;
 use faer::linalg::matmul::matmul;
@@ -21,15 +21,16 @@ impl Cache<'_> {
         &mut self,
         cores: &mut [Core],
         k: usize,
-        solver: LocalSolver,
+        solver: LocalSolve,
         ridge: f64,
     ) -> Result<usize> {
         match solver {
-            LocalSolver::Cg {
+            LocalSolve::Cg {
                 max_iters,
                 reduction,
-            } => self.solve_cg(cores, k, ridge, max_iters, reduction),
-            _ => {
+                early,
+            } => self.solve_cg(cores, k, ridge, max_iters, reduction, early),
+            LocalSolve::Normal => {
                 self.pending = None;
                 debug_assert!(self.deferred.is_none(), "a CG step left unapplied");
                 self.values_current = false;
@@ -136,6 +137,7 @@ impl Cache<'_> {
         ridge: f64,
         max_iters: usize,
         reduction: f64,
+        early: Option<f64>,
     ) -> Result<usize> {
         let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
         let (r0n, p) = (r0 * n, r0 * n * r1);
@@ -170,7 +172,10 @@ impl Cache<'_> {
             // The last allowed step needs only its length, from
             // `dir^T (A^T A + lambda I) dir = |A dir|^2 + lambda |dir|^2` (one product pass);
             // earlier steps need `(A^T A) dir` itself for the next residual (two).
-            let last = iters + 1 == max_iters;
+            // With `early`, a first iteration that left at most `e` of the residual norm
+            // makes the second one the last.
+            let early_end = iters == 1 && early.is_some_and(|e| rz <= e * e * rz0);
+            let last = iters + 1 == max_iters || early_end;
             let (pq, q) = if last {
                 (
                     self.direction_pass(cores, k, &dir, false)[0] + lambda * dd,

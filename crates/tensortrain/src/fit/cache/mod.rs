@@ -71,9 +71,10 @@ mod solver;
 
 pub(in crate::fit) use kernel::{atb_add, KrCols, KrProduct};
 pub(crate) use kron::Kron;
+pub(crate) use solver::{AutoStage, LocalSolve};
 pub use solver::{
-    LocalSolver, AUTO_CG_MIN_WEIGHTS, AUTO_EXACT_MAX_FLOPS, DEFAULT_CG_MAX_ITERS,
-    DEFAULT_CG_REDUCTION,
+    LocalSolver, AUTO_CG_EARLY_RATIO, AUTO_CG_MIN_WEIGHTS, AUTO_EXACT_MAX_FLOPS,
+    DEFAULT_CG_MAX_ITERS, DEFAULT_CG_REDUCTION,
 };
 
 use super::local::Featurizer;

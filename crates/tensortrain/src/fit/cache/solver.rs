@@ -14,6 +14,17 @@ pub enum LocalSolver {
     /// solved exactly (a few milliseconds each), at `10^6` rows only those up to 26
     /// weights, where the exact sweeps had cost 3 times the CG sweeps for the same
     /// progress (`docs/PERFORMANCE.md`).
+    ///
+    /// Auto's CG is inexact first: a local solve whose first iteration has already
+    /// cut the preconditioned residual norm to 0.7 ([`AUTO_CG_EARLY_RATIO`]) ends with a
+    /// second step that is only sized (one product pass, not two), the others run to the
+    /// default reduction ([`LocalSolver::cg`]). Once the fit would stop at its largest ranks
+    /// for lack of progress, every CG solve runs to the default reduction, and the fit
+    /// stops only when those sweeps stall too. Early sweeps need not solve exactly, each
+    /// one changes every core again: at `10^6` rows of a smooth function a fixed-rank fit
+    /// reaches the full solver's accuracy in about 0.64 of its time; on ill-conditioned
+    /// local problems (a rank-3 function fitted at rank 6: the first iteration leaves a
+    /// median 1.05 of the residual) the solves are the full ones (`docs/PERFORMANCE.md`).
     #[default]
     Auto,
     /// Exact: form `A^T A` (`N P^2` flops) and factor it.
@@ -35,6 +46,34 @@ pub const AUTO_CG_MIN_WEIGHTS: usize = 128;
 /// [`LocalSolver::Auto`] uses CG where forming the exact Gram matrix (`N P^2` multiply-adds
 /// over `N` training rows) would cost more than this (`2^29`, about 10 ms on one core).
 pub const AUTO_EXACT_MAX_FLOPS: f64 = 536_870_912.0;
+/// Before the fit first stalls at its largest ranks, a [`LocalSolver::Auto`] CG solve whose
+/// first iteration leaves at most this share of the preconditioned residual norm ends
+/// after a second, sized-only step.
+pub const AUTO_CG_EARLY_RATIO: f64 = 0.7;
+/// The stage of a fit under [`LocalSolver::Auto`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum AutoStage {
+    /// Before the first stall at the largest ranks: CG may end early.
+    Early,
+    /// After it: every CG solve runs to the default reduction.
+    Full,
+}
+
+/// A local solve as a sweep runs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum LocalSolve {
+    /// Exact normal equations.
+    Normal,
+    /// Preconditioned CG: at most `max_iters` iterations, ending at the residual reduction
+    /// `reduction`, or with `early = Some(e)` after two iterations where the first one left
+    /// at most `e` of the residual norm.
+    Cg {
+        max_iters: usize,
+        reduction: f64,
+        early: Option<f64>,
+    },
+}
+
 /// Default iteration cap of the CG local solver.
 pub const DEFAULT_CG_MAX_ITERS: usize = 25;
 /// Default residual reduction of the CG local solver: each local solve gets the residual
@@ -52,17 +91,29 @@ impl LocalSolver {
         }
     }
 
-    /// The solver for a local problem of `p` weights over `rows` training rows.
-    pub(crate) fn pick(self, p: usize, rows: usize) -> LocalSolver {
+    /// How a local problem of `p` weights over `rows` training rows is solved at `stage`.
+    pub(crate) fn pick(self, p: usize, rows: usize, stage: AutoStage) -> LocalSolve {
         match self {
             LocalSolver::Auto
                 if p <= AUTO_CG_MIN_WEIGHTS
                     && rows as f64 * (p * p) as f64 <= AUTO_EXACT_MAX_FLOPS =>
             {
-                LocalSolver::Normal
+                LocalSolve::Normal
             }
-            LocalSolver::Auto => LocalSolver::cg(),
-            s => s,
+            LocalSolver::Auto => LocalSolve::Cg {
+                max_iters: DEFAULT_CG_MAX_ITERS,
+                reduction: DEFAULT_CG_REDUCTION,
+                early: (stage == AutoStage::Early).then_some(AUTO_CG_EARLY_RATIO),
+            },
+            LocalSolver::Normal => LocalSolve::Normal,
+            LocalSolver::Cg {
+                max_iters,
+                reduction,
+            } => LocalSolve::Cg {
+                max_iters,
+                reduction,
+                early: None,
+            },
         }
     }
 
@@ -95,18 +146,45 @@ mod tests {
     fn auto_solves_exactly_only_where_the_gram_matrix_is_cheap() {
         // Small data: every problem up to 128 weights exactly (the results of small fits
         // do not depend on the row count).
-        assert_eq!(LocalSolver::Auto.pick(128, 16_000), LocalSolver::Normal);
-        assert_eq!(LocalSolver::Auto.pick(129, 16_000), LocalSolver::cg());
+        use AutoStage::{Early, Full};
+        let cg = |early| LocalSolve::Cg {
+            max_iters: DEFAULT_CG_MAX_ITERS,
+            reduction: DEFAULT_CG_REDUCTION,
+            early,
+        };
+        assert_eq!(
+            LocalSolver::Auto.pick(128, 16_000, Full),
+            LocalSolve::Normal
+        );
+        assert_eq!(LocalSolver::Auto.pick(129, 16_000, Full), cg(None));
         // 8 * 10^5 rows: 25 weights (5e8 flops) exactly, 26 (5.4e8) by CG.
-        assert_eq!(LocalSolver::Auto.pick(25, 800_000), LocalSolver::Normal);
-        assert_eq!(LocalSolver::Auto.pick(26, 800_000), LocalSolver::cg());
-        assert_eq!(LocalSolver::Auto.pick(100, 800_000), LocalSolver::cg());
+        assert_eq!(
+            LocalSolver::Auto.pick(25, 800_000, Full),
+            LocalSolve::Normal
+        );
+        assert_eq!(LocalSolver::Auto.pick(26, 800_000, Full), cg(None));
+        assert_eq!(LocalSolver::Auto.pick(100, 800_000, Full), cg(None));
+        // The early stage lets Auto's CG end early, nothing else.
+        let early = cg(Some(AUTO_CG_EARLY_RATIO));
+        assert_eq!(LocalSolver::Auto.pick(100, 800_000, Early), early);
+        assert_eq!(
+            LocalSolver::Auto.pick(25, 800_000, Early),
+            LocalSolve::Normal
+        );
         // An explicit choice is kept.
-        assert_eq!(LocalSolver::Normal.pick(400, 800_000), LocalSolver::Normal);
+        assert_eq!(
+            LocalSolver::Normal.pick(400, 800_000, Early),
+            LocalSolve::Normal
+        );
         let one = LocalSolver::Cg {
             max_iters: 1,
             reduction: 0.5,
         };
-        assert_eq!(one.pick(4, 10), one);
+        let one_solve = LocalSolve::Cg {
+            max_iters: 1,
+            reduction: 0.5,
+            early: None,
+        };
+        assert_eq!(one.pick(4, 10, Early), one_solve);
     }
 }
