@@ -343,10 +343,12 @@ pub(crate) fn regress_with(
             params,
         );
         // A fit stops only at full CG accuracy: the first stall at the largest ranks ends
-        // Auto's early stage instead (where a local problem of this sweep was solved by CG).
+        // Auto's early stage instead (where a local problem of this sweep was solved by CG;
+        // without the cache every local problem is solved exactly).
         if decision == stop::Decision::Stop(FitStop::NoImprovement)
             && params.solver == LocalSolver::Auto
             && stage == AutoStage::Early
+            && cache.is_some()
             && cores.iter().any(|c| uses_cg(c, stage))
         {
             stage = AutoStage::Full;
