@@ -530,6 +530,43 @@ fn auto_ends_cheap_solves_early_and_stops_at_the_full_solvers_accuracy() {
 }
 
 #[test]
+fn auto_keeps_full_cg_solves_on_ill_conditioned_local_problems() {
+    // `sum_i x_i x_{i+1}` has TT rank 3 in a Legendre basis; fitted at rank 6 the local
+    // problems are ill-conditioned (one CG step barely reduces the residual), where two
+    // steps per solve converge far more slowly than full CG. Auto's ratio test keeps those
+    // solves full, so after the same sweeps it is as far as full CG, not as a flat cap.
+    let d = 6;
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, -1.0, 1.0, 8).unwrap();
+        d
+    ])
+    .unwrap();
+    let x = points(&dom, 6000, 7);
+    let y: Vec<f64> = x
+        .chunks(d)
+        .map(|p| p.windows(2).map(|w| w[0] * w[1]).sum())
+        .collect();
+    let p = FitParams::default()
+        .max_rank(6)
+        .initial_rank(6)
+        .seed(3)
+        .validation(0.0)
+        .tolerance(0.0)
+        .max_sweeps(20);
+    let run = |s: LocalSolver| regress(&dom, &x, &y, &p.clone().solver(s)).unwrap().1;
+    let (auto, full) = (run(LocalSolver::Auto), run(LocalSolver::cg()));
+    let two = run(LocalSolver::Cg {
+        max_iters: 2,
+        reduction: DEFAULT_CG_REDUCTION,
+    });
+    assert!(auto.train < 10.0 * full.train, "{auto} against {full}");
+    assert!(
+        two.train > 100.0 * full.train,
+        "the flat cap {two} against {full}"
+    );
+}
+
+#[test]
 fn cg_recovers_a_function_in_the_span_to_machine_precision() {
     let dom = Domain::new(vec![
         Axis::basis(BasisKind::Legendre, -1.0, 2.0, 5).unwrap();

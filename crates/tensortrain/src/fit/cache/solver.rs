@@ -21,8 +21,9 @@ pub enum LocalSolver {
     /// default reduction ([`LocalSolver::cg`]). Once the fit would stop at its largest ranks
     /// for lack of progress, every CG solve runs to the default reduction, and the fit
     /// stops only when those sweeps stall too. Early sweeps need not solve exactly, each
-    /// one changes every core again: at `10^6` rows of a smooth function a fixed-rank fit
-    /// reaches the full solver's accuracy in about 0.64 of its time; on ill-conditioned
+    /// one changes every core again: at `10^6` rows of a smooth function a fixed-rank
+    /// fit's later sweeps take about 2/3 of the full solver's time and a given accuracy
+    /// 5-25% less; on ill-conditioned
     /// local problems (a rank-3 function fitted at rank 6: the first iteration leaves a
     /// median 1.05 of the residual) the solves are the full ones (`docs/PERFORMANCE.md`).
     #[default]
