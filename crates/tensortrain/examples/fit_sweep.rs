@@ -4,7 +4,7 @@
 //! (the first includes the one-time setup: split, features, interface cache): `cargo run --release -p tensortrain --example fit_sweep
 //! [N]` (default `10^6`; the exact solver runs only up to `2 * 10^5` samples unless
 //! `FIT_SWEEP_EXACT` is set; `FIT_SWEEP_ONLY=i` runs only the `i`-th solver: 0 the default
-//! (`Auto`: well-conditioned CG solves end after two steps until the fit stalls), 1 one CG
+//! (`Auto`: well-conditioned CG solves end after one step until the fit stalls), 1 one CG
 //! iteration, 2 exact, 3 at most two CG iterations, 4 CG to the default residual reduction).
 //! `FIT_SWEEP_HISTORY=1` instead fits to convergence with one, at most two and the full
 //! CG iterations per local problem and the default (12, 8, 5 and 8 sweeps) and prints the

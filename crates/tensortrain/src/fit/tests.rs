@@ -501,7 +501,7 @@ fn cached_sweeps_match_the_per_batch_normal_equations() {
 #[test]
 fn auto_ends_cheap_solves_early_and_stops_at_the_full_solvers_accuracy() {
     // 150-weight inner problems: CG under Auto. Its early stage ends the well-conditioned
-    // solves after a sized second step, so it spends fewer iterations than the full CG over
+    // solves after their first step, so it spends fewer iterations than the full CG over
     // the same sweeps, and lands on the same fixed point.
     let (dom, x, y) = smooth_problem(4000);
     let base = FitParams::default()
@@ -526,6 +526,44 @@ fn auto_ends_cheap_solves_early_and_stops_at_the_full_solvers_accuracy() {
     let (_, auto) = regress(&dom, &x, &y, &free.clone().solver(LocalSolver::Auto)).unwrap();
     let (_, full) = regress(&dom, &x, &y, &free.solver(LocalSolver::cg())).unwrap();
     assert_eq!(auto.stop, FitStop::NoImprovement, "{auto}");
+    assert!(auto.train < 1.01 * full.train, "{auto} against {full}");
+}
+
+#[test]
+fn auto_judges_early_first_steps_on_a_row_sample_of_large_data() {
+    // 530000 rows (518 blocks of 1024): Auto's early first CG steps are judged from every
+    // eighth group of blocks. The fit is the same bytes with one and two threads, and over
+    // the same sweeps it spends fewer CG iterations than full CG for the same error.
+    use super::cache::cg::SAMPLED_FIRST_STEPS;
+    use std::sync::atomic::Ordering;
+    let (dom, x, y) = smooth_problem(530_000);
+    let fixed = FitParams::default()
+        .max_rank(5)
+        .initial_rank(5)
+        .seed(9)
+        .validation(0.0)
+        .max_sweeps(3)
+        .tolerance(0.0);
+    let before = SAMPLED_FIRST_STEPS.load(Ordering::Relaxed);
+    let run = |threads, p: &FitParams| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| regress(&dom, &x, &y, p).unwrap())
+    };
+    let (one, auto) = run(1, &fixed);
+    assert!(SAMPLED_FIRST_STEPS.load(Ordering::Relaxed) > before);
+    let (two, _) = run(2, &fixed);
+    assert_eq!(one.to_bytes(), two.to_bytes());
+    let (_, full) = run(2, &fixed.clone().solver(LocalSolver::cg()));
+    assert!(
+        auto.local_iterations < full.local_iterations,
+        "auto {} against full CG {} iterations",
+        auto.local_iterations,
+        full.local_iterations
+    );
+    // After three sweeps both are at the same error (6.043e-3 against 6.044e-3).
     assert!(auto.train < 1.01 * full.train, "{auto} against {full}");
 }
 

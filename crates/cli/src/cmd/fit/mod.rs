@@ -77,11 +77,12 @@ pub struct FitArgs {
     /// Local least-squares solver of the regression: auto (exact normal equations for
     /// local problems of up to 128 weights whose Gram matrix costs at most 5.4e8 flops,
     /// i.e. up to 26 weights at 10^6 rows; conjugate gradients otherwise, ending a
-    /// well-conditioned solve after two steps until the fit first stalls at its largest
-    /// ranks, then to a 20-fold residual reduction), normal, or
+    /// well-conditioned solve after its first step until the fit first stalls at its
+    /// largest ranks, then to a 20-fold residual reduction), normal, or
     /// cg or cg:ITERS (preconditioned conjugate gradients, at most ITERS per local problem).
-    /// On large data cg:1 and cg:2 are the fastest per sweep and to a given accuracy (10^6
-    /// samples, rank 10, 10-D: 0.5-0.8 s per cg:1 sweep on 2 cores; docs/PERFORMANCE.md).
+    /// On large data auto, cg:1 and cg:2 are about equally fast to a given accuracy (10^6
+    /// samples, rank 10, 10-D: 0.7-0.9 s per early auto sweep, 0.5-0.8 s per cg:1 sweep on
+    /// 2 cores; docs/PERFORMANCE.md).
     #[arg(long, default_value = "auto")]
     pub solver: String,
     /// Also plot the learning curves (training and validation score by sweep) and the model:

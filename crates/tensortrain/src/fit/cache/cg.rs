@@ -92,19 +92,29 @@ impl Cache<'_> {
         Ok(())
     }
 
-    /// One pass over the training blocks for the CG direction `dir`: each block adds the
-    /// deferred step to its values, keeps `A dir` as its `step`, and adds either
-    /// `A^T (A dir)` (`adjoint`; the sum is `(A^T A) dir` transposed, `r1 x r0 n`) or
-    /// `|A dir|^2` (a vector of one).
-    fn direction_pass(&mut self, cores: &[Core], k: usize, dir: &[f64], adjoint: bool) -> Vec<f64> {
+    /// One pass over the training blocks for the CG direction `dir`, or over the groups of
+    /// blocks `part` selects: each block adds the step `deferred` to its values, keeps
+    /// `A dir` as its `step`, and with `adjoint` adds `A^T (A dir)` (the sum is
+    /// `(A^T A) dir` transposed, `r1 x r0 n`; empty without). Returns that sum, `|A dir|^2`
+    /// and the number of rows passed.
+    fn direction_pass(
+        &mut self,
+        cores: &[Core],
+        k: usize,
+        dir: &[f64],
+        adjoint: bool,
+        deferred: Option<f64>,
+        part: Part,
+    ) -> (Vec<f64>, f64, usize) {
         let d = cores.len();
         let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
-        let len = if adjoint { r0 * n * r1 } else { 1 };
-        let deferred = self.deferred.take();
+        let len = if adjoint { r0 * n * r1 + 2 } else { 2 };
         let tb = self.train_blocks;
         let parts: Vec<Vec<f64>> = self.blocks[..tb]
             .par_chunks_mut(GROUP)
-            .map(|grp| {
+            .enumerate()
+            .filter(|(g, _)| part.selects(*g))
+            .map(|(_, grp)| {
                 let mut acc = vec![0.0; len];
                 with_scratch(|ws| {
                     for blk in grp {
@@ -117,17 +127,20 @@ impl Cache<'_> {
                         let right = blk.right(k, d, r1);
                         contract_right(&ws.t, right, b, r1, grow(&mut ad, b));
                         if adjoint {
-                            adjoint_into(blk, k, [r0, n, r1], right, &ad, &mut ws.t, &mut acc);
-                        } else {
-                            acc[0] += ad[..b].iter().map(|v| v * v).sum::<f64>();
+                            adjoint_into(blk, k, [r0, n, r1], right, &ad, &mut ws.t, &mut acc[2..]);
                         }
+                        acc[0] += ad[..b].iter().map(|v| v * v).sum::<f64>();
+                        acc[1] += b as f64;
                         blk.step = ad;
                     }
                 });
                 acc
             })
             .collect();
-        sum_in_order(parts, len)
+        let mut sum = sum_in_order(parts, len);
+        let (sq, rows) = (sum[0], sum[1] as usize);
+        sum.drain(..2);
+        (sum, sq, rows)
     }
 
     fn solve_cg(
@@ -169,21 +182,21 @@ impl Cache<'_> {
         let mut iters = 0;
         while iters < max_iters && rz > 0.0 && rz > reduction * reduction * rz0 {
             let dd = dot(&dir, &dir);
+            let deferred = self.deferred.take();
             // The last allowed step needs only its length, from
             // `dir^T (A^T A + lambda I) dir = |A dir|^2 + lambda |dir|^2` (one product pass);
-            // earlier steps need `(A^T A) dir` itself for the next residual (two).
-            // With `early`, a first iteration that left at most `e` of the residual norm
-            // makes the second one the last.
-            let early_end = iters == 1 && early.is_some_and(|e| rz <= e * e * rz0);
-            let last = iters + 1 == max_iters || early_end;
-            let (pq, q) = if last {
-                (
-                    self.direction_pass(cores, k, &dir, false)[0] + lambda * dd,
-                    None,
-                )
+            // earlier steps need `(A^T A) dir` itself for the next residual (two). With
+            // `early`, a first step that leaves at most `e` of the residual norm is the last:
+            // on many rows that is judged from a sample of them (`early_first_step`), and the
+            // other rows then get the one-product pass only.
+            let (pq, q) = if iters + 1 == max_iters {
+                let (_, sq, _) = self.direction_pass(cores, k, &dir, false, deferred, Part::All);
+                (sq + lambda * dd, None)
+            } else if let (0, Some(e), true) = (iters, early, self.sampled_first_step()) {
+                self.early_first_step(cores, k, &dir, deferred, [lambda, dd, rz, e], &pre, &res)
             } else {
-                let mut q =
-                    super::kron::untranspose(&self.direction_pass(cores, k, &dir, true), r1, r0n);
+                let (q, _, _) = self.direction_pass(cores, k, &dir, true, deferred, Part::All);
+                let mut q = super::kron::untranspose(&q, r1, r0n);
                 for (qv, dv) in q.iter_mut().zip(&dir) {
                     *qv += lambda * dv;
                 }
@@ -205,6 +218,9 @@ impl Cache<'_> {
             }
             z = pre.apply(&res);
             let rz_new = dot(&res, &z);
+            if iters == 1 && early.is_some_and(|e| rz_new <= e * e * rz0) {
+                break;
+            }
             let beta = rz_new / rz;
             rz = rz_new;
             for (dv, zv) in dir.iter_mut().zip(&z) {
@@ -219,6 +235,91 @@ impl Cache<'_> {
         }
         cores[k].data.copy_from_slice(&xk);
         Ok(iters)
+    }
+
+    /// Whether an early first CG step is judged from a sample of the rows: only where the
+    /// sample alone has [`EARLY_SAMPLE_MIN_GROUPS`] groups of blocks.
+    fn sampled_first_step(&self) -> bool {
+        self.train_blocks.div_ceil(GROUP) >= EARLY_SAMPLE_EVERY * EARLY_SAMPLE_MIN_GROUPS
+    }
+
+    /// The first step of an early-ending CG solve on many rows: `(A^T A) dir` over the
+    /// sample of rows [`Part::Sample`], scaled to all rows, gives the step length and the
+    /// residual after the step; where that leaves at most `e` of the residual norm, the
+    /// other rows get the one-product pass (`|A dir|^2`, for the exact step length) and the
+    /// solve ends; otherwise they get the two-product pass and CG goes on with the exact
+    /// `(A^T A) dir`. Returns `dir^T (A^T A + lambda I) dir` and, when CG goes on,
+    /// `(A^T A + lambda I) dir`. The array is `[lambda, |dir|^2, rz, e]`.
+    #[allow(clippy::too_many_arguments)]
+    fn early_first_step(
+        &mut self,
+        cores: &[Core],
+        k: usize,
+        dir: &[f64],
+        deferred: Option<f64>,
+        [lambda, dd, rz, e]: [f64; 4],
+        pre: &Kron,
+        res: &[f64],
+    ) -> (f64, Option<Vec<f64>>) {
+        let (r0, n, r1) = (cores[k].r0, cores[k].n, cores[k].r1);
+        let r0n = r0 * n;
+        let (qs, sqs, rows) = self.direction_pass(cores, k, dir, true, deferred, Part::Sample);
+        let scale = self.n_train() as f64 / rows.max(1) as f64;
+        let alpha = rz / (scale * sqs + lambda * dd);
+        let qs = super::kron::untranspose(&qs, r1, r0n);
+        let after: Vec<f64> = res
+            .iter()
+            .zip(&qs)
+            .zip(dir)
+            .map(|((r, q), dv)| r - alpha * (scale * q + lambda * dv))
+            .collect();
+        let rz_after = dot(&after, &pre.apply(&after));
+        #[cfg(test)]
+        SAMPLED_FIRST_STEPS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        if rz_after <= e * e * rz {
+            let (_, sqr, _) = self.direction_pass(cores, k, dir, false, deferred, Part::Rest);
+            return (sqs + sqr + lambda * dd, None);
+        }
+        let (qr, _, _) = self.direction_pass(cores, k, dir, true, deferred, Part::Rest);
+        let qr = super::kron::untranspose(&qr, r1, r0n);
+        let q: Vec<f64> = qs
+            .iter()
+            .zip(&qr)
+            .zip(dir)
+            .map(|((a, b), dv)| a + b + lambda * dv)
+            .collect();
+        (dot(dir, &q), Some(q))
+    }
+}
+
+/// First CG steps judged from a sample of the rows, over the process (for tests).
+#[cfg(test)]
+pub(crate) static SAMPLED_FIRST_STEPS: std::sync::atomic::AtomicUsize =
+    std::sync::atomic::AtomicUsize::new(0);
+
+/// Every this many groups of blocks one is in the sample that judges an early first CG step.
+const EARLY_SAMPLE_EVERY: usize = 8;
+/// Fewest groups in that sample (16 groups of 4 blocks: 65536 rows); with fewer rows the
+/// first step is judged on all of them.
+const EARLY_SAMPLE_MIN_GROUPS: usize = 16;
+
+/// Which groups of training blocks a pass visits.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Part {
+    All,
+    /// Every [`EARLY_SAMPLE_EVERY`]-th group.
+    Sample,
+    /// The others.
+    Rest,
+}
+
+impl Part {
+    fn selects(self, group: usize) -> bool {
+        match self {
+            Part::All => true,
+            Part::Sample => group.is_multiple_of(EARLY_SAMPLE_EVERY),
+            Part::Rest => !group.is_multiple_of(EARLY_SAMPLE_EVERY),
+        }
     }
 }
 

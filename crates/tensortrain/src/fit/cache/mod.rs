@@ -64,7 +64,7 @@
 //! more steps.
 
 mod block;
-mod cg;
+pub(crate) mod cg;
 mod kernel;
 mod kron;
 mod solver;

@@ -15,17 +15,20 @@ pub enum LocalSolver {
     /// weights, where the exact sweeps had cost 3 times the CG sweeps for the same
     /// progress (`docs/PERFORMANCE.md`).
     ///
-    /// Auto's CG is inexact first: a local solve whose first iteration has already
-    /// cut the preconditioned residual norm to 0.7 ([`AUTO_CG_EARLY_RATIO`]) ends with a
-    /// second step that is only sized (one product pass, not two), the others run to the
-    /// default reduction ([`LocalSolver::cg`]). Once the fit would stop at its largest ranks
-    /// for lack of progress, every CG solve runs to the default reduction, and the fit
-    /// stops only when those sweeps stall too. Early sweeps need not solve exactly, each
-    /// one changes every core again: at `10^6` rows of a smooth function a fixed-rank
-    /// fit's later sweeps take about 2/3 of the full solver's time and a given accuracy
-    /// 5-25% less; on ill-conditioned
-    /// local problems (a rank-3 function fitted at rank 6: the first iteration leaves a
-    /// median 1.05 of the residual) the solves are the full ones (`docs/PERFORMANCE.md`).
+    /// Auto's CG is inexact first: a local solve whose first step already cuts the
+    /// preconditioned residual norm to 0.7 ([`AUTO_CG_EARLY_RATIO`]) ends there, the others
+    /// run to the default reduction ([`LocalSolver::cg`]). On more than about `5 * 10^5`
+    /// training rows the first step is judged from every eighth group of blocks (its
+    /// `(A^T A) dir` scaled to all rows); the other rows then get only the one-product pass
+    /// that sizes the step, so such a solve costs what one CG iteration (`cg:1`) costs, or
+    /// goes on as full CG with nothing wasted. Once the fit would stop at its largest
+    /// ranks for lack of progress, every CG solve runs to the default reduction, and the
+    /// fit stops only when those sweeps stall too. Early sweeps need not solve exactly,
+    /// each one changes every core again: at `10^6` rows of a smooth function a
+    /// fixed-rank fit's early sweeps take about what `cg:1`'s take and half the full
+    /// solver's, for the same accuracy per second; on ill-conditioned local problems (a
+    /// rank-3 function fitted at rank 6: the first step leaves a median 1.05 of the
+    /// residual) the solves are the full ones (`docs/PERFORMANCE.md`).
     #[default]
     Auto,
     /// Exact: form `A^T A` (`N P^2` flops) and factor it.
@@ -48,8 +51,7 @@ pub const AUTO_CG_MIN_WEIGHTS: usize = 128;
 /// over `N` training rows) would cost more than this (`2^29`, about 10 ms on one core).
 pub const AUTO_EXACT_MAX_FLOPS: f64 = 536_870_912.0;
 /// Before the fit first stalls at its largest ranks, a [`LocalSolver::Auto`] CG solve whose
-/// first iteration leaves at most this share of the preconditioned residual norm ends
-/// after a second, sized-only step.
+/// first step leaves at most this share of the preconditioned residual norm ends there.
 pub const AUTO_CG_EARLY_RATIO: f64 = 0.7;
 /// The stage of a fit under [`LocalSolver::Auto`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,8 +68,8 @@ pub(crate) enum LocalSolve {
     /// Exact normal equations.
     Normal,
     /// Preconditioned CG: at most `max_iters` iterations, ending at the residual reduction
-    /// `reduction`, or with `early = Some(e)` after two iterations where the first one left
-    /// at most `e` of the residual norm.
+    /// `reduction`, or with `early = Some(e)` after the first step where that step left at
+    /// most `e` of the residual norm.
     Cg {
         max_iters: usize,
         reduction: f64,
