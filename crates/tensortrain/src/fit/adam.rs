@@ -15,7 +15,7 @@ use super::local::{BatchWs, Featurizer};
 use super::{check_points, regress, split, FitParams, FitReport, FitStop, SweepRecord};
 use crate::domain::Domain;
 use crate::error::{Error, Result};
-use crate::tt::{Core, TensorTrain};
+use crate::tt::Core;
 use crate::TtFunction;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -248,19 +248,16 @@ pub fn regress_loss(
     } else {
         history[at - 1].train
     };
-    let mut model = TtFunction::new(TensorTrain::from_cores(cores)?, domain.clone())?;
-    model.set_meta(super::META_FIT_KIND, "regression")?;
-    let report = FitReport {
+    let counts = [train.len(), val.len()];
+    super::finish(
+        cores,
+        domain,
+        "regression",
         stop,
-        sweeps: history.len(),
-        ranks: model.ranks().to_vec(),
-        train: tr,
-        validation: va,
-        n_train: train.len(),
-        n_validation: val.len(),
+        [tr, va],
+        counts,
         history,
-        local_iterations: 0,
-        seconds: start.elapsed().as_secs_f64(),
-    };
-    Ok((model, report))
+        0,
+        start,
+    )
 }

@@ -6,12 +6,12 @@ use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
 use super::{
     at_cap, check_enough, check_memory, check_points, groups, grow, initial_cores,
     orthogonalize_to_first, ranks_of, split, stop, FitObserver, FitParams, FitReport, FitStop,
-    SweepRecord, META_FIT_KIND,
+    SweepRecord,
 };
 use crate::domain::Domain;
 use crate::error::{Error, Result};
 use crate::memory;
-use crate::tt::{Core, TensorTrain};
+use crate::tt::Core;
 use crate::TtFunction;
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
@@ -372,20 +372,17 @@ pub(crate) fn regress_with(
         }
     };
     let (va, tr, cores) = best.expect("at least one sweep ran");
-    let tt = TensorTrain::from_cores(cores)?;
-    let mut model = TtFunction::new(tt, domain.clone())?;
-    model.set_meta(META_FIT_KIND, "regression")?;
-    let report = FitReport {
+    let counts = [train.len(), val.len()];
+    let kind = "regression";
+    super::finish(
+        cores,
+        domain,
+        kind,
         stop,
-        sweeps: history.len(),
-        ranks: model.ranks().to_vec(),
-        train: tr,
-        validation: va,
-        n_train: train.len(),
-        n_validation: val.len(),
+        [tr, va],
+        counts,
         history,
         local_iterations,
-        seconds: start.elapsed().as_secs_f64(),
-    };
-    Ok((model, report))
+        start,
+    )
 }

@@ -389,6 +389,39 @@ fn groups(rows: &[usize], batch: usize) -> Vec<&[usize]> {
 }
 
 /// Memory of one local solve: the Gram matrices of a wave of groups and their design blocks.
+/// The model of a finished fit, with the metadata `fit.kind = kind`, and its report:
+/// `scores` are the returned model's training and validation scores, `counts` the training
+/// and validation row counts.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    cores: Vec<Core>,
+    domain: &Domain,
+    kind: &str,
+    stop: FitStop,
+    [train, validation]: [f64; 2],
+    [n_train, n_validation]: [usize; 2],
+    history: Vec<SweepRecord>,
+    local_iterations: usize,
+    start: std::time::Instant,
+) -> Result<(TtFunction, FitReport)> {
+    let tt = crate::tt::TensorTrain::from_cores(cores)?;
+    let mut model = TtFunction::new(tt, domain.clone())?;
+    model.set_meta(META_FIT_KIND, kind)?;
+    let report = FitReport {
+        stop,
+        sweeps: history.len(),
+        ranks: model.ranks().to_vec(),
+        train,
+        validation,
+        n_train,
+        n_validation,
+        history,
+        local_iterations,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    Ok((model, report))
+}
+
 fn check_memory(modes: &[usize], p: &FitParams) -> Result<()> {
     let pmax = min_samples(modes, p.max_rank);
     let threads = rayon::current_num_threads().max(1);

@@ -5,12 +5,12 @@ use super::local::{move_left, move_right, rank_caps, BatchWs, Featurizer};
 use super::smooth::Smoothness;
 use super::{
     at_cap, check_enough, check_memory, check_points, groups, orthogonalize_to_first, ranks_of,
-    split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord, META_FIT_KIND,
+    split, stop, FitObserver, FitParams, FitReport, FitStop, SweepRecord,
 };
 use crate::basis::mass_matrix;
 use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
-use crate::tt::{Core, TensorTrain};
+use crate::tt::Core;
 use crate::TtFunction;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -268,22 +268,18 @@ pub(crate) fn fit_density_with(
     // Z = ||G_0||^2 with the centre at 0: scale to Z = 1, then map psi -> phi weights.
     normalize(&mut cores[0].data);
     to_basis_weights(&mut cores, &transform);
-    let tt = TensorTrain::from_cores(cores)?;
-    let mut model = TtFunction::new(tt, domain.clone())?;
-    model.set_meta(META_FIT_KIND, "density")?;
-    let report = FitReport {
+    let counts = [train.len(), val.len()];
+    super::finish(
+        cores,
+        domain,
+        "density",
         stop,
-        sweeps: history.len(),
-        ranks: model.ranks().to_vec(),
-        train: tr,
-        validation: va,
-        n_train: train.len(),
-        n_validation: val.len(),
+        [tr, va],
+        counts,
         history,
-        local_iterations: 0,
-        seconds: start.elapsed().as_secs_f64(),
-    };
-    Ok((model, report))
+        0,
+        start,
+    )
 }
 
 /// A TT density `p(x) = F(x)^2 / Z` with `Z = int F^2` in closed form (eq. 2.21).
