@@ -211,8 +211,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         {
             // Restart `r` > 0: another seed of the fit's random start (the data stay).
             let fit_seed = seed + 7919 * restart;
-            let degree = env("TT_DEGREE", 3);
-            let axis = Axis::basis(BasisKind::BSpline { degree }, -1.05, 1.05, nb)?;
+            let axis = Axis::basis(basis_kind(), -1.05, 1.05, nb)?;
             let dom = Domain::new(vec![axis; d])?;
             // The largest rank the training samples (80%) allow for the middle cores.
             let fit_rows = ntrain * 4 / 5;
@@ -259,14 +258,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             // The chosen basis size, penalty, ranks and sweep count, refitted on all the
             // training samples (the GMM, too, is fitted on all of them).
             let r = model.ranks().iter().copied().max().unwrap_or(1);
-            let axis = Axis::basis(
-                BasisKind::BSpline {
-                    degree: env("TT_DEGREE", 3),
-                },
-                -1.05,
-                1.05,
-                nb,
-            )?;
+            let axis = Axis::basis(basis_kind(), -1.05, 1.05, nb)?;
             let dom = Domain::new(vec![axis; d])?;
             let p = FitParams::default()
                 .max_rank(r)
@@ -315,9 +307,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .sum::<Option<f64>>()
             .map_or("-".to_string(), |s| format!("{:.3}", s / ntest as f64));
         println!(
-            "| {name} | {d} | bspline:{nb} degree {}, {ranks:?}, lambda {lambda:e} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} | {truth} |",
-            env("TT_DEGREE", 3)
+            "| {name} | {d} | {}:{nb}, {ranks:?}, lambda {lambda:e} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} | {truth} |",
+            basis_kind().name()
         );
     }
     Ok(())
+}
+
+/// The TT's basis: cubic B-splines, or `TT_KIND` (`legendre`, `chebyshev`, `fourier`,
+/// `bspline`), B-splines of degree `TT_DEGREE` (3).
+fn basis_kind() -> BasisKind {
+    let degree = std::env::var("TT_DEGREE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    match std::env::var("TT_KIND").as_deref() {
+        Ok("legendre") => BasisKind::Legendre,
+        Ok("chebyshev") => BasisKind::Chebyshev,
+        Ok("fourier") => BasisKind::Fourier,
+        _ => BasisKind::BSpline { degree },
+    }
 }

@@ -197,22 +197,24 @@ pub(super) fn ascend(
         let mut oc = score(&cand);
         if oc.is_nan() || oc <= obj {
             // Projected gradient 2 (v - g) - 2 lambda (Omega g - q g) (g . v = 1 on the
-            // sphere), with backtracking.
+            // sphere), with backtracking. A training sample near a zero of F (`A_s . g`
+            // tiny) makes `v` huge and the objective's curvature along it steep: there the
+            // step must shrink far below the first tries, down to a change of `g` at
+            // rounding level (a fixed number of tries had left such fits stuck at rank 1).
+            let dir: Vec<f64> = if og.is_empty() {
+                g.iter().zip(&v).map(|(gi, vi)| 2.0 * (vi - gi)).collect()
+            } else {
+                g.iter()
+                    .zip(&v)
+                    .zip(&og)
+                    .map(|((gi, vi), oi)| 2.0 * ((vi - gi) - (oi - q * gi)))
+                    .collect()
+            };
+            let dn = dir.iter().map(|x| x * x).sum::<f64>().sqrt();
             let mut eta = 0.5;
             let mut ok = false;
-            for _ in 0..6 {
-                cand = if og.is_empty() {
-                    g.iter()
-                        .zip(&v)
-                        .map(|(gi, vi)| gi + eta * 2.0 * (vi - gi))
-                        .collect()
-                } else {
-                    g.iter()
-                        .zip(&v)
-                        .zip(&og)
-                        .map(|((gi, vi), oi)| gi + eta * 2.0 * ((vi - gi) - (oi - q * gi)))
-                        .collect()
-                };
+            while eta * dn > 1e-12 {
+                cand = g.iter().zip(&dir).map(|(gi, di)| gi + eta * di).collect();
                 normalize(&mut cand);
                 oc = score(&cand);
                 if oc > obj {
@@ -236,4 +238,58 @@ pub(super) fn ascend(
         }
     }
     cores[k].data.copy_from_slice(&g);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::inverse_cholesky;
+    use super::*;
+    use crate::basis::{mass_matrix, BasisKind};
+    use crate::domain::{Axis, Domain};
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn ascent_moves_off_a_zero_of_f_at_a_training_sample() {
+        // F = sum g_i psi_i(x) (orthonormal Legendre features) on 400 uniform samples, the
+        // start made to vanish (1e-9) at sample 0: log F^2 = -41 there, and the gradient
+        // `mean psi_s / F(x_s)` is about 10^6 times the others along `psi_0`, so only a step
+        // far below the first tries can improve the objective. The ascent must find it.
+        let axis = Axis::basis(BasisKind::Legendre, -1.0, 1.0, 8).unwrap();
+        let dom = Domain::new(vec![axis.clone()]).unwrap();
+        let t = inverse_cholesky(&mass_matrix(&axis), 8, 0).unwrap();
+        let feat = Featurizer::new(&dom, vec![Some(t)]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let x: Vec<f64> = (0..400).map(|_| rng.random_range(-1.0..=1.0)).collect();
+        let rows: Vec<usize> = (0..400).collect();
+        let mut core = Core::zeros(1, 8, 1);
+        for (i, v) in core.data.iter_mut().enumerate() {
+            *v = if i == 0 {
+                1.0
+            } else {
+                0.3 * super::super::super::normal(&mut rng)
+            };
+        }
+        let mut cores = vec![core];
+        // psi at sample 0: the design row of the 1-core TT.
+        let mut ws = BatchWs::default();
+        ws.load(&feat, &x, &rows[..1]);
+        ws.design(&cores, 0);
+        let psi0 = ws.a[..8].to_vec();
+        let f0: f64 = psi0.iter().zip(&cores[0].data).map(|(a, b)| a * b).sum();
+        let n0: f64 = psi0.iter().map(|a| a * a).sum();
+        for (g, p) in cores[0].data.iter_mut().zip(&psi0) {
+            *g -= (f0 - 1e-9) / n0 * p;
+        }
+        normalize(&mut cores[0].data);
+        let p = FitParams::default().batch(64).density_steps(1);
+        let objective = |cores: &[Core]| {
+            Design::new(&feat, cores, 0, &x, &rows, 64, false)
+                .pass(&cores[0].data, false)
+                .0
+        };
+        let before = objective(&cores);
+        ascend(&feat, &mut cores, 0, &x, &rows, &p, None, false);
+        let after = objective(&cores);
+        assert!(after > before + 0.05, "{before} -> {after}");
+    }
 }
