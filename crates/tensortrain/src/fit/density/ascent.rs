@@ -213,7 +213,11 @@ pub(super) fn ascend(
             let dn = dir.iter().map(|x| x * x).sum::<f64>().sqrt();
             let mut eta = 0.5;
             let mut ok = false;
-            while eta * dn > 1e-12 {
+            // (At most 40 tries, `0.25^40 ~ 1e-24`; none when the direction is not finite.)
+            for _ in 0..40 {
+                if !dn.is_finite() || eta * dn <= 1e-12 {
+                    break;
+                }
                 cand = g.iter().zip(&dir).map(|(gi, di)| gi + eta * di).collect();
                 normalize(&mut cand);
                 oc = score(&cand);
