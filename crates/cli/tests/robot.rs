@@ -196,6 +196,10 @@ fn bad_robot_input_is_a_named_usage_error() {
         "ik train --robot planar3 --task-box=-1:1,-1:1 --seeds 1000000000 --output {dir}/x.ttm",
         &["--seeds 1000000000 is more than 100000"],
     );
+    s.usage(
+        "plan train --robot planar3 --task reach --start 0,0,0 --task-box=-1:1,-1:1 --beta 0 --output {dir}/x.ttm",
+        &["--beta must be a positive number, got 0"],
+    );
     // A model of another kind.
     s.usage(
         "ik query --model {m} --target 0,0",

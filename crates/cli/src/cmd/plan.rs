@@ -97,6 +97,11 @@ pub struct TrainArgs {
     /// Cross: evaluation budget.
     #[arg(long)]
     pub max_evals: Option<usize>,
+    /// The model is P = exp(-beta C^2) (the and the thesis's beta = 1); a larger
+    /// beta gives a sharper density, which on Table 4.1's IK model made single samples far
+    /// better (`tt ik train --beta`, docs/ROBOTICS.md).
+    #[arg(long, default_value_t = 1.0)]
+    pub beta: f64,
     /// Start the cross also from refined plans at this many random task-grid nodes
     /// (numerical IK at each target, the plan refined with the task fixed; pivots and
     /// validation points all over the task box; 0: off; ignored by --task fixed, which has
@@ -315,7 +320,16 @@ fn train(a: TrainArgs) -> Result<()> {
     if let Some(m) = a.max_evals {
         cross.max_evals = m;
     }
-    let params = BuildParams::default().cross(cross.clone()).fine_nodes(None);
+    if !(a.beta.is_finite() && a.beta > 0.0) {
+        return Err(usage(format!(
+            "--beta must be a positive number, got {}",
+            a.beta
+        )));
+    }
+    let params = BuildParams::default()
+        .transform(tensortrain::ttgo::pipeline::Transform::ExpNegSquared { beta: Some(a.beta) })
+        .cross(cross.clone())
+        .fine_nodes(None);
     let mut bar = Bar::new(cross.max_sweeps);
     let r = PlanModel::build(spec, tn, nn, params, a.seeds, Some(&mut bar));
     bar.finish();
