@@ -21,6 +21,17 @@ use tensortrain::ttgo::pipeline::{BuildParams, QueryParams, SearchMethod};
 /// Largest `--seeds` of `tt ik train` and `tt plan train`.
 pub const MAX_SEEDS: usize = 100_000;
 
+/// The cost-to-density map `P = exp(-beta C^2)` of `--beta` (`tt ik train`, `tt plan
+/// train`): a usage error unless beta is a positive number.
+pub fn density_transform(beta: f64) -> Result<tensortrain::ttgo::pipeline::Transform> {
+    if !(beta.is_finite() && beta > 0.0) {
+        return Err(usage(format!(
+            "--beta must be a positive number, got {beta}"
+        )));
+    }
+    Ok(tensortrain::ttgo::pipeline::Transform::ExpNegSquared { beta: Some(beta) })
+}
+
 /// `tt ik` and its subcommands.
 #[derive(Args, Debug)]
 pub struct IkArgs {
@@ -379,14 +390,8 @@ fn train(a: TrainArgs) -> Result<()> {
     if let Some(m) = a.max_evals {
         cross.max_evals = m;
     }
-    if !(a.beta.is_finite() && a.beta > 0.0) {
-        return Err(usage(format!(
-            "--beta must be a positive number, got {}",
-            a.beta
-        )));
-    }
     let params = BuildParams::default()
-        .transform(tensortrain::ttgo::pipeline::Transform::ExpNegSquared { beta: Some(a.beta) })
+        .transform(density_transform(a.beta)?)
         .cross(cross.clone())
         .fine_nodes((a.fine_grid > 0).then_some(a.fine_grid));
     let mut bar = Bar::new(cross.max_sweeps);

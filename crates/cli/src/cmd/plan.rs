@@ -320,14 +320,8 @@ fn train(a: TrainArgs) -> Result<()> {
     if let Some(m) = a.max_evals {
         cross.max_evals = m;
     }
-    if !(a.beta.is_finite() && a.beta > 0.0) {
-        return Err(usage(format!(
-            "--beta must be a positive number, got {}",
-            a.beta
-        )));
-    }
     let params = BuildParams::default()
-        .transform(tensortrain::ttgo::pipeline::Transform::ExpNegSquared { beta: Some(a.beta) })
+        .transform(super::ik::density_transform(a.beta)?)
         .cross(cross.clone())
         .fine_nodes(None);
     let mut bar = Bar::new(cross.max_sweeps);
