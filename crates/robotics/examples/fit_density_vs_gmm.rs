@@ -15,7 +15,9 @@
 //! on 80%), `TT_DEGREE` (the B-splines' degree, 3), `TT_VERBOSE` (print every fit tried; `2`: and its
 //! sweeps),
 //! `GMM_KMAX` (largest number of components tried, 20), `CASES` (a comma-separated subset
-//! of the densities' names, e.g. `banana`). The last column is the true density's mean
+//! of the densities' names, e.g. `banana`), `TT_DIAG` (where the true density is known:
+//! the per-sample log-likelihood gaps of the TT and the GMM to it, mean, worst 1% and 10%,
+//! median, and the TT's eight worst test points). The last column is the true density's mean
 //! log-likelihood on the same test samples, where it is known in closed form.
 //!
 //! Densities (all inside `[-1, 1]^d`, so the TT's box `[-1.05, 1.05]^d` holds every sample):
@@ -271,7 +273,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             model = fit_density(&dom, &train, &p, None)?.0;
         }
         let ranks = model.ranks().to_vec();
-        let tt_ll = Density::from_model(model)?.mean_log_likelihood(&test)?;
+        let density = Density::from_model(model)?;
+        let tt_ll = density.mean_log_likelihood(&test)?;
         let tt_s = t0.elapsed().as_secs_f64();
         // GMM: EM for k = 1..=GMM_KMAX (20), BIC = -2 ln L + params ln N.
         let t0 = Instant::now();
@@ -306,6 +309,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .sum::<Option<f64>>()
             .map_or("-".to_string(), |s| format!("{:.3}", s / ntest as f64));
+        if std::env::var("TT_DIAG").is_ok() && parts.iter().all(|p| p.1.is_some()) {
+            let mut dt = Vec::new();
+            let mut dg = Vec::new();
+            for x in test.chunks(d) {
+                let lt: f64 = parts
+                    .iter()
+                    .zip(x.chunks(2))
+                    .map(|(p, xp)| p.1.map_or(0.0, |f| f(xp, accept)))
+                    .sum();
+                dt.push((density.mean_log_likelihood(x)? - lt, x.to_vec()));
+                dg.push(g.log_density(x) - lt);
+            }
+            dt.sort_by(|a, b| a.0.total_cmp(&b.0));
+            dg.sort_by(|a, b| a.total_cmp(b));
+            let n = dt.len() as f64;
+            let low = |v: &[f64], k: usize| v[..k].iter().sum::<f64>() / n;
+            let dtv: Vec<f64> = dt.iter().map(|t| t.0).collect();
+            eprintln!(
+                "diag: TT-true mean {:.4}, worst 1% {:.4}, worst 10% {:.4}, median {:.4}; GMM-true mean {:.4}, worst 1% {:.4}, worst 10% {:.4}, median {:.4}",
+                dtv.iter().sum::<f64>() / n,
+                low(&dtv, dt.len() / 100),
+                low(&dtv, dt.len() / 10),
+                dtv[dt.len() / 2],
+                dg.iter().sum::<f64>() / n,
+                low(&dg, dg.len() / 100),
+                low(&dg, dg.len() / 10),
+                dg[dg.len() / 2]
+            );
+            for t in dt.iter().take(8) {
+                eprintln!("  worst TT: {:.3} at {:?}", t.0, t.1);
+            }
+        }
         println!(
             "| {name} | {d} | {}:{nb}, {ranks:?}, lambda {lambda:e} | {tt_ll:.3} | {tt_s:.1} | {k} | {gmm_ll:.3} | {gmm_s:.1} | {truth} |",
             basis_kind().name()
