@@ -167,7 +167,7 @@ fn fk(a: FkArgs) -> Result<()> {
         .iter()
         .zip(&r.joints)
         .filter(|(v, j)| **v < j.lower || **v > j.upper)
-        .map(|(v, j)| format!("{} = {v} outside [{}, {}]", j.name, j.lower, j.upper))
+        .map(|(v, j)| format!("{} = {v:?} outside [{}, {}]", j.name, j.lower, j.upper))
         .collect();
     let t = Kinematics::new(&r).tip(&q);
     let quat = quaternion_of(&t.r);
