@@ -79,4 +79,6 @@ pub fn pushing_slider_half() -> f64 {
 }
 pub use stochastic::{expected_value, train_stochastic, StochasticMdp, StochasticReport};
 pub use system::{step_checked, system_by_name, System, SYSTEM_NAMES};
-pub use train::{train, IterationRecord, TtpiReport, TtpiState, TtpiStop};
+pub use train::{
+    train, train_with_progress, IterationRecord, TtpiPhase, TtpiReport, TtpiState, TtpiStop,
+};

@@ -17,6 +17,12 @@
 //! when the elapsed time (a resumed run counts its earlier time) reaches `max_seconds`;
 //! [`TtpiStop::MaxIterations`] after `max_iterations` iterations. Budgets are results, not
 //! errors: the last complete iteration is returned and can be resumed.
+//!
+//! # Progress
+//! [`train_with_progress`] also reports what each iteration is doing ([`TtpiPhase`]: the
+//! reward cross, each value update, the advantage cross, the quick test) with the
+//! evaluations of the cross in progress, for progress displays on long iterations; it does
+//! not change the run (the same TTs bit for bit as [`train`]).
 
 use super::eval::{evaluate, EvalParams};
 use super::params::TtpiParams;
@@ -25,7 +31,7 @@ use super::system::{check_finite, clamp_to, System};
 use crate::error::{Error, Result};
 use std::ops::ControlFlow;
 use std::time::Instant;
-use tensortrain::cross::{CrossParams, CrossReport, WarmStart};
+use tensortrain::cross::{CrossEvent, CrossParams, CrossReport, Observer, WarmStart};
 use tensortrain::func::BatchFn;
 use tensortrain::{Axis, Domain, Interp, TtFunction};
 
@@ -52,6 +58,93 @@ impl TtpiStop {
             TtpiStop::Observer => "observer",
         }
     }
+}
+
+/// What a TTPI run is doing ([`train_with_progress`]); `evals` counts the distinct
+/// evaluations of the cross in progress so far.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TtpiPhase {
+    /// The reward model's cross `A_0 = cross(R)` (a fresh run, before iteration 1).
+    Reward {
+        /// Evaluations so far.
+        evals: usize,
+    },
+    /// Value update `update` (from 1) of `updates` in iteration `iteration`.
+    Value {
+        /// Iteration, from 1.
+        iteration: usize,
+        /// Update, from 1.
+        update: usize,
+        /// Updates per iteration (`n_v`).
+        updates: usize,
+        /// Evaluations of this update's cross so far.
+        evals: usize,
+    },
+    /// The advantage's cross of iteration `iteration`.
+    Advantage {
+        /// Iteration, from 1.
+        iteration: usize,
+        /// Evaluations so far.
+        evals: usize,
+    },
+    /// The quick rollout test of iteration `iteration`'s policy.
+    Test {
+        /// Iteration, from 1.
+        iteration: usize,
+    },
+}
+
+impl TtpiPhase {
+    fn with_evals(self, n: usize) -> Self {
+        match self {
+            TtpiPhase::Reward { .. } => TtpiPhase::Reward { evals: n },
+            TtpiPhase::Value {
+                iteration,
+                update,
+                updates,
+                ..
+            } => TtpiPhase::Value {
+                iteration,
+                update,
+                updates,
+                evals: n,
+            },
+            TtpiPhase::Advantage { iteration, .. } => TtpiPhase::Advantage {
+                iteration,
+                evals: n,
+            },
+            t @ TtpiPhase::Test { .. } => t,
+        }
+    }
+}
+
+/// Forwards a cross's evaluation counts to a phase callback (never stops the cross).
+struct PhaseObserver<'a> {
+    phase: TtpiPhase,
+    progress: &'a mut dyn FnMut(TtpiPhase),
+}
+
+impl Observer for PhaseObserver<'_> {
+    fn event(&mut self, ev: &CrossEvent<'_>) -> ControlFlow<()> {
+        let evals = match ev {
+            CrossEvent::Sweep { evals, .. } | CrossEvent::Batch { evals, .. } => *evals,
+        };
+        (self.progress)(self.phase.with_evals(evals));
+        ControlFlow::Continue(())
+    }
+}
+
+/// [`TtFunction::cross`] reporting its evaluations as `phase` (announced once before).
+fn cross_in_phase(
+    f: &dyn BatchFn,
+    domain: Domain,
+    params: &CrossParams,
+    phase: TtpiPhase,
+    progress: &mut dyn FnMut(TtpiPhase),
+) -> tensortrain::Result<(TtFunction, CrossReport)> {
+    progress(phase);
+    let mut obs = PhaseObserver { phase, progress };
+    TtFunction::cross_observed(f, domain, params, Some(&mut obs))
 }
 
 /// One iteration's record.
@@ -144,6 +237,22 @@ pub fn train(
     start: Option<TtpiState>,
     observer: &mut dyn FnMut(&IterationRecord, &TtpiState) -> ControlFlow<()>,
 ) -> Result<TtpiReport> {
+    train_with_progress(sys, params, grid, start, observer, &mut |_| {})
+}
+
+/// [`train`], also calling `progress` as each phase of an iteration starts and as its
+/// cross evaluates (see the module docs); the run is the same.
+///
+/// # Errors
+/// As [`train`].
+pub fn train_with_progress(
+    sys: &dyn System,
+    params: &TtpiParams,
+    grid: Option<(usize, usize)>,
+    start: Option<TtpiState>,
+    observer: &mut dyn FnMut(&IterationRecord, &TtpiState) -> ControlFlow<()>,
+    progress: &mut dyn FnMut(TtpiPhase),
+) -> Result<TtpiReport> {
     params.validate()?;
     let clock = Instant::now();
     let (sdom, jdom) = joint_domain(sys, grid)?;
@@ -176,7 +285,13 @@ pub fn train(
                 params.advantage_kick,
                 params.seed,
             );
-            let (a, _) = TtFunction::cross(&f, jdom.clone(), &cp)?;
+            let (a, _) = cross_in_phase(
+                &f,
+                jdom.clone(),
+                &cp,
+                TtpiPhase::Reward { evals: 0 },
+                progress,
+            )?;
             let a = round(a, params.advantage_round, params.advantage_max_rank)?;
             TtpiState {
                 iteration: 0,
@@ -220,7 +335,13 @@ pub fn train(
                 (None, Some(v)) => Some(WarmStart::Tt(v.tt().clone())),
                 (None, None) => None,
             };
-            let (v, rep) = TtFunction::cross(&f, sdom.clone(), &cp)?;
+            let phase = TtpiPhase::Value {
+                iteration: k,
+                update: j + 1,
+                updates: params.value_sweeps,
+                evals: 0,
+            };
+            let (v, rep) = cross_in_phase(&f, sdom.clone(), &cp, phase, &mut *progress)?;
             value_evals += rep.evals;
             v_pivots = Some(rep);
             value = Some(v.with_interp(Interp::Cubic));
@@ -246,7 +367,11 @@ pub fn train(
             Some(r) => WarmStart::Pivots(r.pivots.clone()),
             None => WarmStart::Tt(state.advantage.tt().clone()),
         });
-        let (a, rep) = TtFunction::cross(&f, jdom.clone(), &cp)?;
+        let phase = TtpiPhase::Advantage {
+            iteration: k,
+            evals: 0,
+        };
+        let (a, rep) = cross_in_phase(&f, jdom.clone(), &cp, phase, &mut *progress)?;
         let advantage_evals = rep.evals;
         a_pivots = Some(rep);
         let a = round(a, params.advantage_round, params.advantage_max_rank)?;
@@ -270,6 +395,7 @@ pub fn train(
             advantage: a,
         };
         let test_success = if params.test_starts > 0 {
+            progress(TtpiPhase::Test { iteration: k });
             let p = Policy::new(state.advantage.clone(), ds, params.beam)?;
             let ep = EvalParams {
                 starts: params.test_starts,
@@ -494,6 +620,77 @@ mod tests {
         let r2 = run(1, &params);
         assert_eq!(r1.state.advantage.tt(), r2.state.advantage.tt());
         assert_eq!(r1.state.value.unwrap().tt(), r2.state.value.unwrap().tt());
+    }
+
+    #[test]
+    fn progress_reports_every_phase_in_order_and_leaves_the_run_unchanged() {
+        let params = TtpiParams::for_system("pendulum")
+            .max_iterations(2)
+            .value_sweeps(2)
+            .test_starts(2);
+        let plain = run(2, &params);
+        let mut phases = Vec::new();
+        let observed = train_with_progress(
+            &Pendulum::new(),
+            &params,
+            None,
+            None,
+            &mut |_, _| ControlFlow::Continue(()),
+            &mut |ph| phases.push(ph),
+        )
+        .unwrap();
+        assert_eq!(plain.state.advantage.tt(), observed.state.advantage.tt());
+        assert_eq!(
+            plain.state.value.unwrap().tt(),
+            observed.state.value.unwrap().tt()
+        );
+        // The announcements (evals 0) in order, each phase's counts nondecreasing.
+        let starts: Vec<TtpiPhase> = phases
+            .iter()
+            .copied()
+            .filter(|p| {
+                matches!(
+                    p,
+                    TtpiPhase::Reward { evals: 0 }
+                        | TtpiPhase::Value { evals: 0, .. }
+                        | TtpiPhase::Advantage { evals: 0, .. }
+                        | TtpiPhase::Test { .. }
+                )
+            })
+            .collect();
+        let mut want = vec![TtpiPhase::Reward { evals: 0 }];
+        for iteration in 1..=2 {
+            for update in 1..=2 {
+                want.push(TtpiPhase::Value {
+                    iteration,
+                    update,
+                    updates: 2,
+                    evals: 0,
+                });
+            }
+            want.push(TtpiPhase::Advantage {
+                iteration,
+                evals: 0,
+            });
+            want.push(TtpiPhase::Test { iteration });
+        }
+        assert_eq!(starts, want);
+        let count = |p: &TtpiPhase| match p {
+            TtpiPhase::Reward { evals }
+            | TtpiPhase::Value { evals, .. }
+            | TtpiPhase::Advantage { evals, .. } => Some(*evals),
+            TtpiPhase::Test { .. } => None,
+        };
+        for w in phases.windows(2) {
+            if let (Some(a), Some(b)) = (count(&w[0]), count(&w[1])) {
+                if std::mem::discriminant(&w[0]) == std::mem::discriminant(&w[1]) && b != 0 {
+                    assert!(b >= a, "{:?} then {:?}", w[0], w[1]);
+                }
+            }
+        }
+        assert!(phases
+            .iter()
+            .any(|p| matches!(p, TtpiPhase::Advantage { evals, .. } if *evals > 0)));
     }
 
     #[derive(Debug)]

@@ -2,11 +2,15 @@
 
 use super::io::system;
 use crate::common::error::rob_err;
+use crate::common::progress;
 use crate::common::{duration, num, outln, usage};
 use crate::plot::{self, Figure, Shading, PALETTE};
 use anyhow::{Context, Result};
 use clap::Args;
-use robotics::ttpi::{load_checkpoint, save_checkpoint, train, value_path, TtpiParams, TtpiStop};
+use robotics::ttpi::{
+    load_checkpoint, save_checkpoint, train_with_progress, value_path, TtpiParams, TtpiPhase,
+    TtpiStop,
+};
 use serde_json::json;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -280,11 +284,43 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let best_out = best_path(&a.output);
     // (iteration, quick-test success) of the policy in `best_out`.
     let mut best: Option<(usize, f64)> = None;
-    let result = train(sys.as_ref(), &p, grid, start, &mut |rec, st| {
-        let test = rec.test_success.map_or(String::new(), |s| {
-            format!(", test success {:.0}%", 100.0 * s)
+    // What the iteration in progress is doing, on stderr when it is a terminal.
+    let done = start.as_ref().map_or(0, |s| s.iteration);
+    let bar = progress::bar(
+        p.max_iterations.saturating_sub(done),
+        "{spinner} {wide_msg} [{elapsed}]",
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(150));
+    let phase_bar = bar.clone();
+    let mut on_phase = move |ph: TtpiPhase| {
+        phase_bar.set_message(match ph {
+            TtpiPhase::Reward { evals } => format!("reward model: {evals} evaluations"),
+            TtpiPhase::Value {
+                iteration,
+                update,
+                updates,
+                evals,
+            } => format!(
+                "iteration {iteration}: value update {update}/{updates}, {evals} evaluations"
+            ),
+            TtpiPhase::Advantage { iteration, evals } => {
+                format!("iteration {iteration}: advantage, {evals} evaluations")
+            }
+            TtpiPhase::Test { iteration } => {
+                format!("iteration {iteration}: quick rollout test")
+            }
         });
-        let line = format!(
+    };
+    let result = train_with_progress(
+        sys.as_ref(),
+        &p,
+        grid,
+        start,
+        &mut |rec, st| {
+            let test = rec.test_success.map_or(String::new(), |s| {
+                format!(", test success {:.0}%", 100.0 * s)
+            });
+            let line = format!(
             "iteration {}: delta {}, value ranks {:?}, advantage ranks {:?}, {} + {} evaluations, {}{test}",
             rec.iteration,
             num(rec.delta),
@@ -294,26 +330,32 @@ pub fn run(a: TrainArgs) -> Result<()> {
             rec.advantage_evals,
             duration(rec.seconds),
         );
-        // Progress goes out as it happens; a closed stdout stops the run.
-        if crate::common::output::print_line(format_args!("{line}")).is_err() {
-            return ControlFlow::Break(());
-        }
-        lines.push(line);
-        if let Err(e) = save_checkpoint(&output, sys.as_ref(), beam, gamma, st) {
-            save_err = Some((e, output.clone()));
-            return ControlFlow::Break(());
-        }
-        if let (true, Some(s)) = (a.keep_best, rec.test_success) {
-            if best.is_none_or(|(_, b)| s >= b) {
-                if let Err(e) = save_checkpoint(&best_out, sys.as_ref(), beam, gamma, st) {
-                    save_err = Some((e, best_out.clone()));
-                    return ControlFlow::Break(());
-                }
-                best = Some((rec.iteration, s));
+            // Progress goes out as it happens; a closed stdout stops the run.
+            if bar
+                .suspend(|| crate::common::output::print_line(format_args!("{line}")))
+                .is_err()
+            {
+                return ControlFlow::Break(());
             }
-        }
-        ControlFlow::Continue(())
-    });
+            lines.push(line);
+            if let Err(e) = save_checkpoint(&output, sys.as_ref(), beam, gamma, st) {
+                save_err = Some((e, output.clone()));
+                return ControlFlow::Break(());
+            }
+            if let (true, Some(s)) = (a.keep_best, rec.test_success) {
+                if best.is_none_or(|(_, b)| s >= b) {
+                    if let Err(e) = save_checkpoint(&best_out, sys.as_ref(), beam, gamma, st) {
+                        save_err = Some((e, best_out.clone()));
+                        return ControlFlow::Break(());
+                    }
+                    best = Some((rec.iteration, s));
+                }
+            }
+            ControlFlow::Continue(())
+        },
+        &mut on_phase,
+    );
+    bar.finish_and_clear();
     if let Some((e, path)) = save_err {
         return Err(rob_err(e))
             .with_context(|| format!("cannot write the checkpoint '{}'", path.display()));
