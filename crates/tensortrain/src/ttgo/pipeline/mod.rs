@@ -317,6 +317,10 @@ impl TtgoModel {
         params.cross.validate(&coarse.modes())?;
         let seeds = survey(cost, coarse, params)?;
         let (seed_evals, seed_pivots) = (seeds.evals, seeds.pivots.len());
+        // Known good points (the survey's polished seeds and the caller's starting pivots),
+        // where the model is checked if the search for its maximum finds nothing positive.
+        let mut anchors = seeds.pivots.clone();
+        anchors.extend(params.cross.init_pivots.iter().cloned());
         let fit::Fit {
             mut tt,
             report: cross_report,
@@ -326,6 +330,14 @@ impl TtgoModel {
             resolved,
             notes,
         } = fit::fit(cost, coarse, params, seeds, observer)?;
+        // The model's largest value at the anchors, on the coarse grid (a refinement below
+        // interpolates between nodes and keeps the nodes' values).
+        let anchor_max = anchors
+            .iter()
+            .filter(|p| p.len() == d && p.iter().zip(coarse.modes()).all(|(&i, n)| i < n))
+            .map(|p| tt.eval(p))
+            .filter(|v| v.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max);
         let mut domain = coarse.clone();
         if let Some(n) = params.fine_nodes {
             let modes: Vec<usize> = coarse
@@ -358,13 +370,36 @@ impl TtgoModel {
             .beam(params.extrema_beam.max(1))
             .continuous(Some(continuous_axes(&domain)));
         let ext = extrema(&tt, &sp)?;
-        let range = (ext.min.value, ext.max.value);
+        let mut range = (ext.min.value, ext.max.value);
+        let mut notes = notes;
+        if !(range.1 > 0.0) && anchor_max > 0.0 {
+            // The beam search for the maximum can miss a density concentrated in a few small
+            // regions of many axes; the anchors lie in them.
+            notes.push(format!(
+                "the search for the model's maximum found {:e}; the model is normalized by its                  largest value at the {} seed points instead ({:e})",
+                range.1,
+                anchors.len(),
+                anchor_max
+            ));
+            range.1 = anchor_max;
+            range.0 = range.0.min(anchor_max);
+        }
         if range.1.is_nan() || range.1 <= 0.0 {
+            let at_anchors = if anchors.is_empty() {
+                String::new()
+            } else if anchor_max.is_finite() {
+                format!(
+                    ", largest at the {} seed points {anchor_max:e}",
+                    anchors.len()
+                )
+            } else {
+                format!(", none of the {} seed points finite", anchors.len())
+            };
             return Err(Error::param(
                 "cost",
                 format!(
-                    "the density {} is not positive anywhere on the grid (largest value {:e}): \
-                     rescale the cost or use a smaller beta",
+                    "the density {} is not positive anywhere on the grid (largest value found \
+                     {:e}{at_anchors}): rescale the cost or use a smaller beta",
                     resolved.describe(),
                     range.1
                 ),
@@ -377,7 +412,6 @@ impl TtgoModel {
             // Scale only: the largest value becomes 1.
             tt = tt.scale(1.0 / range.1);
         }
-        let mut notes = notes;
         if model_error > params.tolerance {
             notes.push(format!(
                 "the model did not reach its tolerance ({} where the density is high, target \

@@ -390,3 +390,23 @@ fn the_build_report_speaks_plainly() {
     );
     assert!(!text.contains("stalled") && !text.contains("e-1"), "{text}");
 }
+
+#[test]
+fn a_density_that_underflows_everywhere_is_an_error_naming_the_seed_points() {
+    // exp(-C^2) with C = 100 everywhere is 0 in floating point: no model to normalize.
+    let cost = crate::func::FnBatch::new(3, |x: &[f64], out: &mut [f64]| {
+        assert_eq!(x.len(), 3 * out.len());
+        out.iter_mut().for_each(|o| *o = 100.0);
+        Ok(())
+    });
+    let dom = Domain::new(vec![Axis::uniform(-1.0, 1.0, 12).unwrap(); 3]).unwrap();
+    let params = BuildParams::default().transform(Transform::ExpNegSquared { beta: Some(1.0) });
+    let e = TtgoModel::build(&cost, &dom, &params, "flat", None)
+        .err()
+        .expect("a zero density");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("not positive anywhere") && msg.contains("seed points"),
+        "{msg}"
+    );
+}
