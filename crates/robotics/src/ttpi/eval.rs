@@ -183,6 +183,20 @@ pub fn rollout_perturbed(
 /// [`Error::InvalidParam`] (`starts`, `steps`) for zero; `TooLarge` (`starts`, `steps`) for
 /// sizes beyond the memory limit ([`tensortrain::memory`]); rollout errors.
 pub fn evaluate(policy: &Policy, sys: &dyn System, params: &EvalParams) -> Result<EvalReport> {
+    evaluate_with_progress(policy, sys, params, &|_| {})
+}
+
+/// [`evaluate`], calling `progress(done)` as each rollout finishes (`done` rollouts so far,
+/// from any thread, in completion order); the report is the same.
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn evaluate_with_progress(
+    policy: &Policy,
+    sys: &dyn System,
+    params: &EvalParams,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<EvalReport> {
     if params.starts == 0 || params.steps == 0 {
         return Err(Error::param(
             if params.starts == 0 {
@@ -220,6 +234,7 @@ pub fn evaluate(policy: &Policy, sys: &dyn System, params: &EvalParams) -> Resul
         secs: f64,
     }
     params.perturb.validate()?;
+    let done = std::sync::atomic::AtomicUsize::new(0);
     let runs: Vec<One> = starts
         .par_chunks(ds)
         .enumerate()
@@ -227,6 +242,7 @@ pub fn evaluate(policy: &Policy, sys: &dyn System, params: &EvalParams) -> Resul
             let seed = params.seed ^ (0x9e37_79b9_7f4a_7c15u64.wrapping_mul(i as u64 + 1));
             let tr = rollout_perturbed(policy, sys, s, params.steps, &params.perturb, seed)?;
             let last = &tr.states[params.steps * ds..];
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
             Ok(One {
                 success: sys.success(last),
                 ret: tr.rewards.iter().sum(),
@@ -319,5 +335,25 @@ mod tests {
         // Zero disturbances are the plain rollout.
         let z = rollout_perturbed(&p, &sys, &start, 40, &Perturbation::default(), 3).unwrap();
         assert_eq!(z.states, calm.states);
+    }
+
+    #[test]
+    fn progress_counts_every_rollout_once_and_leaves_the_report_unchanged() {
+        let (sys, p) = policy();
+        let ep = EvalParams {
+            starts: 17,
+            steps: 30,
+            seed: 5,
+            ..Default::default()
+        };
+        let plain = evaluate(&p, &sys, &ep).unwrap();
+        let seen = std::sync::Mutex::new(Vec::new());
+        let tracked =
+            evaluate_with_progress(&p, &sys, &ep, &|n| seen.lock().unwrap().push(n)).unwrap();
+        let mut seen = seen.into_inner().unwrap();
+        seen.sort_unstable();
+        assert_eq!(seen, (1..=17).collect::<Vec<_>>());
+        assert_eq!(plain.success_rate, tracked.success_rate);
+        assert_eq!(plain.mean_return.to_bits(), tracked.mean_return.to_bits());
     }
 }

@@ -63,7 +63,8 @@ pub use cartpole::CartPole;
 pub use catchpoint::CatchPoint;
 pub use checkpoint::{load_checkpoint, save_checkpoint, value_path};
 pub use eval::{
-    evaluate, rollout, rollout_perturbed, EvalParams, EvalReport, Perturbation, Trajectory,
+    evaluate, evaluate_with_progress, rollout, rollout_perturbed, EvalParams, EvalReport,
+    Perturbation, Trajectory,
 };
 pub use hardmove::HardMove;
 pub use params::TtpiParams;

@@ -1,10 +1,11 @@
 //! `tt ttpi eval`: a policy from random starts.
 
 use super::io::policy;
+use crate::common::progress;
 use crate::common::{num, outln};
 use anyhow::Result;
 use clap::Args;
-use robotics::ttpi::{evaluate, EvalParams, Perturbation};
+use robotics::ttpi::{evaluate_with_progress, EvalParams, Perturbation};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -98,7 +99,14 @@ pub fn run(a: EvalArgs) -> Result<()> {
             kick: a.kick,
         },
     };
-    let rep = evaluate(&p, sys.as_ref(), &ep).map_err(|e| {
+    let bar = progress::bar(
+        ep.starts,
+        "{spinner} rollout {pos}/{len} [{elapsed}, eta {eta}]",
+    );
+    let tick = |done: usize| bar.set_position(done as u64);
+    let rep = evaluate_with_progress(&p, sys.as_ref(), &ep, &tick);
+    bar.finish_and_clear();
+    let rep = rep.map_err(|e| {
         crate::common::rob_err_as(
             e,
             &[
