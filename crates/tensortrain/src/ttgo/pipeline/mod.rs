@@ -373,10 +373,13 @@ impl TtgoModel {
         let mut range = (ext.min.value, ext.max.value);
         let mut notes = notes;
         if !(range.1 > 0.0) && anchor_max > 0.0 {
-            // The beam search for the maximum can miss a density concentrated in a few small
-            // regions of many axes; the anchors lie in them.
+            // The search can miss the maximum: when the model's negative lobes (approximation
+            // error) are far larger than its peak, the first search of 4.3.3 finds the
+            // lobe, and the second, for the largest `|P - min|`, sees a nearly constant
+            // tensor. The anchors lie where the density is high.
             notes.push(format!(
-                "the search for the model's maximum found {:e}; the model is normalized by its                  largest value at the {} seed points instead ({:e})",
+                "the search for the model's maximum found {:e}; the model is normalized by its \
+                 largest value at the {} seed points instead ({:e})",
                 range.1,
                 anchors.len(),
                 anchor_max
