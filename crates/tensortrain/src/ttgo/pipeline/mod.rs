@@ -372,7 +372,7 @@ impl TtgoModel {
         let ext = extrema(&tt, &sp)?;
         let mut range = (ext.min.value, ext.max.value);
         let mut notes = notes;
-        if !(range.1 > 0.0) && anchor_max > 0.0 {
+        if (range.1.is_nan() || range.1 <= 0.0) && anchor_max > 0.0 {
             // The search can miss the maximum: when the model's negative lobes (approximation
             // error) are far larger than its peak, the first search of 4.3.3 finds the
             // lobe, and the second, for the largest `|P - min|`, sees a nearly constant

@@ -401,9 +401,9 @@ fn a_density_that_underflows_everywhere_is_an_error_naming_the_seed_points() {
     });
     let dom = Domain::new(vec![Axis::uniform(-1.0, 1.0, 12).unwrap(); 3]).unwrap();
     let params = BuildParams::default().transform(Transform::ExpNegSquared { beta: Some(1.0) });
-    let e = TtgoModel::build(&cost, &dom, &params, "flat", None)
-        .err()
-        .expect("a zero density");
+    let Err(e) = TtgoModel::build(&cost, &dom, &params, "flat", None) else {
+        panic!("a zero density was accepted");
+    };
     let msg = e.to_string();
     assert!(
         msg.contains("not positive anywhere") && msg.contains("seed points"),
