@@ -95,7 +95,9 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 1e-2)]
     pub tol: f64,
     /// The model is P = exp(-beta C^2) (the thesis: beta = 1); a smaller beta gives a broader
-    /// density (lower ranks), a larger one a sharper one.
+    /// density (lower ranks), a larger one a sharper one. On the Panda in the shelf beta = 4
+    /// makes one sample solve 87-97% of Table 4.1's targets instead of 75-83%
+    /// (docs/ROBOTICS.md).
     #[arg(long, default_value_t = 1.0)]
     pub beta: f64,
     /// Weights of position, obstacle and orientation costs (default 1/3 each; planar arms
