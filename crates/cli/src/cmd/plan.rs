@@ -99,8 +99,8 @@ pub struct TrainArgs {
     pub max_evals: Option<usize>,
     /// The model is P = exp(-beta C^2) (the and the thesis's beta = 1); a larger
     /// beta gives a sharper density, which on Table 4.1's IK model made single samples far
-    /// better (`tt ik train --beta`), and with beta = 4 Table 4.3's pick-and-place reached
-    /// the thesis's success in 15 and 16 of 16 cells on two builds (docs/ROBOTICS.md).
+    /// better (`tt ik train --beta`); beta = 4 also raised Table 4.3's pick-and-place
+    /// success above the thesis's in nearly every cell (docs/ROBOTICS.md).
     #[arg(long, default_value_t = 1.0)]
     pub beta: f64,
     /// Start the cross also from refined plans at this many random task-grid nodes
