@@ -60,15 +60,12 @@ impl TtpiStop {
     }
 }
 
-/// What a TTPI run is doing ([`train_with_progress`]); `evals` counts the distinct
-/// evaluations of the cross in progress so far.
+/// What a TTPI run is doing ([`train_with_progress`], which passes it with the distinct
+/// evaluations of the cross in progress so far).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TtpiPhase {
     /// The reward model's cross `A_0 = cross(R)` (a fresh run, before iteration 1).
-    Reward {
-        /// Evaluations so far.
-        evals: usize,
-    },
+    Reward,
     /// Value update `update` (from 1) of `updates` in iteration `iteration`.
     Value {
         /// Iteration, from 1.
@@ -77,51 +74,23 @@ pub enum TtpiPhase {
         update: usize,
         /// Updates per iteration (`n_v`).
         updates: usize,
-        /// Evaluations of this update's cross so far.
-        evals: usize,
     },
     /// The advantage's cross of iteration `iteration`.
     Advantage {
         /// Iteration, from 1.
         iteration: usize,
-        /// Evaluations so far.
-        evals: usize,
     },
-    /// The quick rollout test of iteration `iteration`'s policy.
+    /// The quick rollout test of iteration `iteration`'s policy (no cross: 0 evaluations).
     Test {
         /// Iteration, from 1.
         iteration: usize,
     },
 }
 
-impl TtpiPhase {
-    fn with_evals(self, n: usize) -> Self {
-        match self {
-            TtpiPhase::Reward { .. } => TtpiPhase::Reward { evals: n },
-            TtpiPhase::Value {
-                iteration,
-                update,
-                updates,
-                ..
-            } => TtpiPhase::Value {
-                iteration,
-                update,
-                updates,
-                evals: n,
-            },
-            TtpiPhase::Advantage { iteration, .. } => TtpiPhase::Advantage {
-                iteration,
-                evals: n,
-            },
-            t @ TtpiPhase::Test { .. } => t,
-        }
-    }
-}
-
 /// Forwards a cross's evaluation counts to a phase callback (never stops the cross).
 struct PhaseObserver<'a> {
     phase: TtpiPhase,
-    progress: &'a mut dyn FnMut(TtpiPhase),
+    progress: &'a mut dyn FnMut(TtpiPhase, usize),
 }
 
 impl Observer for PhaseObserver<'_> {
@@ -129,20 +98,20 @@ impl Observer for PhaseObserver<'_> {
         let evals = match ev {
             CrossEvent::Sweep { evals, .. } | CrossEvent::Batch { evals, .. } => *evals,
         };
-        (self.progress)(self.phase.with_evals(evals));
+        (self.progress)(self.phase, evals);
         ControlFlow::Continue(())
     }
 }
 
-/// [`TtFunction::cross`] reporting its evaluations as `phase` (announced once before).
+/// [`TtFunction::cross`] reporting its evaluations as `phase` (announced with 0 before).
 fn cross_in_phase(
     f: &dyn BatchFn,
     domain: Domain,
     params: &CrossParams,
     phase: TtpiPhase,
-    progress: &mut dyn FnMut(TtpiPhase),
+    progress: &mut dyn FnMut(TtpiPhase, usize),
 ) -> tensortrain::Result<(TtFunction, CrossReport)> {
-    progress(phase);
+    progress(phase, 0);
     let mut obs = PhaseObserver { phase, progress };
     TtFunction::cross_observed(f, domain, params, Some(&mut obs))
 }
@@ -237,11 +206,11 @@ pub fn train(
     start: Option<TtpiState>,
     observer: &mut dyn FnMut(&IterationRecord, &TtpiState) -> ControlFlow<()>,
 ) -> Result<TtpiReport> {
-    train_with_progress(sys, params, grid, start, observer, &mut |_| {})
+    train_with_progress(sys, params, grid, start, observer, &mut |_, _| {})
 }
 
-/// [`train`], also calling `progress` as each phase of an iteration starts and as its
-/// cross evaluates (see the module docs); the run is the same.
+/// [`train`], also calling `progress(phase, evals)` as each phase of an iteration starts
+/// (`evals` 0) and as its cross evaluates (see the module docs); the run is the same.
 ///
 /// # Errors
 /// As [`train`].
@@ -251,7 +220,7 @@ pub fn train_with_progress(
     grid: Option<(usize, usize)>,
     start: Option<TtpiState>,
     observer: &mut dyn FnMut(&IterationRecord, &TtpiState) -> ControlFlow<()>,
-    progress: &mut dyn FnMut(TtpiPhase),
+    progress: &mut dyn FnMut(TtpiPhase, usize),
 ) -> Result<TtpiReport> {
     params.validate()?;
     let clock = Instant::now();
@@ -285,13 +254,7 @@ pub fn train_with_progress(
                 params.advantage_kick,
                 params.seed,
             );
-            let (a, _) = cross_in_phase(
-                &f,
-                jdom.clone(),
-                &cp,
-                TtpiPhase::Reward { evals: 0 },
-                progress,
-            )?;
+            let (a, _) = cross_in_phase(&f, jdom.clone(), &cp, TtpiPhase::Reward, progress)?;
             let a = round(a, params.advantage_round, params.advantage_max_rank)?;
             TtpiState {
                 iteration: 0,
@@ -339,7 +302,6 @@ pub fn train_with_progress(
                 iteration: k,
                 update: j + 1,
                 updates: params.value_sweeps,
-                evals: 0,
             };
             let (v, rep) = cross_in_phase(&f, sdom.clone(), &cp, phase, &mut *progress)?;
             value_evals += rep.evals;
@@ -367,10 +329,7 @@ pub fn train_with_progress(
             Some(r) => WarmStart::Pivots(r.pivots.clone()),
             None => WarmStart::Tt(state.advantage.tt().clone()),
         });
-        let phase = TtpiPhase::Advantage {
-            iteration: k,
-            evals: 0,
-        };
+        let phase = TtpiPhase::Advantage { iteration: k };
         let (a, rep) = cross_in_phase(&f, jdom.clone(), &cp, phase, &mut *progress)?;
         let advantage_evals = rep.evals;
         a_pivots = Some(rep);
@@ -395,7 +354,7 @@ pub fn train_with_progress(
             advantage: a,
         };
         let test_success = if params.test_starts > 0 {
-            progress(TtpiPhase::Test { iteration: k });
+            progress(TtpiPhase::Test { iteration: k }, 0);
             let p = Policy::new(state.advantage.clone(), ds, params.beam)?;
             let ep = EvalParams {
                 starts: params.test_starts,
@@ -636,7 +595,7 @@ mod tests {
             None,
             None,
             &mut |_, _| ControlFlow::Continue(()),
-            &mut |ph| phases.push(ph),
+            &mut |ph, n| phases.push((ph, n)),
         )
         .unwrap();
         assert_eq!(plain.state.advantage.tt(), observed.state.advantage.tt());
@@ -644,53 +603,32 @@ mod tests {
             plain.state.value.unwrap().tt(),
             observed.state.value.unwrap().tt()
         );
-        // The announcements (evals 0) in order, each phase's counts nondecreasing.
-        let starts: Vec<TtpiPhase> = phases
-            .iter()
-            .copied()
-            .filter(|p| {
-                matches!(
-                    p,
-                    TtpiPhase::Reward { evals: 0 }
-                        | TtpiPhase::Value { evals: 0, .. }
-                        | TtpiPhase::Advantage { evals: 0, .. }
-                        | TtpiPhase::Test { .. }
-                )
-            })
-            .collect();
-        let mut want = vec![TtpiPhase::Reward { evals: 0 }];
+        // Each phase once, in order, its evaluation counts from 0 and nondecreasing.
+        let mut order: Vec<TtpiPhase> = Vec::new();
+        for (i, &(ph, n)) in phases.iter().enumerate() {
+            if order.last() == Some(&ph) {
+                assert!(n >= phases[i - 1].1, "{:?}", &phases[i - 1..=i]);
+            } else {
+                assert_eq!(n, 0, "{ph:?} starts at 0 evaluations");
+                order.push(ph);
+            }
+        }
+        let mut want = vec![TtpiPhase::Reward];
         for iteration in 1..=2 {
             for update in 1..=2 {
                 want.push(TtpiPhase::Value {
                     iteration,
                     update,
                     updates: 2,
-                    evals: 0,
                 });
             }
-            want.push(TtpiPhase::Advantage {
-                iteration,
-                evals: 0,
-            });
+            want.push(TtpiPhase::Advantage { iteration });
             want.push(TtpiPhase::Test { iteration });
         }
-        assert_eq!(starts, want);
-        let count = |p: &TtpiPhase| match p {
-            TtpiPhase::Reward { evals }
-            | TtpiPhase::Value { evals, .. }
-            | TtpiPhase::Advantage { evals, .. } => Some(*evals),
-            TtpiPhase::Test { .. } => None,
-        };
-        for w in phases.windows(2) {
-            if let (Some(a), Some(b)) = (count(&w[0]), count(&w[1])) {
-                if std::mem::discriminant(&w[0]) == std::mem::discriminant(&w[1]) && b != 0 {
-                    assert!(b >= a, "{:?} then {:?}", w[0], w[1]);
-                }
-            }
-        }
+        assert_eq!(order, want);
         assert!(phases
             .iter()
-            .any(|p| matches!(p, TtpiPhase::Advantage { evals, .. } if *evals > 0)));
+            .any(|&(p, n)| matches!(p, TtpiPhase::Advantage { .. }) && n > 0));
     }
 
     #[derive(Debug)]

@@ -284,31 +284,24 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let best_out = best_path(&a.output);
     // (iteration, quick-test success) of the policy in `best_out`.
     let mut best: Option<(usize, f64)> = None;
-    // What the iteration in progress is doing, on stderr when it is a terminal.
+    // Iterations done and what the one in progress is doing, on stderr when it is a
+    // terminal.
     let done = start.as_ref().map_or(0, |s| s.iteration);
     let bar = progress::bar(
-        p.max_iterations.saturating_sub(done),
-        "{spinner} {wide_msg} [{elapsed}]",
+        p.max_iterations,
+        "{spinner} {pos}/{len} iterations done; {wide_msg} [{elapsed}]",
     );
+    bar.set_position(done as u64);
     bar.enable_steady_tick(std::time::Duration::from_millis(150));
     let phase_bar = bar.clone();
-    let mut on_phase = move |ph: TtpiPhase| {
+    let mut on_phase = move |ph: TtpiPhase, evals: usize| {
         phase_bar.set_message(match ph {
-            TtpiPhase::Reward { evals } => format!("reward model: {evals} evaluations"),
+            TtpiPhase::Reward => format!("reward model, {evals} evaluations"),
             TtpiPhase::Value {
-                iteration,
-                update,
-                updates,
-                evals,
-            } => format!(
-                "iteration {iteration}: value update {update}/{updates}, {evals} evaluations"
-            ),
-            TtpiPhase::Advantage { iteration, evals } => {
-                format!("iteration {iteration}: advantage, {evals} evaluations")
-            }
-            TtpiPhase::Test { iteration } => {
-                format!("iteration {iteration}: quick rollout test")
-            }
+                update, updates, ..
+            } => format!("value update {update}/{updates}, {evals} evaluations"),
+            TtpiPhase::Advantage { .. } => format!("advantage, {evals} evaluations"),
+            TtpiPhase::Test { .. } => "quick rollout test".to_string(),
         });
     };
     let result = train_with_progress(
@@ -338,6 +331,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
                 return ControlFlow::Break(());
             }
             lines.push(line);
+            bar.set_position(rec.iteration as u64);
             if let Err(e) = save_checkpoint(&output, sys.as_ref(), beam, gamma, st) {
                 save_err = Some((e, output.clone()));
                 return ControlFlow::Break(());

@@ -332,9 +332,10 @@ impl TtgoModel {
         } = fit::fit(cost, coarse, params, seeds, observer)?;
         // The model's largest value at the anchors, on the coarse grid (a refinement below
         // interpolates between nodes and keeps the nodes' values).
+        // (Both kinds are multi-indices of the coarse grid: the survey makes them there and
+        // the cross's parameter check has bounded the caller's.)
         let anchor_max = anchors
             .iter()
-            .filter(|p| p.len() == d && p.iter().zip(coarse.modes()).all(|(&i, n)| i < n))
             .map(|p| tt.eval(p))
             .filter(|v| v.is_finite())
             .fold(f64::NEG_INFINITY, f64::max);
