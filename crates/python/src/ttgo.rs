@@ -204,8 +204,10 @@ impl PyTtgo {
     /// added to the candidates (default 100); `keep`: how many are refined; `diversity`: the
     /// box-normalized radius within which candidates of one basin are skipped (default 0.05),
     /// or `'best'` for the best candidates wherever they are; `refine=False` skips the local
-    /// solver.
-    #[pyo3(signature = (task, k=None, keep=None, refine=true, seed=0, samples=None, alpha=0.0, explore_samples=None, diversity=None))]
+    /// solver; `density`: the distribution samples are drawn from, `'squared'` (`P^2`, the
+    /// thesis's, default) or `'linear'` (`max(P, 0)`: a lone sample of a large model is many
+    /// times faster).
+    #[pyo3(signature = (task, k=None, keep=None, refine=true, seed=0, samples=None, alpha=0.0, explore_samples=None, diversity=None, density="squared"))]
     #[allow(clippy::too_many_arguments)]
     fn query<'py>(
         &self,
@@ -219,8 +221,21 @@ impl PyTtgo {
         alpha: f64,
         explore_samples: Option<usize>,
         diversity: Option<&Bound<'py, PyAny>>,
+        density: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut qp = QueryParams::default().refine(refine).seed(seed);
+        let kind = match density {
+            "squared" => tensortrain::sample::DensityKind::Squared,
+            "linear" => tensortrain::sample::DensityKind::Linear,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "query: density must be 'squared' or 'linear', got {other:?}"
+                )))
+            }
+        };
+        let mut qp = QueryParams::default()
+            .refine(refine)
+            .seed(seed)
+            .density(kind);
         match (k, samples) {
             (Some(_), Some(_)) => {
                 return Err(PyValueError::new_err(

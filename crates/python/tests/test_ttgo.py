@@ -62,6 +62,11 @@ def test_query_knobs():
     again = model.query([TASK], samples=50, alpha=0.9, explore_samples=0, diversity="best")
     np.testing.assert_array_equal(sol["x"], again["x"])
     assert model.query([TASK], diversity=0.2)["x"].shape[1] == 2
+    # Samples of the linear density max(P, 0) find the same minimum.
+    lin = model.query([TASK], samples=50, alpha=0.9, explore_samples=0, density="linear")
+    np.testing.assert_allclose(lin["x"][0], [TASK, 0.25], atol=TOL)
+    with pytest.raises(ValueError, match="density"):
+        model.query([TASK], samples=10, density="cubic")
     with pytest.raises(ValueError, match="not both"):
         model.query([TASK], k=10, samples=10)
     with pytest.raises(ValueError):

@@ -7,6 +7,11 @@
 //! `2 N sum_k n_k r_k r_{k+1}` flops on the joint axes; `matmul` times one such product at
 //! the sampler's shape so the rate is measured on the same machine.
 //!
+//! Each query runs on two model shapes (ranks up to 60, and the ranks of the `--beta 4`
+//! rank-100 model) and both sampling densities: `squared` (`Pr ∝ P^2`, every draw reads
+//! the whole joint cores) and `linear` (`Pr ∝ max(P, 0)`, one `r x n` matrix and one
+//! `r x r` slice per axis).
+//!
 //! `pick_place` times one sample of a 62-D Panda pick-and-place model and its cost.
 //!
 //! `cargo bench -p tt-robotics --bench robot`
@@ -17,6 +22,7 @@ use faer::{Accum, Mat, Par};
 use robotics::robot::{FkWorkspace, IkProblem, IkWeights, Kinematics, Orientation, Robot, Scene};
 use std::hint::black_box;
 use tensortrain::domain::{Axis, Domain};
+use tensortrain::sample::DensityKind;
 use tensortrain::ttgo::pipeline::{QueryParams, SearchMethod, TtgoModel};
 use tensortrain::{TensorTrain, TtFunction};
 
@@ -40,8 +46,12 @@ fn problem() -> IkProblem {
 
 const Q: [f64; 7] = [0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5];
 const RANKS: [usize; 9] = [7, 45, 60, 60, 60, 60, 60, 60, 50];
+/// The ranks of `tt ik train ... --max-rank 100 --beta 4` (docs/ROBOTICS.md).
+const RANKS_100: [usize; 9] = [17, 95, 100, 98, 100, 100, 100, 100, 46];
 
-fn model(p: &IkProblem) -> TtgoModel {
+/// A model with the given ranks; its cores are nonnegative so that the linear density
+/// (`--density linear`) is defined (the timings depend on the shapes only).
+fn model(p: &IkProblem, ranks: &[usize]) -> TtgoModel {
     let mut axes = vec![
         Axis::uniform(0.45, 0.75, 20).unwrap(),
         Axis::uniform(-0.35, 0.35, 20).unwrap(),
@@ -51,7 +61,16 @@ fn model(p: &IkProblem) -> TtgoModel {
         axes.push(Axis::uniform(j.lower, j.upper, 50).unwrap());
     }
     let dom = Domain::new(axes).unwrap();
-    let tt = TensorTrain::random(&dom.modes(), &RANKS, 1).unwrap();
+    let tt = TensorTrain::random(&dom.modes(), ranks, 1).unwrap();
+    let cores = tt
+        .cores()
+        .into_iter()
+        .map(|mut c| {
+            c.data.iter_mut().for_each(|v| *v = v.abs());
+            c
+        })
+        .collect();
+    let tt = TensorTrain::from_cores(cores).unwrap();
     TtgoModel::new(TtFunction::new(tt, dom).unwrap(), 3).unwrap()
 }
 
@@ -78,41 +97,55 @@ fn kinematics(c: &mut Criterion) {
 
 fn query(c: &mut Criterion) {
     let p = problem();
-    let m = model(&p);
     let task = [0.6, 0.1, 0.4];
     let mut g = c.benchmark_group("ik_query");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap();
-    for &n in &[1usize, 100] {
-        let qp = QueryParams::default()
-            .search(SearchMethod::Sample {
-                alpha: 0.9,
-                samples: n,
-                seed: 3,
-            })
-            .explore_samples(0)
-            .refine(false);
-        // Condition + draw + re-score, no refinement, one thread.
-        g.bench_with_input(BenchmarkId::new("sample_rescore_1thread", n), &n, |b, _| {
-            pool.install(|| {
-                b.iter(|| {
-                    let mut ws = tensortrain::ttgo::pipeline::QueryWorkspace::new();
-                    let (idx, dom, _, _) = m.candidates(&task, &qp, &mut ws).unwrap();
-                    let pts: Vec<f64> = idx
-                        .chunks(7)
-                        .flat_map(|r| {
-                            r.iter()
-                                .enumerate()
-                                .map(|(j, &i)| dom.nodes(j)[i])
-                                .collect::<Vec<_>>()
+    let cases = [("r60", &RANKS[..]), ("r100", &RANKS_100[..])];
+    for (name, ranks) in cases {
+        let m = model(&p, ranks);
+        for (dname, density) in [
+            ("squared", DensityKind::Squared),
+            ("linear", DensityKind::Linear),
+        ] {
+            for &n in &[1usize, 100] {
+                let qp = QueryParams::default()
+                    .search(SearchMethod::Sample {
+                        alpha: 0.9,
+                        samples: n,
+                        seed: 3,
+                    })
+                    .explore_samples(0)
+                    .density(density)
+                    .refine(false);
+                // Condition + draw + re-score, no refinement, one thread.
+                let id = format!("{dname}-{name}-N{n}");
+                g.bench_with_input(
+                    BenchmarkId::new("sample_rescore_1thread", id),
+                    &n,
+                    |b, _| {
+                        pool.install(|| {
+                            b.iter(|| {
+                                let mut ws = tensortrain::ttgo::pipeline::QueryWorkspace::new();
+                                let (idx, dom, _, _) = m.candidates(&task, &qp, &mut ws).unwrap();
+                                let pts: Vec<f64> = idx
+                                    .chunks(7)
+                                    .flat_map(|r| {
+                                        r.iter()
+                                            .enumerate()
+                                            .map(|(j, &i)| dom.nodes(j)[i])
+                                            .collect::<Vec<_>>()
+                                    })
+                                    .collect();
+                                m.polish(&task, &p, &pts, &qp).unwrap()
+                            })
                         })
-                        .collect();
-                    m.polish(&task, &p, &pts, &qp).unwrap()
-                })
-            })
-        });
+                    },
+                );
+            }
+        }
     }
     g.finish();
     // The sampler's product at its largest shape: (N x r) times (r x n r), N = 100.
@@ -173,35 +206,50 @@ fn pick_place(c: &mut Criterion) {
     ranks[0] = 20;
     ranks[d - 2] = 30;
     let tt = TensorTrain::random(&dom.modes(), &ranks, 1).unwrap();
+    let cores = tt
+        .cores()
+        .into_iter()
+        .map(|mut c| {
+            c.data.iter_mut().for_each(|v| *v = v.abs());
+            c
+        })
+        .collect();
+    let tt = TensorTrain::from_cores(cores).unwrap();
     let m = TtgoModel::new(TtFunction::new(tt, dom).unwrap(), 6).unwrap();
     let task = [0.6, 0.1, 0.4, 0.0, 0.55, 0.35];
-    let qp = QueryParams::default()
-        .search(SearchMethod::Sample {
-            alpha: 0.9,
-            samples: 1,
-            seed: 3,
-        })
-        .explore_samples(0)
-        .refine(false);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap();
     let mut g = c.benchmark_group("pick_place_query");
-    g.bench_function("sample_rescore_1thread", |b| {
-        pool.install(|| {
-            b.iter(|| {
-                let mut ws = tensortrain::ttgo::pipeline::QueryWorkspace::new();
-                let (idx, dom, _, _) = m.candidates(&task, &qp, &mut ws).unwrap();
-                let pts: Vec<f64> = idx
-                    .iter()
-                    .enumerate()
-                    .map(|(j, &i)| dom.nodes(j)[i])
-                    .collect();
-                m.polish(&task, &p, &pts, &qp).unwrap()
+    for (dname, density) in [
+        ("squared", DensityKind::Squared),
+        ("linear", DensityKind::Linear),
+    ] {
+        let qp = QueryParams::default()
+            .search(SearchMethod::Sample {
+                alpha: 0.9,
+                samples: 1,
+                seed: 3,
             })
-        })
-    });
+            .explore_samples(0)
+            .density(density)
+            .refine(false);
+        g.bench_function(BenchmarkId::new("sample_rescore_1thread", dname), |b| {
+            pool.install(|| {
+                b.iter(|| {
+                    let mut ws = tensortrain::ttgo::pipeline::QueryWorkspace::new();
+                    let (idx, dom, _, _) = m.candidates(&task, &qp, &mut ws).unwrap();
+                    let pts: Vec<f64> = idx
+                        .iter()
+                        .enumerate()
+                        .map(|(j, &i)| dom.nodes(j)[i])
+                        .collect();
+                    m.polish(&task, &p, &pts, &qp).unwrap()
+                })
+            })
+        });
+    }
     let mut ws = FkWorkspace::default();
     let mut x = task.to_vec();
     x.extend(Q);

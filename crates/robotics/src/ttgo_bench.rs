@@ -72,6 +72,9 @@ pub struct BenchParams {
     pub seed: u64,
     /// The local solver's parameters, the same for both methods.
     pub local: tensortrain::ttgo::local::LocalParams,
+    /// The distribution the TTGO samples are drawn from
+    /// ([`tensortrain::ttgo::pipeline::QueryParams::density`]).
+    pub density: tensortrain::sample::DensityKind,
 }
 
 impl Default for BenchParams {
@@ -84,6 +87,7 @@ impl Default for BenchParams {
             threshold: None,
             seed: 0,
             local: tensortrain::ttgo::local::LocalParams::default(),
+            density: tensortrain::sample::DensityKind::Squared,
         }
     }
 }
@@ -417,7 +421,8 @@ pub fn run(problem: &BenchProblem<'_>, params: &BenchParams) -> Result<BenchRepo
                         seed: params.seed.wrapping_add(c as u64),
                     })
                     .keep(keep)
-                    .local(params.local.clone());
+                    .local(params.local.clone())
+                    .density(params.density);
                 let t = Instant::now();
                 let r = model.query(task, cost, &qp)?;
                 let secs = t.elapsed().as_secs_f64();

@@ -51,6 +51,36 @@ pub enum IkCommand {
     Eval(EvalArgs),
 }
 
+/// `--density` of queries and evaluations (`tt ik`, `tt plan`): the distribution the
+/// prioritized samples are drawn from.
+#[derive(Copy, Clone, Debug, Default, ValueEnum)]
+pub enum DensityArg {
+    /// Pr ∝ P^2, the thesis's Algorithm 4: each draw reads the whole model.
+    #[default]
+    Squared,
+    /// Pr ∝ max(P, 0): a broader distribution whose draws read one r x n matrix and one
+    /// r x r slice per axis, so a lone sample of a large model is many times faster.
+    Linear,
+}
+
+impl DensityArg {
+    /// The library's density kind.
+    pub fn kind(self) -> tensortrain::sample::DensityKind {
+        match self {
+            DensityArg::Squared => tensortrain::sample::DensityKind::Squared,
+            DensityArg::Linear => tensortrain::sample::DensityKind::Linear,
+        }
+    }
+
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            DensityArg::Squared => "squared",
+            DensityArg::Linear => "linear",
+        }
+    }
+}
+
 /// `--free-axis`.
 #[derive(Copy, Clone, Debug, ValueEnum)]
 pub enum AxisArg {
@@ -158,6 +188,9 @@ pub struct SearchArgs {
     /// Seed of the samples.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The distribution prioritized samples are drawn from (with --samples).
+    #[arg(long, value_enum, default_value_t = DensityArg::Squared)]
+    pub density: DensityArg,
 }
 
 impl SearchArgs {
@@ -167,7 +200,8 @@ impl SearchArgs {
         }
         let mut q = QueryParams::default()
             .refine(!self.no_refine)
-            .seed(self.seed);
+            .seed(self.seed)
+            .density(self.density.kind());
         q.keep = self.keep;
         if self.samples.is_some() || self.alpha.is_some() {
             let alpha = self.alpha.unwrap_or(0.9);
@@ -244,6 +278,9 @@ pub struct EvalArgs {
     /// Seed of the targets and samples.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The distribution the TTGO samples are drawn from.
+    #[arg(long, value_enum, default_value_t = DensityArg::Squared)]
+    pub density: DensityArg,
     /// Print one JSON object as the last stdout line.
     #[arg(long)]
     pub json: bool,
@@ -535,6 +572,7 @@ fn eval(a: EvalArgs) -> Result<()> {
         threshold: Some(threshold),
         seed: a.seed,
         local: robotics::robot::pipeline::ik_local_params(),
+        density: a.density.kind(),
     };
     params.validate().map_err(|e| rob_err_as(e, FLAGS))?;
     let targets = test_targets(
@@ -575,7 +613,7 @@ fn eval(a: EvalArgs) -> Result<()> {
         outln!(
             "{}",
             json!({"rows": rows, "cases": report.cases, "threshold": threshold,
-                   "seconds": start.elapsed().as_secs_f64()})
+                   "density": a.density.name(), "seconds": start.elapsed().as_secs_f64()})
         );
     } else {
         outln!("{report}");

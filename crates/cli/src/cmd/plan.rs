@@ -4,6 +4,7 @@
 //! uniform initialization. Tasks: `reach` (a box of targets from a start), `pick-place` (a
 //! pick target, then a place target, then back to the start), `fixed` (start and goal).
 
+use crate::cmd::ik::DensityArg;
 use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, rob_err_as, usage, Flags};
 use crate::common::output::{duration, num, outln, write_table};
@@ -141,6 +142,9 @@ pub struct QueryArgs {
     /// Seed of the samples.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The distribution prioritized samples are drawn from (with --samples).
+    #[arg(long, value_enum, default_value_t = DensityArg::Squared)]
+    pub density: DensityArg,
     /// Refine at most this many of the re-scored candidates, the best that lie apart (at
     /// most this many plans come back); fewer: a faster query.
     #[arg(long, default_value_t = tensortrain::ttgo::pipeline::DEFAULT_KEEP)]
@@ -189,6 +193,9 @@ pub struct EvalArgs {
     /// Seed.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The distribution the TTGO samples are drawn from.
+    #[arg(long, value_enum, default_value_t = DensityArg::Squared)]
+    pub density: DensityArg,
     /// Print one JSON object as the last stdout line.
     #[arg(long)]
     pub json: bool,
@@ -385,6 +392,7 @@ fn query(a: QueryArgs) -> Result<()> {
     }
     let mut qp = QueryParams::default()
         .seed(a.seed)
+        .density(a.density.kind())
         .local(refine_params(a.refine_iters)?);
     qp.keep = a.keep;
     if a.samples.is_some() || a.alpha.is_some() {
@@ -504,6 +512,7 @@ fn eval(a: EvalArgs) -> Result<()> {
         threshold: Some(a.threshold),
         seed: a.seed,
         local: refine_params(a.refine_iters)?,
+        density: a.density.kind(),
     };
     params.validate().map_err(|e| rob_err_as(e, FLAGS))?;
     let targets = if m.problem.task_dims() > 0 {
@@ -539,7 +548,8 @@ fn eval(a: EvalArgs) -> Result<()> {
             .collect();
         outln!(
             "{}",
-            json!({"rows": rows, "cases": report.cases, "seconds": start.elapsed().as_secs_f64()})
+            json!({"rows": rows, "cases": report.cases, "density": a.density.name(),
+                   "seconds": start.elapsed().as_secs_f64()})
         );
     } else {
         outln!("{report}");

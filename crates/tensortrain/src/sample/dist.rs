@@ -107,6 +107,26 @@ impl TtDistribution {
         Self::new(tt, DensityKind::Linear)
     }
 
+    /// The linear density of a TT that may take negative values, for search rather than
+    /// exact sampling: negative conditional masses count as zero (`Pr(x_k | x_<k) ∝
+    /// max(p(x_k), 0)`, `p` the conditional of [`DensityKind::Linear`]), and a conditional
+    /// with no positive mass at all falls back to `|p|`. For a nonnegative TT the samples
+    /// follow `P / Z` exactly, as [`TtDistribution::linear`]; for a cross approximation of a
+    /// nonnegative function with small negative lobes they follow it up to those lobes.
+    ///
+    /// Per sample and axis, drawing reads one `r_{k-1} x n_k` matrix and one `r_{k-1} x
+    /// r_k` slice (`2 r (n + r)` flops), against the whole `r n r` core for
+    /// [`DensityKind::Squared`], so a lone sample of a large model is `n / 2` to `n` times
+    /// cheaper.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] (`tt`) if an entry is not finite or the TT's sum is not
+    /// positive.
+    pub fn linear_clamped(tt: &TensorTrain) -> Result<Self> {
+        check_finite(tt)?;
+        Self::build_linear(tt, f64::INFINITY)
+    }
+
     /// [`TtDistribution::new`] with an explicit relative tolerance for negative values of a
     /// Linear TT (e.g. `1e-6` for a cross approximation of a nonnegative function, whose
     /// small entries carry the approximation error). Negative values within the tolerance are
@@ -227,7 +247,10 @@ impl TtDistribution {
             cond,
             neg_tol,
         };
-        dist.check_nonnegative()?;
+        // `linear_clamped` (an infinite tolerance) accepts negative values.
+        if neg_tol.is_finite() {
+            dist.check_nonnegative()?;
+        }
         Ok(dist)
     }
 

@@ -11,6 +11,7 @@ use crate::domain::{Axis, Domain};
 use crate::error::{Error, Result};
 use crate::linalg::clear_avx_upper;
 use crate::memory;
+use crate::tt::kernels::{self, EvalKernel};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rand::{Rng, SeedableRng};
@@ -33,6 +34,10 @@ struct Ws {
     probs: Vec<f64>,
     /// One sample's conditional.
     p: Vec<f64>,
+    /// One row of `Phi` (linear density).
+    row: Vec<f64>,
+    /// That row times the chosen slice.
+    out: Vec<f64>,
 }
 
 impl TtDistribution {
@@ -226,6 +231,7 @@ impl TtDistribution {
         let d = self.ndim() - start;
         let m = rows.len() / d;
         let power = 1.0 / (1.0 - alpha);
+        let kernel = EvalKernel::detected();
         // Phi is m x r_start column-major, every row phi0.
         ws.phi.clear();
         for &v in phi0 {
@@ -284,11 +290,24 @@ impl TtDistribution {
                         }
                     }
                     DensityKind::Linear => {
-                        for b in 0..r1 {
-                            let off = r0 * (i + n * b);
-                            let g = &c.data[off..off + r0];
-                            ws.next[l + m * b] =
-                                (0..r0).map(|a| ws.phi[l + m * a] * g[a]).sum::<f64>();
+                        // Phi's row, contiguous, times the slice G_k[:, i, :] with the TT
+                        // evaluation kernel (AVX2+FMA where the CPU has it).
+                        ws.row.clear();
+                        ws.row.extend((0..r0).map(|a| ws.phi[l + m * a]));
+                        ws.out.clear();
+                        ws.out.resize(r1, 0.0);
+                        kernels::apply::<1>(
+                            kernel,
+                            &kernels::Slices::one(c.data, r0, n, r1, i),
+                            &ws.row,
+                            [0],
+                            &[[1.0; 4]],
+                            false,
+                            &mut ws.out,
+                            [0],
+                        );
+                        for (b, &v) in ws.out.iter().enumerate() {
+                            ws.next[l + m * b] = v;
                         }
                     }
                 }
@@ -302,7 +321,12 @@ impl TtDistribution {
     /// Draw one index from the unnormalized conditional `p` of axis `k` (prioritized by
     /// `power = 1 / (1 - alpha)`).
     fn draw(&self, p: &mut [f64], k: usize, power: f64, rng: &mut ChaCha8Rng) -> Result<usize> {
-        let pmax = p.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        let mut pmax = p.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        if self.neg_tol == f64::INFINITY && pmax <= 0.0 {
+            // A clamped linear density (`linear_clamped`) with no positive mass here.
+            p.iter_mut().for_each(|v| *v = v.abs());
+            pmax = p.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        }
         if !(pmax > 0.0 && pmax.is_finite()) {
             return Err(Error::Linalg(format!(
                 "the conditional distribution of axis {k} has no positive mass (largest \
@@ -323,9 +347,12 @@ impl TtDistribution {
                 ));
             }
         }
-        // alpha = 1 - 1/q gives the integer power q (alpha = 0.5: squares): powi is exact
-        // enough and an order of magnitude cheaper than powf.
-        let int_power = (power.fract() == 0.0 && power <= 64.0).then_some(power as i32);
+        // alpha = 1 - 1/q gives the integer power q (alpha = 0.5: squares; alpha = 0.9 gives
+        // 10.000000000000002 in floating point, which counts as 10): powi is exact enough and
+        // an order of magnitude cheaper than powf.
+        let q = power.round();
+        let int_power =
+            ((1.0..=64.0).contains(&q) && (power - q).abs() <= 1e-12 * q).then_some(q as i32);
         let mut total = 0.0;
         for v in p.iter_mut() {
             let w = (*v / pmax).max(0.0);

@@ -470,6 +470,74 @@ fn linear_rejects_negative_tensors() {
     assert!((total - 1.0).abs() < 1e3 * EPS);
 }
 
+/// The product of the clamped conditionals of `linear_clamped` for a signed dense tensor:
+/// `max(sigma, 0)` normalized, or `|sigma|` where no entry is positive, `sigma` the signed
+/// prefix marginals.
+fn dense_clamped(f: &[f64], modes: &[usize]) -> Vec<f64> {
+    let mut q = vec![1.0; f.len()];
+    for k in 0..modes.len() {
+        let prefix: Vec<usize> = (0..=k).collect();
+        let sigma = dense_marginal(f, modes, &prefix);
+        let n = modes[k];
+        let mut cond = vec![0.0; sigma.len()];
+        for (pre, block) in sigma.chunks_exact(n).enumerate() {
+            let pos = block.iter().any(|&v| v > 0.0);
+            let t: Vec<f64> = block
+                .iter()
+                .map(|&v| if pos { v.max(0.0) } else { v.abs() })
+                .collect();
+            let s: f64 = t.iter().sum();
+            for i in 0..n {
+                cond[pre * n + i] = t[i] / s;
+            }
+        }
+        for (flat, qv) in q.iter_mut().enumerate() {
+            let idx = unravel(flat, modes);
+            let f = idx[..=k].iter().zip(modes).fold(0, |f, (&i, &m)| f * m + i);
+            *qv *= cond[f];
+        }
+    }
+    q
+}
+
+#[test]
+fn linear_clamped_equals_linear_on_nonnegative_tensors_and_clamps_signed_ones() {
+    let pos = positive_tt(&MODES, &RANKS, 4);
+    let sp = SampleParams::default().seed(9).alpha(0.5);
+    let a = TtDistribution::linear(&pos)
+        .unwrap()
+        .sample(500, &sp)
+        .unwrap();
+    let b = TtDistribution::linear_clamped(&pos)
+        .unwrap()
+        .sample(500, &sp)
+        .unwrap();
+    assert_eq!(a, b);
+    // A signed TT (a positive one minus a random one: about a third of the entries are
+    // negative), whose sum is positive.
+    let neg = TensorTrain::random(&MODES, &RANKS, 21).unwrap();
+    let neg = neg.scale(0.8 * pos.full().unwrap().iter().sum::<f64>() / 72.0);
+    let tt = pos.sub(&neg).unwrap();
+    let f = tt.full().unwrap();
+    let negatives = f.iter().filter(|&&v| v < 0.0).count();
+    assert!(negatives >= 5, "{negatives} negative entries");
+    assert!(TtDistribution::linear(&tt).is_err());
+    let dist = TtDistribution::linear_clamped(&tt).unwrap();
+    let n = 200_000;
+    let s = dist.sample(n, &SampleParams::default().seed(5)).unwrap();
+    let p = dense_clamped(&f, &MODES);
+    let h = histogram(&s, &MODES);
+    for (flat, (&c, &pi)) in h.iter().zip(&p).enumerate() {
+        assert!(
+            pi > 0.0 || c == 0,
+            "index {flat} of probability 0 drawn {c} times"
+        );
+    }
+    let (stat, dof) = chi2(&h, &p, n);
+    let q = chi2_quantile(dof, Z_1E6);
+    assert!(stat < q, "chi2 = {stat} >= {q} (dof {dof})");
+}
+
 #[test]
 fn public_types_are_send_sync() {
     fn check<T: Send + Sync>() {}

@@ -282,6 +282,9 @@ pub struct TtgoModel {
     /// sample it with the task axes fixed in place ([`TtDistribution::sample_conditioned`]),
     /// without copying the model.
     dist: std::sync::OnceLock<crate::sample::TtDistribution>,
+    /// `Pr ∝ max(P, 0)` ([`TtDistribution::linear_clamped`]), made at the first query that
+    /// asks for it ([`QueryParams::density`]).
+    dist_linear: std::sync::OnceLock<crate::sample::TtDistribution>,
 }
 
 /// Metadata key of the number of task axes.
@@ -478,6 +481,7 @@ impl TtgoModel {
             task_dims,
             transform,
             dist: std::sync::OnceLock::new(),
+            dist_linear: std::sync::OnceLock::new(),
         })
     }
 

@@ -7,7 +7,7 @@ use super::{
 use crate::domain::{Domain, Interp};
 use crate::error::{Error, Result};
 use crate::model::TtFunction;
-use crate::sample::SampleParams;
+use crate::sample::{DensityKind, SampleParams, TtDistribution};
 use crate::ttgo::local::{minimize_box, LocalParams, Objective};
 use crate::ttgo::search::SearchParams;
 use rayon::prelude::*;
@@ -62,7 +62,7 @@ impl TtgoModel {
             SearchMethod::Sample { .. } => None,
         };
         let dist = if params.explore_samples > 0 || cond.is_none() {
-            Some(self.distribution()?)
+            Some(self.distribution(params.density)?)
         } else {
             None
         };
@@ -112,13 +112,21 @@ impl TtgoModel {
         ))
     }
 
-    /// `Pr ∝ P^2` of the whole model (right-orthogonal), made once.
-    fn distribution(&self) -> Result<&crate::sample::TtDistribution> {
-        if let Some(d) = self.dist.get() {
+    /// The distribution of the whole model that queries sample: `Pr ∝ P^2` (right-orthogonal
+    /// already) or `Pr ∝ max(P, 0)`, each made once.
+    fn distribution(&self, kind: DensityKind) -> Result<&TtDistribution> {
+        let cell = match kind {
+            DensityKind::Squared => &self.dist,
+            DensityKind::Linear => &self.dist_linear,
+        };
+        if let Some(d) = cell.get() {
             return Ok(d);
         }
-        let d = crate::sample::TtDistribution::squared_right_orthogonal(self.f.tt())?;
-        Ok(self.dist.get_or_init(|| d))
+        let d = match kind {
+            DensityKind::Squared => TtDistribution::squared_right_orthogonal(self.f.tt())?,
+            DensityKind::Linear => TtDistribution::linear_clamped(self.f.tt())?,
+        };
+        Ok(cell.get_or_init(|| d))
     }
 
     /// The online phase for one task value (see the module docs). `cost` is the true cost
@@ -363,4 +371,5 @@ setters!(QueryParams {
     diversity: Option<f64>,
     min_relative_density: f64,
     local: LocalParams,
+    density: DensityKind,
 });

@@ -3,6 +3,7 @@
 
 use crate::domain::Interp;
 use crate::error::{Error, Result};
+use crate::sample::DensityKind;
 use crate::ttgo::local::LocalParams;
 use crate::ttgo::search::SearchWorkspace;
 use std::fmt;
@@ -117,6 +118,14 @@ pub struct QueryParams {
     pub min_relative_density: f64,
     /// Interpolation used to condition on task values between nodes.
     pub interp: Interp,
+    /// The distribution that sampling draws from ([`SearchMethod::Sample`] and
+    /// [`QueryParams::explore_samples`]): [`DensityKind::Squared`], `Pr ∝ P^2` (the
+    /// thesis's Algorithm 4; the default), or [`DensityKind::Linear`], `Pr ∝ max(P, 0)`
+    /// ([`crate::sample::TtDistribution::linear_clamped`]): a broader distribution (the
+    /// square root of the other's shape) whose draws read one `r x n` matrix and one `r x r`
+    /// slice per axis instead of the whole core, so that one sample of a large model costs
+    /// a fraction of the squared one's. The top-k search does not depend on it.
+    pub density: DensityKind,
 }
 
 impl Default for QueryParams {
@@ -137,6 +146,7 @@ impl Default for QueryParams {
             local: LocalParams::default(),
             diversity: None,
             interp: Interp::Linear,
+            density: DensityKind::Squared,
         }
     }
 }

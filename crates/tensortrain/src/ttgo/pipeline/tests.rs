@@ -87,6 +87,18 @@ fn sampling_query_is_reproducible_and_unrefined_candidates_are_grid_nodes() {
     // With a high priority the best sample is already near a global minimum (the cost at
     // uniform random points has median above 100 on this box).
     assert!(a.solutions[0].cost < 1.0, "{:?}", a.solutions[0]);
+    // The linear density max(P, 0) (a cross model, so with small negative lobes): as
+    // reproducible, also near a minimum, and refined onto one.
+    let lin = q.clone().density(crate::sample::DensityKind::Linear);
+    let c = m.query(&[11.0, 7.0], &obj, &lin).unwrap();
+    assert_eq!(
+        c.solutions,
+        m.query(&[11.0, 7.0], &obj, &lin).unwrap().solutions
+    );
+    assert_ne!(c.solutions, a.solutions);
+    assert!(c.solutions[0].cost < 1.0, "{:?}", c.solutions[0]);
+    let r = m.query(&[11.0, 7.0], &obj, &lin.refine(true)).unwrap();
+    assert!(r.solutions[0].cost < 1e-10, "{:?}", r.solutions[0]);
 }
 
 #[test]
