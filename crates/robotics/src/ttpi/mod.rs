@@ -43,6 +43,7 @@
 //! # Ok::<(), robotics::Error>(())
 //! ```
 
+mod bellman;
 mod cartpole;
 mod catchpoint;
 pub mod checkpoint;
