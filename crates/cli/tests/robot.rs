@@ -100,6 +100,23 @@ fn planar_ik_trains_queries_and_evaluates() {
     );
     assert!(sols[0]["clearance"].as_f64().unwrap() > 0.0, "{}", sols[0]);
     assert!(q["query_seconds"].is_number() && q["refine_seconds"].is_number());
+    // Linear-density samples alone (no exact samples added): 20 candidates at most, and
+    // the best still reaches the target.
+    let l = s.json(
+        "ik query --model {dir}/p.ttm --target 0.8,0.3 --alpha 0.9 --samples 20 \
+         --density linear --explore-samples 0 --json",
+    );
+    let n = l["candidates"].as_u64().unwrap();
+    assert!((1..=20).contains(&n), "{n} candidates");
+    assert!(
+        l["solutions"][0]["position_error"].as_f64().unwrap() < 1e-3,
+        "{}",
+        l["solutions"][0]
+    );
+    s.usage(
+        "ik query --model {dir}/p.ttm --target 0.8,0.3 --samples 5 --density cubic",
+        &["--density"],
+    );
     // A target outside the box: an error, or with --extrapolate an answer marked so.
     s.usage(
         "ik query --model {dir}/p.ttm --target 2,0",
@@ -123,6 +140,12 @@ fn planar_ik_trains_queries_and_evaluates() {
     for r in rows {
         assert!((0.0..=1.0).contains(&r["success"].as_f64().unwrap()));
     }
+    assert_eq!(e["density"], "squared");
+    let el = s.json(
+        "ik eval --model {dir}/p.ttm --cases 5 --alphas 0.9 --samples 10 --density linear --json",
+    );
+    assert_eq!(el["density"], "linear");
+    assert_eq!(el["rows"].as_array().unwrap().len(), 2);
     // A picture of the solutions.
     s.ok("ik query --model {dir}/p.ttm --target 0.8,0.3 --plot {dir}/sol");
     assert!(s.path("sol.png").exists() && s.path("sol.svg").exists());
@@ -243,6 +266,11 @@ fn planning_between_fixed_ends_and_to_targets() {
         "plan query --model {dir}/r.ttm --target 2,2",
         &["outside the task box"],
     );
+    let lin = s.json(
+        "plan query --model {dir}/r.ttm --target 0.6,-0.2 --samples 10 --density linear \
+         --explore-samples 0 --json",
+    );
+    assert!(lin["plans"][0]["position_error"].as_f64().unwrap() < 1e-3);
     let one = s
         .json("plan query --model {dir}/r.ttm --target 0.6,-0.2 --keep 1 --refine-iters 50 --json");
     assert_eq!(one["plans"].as_array().unwrap().len(), 1);

@@ -191,6 +191,10 @@ pub struct SearchArgs {
     /// The distribution prioritized samples are drawn from (with --samples).
     #[arg(long, value_enum, default_value_t = DensityArg::Squared)]
     pub density: DensityArg,
+    /// Exact samples of the model added to the candidates (they reach every mode with
+    /// mass); 0 for the fastest query.
+    #[arg(long, default_value_t = tensortrain::ttgo::pipeline::DEFAULT_EXPLORE_SAMPLES)]
+    pub explore_samples: usize,
 }
 
 impl SearchArgs {
@@ -201,7 +205,8 @@ impl SearchArgs {
         let mut q = QueryParams::default()
             .refine(!self.no_refine)
             .seed(self.seed)
-            .density(self.density.kind());
+            .density(self.density.kind())
+            .explore_samples(self.explore_samples);
         q.keep = self.keep;
         if self.samples.is_some() || self.alpha.is_some() {
             let alpha = self.alpha.unwrap_or(0.9);

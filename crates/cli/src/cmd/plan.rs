@@ -145,6 +145,10 @@ pub struct QueryArgs {
     /// The distribution prioritized samples are drawn from (with --samples).
     #[arg(long, value_enum, default_value_t = DensityArg::Squared)]
     pub density: DensityArg,
+    /// Exact samples of the model added to the candidates (they reach every mode with
+    /// mass); 0 for the fastest query.
+    #[arg(long, default_value_t = tensortrain::ttgo::pipeline::DEFAULT_EXPLORE_SAMPLES)]
+    pub explore_samples: usize,
     /// Refine at most this many of the re-scored candidates, the best that lie apart (at
     /// most this many plans come back); fewer: a faster query.
     #[arg(long, default_value_t = tensortrain::ttgo::pipeline::DEFAULT_KEEP)]
@@ -393,6 +397,7 @@ fn query(a: QueryArgs) -> Result<()> {
     let mut qp = QueryParams::default()
         .seed(a.seed)
         .density(a.density.kind())
+        .explore_samples(a.explore_samples)
         .local(refine_params(a.refine_iters)?);
     qp.keep = a.keep;
     if a.samples.is_some() || a.alpha.is_some() {
