@@ -18,6 +18,7 @@ class TtgoModel:
         alpha: float = 0.0,
         explore_samples: Optional[int] = None,
         diversity: Optional[Union[float, str]] = None,
+        density: str = "squared",
     ) -> Dict[str, Any]: ...
     @property
     def tt(self) -> TT: ...
