@@ -148,6 +148,11 @@ fn planar_ik_trains_queries_and_evaluates() {
     assert_eq!(el["rows"].as_array().unwrap().len(), 2);
     // A picture of the solutions.
     s.ok("ik query --model {dir}/p.ttm --target 0.8,0.3 --plot {dir}/sol");
+    // The interactive viewer: one self-contained page with the solutions embedded.
+    s.ok("ik query --model {dir}/p.ttm --target 0.8,0.3 --html {dir}/sol");
+    let html = std::fs::read_to_string(s.path("sol.html")).unwrap();
+    assert!(html.contains(r#"id="tt-data""#) && html.contains("ttViewer"));
+    assert!(html.contains(r#""planar":true"#) && !html.contains("http"));
     assert!(s.path("sol.png").exists() && s.path("sol.svg").exists());
 }
 
@@ -294,9 +299,26 @@ fn planning_between_fixed_ends_and_to_targets() {
     assert_eq!(j["task"], "pick-place");
     let q = s.json(
         "plan query --model {dir}/pp.ttm --target 0.7,-0.1,-0.7,0.3 --output {dir}/pp.csv \
-         --plot {dir}/pp --json",
+         --plot {dir}/pp --html {dir}/pp --json",
     );
     let best = &q["plans"][0];
+    // The viewer holds the motion, one pose per trajectory point, and the two targets.
+    let html = std::fs::read_to_string(s.path("pp.html")).unwrap();
+    let start = html.find(r#"id="tt-data">"#).unwrap() + r#"id="tt-data">"#.len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+    assert_eq!(
+        data["motion"].as_array().unwrap().len() as u64,
+        best["points"].as_u64().unwrap()
+    );
+    assert_eq!(data["targets"].as_array().unwrap().len(), 2);
+    let labels: Vec<&str> = data["poses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(labels, ["pick", "place", "start"]);
     assert!(best["position_error"].as_f64().unwrap() < 1e-3, "{best}");
     let configs = best["configurations"].as_array().unwrap();
     assert_eq!(configs.len(), 2, "{best}");

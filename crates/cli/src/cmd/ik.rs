@@ -253,6 +253,10 @@ pub struct QueryArgs {
     /// Draw the solutions with the scene (PATH.svg and PATH.png).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Write an interactive 3-D viewer of the solutions with the scene (PATH.html: one
+    /// self-contained file, no network; drag to rotate, wheel to zoom).
+    #[arg(long)]
+    pub html: Option<PathBuf>,
     /// Print one JSON object as the last stdout line.
     #[arg(long)]
     pub json: bool,
@@ -500,6 +504,36 @@ fn query(a: QueryArgs) -> Result<()> {
         .map_err(|e| rob_err_as(e, FLAGS))?;
     let rep = &r.report;
     let query_seconds = rep.condition_seconds + rep.search_seconds + rep.rescore_seconds;
+    if let Some(p) = &a.html {
+        let poses: Vec<(String, Option<f64>, Vec<f64>)> = r
+            .solutions
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let label = if i == 0 {
+                    "best".to_string()
+                } else {
+                    format!("#{}", i + 1)
+                };
+                (label, Some(s.parts.cost), s.q.clone())
+            })
+            .collect();
+        let title = format!(
+            "IK {} (tip {}), target {}",
+            m.problem.robot.name,
+            m.problem.robot.tip,
+            target
+                .iter()
+                .map(|v| num(*v))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        let d = crate::plot::viewer::data(&m.problem, &title, &target, &poses, &[]);
+        let written = crate::plot::viewer::write(p, &d)?;
+        if !a.json {
+            outln!("wrote {}", written.display());
+        }
+    }
     if let Some(p) = &a.plot {
         let qs: Vec<Vec<f64>> = r.solutions.iter().take(8).map(|s| s.q.clone()).collect();
         let written = draw(&m.problem, &target, &qs, &[], None, p)?;

@@ -164,6 +164,10 @@ pub struct QueryArgs {
     /// and PATH.png).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Write an interactive 3-D viewer of the best motion with the scene (PATH.html: one
+    /// self-contained file, no network; play or scrub the motion, drag to rotate).
+    #[arg(long)]
+    pub html: Option<PathBuf>,
     /// Print one JSON object as the last stdout line.
     #[arg(long)]
     pub json: bool,
@@ -422,6 +426,31 @@ fn query(a: QueryArgs) -> Result<()> {
             |v| format!("{v:e}"),
             || tensortrain::io::npy::write_npy_f64(path, &[rows, n], &best.trajectory),
         )?;
+    }
+    if let (Some(path), Some(best)) = (&a.html, plans.first()) {
+        let poses: Vec<Vec<f64>> = best.trajectory.chunks(n).map(<[f64]>::to_vec).collect();
+        let mut ends: Vec<(String, Option<f64>, Vec<f64>)> = best.x[..m.problem.task.targets() * n]
+            .chunks(n)
+            .zip(["pick", "place"].iter().chain(std::iter::repeat(&"end")))
+            .map(|(q, name)| (name.to_string(), None, q.to_vec()))
+            .collect();
+        match ends.len() {
+            0 => ends.push(("end".into(), None, poses[poses.len() - 1].clone())),
+            1 => ends[0].0 = "end".into(),
+            _ => {}
+        }
+        ends.push(("start".into(), None, poses[0].clone()));
+        let title = format!(
+            "{} plan, {} (cost {})",
+            m.problem.ik.robot.name,
+            m.problem.task.name(),
+            num(best.parts.cost)
+        );
+        let d = crate::plot::viewer::data(&m.problem.ik, &title, &target, &ends, &poses);
+        let written = crate::plot::viewer::write(path, &d)?;
+        if !a.json {
+            outln!("wrote {}", written.display());
+        }
     }
     if let (Some(path), Some(best)) = (&a.plot, plans.first()) {
         let poses: Vec<Vec<f64>> = best.trajectory.chunks(n).map(<[f64]>::to_vec).collect();

@@ -16,6 +16,7 @@ mod figure;
 mod heat;
 mod render;
 mod shapes;
+pub mod viewer;
 
 pub use chart::{convergence_chart, SweepPoint};
 #[allow(unused_imports)] // used by the commands that draw figures
