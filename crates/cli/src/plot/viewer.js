@@ -183,7 +183,7 @@
   const home = () => ({
     yaw: data.planar ? -Math.PI / 2 : -Math.PI / 3,
     pitch: data.planar ? Math.PI / 2 - 1e-3 : Math.PI / 7,
-    zoom: 1,
+    zoom: data.planar ? 1 : 1.3,
   });
   const view = Object.assign(home(), { pose: -1, time: 0, spheres: true });
   function draw() {
