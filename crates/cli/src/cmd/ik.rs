@@ -72,6 +72,14 @@ impl DensityArg {
         }
     }
 
+    /// The sampled distribution, for reports.
+    pub fn formula(self) -> &'static str {
+        match self {
+            DensityArg::Squared => "P^2",
+            DensityArg::Linear => "max(P, 0)",
+        }
+    }
+
     /// The name on the command line.
     pub fn name(self) -> &'static str {
         match self {
@@ -622,7 +630,12 @@ fn eval(a: EvalArgs) -> Result<()> {
         1000 * a.cases,
     )
     .map_err(rob_err)?;
-    let label = format!("IK {} (tip {})", m.problem.robot.name, m.problem.robot.tip);
+    let label = format!(
+        "IK {} (tip {}), TTGO samples of {}",
+        m.problem.robot.name,
+        m.problem.robot.tip,
+        a.density.formula()
+    );
     let start = Instant::now();
     // The solver refines the smoothed cost; results are scored on the exact one.
     let exact = |x: &[f64]| exact_cost(&m.problem, x);

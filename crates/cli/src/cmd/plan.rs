@@ -554,7 +554,12 @@ fn eval(a: EvalArgs) -> Result<()> {
     } else {
         None
     };
-    let label = format!("plan {} {}", m.spec.task, m.problem.ik.robot.name);
+    let label = format!(
+        "plan {} {}, TTGO samples of {}",
+        m.spec.task,
+        m.problem.ik.robot.name,
+        a.density.formula()
+    );
     let start = Instant::now();
     // The solver refines the smoothed cost; results are scored on the exact one.
     let exact = |x: &[f64]| super::ik::exact_cost(&m.problem, x);
