@@ -99,7 +99,8 @@ impl BenchParams {
     /// # Errors
     /// [`Error::InvalidParam`] naming the parameter: `cases` or `refine_best` zero, no
     /// `samples` or one of them zero, no `alphas` or one outside `[0, 1)`, a non-finite
-    /// `threshold`.
+    /// `threshold`; `TooLarge` (`cases`, `samples`) for sizes whose bookkeeping or candidates
+    /// would not fit [`tensortrain::memory::limit`].
     pub fn validate(&self) -> Result<()> {
         if self.cases == 0 {
             return Err(Error::param("cases", "must be at least 1, got 0"));
@@ -134,6 +135,17 @@ impl BenchParams {
                 format!("must be a finite number, got {t}"),
             ));
         }
+        // Each case keeps its task and one tally entry per row; each query holds its N
+        // candidates (points, indices and costs; 64 bytes per sample and axis bounds the
+        // dimensions of every problem here to a few hundred axes). Checked before anything is
+        // allocated, so absurd sizes are an error, not an abort.
+        let rows = self.samples.len() * (self.alphas.len() + 1);
+        tensortrain::memory::check(
+            "cases",
+            tensortrain::memory::bytes(&[self.cases, rows.max(8), 64]),
+        )?;
+        let n_max = self.samples.iter().copied().max().unwrap_or(0);
+        tensortrain::memory::check("samples", tensortrain::memory::bytes(&[n_max, 1024]))?;
         Ok(())
     }
 }

@@ -311,6 +311,7 @@ const FLAGS: &Flags = &[
     ("grid", "--grid"),
     ("cases", "--cases"),
     ("samples", "--samples"),
+    ("count", "--samples` or `--explore-samples"),
     ("alphas", "--alphas"),
     ("refine_best", "--refine-best"),
     ("threshold", "--threshold"),

@@ -217,6 +217,7 @@ const FLAGS: &Flags = &[
     ("grid", "--grid"),
     ("cases", "--cases"),
     ("samples", "--samples"),
+    ("count", "--samples` or `--explore-samples"),
     ("alphas", "--alphas"),
     ("refine_best", "--refine-best"),
 ];

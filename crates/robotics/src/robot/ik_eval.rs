@@ -61,6 +61,7 @@ pub fn test_targets(
     let k = problem.task_dims();
     let mut ws = FkWorkspace::default();
     let mut x = vec![0.0; problem.ndim()];
+    tensortrain::memory::check("count", tensortrain::memory::bytes(&[count, k + 3, 8]))?;
     let mut out = Vec::with_capacity(count);
     let in_box = |p: &[f64]| {
         task_box

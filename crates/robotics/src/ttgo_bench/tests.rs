@@ -174,4 +174,29 @@ fn bad_parameters_are_errors_naming_the_parameter() {
         }
     }
     assert!(BenchParams::default().validate().is_ok());
+    // Absurd sizes are an error before anything is allocated (they aborted on the
+    // allocation before 2026-12-25).
+    for (p, name) in [
+        (
+            BenchParams {
+                cases: 100_000_000_000,
+                ..BenchParams::default()
+            },
+            "cases",
+        ),
+        (
+            BenchParams {
+                samples: vec![1, 100_000_000_000],
+                ..BenchParams::default()
+            },
+            "samples",
+        ),
+    ] {
+        match p.validate() {
+            Err(Error::Tt(tensortrain::Error::TooLarge(m))) => {
+                assert!(m.contains(&format!("`{name}`")), "{m}")
+            }
+            other => panic!("{p:?}: {other:?}"),
+        }
+    }
 }
