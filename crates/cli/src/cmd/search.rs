@@ -86,7 +86,13 @@ pub fn run(a: SearchArgs) -> Result<()> {
             );
         }
     } else {
-        let c = top_k(m.tt(), &sp).map_err(|e| lib_err_as(e, FLAGS))?;
+        // Without --beam the beam is --top-k (when larger than the default): name that flag.
+        let flags: &Flags = if a.beam.is_none() && a.top_k > DEFAULT_BEAM {
+            &[("beam", "--top-k"), ("top_k", "--top-k")]
+        } else {
+            FLAGS
+        };
+        let c = top_k(m.tt(), &sp).map_err(|e| lib_err_as(e, flags))?;
         let seconds = start.elapsed().as_secs_f64();
         for (i, c) in c.iter().enumerate() {
             outln!(
