@@ -286,7 +286,13 @@ impl PyTtgo {
             } else {
                 BatchObjective::minimize(f, lower, upper)?
             };
-            model.query(&task, &obj, &qp)
+            // The sample count is `samples` or `explore_samples` here.
+            model.query(&task, &obj, &qp).map_err(|e| match e {
+                tensortrain::Error::TooLarge(m) => tensortrain::Error::TooLarge(
+                    m.replace("`count`", "`samples` or `explore_samples`"),
+                ),
+                e => e,
+            })
         })?;
         let m = self.model.decision_dims();
         let sign = if maximize { -1.0 } else { 1.0 };

@@ -67,6 +67,8 @@ def test_query_knobs():
     np.testing.assert_allclose(lin["x"][0], [TASK, 0.25], atol=TOL)
     with pytest.raises(ValueError, match="density"):
         model.query([TASK], samples=10, density="cubic")
+    with pytest.raises(ValueError, match="too large: `samples` or `explore_samples`"):
+        model.query([TASK], samples=10**12, alpha=0.9)
     with pytest.raises(ValueError, match="not both"):
         model.query([TASK], k=10, samples=10)
     with pytest.raises(ValueError):
