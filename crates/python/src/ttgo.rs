@@ -223,15 +223,7 @@ impl PyTtgo {
         diversity: Option<&Bound<'py, PyAny>>,
         density: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let kind = match density {
-            "squared" => tensortrain::sample::DensityKind::Squared,
-            "linear" => tensortrain::sample::DensityKind::Linear,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "query: density must be 'squared' or 'linear', got {other:?}"
-                )))
-            }
-        };
+        let kind = density_kind("query", density)?;
         let mut qp = QueryParams::default()
             .refine(refine)
             .seed(seed)
@@ -317,6 +309,14 @@ impl PyTtgo {
         out.set_item("candidates", rep.candidates)?;
         Ok(out)
     }
+    /// Make the sampling distribution of `density` (`'squared'` or `'linear'`) now, so that
+    /// the first sampling query costs what the others do (a control loop calls this once
+    /// before it starts).
+    #[pyo3(signature = (density="squared"))]
+    fn prepare(&self, density: &str) -> PyResult<()> {
+        let kind = density_kind("prepare", density)?;
+        self.model.prepare(kind).py()
+    }
     /// The density model as a `TT` over all axes (task axes first).
     #[getter]
     fn tt(&self) -> PyTT {
@@ -349,5 +349,16 @@ impl PyTtgo {
             self.model.decision_dims(),
             self.model.tt().ranks()
         )
+    }
+}
+
+/// The density kind named `name` (`'squared'` or `'linear'`), for `what`'s error message.
+fn density_kind(what: &str, name: &str) -> PyResult<tensortrain::sample::DensityKind> {
+    match name {
+        "squared" => Ok(tensortrain::sample::DensityKind::Squared),
+        "linear" => Ok(tensortrain::sample::DensityKind::Linear),
+        other => Err(PyValueError::new_err(format!(
+            "{what}: density must be 'squared' or 'linear', got {other:?}"
+        ))),
     }
 }

@@ -62,11 +62,15 @@ def test_query_knobs():
     again = model.query([TASK], samples=50, alpha=0.9, explore_samples=0, diversity="best")
     np.testing.assert_array_equal(sol["x"], again["x"])
     assert model.query([TASK], diversity=0.2)["x"].shape[1] == 2
-    # Samples of the linear density max(P, 0) find the same minimum.
+    # Samples of the linear density max(P, 0) find the same minimum (made beforehand by
+    # prepare, which changes nothing but when).
+    model.prepare("linear")
     lin = model.query([TASK], samples=50, alpha=0.9, explore_samples=0, density="linear")
     np.testing.assert_allclose(lin["x"][0], [TASK, 0.25], atol=TOL)
     with pytest.raises(ValueError, match="density"):
         model.query([TASK], samples=10, density="cubic")
+    with pytest.raises(ValueError, match="prepare: density"):
+        model.prepare("cubic")
     with pytest.raises(ValueError, match="too large: `samples` or `explore_samples`"):
         model.query([TASK], samples=10**12, alpha=0.9)
     with pytest.raises(ValueError, match="not both"):

@@ -46,6 +46,13 @@ fn main() {
         .num_threads(1)
         .build()
         .unwrap();
+    // Make the sampling distribution before the loop (the first query would otherwise).
+    let t0 = std::time::Instant::now();
+    m.model.prepare(density).unwrap();
+    println!(
+        "prepared the {density:?} distribution in {:.1} ms",
+        1e3 * t0.elapsed().as_secs_f64()
+    );
     let (mut sample_s, mut refine_s) = (Vec::new(), Vec::new());
     let (mut ok, mut cost_sum) = (0usize, 0.0);
     pool.install(|| {

@@ -112,6 +112,18 @@ impl TtgoModel {
         ))
     }
 
+    /// Make the sampling distribution of `density` now (it is otherwise made by the first
+    /// query that samples it, which then takes the time of one pass over the model: tens of
+    /// milliseconds for a rank-100 IK model). A controller calls this before its loop so
+    /// that every query in the loop costs the same.
+    ///
+    /// # Errors
+    /// A model that defines no such distribution (a zero TT; for the linear density, a sum
+    /// that is not positive).
+    pub fn prepare(&self, density: DensityKind) -> Result<()> {
+        self.distribution(density).map(|_| ())
+    }
+
     /// The distribution of the whole model that queries sample: `Pr ∝ P^2` (right-orthogonal
     /// already) or `Pr ∝ max(P, 0)`, each made once.
     fn distribution(&self, kind: DensityKind) -> Result<&TtDistribution> {

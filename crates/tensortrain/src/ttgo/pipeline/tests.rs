@@ -90,7 +90,14 @@ fn sampling_query_is_reproducible_and_unrefined_candidates_are_grid_nodes() {
     // The linear density max(P, 0) (a cross model, so with small negative lobes): as
     // reproducible, also near a minimum, and refined onto one.
     let lin = q.clone().density(crate::sample::DensityKind::Linear);
+    // Preparing the distribution first changes nothing but when it is made.
+    let fresh = m.clone();
+    fresh.prepare(crate::sample::DensityKind::Linear).unwrap();
     let c = m.query(&[11.0, 7.0], &obj, &lin).unwrap();
+    assert_eq!(
+        fresh.query(&[11.0, 7.0], &obj, &lin).unwrap().solutions,
+        c.solutions
+    );
     assert_eq!(
         c.solutions,
         m.query(&[11.0, 7.0], &obj, &lin).unwrap().solutions
