@@ -145,8 +145,8 @@ pub struct QueryArgs {
     /// The distribution prioritized samples are drawn from (with --samples).
     #[arg(long, value_enum, default_value_t = DensityArg::Squared)]
     pub density: DensityArg,
-    /// Exact samples of the model added to the candidates (they reach every mode with
-    /// mass); 0 for the fastest query.
+    /// Samples of the model at alpha 0 (from the --density distribution) added to the
+    /// candidates: they reach every mode with mass; 0 for the fastest query.
     #[arg(long, default_value_t = tensortrain::ttgo::pipeline::DEFAULT_EXPLORE_SAMPLES)]
     pub explore_samples: usize,
     /// Refine at most this many of the re-scored candidates, the best that lie apart (at

@@ -90,8 +90,8 @@ pub const DEFAULT_SELECTION_RADIUS: f64 = 0.05;
 pub struct QueryParams {
     /// Candidate generation.
     pub search: SearchMethod,
-    /// Exact samples of the model (Algorithm 1, `Pr ∝ P^2`) added to the search's
-    /// candidates: the top-k values of a multimodal density crowd into its widest modes
+    /// Exact samples of the model (Algorithm 1, `Pr ∝ P^2`, or `max(P, 0)` with
+    /// [`QueryParams::density`] linear) added to the search's candidates: the top-k values of a multimodal density crowd into its widest modes
     /// (Himmelblau with task (3.9, 6.3): the 100 largest grid values lie in three of its four
     /// basins), while samples reach every mode in proportion to its mass. 0: none.
     pub explore_samples: usize,
