@@ -273,3 +273,109 @@ fn bounds_and_grids_that_break_the_axes_are_rejected() {
         &["`--bounds`", "overflow"],
     );
 }
+
+#[test]
+fn table_outputs_need_npy_or_csv_before_any_work() {
+    let s = Scratch::with_model("table-ext");
+    // `sample` wrote numpy bytes to `s.xyz`, `eval` text to `v.txt`, both after the work.
+    for cmd in [
+        "sample {m} -n 5 -o {dir}/s.xyz",
+        "eval {m} --points 0.1,0.2 -o {dir}/v.txt",
+        "ttpi step --system pendulum --states {dir}/s.npy --actions {dir}/a.npy -o {dir}/n.dat",
+        "ttpi step --system pendulum --states {dir}/s.npy --actions {dir}/a.npy -o {dir}/n.npy \
+         --rewards {dir}/r.txt",
+    ] {
+        s.usage(cmd, &["use the extension .npy", ".csv"]);
+    }
+    assert!(!s.path("s.xyz").exists() && !s.path("v.txt").exists());
+    // Both extensions, in any case, still work.
+    s.ok("sample {m} -n 5 -o {dir}/s.NPY");
+    s.ok("eval {m} --points 0.1,0.2 -o {dir}/v.csv");
+}
+
+#[test]
+fn a_budget_that_ends_before_the_first_sweep_is_an_error_not_a_zero_model() {
+    let s = Scratch::new("budget");
+    // It saved a zero model with a warning and exit code 0.
+    s.usage(
+        "cross -e x0+x1 --dim 2 --grid 10 --max-evals 1 -o {dir}/a.ttm",
+        &[
+            "--max-evals",
+            "ran out before the first sweep",
+            "at least 20",
+        ],
+    );
+    assert!(!s.path("a.ttm").exists());
+}
+
+#[test]
+fn robot_arguments_name_the_flag_at_fault() {
+    let s = Scratch::new("robot-args");
+    let train = "ik train --robot planar2 --task-box 0.5:1.5,-0.5:0.5 --output {dir}/m.ttm";
+    // `--betas` and `--margin` were reported as `--weights` with a Debug dump.
+    s.usage_each(
+        train,
+        &[
+            ("--betas 0,1,1", "`--betas`"),
+            ("--margin -1", "`--margin`"),
+            ("--margin nan", "`--margin`"),
+            ("--weights 1,-1,0", "`--weights`"),
+            // All-zero weights made a constant model that ignores the target.
+            ("--weights 0,0,0", "the position weight"),
+        ],
+    );
+    // A limit for a joint the URDF does not have was silently ignored.
+    let urdf = s.path("arm.urdf");
+    std::fs::write(
+        &urdf,
+        r#"<robot name="arm"><link name="a"/><link name="b"/>
+           <joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+           <axis xyz="0 0 1"/></joint></robot>"#,
+    )
+    .unwrap();
+    s.usage(
+        "robot info --robot {dir}/arm.urdf --joint-limits k=0:1",
+        &["`k`", "not a joint", "its joints: j"],
+    );
+    s.ok("robot info --robot {dir}/arm.urdf --joint-limits j=0:1");
+    // A trajectory of 10^11 points aborted the process on allocation.
+    s.usage(
+        "plan train --task fixed --robot planar2 --start 0,0 --goal 1,0 --steps 100000000000 \
+         --output {dir}/p.ttm --max-memory 1G",
+        &["`--steps` needs about", "1.0 GiB"],
+    );
+    s.usage(
+        "ttpi train --system pendulum --test-starts 100000000000000 -o {dir}/p.ttm \
+         --max-memory 1G",
+        &["`--test-starts` needs about"],
+    );
+    // `plan query --samples 0` drew one sample; `ik query` refused it.
+    s.ok(
+        "plan train --task reach --robot planar2 --start 0,0 --task-box 0.5:1.5,-0.5:0.5 \
+         --grid 5,8 --max-rank 5 --output {dir}/reach.ttm",
+    );
+    s.usage(
+        "plan query --model {dir}/reach.ttm --target 1,0 --samples 0",
+        &["--samples must be at least 1"],
+    );
+}
+
+#[test]
+fn a_model_through_npz_keeps_its_kind() {
+    let s = Scratch::new("npz-kind");
+    s.ok(
+        "ik train --robot planar2 --task-box 0.5:1.5,-0.5:0.5 --grid 10,20 --fine-grid 0 \
+         --max-rank 10 --output {dir}/ik.ttm",
+    );
+    s.ok("convert {dir}/ik.ttm {dir}/ik.npz");
+    s.ok("convert {dir}/ik.npz {dir}/back.ttm");
+    // It came back as a plain TT: "is not a model of `tt ik train`".
+    for m in ["ik.npz", "back.ttm"] {
+        let out = s.json(&format!("ik query --model {{dir}}/{m} --target 1,0 --json"));
+        let best = &out["solutions"][0];
+        assert!(
+            best["position_error"].as_f64().unwrap() < 1e-3,
+            "{m}: {out}"
+        );
+    }
+}

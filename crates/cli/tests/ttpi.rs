@@ -366,3 +366,23 @@ fn bad_input_is_a_clear_error_never_a_panic() {
         &["--resume", "value file"],
     );
 }
+
+#[test]
+fn a_cartpole_rollout_draws_the_cart_and_the_pole() {
+    let s = Scratch::new("ttpi-cartpole-plot");
+    // The reward model's greedy policy (iteration 0) is enough for the drawing.
+    s.ok("ttpi train --system cartpole --iterations 0 -o {dir}/c.ttm");
+    s.ok("ttpi rollout --policy {dir}/c.ttm --state 0.1,0,0.3,0 --steps 40 -o {dir}/roll");
+    let svg = std::fs::read_to_string(s.path("roll/rollout.svg")).unwrap();
+    for title in [
+        "cartpole rollout: states",
+        "the pole&apos;s phase portrait",
+        "cart and pole over time",
+    ] {
+        assert!(
+            svg.contains(title) || svg.contains(&title.replace("&apos;", "'")),
+            "{title}"
+        );
+    }
+    assert!(s.path("roll/rollout.png").exists());
+}

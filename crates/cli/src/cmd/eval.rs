@@ -173,6 +173,9 @@ fn read_table(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
 /// # Errors
 /// Usage errors for malformed points, indices or tables; the files' errors.
 pub fn run(a: EvalArgs) -> Result<()> {
+    if let Some(out) = &a.output {
+        crate::common::check_table_path(out, "--output")?;
+    }
     let m = load_model(&a.model)?;
     let d = m.tt().ndim();
     let interp = match a.interp {

@@ -316,6 +316,8 @@ const FLAGS: &Flags = &[
     ("refine_best", "--refine-best"),
     ("threshold", "--threshold"),
     ("weights", "--weights"),
+    ("betas", "--betas"),
+    ("margin", "--margin"),
 ];
 
 /// Runs `tt ik`.
@@ -397,6 +399,13 @@ fn train(a: TrainArgs) -> Result<()> {
     let orientation = parse_orientation(a.orientation.as_deref(), a.free_axis)?;
     let mut weights = IkWeights::for_robot(&robot);
     if let Some(w) = three(&a.weights, "--weights")? {
+        if w[0].is_nan() || w[0] <= 0.0 {
+            return Err(usage(format!(
+                "--weights: the position weight (the first) must be positive, or the model \
+                 ignores the target; got {}",
+                w[0]
+            )));
+        }
         weights.w = w;
     }
     if let Some(b) = three(&a.betas, "--betas")? {

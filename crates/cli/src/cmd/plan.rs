@@ -391,6 +391,9 @@ fn load(path: &std::path::Path) -> Result<PlanModel> {
 }
 
 fn query(a: QueryArgs) -> Result<()> {
+    if let Some(out) = &a.output {
+        crate::common::check_table_path(out, "--output")?;
+    }
     let m = load(&a.model)?;
     let target: Vec<f64> = match &a.target {
         Some(t) => parse_list(t, "--target")?,
@@ -398,6 +401,9 @@ fn query(a: QueryArgs) -> Result<()> {
     };
     if a.keep == 0 {
         return Err(usage("--keep must be at least 1"));
+    }
+    if a.samples == Some(0) {
+        return Err(usage("--samples must be at least 1"));
     }
     let mut qp = QueryParams::default()
         .seed(a.seed)
@@ -412,7 +418,7 @@ fn query(a: QueryArgs) -> Result<()> {
         }
         qp = qp.search(SearchMethod::Sample {
             alpha,
-            samples: a.samples.unwrap_or(100).max(1),
+            samples: a.samples.unwrap_or(100),
             seed: a.seed,
         });
     }

@@ -108,6 +108,7 @@ fn exact_density(a: &SampleArgs, m: tensortrain::TtFunction) -> Result<()> {
 /// Usage errors for bad parameters or a model that is not a density for `--linear`; the
 /// files' errors.
 pub fn run(a: SampleArgs) -> Result<()> {
+    crate::common::check_table_path(&a.output, "--output")?;
     let m = load_model(&a.model)?;
     if m.meta(tensortrain::fit::META_FIT_KIND) == Some("density")
         && a.alpha == 0.0

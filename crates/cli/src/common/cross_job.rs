@@ -1,7 +1,7 @@
 //! A cross job: approximate a function on a domain by TT-cross, save the model, print the
 //! report (and optionally plot the convergence). `tt cross` and `tt demo` run it.
 
-use super::error::{lib_err, lib_err_as, Flags};
+use super::error::{lib_err, lib_err_as, usage, Flags};
 use super::model::save_model;
 use super::output::{count, count_as, duration, num, outln};
 use super::progress::Bar;
@@ -60,11 +60,14 @@ pub fn run_cross(job: CrossJob<'_>) -> Result<()> {
     bar.finish();
     let (tt, report) = result.map_err(|e| lib_err_as(e, job.flags))?;
     if report.sweeps == 0 {
-        eprintln!(
-            "warning: the evaluation budget ({} evaluations) ran out before the first sweep \
-             finished, so the model is zero; raise --max-evals",
+        // A model from no finished sweep is zero: an error, not a saved wrong answer.
+        let lower: usize = job.domain.axes().iter().map(|a| a.len()).sum();
+        return Err(usage(format!(
+            "--max-evals: the evaluation budget ({} evaluations) ran out before the first sweep \
+             finished, so there is no model; raise --max-evals (a first sweep needs at least \
+             {lower} here, one per node of every axis, and more at higher ranks)",
             report.evals
-        );
+        )));
     }
     let model = TtFunction::new(tt, job.domain).map_err(lib_err)?;
     save_model(&model, job.output)?;

@@ -20,4 +20,6 @@ pub use error::{lib_err, lib_err_as, rob_err_as, usage, Flags, StdoutClosed, Usa
 pub use function::function;
 pub use model::{has_ext, load_model, save_model};
 pub(crate) use output::outln;
-pub use output::{count, count_as, duration, num, num_full, num_sig, nums, write_table};
+pub use output::{
+    check_table_path, count, count_as, duration, num, num_full, num_sig, nums, write_table,
+};

@@ -33,11 +33,28 @@ pub fn print_line(args: std::fmt::Arguments<'_>) -> Result<()> {
     }
 }
 
-/// A row-major `rows x cols` table to `.csv` (values as `fmt` prints them) or, otherwise,
-/// to `.npy` with `npy`.
+/// Checks that `path`, given with `flag`, names a table file: `.npy` or `.csv` (any case).
+/// Commands call it before their work, so a typo costs no computation.
 ///
 /// # Errors
-/// The write's error, naming the path.
+/// A usage error naming the flag, the path and the two extensions.
+pub fn check_table_path(path: &Path, flag: &str) -> Result<()> {
+    if has_ext(path, "npy") || has_ext(path, "csv") {
+        Ok(())
+    } else {
+        Err(super::usage(format!(
+            "{flag} '{}': use the extension .npy (numpy, full precision) or .csv (text)",
+            path.display()
+        )))
+    }
+}
+
+/// A row-major `rows x cols` table to `.csv` (values as `fmt` prints them) or to `.npy` with
+/// `npy`.
+///
+/// # Errors
+/// A usage error for another extension ([`check_table_path`]); the write's error, naming
+/// the path.
 pub fn write_table<T: Copy>(
     path: &Path,
     cols: usize,
@@ -45,6 +62,7 @@ pub fn write_table<T: Copy>(
     fmt: impl Fn(T) -> String,
     npy: impl FnOnce() -> tensortrain::Result<()>,
 ) -> Result<()> {
+    check_table_path(path, "the output")?;
     let r = if has_ext(path, "csv") {
         let mut s = String::with_capacity(data.len() * 12);
         for row in data.chunks(cols.max(1)) {

@@ -74,6 +74,43 @@ pub struct IkWeights {
 }
 
 impl IkWeights {
+    /// Checks the weights: each finite and `>= 0` (a part of the cost may be off: the
+    /// hierarchical build has a goal part without the obstacles and a rest without the
+    /// target), each beta finite and positive, the margin finite and `>= 0`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParam`] naming `weights`, `betas` or `margin`.
+    pub fn validate(&self) -> Result<()> {
+        if !self.w.iter().all(|v| v.is_finite() && *v >= 0.0) {
+            return Err(Error::param(
+                "weights",
+                format!(
+                    "the weights of (position, obstacle, orientation) must be finite and >= 0, got {:?}",
+                    self.w
+                ),
+            ));
+        }
+        if !self.beta.iter().all(|v| v.is_finite() && *v > 0.0) {
+            return Err(Error::param(
+                "betas",
+                format!(
+                    "the scales of (position, obstacle, orientation) must be finite and > 0, got {:?}",
+                    self.beta
+                ),
+            ));
+        }
+        if !(self.margin.is_finite() && self.margin >= 0.0) {
+            return Err(Error::param(
+                "margin",
+                format!(
+                    "the obstacle margin must be finite and >= 0 (metres), got {}",
+                    self.margin
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Thesis B.2: `w = 1/3`, `beta = (0.05, 0.01, 0.2)`, CHOMP with a 2 cm margin (ours).
     pub fn thesis() -> Self {
         IkWeights {
@@ -167,21 +204,7 @@ impl IkProblem {
                 )));
             }
         }
-        if !weights
-            .w
-            .iter()
-            .chain(&weights.beta)
-            .chain([&weights.margin])
-            .all(|v| v.is_finite() && *v >= 0.0)
-            || weights.beta.iter().any(|&b| b <= 0.0)
-        {
-            return Err(Error::param(
-                "weights",
-                format!(
-                    "weights and margin must be finite and >= 0 and every beta > 0, got {weights:?}"
-                ),
-            ));
-        }
+        weights.validate()?;
         let kin = Kinematics::new(&robot);
         let scales = scene
             .shapes

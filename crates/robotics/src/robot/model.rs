@@ -262,7 +262,8 @@ impl Robot {
     /// whose parent or child link is missing, a link with two parents or a loop, no root or
     /// several, a tip link not in the file, an unsupported joint type (floating, planar,
     /// spherical) on the chain, a revolute or prismatic joint without limits (or with
-    /// `lower >= upper`) that `limits` does not give, non-finite values.
+    /// `lower >= upper`) that `limits` does not give, a limit in `limits` for a joint the
+    /// file does not have, non-finite values.
     pub fn from_urdf_str(
         text: &str,
         source: &str,
@@ -292,6 +293,27 @@ impl Robot {
                     j.child.link, other.name, j.name
                 )));
             }
+        }
+        // A limit for a joint the file does not have is a typo, not a no-op.
+        let mut unknown: Vec<&str> = limits
+            .keys()
+            .map(String::as_str)
+            .filter(|n| !urdf.joints.iter().any(|j| j.name == *n))
+            .collect();
+        if !unknown.is_empty() {
+            unknown.sort_unstable();
+            let names: Vec<&str> = urdf.joints.iter().map(|j| j.name.as_str()).collect();
+            return Err(Error::robot(format!(
+                "URDF {source}: joint limits are given for {}, which {} not a joint of the file \
+                 (its joints: {})",
+                unknown
+                    .iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if unknown.len() == 1 { "is" } else { "are" },
+                names.join(", ")
+            )));
         }
         let roots: Vec<&str> = urdf
             .links

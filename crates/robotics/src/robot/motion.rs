@@ -50,7 +50,8 @@ impl Primitive {
     /// `k >= 1` basis functions per joint and `steps >= 2` intervals of phase.
     ///
     /// # Errors
-    /// [`Error::InvalidParam`] for `k == 0` or `steps < 2`.
+    /// [`Error::InvalidParam`] for `k == 0` or `steps < 2`; [`Error::TooLarge`] (`steps`)
+    /// when the basis table would pass the memory limit.
     pub fn new(k: usize, steps: usize) -> Result<Self> {
         if k == 0 {
             return Err(Error::param(
@@ -64,6 +65,11 @@ impl Primitive {
                 format!("needs at least 2 time steps, got {steps}"),
             ));
         }
+        // The basis table, and a trajectory's points per joint in every evaluation.
+        tensortrain::memory::check(
+            "steps",
+            tensortrain::memory::bytes(&[steps.saturating_add(1 + 2 * PAD), k.max(4), 8]),
+        )?;
         let gamma = 2.0 * (k * k) as f64;
         let mut phi = Vec::with_capacity((steps + 1) * k);
         for i in 0..=steps {

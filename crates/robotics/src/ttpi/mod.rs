@@ -79,6 +79,10 @@ pub use pushing::Pushing;
 pub fn pushing_slider_half() -> f64 {
     pushing::SLIDER_HALF
 }
+/// Length of the cart-pole's pole in m, pivot to point mass (for drawing it).
+pub fn cartpole_pole_length() -> f64 {
+    cartpole::POLE_LENGTH
+}
 pub use stochastic::{expected_value, train_stochastic, StochasticMdp, StochasticReport};
 pub use system::{step_checked, system_by_name, System, SYSTEM_NAMES};
 pub use train::{

@@ -9,6 +9,7 @@
 //! | `core_0.npy` .. `core_{D-1}.npy` | `(r_{k-1}, n_k, r_k)` | the TT cores |
 //! | `nodes_0.npy` .. `nodes_{D-1}.npy` | `(n_k,)` | coordinates of the grid nodes of axis `k` (a discrete axis stores `0, 1, .., k-1`) |
 //! | `axes.npy` | `(D, 4)` | one row per axis: `kind, lo, hi, n`, see below |
+//! | `metadata.json` | - | the model's metadata as one JSON object of strings (only when it has any; `json.loads(z["metadata.json"])`, numpy returns a non-`.npy` entry's bytes) |
 //!
 //! `kind` is `0` uniform, `1` Chebyshev, `2` Gauss-Legendre, `3` explicit points, `4`
 //! discrete, the tags of the model file. `lo, hi` are the bounds (for points the first and
@@ -31,6 +32,10 @@
 //!   take their nodes from `nodes_k.npy`;
 //! - otherwise `nodes_k.npy`: an explicit [`Axis::Points`] axis;
 //! - otherwise a [`Axis::Discrete`] axis of `n_k` categories.
+//!
+//! A `metadata.json` entry, if present, must be a JSON object of strings with non-empty keys
+//! outside the reserved `tt.` namespace; it becomes the model's metadata, so that a model
+//! that went through `.npz` (an IK model, a TTPI policy) is still the same kind of model.
 
 use super::npy::{npy_bytes_f64, parse_npy};
 use crate::domain::{Axis, Domain};
@@ -43,6 +48,9 @@ use std::path::Path;
 
 /// Largest uncompressed zip entry that [`from_npz_bytes`] reads (16 GiB).
 const MAX_ENTRY_BYTES: u64 = 1 << 34;
+
+/// The zip entry of the metadata.
+const META_ENTRY: &str = "metadata.json";
 
 const KIND_UNIFORM: f64 = 0.0;
 const KIND_CHEBYSHEV: f64 = 1.0;
@@ -130,6 +138,11 @@ pub fn to_npz_bytes(model: &TtFunction) -> Result<Vec<u8>> {
         axes.extend_from_slice(&[kind, lo, hi, axis.len() as f64]);
     }
     add("axes.npy".into(), npy_bytes_f64(&[tt.ndim(), 4], &axes)?)?;
+    if !model.metadata().is_empty() {
+        let json =
+            serde_json::to_vec(model.metadata()).map_err(|e| npz_err(format!("metadata: {e}")))?;
+        add(META_ENTRY.into(), json)?;
+    }
     let cursor = zip.finish().map_err(zip_io)?;
     Ok(cursor.into_inner())
 }
@@ -162,7 +175,7 @@ pub fn from_npz_bytes(bytes: &[u8]) -> Result<TtFunction> {
     let d = (0..)
         .take_while(|k| names.contains(&format!("{prefix}{k}.npy")))
         .count();
-    let mut read = |name: &str| -> Result<(Vec<usize>, Vec<f64>)> {
+    let mut read_raw = |name: &str| -> Result<Vec<u8>> {
         let mut f = zip
             .by_name(name)
             .map_err(|e| npz_err(format!("{name}: {e}")))?;
@@ -183,7 +196,10 @@ pub fn from_npz_bytes(bytes: &[u8]) -> Result<TtFunction> {
                 buf.len()
             )));
         }
-        parse_npy(&buf).map_err(|e| npz_err(format!("{name}: {e}")))
+        Ok(buf)
+    };
+    let mut read = |name: &str| -> Result<(Vec<usize>, Vec<f64>)> {
+        parse_npy(&read_raw(name)?).map_err(|e| npz_err(format!("{name}: {e}")))
     };
     let mut cores = Vec::with_capacity(d);
     for k in 0..d {
@@ -249,7 +265,18 @@ pub fn from_npz_bytes(bytes: &[u8]) -> Result<TtFunction> {
         axes.push(axis);
     }
     let domain = Domain::new(axes).map_err(|e| npz_err(format!("axes: {e}")))?;
-    TtFunction::new(tt, domain).map_err(|e| npz_err(e.to_string()))
+    let mut model = TtFunction::new(tt, domain).map_err(|e| npz_err(e.to_string()))?;
+    if names.contains(META_ENTRY) {
+        let bytes = read_raw(META_ENTRY)?;
+        let meta: std::collections::BTreeMap<String, String> = serde_json::from_slice(&bytes)
+            .map_err(|e| npz_err(format!("{META_ENTRY}: not a JSON object of strings ({e})")))?;
+        for (k, v) in meta {
+            model
+                .set_meta(k, v)
+                .map_err(|e| npz_err(format!("{META_ENTRY}: {e}")))?;
+        }
+    }
+    Ok(model)
 }
 
 /// Rebuild axis `k` from its `axes.npy` row `kind, lo, hi, n` and optional nodes.

@@ -551,3 +551,39 @@ fn absurd_metadata_counts_are_errors_not_allocations() {
     let msg = format_msg(from_bytes(&b));
     assert!(msg.contains("metadata"), "{msg}");
 }
+
+#[test]
+fn npz_keeps_the_metadata_and_rejects_a_bad_metadata_entry() {
+    // `tt convert` to .npz dropped it: an IK model or a policy came back as a plain TT.
+    let m = model_with_metadata();
+    let back = from_npz_bytes(&to_npz_bytes(&m).unwrap()).unwrap();
+    assert_eq!(back.metadata(), m.metadata());
+    assert_eq!(back.tt(), m.tt());
+    // No metadata, no entry (files for numpy users stay as they were).
+    let plain = to_npz_bytes(&small_model()).unwrap();
+    let zip = zip::ZipArchive::new(std::io::Cursor::new(&plain[..])).unwrap();
+    assert!(zip.file_names().all(|n| n != "metadata.json"));
+    let with_meta = |json: &str| {
+        use std::io::Write;
+        let base = npz_of(&[("core_0.npy", vec![1, 2, 1], vec![1.0, 2.0])], false);
+        let mut z = zip::ZipWriter::new_append(std::io::Cursor::new(base)).unwrap();
+        z.start_file("metadata.json", zip::write::SimpleFileOptions::default())
+            .unwrap();
+        z.write_all(json.as_bytes()).unwrap();
+        z.finish().unwrap().into_inner()
+    };
+    let ok = from_npz_bytes(&with_meta(r#"{"ik.kind": "ik"}"#)).unwrap();
+    assert_eq!(ok.meta("ik.kind"), Some("ik"));
+    for (json, needle) in [
+        ("[1, 2]", "not a JSON object of strings"),
+        (r#"{"a": 1}"#, "not a JSON object of strings"),
+        ("{", "not a JSON object of strings"),
+        (r#"{"tt.version": "9"}"#, "reserved"),
+        (r#"{"": "x"}"#, "non-empty"),
+    ] {
+        match from_npz_bytes(&with_meta(json)) {
+            Err(Error::Format(m)) => assert!(m.contains(needle), "{json}: {m}"),
+            r => panic!("{json}: expected a format error, got {r:?}"),
+        }
+    }
+}

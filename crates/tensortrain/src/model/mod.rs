@@ -382,8 +382,9 @@ impl TtFunction {
         Ok(f)
     }
 
-    /// Write to `path`: numpy's `.npz` when the extension is `npz` (cores and nodes only; the
-    /// metadata is not kept there), the native model file otherwise (see [`crate::io`]).
+    /// Write to `path`: numpy's `.npz` when the extension is `npz` (cores, nodes and the
+    /// metadata; basis axes cannot be written there), the native model file otherwise (see
+    /// [`crate::io`]).
     ///
     /// # Errors
     /// [`Error::Io`] if the file cannot be written.

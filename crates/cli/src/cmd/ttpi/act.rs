@@ -35,6 +35,7 @@ pub struct ActArgs {
 /// # Errors
 /// Usage errors for states of the wrong width or outside the domain.
 pub fn run(a: ActArgs) -> Result<()> {
+    crate::common::check_table_path(&a.output, "--output")?;
     let (mut p, sys) = policy(&a.policy, a.system.as_deref())?;
     p.set_refine(a.refine_actions);
     let ds = p.state_dim();

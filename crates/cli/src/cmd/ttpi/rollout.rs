@@ -193,5 +193,77 @@ fn figures(sys: &dyn System, tr: &Trajectory, ds: usize) -> Vec<Figure> {
             path.line(&xs, &ys, PALETTE[3], if t == 0 { "slider" } else { "" });
         }
     }
-    vec![over, path]
+    let mut figs = vec![over, path];
+    if sys.name() == "cartpole" {
+        figs[1] = cartpole_phase(tr, ds);
+        figs.push(cartpole_strobe(sys, tr, ds));
+    }
+    figs
+}
+
+/// The pole's phase portrait, `theta` against `theta_dot` (`theta = 0` hanging down), with
+/// the upright goal at `theta = +-pi`.
+fn cartpole_phase(tr: &Trajectory, ds: usize) -> Figure {
+    let steps = tr.rewards.len();
+    let col = |k: usize| -> Vec<f64> { (0..=steps).map(|t| tr.states[t * ds + k]).collect() };
+    let mut f = Figure::new(
+        "cartpole rollout: the pole's phase portrait",
+        "theta (rad, 0 hanging down)",
+        "theta_dot (rad/s)",
+    )
+    .size(520.0, 470.0);
+    let (th, om) = (col(2), col(3));
+    f.scatter(&th, &om, PALETTE[0], 1.5, "trajectory");
+    f.scatter(&th[..1], &om[..1], PALETTE[1], 5.0, "start");
+    let pi = std::f64::consts::PI;
+    f.scatter(&[-pi, pi], &[0.0, 0.0], PALETTE[2], 5.0, "upright");
+    f
+}
+
+/// The cart and the pole drawn at about a dozen times until the pole first stays up (the
+/// system's success test on the state, or the whole rollout), and at the end: the cart as a
+/// box on the track, the pole from the pivot to its point mass.
+fn cartpole_strobe(sys: &dyn System, tr: &Trajectory, ds: usize) -> Figure {
+    let steps = tr.rewards.len();
+    let len = robotics::ttpi::cartpole_pole_length();
+    let (x_lo, x_hi) = sys.state_axes()[0].bounds();
+    let mut f = Figure::new(
+        "cartpole rollout: cart and pole over time",
+        "cart position x (m)",
+        "height (m)",
+    )
+    .size(620.0, 360.0)
+    .x_range(x_lo - 0.1, x_hi + 0.1)
+    .y_range(-1.2 * len, 1.2 * len);
+    f.line(&[x_lo, x_hi], &[0.0, 0.0], PALETTE[7], "track");
+    let until = (0..=steps)
+        .find(|&t| sys.reached(&tr.states[t * ds..(t + 1) * ds]))
+        .unwrap_or(steps);
+    let every = (until / 12).max(1);
+    let times: Vec<usize> = (0..=until).step_by(every).chain([steps]).collect();
+    let (w, h) = (0.08, 0.04);
+    for (i, &t) in times.iter().enumerate() {
+        let s = &tr.states[t * ds..(t + 1) * ds];
+        let (x, theta) = (s[0], s[2]);
+        let last = i + 1 == times.len();
+        let color = if last { PALETTE[3] } else { PALETTE[0] };
+        let label = match (i, last) {
+            (_, true) => "end",
+            (0, _) => "pole",
+            _ => "",
+        };
+        f.line(
+            &[x - w, x + w, x + w, x - w, x - w],
+            &[-h, -h, h, h, -h],
+            PALETTE[7],
+            "",
+        );
+        f.line(
+            &[x, x + len * theta.sin()],
+            &[0.0, -len * theta.cos()],
+            color,
+            label,
+        );
+    }
+    f
 }

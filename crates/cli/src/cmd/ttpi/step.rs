@@ -37,6 +37,10 @@ pub struct StepArgs {
 /// Usage errors for rows of the wrong width, counts that differ or values outside the
 /// domain; a failure for a non-finite result.
 pub fn run(a: StepArgs) -> Result<()> {
+    crate::common::check_table_path(&a.output, "--output")?;
+    if let Some(r) = &a.rewards {
+        crate::common::check_table_path(r, "--rewards")?;
+    }
     let sys = system(&a.system, a.actuators)?;
     let (ds, da) = (sys.state_axes().len(), sys.action_axes().len());
     let s = read_rows(&a.states, ds, "--states", "state coordinates")?;

@@ -161,7 +161,7 @@ fn figures(
     Ok(figs)
 }
 
-const FLAGS: [(&str, &str); 14] = [
+const FLAGS: [(&str, &str); 15] = [
     ("value_oversample", "--value-oversample"),
     ("value_max_rank", "--max-rank or --value-max-rank"),
     ("advantage_max_rank", "--max-rank"),
@@ -176,6 +176,7 @@ const FLAGS: [(&str, &str); 14] = [
     ("max_seconds", "--max-seconds"),
     ("grid", "--grid"),
     ("resume", "--resume"),
+    ("starts", "--test-starts"),
 ];
 
 /// Runs `tt ttpi train`.
