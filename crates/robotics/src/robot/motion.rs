@@ -50,7 +50,7 @@ impl Primitive {
     /// `k >= 1` basis functions per joint and `steps >= 2` intervals of phase.
     ///
     /// # Errors
-    /// [`Error::InvalidParam`] for `k == 0` or `steps < 2`; [`Error::TooLarge`] (`steps`)
+    /// [`Error::InvalidParam`] for `k == 0` or `steps < 2`; [`Error::Tt`] (`TooLarge`, `steps`)
     /// when the basis table would pass the memory limit.
     pub fn new(k: usize, steps: usize) -> Result<Self> {
         if k == 0 {
