@@ -2,7 +2,7 @@
 
 use super::io::{policy, write_rows};
 use crate::common::{num, outln, usage};
-use crate::plot::{self, Figure, PALETTE};
+use crate::plot::{self, Color, Figure, PALETTE};
 use anyhow::{Context, Result};
 use clap::Args;
 use robotics::ttpi::{rollout, System, Trajectory};
@@ -246,10 +246,17 @@ fn cartpole_strobe(sys: &dyn System, tr: &Trajectory, ds: usize) -> Figure {
         let s = &tr.states[t * ds..(t + 1) * ds];
         let (x, theta) = (s[0], s[2]);
         let last = i + 1 == times.len();
-        let color = if last { PALETTE[3] } else { PALETTE[0] };
+        // Light to dark blue with time; the end in red.
+        let u = i as f64 / (times.len() - 1).max(1) as f64;
+        let mix = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * u).round() as u8;
+        let color = if last {
+            PALETTE[3]
+        } else {
+            Color(mix(158, 8), mix(202, 48), mix(225, 107))
+        };
         let label = match (i, last) {
             (_, true) => "end",
-            (0, _) => "pole",
+            (0, _) => "pole (light to dark: early to late)",
             _ => "",
         };
         f.line(

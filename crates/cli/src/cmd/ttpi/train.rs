@@ -83,8 +83,8 @@ pub struct TrainArgs {
     #[arg(long)]
     pub test_starts: Option<usize>,
     /// Draw PREFIX.svg and PREFIX.png: the quick test's success per iteration of this run,
-    /// and a slice of the value over the first two state axes (the others at 0, clamped to
-    /// their axes).
+    /// and a slice of the value over the first two state axes (the pole's angle and rate for
+    /// the cart-pole), the others at 0, clamped to their axes.
     #[arg(long, value_name = "PREFIX")]
     pub plot: Option<PathBuf>,
     /// Also keep the policy of the iteration with the best quick-test success (the latest
@@ -131,7 +131,13 @@ fn figures(
     if let Some(v) = &rep.state.value {
         let axes = sys.state_axes();
         let (nx, ny) = (60, 60);
-        let (x, y) = (axes[0].bounds(), axes[1].bounds());
+        // The pole's axes for the cart-pole (the cart at rest in the middle), else the first two.
+        let (i, j) = if sys.name() == "cartpole" {
+            (2, 3)
+        } else {
+            (0, 1)
+        };
+        let (x, y) = (axes[i].bounds(), axes[j].bounds());
         let mut base: Vec<f64> = axes
             .iter()
             .map(|a| {
@@ -142,8 +148,8 @@ fn figures(
         let mut pts = Vec::with_capacity(nx * ny * axes.len());
         for iy in 0..ny {
             for ix in 0..nx {
-                base[0] = x.0 + (x.1 - x.0) * (ix as f64 + 0.5) / nx as f64;
-                base[1] = y.0 + (y.1 - y.0) * (iy as f64 + 0.5) / ny as f64;
+                base[i] = x.0 + (x.1 - x.0) * (ix as f64 + 0.5) / nx as f64;
+                base[j] = y.0 + (y.1 - y.0) * (iy as f64 + 0.5) / ny as f64;
                 pts.extend_from_slice(&base);
             }
         }
@@ -151,8 +157,8 @@ fn figures(
         let names = sys.state_names();
         let mut f = Figure::new(
             &format!("{}: value V(s), other state coordinates at 0", sys.name()),
-            &names[0],
-            &names[1],
+            &names[i],
+            &names[j],
         )
         .size(560.0, 470.0);
         f.heatmap(&vals, nx, ny, x, y, Shading::density("V(s)"));
