@@ -58,6 +58,14 @@ impl PyBatch {
         let arr = convert::batch(py, x.to_vec(), self.d)?;
         let r = self.f.bind(py).call1((arr,))?;
         let np = py.import("numpy")?;
+        // numpy would drop the imaginary parts with only a warning.
+        if np.call_method1("iscomplexobj", (&r,))?.is_truthy()? {
+            return Err(PyTypeError::new_err(format!(
+                "cross: f returned complex values for a batch of shape ({n}, {}); return real \
+                 float64 values (e.g. np.real(y) or np.abs(y), whichever you mean)",
+                self.d
+            )));
+        }
         let v = np.call_method1("asarray", (r, "float64")).map_err(|e| {
             PyTypeError::new_err(format!(
                 "cross: f must return float64 values of shape ({n},) for a batch of shape \

@@ -93,6 +93,9 @@ def test_wrong_return_shape_or_type():
         tt.cross(lambda x: ["a"] * len(x), DOM)
     with pytest.raises(TypeError, match="callable"):
         tt.cross(42, DOM)
+    # numpy would keep the real parts with a ComplexWarning only.
+    with pytest.raises(TypeError, match="complex values"):
+        tt.cross(lambda x: sin_sum(x) + 1j, DOM)
 
 
 def test_bad_parameters():
