@@ -334,6 +334,20 @@ proptest! {
         let _ = from_bytes(&b);
         let _ = from_bytes(&b[..cut.min(b.len())]);
     }
+
+    #[test]
+    fn random_npz_mutations_never_panic(
+        edits in proptest::collection::vec((0usize..4096, any::<u8>()), 1..8),
+        cut in 0usize..4096,
+    ) {
+        let mut b = to_npz_bytes(&model_with_metadata()).unwrap();
+        for (pos, v) in edits {
+            let n = b.len();
+            b[pos % n] = v;
+        }
+        let _ = from_npz_bytes(&b);
+        let _ = from_npz_bytes(&b[..cut.min(b.len())]);
+    }
 }
 
 // ---- npz ----
