@@ -221,6 +221,11 @@ fn parameters_are_named_as_the_user_spells_them() {
         "ergodic run --round-period 0 --steps 1 -o {dir}/e",
         &["`--round-period`"],
     );
+    // A huge period was blamed on `--max-rank`.
+    s.usage(
+        "ergodic run --round-period 100000 --steps 1 -o {dir}/e",
+        &["`--round-period`", "max_rank + round_period <= 512"],
+    );
     s.usage(
         "ergodic run --steps 0 -o {dir}/e",
         &["--steps must be at least 1"],

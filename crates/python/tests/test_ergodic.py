@@ -73,6 +73,9 @@ def test_controller_errors():
         c.step([0.5])
     with pytest.raises(ValueError):
         c.step([2.0, 0.5])
+    # 10^13 steps aborted the interpreter on a failed allocation.
+    with pytest.raises(ValueError, match="`steps` needs about"):
+        c.simulate([0.5, 0.5], 10**13)
 
 
 def test_second_order_controller_has_position_and_velocity_states():

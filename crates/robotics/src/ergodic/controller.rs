@@ -364,7 +364,7 @@ impl ErgodicController {
     /// 200 times more (every `max(steps / 200, 1)` steps and at the end).
     ///
     /// # Errors
-    /// As [`ErgodicController::step`] for a bad start.
+    /// As [`ErgodicController::simulate_with`].
     pub fn simulate(&mut self, start: &[f64], steps: usize) -> Result<Trajectory> {
         self.simulate_with(start, steps, (steps / 200).max(1))
     }
@@ -374,7 +374,8 @@ impl ErgodicController {
     /// the end).
     ///
     /// # Errors
-    /// As [`ErgodicController::step`] for a bad start.
+    /// As [`ErgodicController::step`] for a bad start; [`crate::Error::Tt`] (`TooLarge`,
+    /// `steps`) when the trajectory would pass the memory limit.
     pub fn simulate_with(
         &mut self,
         start: &[f64],
@@ -386,6 +387,11 @@ impl ErgodicController {
         let mut u = vec![0.0; d];
         check_state(&self.basis, &self.params, &x, &u)?;
         let sl = x.len();
+        // The trajectory: states and commands per step, a metric every `metric_every` steps.
+        tensortrain::memory::check(
+            "steps",
+            tensortrain::memory::bytes(&[steps.saturating_add(1), sl + d + 2, 8]),
+        )?;
         let mut traj = Trajectory {
             state_len: sl,
             states: Vec::with_capacity((steps + 1) * sl),

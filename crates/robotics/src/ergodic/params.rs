@@ -104,8 +104,13 @@ impl ErgodicParams {
             }
         }
         if self.max_rank.saturating_add(self.round_period) > MAX_BUFFER_RANK {
+            // Blame the larger of the two: the one most likely given by mistake.
             return Err(Error::param(
-                "max_rank",
+                if self.round_period > self.max_rank {
+                    "round_period"
+                } else {
+                    "max_rank"
+                },
                 format!(
                     "need max_rank + round_period <= {MAX_BUFFER_RANK}, got {} + {}",
                     self.max_rank, self.round_period
