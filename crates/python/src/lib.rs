@@ -44,8 +44,11 @@ pub(crate) fn to_py_err(e: Error) -> PyErr {
         | Error::NonFinite { .. }
         | Error::OutOfDomain(_)
         | Error::NotPositiveDefinite(_)
-        | Error::TooLarge(_)
         | Error::Expr(_) => PyValueError::new_err(msg),
+        // The library's remedy names the command-line flag; say the Python one too.
+        Error::TooLarge(_) => PyValueError::new_err(format!(
+            "{msg} (in Python: tensortrain.set_max_memory(\"16G\"), say)"
+        )),
         Error::Io(_) | Error::Format(_) => PyOSError::new_err(msg),
         _ => PyRuntimeError::new_err(msg),
     }
@@ -63,6 +66,34 @@ impl<T> IntoPy<T> for tensortrain::Result<T> {
     }
 }
 
+/// The process-wide memory limit in bytes that every user-sized allocation is checked
+/// against (default: half of the RAM, or of `ulimit -v` where smaller).
+#[pyfunction]
+fn max_memory() -> usize {
+    tensortrain::memory::limit()
+}
+
+/// Set the memory limit: bytes as an int, or a size such as `"8G"` or `"512M"` (K, M, G, T
+/// are powers of 1024); `None` restores the default. Returns the new limit in bytes.
+#[pyfunction]
+#[pyo3(signature = (size))]
+fn set_max_memory(size: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    let bytes = match size {
+        None => None,
+        Some(s) => Some(if let Ok(b) = s.extract::<u64>() {
+            usize::try_from(b).unwrap_or(usize::MAX)
+        } else if let Ok(t) = s.extract::<String>() {
+            tensortrain::memory::parse_size(&t).py()?
+        } else {
+            return Err(pyo3::exceptions::PyTypeError::new_err(
+                "set_max_memory: give bytes as an int >= 1, a size such as '8G', or None",
+            ));
+        }),
+    };
+    tensortrain::memory::set_limit(bytes).py()?;
+    Ok(tensortrain::memory::limit())
+}
+
 #[pymodule]
 fn _tensortrain(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<domain::PyAxis>()?;
@@ -73,6 +104,8 @@ fn _tensortrain(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ttgo::build, m)?)?;
     m.add_function(wrap_pyfunction!(ttgo::load, m)?)?;
     m.add_class::<ergodic::PyController>()?;
+    m.add_function(wrap_pyfunction!(max_memory, m)?)?;
+    m.add_function(wrap_pyfunction!(set_max_memory, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

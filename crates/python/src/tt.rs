@@ -83,6 +83,11 @@ impl PyTT {
         let Ok(c) = other.extract::<f64>() else {
             return Ok(None);
         };
+        if !c.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "TT {op} scalar: the scalar must be finite, got {c}"
+            )));
+        }
         let a = self.f.tt();
         let tt = match op {
             '+' => a.add_scalar(c),
@@ -109,13 +114,27 @@ fn interop(py: Python<'_>) -> PyResult<Bound<'_, PyModule>> {
     py.import("tensortrain.interop")
 }
 
-/// A list of axes from a Python int or sequence.
-fn axes_arg(axes: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
-    if let Ok(k) = axes.extract::<usize>() {
-        return Ok(vec![k]);
-    }
-    axes.extract::<Vec<usize>>()
-        .map_err(|_| PyTypeError::new_err("axes: expected an int or a sequence of ints"))
+/// A list of axes from a Python int or sequence; negative axes count from the end, as in
+/// numpy (`-1` is the last of `d`).
+fn axes_arg(axes: &Bound<'_, PyAny>, d: usize) -> PyResult<Vec<usize>> {
+    let ks: Vec<i64> = if let Ok(k) = axes.extract::<i64>() {
+        vec![k]
+    } else {
+        axes.extract::<Vec<i64>>()
+            .map_err(|_| PyTypeError::new_err("axes: expected an int or a sequence of ints"))?
+    };
+    ks.into_iter()
+        .map(|k| {
+            let j = if k < 0 { k + d as i64 } else { k };
+            if (0..d as i64).contains(&j) {
+                Ok(j as usize)
+            } else {
+                Err(PyValueError::new_err(format!(
+                    "axes: axis {k} is out of range for a TT with {d} axes (-{d}..{d})"
+                )))
+            }
+        })
+        .collect()
 }
 
 #[pymethods]
@@ -284,6 +303,12 @@ impl PyTT {
         self.binary(o, '*')
     }
     fn __truediv__(&self, c: f64) -> PyResult<Self> {
+        if c == 0.0 || !c.is_finite() || !(1.0 / c).is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "TT / scalar: the divisor must be finite and nonzero (with a finite inverse), \
+                 got {c}"
+            )));
+        }
         self.derived(self.f.tt().scale(1.0 / c))
     }
     fn __neg__(&self) -> PyResult<Self> {
@@ -299,13 +324,13 @@ impl PyTT {
         self.f.tt().norm()
     }
     /// Sum of all entries (`axes=None`, a float), or over the given axes (a TT of the
-    /// remaining axes, on their part of the domain).
+    /// remaining axes, on their part of the domain; negative axes count from the end).
     #[pyo3(signature = (axes=None))]
     fn sum(&self, py: Python<'_>, axes: Option<&Bound<'_, PyAny>>) -> PyResult<PyObject> {
         let Some(axes) = axes else {
             return Ok(self.f.tt().sum().into_pyobject(py)?.into_any().unbind());
         };
-        let axes = axes_arg(axes)?;
+        let axes = axes_arg(axes, self.f.ndim())?;
         let tt = self.f.tt().sum_axes(&axes).py()?;
         let free: Vec<_> = (0..self.f.ndim())
             .filter(|k| !axes.contains(k))
@@ -316,7 +341,8 @@ impl PyTT {
         Ok(Py::new(py, PyTT::new(f))?.into_any())
     }
     /// Integral over the domain by each axis's quadrature (`axes=None`, a float), or over
-    /// the given axes (a TT of the remaining axes): the marginal of a density.
+    /// the given axes (a TT of the remaining axes; negative axes count from the end): the
+    /// marginal of a density.
     #[pyo3(signature = (axes=None))]
     fn integrate(&self, py: Python<'_>, axes: Option<&Bound<'_, PyAny>>) -> PyResult<PyObject> {
         match axes {
@@ -328,7 +354,7 @@ impl PyTT {
                 .into_any()
                 .unbind()),
             Some(a) => {
-                let f = self.f.integrate_axes(&axes_arg(a)?).py()?;
+                let f = self.f.integrate_axes(&axes_arg(a, self.f.ndim())?).py()?;
                 Ok(Py::new(py, PyTT::new(f))?.into_any())
             }
         }

@@ -62,6 +62,13 @@ def test_reductions_match_dense(small):
     S = A.sum(axes=[1, 3])
     assert S.modes == [3, 2]
     np.testing.assert_allclose(S.full(), Fa.sum(axis=(1, 3)), atol=4 * n * EPS * np.abs(Fa).sum())
+    # Negative axes count from the end, as in numpy.
+    np.testing.assert_array_equal(A.sum(axes=[1, -1]).full(), S.full())
+    np.testing.assert_array_equal(A.sum(-4).full(), A.sum(0).full())
+    with pytest.raises(ValueError, match="axis -5 is out of range"):
+        A.sum(-5)
+    with pytest.raises(ValueError, match="axis 4 is out of range"):
+        A.integrate(4)
 
 
 def test_round_recovers_ranks(small):
@@ -106,6 +113,16 @@ def test_bad_input_errors(small):
         T(np.zeros((2, 3)))
     with pytest.raises(TypeError, match="float64"):
         T(np.array([["a", "b", "c", "d"]]))
+    # These made a TT of NaN cores, reported as "core entry NaN ... is not finite".
+    with pytest.raises(ValueError, match="divisor must be finite and nonzero"):
+        T / 0.0
+    with pytest.raises(ValueError, match="divisor"):
+        T / 1e-320
+    for c in [float("nan"), float("inf")]:
+        with pytest.raises(ValueError, match="scalar must be finite"):
+            T + c
+        with pytest.raises(ValueError, match="scalar must be finite"):
+            c * T
 
 
 def test_full_refuses_huge():

@@ -7,6 +7,8 @@ from ._tensortrain import TT as TT
 from ._tensortrain import Axis as Axis
 from ._tensortrain import Domain as Domain
 from ._tensortrain import __version__ as __version__
+from ._tensortrain import max_memory as max_memory
+from ._tensortrain import set_max_memory as set_max_memory
 
 def sample(
     tt: TT,

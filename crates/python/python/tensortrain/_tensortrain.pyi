@@ -8,6 +8,9 @@ import numpy.typing as npt
 
 __version__: str
 
+def max_memory() -> int: ...
+def set_max_memory(size: Union[int, str, None]) -> int: ...
+
 ArrayLike = npt.ArrayLike
 Path = Union[str, "PathLike[str]"]
 Progress = Callable[[Dict[str, Any]], Optional[bool]]
