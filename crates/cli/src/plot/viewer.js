@@ -176,7 +176,10 @@
   g.ttViewer = { render, bounds, boxCorners, quatRot, camera };
   if (typeof document === 'undefined') return;
 
-  // The page: a canvas filling the window, a bar of controls, mouse orbit and zoom.
+  // The page: a canvas filling the window, a bar of controls, mouse orbit and zoom. Its
+  // state for tests and scripts: body[data-error] holds an uncaught error's message,
+  // canvas[data-items] the number of primitives the last draw painted.
+  window.addEventListener('error', (e) => { document.body.dataset.error = String(e.message); });
   const data = JSON.parse(document.getElementById('tt-data').textContent);
   const canvas = document.getElementById('view');
   const ctx = canvas.getContext('2d');
@@ -192,7 +195,7 @@
     canvas.width = Math.round(w * dpr);
     canvas.height = Math.round(h * dpr);
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    render(ctx, data, view, w, h);
+    canvas.dataset.items = String(render(ctx, data, view, w, h));
   }
   document.getElementById('title').textContent = data.title;
   const sel = document.getElementById('pose');

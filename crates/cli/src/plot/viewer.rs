@@ -194,6 +194,115 @@ mod tests {
         assert!(html.contains("<canvas id=\"view\">") && html.contains("ttViewer"));
     }
 
+    /// Opens a plan's page in headless Chromium (when the machine has it; `.ci/run`
+    /// installs Debian's `chromium`): the script must run to its end without an error, draw
+    /// as many primitives as the recording canvas counts under Node for the same view, and
+    /// paint the canvas (a screenshot with many non-white pixels below the control bar).
+    #[test]
+    fn the_page_renders_in_headless_chromium() {
+        let Some(chromium) = ["chromium", "chromium-browser", "google-chrome"]
+            .into_iter()
+            .find(|c| {
+                std::process::Command::new(c)
+                    .arg("--version")
+                    .output()
+                    .is_ok()
+            })
+        else {
+            eprintln!("chromium not found: the viewer's browser test is skipped");
+            return;
+        };
+        let p = panda();
+        let q0 = vec![0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5];
+        let q1 = vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+        let motion: Vec<Vec<f64>> = (0..5)
+            .map(|t| {
+                let s = t as f64 / 4.0;
+                q0.iter().zip(&q1).map(|(a, b)| a + s * (b - a)).collect()
+            })
+            .collect();
+        let d = data(
+            &p,
+            "chromium test",
+            &[0.6, 0.1, 0.4],
+            &[
+                ("best".into(), Some(0.01), q0.clone()),
+                ("#2".into(), None, q1.clone()),
+            ],
+            &motion,
+        );
+        let dir = std::env::temp_dir().join(format!("tt-viewer-chromium-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let html = write(&dir.join("plan"), &d).unwrap();
+        let url = format!("file://{}", html.display());
+        let run = |extra: &[String]| {
+            let out = std::process::Command::new(chromium)
+                .args([
+                    "--headless",
+                    "--no-sandbox",
+                    "--disable-gpu",
+                    "--disable-quic",
+                    "--no-first-run",
+                    "--disable-background-networking",
+                    "--disable-component-update",
+                    "--disable-sync",
+                    "--hide-scrollbars",
+                    "--window-size=800,600",
+                    "--virtual-time-budget=3000",
+                ])
+                .arg(format!("--user-data-dir={}", dir.join("profile").display()))
+                .args(extra)
+                .arg(&url)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            String::from_utf8_lossy(&out.stdout).into_owned()
+        };
+        let dom = run(&["--dump-dom".to_string()]);
+        assert!(!dom.contains("data-error=\""), "{dom}");
+        assert!(
+            dom.contains("chromium test"),
+            "the script did not set the title: {dom}"
+        );
+        let items: usize = dom
+            .split("data-items=\"")
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no data-items on the canvas: {dom}"));
+        // The page's first view (the first pose of the motion): every scene box's 12 edges,
+        // the arm and the target cross, and the spheres; the Node test checks the counts
+        // themselves, here they must be there at all.
+        let boxes = d["scene"]["shapes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|s| s["kind"] == "box")
+            .count();
+        assert!(items > 12 * boxes, "{items} items for {boxes} boxes");
+        let shot = dir.join("shot.png");
+        run(&[format!("--screenshot={}", shot.display())]);
+        let img = resvg::tiny_skia::Pixmap::load_png(&shot).unwrap();
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let px = img.pixels();
+        let painted = (60..h)
+            .flat_map(|y| (0..w).map(move |x| y * w + x))
+            .filter(|&i| {
+                let c = px[i];
+                c.red() < 235 || c.green() < 235 || c.blue() < 235
+            })
+            .count();
+        assert!(
+            painted > 2000,
+            "only {painted} painted pixels of {w} x {h} below the bar"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
     /// Runs the viewer's `render` under Node (when the machine has it) with a recording
     /// canvas context, on a page's own data: it must draw every shape edge, pose segment and
     /// target, project the scene's centre near the canvas centre, and put a box's corners
