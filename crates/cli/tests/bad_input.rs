@@ -384,3 +384,31 @@ fn a_model_through_npz_keeps_its_kind() {
         );
     }
 }
+
+#[test]
+fn fit_data_and_sizes_are_checked_and_named() {
+    let s = Scratch::new("fit-args");
+    let rows = 50;
+    let data = |big: f64| -> Vec<f64> {
+        (0..rows)
+            .flat_map(|i| {
+                let (a, b) = (i as f64 / 49.0, ((i * 7919) % 97) as f64 / 97.0);
+                [a, b, big * (1.0 + a * b)]
+            })
+            .collect()
+    };
+    write_npy(&s.path("big.npy"), rows, 3, &data(1e300));
+    write_npy(&s.path("ok.npy"), rows, 3, &data(1.0));
+    // Targets of 1e300 gave a fit whose errors were NaN (printed as null) with exit 0.
+    s.usage(
+        "fit --data {dir}/big.npy --basis legendre:3 -o {dir}/f.ttm",
+        &["target of row 0 is 1e300", "rescale the targets"],
+    );
+    // An absurd batch was blamed on `--max-rank`.
+    s.usage(
+        "fit --data {dir}/ok.npy --basis legendre:3 --batch 100000000000000 -o {dir}/f.ttm \
+         --max-memory 1G",
+        &["`--batch` needs about"],
+    );
+    s.ok("fit --data {dir}/ok.npy --basis legendre:3 -o {dir}/f.ttm");
+}

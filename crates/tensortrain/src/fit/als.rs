@@ -127,6 +127,10 @@ pub(crate) fn solve_ridge(gram: &[f64], rhs: &[f64], p: usize, ridge: f64) -> Re
     )))
 }
 
+/// Largest target magnitude a regression takes: its square summed over 10^7 rows stays
+/// far below `f64::MAX`.
+pub const MAX_TARGET: f64 = 1e150;
+
 /// Relative RMSE of the cores on `rows` (absolute when the targets there are all 0).
 fn rel_rmse(
     feat: &Featurizer,
@@ -175,7 +179,7 @@ fn relative((e, t): (f64, f64), rows: usize) -> f64 {
 ///
 /// # Errors
 /// [`Error::InvalidParam`]: parameters out of range; no samples, or a non-finite value
-/// (`data`, naming row and column); too few training samples for the largest core
+/// or a target beyond [`MAX_TARGET`] (`data`, naming row and column); too few training samples for the largest core
 /// (`samples`, naming the minimum). [`Error::Shape`] for `x`/`y` lengths that disagree
 /// with `domain`; [`Error::OutOfDomain`] for a point outside the domain (naming the row);
 /// [`Error::TooLarge`] when the local problems exceed the memory limit;
@@ -232,6 +236,17 @@ pub(crate) fn regress_with(
         return Err(Error::param(
             "data",
             format!("the target of row {r} is {}; remove or impute it", y[r]),
+        ));
+    }
+    // Squared errors and targets are summed over up to 10^7 rows in f64.
+    if let Some(r) = y.iter().position(|v| v.abs() > MAX_TARGET) {
+        return Err(Error::param(
+            "data",
+            format!(
+                "the target of row {r} is {:e}; targets beyond {MAX_TARGET:e} in magnitude \
+                 overflow the squared errors: rescale the targets (the model scales with them)",
+                y[r]
+            ),
         ));
     }
     let modes = domain.modes();

@@ -106,7 +106,7 @@ mod stop;
 pub use adam::{
     regress_loss, AdamParams, Loss, DEFAULT_ADAM_PATIENCE, DEFAULT_EPOCHS, DEFAULT_LEARNING_RATE,
 };
-pub use als::{regress, regress_observed};
+pub use als::{regress, regress_observed, MAX_TARGET};
 pub use cache::{
     LocalSolver, AUTO_CG_EARLY_RATIO, AUTO_CG_MIN_WEIGHTS, AUTO_EXACT_MAX_FLOPS,
     DEFAULT_CG_MAX_ITERS, DEFAULT_CG_REDUCTION,
@@ -425,9 +425,14 @@ fn finish(
 fn check_memory(modes: &[usize], p: &FitParams) -> Result<()> {
     let pmax = min_samples(modes, p.max_rank);
     let threads = rayon::current_num_threads().max(1);
-    let bytes = memory::bytes(&[pmax, pmax, threads + 2, 8])
-        .saturating_add(memory::bytes(&[p.batch, pmax, threads, 8]));
-    memory::check("max_rank", bytes)
+    // The normal equations per thread, then the mini-batch blocks: each part is blamed on
+    // the parameter that sizes it.
+    let gram = memory::bytes(&[pmax, pmax, threads + 2, 8]);
+    memory::check("max_rank", gram)?;
+    memory::check(
+        "batch",
+        gram.saturating_add(memory::bytes(&[p.batch, pmax, threads, 8])),
+    )
 }
 
 /// Evaluate a fitted model: `F(x)` for a regression, the normalized density `p(x)` for a
