@@ -374,15 +374,16 @@ fn a_cartpole_rollout_draws_the_cart_and_the_pole() {
     s.ok("ttpi train --system cartpole --iterations 0 -o {dir}/c.ttm");
     s.ok("ttpi rollout --policy {dir}/c.ttm --state 0.1,0,0.3,0 --steps 40 -o {dir}/roll");
     let svg = std::fs::read_to_string(s.path("roll/rollout.svg")).unwrap();
-    for title in [
+    for text in [
         "cartpole rollout: states",
-        "the pole&apos;s phase portrait",
+        "cartpole rollout: phase portrait",
         "cart and pole over time",
     ] {
-        assert!(
-            svg.contains(title) || svg.contains(&title.replace("&apos;", "'")),
-            "{title}"
-        );
+        assert!(svg.contains(text), "{text}");
     }
+    // The portrait is over the pole's axes (`System::phase_axes`), not the cart's: their
+    // names label its axes besides the states' legend.
+    assert_eq!(svg.matches("theta_dot [rad/s]").count(), 2);
+    assert_eq!(svg.matches("x_dot [m/s]").count(), 1);
     assert!(s.path("roll/rollout.png").exists());
 }

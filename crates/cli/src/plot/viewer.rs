@@ -152,6 +152,39 @@ mod tests {
         .unwrap()
     }
 
+    /// The page data of two Panda poses on `panda-shelf` with a target, and (with `motion`)
+    /// the five-pose motion between them.
+    fn two_pose_data(p: &IkProblem, title: &str, motion: bool) -> Value {
+        let qs = [
+            vec![0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5],
+            vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        ];
+        let poses: Vec<Vec<f64>> = if motion {
+            (0..5)
+                .map(|t| {
+                    let s = t as f64 / 4.0;
+                    qs[0]
+                        .iter()
+                        .zip(&qs[1])
+                        .map(|(a, b)| a + s * (b - a))
+                        .collect()
+                })
+                .collect()
+        } else {
+            vec![]
+        };
+        data(
+            p,
+            title,
+            &[0.6, 0.1, 0.4],
+            &[
+                ("best".into(), Some(0.01), qs[0].clone()),
+                ("#2".into(), None, qs[1].clone()),
+            ],
+            &poses,
+        )
+    }
+
     /// The JSON text embedded in a page.
     fn embedded(html: &str) -> String {
         let start = html.find(r#"id="tt-data">"#).unwrap() + r#"id="tt-data">"#.len();
@@ -196,8 +229,9 @@ mod tests {
 
     /// Opens a plan's page in headless Chromium (when the machine has it; `.ci/run`
     /// installs Debian's `chromium`): the script must run to its end without an error, draw
-    /// as many primitives as the recording canvas counts under Node for the same view, and
-    /// paint the canvas (a screenshot with many non-white pixels below the control bar).
+    /// more primitives than the scene's box edges alone (the exact counts are the Node
+    /// test's), and paint the canvas (a screenshot with many non-white pixels below the
+    /// control bar).
     #[test]
     fn the_page_renders_in_headless_chromium() {
         let Some(chromium) = ["chromium", "chromium-browser", "google-chrome"]
@@ -212,25 +246,7 @@ mod tests {
             eprintln!("chromium not found: the viewer's browser test is skipped");
             return;
         };
-        let p = panda();
-        let q0 = vec![0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5];
-        let q1 = vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
-        let motion: Vec<Vec<f64>> = (0..5)
-            .map(|t| {
-                let s = t as f64 / 4.0;
-                q0.iter().zip(&q1).map(|(a, b)| a + s * (b - a)).collect()
-            })
-            .collect();
-        let d = data(
-            &p,
-            "chromium test",
-            &[0.6, 0.1, 0.4],
-            &[
-                ("best".into(), Some(0.01), q0.clone()),
-                ("#2".into(), None, q1.clone()),
-            ],
-            &motion,
-        );
+        let d = two_pose_data(&panda(), "chromium test", true);
         let dir = std::env::temp_dir().join(format!("tt-viewer-chromium-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let html = write(&dir.join("plan"), &d).unwrap();
@@ -318,33 +334,10 @@ mod tests {
             return;
         }
         let p = panda();
-        let qs = [
-            vec![0.3, -0.4, 0.2, -2.0, 0.1, 1.8, 0.5],
-            vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
-        ];
-        let motion: Vec<Vec<f64>> = (0..5)
-            .map(|t| {
-                let s = t as f64 / 4.0;
-                qs[0]
-                    .iter()
-                    .zip(&qs[1])
-                    .map(|(a, b)| a + s * (b - a))
-                    .collect()
-            })
-            .collect();
         let dir = std::env::temp_dir().join(format!("tt-viewer-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        for (name, mot) in [("ik", &[][..]), ("plan", &motion[..])] {
-            let d = data(
-                &p,
-                name,
-                &[0.6, 0.1, 0.4],
-                &[
-                    ("best".into(), Some(0.01), qs[0].clone()),
-                    ("#2".into(), None, qs[1].clone()),
-                ],
-                mot,
-            );
+        for (name, motion) in [("ik", false), ("plan", true)] {
+            let d = two_pose_data(&p, name, motion);
             let data_path = dir.join(format!("{name}.json"));
             std::fs::write(&data_path, d.to_string()).unwrap();
             let script = dir.join("viewer.js");
@@ -389,15 +382,16 @@ console.log(JSON.stringify({{ n, calls, pc, corner: c[7], boxes: box ? 1 : 0 }})
             let segs = |pose: &Value| pose["points"].as_array().unwrap().len() - 1;
             let spheres = |pose: &Value| pose["spheres"].as_array().unwrap().len();
             // Lines: 12 per box, the arm's segments, two per target cross; arcs: spheres.
-            let (arm_lines, arm_arcs) = if mot.is_empty() {
+            let (arm_lines, arm_arcs) = if !motion {
                 (
                     segs(&d["poses"][0]) + segs(&d["poses"][1]),
                     spheres(&d["poses"][0]),
                 )
             } else {
                 let m = &d["motion"][2];
+                let steps = d["motion"].as_array().unwrap().len();
                 (
-                    segs(m) + segs(&d["poses"][0]) + segs(&d["poses"][1]) + mot.len() - 1,
+                    segs(m) + segs(&d["poses"][0]) + segs(&d["poses"][1]) + steps - 1,
                     spheres(m),
                 )
             };

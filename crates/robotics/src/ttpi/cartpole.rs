@@ -159,6 +159,10 @@ impl System for CartPole {
     fn success(&self, s: &[f64]) -> Option<bool> {
         Some(self.reached(s))
     }
+    /// The pole's angle and rate: the cart's own axes show little of the swing-up.
+    fn phase_axes(&self) -> [usize; 2] {
+        [2, 3]
+    }
     fn reached(&self, s: &[f64]) -> bool {
         dist_to_top(s[2]) <= 0.2 && s[3].abs() <= 1.0 && s[0].abs() <= 0.5
     }

@@ -53,6 +53,11 @@ pub trait System: Send + Sync + std::fmt::Debug {
     fn reached(&self, _s: &[f64]) -> bool {
         false
     }
+    /// The two state axes that show the system best in a phase portrait or a value slice
+    /// (for plots); by default the first two.
+    fn phase_axes(&self) -> [usize; 2] {
+        [0, 1]
+    }
     /// The planar position of the thing being moved (for path efficiency), if defined.
     fn position(&self, _s: &[f64]) -> Option<[f64; 2]> {
         None

@@ -161,13 +161,16 @@ fn figures(sys: &dyn System, tr: &Trajectory, ds: usize) -> Vec<Figure> {
         f.scatter(&[0.0], &[0.0], PALETTE[2], 5.0, "target");
         f
     } else {
+        let [i, j] = sys.phase_axes();
         let mut f = Figure::new(
             &format!("{} rollout: phase portrait", sys.name()),
-            &names[0],
-            &names[1],
+            &names[i],
+            &names[j],
         )
         .size(520.0, 470.0);
-        f.scatter(&col(0), &col(1), PALETTE[0], 1.5, "trajectory");
+        let (xs, ys) = (col(i), col(j));
+        f.scatter(&xs, &ys, PALETTE[0], 1.5, "trajectory");
+        f.scatter(&xs[..1], &ys[..1], PALETTE[1], 5.0, "start");
         f
     };
     if sys.name() == "pushing" {
@@ -195,29 +198,9 @@ fn figures(sys: &dyn System, tr: &Trajectory, ds: usize) -> Vec<Figure> {
     }
     let mut figs = vec![over, path];
     if sys.name() == "cartpole" {
-        figs[1] = cartpole_phase(tr, ds);
         figs.push(cartpole_strobe(sys, tr, ds));
     }
     figs
-}
-
-/// The pole's phase portrait, `theta` against `theta_dot` (`theta = 0` hanging down), with
-/// the upright goal at `theta = +-pi`.
-fn cartpole_phase(tr: &Trajectory, ds: usize) -> Figure {
-    let steps = tr.rewards.len();
-    let col = |k: usize| -> Vec<f64> { (0..=steps).map(|t| tr.states[t * ds + k]).collect() };
-    let mut f = Figure::new(
-        "cartpole rollout: the pole's phase portrait",
-        "theta (rad, 0 hanging down)",
-        "theta_dot (rad/s)",
-    )
-    .size(520.0, 470.0);
-    let (th, om) = (col(2), col(3));
-    f.scatter(&th, &om, PALETTE[0], 1.5, "trajectory");
-    f.scatter(&th[..1], &om[..1], PALETTE[1], 5.0, "start");
-    let pi = std::f64::consts::PI;
-    f.scatter(&[-pi, pi], &[0.0, 0.0], PALETTE[2], 5.0, "upright");
-    f
 }
 
 /// The cart and the pole drawn at about a dozen times until the pole first stays up (the

@@ -83,8 +83,8 @@ pub struct TrainArgs {
     #[arg(long)]
     pub test_starts: Option<usize>,
     /// Draw PREFIX.svg and PREFIX.png: the quick test's success per iteration of this run,
-    /// and a slice of the value over the first two state axes (the pole's angle and rate for
-    /// the cart-pole), the others at 0, clamped to their axes.
+    /// and a slice of the value over the system's two phase axes (the first two; the pole's
+    /// angle and rate for the cart-pole), the others at 0, clamped to their axes.
     #[arg(long, value_name = "PREFIX")]
     pub plot: Option<PathBuf>,
     /// Also keep the policy of the iteration with the best quick-test success (the latest
@@ -131,12 +131,7 @@ fn figures(
     if let Some(v) = &rep.state.value {
         let axes = sys.state_axes();
         let (nx, ny) = (60, 60);
-        // The pole's axes for the cart-pole (the cart at rest in the middle), else the first two.
-        let (i, j) = if sys.name() == "cartpole" {
-            (2, 3)
-        } else {
-            (0, 1)
-        };
+        let [i, j] = sys.phase_axes();
         let (x, y) = (axes[i].bounds(), axes[j].bounds());
         let mut base: Vec<f64> = axes
             .iter()
