@@ -45,6 +45,15 @@ fn train_resume_eval_act_and_rollout_follow_the_contract() {
         ),
         (Some(3), 1)
     );
+    // ... and is the uninterrupted run, bit for bit (the checkpoint carries the pivots).
+    s.ok(&format!("{TRAIN} --iterations 3 -o {{dir}}/q.ttm"));
+    for f in ["p.ttm", "p.value.ttm"] {
+        let g = f.replacen('p', "q", 1);
+        let a = tensortrain::TtFunction::load(s.path(f)).unwrap();
+        let b = tensortrain::TtFunction::load(s.path(&g)).unwrap();
+        assert_eq!(a.tt(), b.tt(), "{f} and {g}");
+        assert_eq!(a.meta("ttpi.pivots"), b.meta("ttpi.pivots"), "{f} and {g}");
+    }
     let before = std::fs::read(s.path("p.ttm")).unwrap();
     let out = s.ok(&format!("{TRAIN} --iterations 3 -o {{dir}}/p.ttm --resume"));
     assert!(

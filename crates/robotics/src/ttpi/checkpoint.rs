@@ -5,12 +5,19 @@
 //! seconds; `P.value.ttm` beside it holds the value (absent at iteration 0). Both are written
 //! to temporary files first and renamed, the value first, so that an interrupted write
 //! leaves the previous checkpoint whole.
+//!
+//! Each file also carries the final pivots of the cross that made it (`ttpi.pivots`, JSON
+//! `{"left": [I_1, .., I_{d-1}], "right": [J_1, .., J_{d-1}]}`, each set a list of index
+//! lists), where the next iteration's cross starts: a resumed run repeats the uninterrupted
+//! run bit for bit. A checkpoint without them (iteration 0, or written before they were
+//! kept) resumes from the pivots of its TTs instead, deterministic but not the same bytes.
 
 use super::policy::{system_of, tag_model};
 use super::system::System;
 use super::train::TtpiState;
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
+use tensortrain::cross::Pivots;
 use tensortrain::TtFunction;
 
 /// Metadata key of the completed iterations.
@@ -21,6 +28,40 @@ pub const META_SECONDS: &str = "ttpi.seconds";
 pub const META_GAMMA: &str = "ttpi.gamma";
 /// Metadata key of a model's role (`policy` or `value`).
 pub const META_ROLE: &str = "ttpi.role";
+/// Metadata key of the final pivots of the cross that made the model (see the module docs).
+pub const META_PIVOTS: &str = "ttpi.pivots";
+
+fn pivots_json(p: &Pivots) -> String {
+    let d = p.ndim();
+    let left: Vec<&[Vec<usize>]> = (1..d).map(|k| p.left(k)).collect();
+    let right: Vec<&[Vec<usize>]> = (1..d).map(|k| p.right(k)).collect();
+    serde_json::json!({ "left": left, "right": right }).to_string()
+}
+
+/// The pivots of `m`'s metadata entry, checked against its grid (`None` without an entry).
+fn pivots_of(m: &TtFunction, path: &Path) -> Result<Option<Pivots>> {
+    let Some(text) = m.meta(META_PIVOTS) else {
+        return Ok(None);
+    };
+    #[derive(serde::Deserialize)]
+    struct Sets {
+        left: Vec<Vec<Vec<usize>>>,
+        right: Vec<Vec<Vec<usize>>>,
+    }
+    let bad = |why: String| {
+        Error::param(
+            "policy",
+            format!(
+                "'{}' has an invalid '{META_PIVOTS}' entry ({why}): the file is damaged",
+                path.display()
+            ),
+        )
+    };
+    let sets: Sets = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
+    Pivots::new(m.tt().modes(), sets.left, sets.right)
+        .map(Some)
+        .map_err(|e| bad(e.to_string()))
+}
 
 /// The value file beside a policy file: `P.ttm` -> `P.value.ttm`.
 pub fn value_path(policy: &Path) -> PathBuf {
@@ -49,6 +90,13 @@ fn tagged(
     Ok(m)
 }
 
+fn with_pivots(mut m: TtFunction, pivots: Option<&Pivots>) -> Result<TtFunction> {
+    if let Some(p) = pivots {
+        m.set_meta(META_PIVOTS, pivots_json(p))?;
+    }
+    Ok(m)
+}
+
 fn write_atomic(m: &TtFunction, path: &Path) -> Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
@@ -72,12 +120,18 @@ pub fn save_checkpoint(
     let ds = sys.state_axes().len();
     if let Some(v) = &st.value {
         write_atomic(
-            &tagged(v, sys, ds, beam, st, gamma, "value")?,
+            &with_pivots(
+                tagged(v, sys, ds, beam, st, gamma, "value")?,
+                st.value_pivots.as_ref(),
+            )?,
             &value_path(path),
         )?;
     }
     write_atomic(
-        &tagged(&st.advantage, sys, ds, beam, st, gamma, "policy")?,
+        &with_pivots(
+            tagged(&st.advantage, sys, ds, beam, st, gamma, "policy")?,
+            st.advantage_pivots.as_ref(),
+        )?,
         path,
     )
 }
@@ -133,10 +187,21 @@ pub fn load_checkpoint(path: &Path) -> Result<(Box<dyn System>, TtpiState, usize
                 path.display()
             )));
         }
-        Some(v.with_interp(tensortrain::Interp::Cubic))
+        let pivots = pivots_of(&v, &vp)?;
+        let mut v = v.with_interp(tensortrain::Interp::Cubic);
+        v.remove_meta(META_PIVOTS);
+        Some((v, pivots))
     };
+    let (value, value_pivots) = value.map_or((None, None), |(v, p)| (Some(v), p));
+    let advantage_pivots = pivots_of(&a, path)?;
     let mut advantage = a.with_interp(tensortrain::Interp::Cubic);
-    for k in [META_ITERATION, META_SECONDS, META_GAMMA, META_ROLE] {
+    for k in [
+        META_ITERATION,
+        META_SECONDS,
+        META_GAMMA,
+        META_ROLE,
+        META_PIVOTS,
+    ] {
         advantage.remove_meta(k);
     }
     Ok((
@@ -146,6 +211,8 @@ pub fn load_checkpoint(path: &Path) -> Result<(Box<dyn System>, TtpiState, usize
             seconds,
             value,
             advantage,
+            value_pivots,
+            advantage_pivots,
         },
         beam,
     ))
@@ -221,6 +288,58 @@ mod tests {
         std::fs::write(&bad, &bytes).unwrap();
         let e = load_checkpoint(&bad).unwrap_err().to_string();
         assert!(e.contains("value file"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_resumed_run_is_the_uninterrupted_run_bit_for_bit() {
+        let dir = std::env::temp_dir().join(format!("ttpi-resume-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.ttm");
+        let sys = Pendulum::new();
+        let grid = Some((16, 9));
+        let p = small().max_iterations(4);
+        let whole = train(&sys, &p, grid, None, &mut |_, st| {
+            if st.iteration == 2 {
+                save_checkpoint(&path, &sys, p.beam, p.gamma, st).unwrap();
+            }
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        let (_, st, _) = load_checkpoint(&path).unwrap();
+        assert!(st.value_pivots.is_some() && st.advantage_pivots.is_some());
+        let resumed = train(&sys, &p, grid, Some(st.clone()), &mut |_, _| {
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert_eq!(resumed.history.len(), 2);
+        assert_eq!(resumed.state.advantage.tt(), whole.state.advantage.tt());
+        assert_eq!(
+            resumed.state.value.as_ref().unwrap().tt(),
+            whole.state.value.as_ref().unwrap().tt()
+        );
+        assert_eq!(resumed.state.value_pivots, whole.state.value_pivots);
+        assert_eq!(resumed.state.advantage_pivots, whole.state.advantage_pivots);
+        // Without the pivots (an older checkpoint) the run still resumes, from the TTs.
+        let old = TtpiState {
+            value_pivots: None,
+            advantage_pivots: None,
+            ..st
+        };
+        let r = train(&sys, &p, grid, Some(old), &mut |_, _| {
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert_eq!(r.history.len(), 2);
+        // (Which is another run: the pivots are what makes the bytes the same.)
+        assert_ne!(r.state.advantage.tt(), whole.state.advantage.tt());
+        // A damaged pivots entry is named.
+        let mut m = TtFunction::load(&path).unwrap();
+        m.set_meta(META_PIVOTS, "{\"left\": [[[99]]], \"right\": []}")
+            .unwrap();
+        m.save(&path).unwrap();
+        let e = load_checkpoint(&path).unwrap_err().to_string();
+        assert!(e.contains(META_PIVOTS) && e.contains("damaged"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -32,7 +32,7 @@ use super::system::System;
 use crate::error::{Error, Result};
 use std::ops::ControlFlow;
 use std::time::Instant;
-use tensortrain::cross::{CrossEvent, CrossParams, CrossReport, Observer, WarmStart};
+use tensortrain::cross::{CrossEvent, CrossParams, CrossReport, Observer, Pivots, WarmStart};
 use tensortrain::func::BatchFn;
 use tensortrain::{Axis, Domain, Interp, TtFunction};
 
@@ -151,6 +151,14 @@ pub struct TtpiState {
     pub value: Option<TtFunction>,
     /// The advantage `A_k`, the policy's model.
     pub advantage: TtFunction,
+    /// The final pivots of iteration `k`'s last value cross, where the next iteration's
+    /// value cross starts (`None` at iteration 0, or from a checkpoint written without
+    /// them: the next cross then starts from the pivots of `value` itself). Carried so that
+    /// a resumed run is the uninterrupted run, bit for bit.
+    pub value_pivots: Option<Pivots>,
+    /// The final pivots of iteration `k`'s advantage cross (`None` at iteration 0: the
+    /// first advantage cross starts from the reward model's TT), likewise.
+    pub advantage_pivots: Option<Pivots>,
 }
 
 /// What a run returns.
@@ -262,13 +270,15 @@ pub fn train_with_progress(
                 seconds: 0.0,
                 value: None,
                 advantage: a,
+                value_pivots: None,
+                advantage_pivots: None,
             }
         }
     };
     let base_seconds = state.seconds - clock.elapsed().as_secs_f64();
     let mut history = Vec::new();
-    let mut v_pivots: Option<CrossReport> = None;
-    let mut a_pivots: Option<CrossReport> = None;
+    let mut v_pivots = state.value_pivots.clone();
+    let mut a_pivots = state.advantage_pivots.clone();
     let stop = loop {
         if state.iteration >= params.max_iterations {
             break TtpiStop::MaxIterations;
@@ -295,7 +305,7 @@ pub fn train_with_progress(
                 seed,
             );
             cp.warm_start = match (&v_pivots, &value) {
-                (Some(r), _) => Some(WarmStart::Pivots(r.pivots.clone())),
+                (Some(p), _) => Some(WarmStart::Pivots(p.clone())),
                 (None, Some(v)) => Some(WarmStart::Tt(v.tt().clone())),
                 (None, None) => None,
             };
@@ -306,7 +316,7 @@ pub fn train_with_progress(
             };
             let (v, rep) = cross_in_phase(&f, sdom.clone(), &cp, phase, &mut *progress)?;
             value_evals += rep.evals;
-            v_pivots = Some(rep);
+            v_pivots = Some(rep.pivots);
             value = Some(v.with_interp(Interp::Cubic));
         }
         let value = round(
@@ -327,13 +337,13 @@ pub fn train_with_progress(
             params.seed ^ ((k as u64) << 20) ^ 2,
         );
         cp.warm_start = Some(match &a_pivots {
-            Some(r) => WarmStart::Pivots(r.pivots.clone()),
+            Some(p) => WarmStart::Pivots(p.clone()),
             None => WarmStart::Tt(state.advantage.tt().clone()),
         });
         let phase = TtpiPhase::Advantage { iteration: k };
         let (a, rep) = cross_in_phase(&f, jdom.clone(), &cp, phase, &mut *progress)?;
         let advantage_evals = rep.evals;
-        a_pivots = Some(rep);
+        a_pivots = Some(rep.pivots);
         let a = round(a, params.advantage_round, params.advantage_max_rank)?;
         let delta = match &state.value {
             None => f64::INFINITY,
@@ -353,6 +363,8 @@ pub fn train_with_progress(
             seconds: base_seconds + clock.elapsed().as_secs_f64(),
             value: Some(value),
             advantage: a,
+            value_pivots: v_pivots.clone(),
+            advantage_pivots: a_pivots.clone(),
         };
         let test_success = if params.test_starts > 0 {
             progress(TtpiPhase::Test { iteration: k }, 0);
