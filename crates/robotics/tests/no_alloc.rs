@@ -4,57 +4,16 @@ use robotics::ergodic::{
     fourier_coefficients, Basis, CoefficientParams, Dynamics, ErgodicController, ErgodicParams,
     NaiveController,
 };
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use tensortrain::gmm::Gmm;
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-thread_local! {
-    /// Whether allocations of this thread are counted: only the thread under test's, so that
-    /// the test harness (which prints a "running for over 60 seconds" notice from its own
-    /// thread on a slow machine) cannot spoil the count.
-    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
+mod support;
 
-fn counting() -> bool {
-    COUNTING.try_with(|c| c.get()).unwrap_or(false)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if counting() {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Allocations made by `f` on this thread.
-fn count<F: FnMut()>(mut f: F) -> usize {
-    ALLOCS.store(0, Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    f();
-    COUNTING.with(|c| c.set(false));
-    ALLOCS.load(Ordering::SeqCst)
-}
+use support::allocations;
 
 #[test]
 fn control_steps_do_not_allocate() {
     // The counter sees allocations.
-    assert!(count(|| drop(std::hint::black_box(vec![1u8; 10]))) > 0);
+    assert!(allocations(|| drop(std::hint::black_box(vec![1u8; 10]))) > 0);
     for (d, dynamics) in [
         (2, Dynamics::FirstOrder),
         (4, Dynamics::SecondOrder { damping: 5.0 }),
@@ -77,7 +36,7 @@ fn control_steps_do_not_allocate() {
             ctl.step(&x, &mut u).unwrap();
             ctl.advance(&mut x, &u);
         }
-        let n = count(|| {
+        let n = allocations(|| {
             for _ in 0..200 {
                 ctl.step(&x, &mut u).unwrap();
                 ctl.advance(&mut x, &u);
@@ -87,7 +46,7 @@ fn control_steps_do_not_allocate() {
         if d <= 4 {
             let mut naive = NaiveController::from_coefficients(&coeffs, &params).unwrap();
             naive.step(&x, &mut u).unwrap();
-            let n = count(|| {
+            let n = allocations(|| {
                 for _ in 0..50 {
                     naive.step(&x, &mut u).unwrap();
                     naive.advance(&mut x, &u);

@@ -2,52 +2,11 @@
 //! one test, so no other thread allocates while counting).
 
 use robotics::ttpi::{train, Policy, Pushing, System, TtpiParams};
-use std::alloc::{GlobalAlloc, Layout, System as Sys};
 use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-thread_local! {
-    /// Whether allocations of this thread are counted: only the thread under test's, so that
-    /// the test harness (which prints a "running for over 60 seconds" notice from its own
-    /// thread on a slow machine) cannot spoil the count.
-    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
+mod support;
 
-fn counting() -> bool {
-    COUNTING.try_with(|c| c.get()).unwrap_or(false)
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { Sys.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { Sys.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if counting() {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { Sys.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Allocations of this thread while `f` runs.
-fn allocations(f: impl FnOnce()) -> usize {
-    ALLOCS.store(0, Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    f();
-    COUNTING.with(|c| c.set(false));
-    ALLOCS.load(Ordering::SeqCst)
-}
+use support::allocations;
 
 #[test]
 fn acting_on_one_state_does_not_allocate() {
