@@ -141,32 +141,7 @@ fn benches(c: &mut Criterion) {
         madds as f64 / t_bound / 1e9,
         t_bound / t_act
     );
-    g.bench_function(format!("matmul_bound/batch={BATCH}"), |b| {
-        b.iter(|| {
-            (0..BATCH.div_ceil(BATCH_CHUNK))
-                .into_par_iter()
-                .for_each_init(
-                    || {
-                        mats.iter()
-                            .map(|(l, r)| Mat::<f64>::zeros(l.nrows(), r.ncols()))
-                            .collect::<Vec<_>>()
-                    },
-                    |outs, _| {
-                        for ((l, r), o) in mats.iter().zip(outs.iter_mut()) {
-                            matmul(
-                                o.as_mut(),
-                                Accum::Replace,
-                                l.as_ref(),
-                                r.as_ref(),
-                                1.0,
-                                Par::Seq,
-                            );
-                        }
-                        black_box(&outs[0]);
-                    },
-                )
-        })
-    });
+    g.bench_function(format!("matmul_bound/batch={BATCH}"), |b| b.iter(&bound));
     g.finish();
 }
 
