@@ -139,6 +139,8 @@ fn planar_ik_trains_queries_and_evaluates() {
     assert_eq!(rows[0]["method"], "uniform");
     for r in rows {
         assert!((0.0..=1.0).contains(&r["success"].as_f64().unwrap()));
+        // The authors' union scoring is that of their Panda tables, not of planar arms.
+        assert!(r["authors_success"].is_null(), "{r}");
     }
     assert_eq!(e["density"], "squared");
     let el = s.json(

@@ -52,6 +52,9 @@ pub const DEFAULT_SAMPLES: [usize; 4] = [1, 10, 100, 1000];
 pub const DEFAULT_REFINE_BEST: usize = 10;
 /// Default success threshold on the cost of a minimized function (its known minimum is 0).
 pub const DEFAULT_THRESHOLD: f64 = 1e-3;
+/// The success threshold of the authors' scoring of Tables 4.1-4.3 (their
+/// `test_robotics_task`: optimized total cost `< 0.33`), see [`BenchReport::union_success`].
+pub const AUTHORS_THRESHOLD: f64 = 0.33;
 /// Fraction of the best value a maximized function must reach by default.
 pub const DEFAULT_MAX_FRACTION: f64 = 0.99;
 
@@ -222,6 +225,10 @@ pub struct BenchRow {
     pub mean_final_cost: f64,
     /// Mean seconds per run (sampling or drawing, re-scoring, refinement).
     pub mean_query_seconds: f64,
+    /// The best refined cost of each case, in case order (infinite where a run returned no
+    /// solution): what [`BenchReport::success_at`] and [`BenchReport::union_success`]
+    /// re-score at another threshold.
+    pub case_final_costs: Vec<f64>,
 }
 
 /// What [`run`] returns; `Display` prints a caption line and a markdown table.
@@ -243,6 +250,97 @@ pub struct BenchReport {
     pub threshold: f64,
     /// For each `N`: the uniform row, then one TTGO row per `alpha`.
     pub rows: Vec<BenchRow>,
+}
+
+impl BenchReport {
+    /// The fraction of row `row`'s cases whose best refined cost is at most `threshold`
+    /// ([`BenchRow::best_success_rate`] at another threshold).
+    ///
+    /// # Panics
+    /// If `row` is out of range.
+    pub fn success_at(&self, row: usize, threshold: f64) -> f64 {
+        let c = &self.rows[row].case_final_costs;
+        c.iter().filter(|&&v| v <= threshold).count() as f64 / c.len().max(1) as f64
+    }
+
+    /// The authors' scoring of Tables 4.1-4.3 (`test_robotics_task` in their code, see
+    /// `shared/reference/ttgo-robotics.md`): the success of TTGO row `row`, and of uniform
+    /// initialization with the same `N`, over only the cases that either solved (best refined
+    /// cost at most `threshold`; they used 0.33): `(ttgo, uniform)`. `None` for a uniform row,
+    /// a row without a uniform row of its `N`, or where neither solved any case.
+    ///
+    /// # Panics
+    /// If `row` is out of range.
+    pub fn union_success(&self, row: usize, threshold: f64) -> Option<(f64, f64)> {
+        let r = &self.rows[row];
+        if r.method != Method::Ttgo {
+            return None;
+        }
+        let uni = self
+            .rows
+            .iter()
+            .find(|u| u.method == Method::Uniform && u.samples == r.samples)?;
+        let (mut tt, mut un, mut either) = (0usize, 0usize, 0usize);
+        for (&t, &u) in r.case_final_costs.iter().zip(&uni.case_final_costs) {
+            if t <= threshold || u <= threshold {
+                either += 1;
+                tt += usize::from(t <= threshold);
+                un += usize::from(u <= threshold);
+            }
+        }
+        let e = either as f64;
+        (either > 0).then(|| (tt as f64 / e, un as f64 / e))
+    }
+}
+
+impl BenchReport {
+    /// The TTGO rows under the authors' scoring ([`union_success`](Self::union_success) at
+    /// [`AUTHORS_THRESHOLD`]), as markdown: one line per `alpha`, one column per `N`, and a
+    /// last line for uniform initialization, its rate averaged over the alphas' unions (the
+    /// thesis's uniform rows, 37.75 / 45.5 / ..., are such means); `-` where undefined.
+    pub fn authors_table(&self) -> String {
+        let mut ns: Vec<usize> = Vec::new();
+        let mut alphas: Vec<f64> = Vec::new();
+        for r in &self.rows {
+            if !ns.contains(&r.samples) {
+                ns.push(r.samples);
+            }
+            if let Some(a) = r.alpha.filter(|a| !alphas.contains(a)) {
+                alphas.push(a);
+            }
+        }
+        let cell =
+            |v: Option<f64>| v.map_or(" - |".to_string(), |v| format!(" {:.1}% |", 100.0 * v));
+        let mut out = format!(
+            "authors' scoring (success: cost <= {AUTHORS_THRESHOLD}, over the cases that TTGO \
+             or uniform initialization with the same N solved):\n| alpha |"
+        );
+        for n in &ns {
+            out += &format!(" N = {n} |");
+        }
+        out += "\n| --- |";
+        out += &" --- |".repeat(ns.len());
+        let mut uniform: Vec<Vec<f64>> = vec![Vec::new(); ns.len()];
+        for a in &alphas {
+            out += &format!("\n| {a} |");
+            for (j, n) in ns.iter().enumerate() {
+                let i = self
+                    .rows
+                    .iter()
+                    .position(|r| r.alpha == Some(*a) && r.samples == *n);
+                let u = i.and_then(|i| self.union_success(i, AUTHORS_THRESHOLD));
+                if let Some((_, un)) = u {
+                    uniform[j].push(un);
+                }
+                out += &cell(u.map(|u| u.0));
+            }
+        }
+        out += "\n| uniform |";
+        for u in &uniform {
+            out += &cell((!u.is_empty()).then(|| u.iter().sum::<f64>() / u.len() as f64));
+        }
+        out
+    }
 }
 
 impl fmt::Display for BenchReport {
@@ -291,6 +389,7 @@ struct Tally {
     ci_sum: f64,
     cf_sum: f64,
     seconds: f64,
+    case_final: Vec<f64>,
 }
 
 /// The (initial, final) costs of the solutions, by `exact` at `task ++ x` where given.
@@ -312,14 +411,16 @@ impl Tally {
     fn add(&mut self, costs: &[(f64, f64)], threshold: f64, seconds: f64) {
         self.runs += 1;
         self.seconds += seconds;
+        let mut best = f64::INFINITY;
         if !costs.is_empty() {
             self.ci_sum += costs.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
-            let best = costs.iter().map(|c| c.1).fold(f64::INFINITY, f64::min);
+            best = costs.iter().map(|c| c.1).fold(f64::INFINITY, f64::min);
             self.cf_sum += best;
             if best <= threshold {
                 self.best_success += 1;
             }
         }
+        self.case_final.push(best);
         self.refined += costs.len();
         self.refined_success += costs.iter().filter(|c| c.1 <= threshold).count();
     }
@@ -336,6 +437,7 @@ impl Tally {
             mean_initial_cost: self.ci_sum / r,
             mean_final_cost: self.cf_sum / r,
             mean_query_seconds: self.seconds / r,
+            case_final_costs: self.case_final.clone(),
         }
     }
 }

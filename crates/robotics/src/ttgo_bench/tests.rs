@@ -71,6 +71,11 @@ fn ttgo_candidates_beat_a_single_uniform_point_and_runs_repeat() {
         assert!((0.0..=1.0).contains(&r.success_rate), "{r:?}");
         assert!(r.mean_final_cost <= r.mean_initial_cost, "{r:?}");
     }
+    // Re-scoring the per-case costs at the run's threshold gives the run's own rates.
+    for (i, r) in report.rows.iter().enumerate() {
+        assert_eq!(r.case_final_costs.len(), 3);
+        assert_eq!(report.success_at(i, report.threshold), r.best_success_rate);
+    }
     // Ten samples of the model land in the basins of the four minima: every case is
     // solved, and the candidates start lower than ten uniform points.
     for r in &report.rows[4..] {
@@ -199,4 +204,48 @@ fn bad_parameters_are_errors_naming_the_parameter() {
             other => panic!("{p:?}: {other:?}"),
         }
     }
+}
+
+#[test]
+fn the_authors_union_scoring_counts_only_cases_either_method_solved() {
+    let row = |method, samples, costs: &[f64]| BenchRow {
+        method,
+        samples,
+        alpha: (method == Method::Ttgo).then_some(0.9),
+        runs: costs.len(),
+        success_rate: 0.0,
+        best_success_rate: 0.0,
+        mean_initial_cost: 0.0,
+        mean_final_cost: 0.0,
+        mean_query_seconds: 0.0,
+        case_final_costs: costs.to_vec(),
+    };
+    let inf = f64::INFINITY;
+    let report = BenchReport {
+        function: "hand".into(),
+        ndim: 2,
+        task_dims: 0,
+        cases: 5,
+        refine_best: 1,
+        maximized: false,
+        threshold: 0.25,
+        rows: vec![
+            row(Method::Uniform, 1, &[0.1, 0.5, 0.3, 0.9, inf]),
+            row(Method::Ttgo, 1, &[0.2, 0.1, 0.9, 0.8, 0.3]),
+            row(Method::Ttgo, 10, &[0.0; 5]),
+        ],
+    };
+    // At 0.25: TTGO solves cases 0 and 1, uniform 0; either: 0 and 1 -> 2 and 1 of 2.
+    assert_eq!(report.union_success(1, 0.25), Some((1.0, 0.5)));
+    assert_eq!(report.success_at(1, 0.25), 0.4);
+    // At 0.33: TTGO 0, 1, 4; uniform 0, 2; either 0, 1, 2, 4 -> 3 and 2 of 4.
+    assert_eq!(report.union_success(1, 0.33), Some((0.75, 0.5)));
+    let table = report.authors_table();
+    assert!(table.contains("| 0.9 | 75.0% | - |"), "{table}");
+    assert!(table.contains("| uniform | 50.0% | - |"), "{table}");
+    // Below every cost: nothing solved, no rate.
+    assert_eq!(report.union_success(1, 0.01), None);
+    // Uniform rows, and a TTGO row without a uniform row of its N, have none.
+    assert_eq!(report.union_success(0, 0.25), None);
+    assert_eq!(report.union_success(2, 0.25), None);
 }

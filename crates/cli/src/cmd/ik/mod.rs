@@ -45,7 +45,8 @@ pub enum IkCommand {
     /// and refined on the true cost, distinct, sorted by cost (online).
     Query(query::QueryArgs),
     /// Table 4.1's protocol: random reachable targets, TTGO samples for each alpha against
-    /// uniform initialization with the same re-scoring and solver.
+    /// uniform initialization with the same re-scoring and solver (3-D robots: also the
+    /// authors' scoring, cost <= 0.33 over the targets either method solved).
     Eval(eval::EvalArgs),
 }
 

@@ -97,12 +97,21 @@ pub fn run(a: EvalArgs) -> Result<()> {
         &params,
     )
     .map_err(|e| rob_err_as(e, FLAGS))?;
+    // The authors' scoring is that of their Panda tables; the planar notebook counts every
+    // target.
+    let planar = m.problem.ik.robot.planar;
     if a.json {
         let rows: Vec<_> = report
             .rows
             .iter()
-            .map(|r| {
+            .enumerate()
+            .map(|(i, r)| {
+                let authors = (!planar)
+                    .then(|| report.union_success(i, ttgo_bench::AUTHORS_THRESHOLD))
+                    .flatten()
+                    .map(|(tt, uniform)| json!({"ttgo": tt, "uniform": uniform}));
                 json!({"method": r.method.name(), "alpha": r.alpha, "samples": r.samples,
+                       "authors_success": authors,
                        "success": r.best_success_rate, "c_i": r.mean_initial_cost,
                        "c_f": r.mean_final_cost, "ms_per_query": 1e3 * r.mean_query_seconds})
             })
@@ -114,6 +123,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
         );
     } else {
         outln!("{report}");
+        if !planar {
+            outln!("{}", report.authors_table());
+        }
     }
     Ok(())
 }

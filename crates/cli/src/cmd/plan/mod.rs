@@ -31,7 +31,8 @@ pub enum PlanCommand {
     /// Plans for a target (reach), a pick and a place target (pick-place) or the fixed ends:
     /// trajectories sorted by cost.
     Query(query::QueryArgs),
-    /// TTGO samples against uniform initialization with the same re-scoring and solver.
+    /// TTGO samples against uniform initialization with the same re-scoring and solver
+    /// (3-D robots: also the authors' scoring, cost <= 0.33 over the cases either solved).
     Eval(eval::EvalArgs),
 }
 
