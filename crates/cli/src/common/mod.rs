@@ -12,6 +12,7 @@ pub mod output;
 pub mod problem;
 pub mod progress;
 pub mod robot;
+pub mod robot_task;
 #[cfg(test)]
 pub mod testing;
 

@@ -1,10 +1,11 @@
 //! `tt ik eval`: Table 4.1's protocol: TTGO samples of a trained model on random reachable
 //! targets against uniform initialization with the same re-scoring and solver.
 
-use super::{exact_cost, load, DensityArg, FLAGS};
+use super::{load, FLAGS};
 use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, rob_err_as};
 use crate::common::output::{duration, outln};
+use crate::common::robot_task::{exact_cost, DensityArg};
 use anyhow::Result;
 use clap::Args;
 use robotics::robot::pipeline::test_targets;

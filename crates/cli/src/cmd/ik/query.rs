@@ -1,11 +1,12 @@
 //! `tt ik query`: solutions for one target from a trained model, re-scored and refined on
 //! the true cost (online), with optional plots and a 3-D viewer.
 
-use super::{load, DensityArg, FLAGS};
+use super::{load, FLAGS};
 use crate::common::domain::parse_list;
 use crate::common::error::{rob_err_as, usage};
 use crate::common::output::{duration, num, outln};
 use crate::common::robot::draw;
+use crate::common::robot_task::DensityArg;
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;

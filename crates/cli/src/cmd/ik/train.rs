@@ -1,12 +1,13 @@
 //! `tt ik train`: build the TTGO model of an IK problem over a box of targets and save it
 //! (offline).
 
-use super::{density_transform, parse_orientation, AxisArg, FLAGS, MAX_SEEDS};
+use super::FLAGS;
 use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, rob_err_as, usage};
 use crate::common::output::{duration, outln};
 use crate::common::progress::Bar;
 use crate::common::robot::{parse_box, RobotSel};
+use crate::common::robot_task::{density_transform, parse_orientation, AxisArg, MAX_SEEDS};
 use anyhow::{Context, Result};
 use clap::Args;
 use robotics::robot::pipeline::{IkGrid, IkModel, IkSpec};

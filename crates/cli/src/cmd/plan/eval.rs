@@ -2,10 +2,10 @@
 //! the same re-scoring and solver (Tables 4.2-4.3).
 
 use super::{load, refine_params, FLAGS};
-use crate::cmd::ik::DensityArg;
 use crate::common::domain::parse_list;
 use crate::common::error::{rob_err, rob_err_as};
 use crate::common::output::outln;
+use crate::common::robot_task::{exact_cost, DensityArg};
 use anyhow::Result;
 use clap::Args;
 use robotics::robot::pipeline::test_targets;
@@ -84,7 +84,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     );
     let start = Instant::now();
     // The solver refines the smoothed cost; results are scored on the exact one.
-    let exact = |x: &[f64]| crate::cmd::ik::exact_cost(&m.problem, x);
+    let exact = |x: &[f64]| exact_cost(&m.problem, x);
     let report = ttgo_bench::run(
         &BenchProblem {
             label: &label,

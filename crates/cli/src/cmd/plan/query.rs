@@ -3,11 +3,11 @@
 //! CSV, with optional plots and a 3-D viewer.
 
 use super::{load, refine_params, FLAGS};
-use crate::cmd::ik::DensityArg;
 use crate::common::domain::parse_list;
 use crate::common::error::{rob_err_as, usage};
 use crate::common::output::{duration, num, outln, write_table};
 use crate::common::robot::draw;
+use crate::common::robot_task::DensityArg;
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;

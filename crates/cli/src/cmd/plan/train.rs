@@ -7,6 +7,7 @@ use crate::common::error::{rob_err, rob_err_as, usage};
 use crate::common::output::{duration, outln};
 use crate::common::progress::Bar;
 use crate::common::robot::{parse_box, RobotSel};
+use crate::common::robot_task::{density_transform, parse_orientation, AxisArg, MAX_SEEDS};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use robotics::robot::pipeline::{fmt_box, IkSpec};
@@ -61,7 +62,7 @@ pub struct TrainArgs {
     pub orientation: Option<String>,
     /// Leave the orientation free about this world axis (with --orientation).
     #[arg(long, value_enum, requires = "orientation")]
-    pub free_axis: Option<crate::cmd::ik::AxisArg>,
+    pub free_axis: Option<AxisArg>,
     /// Basis functions per joint.
     #[arg(long, default_value_t = 2)]
     pub basis: usize,
@@ -156,7 +157,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         (Some(_), _) => return Err(usage("--place-box is for --task pick-place")),
         (None, _) => vec![],
     };
-    let orientation = crate::cmd::ik::parse_orientation(a.orientation.as_deref(), a.free_axis)?;
+    let orientation = parse_orientation(a.orientation.as_deref(), a.free_axis)?;
     let ik = IkProblem::new(robot, scene, orientation, IkWeights::thesis()).map_err(rob_err)?;
     let urdf = if robotics::robot::BUILTIN_ROBOTS.contains(&a.robot.robot.as_str()) {
         None
@@ -182,12 +183,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let grid: Vec<usize> = parse_list(&a.grid, "--grid")?;
     let [tn, nn] = <[usize; 2]>::try_from(grid.as_slice())
         .map_err(|_| usage("--grid takes TASK,OTHER node counts, e.g. 20,30"))?;
-    if a.seeds > crate::cmd::ik::MAX_SEEDS {
+    if a.seeds > MAX_SEEDS {
         return Err(usage(format!(
             "--seeds {} is more than {}: each seed is a numerical-IK solve before the \
              cross; a few hundred cover a task box",
-            a.seeds,
-            crate::cmd::ik::MAX_SEEDS
+            a.seeds, MAX_SEEDS
         )));
     }
     let mut cross = CrossParams {
@@ -199,7 +199,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         cross.max_evals = m;
     }
     let params = BuildParams::default()
-        .transform(crate::cmd::ik::density_transform(a.beta)?)
+        .transform(density_transform(a.beta)?)
         .cross(cross.clone())
         .fine_nodes(None);
     let mut bar = Bar::new(cross.max_sweeps);
