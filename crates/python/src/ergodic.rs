@@ -11,8 +11,9 @@
 //! over time.
 
 use crate::convert;
+use crate::rob_err as err;
 use crate::tt::PyTT;
-use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use robotics::ergodic::{
@@ -20,18 +21,6 @@ use robotics::ergodic::{
 };
 use tensortrain::func::BatchFn;
 use tensortrain::gmm::{Gaussian, Gmm};
-
-/// A robotics error as a Python exception.
-fn err(e: robotics::Error) -> PyErr {
-    match e {
-        robotics::Error::Tt(e) => crate::to_py_err(e),
-        robotics::Error::InvalidParam { .. } | robotics::Error::Shape(_) => {
-            PyValueError::new_err(e.to_string())
-        }
-        #[allow(unreachable_patterns)]
-        e => PyRuntimeError::new_err(e.to_string()),
-    }
-}
 
 /// `(weights, means, covariances)` of a Gaussian mixture.
 type GmmArgs = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>);

@@ -30,6 +30,7 @@ mod domain;
 mod ergodic;
 mod tt;
 mod ttgo;
+mod ttpi;
 
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -51,6 +52,18 @@ pub(crate) fn to_py_err(e: Error) -> PyErr {
         )),
         Error::Io(_) | Error::Format(_) => PyOSError::new_err(msg),
         _ => PyRuntimeError::new_err(msg),
+    }
+}
+
+/// The Python exception for an error of the robotics crate: its library errors as
+/// [`to_py_err`], invalid parameters and shapes as `ValueError`, the rest `RuntimeError`.
+pub(crate) fn rob_err(e: robotics::Error) -> PyErr {
+    match e {
+        robotics::Error::Tt(e) => to_py_err(e),
+        robotics::Error::InvalidParam { .. }
+        | robotics::Error::Shape(_)
+        | robotics::Error::NonUnitQuaternion { .. } => PyValueError::new_err(e.to_string()),
+        e => PyRuntimeError::new_err(e.to_string()),
     }
 }
 
@@ -104,6 +117,11 @@ fn _tensortrain(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ttgo::build, m)?)?;
     m.add_function(wrap_pyfunction!(ttgo::load, m)?)?;
     m.add_class::<ergodic::PyController>()?;
+    // A submodule: its `load` and `train` would clash with other names at the top level. Named
+    // as the package's module that re-exports it, so that its functions' `__module__` is it.
+    let ttpi = PyModule::new(m.py(), "tensortrain.ttpi")?;
+    ttpi::register(&ttpi)?;
+    m.add("ttpi", ttpi)?;
     m.add_function(wrap_pyfunction!(max_memory, m)?)?;
     m.add_function(wrap_pyfunction!(set_max_memory, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -20,7 +20,7 @@ use tensortrain::{Interp, TensorTrain, TtFunction};
 pub const MAX_FULL: usize = 1 << 27;
 
 /// Batches at least this long are evaluated with the GIL released.
-const RELEASE_ROWS: usize = 4096;
+pub(crate) const RELEASE_ROWS: usize = 4096;
 
 /// A tensor train on a domain.
 #[pyclass(name = "TT", module = "tensortrain", frozen)]

@@ -20,6 +20,7 @@ def sample(
 ) -> npt.NDArray[np.float64]: ...
 from . import ttgo as ttgo
 from . import ergodic as ergodic
+from . import ttpi as ttpi
 from .interop import from_teneva as from_teneva
 from .interop import from_tntorch as from_tntorch
 from .interop import to_teneva as to_teneva

@@ -13,6 +13,9 @@
 
 use crate::error::{Error, Result};
 use rand::Rng;
+/// The random source of [`System::sample_start`], re-exported for implementors and wrappers
+/// outside this crate.
+pub use rand::RngCore;
 use rayon::prelude::*;
 use tensortrain::Axis;
 
