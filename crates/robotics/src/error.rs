@@ -31,6 +31,13 @@ pub enum Error {
     /// names the element and says how to fix it.
     #[error("{0}")]
     Robot(String),
+    /// A run was stopped by its caller (a progress callback's `Break`, a stop flag) before it
+    /// had a result to return: the reward cross of a fresh TTPI run
+    /// ([`crate::ttpi::train_with_progress`]), an evaluation or a rollout
+    /// ([`crate::ttpi::EvalParams::stop`], [`crate::ttpi::rollout_stoppable`]). The message
+    /// says what was stopped and how far it got.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
     /// The neural-network backend (candle) failed, e.g. out of memory.
     #[error("{0}")]
     Backend(String),

@@ -5,17 +5,24 @@
 //! straight-line distance from the start position to the position where the goal test first
 //! holds, divided by the length of the path travelled until then (1 for a straight path);
 //! rollouts that never reach the goal do not count.
+//!
+//! # Stopping
+//! Evaluations and rollouts can run long (many starts, or a rollout of millions of steps).
+//! A stop flag ([`EvalParams::stop`], [`rollout_stoppable`]), set from any thread (a
+//! Ctrl-C handler, a deadline), ends them at the next step of each rollout with
+//! [`Error::Interrupted`]; until it is set the results are the same as without one.
 
 use super::policy::Policy;
 use super::system::{check_finite, clamp_to, System};
 use crate::error::{Error, Result};
 use rand::SeedableRng;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Parameters of [`evaluate`].
 #[derive(Clone, Debug, Default)]
-pub struct EvalParams {
+pub struct EvalParams<'a> {
     /// Random starts ([`System::sample_start`]).
     pub starts: usize,
     /// Steps per rollout.
@@ -24,6 +31,9 @@ pub struct EvalParams {
     pub seed: u64,
     /// Disturbances applied during the rollouts (none by default).
     pub perturb: Perturbation,
+    /// A stop flag: once set (from any thread), every rollout stops at its next step and the
+    /// evaluation returns [`Error::Interrupted`] (`None`, the default: it runs to the end).
+    pub stop: Option<&'a AtomicBool>,
 }
 
 /// Disturbances of a rollout, to test a policy's robustness (thesis 5.4.1 tested pushing
@@ -134,6 +144,32 @@ pub fn rollout_perturbed(
     perturb: &Perturbation,
     seed: u64,
 ) -> Result<Trajectory> {
+    rollout_stoppable(
+        policy,
+        sys,
+        start,
+        steps,
+        perturb,
+        seed,
+        &AtomicBool::new(false),
+    )
+}
+
+/// [`rollout_perturbed`] that ends when `stop` is set (from any thread; checked before each
+/// step); until then the trajectory is the same.
+///
+/// # Errors
+/// As [`rollout_perturbed`]; [`Error::Interrupted`], naming the step reached, once `stop`
+/// is set.
+pub fn rollout_stoppable(
+    policy: &Policy,
+    sys: &dyn System,
+    start: &[f64],
+    steps: usize,
+    perturb: &Perturbation,
+    seed: u64,
+    stop: &AtomicBool,
+) -> Result<Trajectory> {
     perturb.validate()?;
     policy.try_act(start)?;
     let (ds, da) = (policy.state_dim(), policy.action_dim());
@@ -151,6 +187,11 @@ pub fn rollout_perturbed(
     let mut next = vec![0.0; ds];
     let mut secs = 0.0;
     for t in 0..steps {
+        if stop.load(Ordering::Relaxed) {
+            return Err(Error::Interrupted(format!(
+                "the rollout was stopped at step {t} of {steps}"
+            )));
+        }
         let mut s = states[t * ds..(t + 1) * ds].to_vec();
         if perturb.kick > 0.0 && t == steps / 4 {
             jitter(sys.state_axes(), &mut s, perturb.kick, &mut rng);
@@ -190,7 +231,8 @@ pub fn evaluate(policy: &Policy, sys: &dyn System, params: &EvalParams) -> Resul
 /// from any thread, in completion order); the report is the same.
 ///
 /// # Errors
-/// As [`evaluate`].
+/// As [`evaluate`]; [`Error::Interrupted`] once [`EvalParams::stop`] is set, naming the
+/// rollouts finished.
 pub fn evaluate_with_progress(
     policy: &Policy,
     sys: &dyn System,
@@ -234,15 +276,17 @@ pub fn evaluate_with_progress(
         secs: f64,
     }
     params.perturb.validate()?;
-    let done = std::sync::atomic::AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let never = AtomicBool::new(false);
+    let stop = params.stop.unwrap_or(&never);
     let runs: Vec<One> = starts
         .par_chunks(ds)
         .enumerate()
         .map(|(i, s)| -> Result<One> {
             let seed = params.seed ^ (0x9e37_79b9_7f4a_7c15u64.wrapping_mul(i as u64 + 1));
-            let tr = rollout_perturbed(policy, sys, s, params.steps, &params.perturb, seed)?;
+            let tr = rollout_stoppable(policy, sys, s, params.steps, &params.perturb, seed, stop)?;
             let last = &tr.states[params.steps * ds..];
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
             Ok(One {
                 success: sys.success(last),
                 ret: tr.rewards.iter().sum(),
@@ -250,7 +294,15 @@ pub fn evaluate_with_progress(
                 secs: tr.policy_seconds,
             })
         })
-        .collect::<Result<_>>()?;
+        .collect::<Result<_>>()
+        .map_err(|e| match e {
+            Error::Interrupted(_) => Error::Interrupted(format!(
+                "the evaluation was stopped after {} of {} rollouts",
+                done.load(Ordering::Relaxed),
+                params.starts
+            )),
+            other => other,
+        })?;
     let n = runs.len() as f64;
     let success_rate = if runs.iter().all(|r| r.success.is_some()) {
         Some(runs.iter().filter(|r| r.success == Some(true)).count() as f64 / n)
@@ -355,5 +407,57 @@ mod tests {
         assert_eq!(seen, (1..=17).collect::<Vec<_>>());
         assert_eq!(plain.success_rate, tracked.success_rate);
         assert_eq!(plain.mean_return.to_bits(), tracked.mean_return.to_bits());
+    }
+
+    #[test]
+    fn a_stop_flag_ends_rollouts_and_evaluations() {
+        let (sys, p) = policy();
+        let start = [0.2, -0.3];
+        let pert = Perturbation {
+            action_noise: 0.1,
+            kick: 0.1,
+        };
+        let go = AtomicBool::new(false);
+        let a = rollout_stoppable(&p, &sys, &start, 40, &pert, 9, &go).unwrap();
+        let b = rollout_perturbed(&p, &sys, &start, 40, &pert, 9).unwrap();
+        assert_eq!(a.states, b.states);
+        let set = AtomicBool::new(true);
+        let e = rollout_stoppable(&p, &sys, &start, 40, &pert, 9, &set).unwrap_err();
+        assert!(matches!(e, Error::Interrupted(_)), "{e:?}");
+        assert!(e.to_string().contains("step 0 of 40"), "{e}");
+        // Set by the progress of the third rollout to finish: the others stop.
+        let stop = AtomicBool::new(false);
+        let ep = EvalParams {
+            starts: 64,
+            steps: 20_000,
+            seed: 5,
+            stop: Some(&stop),
+            ..Default::default()
+        };
+        let e = evaluate_with_progress(&p, &sys, &ep, &|n| {
+            if n >= 3 {
+                stop.store(true, Ordering::Relaxed);
+            }
+        })
+        .unwrap_err();
+        assert!(matches!(e, Error::Interrupted(_)), "{e:?}");
+        assert!(e.to_string().contains("of 64 rollouts"), "{e}");
+        // An unset flag changes nothing.
+        let unset = AtomicBool::new(false);
+        let short = EvalParams {
+            starts: 9,
+            steps: 30,
+            seed: 5,
+            ..Default::default()
+        };
+        let with = EvalParams {
+            stop: Some(&unset),
+            ..short.clone()
+        };
+        let (x, y) = (
+            evaluate(&p, &sys, &short).unwrap(),
+            evaluate(&p, &sys, &with).unwrap(),
+        );
+        assert_eq!(x.mean_return.to_bits(), y.mean_return.to_bits());
     }
 }

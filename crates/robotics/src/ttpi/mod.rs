@@ -16,11 +16,13 @@
 //!   name with [`system_by_name`].
 //! - [`params`]: [`TtpiParams`], validated, with the thesis's defaults.
 //! - [`train`](mod@train): Algorithm 7, the crosses' black boxes, checkpoints as
-//!   [`TtpiState`], stop reasons [`TtpiStop`].
+//!   [`TtpiState`], stop reasons [`TtpiStop`], progress reports that can stop a run
+//!   mid-iteration ([`train_with_progress`]).
 //! - [`policy`]: the batched beam search `argmax_a A(s, a)`, [`Policy::act_with`]
 //!   (allocation-free, one state) and [`Policy::act_batch`]; saved policies carry their
 //!   system's name and parameters.
-//! - [`eval`]: rollouts and the evaluation protocol, with seeded disturbances.
+//! - [`eval`]: rollouts and the evaluation protocol, with seeded disturbances and a stop
+//!   flag.
 //! - [`stochastic`]: the stochastic variant (thesis 5.3.2): transition model and reward as
 //!   TTs, the expectation over the next state by exact TT contraction.
 //!
@@ -64,8 +66,8 @@ pub use cartpole::CartPole;
 pub use catchpoint::CatchPoint;
 pub use checkpoint::{load_checkpoint, save_checkpoint, value_path};
 pub use eval::{
-    evaluate, evaluate_with_progress, rollout, rollout_perturbed, EvalParams, EvalReport,
-    Perturbation, Trajectory,
+    evaluate, evaluate_with_progress, rollout, rollout_perturbed, rollout_stoppable, EvalParams,
+    EvalReport, Perturbation, Trajectory,
 };
 pub use hardmove::HardMove;
 pub use params::TtpiParams;

@@ -13,16 +13,28 @@
 //!
 //! # Stopping
 //! After each iteration, in this order: [`TtpiStop::Converged`] when `delta <=
-//! convergence`; [`TtpiStop::Observer`] when the observer breaks; [`TtpiStop::MaxSeconds`]
-//! when the elapsed time (a resumed run counts its earlier time) reaches `max_seconds`;
-//! [`TtpiStop::MaxIterations`] after `max_iterations` iterations. Budgets are results, not
-//! errors: the last complete iteration is returned and can be resumed.
+//! convergence`; [`TtpiStop::Observer`] when the observer breaks (or the progress callback
+//! broke at the quick test, below); [`TtpiStop::MaxSeconds`] when the elapsed time (a
+//! resumed run counts its earlier time) reaches `max_seconds`; [`TtpiStop::MaxIterations`]
+//! after `max_iterations` iterations. Budgets are results, not errors: the last complete
+//! iteration is returned and can be resumed.
+//!
+//! The progress callback of [`train_with_progress`] can also stop a run in the middle of an
+//! iteration (Ctrl-C in a binding, a deadline): a `Break` from it ends the cross in
+//! progress at its next batch of evaluations, and the run returns at once with
+//! [`TtpiStop::Observer`] and the last complete iteration (the interrupted one is
+//! discarded; its records are not in the history). A `Break` where the quick test is
+//! announced skips the test: the iteration is complete, so it is recorded (without a test
+//! result) and passed to the observer (to be checkpointed) before the run ends. A fresh
+//! run stopped in its reward cross has no complete state: that is
+//! [`Error::Interrupted`].
 //!
 //! # Progress
 //! [`train_with_progress`] also reports what each iteration is doing ([`TtpiPhase`]: the
 //! reward cross, each value update, the advantage cross, the quick test) with the
-//! evaluations of the cross in progress, for progress displays on long iterations; it does
-//! not change the run (the same TTs bit for bit as [`train`]).
+//! evaluations of the cross in progress, for progress displays on long iterations. A
+//! callback that always returns `Continue` does not change the run (the same TTs bit for
+//! bit as [`train`]).
 
 pub use super::bellman::{AdvantageFn, BellmanFn, RewardFn};
 use super::eval::{evaluate, EvalParams};
@@ -32,7 +44,9 @@ use super::system::System;
 use crate::error::{Error, Result};
 use std::ops::ControlFlow;
 use std::time::Instant;
-use tensortrain::cross::{CrossEvent, CrossParams, CrossReport, Observer, Pivots, WarmStart};
+use tensortrain::cross::{
+    CrossEvent, CrossParams, CrossReport, Observer, Pivots, StopReason, WarmStart,
+};
 use tensortrain::func::BatchFn;
 use tensortrain::{Axis, Domain, Interp, TtFunction};
 
@@ -88,33 +102,41 @@ pub enum TtpiPhase {
     },
 }
 
-/// Forwards a cross's evaluation counts to a phase callback (never stops the cross).
-struct PhaseObserver<'a> {
+/// The progress callback of [`train_with_progress`]: `(phase, evals)`, `Break` to stop.
+type Progress<'a> = dyn FnMut(TtpiPhase, usize) -> ControlFlow<()> + 'a;
+
+/// Forwards a cross's evaluation counts to a phase callback, and its `Break` to the cross
+/// (which then stops with [`StopReason::Observer`]).
+struct PhaseObserver<'a, 'p> {
     phase: TtpiPhase,
-    progress: &'a mut dyn FnMut(TtpiPhase, usize),
+    progress: &'a mut Progress<'p>,
 }
 
-impl Observer for PhaseObserver<'_> {
+impl Observer for PhaseObserver<'_, '_> {
     fn event(&mut self, ev: &CrossEvent<'_>) -> ControlFlow<()> {
         let evals = match ev {
             CrossEvent::Sweep { evals, .. } | CrossEvent::Batch { evals, .. } => *evals,
         };
-        (self.progress)(self.phase, evals);
-        ControlFlow::Continue(())
+        (self.progress)(self.phase, evals)
     }
 }
 
-/// [`TtFunction::cross`] reporting its evaluations as `phase` (announced with 0 before).
+/// [`TtFunction::cross`] reporting its evaluations as `phase` (announced with 0 before);
+/// `None` when the progress callback stopped it (at the announcement or during the cross).
 fn cross_in_phase(
     f: &dyn BatchFn,
     domain: Domain,
     params: &CrossParams,
     phase: TtpiPhase,
-    progress: &mut dyn FnMut(TtpiPhase, usize),
-) -> tensortrain::Result<(TtFunction, CrossReport)> {
-    progress(phase, 0);
+    progress: &mut Progress<'_>,
+) -> tensortrain::Result<Option<(TtFunction, CrossReport)>> {
+    if progress(phase, 0).is_break() {
+        return Ok(None);
+    }
     let mut obs = PhaseObserver { phase, progress };
-    TtFunction::cross_observed(f, domain, params, Some(&mut obs))
+    let (tt, rep) = TtFunction::cross_observed(f, domain, params, Some(&mut obs))?;
+    // Only this observer can stop the cross so.
+    Ok((rep.stop != StopReason::Observer).then_some((tt, rep)))
 }
 
 /// One iteration's record.
@@ -215,21 +237,26 @@ pub fn train(
     start: Option<TtpiState>,
     observer: &mut dyn FnMut(&IterationRecord, &TtpiState) -> ControlFlow<()>,
 ) -> Result<TtpiReport> {
-    train_with_progress(sys, params, grid, start, observer, &mut |_, _| {})
+    train_with_progress(sys, params, grid, start, observer, &mut |_, _| {
+        ControlFlow::Continue(())
+    })
 }
 
 /// [`train`], also calling `progress(phase, evals)` as each phase of an iteration starts
-/// (`evals` 0) and as its cross evaluates (see the module docs); the run is the same.
+/// (`evals` 0) and as its cross evaluates (see the module docs). While it returns
+/// `Continue` the run is the same; a `Break` stops the run at once with
+/// [`TtpiStop::Observer`] and the last complete iteration (see the module docs' "Stopping").
 ///
 /// # Errors
-/// As [`train`].
+/// As [`train`]; [`Error::Interrupted`] when `progress` stops the reward cross of a fresh
+/// run (`start` `None`), before any state is complete.
 pub fn train_with_progress(
     sys: &dyn System,
     params: &TtpiParams,
     grid: Option<(usize, usize)>,
     start: Option<TtpiState>,
     observer: &mut dyn FnMut(&IterationRecord, &TtpiState) -> ControlFlow<()>,
-    progress: &mut dyn FnMut(TtpiPhase, usize),
+    progress: &mut dyn FnMut(TtpiPhase, usize) -> ControlFlow<()>,
 ) -> Result<TtpiReport> {
     params.validate()?;
     let clock = Instant::now();
@@ -263,7 +290,14 @@ pub fn train_with_progress(
                 params.advantage_kick,
                 params.seed,
             );
-            let (a, _) = cross_in_phase(&f, jdom.clone(), &cp, TtpiPhase::Reward, progress)?;
+            let Some((a, _)) = cross_in_phase(&f, jdom.clone(), &cp, TtpiPhase::Reward, progress)?
+            else {
+                return Err(Error::Interrupted(
+                    "the progress callback stopped the reward cross of a fresh TTPI run; no \
+                     iteration is complete, so there is no state to return"
+                        .into(),
+                ));
+            };
             let a = round(a, params.advantage_round, params.advantage_max_rank)?;
             TtpiState {
                 iteration: 0,
@@ -279,6 +313,14 @@ pub fn train_with_progress(
     let mut history = Vec::new();
     let mut v_pivots = state.value_pivots.clone();
     let mut a_pivots = state.advantage_pivots.clone();
+    // The last complete state, after the progress callback stopped a cross of the next.
+    let interrupted = |state: TtpiState, history: Vec<IterationRecord>| {
+        Ok(TtpiReport {
+            stop: TtpiStop::Observer,
+            state,
+            history,
+        })
+    };
     let stop = loop {
         if state.iteration >= params.max_iterations {
             break TtpiStop::MaxIterations;
@@ -314,7 +356,10 @@ pub fn train_with_progress(
                 update: j + 1,
                 updates: params.value_sweeps,
             };
-            let (v, rep) = cross_in_phase(&f, sdom.clone(), &cp, phase, &mut *progress)?;
+            let Some((v, rep)) = cross_in_phase(&f, sdom.clone(), &cp, phase, &mut *progress)?
+            else {
+                return interrupted(state, history);
+            };
             value_evals += rep.evals;
             v_pivots = Some(rep.pivots);
             value = Some(v.with_interp(Interp::Cubic));
@@ -341,7 +386,9 @@ pub fn train_with_progress(
             None => WarmStart::Tt(state.advantage.tt().clone()),
         });
         let phase = TtpiPhase::Advantage { iteration: k };
-        let (a, rep) = cross_in_phase(&f, jdom.clone(), &cp, phase, &mut *progress)?;
+        let Some((a, rep)) = cross_in_phase(&f, jdom.clone(), &cp, phase, &mut *progress)? else {
+            return interrupted(state, history);
+        };
         let advantage_evals = rep.evals;
         a_pivots = Some(rep.pivots);
         let a = round(a, params.advantage_round, params.advantage_max_rank)?;
@@ -366,8 +413,11 @@ pub fn train_with_progress(
             value_pivots: v_pivots.clone(),
             advantage_pivots: a_pivots.clone(),
         };
-        let test_success = if params.test_starts > 0 {
-            progress(TtpiPhase::Test { iteration: k }, 0);
+        // A Break at the test's announcement skips it; the iteration is complete, so it is
+        // recorded and observed before the run stops.
+        let test_break =
+            params.test_starts > 0 && progress(TtpiPhase::Test { iteration: k }, 0).is_break();
+        let test_success = if params.test_starts > 0 && !test_break {
             let p = Policy::new(state.advantage.clone(), ds, params.beam)?;
             let ep = EvalParams {
                 starts: params.test_starts,
@@ -395,7 +445,7 @@ pub fn train_with_progress(
         if delta <= params.convergence {
             break TtpiStop::Converged;
         }
-        if flow.is_break() {
+        if flow.is_break() || test_break {
             break TtpiStop::Observer;
         }
         if base_seconds + clock.elapsed().as_secs_f64() >= params.max_seconds {
@@ -492,7 +542,10 @@ mod tests {
             None,
             None,
             &mut |_, _| ControlFlow::Continue(()),
-            &mut |ph, n| phases.push((ph, n)),
+            &mut |ph, n| {
+                phases.push((ph, n));
+                ControlFlow::Continue(())
+            },
         )
         .unwrap();
         assert_eq!(plain.state.advantage.tt(), observed.state.advantage.tt());
@@ -526,6 +579,109 @@ mod tests {
         assert!(phases
             .iter()
             .any(|&(p, n)| matches!(p, TtpiPhase::Advantage { .. }) && n > 0));
+    }
+
+    /// A run whose progress callback breaks at the first event matching `at`.
+    fn stopped_at(
+        params: &TtpiParams,
+        at: impl Fn(TtpiPhase, usize) -> bool,
+    ) -> (Result<TtpiReport>, Vec<usize>) {
+        let mut observed = Vec::new();
+        let r = train_with_progress(
+            &Pendulum::new(),
+            params,
+            Some((16, 7)),
+            None,
+            &mut |rec, _| {
+                observed.push(rec.iteration);
+                ControlFlow::Continue(())
+            },
+            &mut |ph, n| {
+                if at(ph, n) {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            },
+        );
+        (r, observed)
+    }
+
+    #[test]
+    fn a_break_from_progress_returns_the_last_complete_iteration() {
+        let params = TtpiParams::for_system("pendulum")
+            .max_iterations(3)
+            .value_sweeps(2)
+            .test_starts(0);
+        let one = train(
+            &Pendulum::new(),
+            &params.clone().max_iterations(1),
+            Some((16, 7)),
+            None,
+            &mut |_, _| ControlFlow::Continue(()),
+        )
+        .unwrap();
+        // In the middle of iteration 2's advantage cross: iteration 2 is discarded.
+        let (r, observed) = stopped_at(&params, |ph, n| {
+            ph == TtpiPhase::Advantage { iteration: 2 } && n > 0
+        });
+        let r = r.unwrap();
+        assert_eq!(r.stop, TtpiStop::Observer);
+        assert_eq!((r.state.iteration, observed), (1, vec![1]));
+        assert_eq!(r.history.len(), 1);
+        assert_eq!(r.state.advantage.tt(), one.state.advantage.tt());
+        assert_eq!(
+            r.state.value.as_ref().unwrap().tt(),
+            one.state.value.as_ref().unwrap().tt()
+        );
+        assert_eq!(r.state.seconds, r.history[0].total_seconds);
+        // At the announcement of a value update.
+        let (r, _) = stopped_at(&params, |ph, _| {
+            matches!(
+                ph,
+                TtpiPhase::Value {
+                    iteration: 2,
+                    update: 2,
+                    ..
+                }
+            )
+        });
+        let r = r.unwrap();
+        assert_eq!((r.stop, r.state.iteration), (TtpiStop::Observer, 1));
+        assert_eq!(r.state.advantage.tt(), one.state.advantage.tt());
+        // In the first iteration of a fresh run: the reward model, iteration 0.
+        let (r, observed) = stopped_at(&params, |ph, n| {
+            matches!(ph, TtpiPhase::Value { iteration: 1, .. }) && n > 0
+        });
+        let r = r.unwrap();
+        assert_eq!((r.stop, r.state.iteration), (TtpiStop::Observer, 0));
+        assert!(r.history.is_empty() && observed.is_empty() && r.state.value.is_none());
+        // In the reward cross there is no complete state.
+        let (r, observed) = stopped_at(&params, |ph, n| ph == TtpiPhase::Reward && n > 0);
+        let e = r.unwrap_err();
+        assert!(matches!(e, Error::Interrupted(_)), "{e:?}");
+        assert!(e.to_string().contains("reward cross"), "{e}");
+        assert!(observed.is_empty());
+    }
+
+    #[test]
+    fn a_break_at_the_quick_test_skips_it_and_keeps_the_iteration() {
+        let params = TtpiParams::for_system("pendulum")
+            .max_iterations(3)
+            .value_sweeps(1)
+            .test_starts(2)
+            .test_steps(Some(20));
+        let (r, observed) = stopped_at(&params, |ph, _| ph == TtpiPhase::Test { iteration: 1 });
+        let r = r.unwrap();
+        assert_eq!((r.stop, r.state.iteration), (TtpiStop::Observer, 1));
+        assert_eq!(observed, vec![1]);
+        assert_eq!(r.history.len(), 1);
+        assert_eq!(r.history[0].test_success, None);
+        let one = stopped_at(&params.clone().max_iterations(1), |_, _| false)
+            .0
+            .unwrap();
+        assert!(one.history[0].test_success.is_some());
+        assert_eq!(r.state.advantage.tt(), one.state.advantage.tt());
     }
 
     #[derive(Debug)]

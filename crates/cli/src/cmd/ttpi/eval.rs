@@ -98,6 +98,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             action_noise: a.action_noise,
             kick: a.kick,
         },
+        stop: None,
     };
     let bar = progress::bar(
         ep.starts,

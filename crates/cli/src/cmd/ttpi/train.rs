@@ -305,6 +305,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
             TtpiPhase::Advantage { .. } => format!("advantage, {evals} evaluations"),
             TtpiPhase::Test { .. } => "quick rollout test".to_string(),
         });
+        ControlFlow::Continue(())
     };
     let result = train_with_progress(
         sys.as_ref(),
