@@ -28,6 +28,7 @@ mod convert;
 mod cross;
 mod domain;
 mod ergodic;
+mod robot;
 mod tt;
 mod ttgo;
 mod ttpi;
@@ -122,6 +123,9 @@ fn _tensortrain(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let ttpi = PyModule::new(m.py(), "tensortrain.ttpi")?;
     ttpi::register(&ttpi)?;
     m.add("ttpi", ttpi)?;
+    let robot = PyModule::new(m.py(), "tensortrain.robot")?;
+    robot::register(&robot)?;
+    m.add("robot", robot)?;
     m.add_function(wrap_pyfunction!(max_memory, m)?)?;
     m.add_function(wrap_pyfunction!(set_max_memory, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

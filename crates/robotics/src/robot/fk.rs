@@ -206,6 +206,34 @@ impl Kinematics {
         )
     }
 
+    /// The geometric Jacobian of the tip at `q`, `6 x dof` row-major into `out` (rows 0-2:
+    /// the tip's linear velocity, rows 3-5: its angular velocity, in the root frame, per unit
+    /// joint velocity); `frames` is a workspace ([`Kinematics::frames_into`]'s output).
+    ///
+    /// # Panics
+    /// If `q.len() != dof` or `out.len() != 6 * dof`.
+    pub fn tip_jacobian_into(&self, q: &[f64], frames: &mut Vec<Iso<f64>>, out: &mut [f64]) {
+        let n = self.dof();
+        assert!(
+            q.len() == n && out.len() == 6 * n,
+            "tip_jacobian_into: wrong lengths"
+        );
+        self.frames_into(q, frames);
+        let tip = frames[n].compose(&self.tip_offset).p;
+        for k in 0..n {
+            let (z, o) = self.joint_axis(frames, k);
+            let (lin, ang) = if self.prismatic[k] {
+                (z, [0.0; 3])
+            } else {
+                (cross(&z, &[tip[0] - o[0], tip[1] - o[1], tip[2] - o[2]]), z)
+            };
+            for i in 0..3 {
+                out[i * n + k] = lin[i];
+                out[(i + 3) * n + k] = ang[i];
+            }
+        }
+    }
+
     /// Add to `grad` the gradient of a cost of a point carried by frame `frame` at world
     /// position `c`, given that cost's gradient `g` with respect to `c`.
     pub fn add_point_gradient(

@@ -604,3 +604,47 @@ fn solution_seeds_are_low_cost_grid_points() {
     let mut ws = FkWorkspace::default();
     super::seeds::assert_low_cost(&dom, &seeds, 400, 9, |x| p.eval(x, &mut ws, None).cost);
 }
+
+/// The tip's geometric Jacobian against central differences of the tip pose: the linear
+/// rows against the position, the angular rows against `(R(q + h e_k) - R(q - h e_k)) R^T /
+/// 2h`, whose skew part is `[omega_k]x`.
+#[test]
+fn tip_jacobian_matches_central_differences() {
+    for name in ["panda", "ur10", "planar3"] {
+        let robot = Robot::builtin(name, None).unwrap();
+        let kin = Kinematics::new(&robot);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut frames = Vec::new();
+        for _ in 0..10 {
+            let q = random_q(&robot, &mut rng);
+            let n = q.len();
+            let mut jac = vec![0.0; 6 * n];
+            kin.tip_jacobian_into(&q, &mut frames, &mut jac);
+            let r0 = kin.tip(&q).r;
+            let h = 1e-6;
+            for k in 0..n {
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[k] += h;
+                qm[k] -= h;
+                let (tp, tm) = (kin.tip(&qp), kin.tip(&qm));
+                for i in 0..3 {
+                    let fd = (tp.p[i] - tm.p[i]) / (2.0 * h);
+                    assert!((jac[i * n + k] - fd).abs() < 1e-8, "{name} lin {i},{k}");
+                }
+                // W = dR R^T, skew: omega = (W[2][1], W[0][2], W[1][0]).
+                let w = |a: usize, b: usize| {
+                    (0..3)
+                        .map(|c| (tp.r[a][c] - tm.r[a][c]) / (2.0 * h) * r0[b][c])
+                        .sum::<f64>()
+                };
+                let omega = [w(2, 1), w(0, 2), w(1, 0)];
+                for i in 0..3 {
+                    assert!(
+                        (jac[(i + 3) * n + k] - omega[i]).abs() < 1e-8,
+                        "{name} ang {i},{k}"
+                    );
+                }
+            }
+        }
+    }
+}
