@@ -346,3 +346,25 @@ def test_train_plan_bad_input():
     for kw, msg in cases:
         with pytest.raises(ValueError, match=msg):
             tt.robot.train_plan("planar2", **kw)
+
+
+def test_ik_evaluate_is_table_4_1s_protocol(ik):
+    _, model = ik
+    e = model.evaluate(cases=4, alphas=[0.9], samples=[1, 10])
+    assert {"rows", "cases", "threshold", "density", "seconds"} <= e.keys()
+    assert (e["cases"], e["threshold"], e["density"]) == (4, 0.02, "squared")
+    rows = e["rows"]
+    assert [(r["method"], r["alpha"], r["samples"]) for r in rows] == [
+        ("uniform", None, 1), ("ttgo", 0.9, 1), ("uniform", None, 10), ("ttgo", 0.9, 10),
+    ]
+    for r in rows:
+        assert 0 <= r["success"] <= 1 and r["c_f"] <= r["c_i"] and r["ms_per_query"] > 0
+        assert r["authors_success"] is None  # the authors' union scoring: 3-D robots only
+    # Every draw is seeded: the same call gives the same numbers.
+    again = model.evaluate(cases=4, alphas=[0.9], samples=[1, 10])
+    strip = lambda rs: [{k: v for k, v in r.items() if k != "ms_per_query"} for r in rs]
+    assert strip(again["rows"]) == strip(rows)
+    with pytest.raises(ValueError, match="refine_best"):
+        model.evaluate(cases=2, refine_best=0)
+    with pytest.raises(ValueError, match="density"):
+        model.evaluate(cases=2, density="cubed")

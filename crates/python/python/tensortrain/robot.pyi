@@ -61,6 +61,16 @@ class IkModel:
         explore_samples: int = 100,
         extrapolate: bool = False,
     ) -> Dict[str, Any]: ...
+    def evaluate(
+        self,
+        cases: int = 100,
+        alphas: Sequence[float] = (0.9, 0.75, 0.5, 0.0),
+        samples: Sequence[int] = (1, 10, 100, 1000),
+        refine_best: int = 1,
+        threshold: Optional[float] = None,
+        seed: int = 0,
+        density: str = "squared",
+    ) -> Dict[str, Any]: ...
     @property
     def robot(self) -> Robot: ...
     @property
