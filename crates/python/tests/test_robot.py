@@ -368,3 +368,15 @@ def test_ik_evaluate_is_table_4_1s_protocol(ik):
         model.evaluate(cases=2, refine_best=0)
     with pytest.raises(ValueError, match="density"):
         model.evaluate(cases=2, density="cubed")
+
+
+def test_plan_evaluate_is_the_tables_protocol(plan):
+    _, model = plan
+    e = model.evaluate(cases=2, alphas=[0.9], samples=[1, 10], refine_iters=50)
+    assert (e["cases"], e["threshold"]) == (2, 0.25)
+    assert [(r["method"], r["samples"]) for r in e["rows"]] == [
+        ("uniform", 1), ("ttgo", 1), ("uniform", 10), ("ttgo", 10),
+    ]
+    assert all(r["authors_success"] is None and r["c_f"] <= r["c_i"] for r in e["rows"])
+    with pytest.raises(ValueError, match="refine_iters"):
+        model.evaluate(cases=2, refine_iters=0)

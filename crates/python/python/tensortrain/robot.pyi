@@ -105,6 +105,17 @@ class PlanModel:
         explore_samples: int = 100,
         refine_iters: int = 1000,
     ) -> Dict[str, Any]: ...
+    def evaluate(
+        self,
+        cases: int = 20,
+        alphas: Sequence[float] = (0.9, 0.75, 0.5, 0.0),
+        samples: Sequence[int] = (1, 10, 100),
+        refine_best: int = 1,
+        refine_iters: int = 1000,
+        threshold: float = 0.25,
+        seed: int = 0,
+        density: str = "squared",
+    ) -> Dict[str, Any]: ...
     @property
     def robot(self) -> Robot: ...
     @property

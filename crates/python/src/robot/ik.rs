@@ -274,85 +274,29 @@ impl PyIkModel {
         seed: u64,
         density: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use robotics::ttgo_bench::{self, BenchParams, BenchProblem, AUTHORS_THRESHOLD};
         let m = &self.model;
         let planar = m.problem.robot.planar;
         let threshold = threshold.unwrap_or(if planar { 0.02 } else { 0.25 });
-        let params = BenchParams {
+        let params = super::eval::params(
             cases,
             alphas,
             samples,
             refine_best,
-            threshold: Some(threshold),
+            threshold,
             seed,
-            local: robotics::robot::pipeline::ik_local_params(),
-            density: density_kind(density)?,
-        };
-        params.validate().map_err(robot_err)?;
-        let start = Instant::now();
-        let report = py
-            .allow_threads(|| {
-                let targets = robotics::robot::pipeline::test_targets(
-                    &m.problem,
-                    &m.spec.task_box,
-                    cases,
-                    seed,
-                    1000 * cases,
-                )?;
-                let exact = |x: &[f64]| {
-                    let mut out = [0.0];
-                    match tensortrain::func::BatchFn::eval_points(&m.problem, x, &mut out) {
-                        Ok(()) => out[0],
-                        Err(_) => f64::INFINITY,
-                    }
-                };
-                ttgo_bench::run(
-                    &BenchProblem {
-                        label: "ik",
-                        model: &m.model,
-                        cost: &m.problem,
-                        exact: Some(&exact),
-                        maximized: false,
-                        tasks: Some(&targets),
-                    },
-                    &params,
-                )
-            })
-            .map_err(robot_err)?;
-        let rows = PyList::empty(py);
-        for (i, r) in report.rows.iter().enumerate() {
-            let d = PyDict::new(py);
-            d.set_item("method", r.method.name())?;
-            d.set_item("alpha", r.alpha)?;
-            d.set_item("samples", r.samples)?;
-            d.set_item("success", r.best_success_rate)?;
-            d.set_item("refined_success", r.success_rate)?;
-            d.set_item("c_i", r.mean_initial_cost)?;
-            d.set_item("c_f", r.mean_final_cost)?;
-            d.set_item("ms_per_query", 1e3 * r.mean_query_seconds)?;
-            let authors = if planar {
-                None
-            } else {
-                report.union_success(i, AUTHORS_THRESHOLD)
-            };
-            match authors {
-                Some((tt, uniform)) => {
-                    let a = PyDict::new(py);
-                    a.set_item("ttgo", tt)?;
-                    a.set_item("uniform", uniform)?;
-                    d.set_item("authors_success", a)?;
-                }
-                None => d.set_item("authors_success", py.None())?,
-            }
-            rows.append(d)?;
-        }
-        let out = PyDict::new(py);
-        out.set_item("rows", rows)?;
-        out.set_item("cases", report.cases)?;
-        out.set_item("threshold", threshold)?;
-        out.set_item("density", density)?;
-        out.set_item("seconds", start.elapsed().as_secs_f64())?;
-        Ok(out)
+            robotics::robot::pipeline::ik_local_params(),
+            density,
+        )?;
+        super::eval::run(py, &m.model, &m.problem, planar, &params, density, || {
+            robotics::robot::pipeline::test_targets(
+                &m.problem,
+                &m.spec.task_box,
+                cases,
+                seed,
+                cases.saturating_mul(1000),
+            )
+            .map(Some)
+        })
     }
 
     /// The robot (with the tip and joint limits the model was trained with).

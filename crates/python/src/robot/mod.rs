@@ -43,6 +43,7 @@
 //! [`model`] (`Robot`, `scene`), [`ik`] (`IkModel`, `train_ik`, `load_ik`), [`plan`]
 //! (`PlanModel`, `train_plan`, `load_plan`); here: errors and the arguments they share.
 
+mod eval;
 mod ik;
 mod model;
 mod plan;

@@ -179,6 +179,52 @@ pub fn load_plan(py: Python<'_>, path: PathBuf) -> PyResult<PyPlanModel> {
 
 #[pymethods]
 impl PyPlanModel {
+    /// Tables 4.2-4.3's protocol, as `tt plan eval --json` (`IkModel.evaluate`'s dict):
+    /// `cases` test cases (reachable targets; pick-and-place: a pick and a place target;
+    /// fixed ends: seeds), the best `refine_best` of `N` TTGO or uniform candidates refined
+    /// for at most `refine_iters` iterations, success: exact cost <= `threshold`.
+    #[pyo3(signature = (cases=20, alphas=vec![0.9, 0.75, 0.5, 0.0], samples=vec![1, 10, 100], refine_best=1, refine_iters=PLAN_REFINE_ITERS, threshold=0.25, seed=0, density="squared"))]
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        cases: usize,
+        alphas: Vec<f64>,
+        samples: Vec<usize>,
+        refine_best: usize,
+        refine_iters: usize,
+        threshold: f64,
+        seed: u64,
+        density: &str,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        if refine_iters == 0 {
+            return Err(PyValueError::new_err("refine_iters must be at least 1"));
+        }
+        let mut local = plan_local_params();
+        local.max_iters = refine_iters;
+        local.max_evals = refine_iters.saturating_mul(10);
+        let params = super::eval::params(
+            cases,
+            alphas,
+            samples,
+            refine_best,
+            threshold,
+            seed,
+            local,
+            density,
+        )?;
+        let m = &self.model;
+        super::eval::run(
+            py,
+            &m.model,
+            &m.problem,
+            m.problem.ik.robot.planar,
+            &params,
+            density,
+            || m.test_targets(cases, seed),
+        )
+    }
+
     /// Plans for `target` (reach: `[x, y(, z)]`; pick-place: the pick then the place target,
     /// one list; fixed: `None`), as `tt plan query --json`: a dict with `plans`, a list of
     /// dicts `{trajectory (T, dof), configurations (m, dof) (the decided ones: the end, or

@@ -291,4 +291,39 @@ impl PlanModel {
         plans.sort_by(|a, b| a.parts.cost.total_cmp(&b.parts.cost));
         Ok((plans, r))
     }
+
+    /// Test targets of Tables 4.2-4.3's protocol, `cases` of them, seeded
+    /// ([`super::pipeline::test_targets`] in the task box; for pick-and-place a pick target
+    /// and a place target, each drawn so in its box, joined); `None` for fixed ends (no task
+    /// axes: the cases differ by their seeds only).
+    ///
+    /// # Errors
+    /// [`Error::Robot`] when fewer than `cases` targets were found in `1000 cases` draws.
+    pub fn test_targets(&self, cases: usize, seed: u64) -> Result<Option<Vec<Vec<f64>>>> {
+        if self.problem.task_dims() == 0 {
+            return Ok(None);
+        }
+        let ik = &self.problem.ik;
+        let tries = cases.saturating_mul(1000);
+        let pick = super::pipeline::test_targets(ik, &self.spec.ik.task_box, cases, seed, tries)?;
+        if self.spec.task != "pick-place" {
+            return Ok(Some(pick));
+        }
+        let place = super::pipeline::test_targets(
+            ik,
+            &self.spec.place_box,
+            cases,
+            seed ^ 0x9e37_79b9_7f4a_7c15,
+            tries,
+        )?;
+        Ok(Some(
+            pick.into_iter()
+                .zip(place)
+                .map(|(mut p, q)| {
+                    p.extend(q);
+                    p
+                })
+                .collect(),
+        ))
+    }
 }

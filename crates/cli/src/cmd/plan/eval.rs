@@ -8,8 +8,6 @@ use crate::common::output::outln;
 use crate::common::robot_task::{exact_cost, DensityArg};
 use anyhow::Result;
 use clap::Args;
-use robotics::robot::pipeline::test_targets;
-use robotics::robot::plan::PlanModel;
 use robotics::ttgo_bench::{self, BenchParams, BenchProblem};
 use serde_json::json;
 use std::path::PathBuf;
@@ -71,11 +69,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         density: a.density.kind(),
     };
     params.validate().map_err(|e| rob_err_as(e, FLAGS))?;
-    let targets = if m.problem.task_dims() > 0 {
-        Some(plan_targets(&m, a.cases, a.seed)?)
-    } else {
-        None
-    };
+    let targets = m.test_targets(a.cases, a.seed).map_err(rob_err)?;
     let label = format!(
         "plan {} {}, TTGO samples of {}",
         m.spec.task,
@@ -128,30 +122,4 @@ pub fn run(a: EvalArgs) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// Test targets of a plan model: reachable targets of the task box (reaching), or a pick
-/// target and a place target, each reachable in its box, joined (pick-and-place).
-fn plan_targets(m: &PlanModel, cases: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
-    let ik = &m.problem.ik;
-    let pick = test_targets(ik, &m.spec.ik.task_box, cases, seed, 1000 * cases).map_err(rob_err)?;
-    if m.spec.task != "pick-place" {
-        return Ok(pick);
-    }
-    let place = test_targets(
-        ik,
-        &m.spec.place_box,
-        cases,
-        seed ^ 0x9e37_79b9_7f4a_7c15,
-        1000 * cases,
-    )
-    .map_err(rob_err)?;
-    Ok(pick
-        .into_iter()
-        .zip(place)
-        .map(|(mut p, q)| {
-            p.extend(q);
-            p
-        })
-        .collect())
 }
