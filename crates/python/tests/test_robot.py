@@ -380,3 +380,14 @@ def test_plan_evaluate_is_the_tables_protocol(plan):
     assert all(r["authors_success"] is None and r["c_f"] <= r["c_i"] for r in e["rows"])
     with pytest.raises(ValueError, match="refine_iters"):
         model.evaluate(cases=2, refine_iters=0)
+
+
+def test_fk_flags_configurations_outside_the_limits():
+    arm = tt.robot.Robot("planar3")
+    inside = arm.fk([0.0, 0.0, 0.0])
+    assert inside["within_limits"] and inside["outside_limits"] == [] and inside["tip"] == arm.tip
+    out = arm.fk([0.0, 3.0, 0.0])  # planar3's limits are +-pi/1.1 = +-2.856
+    assert not out["within_limits"] and len(out["outside_limits"]) == 1
+    assert "outside" in out["outside_limits"][0]
+    batch = arm.fk(np.array([[0.0, 0.0, 0.0], [0.0, 3.0, 0.0]]))
+    assert batch["within_limits"].tolist() == [True, False]

@@ -224,7 +224,10 @@ impl PyRobot {
     /// The tip pose at `q`: for one configuration `(dof,)` a dict with `position` `(3,)`,
     /// `quaternion` `(4,)` `[w, x, y, z]` and `rotation` `(3, 3)` (`tt robot fk --json`);
     /// for a batch `(n, dof)` the same keys with arrays `(n, 3)`, `(n, 4)`, `(n, 3, 3)`.
-    /// Configurations outside the joint limits are evaluated as given.
+    /// Configurations outside the joint limits are evaluated as given and flagged:
+    /// `within_limits` (a bool, or an `(n,)` bool array), and for one configuration
+    /// `outside_limits` (the CLI's strings, `"joint = value outside [lo, hi]"`); `tip` names
+    /// the tip link.
     fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         let (data, rows, single) = self.configs(q)?;
         let n = self.robot.dof().max(1);
@@ -240,15 +243,35 @@ impl PyRobot {
             }
             (p, quat, rot)
         });
+        // Out-of-limit configurations are evaluated as given (as `tt robot fk`), and said so.
+        let joints = &self.robot.joints;
+        let outside = |row: &[f64]| -> Vec<String> {
+            row.iter()
+                .zip(joints)
+                .filter(|(v, j)| !(j.lower..=j.upper).contains(*v))
+                .map(|(v, j)| format!("{} = {v:?} outside [{}, {}]", j.name, j.lower, j.upper))
+                .collect()
+        };
         let d = PyDict::new(py);
         if single {
             d.set_item("position", convert::values(py, p))?;
             d.set_item("quaternion", convert::values(py, quat))?;
             d.set_item("rotation", convert::values(py, rot).reshape([3, 3])?)?;
+            let out = outside(&data[..self.robot.dof()]);
+            d.set_item("within_limits", out.is_empty())?;
+            d.set_item("outside_limits", out)?;
+            d.set_item("tip", &self.robot.tip)?;
         } else {
             d.set_item("position", convert::batch(py, p, 3)?)?;
             d.set_item("quaternion", convert::batch(py, quat, 4)?)?;
             d.set_item("rotation", convert::values(py, rot).reshape([rows, 3, 3])?)?;
+            let within: Vec<bool> = data
+                .chunks(n)
+                .take(rows)
+                .map(|row| outside(row).is_empty())
+                .collect();
+            d.set_item("within_limits", numpy::PyArray1::from_vec(py, within))?;
+            d.set_item("tip", &self.robot.tip)?;
         }
         Ok(d)
     }
