@@ -75,6 +75,23 @@ model = tt.ttgo.build("(x1 - x0)^2 + (x2 - 0.25)^2", tt.Domain.uniform(3, 0.0, 1
 sol = model.query([0.6])
 print("best decision for task 0.6:", sol["x"][0], "cost", sol["cost"][0])
 
+# %% [markdown]
+# ## Robot IK: a planar arm among obstacles, trained once, queried for a target
+
+# %%
+arm = tt.robot.Robot("planar3")
+ik = tt.robot.train_ik(arm, [(-1.4, 1.4), (-1.4, 1.4)], scene="planar-obstacles", grid=(20, 30))
+best = ik.query([0.8, 0.3], alpha=0.9, samples=50)["solutions"][0]
+print("q", best["q"].round(3), "tip", arm.fk(best["q"])["position"][:2].round(6), "clearance", round(best["clearance"], 3))
+
+# %% [markdown]
+# ## TTPI: a pendulum swing-up policy, then one rollout from hanging down
+
+# %%
+report, policy = tt.ttpi.train("pendulum", iterations=12, test_starts=0)
+roll = tt.ttpi.rollout(policy, [0.1, 0.0], steps=1000)
+print(report["iterations"], "iterations in", round(report["seconds"], 1), "s; upright at the end:", roll["success"])
+
 # %%
 import os
 
