@@ -295,11 +295,16 @@ def sigint_after(seconds):
     threading.Timer(seconds, os.kill, (os.getpid(), signal.SIGINT)).start()
 
 
-needs_sigint = pytest.mark.skipif(
-    not hasattr(signal, "SIGINT")
-    or signal.getsignal(signal.SIGINT) is not signal.default_int_handler,
-    reason="Ctrl-C is not delivered as KeyboardInterrupt here",
-)
+@pytest.fixture
+def python_sigint():
+    """Python's own Ctrl-C handler for the test, whatever the runner set (a job started in
+    the background with `&` or `nohup` ignores SIGINT, and Python then installs none)."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
+needs_sigint = pytest.mark.usefixtures("python_sigint")
 
 
 @needs_sigint
