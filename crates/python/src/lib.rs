@@ -68,6 +68,36 @@ pub(crate) fn rob_err(e: robotics::Error) -> PyErr {
     }
 }
 
+/// The library's text (errors, build reports) with the CLI's flags said as the Python
+/// keywords: the few that differ in form first, then any `--word-word` as `word_word`.
+pub(crate) fn python_words(msg: &str) -> String {
+    let msg = msg
+        .replace("pass --extrapolate", "pass extrapolate=True")
+        .replace("(--transform exp-neg)", "(transform='exp_neg')")
+        .replace("(--robot PATH.urdf)", "(Robot('PATH.urdf'))")
+        .replace("(--tip LINK)", "(tip='LINK')")
+        .replace("(--joint-limits ", "(joint_limits={")
+        .replace("=LO:HI)", ": (LO, HI)})");
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg.as_str();
+    while let Some(i) = rest.find("--") {
+        out.push_str(&rest[..i]);
+        let tail = &rest[i + 2..];
+        let n = tail
+            .find(|c: char| !(c.is_ascii_lowercase() || c == '-'))
+            .unwrap_or(tail.len());
+        if n > 0 && tail.starts_with(|c: char| c.is_ascii_lowercase()) {
+            out.push_str(&tail[..n].replace('-', "_"));
+        } else {
+            out.push_str("--");
+            out.push_str(&tail[..n]);
+        }
+        rest = &tail[n..];
+    }
+    out.push_str(rest);
+    out
+}
+
 /// `Result` of the library mapped to a Python result.
 pub(crate) trait IntoPy<T> {
     /// Map the error with [`to_py_err`].

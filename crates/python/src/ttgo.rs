@@ -189,7 +189,7 @@ pub fn build(
         model,
         cost,
         maximize,
-        report: report.to_string(),
+        report: crate::python_words(&report.to_string()),
     })
 }
 

@@ -170,6 +170,22 @@ def test_scenes():
     assert shelf[0]["kind"] == "box" and shelf[0]["quaternion"] == [1.0, 0.0, 0.0, 0.0]
     with pytest.raises(ValueError, match="unknown scene"):
         tt.robot.scene("kitchen")
+    with pytest.raises(FileNotFoundError, match="no such file"):
+        tt.robot.scene("missing/kitchen.json")
+
+
+def test_scene_files(tmp_path):
+    f = tmp_path / "one.json"
+    f.write_text('{"shapes": [{"kind": "sphere", "center": [0.5, 0.0, 0.2], "radius": 0.1}]}')
+    assert tt.robot.scene(f) == {"shapes": [{"kind": "sphere", "center": [0.5, 0.0, 0.2],
+                                             "radius": 0.1}]}
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"shapes": [{"kind": "sphere", "center": [0, 0, 0], "radius": -1}]}')
+    with pytest.raises(ValueError, match="radius"):
+        tt.robot.scene(bad)
+    # A directory cannot be read as a file: an OSError, not a ValueError.
+    with pytest.raises(OSError, match="cannot read the scene file"):
+        tt.robot.scene(tmp_path)
 
 
 def test_ik_query_reaches_the_target(ik):
@@ -292,6 +308,10 @@ def test_train_ik_scene_dict_and_progress():
     assert m.scene == scene and m.scene_name == "dict"
     assert events and {e["event"] for e in events} <= {"batch", "sweep"}
     assert m.query([0.3, -0.6])["solutions"][0]["position_error"] < 1e-3
+    # The build's notes name the Python keywords, not the CLI's flags (this small rank
+    # leaves the model short of its tolerance, and the note says what to raise).
+    text = m.report["text"]
+    assert "consider a higher max_rank, or another beta" in text and "--" not in text
     with pytest.raises(ValueError, match="scene dict"):
         tt.robot.train_ik("planar2", [(-1, 1), (-1, 1)], scene={"shapes": [{"kind": "cone"}]})
 

@@ -329,6 +329,52 @@ def test_ctrl_c_stops_training_after_a_checkpoint_and_it_resumes(tmp_path):
 
 
 @needs_sigint
+def test_ctrl_c_in_the_first_iteration_keeps_the_reward_model(tmp_path):
+    out = tmp_path / "c0.ttm"
+
+    def on(e):
+        # Ctrl-C as the first value update starts: iteration 1 never completes.
+        if e["event"] == "phase" and e["phase"] == "value" and e["update"] == 1:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt, match="holds iteration 0"):
+        tt.ttpi.train("pendulum", output=out, grid=GRID, iterations=5, test_starts=0,
+                      progress=on)
+    # The reward model was written, and resuming from it is the straight run.
+    r, p = tt.ttpi.train("pendulum", output=out, grid=GRID, iterations=2, test_starts=0,
+                         resume=True)
+    assert [h["iteration"] for h in r["history"]] == [1, 2]
+    _, straight = tt.ttpi.train("pendulum", grid=GRID, iterations=2, test_starts=0)
+    states = np.array([[0.1, 0.0], [2.5, -1.0], [-3.0, 4.0]])
+    (a, score), (a0, score0) = p.act(states), straight.act(states)
+    assert np.array_equal(a, a0) and np.array_equal(score, score0)
+
+
+def test_keep_best_keeps_the_best_quick_test(tmp_path):
+    out = tmp_path / "k.ttm"
+    r, _ = tt.ttpi.train("pendulum", output=out, grid=GRID, iterations=3, test_starts=4,
+                         keep_best=True)
+    tests = [h["test_success"] for h in r["history"]]
+    best = r["best"]
+    assert best["test_success"] == max(tests)
+    # The latest of equals.
+    assert best["iteration"] == max(h["iteration"] for h in r["history"]
+                                    if h["test_success"] == max(tests))
+    assert best["output"] == str(tmp_path / "k.best.ttm")
+    assert (tmp_path / "k.best.ttm").exists() and (tmp_path / "k.best.value.ttm").exists()
+    kept = tt.ttpi.load(tmp_path / "k.best.ttm")
+    assert kept.system.name == "pendulum"
+    # Without keep_best there is no best, and keep_best needs output and a quick test.
+    r, _ = tt.ttpi.train("pendulum", grid=GRID, iterations=1, test_starts=0)
+    assert r["best"] is None
+    with pytest.raises(ValueError, match="give output"):
+        tt.ttpi.train("pendulum", grid=GRID, iterations=1, keep_best=True)
+    with pytest.raises(ValueError, match="test_starts > 0"):
+        tt.ttpi.train("pendulum", output=out, grid=GRID, iterations=1, test_starts=0,
+                      keep_best=True)
+
+
+@needs_sigint
 def test_ctrl_c_stops_an_evaluation(trained):
     _, _, policy = trained
     sigint_after(0.2)

@@ -149,7 +149,7 @@ pub fn train_ik(
         seconds: start.elapsed().as_secs_f64(),
         evaluations: report.cross_evals + report.seed_evals,
         model_error: report.model_error,
-        text: report.to_string(),
+        text: crate::python_words(&report.to_string()),
     };
     Ok(PyIkModel {
         model,

@@ -81,15 +81,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// library's remedies are said as the Python keywords.
 fn robot_err(e: robotics::Error) -> PyErr {
     match e {
-        robotics::Error::Robot(msg) => PyValueError::new_err(
-            msg.replace("pass --extrapolate", "pass extrapolate=True")
-                .replace("(--place-box)", "(place_box)")
-                .replace("(--goal)", "(goal)")
-                .replace("(--robot PATH.urdf)", "(Robot('PATH.urdf'))")
-                .replace("(--tip LINK)", "(tip='LINK')")
-                .replace("(--joint-limits ", "(joint_limits={")
-                .replace("=LO:HI)", ": (LO, HI)})"),
-        ),
+        robotics::Error::Robot(msg) => PyValueError::new_err(crate::python_words(&msg)),
         e => crate::rob_err(e),
     }
 }
@@ -127,7 +119,7 @@ fn run_released<T: Send>(
 
 /// A `scene` argument: `None` (no obstacles), a built-in name or JSON file, or a dict of the
 /// scene file schema (`{"shapes": [...]}`).
-fn parse_scene(scene: Option<&Bound<'_, PyAny>>) -> PyResult<Scene> {
+pub(crate) fn parse_scene(scene: Option<&Bound<'_, PyAny>>) -> PyResult<Scene> {
     let Some(s) = scene else {
         return Scene::builtin("none").map_err(robot_err);
     };
@@ -140,7 +132,24 @@ fn parse_scene(scene: Option<&Bound<'_, PyAny>>) -> PyResult<Scene> {
         return Scene::from_json_str(&text, "dict").map_err(robot_err);
     }
     if let Ok(p) = s.extract::<std::path::PathBuf>() {
-        return Scene::load(&p.to_string_lossy()).map_err(robot_err);
+        let name = p.to_string_lossy();
+        // A file that exists is read here, so that an unreadable one is an OSError; a
+        // name that is neither a built-in scene nor a file is the library's "unknown scene"
+        // (a ValueError listing the built-in ones), unless it looks like a path.
+        if robotics::robot::geometry::BUILTIN_SCENES.contains(&name.as_ref()) || !p.exists() {
+            if !p.exists() && (name.ends_with(".json") || name.contains(std::path::MAIN_SEPARATOR))
+            {
+                return Err(PyFileNotFoundError::new_err(format!(
+                    "scene: no such file '{name}' (a scene is None, a built-in name: {}, a JSON file or a dict)",
+                    robotics::robot::geometry::BUILTIN_SCENES.join(", ")
+                )));
+            }
+            return Scene::builtin(&name).map_err(robot_err);
+        }
+        let text = std::fs::read_to_string(&p).map_err(|e| {
+            PyOSError::new_err(format!("scene: cannot read the scene file '{name}': {e}"))
+        })?;
+        return Scene::from_json_str(&text, &name).map_err(robot_err);
     }
     Err(PyTypeError::new_err(
         "scene: expected None, a built-in scene name, a JSON file or a dict {'shapes': [...]}",

@@ -352,7 +352,12 @@ pub(crate) fn scene_dict<'py>(py: Python<'py>, s: &Scene) -> PyResult<Bound<'py,
 /// file, as the dict of `tt robot scene --json`: `{"shapes": [{"kind": "box" | "sphere" |
 /// "capsule", ...}]}` (lists of floats, metres, in the robot's root frame).
 #[pyfunction]
-pub fn scene<'py>(py: Python<'py>, name: std::path::PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let s = Scene::load(&name.to_string_lossy()).map_err(robot_err)?;
+pub fn scene<'py>(py: Python<'py>, name: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    if name.is_none() || name.downcast::<PyDict>().is_ok() {
+        return Err(PyTypeError::new_err(
+            "scene: expected a built-in scene name or a JSON file's path",
+        ));
+    }
+    let s = super::parse_scene(Some(name))?;
     scene_dict(py, &s)
 }

@@ -9,7 +9,7 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict};
 use robotics::ttpi::{
-    load_checkpoint, save_checkpoint, system_by_name, train_with_progress, value_path,
+    best_path, load_checkpoint, save_checkpoint, system_by_name, train_with_progress, value_path,
     IterationRecord, Policy, System, TtpiParams, TtpiPhase, TtpiReport, TtpiState,
 };
 use std::ops::ControlFlow;
@@ -288,8 +288,8 @@ impl RunState<'_> {
 /// defaults (`TtpiParams::for_system`). Returns `(report, policy)`: the report is a dict with
 /// `system`, `output`, `value_output`, `iterations` (completed, a resumed run's included),
 /// `seconds`, `stop` (`'converged'`, `'max_iterations'`, `'max_seconds'` or `'observer'`),
-/// `value_ranks`, `advantage_ranks`, `history` (a dict per iteration of this run) and
-/// `params` (the parameters used).
+/// `value_ranks`, `advantage_ranks`, `history` (a dict per iteration of this run), `best`
+/// (see `keep_best`; None without it) and `params` (the parameters used).
 ///
 /// `output`: a `.ttm` path; the checkpoint (the policy, and the value in `P.value.ttm`) is
 /// written after every iteration, and `resume=True` continues from it (same system and grid).
@@ -301,9 +301,17 @@ impl RunState<'_> {
 /// (`event` = `'phase'`, with `phase`, `iteration`, `update`, `updates`, `evals`; or
 /// `'iteration'`, with the history record, after its checkpoint); returning `False` from an
 /// iteration event stops the run (`stop = 'observer'`). Ctrl-C raises `KeyboardInterrupt`
-/// once the checkpoint holds the last complete iteration.
+/// once the checkpoint holds the last complete iteration (iteration 0, the reward model,
+/// when the first iteration was interrupted).
+///
+/// `keep_best=True` also keeps the policy of the iteration with the best quick-test success
+/// (the latest of equals) in `P.best.ttm` beside `output` (its value in `P.best.value.ttm`),
+/// as `tt ttpi train --keep-best`: policy iteration on a grid can degrade once the value
+/// reaches its rank cap, and the checkpoint is always the last iteration. It needs `output`
+/// and `test_starts > 0`; after a resume it ranks the resumed iterations only. The report's
+/// `best` is then `{iteration, test_success, output}` (None until an iteration was kept).
 #[pyfunction]
-#[pyo3(signature = (system, output=None, iterations=None, seconds=None, seed=0, resume=false, grid=None, test_starts=None, progress=None, **overrides))]
+#[pyo3(signature = (system, output=None, iterations=None, seconds=None, seed=0, resume=false, grid=None, test_starts=None, progress=None, keep_best=false, **overrides))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn train<'py>(
     py: Python<'py>,
@@ -316,6 +324,7 @@ pub(super) fn train<'py>(
     grid: Option<(usize, usize)>,
     test_starts: Option<usize>,
     progress: Option<Py<PyAny>>,
+    keep_best: bool,
     overrides: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(Bound<'py, PyDict>, PyPolicy)> {
     let sys = system_arg(system)?;
@@ -334,6 +343,22 @@ pub(super) fn train<'py>(
     if let Some(out) = &output {
         check_ttm(out, "train: output")?;
     }
+    let best_out = match (keep_best, &output) {
+        (false, _) => None,
+        (true, None) => {
+            return Err(PyValueError::new_err(
+                "train: keep_best=True writes P.best.ttm beside the checkpoint: give output",
+            ))
+        }
+        (true, Some(_)) if p.test_starts == 0 => {
+            return Err(PyValueError::new_err(
+                "train: keep_best=True ranks the iterations by the quick rollout test: give test_starts > 0",
+            ))
+        }
+        (true, Some(out)) => Some(best_path(out)),
+    };
+    // (iteration, quick-test success) of the policy in `best_out`.
+    let mut best: Option<(usize, f64)> = None;
     let start = if resume {
         let out = output.as_deref().ok_or_else(|| {
             PyValueError::new_err(
@@ -365,17 +390,26 @@ pub(super) fn train<'py>(
         pending: Pending::default(),
         progress: progress.as_ref(),
     };
-    let mut save_err = None;
+    let mut save_err: Option<(robotics::Error, PathBuf)> = None;
     let (beam, gamma) = (p.beam, p.gamma);
     let inner = &*sys;
     let result = py.allow_threads(|| {
         let mut observer = |rec: &IterationRecord, st: &TtpiState| {
             if let Some(out) = &output {
                 if let Err(e) = save_checkpoint(out, inner, beam, gamma, st) {
-                    save_err = Some(e);
+                    save_err = Some((e, out.clone()));
                     return ControlFlow::Break(());
                 }
                 saved = Some(st.iteration);
+            }
+            if let (Some(path), Some(s)) = (&best_out, rec.test_success) {
+                if best.is_none_or(|(_, b)| s >= b) {
+                    if let Err(e) = save_checkpoint(path, inner, beam, gamma, st) {
+                        save_err = Some((e, path.clone()));
+                        return ControlFlow::Break(());
+                    }
+                    best = Some((rec.iteration, s));
+                }
             }
             if run.iteration(rec) {
                 ControlFlow::Continue(())
@@ -386,18 +420,20 @@ pub(super) fn train<'py>(
         let r = train_with_progress(inner, &p, grid, start, &mut observer, &mut |ph, evals| {
             run.phase(ph, evals)
         });
-        // Iteration 0 (the reward model, the greedy policy) of a fresh run is written too.
+        // Iteration 0 (the reward model, the greedy policy) of a fresh run is written too,
+        // also when the first iteration was interrupted (Ctrl-C, the callback): the run
+        // returns the last complete state, and resuming from it continues the same run.
         if let (Ok(rep), Some(out), false) = (&r, &output, resume) {
-            if rep.history.is_empty() && save_err.is_none() && !run.pending.is_set() {
-                if let Err(e) = save_checkpoint(out, inner, beam, gamma, &rep.state) {
-                    save_err = Some(e);
+            if rep.history.is_empty() && save_err.is_none() {
+                match save_checkpoint(out, inner, beam, gamma, &rep.state) {
+                    Ok(()) => saved = Some(rep.state.iteration),
+                    Err(e) => save_err = Some((e, out.clone())),
                 }
             }
         }
         r
     });
-    if let Some(e) = save_err {
-        let out = output.as_deref().unwrap_or(Path::new(""));
+    if let Some((e, out)) = save_err {
         return Err(PyOSError::new_err(format!(
             "train: cannot write the checkpoint '{}': {e}",
             out.display()
@@ -413,7 +449,7 @@ pub(super) fn train<'py>(
                 out.display()
             ),
             (Some(_), None) => {
-                "ttpi.train interrupted before its first iteration completed; nothing was written"
+                "ttpi.train interrupted while building the reward model; nothing was written"
                     .to_string()
             }
             (None, _) => "ttpi.train interrupted (no output= given: nothing was saved)".to_string(),
@@ -422,6 +458,17 @@ pub(super) fn train<'py>(
     }
     let rep = result.map_err(train_err)?;
     let report = report_dict(py, inner, &rep, &p, grid, output.as_deref())?;
+    let best = match (best, &best_out) {
+        (Some((it, s)), Some(path)) => {
+            let b = PyDict::new(py);
+            b.set_item("iteration", it)?;
+            b.set_item("test_success", s)?;
+            b.set_item("output", path.display().to_string())?;
+            Some(b)
+        }
+        _ => None,
+    };
+    report.set_item("best", best)?;
     let policy = Policy::new(
         rep.state.advantage.clone(),
         inner.state_axes().len(),

@@ -63,13 +63,25 @@ fn pivots_of(m: &TtFunction, path: &Path) -> Result<Option<Pivots>> {
         .map_err(|e| bad(e.to_string()))
 }
 
-/// The value file beside a policy file: `P.ttm` -> `P.value.ttm`.
-pub fn value_path(policy: &Path) -> PathBuf {
+/// `P.ttm` -> `P.{suffix}.ttm` beside it.
+fn beside(policy: &Path, suffix: &str) -> PathBuf {
     let stem = policy
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    policy.with_file_name(format!("{stem}.value.ttm"))
+    policy.with_file_name(format!("{stem}.{suffix}.ttm"))
+}
+
+/// The value file beside a policy file: `P.ttm` -> `P.value.ttm`.
+pub fn value_path(policy: &Path) -> PathBuf {
+    beside(policy, "value")
+}
+
+/// Where the best iteration's policy is kept beside the checkpoint (`tt ttpi train
+/// --keep-best`, Python's `keep_best=True`): `P.ttm` -> `P.best.ttm` (its value in
+/// `P.best.value.ttm`).
+pub fn best_path(policy: &Path) -> PathBuf {
+    beside(policy, "best")
 }
 
 fn tagged(

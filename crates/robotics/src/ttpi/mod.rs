@@ -64,7 +64,7 @@ pub mod train;
 
 pub use cartpole::CartPole;
 pub use catchpoint::CatchPoint;
-pub use checkpoint::{load_checkpoint, save_checkpoint, value_path};
+pub use checkpoint::{best_path, load_checkpoint, save_checkpoint, value_path};
 pub use eval::{
     evaluate, evaluate_with_progress, rollout, rollout_perturbed, rollout_stoppable, EvalParams,
     EvalReport, Perturbation, Trajectory,

@@ -8,8 +8,8 @@ use crate::plot::{self, Figure, Shading, PALETTE};
 use anyhow::{Context, Result};
 use clap::Args;
 use robotics::ttpi::{
-    load_checkpoint, save_checkpoint, train_with_progress, value_path, TtpiParams, TtpiPhase,
-    TtpiStop,
+    best_path, load_checkpoint, save_checkpoint, train_with_progress, value_path, TtpiParams,
+    TtpiPhase, TtpiStop,
 };
 use serde_json::json;
 use std::ops::ControlFlow;
@@ -97,15 +97,6 @@ pub struct TrainArgs {
     /// Print a JSON summary as the last line of stdout.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Where `--keep-best` writes: `P.best.ttm` beside `P.ttm`.
-pub fn best_path(policy: &std::path::Path) -> PathBuf {
-    let stem = policy
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    policy.with_file_name(format!("{stem}.best.ttm"))
 }
 
 /// The figures of `--plot` (see [`TrainArgs::plot`]).
