@@ -92,6 +92,17 @@ report, policy = tt.ttpi.train("pendulum", iterations=12, test_starts=0)
 roll = tt.ttpi.rollout(policy, [0.1, 0.0], steps=1000)
 print(report["iterations"], "iterations in", round(report["seconds"], 1), "s; upright at the end:", roll["success"])
 
+# %% [markdown]
+# ## From data: a density of samples (a curved ridge), its log-likelihood and exact draws
+
+# %%
+rng = np.random.default_rng(0)
+x0 = rng.normal(0, 0.35, 4000)
+ridge = np.column_stack([x0, 1.2 * (x0**2 - 0.35**2) + rng.normal(0, 0.08, 4000)])
+ridge = ridge[np.all(np.abs(ridge) <= 1, axis=1)]
+dens, rep = tt.fit.density(ridge[:3000], "bspline:32", bounds=(-1.05, 1.05), max_rank=12, smoothness=1e-3)
+print("ranks", rep["ranks"], "held-out mean log p", round(dens.mean_log_likelihood(ridge[3000:]), 3), "draws", dens.sample(3, seed=1).round(2).tolist())
+
 # %%
 import os
 

@@ -1,13 +1,16 @@
 //! `Axis` and `Domain`: the grids a TT's indices stand for.
 //!
 //! An axis is one of the library's kinds (uniform, Chebyshev, Gauss-Legendre, explicit
-//! points, discrete); index 0 maps to the lower bound (the first node). A domain is a list
+//! points, discrete, or a basis of functions as `tensortrain.fit` uses); index 0 maps to the
+//! lower bound (the first node, or the first basis function). A domain is a list
 //! of axes, one per TT dimension; its nodes come out as 1-D `float64` arrays.
 
 use crate::convert::values;
 use crate::IntoPy;
 use numpy::PyArray1;
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use tensortrain::fit::AxisSpec;
 use tensortrain::{Axis, Domain};
 
 /// One axis of a domain. Build with the static constructors.
@@ -42,7 +45,21 @@ impl PyAxis {
     fn discrete(k: usize) -> PyResult<Self> {
         Ok(PyAxis(Axis::discrete(k).py()?))
     }
-    /// The kind: `"uniform"`, `"chebyshev"`, `"gauss_legendre"`, `"points"` or `"discrete"`.
+    /// A basis of functions on `[lo, hi]`, spelled `KIND:N` as `tt fit --basis`: `N`
+    /// Legendre or Chebyshev polynomials (`'legendre:8'`, `'chebyshev:8'`), cubic B-splines
+    /// (`'bspline:12'`; `'bspline:12:5'` for degree 5) or Fourier functions (`'fourier:9'`).
+    /// A TT on such an axis holds weights: `T(x) = sum_i W[.., i, ..] phi_i(x)`.
+    #[staticmethod]
+    fn basis(spec: &str, lo: f64, hi: f64) -> PyResult<Self> {
+        match spec.parse::<AxisSpec>().py()? {
+            AxisSpec::Basis { kind, n } => Ok(PyAxis(Axis::basis(kind, lo, hi, n).py()?)),
+            AxisSpec::Discrete(_) => Err(PyValueError::new_err(format!(
+                "Axis.basis: '{spec}' is a discrete axis; use Axis.discrete(k)"
+            ))),
+        }
+    }
+    /// The kind: `"uniform"`, `"chebyshev"`, `"gauss_legendre"`, `"points"`, `"discrete"`
+    /// or `"basis"` (see `basis_spec`).
     #[getter]
     fn kind(&self) -> &'static str {
         match self.0 {
@@ -51,8 +68,23 @@ impl PyAxis {
             Axis::GaussLegendre { .. } => "gauss_legendre",
             Axis::Points(_) => "points",
             Axis::Discrete(_) => "discrete",
+            Axis::Basis(_) => "basis",
             #[allow(unreachable_patterns)]
             _ => "other",
+        }
+    }
+    /// A basis axis's `KIND:N` spelling (as `Axis.basis` takes it); None for other kinds.
+    #[getter]
+    fn basis_spec(&self) -> Option<String> {
+        match &self.0 {
+            Axis::Basis(b) => Some(
+                AxisSpec::Basis {
+                    kind: b.kind(),
+                    n: b.len(),
+                }
+                .to_string(),
+            ),
+            _ => None,
         }
     }
     /// `(lo, hi)`.
@@ -60,12 +92,13 @@ impl PyAxis {
     fn bounds(&self) -> (f64, f64) {
         self.0.bounds()
     }
-    /// The nodes, increasing.
+    /// The nodes, increasing (on a basis axis the nominal coordinates of its functions,
+    /// which carry no values).
     #[getter]
     fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         values(py, self.0.nodes())
     }
-    /// Quadrature weights of the nodes.
+    /// Quadrature weights of the nodes (on a basis axis the integrals of its functions).
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         values(py, self.0.weights())
@@ -78,6 +111,10 @@ impl PyAxis {
         match &self.0 {
             Axis::Discrete(k) => format!("Axis.discrete({k})"),
             Axis::Points(v) => format!("Axis.points(<{} nodes in [{lo}, {hi}]>)", v.len()),
+            Axis::Basis(_) => format!(
+                "Axis.basis('{}', {lo}, {hi})",
+                self.basis_spec().unwrap_or_default()
+            ),
             a => format!("Axis.{}({lo}, {hi}, {})", self.kind(), a.len()),
         }
     }

@@ -28,6 +28,7 @@ mod convert;
 mod cross;
 mod domain;
 mod ergodic;
+mod fit;
 mod robot;
 mod tt;
 mod ttgo;
@@ -51,6 +52,10 @@ pub(crate) fn to_py_err(e: Error) -> PyErr {
         Error::TooLarge(_) => PyValueError::new_err(format!(
             "{msg} (in Python: tensortrain.set_max_memory(\"16G\"), say)"
         )),
+        // A missing file is FileNotFoundError (an OSError), as Python's own open() says.
+        Error::Io(io) if io.kind() == std::io::ErrorKind::NotFound => {
+            pyo3::exceptions::PyFileNotFoundError::new_err(msg)
+        }
         Error::Io(_) | Error::Format(_) => PyOSError::new_err(msg),
         _ => PyRuntimeError::new_err(msg),
     }
@@ -153,6 +158,9 @@ fn _tensortrain(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let ttpi = PyModule::new(m.py(), "tensortrain.ttpi")?;
     ttpi::register(&ttpi)?;
     m.add("ttpi", ttpi)?;
+    let fit = PyModule::new(m.py(), "tensortrain.fit")?;
+    fit::register(&fit)?;
+    m.add("fit", fit)?;
     let robot = PyModule::new(m.py(), "tensortrain.robot")?;
     robot::register(&robot)?;
     m.add("robot", robot)?;

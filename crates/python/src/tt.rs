@@ -4,6 +4,12 @@
 //! crate docs); `T[idx]` reads entries at an `(N, d)` integer batch, `T(x)` evaluates at an
 //! `(N, d)` float batch of points by interpolation between the nodes. A TT built from bare
 //! cores lives on its index grid (discrete axes), so `T(x)` there takes integer coordinates.
+//!
+//! On basis axes (`Axis.basis`, the models of `tensortrain.fit`) the entries are weights:
+//! `T(x)`, `integrate`, `integrate_squared`, `condition` and `sample` act on the function
+//! `F(x) = <W, Phi(x)>`; the tensor operations (`T[idx]`, `sum`, `norm`, `dot`, `full`,
+//! `round`) on the weights; `T + U`, `T - U` and `c * T` are the function's too, but `T * U`
+//! and `T + c` are not and are refused there (`T.projected()` gives the function on nodes).
 
 use crate::convert::{self, values};
 use crate::domain::PyDomain;
@@ -63,6 +69,7 @@ impl PyTT {
     }
 
     fn binary(&self, other: &Bound<'_, PyAny>, op: char) -> PyResult<Option<Self>> {
+        let basis = self.f.domain().has_basis();
         if let Ok(o) = other.downcast::<PyTT>() {
             let o = o.get();
             if o.f.domain() != self.f.domain() {
@@ -71,6 +78,13 @@ impl PyTT {
                     self.f.modes(),
                     o.f.modes()
                 )));
+            }
+            if basis && op == '*' {
+                return Err(PyValueError::new_err(
+                    "T * U on basis axes: the product of the weights is not the product of \
+                     the functions; project onto nodes first, T.projected() * U.projected() \
+                     (or, for int T^2, T.integrate_squared())",
+                ));
             }
             let (a, b) = (self.f.tt(), o.f.tt());
             let tt = match op {
@@ -86,6 +100,12 @@ impl PyTT {
         if !c.is_finite() {
             return Err(PyValueError::new_err(format!(
                 "TT {op} scalar: the scalar must be finite, got {c}"
+            )));
+        }
+        if basis && op != '*' {
+            return Err(PyValueError::new_err(format!(
+                "T {op} scalar on basis axes: shifting every weight does not shift the \
+                 function; use T.projected() {op} {c}"
             )));
         }
         let a = self.f.tt();
@@ -358,6 +378,20 @@ impl PyTT {
                 Ok(Py::new(py, PyTT::new(f))?.into_any())
             }
         }
+    }
+    /// `int T(x)^2 dx` over the domain in closed form (thesis eq. 2.21: the basis's exact
+    /// Gram matrices on basis axes, each axis's quadrature on nodal axes): the normalizer of
+    /// the density `T^2 / Z`.
+    fn integrate_squared(&self, py: Python<'_>) -> PyResult<f64> {
+        let f = &self.f;
+        py.allow_threads(|| f.squared_integral()).py()
+    }
+    /// The TT on nodes: every basis axis replaced by a uniform axis on the same interval
+    /// whose entries are the function at its nodes (exact there, interpolated between them);
+    /// a TT without basis axes is returned as is.
+    fn projected(&self, py: Python<'_>) -> PyResult<Self> {
+        let f = &self.f;
+        Ok(PyTT::new(py.allow_threads(|| f.projected()).py()?))
     }
     /// TT-rounding: drop singular values below relative Frobenius accuracy `tol`, ranks at
     /// most `max_rank`.

@@ -15,10 +15,10 @@ Data layout: a TT of ``d`` dimensions has cores of shape ``(r_{k-1}, n_k, r_k)``
 
 from ._tensortrain import TT, Axis, Domain, __version__, max_memory, set_max_memory
 from ._tensortrain import cross as _cross
-from . import ergodic, robot, ttgo, ttpi
+from . import ergodic, fit, robot, ttgo, ttpi
 from .interop import from_teneva, from_tntorch, to_teneva, to_tntorch
 
-__all__ = ["TT", "Axis", "Domain", "cross", "sample", "ttgo", "ergodic", "ttpi", "robot", "to_teneva", "from_teneva", "to_tntorch", "from_tntorch", "max_memory", "set_max_memory", "__version__"]
+__all__ = ["TT", "Axis", "Domain", "cross", "sample", "ttgo", "ergodic", "ttpi", "robot", "fit", "to_teneva", "from_teneva", "to_tntorch", "from_tntorch", "max_memory", "set_max_memory", "__version__"]
 
 
 def sample(tt, n, alpha=0.0, seed=0, density="squared", spread=False):

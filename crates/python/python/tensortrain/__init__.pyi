@@ -22,6 +22,7 @@ from . import ttgo as ttgo
 from . import ergodic as ergodic
 from . import ttpi as ttpi
 from . import robot as robot
+from . import fit as fit
 from .interop import from_teneva as from_teneva
 from .interop import from_tntorch as from_tntorch
 from .interop import to_teneva as to_teneva

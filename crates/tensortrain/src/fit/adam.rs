@@ -33,6 +33,38 @@ pub enum Loss {
     Absolute,
 }
 
+impl std::str::FromStr for Loss {
+    type Err = Error;
+
+    /// `l2` ([`Loss::Squared`]), `l1` ([`Loss::Absolute`]) or `huber:DELTA` with `DELTA > 0`,
+    /// case-insensitive.
+    fn from_str(s: &str) -> Result<Self> {
+        let bad = || {
+            Error::param(
+                "loss",
+                format!("'{s}': expected l2, l1 or huber:DELTA with DELTA > 0"),
+            )
+        };
+        match s.trim().to_ascii_lowercase().as_str() {
+            "l2" => Ok(Loss::Squared),
+            "l1" => Ok(Loss::Absolute),
+            t => {
+                let d: f64 = t
+                    .strip_prefix("huber:")
+                    .ok_or_else(bad)?
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad())?;
+                if d.is_finite() && d > 0.0 {
+                    Ok(Loss::Huber(d))
+                } else {
+                    Err(bad())
+                }
+            }
+        }
+    }
+}
+
 impl Loss {
     fn value(&self, e: f64) -> f64 {
         match *self {

@@ -96,6 +96,7 @@
 mod adam;
 mod als;
 mod cache;
+mod data;
 mod density;
 mod draw;
 mod local;
@@ -111,6 +112,7 @@ pub use cache::{
     LocalSolver, AUTO_CG_EARLY_RATIO, AUTO_CG_MIN_WEIGHTS, AUTO_EXACT_MAX_FLOPS,
     DEFAULT_CG_MAX_ITERS, DEFAULT_CG_REDUCTION,
 };
+pub use data::{data_domain, relative_rmse, smoothness_grid, AxisSpec, AUTO_SMOOTHNESS, DATA_PAD};
 pub use density::{fit_density, Density};
 pub use params::*;
 pub use stop::FitStop;

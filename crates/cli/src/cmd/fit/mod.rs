@@ -2,20 +2,20 @@
 //! the others, or with `--density` a density `p = F^2 / Z` of the rows.
 
 use crate::common::progress::bar;
-use crate::common::{duration, has_ext, lib_err_as, num, outln, save_model, usage, Flags};
+use crate::common::{duration, has_ext, lib_err, lib_err_as, num, outln, save_model, usage, Flags};
 use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tensortrain::basis::BasisKind;
 use tensortrain::fit::{
-    fit_density, holdout, regress_loss, regress_observed, AdamParams, FitParams, FitReport,
-    LocalSolver, Loss, SweepRecord, DEFAULT_MAX_RANK,
+    data_domain, fit_density, holdout, regress_loss, regress_observed, relative_rmse,
+    smoothness_grid, AdamParams, AxisSpec, FitParams, FitReport, LocalSolver, Loss, SweepRecord,
+    DEFAULT_MAX_RANK,
 };
 use tensortrain::func::expr::Expr;
-use tensortrain::{io, Axis, Domain, TtFunction};
+use tensortrain::{io, Domain, TtFunction};
 
 mod figures;
 
@@ -108,6 +108,9 @@ pub struct FitArgs {
 
 /// The library's names of the fit parameters and the flags that set them.
 const FLAGS: &Flags = &[
+    ("basis", "--basis"),
+    ("bounds", "--bounds"),
+    ("data", "--data"),
     ("max_rank", "--max-rank"),
     ("initial_rank", "--initial-rank"),
     ("validation", "--validation"),
@@ -139,22 +142,11 @@ pub fn read_data(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
     Ok((rows, cols, data))
 }
 
-/// The penalties `--smoothness` asks for: one number, or the `auto` grid scaled by the
-/// squared mean half-width of the basis axes' bounds.
+/// The penalties `--smoothness` asks for: one number, or the `auto` grid
+/// ([`smoothness_grid`]).
 fn parse_smoothness(s: &str, dom: &Domain) -> Result<Vec<f64>> {
     if s.trim() == "auto" {
-        let widths: Vec<f64> = dom
-            .axes()
-            .iter()
-            .filter(|a| a.is_basis())
-            .map(|a| {
-                let (lo, hi) = a.bounds();
-                0.5 * (hi - lo)
-            })
-            .collect();
-        let h = widths.iter().sum::<f64>() / widths.len().max(1) as f64;
-        let h2 = if h > 0.0 { h * h } else { 1.0 };
-        return Ok([0.0, 1e-4, 1e-3, 1e-2].iter().map(|l| l * h2).collect());
+        return Ok(smoothness_grid(dom));
     }
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(vec![v]),
@@ -164,87 +156,25 @@ fn parse_smoothness(s: &str, dom: &Domain) -> Result<Vec<f64>> {
     }
 }
 
-/// One `--basis` entry as (kind, n); `discrete` is `None`.
-fn parse_basis(s: &str) -> Result<(Option<BasisKind>, usize)> {
-    let bad = || {
-        usage(format!(
-            "--basis '{s}': expected KIND:N with KIND legendre, chebyshev, bspline (or \
-             bspline:N:DEGREE), fourier or discrete, and N >= 1 functions"
-        ))
-    };
-    let parts: Vec<&str> = s.split(':').collect();
-    if parts.len() < 2 || parts.len() > 3 {
-        return Err(bad());
+/// A library parse error of `flag`'s value as the usage error `FLAG 'VALUE': expected ...`.
+fn flag_err(flag: &str) -> impl Fn(tensortrain::Error) -> anyhow::Error + '_ {
+    move |e| match e {
+        tensortrain::Error::InvalidParam { reason, .. } => usage(format!("{flag} {reason}")),
+        e => lib_err(e),
     }
-    let n: usize = parts[1].trim().parse().map_err(|_| bad())?;
-    if n == 0 {
-        return Err(bad());
-    }
-    let kind = match (parts[0].trim().to_ascii_lowercase().as_str(), parts.get(2)) {
-        ("legendre", None) => Some(BasisKind::Legendre),
-        ("chebyshev", None) => Some(BasisKind::Chebyshev),
-        ("fourier", None) => Some(BasisKind::Fourier),
-        ("discrete", None) => None,
-        ("bspline", None) => Some(BasisKind::BSpline { degree: 3 }),
-        ("bspline", Some(d)) => Some(BasisKind::BSpline {
-            degree: d.trim().parse().map_err(|_| bad())?,
-        }),
-        _ => return Err(bad()),
-    };
-    Ok((kind, n))
 }
 
 /// `--loss`: `None` for least squares (ALS), else the loss Adam minimizes.
 fn parse_loss(s: &str) -> Result<Option<Loss>> {
-    let bad = || {
-        usage(format!(
-            "--loss '{s}': expected l2, l1 or huber:DELTA with DELTA > 0"
-        ))
-    };
-    match s.trim().to_ascii_lowercase().as_str() {
-        "l2" => Ok(None),
-        "l1" => Ok(Some(Loss::Absolute)),
-        t => {
-            let d: f64 = t
-                .strip_prefix("huber:")
-                .ok_or_else(bad)?
-                .parse()
-                .map_err(|_| bad())?;
-            if d.is_finite() && d > 0.0 {
-                Ok(Some(Loss::Huber(d)))
-            } else {
-                Err(bad())
-            }
-        }
+    match s.parse::<Loss>().map_err(flag_err("--loss"))? {
+        Loss::Squared => Ok(None),
+        l => Ok(Some(l)),
     }
 }
 
 /// `--solver`: auto, normal, cg or cg:ITERS.
 fn parse_solver(s: &str) -> Result<LocalSolver> {
-    let bad = || {
-        usage(format!(
-            "--solver '{s}': expected auto, normal, cg or cg:ITERS with ITERS >= 1"
-        ))
-    };
-    match s.trim().to_ascii_lowercase().as_str() {
-        "auto" => Ok(LocalSolver::Auto),
-        "normal" => Ok(LocalSolver::Normal),
-        "cg" => Ok(LocalSolver::cg()),
-        t => {
-            let it: usize = t
-                .strip_prefix("cg:")
-                .ok_or_else(bad)?
-                .parse()
-                .map_err(|_| bad())?;
-            if it == 0 {
-                return Err(bad());
-            }
-            Ok(LocalSolver::Cg {
-                max_iters: it,
-                reduction: tensortrain::fit::DEFAULT_CG_REDUCTION,
-            })
-        }
-    }
+    s.parse::<LocalSolver>().map_err(flag_err("--solver"))
 }
 
 fn parse_bounds(s: &str) -> Result<(f64, f64)> {
@@ -264,56 +194,27 @@ fn parse_bounds(s: &str) -> Result<(f64, f64)> {
     Ok((lo, hi))
 }
 
-/// `v` once or `d` times, per axis.
-fn per_axis<'a>(v: &'a [String], d: usize, flag: &str) -> Result<Vec<&'a str>> {
-    match v.len() {
-        0 => Ok(vec![]),
-        1 => Ok(vec![v[0].as_str(); d]),
-        n if n == d => Ok(v.iter().map(String::as_str).collect()),
-        n => Err(usage(format!(
-            "{flag} is given {n} times; give it once (every axis) or once per axis ({d})"
-        ))),
-    }
-}
-
-/// The domain of the inputs: column `k` of `x` (row-major, `d` columns) on `--basis` `k`
-/// with `--bounds` `k` or the padded data range.
+/// The domain of the inputs ([`data_domain`]): column `k` of `x` (row-major, `d` columns)
+/// on `--basis` `k` with `--bounds` `k` or the padded data range.
 fn domain(a: &FitArgs, x: &[f64], d: usize) -> Result<Domain> {
-    let bases = per_axis(&a.basis, d, "--basis")?;
-    let bounds = per_axis(&a.bounds, d, "--bounds")?;
-    let mut axes = Vec::with_capacity(d);
-    for k in 0..d {
-        let (kind, n) = parse_basis(bases[k])?;
-        // Non-finite values are reported by the library with their row; skip them here.
-        let col = x.chunks_exact(d).map(|r| r[k]).filter(|v| v.is_finite());
-        let (lo, hi) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(v), h.max(v))
-        });
-        let axis = match kind {
-            None => Axis::discrete(n).map_err(|e| lib_err_as(e, FLAGS))?,
-            Some(kind) => {
-                let (lo, hi) = if let Some(b) = bounds.get(k) {
-                    parse_bounds(b)?
-                } else if lo >= hi {
-                    return Err(usage(if lo == hi {
-                        format!(
-                            "column {k} of --data is constant ({lo}): a basis needs an \
-                             interval; give --bounds for it, or drop the column"
-                        )
-                    } else {
-                        format!("column {k} of --data has no finite values")
-                    }));
-                } else {
-                    let pad = 0.05 * (hi - lo);
-                    (lo - pad, hi + pad)
-                };
-                Axis::basis(kind, lo, hi, n)
-                    .map_err(|e| usage(format!("--basis '{}' on axis {k}: {e}", bases[k])))?
-            }
-        };
-        axes.push(axis);
+    for (flag, n) in [("--basis", a.basis.len()), ("--bounds", a.bounds.len())] {
+        if n > 1 && n != d {
+            return Err(usage(format!(
+                "{flag} is given {n} times; give it once (every axis) or once per axis ({d})"
+            )));
+        }
     }
-    Domain::new(axes).map_err(|e| lib_err_as(e, FLAGS))
+    let specs = a
+        .basis
+        .iter()
+        .map(|s| s.parse::<AxisSpec>().map_err(flag_err("--basis")))
+        .collect::<Result<Vec<_>>>()?;
+    let bounds = a
+        .bounds
+        .iter()
+        .map(|b| parse_bounds(b).map(Some))
+        .collect::<Result<Vec<_>>>()?;
+    data_domain(x, d, &specs, &bounds).map_err(|e| lib_err_as(e, FLAGS))
 }
 
 /// Runs `tt fit`.
@@ -419,21 +320,7 @@ pub fn run(a: FitArgs) -> Result<()> {
         losses = Some((report.train, report.validation));
         let (train, val) = holdout(rows, a.validation, a.seed);
         let val = if val.is_empty() { train.clone() } else { val };
-        let score = |idx: &[usize]| -> Result<f64> {
-            let pts: Vec<f64> = idx
-                .iter()
-                .flat_map(|&r| x[r * d..r * d + d].to_vec())
-                .collect();
-            let v = model.eval_points(&pts).map_err(crate::common::lib_err)?;
-            let (e, t) = idx.iter().zip(&v).fold((0.0, 0.0), |(e, t), (&r, f)| {
-                (e + (f - y[r]).powi(2), t + y[r] * y[r])
-            });
-            Ok(if t > 0.0 {
-                (e / t).sqrt()
-            } else {
-                (e / idx.len() as f64).sqrt()
-            })
-        };
+        let score = |idx: &[usize]| relative_rmse(&model, &x, &y, idx).map_err(lib_err);
         report.train = score(&train)?;
         report.validation = score(&val)?;
     }

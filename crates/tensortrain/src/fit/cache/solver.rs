@@ -45,6 +45,41 @@ pub enum LocalSolver {
     },
 }
 
+impl std::str::FromStr for LocalSolver {
+    type Err = Error;
+
+    /// `auto`, `normal`, `cg` ([`LocalSolver::cg`]) or `cg:ITERS` (at most `ITERS >= 1`
+    /// iterations, the default reduction), case-insensitive.
+    fn from_str(s: &str) -> Result<Self> {
+        let bad = || {
+            Error::param(
+                "solver",
+                format!("'{s}': expected auto, normal, cg or cg:ITERS with ITERS >= 1"),
+            )
+        };
+        match s.trim().to_ascii_lowercase().as_str() {
+            "auto" => Ok(LocalSolver::Auto),
+            "normal" => Ok(LocalSolver::Normal),
+            "cg" => Ok(LocalSolver::cg()),
+            t => {
+                let it: usize = t
+                    .strip_prefix("cg:")
+                    .ok_or_else(bad)?
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad())?;
+                if it == 0 {
+                    return Err(bad());
+                }
+                Ok(LocalSolver::Cg {
+                    max_iters: it,
+                    reduction: DEFAULT_CG_REDUCTION,
+                })
+            }
+        }
+    }
+}
+
 /// [`LocalSolver::Auto`] uses CG above this many weights in the local problem.
 pub const AUTO_CG_MIN_WEIGHTS: usize = 128;
 /// [`LocalSolver::Auto`] uses CG where forming the exact Gram matrix (`N P^2` multiply-adds
