@@ -412,3 +412,179 @@ fn fit_data_and_sizes_are_checked_and_named() {
     );
     s.ok("fit --data {dir}/ok.npy --basis legendre:3 -o {dir}/f.ttm");
 }
+
+#[test]
+fn model_and_output_paths_are_checked_before_any_work() {
+    let s = Scratch::with_model("out-paths");
+    // Any extension but .npz was written as a native model (`-o m.npy` gave a .ttm file
+    // named .npy), and a missing folder failed only after the work (exit 1).
+    let ext = "use the extension .ttm (native) or .npz (numpy)";
+    for cmd in [
+        "cross -e x0 --dim 1 -o {dir}/a.npy",
+        "round {m} -o {dir}/a.npy",
+        "optimize -f himmelblau --dim 2 --save {dir}/a.npy",
+        "ik train --robot planar2 --task-box 0.5:1.5,-0.5:0.5 --output {dir}/a.npy",
+    ] {
+        s.usage(cmd, &[ext]);
+    }
+    assert!(!s.path("a.npy").exists());
+    s.usage(
+        "ttpi train --system pendulum -o {dir}/a.npz",
+        &["--output", "use the extension .ttm"],
+    );
+    let missing = "the folder";
+    for cmd in [
+        "cross -e x0 --dim 1 -o {dir}/no/a.ttm",
+        "cross -e x0 --dim 1 -o {dir}/a.ttm --plot {dir}/no/p",
+        "plan train --task reach --robot planar2 --start 0,0 --task-box 0.5:1.5,-0.5:0.5 \
+         --output {dir}/no/p.ttm",
+        "ttpi train --system pendulum -o {dir}/no/p.ttm",
+        "plot -f himmelblau --dim 2 -o {dir}/no/p",
+        "eval {m} --points 0.1,0.2 -o {dir}/no/v.npy",
+        "sample {m} -n 3 -o {dir}/no/s.npy",
+        "convert {m} {dir}/no/m.npz",
+        "ergodic run --steps 2 -o {dir}/no/e",
+    ] {
+        s.usage(cmd, &[missing, "does not exist", "no"]);
+    }
+    assert!(!s.path("a.ttm").exists());
+    // A folder as the output; an ergodic prefix `DIR/` wrote `DIR_trajectory.csv` beside it.
+    std::fs::create_dir_all(s.path("d.ttm")).unwrap();
+    s.usage("cross -e x0 --dim 1 -o {dir}/d.ttm", &["names a folder"]);
+    s.usage(
+        "ergodic run --steps 2 -o {dir}/",
+        &["--out", "names a folder"],
+    );
+}
+
+#[test]
+fn a_ttgo_budget_that_ends_before_the_first_sweep_names_max_evals() {
+    let s = Scratch::new("ttgo-budget");
+    // It blamed the cost: "the density ... is not positive anywhere on the grid: rescale the
+    // cost or use a smaller beta".
+    for cmd in [
+        "optimize -f himmelblau --dim 2 --max-evals 30",
+        "ik train --robot planar2 --task-box 0.5:1.5,-0.5:0.5 --grid 10,20 --fine-grid 0 \
+         --max-rank 10 --max-evals 100 --output {dir}/ik.ttm",
+    ] {
+        let err = s.usage(cmd, &["`--max-evals`", "before the first sweep"]);
+        assert!(!err.contains("beta"), "{err}");
+    }
+    assert!(!s.path("ik.ttm").exists());
+}
+
+#[test]
+fn model_flags_refuse_models_of_another_kind() {
+    let s = Scratch::with_model("model-kinds");
+    // A `tt cross` model of the cost itself was taken as TTGO's density of it.
+    s.usage(
+        "optimize -e x0*x1+1 --dim 2 --model {m}",
+        &["--model", "is not a TTGO model", "--save"],
+    );
+    s.usage(
+        "plot -f himmelblau --dim 2 --model {m} -o {dir}/p",
+        &["is not a TTGO model"],
+    );
+    s.ok(
+        "ik train --robot planar2 --task-box 0.5:1.5,-0.5:0.5 --grid 10,20 --fine-grid 0 \
+         --max-rank 10 --output {dir}/ik.ttm",
+    );
+    // It named the library's `task_dims`.
+    s.usage(
+        "optimize -e x0+x1+x2+x3 --dim 4 --model {dir}/ik.ttm",
+        &["`--task-dims`"],
+    );
+    s.ok("ttpi train --system pendulum --grid 24,9 --iterations 2 -o {dir}/p.ttm");
+    // A policy (mostly negative values, clamped to zero) was explored as a density.
+    s.usage(
+        "ergodic run --model {dir}/p.ttm --steps 2 -o {dir}/e",
+        &["--model", "not a density"],
+    );
+    // The value beside the policy was refused for its axes only.
+    common::write_npy(&s.path("s.npy"), &[1, 2], &[0.1, 0.2]);
+    for cmd in [
+        "ttpi act --policy {dir}/p.value.ttm --states {dir}/s.npy -o {dir}/a.npy",
+        "ttpi train --system pendulum --iterations 3 --resume -o {dir}/p.value.ttm",
+    ] {
+        s.usage(cmd, &["is the value function", "P.ttm for P.value.ttm"]);
+    }
+}
+
+#[test]
+fn tables_are_read_alike_and_their_problems_are_usage_errors() {
+    let s = Scratch::with_model("tables");
+    common::write_npy(&s.path("cube.npy"), &[1, 1, 2], &[0.1, 0.2]);
+    common::write_npy(&s.path("none.npy"), &[0, 2], &[]);
+    std::fs::write(s.path("junk.npy"), b"not numpy at all").unwrap();
+    s.ok("ttpi train --system pendulum --grid 24,9 --iterations 2 -o {dir}/p.ttm");
+    // A 3-D array and a corrupt file exited with 1 ("model file: ...: npy: ..."), a
+    // wrong width with 2.
+    s.usage(
+        "eval {m} --input {dir}/cube.npy",
+        &["--input", "3-dimensional"],
+    );
+    for cmd in [
+        "eval {m} --input {dir}/junk.npy",
+        "ttpi act --policy {dir}/p.ttm --states {dir}/junk.npy -o {dir}/a.npy",
+    ] {
+        let err = s.usage(cmd, &["junk.npy", "not a .npy file"]);
+        assert!(!err.contains("model file"), "{err}");
+    }
+    s.usage(
+        "eval {m} --input {dir}/missing.npy",
+        &["--input", "missing.npy"],
+    );
+    // Zero states gave zero actions and exit 0; `eval` refused them.
+    s.usage(
+        "ttpi act --policy {dir}/p.ttm --states {dir}/none.npy -o {dir}/a.npy",
+        &["--states", "holds no rows"],
+    );
+    // NaN was told to use --extrapolate, which refuses it too.
+    let err = s.usage("eval {m} --points nan,0.1", &["NaN"]);
+    assert!(!err.contains("--extrapolate"), "{err}");
+    // Far outside the bounds the continuation overflowed and printed NaN with exit 0.
+    s.usage(
+        "eval {m} --points 1e160,1e160 --extrapolate",
+        &["row 0", "NaN", "too far outside the bounds"],
+    );
+}
+
+#[test]
+fn flags_that_were_ignored_or_misnamed() {
+    let s = Scratch::with_model("flags");
+    // Parameters named as the library spells them.
+    s.usage("round {m} --tol nan -o {dir}/r.ttm", &["`--tol`"]);
+    s.usage("round {m} --max-rank 0 -o {dir}/r.ttm", &["`--max-rank`"]);
+    s.usage("cross -f '' --dim 2 -o {m}", &["`--function`"]);
+    s.ok("cross -e 0*x0 --dim 2 --grid 4 -o {dir}/zero.ttm");
+    s.usage(
+        "sample {dir}/zero.ttm -n 3 -o {dir}/s.npy",
+        &["zero.ttm", "is zero"],
+    );
+    // `--mass-offset` without `--added-mass` was ignored.
+    s.ok("ttpi train --system pendulum --grid 24,9 --iterations 2 -o {dir}/p.ttm");
+    s.usage(
+        "ttpi eval --policy {dir}/p.ttm --mass-offset 0.01,0.01",
+        &["--mass-offset", "--added-mass"],
+    );
+    // A negative success threshold made every run a silent failure.
+    s.ok(
+        "ik train --robot planar2 --task-box 0.5:1.5,-0.5:0.5 --grid 10,20 --fine-grid 0 \
+         --max-rank 10 --output {dir}/ik.ttm",
+    );
+    s.ok(
+        "plan train --task reach --robot planar2 --start 0,0 --task-box 0.5:1.5,-0.5:0.5 \
+         --grid 5,8 --max-rank 5 --output {dir}/plan.ttm",
+    );
+    for cmd in [
+        "ik eval --model {dir}/ik.ttm --threshold=-1",
+        "plan eval --model {dir}/plan.ttm --threshold=-1",
+    ] {
+        s.usage(cmd, &["--threshold -1", ">= 0"]);
+    }
+    // "its links are link0..link3" for planar3, whose link1 it refused.
+    s.usage(
+        "robot fk --robot planar3 --q 0,0,0 --tip link1",
+        &["`link1` is not a tip", "only tip", "link0..link2"],
+    );
+}

@@ -1,6 +1,6 @@
 //! `tt convert`: between the native model format (.ttm) and numpy's .npz, by extension.
 
-use crate::common::{has_ext, load_model, outln, save_model, usage};
+use crate::common::{check_output_path, has_ext, load_model, outln, save_model, usage};
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -27,6 +27,7 @@ pub fn run(a: ConvertArgs) -> Result<()> {
             )));
         }
     }
+    check_output_path(&a.output, "the output")?;
     let m = load_model(&a.input)?;
     save_model(&m, &a.output)?;
     outln!("wrote {}", a.output.display());

@@ -90,6 +90,7 @@ const FLAGS: &Flags = &[
     ("tolerance", "--tol"),
     ("grid", "--grid"),
     ("dim", "--dim"),
+    ("function", "--function"),
 ];
 
 fn cross_params(a: &CrossArgs) -> Result<CrossParams> {

@@ -1,11 +1,11 @@
 //! `tt eval`: evaluate a model at points or multi-indices (a density fitted by
 //! `tt fit --density` gives its normalized `p(x)` at points).
 
-use crate::common::{has_ext, lib_err, load_model, num_full, outln, usage};
-use anyhow::{bail, Context, Result};
+use crate::common::{has_ext, lib_err, load_model, num_full, outln, read_table, usage};
+use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use tensortrain::io;
 use tensortrain::Interp;
 
@@ -99,12 +99,26 @@ fn point_values(
         m.tt()
             .eval_points(m.domain(), x, interp)
             .map_err(|e| match e {
-                tensortrain::Error::OutOfDomain(msg) => usage(format!(
-                    "{msg} (give --extrapolate to evaluate outside the model's bounds)"
-                )),
+                // --extrapolate takes finite coordinates only: no hint for NaN or inf.
+                tensortrain::Error::OutOfDomain(msg) if x.iter().all(|c| c.is_finite()) => usage(
+                    format!("{msg} (give --extrapolate to evaluate outside the model's bounds)"),
+                ),
+                tensortrain::Error::OutOfDomain(msg) => usage(msg),
                 e => lib_err(e),
             })?
     };
+    if let Some(i) = v.iter().position(|f| !f.is_finite()) {
+        let (row, value) = (&x[i * d..(i + 1) * d], v[i]);
+        let msg = format!("row {i} (point {row:?}): the model's value is {value}");
+        return Err(if extrapolate {
+            usage(format!(
+                "{msg}: the point is too far outside the bounds for the model's continuation; \
+                 give points nearer the bounds"
+            ))
+        } else {
+            anyhow::anyhow!("{msg}: the model's cores overflow there")
+        });
+    }
     if density {
         let z = m.squared_integral().map_err(lib_err)?;
         v.iter_mut().for_each(|f| *f = *f * *f / z);
@@ -151,23 +165,6 @@ fn flatten_rows<T: Copy>(rows: Vec<Vec<T>>, d: usize, what: &str) -> Result<Vec<
     Ok(out)
 }
 
-fn read_table(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
-    if has_ext(path, "npy") {
-        let (shape, data) =
-            io::npy::read_npy(path).with_context(|| format!("cannot read '{}'", path.display()))?;
-        match shape.len() {
-            1 => Ok((shape[0], 1, data)),
-            2 => Ok((shape[0], shape[1], data)),
-            n => bail!(
-                "'{}' holds a {n}-dimensional array; give a 2-D (rows x D) array",
-                path.display()
-            ),
-        }
-    } else {
-        io::csv::read_csv(path).with_context(|| format!("cannot read '{}'", path.display()))
-    }
-}
-
 /// Runs `tt eval`.
 ///
 /// # Errors
@@ -190,13 +187,12 @@ pub fn run(a: EvalArgs) -> Result<()> {
         let x = flatten_rows(parse_rows::<f64>(s, "--points")?, d, "--points")?;
         (point_values(&m, &x, interp, a.extrapolate)?, x.len() / d)
     } else if let Some(p) = &a.input {
-        let (rows, cols, data) = read_table(p)?;
-        if rows == 0 {
-            return Err(usage(format!("'{}' holds no rows", p.display())));
-        }
+        let (shape, data) = read_table(p, "--input")?;
+        // A 1-D array is a column: one value per row.
+        let (rows, cols) = (shape[0], shape.get(1).copied().unwrap_or(1));
         if cols != d {
             return Err(usage(format!(
-                "'{}' has {cols} columns but the model has {d} axes",
+                "--input '{}' has {cols} columns but the model has {d} axes",
                 p.display()
             )));
         }

@@ -93,6 +93,7 @@ fn check_figure(a: &PlotArgs, panels: usize) -> Result<()> {
 /// # Errors
 /// Usage errors for bad arguments; the build's, the sampling's and the files' errors.
 pub fn run(a: PlotArgs) -> Result<()> {
+    crate::common::check_output_path(&a.output, "--output")?;
     let task = parse_task(&a.task, a.problem.task_dims)?;
     let alphas: Vec<f64> = parse_nonempty_list(&a.alphas, "--alphas")?;
     for &alpha in &alphas {

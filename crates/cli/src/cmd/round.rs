@@ -1,6 +1,8 @@
 //! `tt round`: compress a model by TT-rounding to a relative accuracy and/or a maximum rank.
 
-use crate::common::{duration, lib_err, load_model, num, outln, save_model};
+use crate::common::{
+    check_model_path, duration, lib_err, lib_err_as, load_model, num, outln, save_model, Flags,
+};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
@@ -27,18 +29,22 @@ pub struct RoundArgs {
     pub json: bool,
 }
 
+/// The library's parameters and the flags that set them.
+const FLAGS: &Flags = &[("tol", "--tol"), ("max_rank", "--max-rank")];
+
 /// Runs `tt round`.
 ///
 /// # Errors
 /// Usage errors for bad parameters; the model files' errors.
 pub fn run(a: RoundArgs) -> Result<()> {
     let m = load_model(&a.model)?;
+    check_model_path(&a.output, "--output")?;
     let start = Instant::now();
     let before = m.tt().ranks().to_vec();
     let rounded = m
         .tt()
         .round(a.tol, a.max_rank.unwrap_or(usize::MAX))
-        .map_err(lib_err)?;
+        .map_err(|e| lib_err_as(e, FLAGS))?;
     let seconds = start.elapsed().as_secs_f64();
     let rel_change = {
         let diff = rounded.sub(m.tt()).map_err(lib_err)?;

@@ -146,6 +146,10 @@ pub fn run(a: SampleArgs) -> Result<()> {
                 a.model.display()
             ))
         }
+        // "invalid parameter `tt`: the TT is zero": the model is the argument at fault.
+        tensortrain::Error::InvalidParam { name: "tt", reason } => {
+            usage(format!("the model '{}': {reason}", a.model.display()))
+        }
         e => lib_err_as(e, FLAGS),
     };
     let dist = TtDistribution::new(m.tt(), kind).map_err(err)?;

@@ -2,8 +2,8 @@
 //! report (and optionally plot the convergence). `tt cross` and `tt demo` run it.
 
 use super::error::{lib_err, lib_err_as, usage, Flags};
-use super::model::save_model;
-use super::output::{count, count_as, duration, num, outln};
+use super::model::{check_model_path, save_model};
+use super::output::{check_output_path, count, count_as, duration, num, outln};
 use super::progress::Bar;
 use crate::plot;
 use anyhow::Result;
@@ -54,6 +54,10 @@ pub fn stop_words(s: StopReason) -> &'static str {
 /// # Errors
 /// The cross's errors (usage errors for bad parameters), the model file's.
 pub fn run_cross(job: CrossJob<'_>) -> Result<()> {
+    check_model_path(job.output, "--output")?;
+    if let Some(p) = job.plot {
+        check_output_path(p, "--plot")?;
+    }
     let start = Instant::now();
     let mut bar = Bar::new(job.params.max_sweeps);
     let result = cross::cross_on_domain(&job.domain, job.f, &job.params, Some(&mut bar));

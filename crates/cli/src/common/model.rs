@@ -23,6 +23,23 @@ pub fn save_model(model: &TtFunction, path: &Path) -> Result<()> {
         .with_context(|| format!("cannot write model '{}'", path.display()))
 }
 
+/// Checks that `path`, given with `flag`, names a model file to write: `.ttm` (native) or
+/// `.npz` (numpy), in any case, in a folder that exists. Commands call it before their work:
+/// any other extension was written in the native format under a misleading name.
+///
+/// # Errors
+/// A usage error naming the flag, the path and the two extensions.
+pub fn check_model_path(path: &Path, flag: &str) -> Result<()> {
+    if !(has_ext(path, "ttm") || has_ext(path, "npz")) {
+        return Err(super::usage(format!(
+            "{flag} '{}': use the extension .ttm (native) or .npz (numpy); the extension \
+             chooses the format",
+            path.display()
+        )));
+    }
+    super::output::check_output_path(path, flag)
+}
+
 /// Whether `path` ends in `.ext` (any case).
 pub fn has_ext(path: &Path, ext: &str) -> bool {
     path.extension()

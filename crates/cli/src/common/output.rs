@@ -40,11 +40,46 @@ pub fn print_line(args: std::fmt::Arguments<'_>) -> Result<()> {
 /// A usage error naming the flag, the path and the two extensions.
 pub fn check_table_path(path: &Path, flag: &str) -> Result<()> {
     if has_ext(path, "npy") || has_ext(path, "csv") {
-        Ok(())
+        check_output_path(path, flag)
     } else {
         Err(super::usage(format!(
             "{flag} '{}': use the extension .npy (numpy, full precision) or .csv (text)",
             path.display()
+        )))
+    }
+}
+
+/// Checks that a file can be created at `path`, given with `flag`: it is not a folder and
+/// its folder exists. Commands call it before their work, so that a typo in a folder name
+/// does not throw away a finished run; permissions are left to the write, whose error names
+/// the path.
+///
+/// # Errors
+/// A usage error naming the flag and the path.
+pub fn check_output_path(path: &Path, flag: &str) -> Result<()> {
+    let ends_in_separator = path
+        .to_str()
+        .and_then(|s| s.chars().last())
+        .is_some_and(std::path::is_separator);
+    if path.is_dir() || ends_in_separator {
+        return Err(super::usage(format!(
+            "{flag} '{}' names a folder: give a file name (e.g. '{}')",
+            path.display(),
+            path.join("out").display()
+        )));
+    }
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => return Ok(()),
+    };
+    if folder.is_dir() {
+        Ok(())
+    } else {
+        Err(super::usage(format!(
+            "{flag} '{}': the folder '{}' does not exist; create it first (mkdir -p) or \
+             give another path",
+            path.display(),
+            folder.display()
         )))
     }
 }

@@ -4,7 +4,7 @@
 use super::domain::{parse_list, AxisKindArg, DomainArgs};
 use super::error::{lib_err, lib_err_as, usage, Flags};
 use super::function::{function, Function};
-use super::model::load_model;
+use super::model::{check_model_path, load_model};
 use super::output::outln;
 use super::progress::Bar;
 use anyhow::{Context, Result};
@@ -17,7 +17,7 @@ use tensortrain::func::BatchFn;
 use tensortrain::memory;
 use tensortrain::testfns::TransformKind;
 use tensortrain::ttgo::local::BatchObjective;
-use tensortrain::ttgo::pipeline::{BuildParams, TtgoModel};
+use tensortrain::ttgo::pipeline::{BuildParams, TtgoModel, META_TASK_DIMS};
 
 /// `--transform`.
 #[derive(Copy, Clone, Debug, ValueEnum)]
@@ -86,7 +86,7 @@ pub struct ProblemArgs {
     /// the one it was built from).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Save the built TTGO model to this file (.ttm).
+    /// Save the built TTGO model to this file (.ttm native format, or .npz).
     #[arg(long)]
     pub save: Option<PathBuf>,
 }
@@ -106,6 +106,7 @@ const FLAGS: &Flags = &[
     ("seed_starts", "--seed-starts"),
     ("grid", "--grid"),
     ("dim", "--dim"),
+    ("function", "--function"),
 ];
 
 /// The flag that sets the grid of the model a query works on: `--fine-grid`, or `--grid`
@@ -156,6 +157,9 @@ pub struct Problem {
 /// Usage errors for bad arguments or a model file of another function; the build's and the
 /// files' errors.
 pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
+    if let Some(path) = &p.save {
+        check_model_path(path, "--save")?;
+    }
     let dim = p.domain.ndim()?;
     if p.task_dims >= dim {
         return Err(usage(format!(
@@ -186,7 +190,19 @@ pub fn setup(p: &ProblemArgs, json: bool) -> Result<Problem> {
     let start = Instant::now();
     let (model, built) = if let Some(path) = &p.model {
         let m = load_model(path)?;
-        let model = TtgoModel::from_function(m, Some(p.task_dims)).map_err(lib_err)?;
+        // Any TT would do as P, but a model without TTGO's metadata is not one: a `tt cross`
+        // model approximates the cost itself (TTGO would seek its largest values), a policy
+        // or a value is no density at all.
+        if m.meta(META_TASK_DIMS).is_none() {
+            return Err(usage(format!(
+                "--model '{}' is not a TTGO model (it has no {META_TASK_DIMS} entry; a model \
+                 of `tt cross` approximates the cost itself, not TTGO's density of it): build \
+                 one with --save, or leave --model out",
+                path.display()
+            )));
+        }
+        let model =
+            TtgoModel::from_function(m, Some(p.task_dims)).map_err(|e| lib_err_as(e, FLAGS))?;
         if model.domain().ndim() != dim {
             return Err(usage(format!(
                 "the model in '{}' has {} axes, but --dim is {dim}",

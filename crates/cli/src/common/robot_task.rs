@@ -1,7 +1,7 @@
 //! What `tt ik` and `tt plan` share besides the robot selection ([`super::robot`]): the
 //! density flags (`--beta` of a build, `--density` of queries), the target orientation
-//! (`--orientation`, `--free-axis`), the cap on `--seeds`, and the exact cost that their
-//! evaluations score on.
+//! (`--orientation`, `--free-axis`), the cap on `--seeds`, the exact cost that their
+//! evaluations score on and the check of their success `--threshold`.
 
 use super::domain::parse_list;
 use super::error::usage;
@@ -114,4 +114,20 @@ pub fn exact_cost(f: &dyn tensortrain::func::BatchFn, x: &[f64]) -> f64 {
         Ok(()) => out[0],
         Err(_) => f64::INFINITY,
     }
+}
+
+/// `--threshold` of `tt ik eval` and `tt plan eval`: a refined cost at most this is a
+/// success. The robot costs are sums of weighted errors and penalties, never negative, so a
+/// negative threshold made every run a silent failure (NaN is the benchmark's to reject).
+///
+/// # Errors
+/// A usage error for a negative threshold.
+pub fn check_threshold(threshold: f64) -> Result<()> {
+    if threshold < 0.0 {
+        return Err(usage(format!(
+            "--threshold {threshold}: the robot's costs are never negative, so no run could \
+             succeed; give a threshold >= 0"
+        )));
+    }
+    Ok(())
 }

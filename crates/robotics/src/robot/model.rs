@@ -158,9 +158,13 @@ impl Robot {
                     })?;
                 if let Some(t) = tip {
                     if t != "tip" {
+                        // Its links link0..link{n-1} carry the joints; only the end is a
+                        // tip (the message named link0..link{n} and refused link1).
                         return Err(Error::robot(format!(
-                            "tip link `{t}` is not on the planar arm `{name}`: its links are \
-                             link0..link{n} and the tip is `tip`"
+                            "tip link `{t}` is not a tip of the planar arm `{name}`: its only \
+                             tip is its end link `tip` (the links link0..link{} carry the \
+                             joints)",
+                            n - 1
                         )));
                     }
                 }

@@ -2,6 +2,7 @@
 //! the state dimension and the beam, so a file loads with its system. Re-exported from
 //! [`super::policy`].
 
+use super::checkpoint::META_ROLE;
 use super::policy::{META_BEAM, META_PARAM, META_STATE_DIM, META_SYSTEM};
 use super::system::{system_by_name, System};
 use crate::error::{Error, Result};
@@ -33,6 +34,14 @@ pub fn system_of(m: &TtFunction, what: &str) -> Result<(Box<dyn System>, usize, 
             "has no '{META_SYSTEM}' entry: it is not a TTPI model"
         ))
     })?;
+    // The value beside a policy (`P.value.ttm`) has the same tags; it was refused for its
+    // axes only.
+    if m.meta(META_ROLE) == Some("value") {
+        return Err(bad(format!(
+            "is the value function of a `{name}` run ({META_ROLE} = value), not a policy: \
+             give the policy file beside it (P.ttm for P.value.ttm)"
+        )));
+    }
     let actuators = match m.meta(&format!("{META_PARAM}actuators")) {
         None => None,
         Some(v) => Some(

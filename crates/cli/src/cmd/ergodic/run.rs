@@ -91,6 +91,7 @@ fn with_suffix(prefix: &Path, suffix: &str) -> PathBuf {
 /// Usage errors for bad arguments; the model file's, the controller's and the output files'
 /// errors.
 pub fn run(a: RunArgs) -> Result<()> {
+    crate::common::check_output_path(&a.out, "--out")?;
     if a.steps == 0 {
         return Err(usage("--steps must be at least 1"));
     }
@@ -99,6 +100,15 @@ pub fn run(a: RunArgs) -> Result<()> {
     let (density, basis): (Box<dyn BatchFn>, Basis) = match &a.model {
         Some(path) => {
             let model = load_model(path)?;
+            // Its negative values are clamped to zero below, so a policy or a value (an
+            // advantage or a return, mostly negative) would pass as some density.
+            if let Some(sys) = model.meta(robotics::ttpi::policy::META_SYSTEM) {
+                return Err(usage(format!(
+                    "--model '{}' is a policy or value of `tt ttpi train` (system '{sys}'), not \
+                     a density: give a model of a density (values >= 0)",
+                    path.display()
+                )));
+            }
             let d = model.domain().ndim();
             let (lo, hi): (Vec<f64>, Vec<f64>) =
                 model.domain().axes().iter().map(|ax| ax.bounds()).unzip();

@@ -2,7 +2,9 @@
 //! the others, or with `--density` a density `p = F^2 / Z` of the rows.
 
 use crate::common::progress::bar;
-use crate::common::{duration, has_ext, lib_err, lib_err_as, num, outln, save_model, usage, Flags};
+use crate::common::{
+    duration, lib_err, lib_err_as, num, outln, read_table, save_model, usage, Flags,
+};
 use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
@@ -15,7 +17,7 @@ use tensortrain::fit::{
     DEFAULT_MAX_RANK,
 };
 use tensortrain::func::expr::Expr;
-use tensortrain::{io, Domain, TtFunction};
+use tensortrain::{Domain, TtFunction};
 
 mod figures;
 
@@ -120,23 +122,22 @@ const FLAGS: &Flags = &[
     ("samples", "--data"),
 ];
 
-/// A float64 table `(rows, cols, row-major data)` from .npy or .csv; every problem with the
-/// file is the user's input, so a usage error.
+/// `--data`: a float64 table `(rows, cols, row-major data)` ([`read_table`]: `.npy`, or
+/// `.csv` / whitespace-separated text); every problem with the file is the user's input, so
+/// a usage error. A 1-D `.npy` is one column.
 pub fn read_data(path: &Path) -> Result<(usize, usize, Vec<f64>)> {
-    let read = if has_ext(path, "csv") {
-        io::csv::read_csv(path)
-    } else {
-        io::npy::read_npy(path).and_then(|(shape, data)| match shape.len() {
-            1 => Ok((shape[0], 1, data)),
-            2 => Ok((shape[0], shape[1], data)),
-            n => Err(tensortrain::Error::shape(format!(
-                "it holds a {n}-dimensional array; give a 2-D (rows x columns) array"
-            ))),
-        })
+    let (shape, data) = read_table(path, "--data")?;
+    let (rows, cols) = match shape[..] {
+        [n] => (n, 1),
+        [r, c] => (r, c),
+        _ => {
+            return Err(usage(format!(
+                "--data '{}' is not a 1-D or 2-D table",
+                path.display()
+            )))
+        }
     };
-    let (rows, cols, data) =
-        read.map_err(|e| usage(format!("--data '{}': {e}", path.display())))?;
-    if rows == 0 || cols == 0 || data.is_empty() {
+    if cols == 0 || data.is_empty() {
         return Err(usage(format!("--data '{}' holds no rows", path.display())));
     }
     Ok((rows, cols, data))

@@ -59,6 +59,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let threshold = a
         .threshold
         .unwrap_or(if m.problem.robot.planar { 0.02 } else { 0.25 });
+    crate::common::robot_task::check_threshold(threshold)?;
     let params = BenchParams {
         cases: a.cases,
         alphas,

@@ -116,6 +116,11 @@ pub struct QueryArgs {
 /// # Errors
 /// Usage errors for invalid arguments; the model's and the query's errors.
 pub fn run(a: QueryArgs) -> Result<()> {
+    for (p, flag) in [(&a.plot, "--plot"), (&a.html, "--html")] {
+        if let Some(p) = p {
+            crate::common::check_output_path(p, flag)?;
+        }
+    }
     let m = load(&a.model)?;
     let target: Vec<f64> = parse_list(&a.target, "--target")?;
     let params = a.search.params()?;

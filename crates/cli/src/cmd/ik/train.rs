@@ -109,6 +109,7 @@ fn three(s: &Option<String>, flag: &str) -> Result<Option<[f64; 3]>> {
 /// # Errors
 /// Usage errors for invalid arguments; the build's and the model file's errors.
 pub fn run(a: TrainArgs) -> Result<()> {
+    crate::common::check_model_path(&a.output, "--output")?;
     let start = Instant::now();
     let robot = a.robot.load()?;
     let scene = Scene::load(&a.scene).map_err(rob_err)?;

@@ -58,6 +58,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let m = load(&a.model)?;
     let alphas: Vec<f64> = parse_list(&a.alphas, "--alphas")?;
     let samples: Vec<usize> = parse_list(&a.samples, "--samples")?;
+    crate::common::robot_task::check_threshold(a.threshold)?;
     let params = BenchParams {
         cases: a.cases,
         alphas,

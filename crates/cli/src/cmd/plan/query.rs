@@ -73,6 +73,11 @@ pub fn run(a: QueryArgs) -> Result<()> {
     if let Some(out) = &a.output {
         crate::common::check_table_path(out, "--output")?;
     }
+    for (p, flag) in [(&a.plot, "--plot"), (&a.html, "--html")] {
+        if let Some(p) = p {
+            crate::common::check_output_path(p, flag)?;
+        }
+    }
     let m = load(&a.model)?;
     let target: Vec<f64> = match &a.target {
         Some(t) => parse_list(t, "--target")?,

@@ -108,6 +108,7 @@ pub struct TrainArgs {
 /// # Errors
 /// Usage errors for invalid arguments; the build's and the model file's errors.
 pub fn run(a: TrainArgs) -> Result<()> {
+    crate::common::check_model_path(&a.output, "--output")?;
     let start = Instant::now();
     let robot = a.robot.load()?;
     let n = robot.dof();

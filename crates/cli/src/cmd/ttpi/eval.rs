@@ -43,9 +43,9 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 0.0)]
     pub added_mass: f64,
     /// Where the added mass sits, X,Y in metres in the slider frame (inside the slider,
-    /// |X|, |Y| <= 0.06).
-    #[arg(long, allow_hyphen_values = true, default_value = "0.04,0.04")]
-    pub mass_offset: String,
+    /// |X|, |Y| <= 0.06) [default: 0.04,0.04]; only with --added-mass.
+    #[arg(long, allow_hyphen_values = true)]
+    pub mass_offset: Option<String>,
     /// Print a JSON summary as the last line of stdout.
     #[arg(long)]
     pub json: bool,
@@ -56,6 +56,9 @@ pub struct EvalArgs {
     pub refine_actions: bool,
 }
 
+/// Where the added mass sits without `--mass-offset`.
+const DEFAULT_MASS_OFFSET: &str = "0.04,0.04";
+
 /// Runs `tt ttpi eval`.
 ///
 /// # Errors
@@ -63,7 +66,16 @@ pub struct EvalArgs {
 pub fn run(a: EvalArgs) -> Result<()> {
     let (mut p, mut sys) = policy(&a.policy, a.system.as_deref())?;
     p.set_refine(a.refine_actions);
-    let offset: Vec<f64> = crate::common::parse_list(&a.mass_offset, "--mass-offset")?;
+    if a.mass_offset.is_some() && a.added_mass == 0.0 {
+        // It was ignored: the nominal slider has no added mass to place.
+        return Err(crate::common::usage(
+            "--mass-offset places the mass of --added-mass: give --added-mass too",
+        ));
+    }
+    let offset: Vec<f64> = crate::common::parse_list(
+        a.mass_offset.as_deref().unwrap_or(DEFAULT_MASS_OFFSET),
+        "--mass-offset",
+    )?;
     if offset.len() != 2 {
         return Err(crate::common::usage(format!(
             "--mass-offset takes X,Y (two numbers), got {} of them",

@@ -1,7 +1,7 @@
 //! What the `tt ttpi` subcommands share: the system of `--system`, policies, tables of rows.
 
 use crate::common::error::rob_err;
-use crate::common::{has_ext, usage, write_table};
+use crate::common::{read_table, usage, write_table};
 use anyhow::{Context, Result};
 use robotics::ttpi::{system_by_name, Policy, System};
 use std::path::Path;
@@ -44,17 +44,10 @@ pub fn policy(path: &Path, expect: Option<&str>) -> Result<(Policy, Box<dyn Syst
     Ok((p, sys))
 }
 
-/// Rows of `width` numbers from `.npy` (2-D, or 1-D for one row) or `.csv`; `flag` names the
-/// option in messages.
+/// Rows of `width` numbers from `.npy` (2-D, or 1-D for one row) or `.csv`, at least one;
+/// `flag` names the option in messages.
 pub fn read_rows(path: &Path, width: usize, flag: &str, what: &str) -> Result<Vec<f64>> {
-    let (shape, data) = if has_ext(path, "csv") {
-        let (r, c, d) = tensortrain::io::csv::read_csv(path)
-            .map_err(|e| usage(format!("{flag} '{}': {e}", path.display())))?;
-        (vec![r, c], d)
-    } else {
-        tensortrain::io::npy::read_npy(path)
-            .map_err(|e| usage(format!("{flag} '{}': {e}", path.display())))?
-    };
+    let (shape, data) = read_table(path, flag)?;
     let cols = match shape.as_slice() {
         [n] if *n == width => width,
         [_, c] => *c,

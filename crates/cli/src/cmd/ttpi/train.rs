@@ -178,10 +178,17 @@ const FLAGS: [(&str, &str); 15] = [
 /// unreadable or corrupt checkpoints and simulator errors.
 pub fn run(a: TrainArgs) -> Result<()> {
     let sys = system(&a.system, a.actuators)?;
-    if crate::common::has_ext(&a.output, "npz") {
-        return Err(usage(
-            "--output must be a .ttm file: .npz keeps no metadata, so the policy would not know its system",
-        ));
+    // The checkpoint is native: its value file beside it is `P.value.ttm`.
+    if !crate::common::has_ext(&a.output, "ttm") {
+        return Err(usage(format!(
+            "--output '{}': a policy is a .ttm file (the native format, with its system and \
+             the checkpoint's metadata); use the extension .ttm",
+            a.output.display()
+        )));
+    }
+    crate::common::check_output_path(&a.output, "--output")?;
+    if let Some(p) = &a.plot {
+        crate::common::check_output_path(p, "--plot")?;
     }
     let mut p = TtpiParams::for_system(sys.name()).seed(a.seed);
     if let Some(n) = a.iterations {

@@ -20,7 +20,7 @@ use super::transform::{fmt_num, Density, Resolved, Transform};
 use super::BuildParams;
 use crate::cross::{cross_on_domain, CrossEvent, CrossReport, Observer, StopReason, WarmStart};
 use crate::domain::Domain;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::func::BatchFn;
 use crate::tt::TensorTrain;
 use std::ops::ControlFlow;
@@ -167,6 +167,8 @@ pub(super) fn fit(
         };
         let mut cross_params = start_params.clone();
         let mut rounds = 0;
+        // The last round's result, kept while a rerun goes on from it.
+        let mut previous: Option<Fit> = None;
         loop {
             rounds += 1;
             let mut watcher = Watcher {
@@ -196,6 +198,26 @@ pub(super) fn fit(
                 survey.min_cost = low;
                 rescales += 1;
                 continue 'resolve;
+            }
+            if report.sweeps == 0 && report.stop == StopReason::MaxEvals {
+                // A cross that finished no sweep returns a zero TT, whose density is zero
+                // everywhere: a rerun keeps the model it went on from, a first run has none,
+                // and the budget is to blame, not the cost.
+                if let Some(mut fit) = previous.take() {
+                    fit.cross_evals = cross_evals;
+                    return Ok(fit);
+                }
+                // No floor is quoted: the survey's seeds join the first sweep as pivots, so
+                // it can need far more than one evaluation per node.
+                return Err(Error::param(
+                    "max_evals",
+                    format!(
+                        "the evaluation budget ({} evaluations) ran out before the first sweep \
+                         of the cross finished, so there is no model: raise it, or leave it \
+                         unlimited",
+                        cross_params.max_evals
+                    ),
+                ));
             }
             let check = if params.check_samples == 0 || report.stop == StopReason::Observer {
                 None
@@ -243,6 +265,15 @@ pub(super) fn fit(
             }
             cross_params.warm_start = Some(WarmStart::Pivots(report.pivots.clone()));
             cross_params.max_evals = cross_params.max_evals.saturating_sub(report.evals).max(1);
+            previous = Some(Fit {
+                tt,
+                report,
+                model_error: err,
+                rounds,
+                cross_evals,
+                resolved: resolved.clone(),
+                notes: notes.clone(),
+            });
         }
     }
 }

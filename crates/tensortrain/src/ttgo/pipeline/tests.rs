@@ -429,3 +429,32 @@ fn a_density_that_underflows_everywhere_is_an_error_naming_the_seed_points() {
         "{msg}"
     );
 }
+
+#[test]
+fn a_budget_that_ends_before_the_first_sweep_is_blamed_not_the_cost() {
+    // A zero TT from no finished sweep was reported as "the density is not positive
+    // anywhere: rescale the cost or use a smaller beta". A budget that runs out in a rerun
+    // keeps the model the rerun went on from.
+    let f = crate::testfns::Himmelblau::new(2, 11.0, 7.0).unwrap();
+    let dom = Domain::new(vec![Axis::uniform(-5.0, 5.0, 50).unwrap(); 2]).unwrap();
+    let (mut failed, mut built) = (0, 0);
+    for budget in [10, 100, 400, 1_000, 1_500, 2_000, 3_000, 5_000] {
+        let mut params = BuildParams::default();
+        params.cross.max_evals = budget;
+        match TtgoModel::build(&f, &dom, &params, "himmelblau", None) {
+            Ok((_, report)) => {
+                assert!(report.density_range.1 > 0.0, "{budget}: {report}");
+                built += 1;
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(
+                    msg.contains("`max_evals`") && msg.contains("before the first sweep"),
+                    "{budget}: {msg}"
+                );
+                failed += 1;
+            }
+        }
+    }
+    assert!(failed > 0 && built > 0, "{failed} failed, {built} built");
+}
