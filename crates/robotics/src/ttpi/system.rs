@@ -147,7 +147,11 @@ pub fn check_rows(what: &'static str, x: &[f64], axes: &[Axis], names: &[String]
                 };
                 return Err(Error::param(
                     what,
-                    format!("row {row}: {} = {v} must be {allowed}", names[k]),
+                    format!(
+                        "row {row}: {} = {} must be {allowed}",
+                        names[k],
+                        tensortrain::domain::fmt_value(v)
+                    ),
                 ));
             }
         }

@@ -474,13 +474,24 @@ pub(crate) fn check_coord(axis: &Axis, k: usize, v: f64) -> Result<()> {
         )))
     } else {
         Err(Error::OutOfDomain(format!(
-            "coordinate {v} on axis {k} is outside [{lo}, {hi}]{}",
+            "coordinate {} on axis {k} is outside [{lo}, {hi}]{}",
+            fmt_value(v),
             if axis.is_discrete() {
                 " or not an integer category"
             } else {
                 ""
             }
         )))
+    }
+}
+
+/// A value for a message: as Rust writes it (shortest round-trip digits), but in
+/// scientific notation from `1e16` on, so that `1e300` is not 301 digits.
+pub fn fmt_value(v: f64) -> String {
+    if v.is_finite() && v.abs() >= 1e16 {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

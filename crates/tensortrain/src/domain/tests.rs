@@ -188,3 +188,18 @@ fn gauss_legendre_axis_nodes_and_weights() {
     assert_eq!(w[0], a.weights());
     assert_eq!(w[1], vec![1.0; 3]);
 }
+
+#[test]
+fn huge_coordinates_are_named_in_scientific_notation() {
+    let a = Axis::uniform(0.0, 1.0, 5).unwrap();
+    let e = check_coord(&a, 2, 1e300).unwrap_err().to_string();
+    assert!(
+        e.contains("coordinate 1e300 on axis 2 is outside [0, 1]"),
+        "{e}"
+    );
+    let e = check_coord(&a, 0, 5.0).unwrap_err().to_string();
+    assert!(e.contains("coordinate 5 on axis 0"), "{e}");
+    assert_eq!(fmt_value(-2.5e16), "-2.5e16");
+    assert_eq!(fmt_value(123456.25), "123456.25");
+    assert_eq!(fmt_value(f64::INFINITY), "inf");
+}
