@@ -72,7 +72,7 @@ impl std::str::FromStr for AxisSpec {
 }
 
 impl std::fmt::Display for AxisSpec {
-    /// The `KIND:N` spelling ([`AxisSpec::from_str`] reads it back).
+    /// The `KIND:N` spelling (which `str::parse` reads back).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             AxisSpec::Discrete(k) => write!(f, "discrete:{k}"),
