@@ -88,8 +88,8 @@ impl Loss {
     }
 }
 
-/// Default learning rate: Adam's steps are about this size per weight; the cores of an
-/// orthogonalized O(1) model have entries of order 1.
+/// Default learning rate: Adam's steps are about this size per weight of the model of
+/// `y / rms(y)`, whose orthogonalized cores have entries of order 1.
 pub const DEFAULT_LEARNING_RATE: f64 = 2e-3;
 /// Default epoch limit.
 pub const DEFAULT_EPOCHS: usize = 200;
@@ -102,7 +102,8 @@ pub const DEFAULT_ADAM_PATIENCE: usize = 10;
 pub struct AdamParams {
     /// The loss.
     pub loss: Loss,
-    /// Learning rate (> 0).
+    /// Learning rate (> 0), relative to the targets' RMS: Adam runs on `y / rms(y)` (see
+    /// [`regress_loss`]).
     pub learning_rate: f64,
     /// Most epochs (>= 1).
     pub epochs: usize,
@@ -191,6 +192,30 @@ pub fn regress_loss(
 ) -> Result<(TtFunction, FitReport)> {
     let start = Instant::now();
     adam.validate()?;
+    // Adam's steps are absolute, so it runs on the targets in units of their RMS `s` (the
+    // Huber threshold likewise) and the model is scaled back at the end: the learning rate
+    // is relative to the data's scale and the fit does not depend on the targets' units
+    // (least squares, the start, is linear in them). Non-finite targets leave `s = 1` and
+    // are reported by `regress` with their row.
+    let s = {
+        let ms = y.iter().map(|v| v * v).sum::<f64>() / y.len().max(1) as f64;
+        if ms.is_finite() && ms > 0.0 {
+            ms.sqrt()
+        } else {
+            1.0
+        }
+    };
+    let scaled: Vec<f64> = y.iter().map(|v| v / s).collect();
+    let y = &scaled[..];
+    let loss = match adam.loss {
+        Loss::Huber(d) => Loss::Huber(d / s),
+        l => l,
+    };
+    // A mean loss of the scaled problem in the targets' units.
+    let unscale = |l: f64| match loss {
+        Loss::Absolute => l * s,
+        Loss::Squared | Loss::Huber(_) => l * s * s,
+    };
     // The start is the least-squares fit at the largest rank: growing ranks by the squared
     // validation error is exactly what outliers would spoil.
     let ls = params.clone().initial_rank(params.max_rank);
@@ -210,7 +235,6 @@ pub fn regress_loss(
         .unzip();
     let (b1, b2, eps) = (0.9f64, 0.999f64, 1e-8);
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed ^ 0xada0);
-    let loss = adam.loss;
     let mut best = (
         mean_loss(&feat, &cores, x, y, &val_rows, params.batch, loss),
         cores.clone(),
@@ -263,8 +287,8 @@ pub fn regress_loss(
         history.push(SweepRecord {
             sweep: epoch,
             ranks: start_model.ranks().to_vec(),
-            train: tr,
-            validation: va,
+            train: unscale(tr),
+            validation: unscale(va),
             seconds: start.elapsed().as_secs_f64(),
         });
         if va < best.0 {
@@ -274,12 +298,14 @@ pub fn regress_loss(
             break;
         }
     }
-    let (va, cores, at) = best;
+    let (va, mut cores, at) = best;
     let tr = if at == 0 {
-        mean_loss(&feat, &cores, x, y, &train, params.batch, loss)
+        unscale(mean_loss(&feat, &cores, x, y, &train, params.batch, loss))
     } else {
         history[at - 1].train
     };
+    let va = unscale(va);
+    cores[0].data.iter_mut().for_each(|w| *w *= s);
     let counts = [train.len(), val.len()];
     super::finish(
         cores,

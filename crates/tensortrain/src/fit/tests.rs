@@ -417,6 +417,66 @@ fn a_robust_loss_resists_outliers_that_spoil_least_squares() {
     assert_eq!(again.to_bytes(), rob.to_bytes());
 }
 
+#[test]
+fn a_robust_fit_does_not_depend_on_the_targets_units() {
+    // As above, with the default learning rate: Adam runs on y / rms(y), so the defaults
+    // suffice, and scaling the targets (and the Huber threshold) by 1000 scales the model
+    // and the losses (by 1000^2 for Huber) and nothing else.
+    let dom = Domain::new(vec![
+        Axis::basis(BasisKind::Legendre, -1.0, 1.0, 3).unwrap();
+        2
+    ])
+    .unwrap();
+    let x = points(&dom, 2000, 13);
+    let f = |p: &[f64]| p[0] * p[1] + 0.5 * p[1] * p[1];
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let y: Vec<f64> = x
+        .chunks(2)
+        .map(|p| {
+            f(p) + if rng.random::<f64>() < 0.05 {
+                20.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let p = FitParams::default().max_rank(2).seed(1);
+    let xt = points(&dom, 500, 14);
+    let truth: Vec<f64> = xt.chunks(2).map(f).collect();
+    let adam = |d: f64| AdamParams {
+        loss: Loss::Huber(d),
+        ..AdamParams::default()
+    };
+    let (m1, r1) = regress_loss(&dom, &x, &y, &p, &adam(0.1)).unwrap();
+    let v1 = m1.eval_points(&xt).unwrap();
+    let e: f64 = v1.iter().zip(&truth).map(|(a, b)| (a - b).powi(2)).sum();
+    let t: f64 = truth.iter().map(|b| b * b).sum();
+    // Least squares is off by more than 1 (relative) on these data (the test above).
+    assert!(
+        (e / t).sqrt() < 0.1,
+        "huber at the defaults: {}",
+        (e / t).sqrt()
+    );
+    let y1000: Vec<f64> = y.iter().map(|v| 1000.0 * v).collect();
+    let (m2, r2) = regress_loss(&dom, &x, &y1000, &p, &adam(100.0)).unwrap();
+    let v2 = m2.eval_points(&xt).unwrap();
+    // The same arithmetic up to the rounding of y / s (one ulp per target) through the
+    // least-squares start and the epochs: 1e-9 relative.
+    for (a, b) in v1.iter().zip(&v2) {
+        assert!(
+            (1000.0 * a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+            "{a} vs {b}"
+        );
+    }
+    assert_eq!(r1.sweeps, r2.sweeps);
+    assert!(
+        (r2.validation / r1.validation - 1e6).abs() < 1e-3,
+        "{} {}",
+        r1.validation,
+        r2.validation
+    );
+}
+
 /// A smooth 4-D target that no low rank represents exactly, on a Legendre basis.
 fn smooth_problem(n_samples: usize) -> (Domain, Vec<f64>, Vec<f64>) {
     let dom = Domain::new(vec![
