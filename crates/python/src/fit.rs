@@ -23,8 +23,8 @@ use std::time::Instant;
 use tensortrain::fit::{
     data_domain, fit_density, holdout, regress_loss, regress_observed, relative_rmse,
     smoothness_grid, AdamParams, AxisSpec, Density, FitParams, FitReport, FitStop, LocalSolver,
-    Loss, SweepRecord, DEFAULT_BATCH, DEFAULT_EPOCHS, DEFAULT_LEARNING_RATE, DEFAULT_MAX_RANK,
-    DEFAULT_MAX_SWEEPS, DEFAULT_RIDGE, DEFAULT_VALIDATION, META_FIT_KIND,
+    Loss, SweepRecord, DEFAULT_BATCH, DEFAULT_LEARNING_RATE, DEFAULT_MAX_RANK, DEFAULT_MAX_SWEEPS,
+    DEFAULT_RIDGE, DEFAULT_VALIDATION, META_FIT_KIND,
 };
 use tensortrain::{Domain, TtFunction};
 
@@ -226,9 +226,10 @@ fn fit_err(py: Python<'_>, pending: &Pending, e: Option<tensortrain::Error>) -> 
 /// per axis. `validation`: the share of rows held out for early stopping (0: validate on
 /// the training rows). `ridge`: relative ridge of the least-squares problems. `loss`:
 /// `'l2'` (least squares), or `'l1'` / `'huber:DELTA'` fitted by Adam from the least-squares
-/// model (robust to outliers; no progress events), by at most `epochs` epochs of Adam at
-/// `learning_rate` (defaults 200 and 2e-3, as `tt fit`; far-off outliers need more or
-/// larger steps: the least-squares start is pulled towards them). `solver`: the local least-squares solver
+/// model (robust to outliers; no progress events) by Adam on the targets in units of their
+/// RMS, at `learning_rate` (default 2e-3, relative to that scale) for at most `epochs`
+/// epochs (default, as `tt fit`: 200, or as many as 4000 mini-batch steps take where the
+/// data are few batches; an explicit `epochs` is the limit as given). `solver`: the local least-squares solver
 /// (`'auto'`, `'normal'`, `'cg'`, `'cg:ITERS'`, as `tt fit --solver`). `progress`: a callable
 /// receiving a dict per sweep (`sweep`, `ranks`, `train`, `validation`, `seconds`);
 /// returning False stops the fit (the best model so far is returned, `stop = 'observer'`).
@@ -238,7 +239,7 @@ fn fit_err(py: Python<'_>, pending: &Pending, e: Option<tensortrain::Error>) -> 
 /// (`train_error` / `validation_error` are relative RMSE; with another loss also `loss`,
 /// `train_loss`, `validation_loss`). The same seed gives the same model bytes.
 #[pyfunction]
-#[pyo3(signature = (x, y, basis, bounds=None, max_rank=DEFAULT_MAX_RANK, initial_rank=1, seed=0, validation=DEFAULT_VALIDATION, ridge=DEFAULT_RIDGE, loss="l2", max_sweeps=DEFAULT_MAX_SWEEPS, batch=DEFAULT_BATCH, solver="auto", progress=None, epochs=DEFAULT_EPOCHS, learning_rate=DEFAULT_LEARNING_RATE))]
+#[pyo3(signature = (x, y, basis, bounds=None, max_rank=DEFAULT_MAX_RANK, initial_rank=1, seed=0, validation=DEFAULT_VALIDATION, ridge=DEFAULT_RIDGE, loss="l2", max_sweeps=DEFAULT_MAX_SWEEPS, batch=DEFAULT_BATCH, solver="auto", progress=None, epochs=None, learning_rate=DEFAULT_LEARNING_RATE))]
 #[allow(clippy::too_many_arguments)]
 pub fn regress<'py>(
     py: Python<'py>,
@@ -256,7 +257,7 @@ pub fn regress<'py>(
     batch: usize,
     solver: &str,
     progress: Option<Py<PyAny>>,
-    epochs: usize,
+    epochs: Option<usize>,
     learning_rate: f64,
 ) -> PyResult<(PyTT, Bound<'py, PyDict>)> {
     let (x, rows, d) = samples(x)?;
@@ -278,11 +279,13 @@ pub fn regress<'py>(
         if loss == Loss::Squared {
             regress_observed(&dom, xs, ys, &p, Some(&mut |r| prog.sweep(r)))
         } else {
+            let d = AdamParams::default();
             let adam = AdamParams {
                 loss,
-                epochs,
+                epochs: epochs.unwrap_or(d.epochs),
+                min_steps: if epochs.is_some() { 0 } else { d.min_steps },
                 learning_rate,
-                ..AdamParams::default()
+                ..d
             };
             regress_loss(&dom, xs, ys, &p, &adam)
         }

@@ -61,13 +61,15 @@ def test_robust_losses_resist_outliers_and_report_relative_rmse():
     L2, l2 = tt.fit.regress(x, bad, "legendre:3", bounds=(-1, 1), max_rank=2)
     # Least squares is pulled by the outliers' mean, 5% of 50.
     assert rmse(L2) > 1.0
-    # Least absolute deviations: at the defaults (200 epochs, two batches each here) several
-    # times closer than least squares; with larger steps the clean function again.
-    L1d, _ = tt.fit.regress(x, bad, "legendre:3", bounds=(-1, 1), max_rank=2, loss="l1")
-    assert rmse(L1d) < rmse(L2) / 5, (rmse(L1d), rmse(L2))
-    L1, l1 = tt.fit.regress(x, bad, "legendre:3", bounds=(-1, 1), max_rank=2, loss="l1",
-                            learning_rate=5e-3, epochs=500)
+    # Least absolute deviations at the defaults (at least 4000 Adam steps: here 2 batches an
+    # epoch, so up to 2000 epochs, stopped by the validation loss): the clean function again.
+    L1, l1 = tt.fit.regress(x, bad, "legendre:3", bounds=(-1, 1), max_rank=2, loss="l1")
     assert rmse(L1) < 0.02, rmse(L1)
+    assert l1["sweeps"] > 200
+    # An explicit epoch budget is the limit as given: 200 epochs (400 steps) stop short.
+    L1e, l1e = tt.fit.regress(x, bad, "legendre:3", bounds=(-1, 1), max_rank=2, loss="l1",
+                              epochs=200)
+    assert l1e["sweeps"] <= 200 and rmse(L1e) > rmse(L1)
     assert l1["loss"] == "l1" and "train_loss" in l1 and "validation_loss" in l1
     # The reported errors are relative RMSE against the (corrupted) targets, as for l2.
     assert 0.5 < l1["validation_error"] < 2 and 0.5 < l2["validation_error"] < 2

@@ -45,7 +45,7 @@ def regress(
     batch: int = 512,
     solver: str = "auto",
     progress: Progress = None,
-    epochs: int = 200,
+    epochs: Optional[int] = None,
     learning_rate: float = 2e-3,
 ) -> Tuple[TT, Dict[str, Any]]: ...
 def density(

@@ -95,6 +95,9 @@ pub const DEFAULT_LEARNING_RATE: f64 = 2e-3;
 pub const DEFAULT_EPOCHS: usize = 200;
 /// Default epochs without a new best validation loss before stopping.
 pub const DEFAULT_ADAM_PATIENCE: usize = 10;
+/// Default least number of Adam steps ([`AdamParams::min_steps`]): 200 epochs of a training
+/// set of 20 batches (10^4 rows at the default batch).
+pub const DEFAULT_MIN_STEPS: usize = 4000;
 
 /// Parameters of [`regress_loss`] beyond [`FitParams`] (which set the split, the batch, the
 /// seed and the least-squares start).
@@ -105,8 +108,13 @@ pub struct AdamParams {
     /// Learning rate (> 0), relative to the targets' RMS: Adam runs on `y / rms(y)` (see
     /// [`regress_loss`]).
     pub learning_rate: f64,
-    /// Most epochs (>= 1).
+    /// Most epochs (>= 1), unless [`AdamParams::min_steps`] asks for more.
     pub epochs: usize,
+    /// Least number of Adam steps (mini-batches) the budget allows: a training set of `B`
+    /// batches gets `max(epochs, ceil(min_steps / B))` epochs, so that small data sets,
+    /// whose epochs are a step or two, are not stopped far from the optimum (early stopping
+    /// on the validation loss applies either way). 0: `epochs` alone.
+    pub min_steps: usize,
     /// Epochs without a new best validation loss before stopping (>= 1).
     pub patience: usize,
 }
@@ -117,6 +125,7 @@ impl Default for AdamParams {
             loss: Loss::Huber(1.0),
             learning_rate: DEFAULT_LEARNING_RATE,
             epochs: DEFAULT_EPOCHS,
+            min_steps: DEFAULT_MIN_STEPS,
             patience: DEFAULT_ADAM_PATIENCE,
         }
     }
@@ -246,7 +255,9 @@ pub fn regress_loss(
     let mut g = vec![0.0; params.batch];
     let mut step = 0i32;
     let mut stop = FitStop::MaxSweeps;
-    for epoch in 1..=adam.epochs {
+    let batches = train.len().div_ceil(params.batch).max(1);
+    let epochs = adam.epochs.max(adam.min_steps.div_ceil(batches));
+    for epoch in 1..=epochs {
         for i in (1..train.len()).rev() {
             let j = rng.random_range(0..=i);
             train.swap(i, j);

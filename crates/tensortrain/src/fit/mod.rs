@@ -106,6 +106,7 @@ mod stop;
 
 pub use adam::{
     regress_loss, AdamParams, Loss, DEFAULT_ADAM_PATIENCE, DEFAULT_EPOCHS, DEFAULT_LEARNING_RATE,
+    DEFAULT_MIN_STEPS,
 };
 pub use als::{regress, regress_observed, MAX_TARGET};
 pub use cache::{

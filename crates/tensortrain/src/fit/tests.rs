@@ -469,6 +469,17 @@ fn a_robust_fit_does_not_depend_on_the_targets_units() {
         );
     }
     assert_eq!(r1.sweeps, r2.sweeps);
+    // The budget: `epochs`, or `ceil(min_steps / batches)` epochs where that is more (1600
+    // training rows are 4 batches of 512; patience 10 cannot stop these runs).
+    let budget = |epochs, min_steps| AdamParams {
+        epochs,
+        min_steps,
+        ..adam(0.1)
+    };
+    let sweeps = |a: &AdamParams| regress_loss(&dom, &x, &y, &p, a).unwrap().1.sweeps;
+    assert_eq!(sweeps(&budget(3, 0)), 3);
+    assert_eq!(sweeps(&budget(3, 40)), 10);
+    assert_eq!(sweeps(&budget(3, 8)), 3);
     assert!(
         (r2.validation / r1.validation - 1e6).abs() < 1e-3,
         "{} {}",
