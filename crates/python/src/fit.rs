@@ -14,6 +14,7 @@ use crate::cross::Pending;
 use crate::domain::PyDomain;
 use crate::tt::{PyTT, RELEASE_ROWS};
 use crate::{to_py_err, IntoPy};
+use numpy::PyArrayMethods;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict};
@@ -28,9 +29,9 @@ use tensortrain::fit::{
 };
 use tensortrain::{Domain, TtFunction};
 
-/// The samples `x` as row-major data and their number of columns: `(N, d)`, or `(N,)` for
-/// one variable.
-fn samples(x: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, usize, usize)> {
+/// The samples `x` (`(N, d)`, or `(N,)` for one variable), borrowed in place when they are a
+/// C-contiguous float64 array (no copy of 10^7 rows), and their shape.
+fn samples<'py>(x: &Bound<'py, PyAny>) -> PyResult<(convert::Points<'py>, usize, usize)> {
     let np = x.py().import("numpy")?;
     let arr = np.call_method1("asarray", (x,))?;
     let nd: usize = arr.getattr("ndim")?.extract()?;
@@ -51,8 +52,7 @@ fn samples(x: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, usize, usize)> {
             "x: no samples (shape {shape:?}); give an (N, d) array with N >= 1 rows"
         )));
     }
-    let pts = convert::points(&arr, d, "x")?;
-    Ok((pts.data().into_owned(), n, d))
+    Ok((convert::points(&arr, d, "x")?, n, d))
 }
 
 /// The targets `y`: `(N,)` float64, one per row of `x`.
@@ -71,9 +71,11 @@ fn targets(y: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
             "y: expected float64 targets, got dtype kind '{kind}'"
         )));
     }
-    arr.call_method1("astype", ("float64",))?
-        .call_method0("tolist")?
-        .extract()
+    let arr = np
+        .call_method1("ascontiguousarray", (arr,))?
+        .call_method1("astype", ("float64",))?;
+    let arr = arr.downcast::<numpy::PyArray1<f64>>()?.readonly();
+    Ok(arr.as_slice()?.to_vec())
 }
 
 /// `basis`: one `KIND:N` string for every axis or a list of them, one per axis.
@@ -260,9 +262,11 @@ pub fn regress<'py>(
     epochs: Option<usize>,
     learning_rate: f64,
 ) -> PyResult<(PyTT, Bound<'py, PyDict>)> {
-    let (x, rows, d) = samples(x)?;
+    let (pts, rows, d) = samples(x)?;
+    let xd = pts.data();
+    let x: &[f64] = &xd;
     let y = targets(y, rows)?;
-    let dom = data_domain(&x, d, &specs(basis)?, &self::bounds(bounds)?).py()?;
+    let dom = data_domain(x, d, &specs(basis)?, &self::bounds(bounds)?).py()?;
     let loss: Loss = loss.parse().py()?;
     let solver: LocalSolver = solver.parse().py()?;
     let p = params(max_rank, initial_rank, seed, validation, max_sweeps, batch)
@@ -274,7 +278,7 @@ pub fn regress<'py>(
         pending: &pending,
     };
     let start = Instant::now();
-    let (xs, ys) = (&x[..], &y[..]);
+    let (xs, ys) = (x, &y[..]);
     let r = py.allow_threads(|| {
         if loss == Loss::Squared {
             regress_observed(&dom, xs, ys, &p, Some(&mut |r| prog.sweep(r)))
@@ -300,8 +304,8 @@ pub fn regress<'py>(
     if losses.is_some() {
         let (train, val) = holdout(rows, validation, seed);
         let val = if val.is_empty() { train.clone() } else { val };
-        report.train = relative_rmse(&model, &x, &y, &train).py()?;
-        report.validation = relative_rmse(&model, &x, &y, &val).py()?;
+        report.train = relative_rmse(&model, x, &y, &train).py()?;
+        report.validation = relative_rmse(&model, x, &y, &val).py()?;
     }
     let seconds = start.elapsed().as_secs_f64();
     let rep = report_dict(py, &report, false, rows, d, seconds)?;
@@ -371,8 +375,10 @@ pub fn density<'py>(
     batch: usize,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<(PyDensity, Bound<'py, PyDict>)> {
-    let (x, rows, d) = samples(x)?;
-    let dom = data_domain(&x, d, &specs(basis)?, &self::bounds(bounds)?).py()?;
+    let (pts, rows, d) = samples(x)?;
+    let xd = pts.data();
+    let x: &[f64] = &xd;
+    let dom = data_domain(x, d, &specs(basis)?, &self::bounds(bounds)?).py()?;
     let lambdas = match smoothness {
         None => vec![0.0],
         Some(s) => penalties(s, &dom)?,
@@ -384,7 +390,7 @@ pub fn density<'py>(
         pending: &pending,
     };
     let start = Instant::now();
-    let xs = &x[..];
+    let xs = x;
     let r = py.allow_threads(|| {
         let mut best: Option<(TtFunction, FitReport, f64)> = None;
         for &lambda in &lambdas {
