@@ -63,7 +63,7 @@ pub fn seed_ik_cross(
     cross: &mut CrossParams,
 ) -> Result<String> {
     let t0 = std::time::Instant::now();
-    let found = solution_seeds(problem, domain, count, SEED_STARTS, cross.seed)?;
+    let (found, solved) = counted_solution_seeds(problem, domain, count, SEED_STARTS, cross.seed)?;
     let n = found.len();
     add_to_cross(
         cross,
@@ -73,9 +73,31 @@ pub fn seed_ik_cross(
         IK_SEED_NEIGHBOURS,
     );
     Ok(format!(
-        "solution seeds: {n} distinct from numerical IK at {count} task-grid nodes ({:.1} s)",
-        t0.elapsed().as_secs_f64()
+        "solution seeds: {n} distinct from numerical IK at {count} task-grid nodes ({:.1} s){}",
+        t0.elapsed().as_secs_f64(),
+        unsolved_note(count, solved)
     ))
+}
+
+/// What the seed search says of the task box when some of its nodes had no solution: the
+/// share it found none for (out of reach, or every solution in collision), so that a user
+/// whose box is partly out of reach learns it from the build.
+fn unsolved_note(count: usize, solved: usize) -> String {
+    if solved >= count || count == 0 {
+        return String::new();
+    }
+    let pct = 100.0 * (count - solved) as f64 / count as f64;
+    format!(
+        "; {} of the {count} nodes ({pct:.0}%) have no solution of cost <= {SEED_MAX_COST} \
+         from {SEED_STARTS} starts: out of reach, in collision, or hard to reach{}",
+        count - solved,
+        if pct > 50.0 {
+            " (most of the task box: check it; queries there return the best \
+             configurations found, with their costs)"
+        } else {
+            ""
+        }
+    )
 }
 
 /// Seed a plan model's cross `cross` over `domain` with [`plan_seeds`] at `count`
@@ -181,6 +203,17 @@ pub fn solution_seeds(
     starts: usize,
     seed: u64,
 ) -> Result<Vec<Vec<usize>>> {
+    Ok(counted_solution_seeds(problem, domain, count, starts, seed)?.0)
+}
+
+/// [`solution_seeds`] and the number of task-grid nodes that had a solution.
+fn counted_solution_seeds(
+    problem: &IkProblem,
+    domain: &Domain,
+    count: usize,
+    starts: usize,
+    seed: u64,
+) -> Result<(Vec<Vec<usize>>, usize)> {
     let k = problem.task_dims();
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed1c);
     let targets = random_task_nodes(domain, k, count, &mut rng);
@@ -206,7 +239,8 @@ pub fn solution_seeds(
             }))
         })
         .collect::<Result<_>>()?;
-    Ok(distinct(found.into_iter().flatten()))
+    let solved = found.iter().filter(|f| f.is_some()).count();
+    Ok((distinct(found.into_iter().flatten()), solved))
 }
 
 /// The corner of the grid cell around `x` (the axes from `first` on) with the lowest
@@ -372,6 +406,26 @@ pub(crate) fn assert_low_cost(
         assert!(
             c < median / 4.0,
             "seed {s:?}: cost {c} against the median {median}"
+        );
+    }
+}
+
+#[cfg(test)]
+mod note_tests {
+    use super::unsolved_note;
+
+    #[test]
+    fn the_seed_note_names_the_share_of_the_box_without_a_solution() {
+        assert_eq!(unsolved_note(200, 200), "");
+        let n = unsolved_note(200, 50);
+        assert!(
+            n.contains("150 of the 200 nodes (75%)") && n.contains("check it"),
+            "{n}"
+        );
+        let n = unsolved_note(200, 180);
+        assert!(
+            n.contains("20 of the 200 nodes (10%)") && !n.contains("check it"),
+            "{n}"
         );
     }
 }

@@ -368,9 +368,10 @@ fn a_density_conditions_like_any_tt_distribution() {
         .all(|&v| (0.0..=2.0).contains(&v)));
 }
 
-#[test]
-fn a_robust_loss_resists_outliers_that_spoil_least_squares() {
-    // y = f(x) in the span of the basis, with 5% of the rows replaced by +20.
+/// The outlier problem of the robust-loss tests: `y = f(x)` in the span of a rank-2
+/// Legendre model on `[-1, 1]^2`, with 5% of the 2000 rows shifted by +20; `(domain, x, y,
+/// params, test points, f at them)`.
+fn outlier_problem() -> (Domain, Vec<f64>, Vec<f64>, FitParams, Vec<f64>, Vec<f64>) {
     let dom = Domain::new(vec![
         Axis::basis(BasisKind::Legendre, -1.0, 1.0, 3).unwrap();
         2
@@ -392,6 +393,12 @@ fn a_robust_loss_resists_outliers_that_spoil_least_squares() {
     let p = FitParams::default().max_rank(2).seed(1);
     let xt = points(&dom, 500, 14);
     let truth: Vec<f64> = xt.chunks(2).map(f).collect();
+    (dom, x, y, p, xt, truth)
+}
+
+#[test]
+fn a_robust_loss_resists_outliers_that_spoil_least_squares() {
+    let (dom, x, y, p, xt, truth) = outlier_problem();
     let err = |m: &TtFunction| {
         let v = m.eval_points(&xt).unwrap();
         let e: f64 = v.iter().zip(&truth).map(|(a, b)| (a - b).powi(2)).sum();
@@ -422,27 +429,7 @@ fn a_robust_fit_does_not_depend_on_the_targets_units() {
     // As above, with the default learning rate: Adam runs on y / rms(y), so the defaults
     // suffice, and scaling the targets (and the Huber threshold) by 1000 scales the model
     // and the losses (by 1000^2 for Huber) and nothing else.
-    let dom = Domain::new(vec![
-        Axis::basis(BasisKind::Legendre, -1.0, 1.0, 3).unwrap();
-        2
-    ])
-    .unwrap();
-    let x = points(&dom, 2000, 13);
-    let f = |p: &[f64]| p[0] * p[1] + 0.5 * p[1] * p[1];
-    let mut rng = ChaCha8Rng::seed_from_u64(2);
-    let y: Vec<f64> = x
-        .chunks(2)
-        .map(|p| {
-            f(p) + if rng.random::<f64>() < 0.05 {
-                20.0
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let p = FitParams::default().max_rank(2).seed(1);
-    let xt = points(&dom, 500, 14);
-    let truth: Vec<f64> = xt.chunks(2).map(f).collect();
+    let (dom, x, y, p, xt, truth) = outlier_problem();
     let adam = |d: f64| AdamParams {
         loss: Loss::Huber(d),
         ..AdamParams::default()
