@@ -505,6 +505,26 @@ impl PyDensity {
         let v = py.allow_threads(|| dens.sample(n, seed)).py()?;
         convert::batch(py, v, self.d.model().ndim())
     }
+    /// The conditional density of the other variables given `fixed` (a dict axis -> value;
+    /// categories as their floats on discrete axes): `p(x_B | x_A = a) = F(a, x_B)^2 /
+    /// int F(a, t)^2 dt`, itself a `Density` (sample it for exact conditional draws).
+    /// Axes are numbered as in this density; the result's axes are the rest, in order.
+    fn condition(&self, fixed: std::collections::BTreeMap<usize, f64>) -> PyResult<Self> {
+        let pairs: Vec<(usize, f64)> = fixed.into_iter().collect();
+        let f = self
+            .d
+            .model()
+            .condition(&pairs)
+            .and_then(|f| f.with_meta(META_FIT_KIND, "density"))
+            .py()?;
+        Ok(PyDensity {
+            d: Density::from_model(f).map_err(|e| {
+                PyValueError::new_err(format!(
+                    "condition: the density is zero on that slice ({e})"
+                ))
+            })?,
+        })
+    }
     /// The model `F` as a `TT` (basis weights; `p = F^2 / normalizer`).
     #[getter]
     fn tt(&self) -> PyTT {

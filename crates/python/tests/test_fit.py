@@ -141,6 +141,18 @@ def test_auto_smoothness_keeps_the_best_validation_and_discrete_axes_are_categor
     assert np.allclose(probs, [0.5, 0.3, 0.2], atol=0.03), probs
     s = p.sample(5000, seed=1)
     assert set(np.unique(s[:, 1])) <= {0.0, 1.0, 2.0}
+    # Conditioning on the category: x0 | x1 = 2 ~ N(0.5, 0.2^2), a Density of one variable
+    # whose exact draws have that mean and spread.
+    c2 = p.condition({1: 2.0})
+    assert c2.ndim == 1 and c2.ranks == [1, 1] and c2.normalizer > 0
+    d = c2.sample(20000, seed=2)[:, 0]
+    assert abs(d.mean() - 0.5) < 0.03 and abs(d.std() - 0.2) < 0.03, (d.mean(), d.std())
+    # p(x0 | x1 = 2) integrates to 1 (its pdf over a fine grid of the axis).
+    t = np.linspace(-1.5, 1.5, 3001)
+    trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy < 2 has only trapz
+    assert abs(trapezoid(c2.pdf(t[:, None]), t) - 1.0) < 1e-4
+    with pytest.raises(ValueError):
+        p.condition({0: 0.0, 1: 1.0})
 
 
 def test_progress_can_stop_a_fit():
