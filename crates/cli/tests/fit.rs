@@ -245,6 +245,16 @@ fn bad_input_is_a_usage_error_that_names_the_problem() {
     );
     s.exits(2, &format!("{fit} --loss huber:-1"), &["--loss 'huber:-1'"]);
     s.ok(&format!("{fit} --loss l1 --max-rank 2"));
+    s.ok(&format!(
+        "{fit} --loss l1 --max-rank 2 --epochs 5 --learning-rate 1e-2"
+    ));
+    s.exits(2, &format!("{fit} --epochs 5"), &["--epochs", "--loss"]);
+    s.exits(
+        2,
+        &format!("{fit} --loss l1 --learning-rate -1"),
+        &["--learning-rate"],
+    );
+    s.exits(2, &format!("{fit} --loss l1 --epochs 0"), &["--epochs"]);
     // A points file of the wrong width at evaluation.
     s.ok(fit);
     write_npy(&s.path("x.npy"), &[4, 3], &data[..12]);

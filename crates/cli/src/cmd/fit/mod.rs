@@ -70,6 +70,14 @@ pub struct FitArgs {
     /// from the least-squares model at --max-rank (robust to outliers).
     #[arg(long, default_value = "l2")]
     pub loss: String,
+    /// With --loss huber|l1: Adam's epoch limit [default: 200, or as many epochs as 4000
+    /// mini-batch steps take where the data are few batches; given, the limit as is].
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// With --loss huber|l1: Adam's learning rate, relative to the targets' RMS (Adam runs
+    /// on y / rms(y)) [default: 2e-3].
+    #[arg(long)]
+    pub learning_rate: Option<f64>,
     /// Most sweeps.
     #[arg(long, default_value_t = tensortrain::fit::DEFAULT_MAX_SWEEPS)]
     pub max_sweeps: usize,
@@ -110,6 +118,8 @@ pub struct FitArgs {
 
 /// The library's names of the fit parameters and the flags that set them.
 const FLAGS: &Flags = &[
+    ("epochs", "--epochs"),
+    ("learning_rate", "--learning-rate"),
     ("basis", "--basis"),
     ("bounds", "--bounds"),
     ("data", "--data"),
@@ -284,6 +294,12 @@ pub fn run(a: FitArgs) -> Result<()> {
             "--loss applies to regressions; drop it with --density",
         ));
     }
+    if loss.is_none() && (a.epochs.is_some() || a.learning_rate.is_some()) {
+        return Err(usage(
+            "--epochs and --learning-rate set the Adam fit of --loss huber:DELTA or l1; \
+             least squares (l2) and densities are fitted by sweeps (--max-sweeps)",
+        ));
+    }
     let smoothness = parse_smoothness(&a.smoothness, &dom)?;
     if !a.density && smoothness.iter().any(|&l| l > 0.0) {
         return Err(usage(
@@ -305,9 +321,13 @@ pub fn run(a: FitArgs) -> Result<()> {
         }
         Ok(best.expect("at least one penalty"))
     } else if let Some(loss) = loss {
+        let d = AdamParams::default();
         let adam = AdamParams {
             loss,
-            ..AdamParams::default()
+            epochs: a.epochs.unwrap_or(d.epochs),
+            min_steps: if a.epochs.is_some() { 0 } else { d.min_steps },
+            learning_rate: a.learning_rate.unwrap_or(d.learning_rate),
+            ..d
         };
         regress_loss(&dom, &x, &y, &params, &adam)
     } else {
