@@ -42,6 +42,36 @@ impl Pending {
     pub(crate) fn take(&self) -> Option<PyErr> {
         self.0.lock().unwrap_or_else(|p| p.into_inner()).take()
     }
+
+    /// A run's event: check Ctrl-C and pass the dict `event` builds to the progress
+    /// callback `cb`. `Break` once an error is kept (this one, from the callback or Ctrl-C,
+    /// or an earlier one) or when the callback returned `False`; `None` or anything else
+    /// goes on.
+    pub(crate) fn event(
+        &self,
+        cb: Option<&Py<PyAny>>,
+        event: impl for<'py> FnOnce(Python<'py>) -> PyResult<Bound<'py, PyDict>>,
+    ) -> ControlFlow<()> {
+        if self.is_set() {
+            return ControlFlow::Break(());
+        }
+        let r = Python::with_gil(|py| -> PyResult<bool> {
+            py.check_signals()?;
+            let Some(cb) = cb else {
+                return Ok(true);
+            };
+            let r = cb.bind(py).call1((event(py)?,))?;
+            Ok(!matches!(r.downcast::<pyo3::types::PyBool>(), Ok(b) if !b.is_true()))
+        });
+        match r {
+            Ok(true) => ControlFlow::Continue(()),
+            Ok(false) => ControlFlow::Break(()),
+            Err(e) => {
+                self.set(e);
+                ControlFlow::Break(())
+            }
+        }
+    }
 }
 
 /// A Python callable as a batch function; its first error is kept in `pending`.
@@ -113,11 +143,8 @@ pub(crate) struct PyObserver<'a> {
 }
 
 impl PyObserver<'_> {
-    fn event_py(&self, py: Python<'_>, ev: &CrossEvent<'_>) -> PyResult<bool> {
-        py.check_signals()?;
-        let Some(cb) = &self.progress else {
-            return Ok(true);
-        };
+    /// The dict of a cross event.
+    fn event_dict<'py>(py: Python<'py>, ev: &CrossEvent<'_>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         match ev {
             CrossEvent::Sweep {
@@ -145,25 +172,14 @@ impl PyObserver<'_> {
                 d.set_item("max_evals", max_evals)?;
             }
         }
-        let r = cb.bind(py).call1((d,))?;
-        // Returning False stops the run (None or anything else continues).
-        Ok(!matches!(r.downcast::<pyo3::types::PyBool>(), Ok(b) if !b.is_true()))
+        Ok(d)
     }
 }
 
 impl Observer for PyObserver<'_> {
     fn event(&mut self, ev: &CrossEvent<'_>) -> ControlFlow<()> {
-        if self.pending.is_set() {
-            return ControlFlow::Break(());
-        }
-        match Python::with_gil(|py| self.event_py(py, ev)) {
-            Ok(true) => ControlFlow::Continue(()),
-            Ok(false) => ControlFlow::Break(()),
-            Err(e) => {
-                self.pending.set(e);
-                ControlFlow::Break(())
-            }
-        }
+        self.pending
+            .event(self.progress.as_ref(), |py| Self::event_dict(py, ev))
     }
 }
 

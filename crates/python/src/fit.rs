@@ -17,7 +17,7 @@ use crate::{to_py_err, IntoPy};
 use numpy::PyArrayMethods;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict};
+use pyo3::types::PyDict;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -163,26 +163,7 @@ struct Progress<'a> {
 
 impl Progress<'_> {
     fn sweep(&self, rec: &SweepRecord) -> ControlFlow<()> {
-        if self.pending.is_set() {
-            return ControlFlow::Break(());
-        }
-        let r = Python::with_gil(|py| -> PyResult<bool> {
-            py.check_signals()?;
-            let Some(cb) = self.callback else {
-                return Ok(true);
-            };
-            let r = cb.bind(py).call1((sweep_dict(py, rec)?,))?;
-            // Returning False stops the fit (None or anything else goes on).
-            Ok(!matches!(r.downcast::<PyBool>(), Ok(b) if !b.is_true()))
-        });
-        match r {
-            Ok(true) => ControlFlow::Continue(()),
-            Ok(false) => ControlFlow::Break(()),
-            Err(e) => {
-                self.pending.set(e);
-                ControlFlow::Break(())
-            }
-        }
+        self.pending.event(self.callback, |py| sweep_dict(py, rec))
     }
 }
 

@@ -144,13 +144,7 @@ pub fn train_ik(
         }
         Ok(r)
     })?;
-    let info = TrainInfo {
-        output,
-        seconds: start.elapsed().as_secs_f64(),
-        evaluations: report.cross_evals + report.seed_evals,
-        model_error: report.model_error,
-        text: crate::python_words(&report.to_string()),
-    };
+    let info = TrainInfo::new(output, start.elapsed().as_secs_f64(), &report);
     Ok(PyIkModel {
         model,
         info: Some(info),

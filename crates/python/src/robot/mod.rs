@@ -299,6 +299,22 @@ struct TrainInfo {
 }
 
 impl TrainInfo {
+    /// What a build that took `seconds` and wrote `output` reported (its text in Python's
+    /// words, [`crate::python_words`]).
+    fn new(
+        output: Option<std::path::PathBuf>,
+        seconds: f64,
+        report: &tensortrain::ttgo::pipeline::BuildReport,
+    ) -> Self {
+        TrainInfo {
+            output,
+            seconds,
+            evaluations: report.cross_evals + report.seed_evals,
+            model_error: report.model_error,
+            text: crate::python_words(&report.to_string()),
+        }
+    }
+
     /// The report dict with the model's `ranks` and `dims`.
     fn dict<'py>(
         &self,

@@ -155,13 +155,7 @@ pub fn train_plan(
         }
         Ok(r)
     })?;
-    let info = TrainInfo {
-        output,
-        seconds: t0.elapsed().as_secs_f64(),
-        evaluations: report.cross_evals + report.seed_evals,
-        model_error: report.model_error,
-        text: crate::python_words(&report.to_string()),
-    };
+    let info = TrainInfo::new(output, t0.elapsed().as_secs_f64(), &report);
     Ok(PyPlanModel {
         model,
         info: Some(info),

@@ -258,29 +258,13 @@ impl RunState<'_> {
     }
 
     /// After an iteration (its checkpoint written): check Ctrl-C and pass the record to the
-    /// progress callback; whether the run goes on.
-    fn iteration(&self, rec: &IterationRecord) -> bool {
-        if self.pending.is_set() {
-            return false;
-        }
-        let r = Python::with_gil(|py| -> PyResult<bool> {
-            py.check_signals()?;
-            let Some(cb) = self.progress else {
-                return Ok(true);
-            };
+    /// progress callback (see `Pending::event`).
+    fn iteration(&self, rec: &IterationRecord) -> ControlFlow<()> {
+        self.pending.event(self.progress, |py| {
             let d = record_dict(py, rec)?;
             d.set_item("event", "iteration")?;
-            let r = cb.bind(py).call1((d,))?;
-            // Returning False stops the run (None or anything else goes on).
-            Ok(!matches!(r.downcast::<PyBool>(), Ok(b) if !b.is_true()))
-        });
-        match r {
-            Ok(go) => go,
-            Err(e) => {
-                self.pending.set(e);
-                false
-            }
-        }
+            Ok(d)
+        })
     }
 }
 
@@ -411,11 +395,7 @@ pub(super) fn train<'py>(
                     best = Some((rec.iteration, s));
                 }
             }
-            if run.iteration(rec) {
-                ControlFlow::Continue(())
-            } else {
-                ControlFlow::Break(())
-            }
+            run.iteration(rec)
         };
         let r = train_with_progress(inner, &p, grid, start, &mut observer, &mut |ph, evals| {
             run.phase(ph, evals)
