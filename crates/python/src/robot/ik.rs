@@ -46,13 +46,14 @@ fn three(v: Option<Vec<f64>>, what: &str) -> PyResult<Option<[f64; 3]>> {
 /// `orientation`: the tip's `[w, x, y, z]` (None: free), `free_axis`: `'x'`, `'y'` or `'z'`
 /// to leave it free about; `grid`: nodes per (task, joint) axis of the cross; `fine_grid`:
 /// nodes per axis after refinement (0: keep the grid); `max_rank`, `max_evals`, `tol`: the
-/// cross's; `beta`: the model is `exp(-beta C^2)`; `weights`, `betas`, `margin`: the cost's
+/// cross's; `beta`: the model is `exp(-beta C^2)` (None: 4 for 3-D robots, 1 for planar
+/// arms, as the CLI); `weights`, `betas`, `margin`: the cost's
 /// (default: the robot's, planar arms `(0.5, 0.5, 0)`, `(0.5, 4, 1)`, 0.03); `hierarchical`,
 /// `seeds`, `seed`: as the flags; `output`: also write the model there; `progress`: a
 /// callable of the cross's events (as `tensortrain.cross`). `model.report` holds the keys of
 /// `tt ik train --json`.
 #[pyfunction]
-#[pyo3(signature = (robot, task_box, scene=None, orientation=None, free_axis=None, grid=(40, 50), fine_grid=200, max_rank=60, max_evals=None, tol=1e-2, beta=1.0, weights=None, betas=None, margin=None, hierarchical=false, seeds=200, seed=0, output=None, progress=None))]
+#[pyo3(signature = (robot, task_box, scene=None, orientation=None, free_axis=None, grid=(40, 50), fine_grid=200, max_rank=60, max_evals=None, tol=1e-2, beta=None, weights=None, betas=None, margin=None, hierarchical=false, seeds=200, seed=0, output=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_ik(
     py: Python<'_>,
@@ -66,7 +67,7 @@ pub fn train_ik(
     max_rank: usize,
     max_evals: Option<usize>,
     tol: f64,
-    beta: f64,
+    beta: Option<f64>,
     weights: Option<Vec<f64>>,
     betas: Option<Vec<f64>>,
     margin: Option<f64>,
@@ -105,7 +106,8 @@ pub fn train_ik(
         )));
     }
     check_seeds(seeds)?;
-    let transform = density_transform(beta)?;
+    let transform =
+        density_transform(beta.unwrap_or_else(|| robotics::robot::default_density_beta(&r.robot)))?;
     let PyRobot {
         robot,
         urdf,

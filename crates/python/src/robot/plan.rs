@@ -47,7 +47,7 @@ fn config(q: Vec<f64>, n: usize, what: &str) -> PyResult<Vec<f64>> {
 /// `train_ik` (the cost's weights are the thesis's, B.3). Plans take seconds on planar arms,
 /// minutes on the Panda.
 #[pyfunction]
-#[pyo3(signature = (robot, task, start, goal=None, task_box=None, place_box=None, scene=None, orientation=None, free_axis=None, basis=2, steps=20, grid=(20, 30), max_rank=40, max_evals=None, beta=1.0, seeds=100, seed=0, output=None, progress=None))]
+#[pyo3(signature = (robot, task, start, goal=None, task_box=None, place_box=None, scene=None, orientation=None, free_axis=None, basis=2, steps=20, grid=(20, 30), max_rank=40, max_evals=None, beta=None, seeds=100, seed=0, output=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_plan(
     py: Python<'_>,
@@ -65,7 +65,7 @@ pub fn train_plan(
     grid: (usize, usize),
     max_rank: usize,
     max_evals: Option<usize>,
-    beta: f64,
+    beta: Option<f64>,
     seeds: usize,
     seed: u64,
     output: Option<PathBuf>,
@@ -113,7 +113,8 @@ pub fn train_plan(
     let scene = parse_scene(scene)?;
     let orientation = parse_orientation(orientation, free_axis)?;
     check_seeds(seeds)?;
-    let transform = density_transform(beta)?;
+    let transform =
+        density_transform(beta.unwrap_or_else(|| robotics::robot::default_density_beta(&r.robot)))?;
     let PyRobot {
         robot,
         urdf,

@@ -143,6 +143,27 @@ impl IkWeights {
     }
 }
 
+/// The default sharpness `beta` of a robot's TTGO density `P = exp(-beta C^2)` (`tt ik train
+/// --beta`, `tt plan train --beta`, Python's `beta=None`): 1 for planar arms, whose costs
+/// and density are the authors' planar notebook's; [`SHARP_DENSITY_BETA`] for 3-D robots.
+pub fn default_density_beta(robot: &Robot) -> f64 {
+    if robot.planar {
+        1.0
+    } else {
+        SHARP_DENSITY_BETA
+    }
+}
+
+/// `beta = 4`, the 3-D robots' default in `P = exp(-beta C^2)`. The thesis writes `P =
+/// exp(-C^2)` with `C` the mean of the three scaled terms (B.2), but the authors' code that
+/// produced Tables 4.1-4.3 multiplies one density per term, `exp(-d_goal^2) exp(-(d_orient /
+/// 2)^2) exp(-d_obst^2)` (the "combined by product"), which is sharper: where one term
+/// `d` dominates, `exp(-C^2) = exp(-d^2 / 9)` against the product's `exp(-d^2)`. `beta = 4`
+/// (`exp(-4 d^2 / 9)` there) lies between the two; on the Panda it made one sample solve
+/// 94-96% of Table 4.1's targets instead of 75-83% and lifted Table 4.3 above the thesis in
+/// 47 of 48 cells over three builds (docs/ROBOTICS.md, "The density's sharpness").
+pub const SHARP_DENSITY_BETA: f64 = 4.0;
+
 /// The parts of the cost at one point, for reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct IkParts {

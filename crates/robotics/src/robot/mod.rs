@@ -34,7 +34,9 @@ pub mod transform;
 
 pub use fk::{FkWorkspace, Kinematics};
 pub use geometry::{Scene, Shape};
-pub use ik::{IkParts, IkProblem, IkWeights, Orientation, Penalty};
+pub use ik::{
+    default_density_beta, IkParts, IkProblem, IkWeights, Orientation, Penalty, SHARP_DENSITY_BETA,
+};
 pub use model::{Robot, BUILTIN_ROBOTS};
 pub use pipeline::IkModel;
 

@@ -648,3 +648,22 @@ fn tip_jacobian_matches_central_differences() {
         }
     }
 }
+
+/// The density's default sharpness: the authors' notebook's `exp(-C^2)` on planar arms, the
+/// sharper `exp(-4 C^2)` on every 3-D robot (built-in or URDF).
+#[test]
+fn the_default_density_is_sharper_for_3d_robots() {
+    for name in ["planar2", "planar3", "planar7"] {
+        let r = Robot::builtin(name, None).unwrap();
+        assert_eq!(super::default_density_beta(&r), 1.0, "{name}");
+    }
+    for name in ["panda", "ur10"] {
+        let r = Robot::builtin(name, None).unwrap();
+        assert_eq!(
+            super::default_density_beta(&r),
+            super::SHARP_DENSITY_BETA,
+            "{name}"
+        );
+    }
+    assert_eq!(super::SHARP_DENSITY_BETA, 4.0);
+}

@@ -11,7 +11,7 @@ use crate::common::robot_task::{density_transform, parse_orientation, AxisArg, M
 use anyhow::{Context, Result};
 use clap::Args;
 use robotics::robot::pipeline::{IkGrid, IkModel, IkSpec};
-use robotics::robot::{IkProblem, IkWeights, Scene};
+use robotics::robot::{default_density_beta, IkProblem, IkWeights, Scene};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -51,12 +51,13 @@ pub struct TrainArgs {
     /// Cross: target relative validation error.
     #[arg(long, default_value_t = 1e-2)]
     pub tol: f64,
-    /// The model is P = exp(-beta C^2) (the thesis: beta = 1); a smaller beta gives a broader
-    /// density (lower ranks), a larger one a sharper one. On the Panda in the shelf beta = 4
-    /// makes one sample solve 87-97% of Table 4.1's targets instead of 75-83%
-    /// (docs/ROBOTICS.md).
-    #[arg(long, default_value_t = 1.0)]
-    pub beta: f64,
+    /// The model is P = exp(-beta C^2) (default 4 for 3-D robots, 1 for planar arms; the
+    /// thesis's text writes beta = 1). A smaller beta gives a broader density (lower ranks), a
+    /// larger one a sharper one. On the Panda in the shelf beta = 4 makes one sample solve
+    /// 94-96% of Table 4.1's targets where beta = 1 solves 75-83%; to find every solution
+    /// branch of a target (the UR10's eight) beta = 1 is better (docs/ROBOTICS.md).
+    #[arg(long)]
+    pub beta: Option<f64>,
     /// Weights of position, obstacle and orientation costs (default 1/3 each; planar arms
     /// 0.5, 0.5, 0).
     #[arg(long)]
@@ -128,6 +129,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         )));
     }
     let orientation = parse_orientation(a.orientation.as_deref(), a.free_axis)?;
+    let beta = a.beta.unwrap_or_else(|| default_density_beta(&robot));
     let mut weights = IkWeights::for_robot(&robot);
     if let Some(w) = three(&a.weights, "--weights")? {
         if w[0].is_nan() || w[0] <= 0.0 {
@@ -188,7 +190,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         cross.max_evals = m;
     }
     let params = BuildParams::default()
-        .transform(density_transform(a.beta)?)
+        .transform(density_transform(beta)?)
         .cross(cross.clone())
         .fine_nodes((a.fine_grid > 0).then_some(a.fine_grid));
     let mut bar = Bar::new(cross.max_sweeps);

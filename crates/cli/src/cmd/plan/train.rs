@@ -12,7 +12,7 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use robotics::robot::pipeline::{fmt_box, IkSpec};
 use robotics::robot::plan::{PlanModel, PlanSpec};
-use robotics::robot::{IkProblem, IkWeights, Scene};
+use robotics::robot::{default_density_beta, IkProblem, IkWeights, Scene};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -78,12 +78,12 @@ pub struct TrainArgs {
     /// Cross: evaluation budget.
     #[arg(long)]
     pub max_evals: Option<usize>,
-    /// The model is P = exp(-beta C^2) (the and the thesis's beta = 1); a larger
-    /// beta gives a sharper density, which on Table 4.1's IK model made single samples far
-    /// better (`tt ik train --beta`); beta = 4 also raised Table 4.3's pick-and-place
-    /// success above the thesis's in nearly every cell (docs/ROBOTICS.md).
-    #[arg(long, default_value_t = 1.0)]
-    pub beta: f64,
+    /// The model is P = exp(-beta C^2) (default 4 for 3-D robots, 1 for planar arms; the
+    /// thesis's text writes beta = 1). A larger beta gives a sharper density: on the Panda
+    /// beta = 4 lifted Table 4.3's pick-and-place success above the thesis's in 47 of 48
+    /// cells over three builds, against 26 of 32 with beta = 1 (docs/ROBOTICS.md).
+    #[arg(long)]
+    pub beta: Option<f64>,
     /// Start the cross also from refined plans at this many random task-grid nodes
     /// (numerical IK at each target, the plan refined with the task fixed; pivots and
     /// validation points all over the task box; 0: off; ignored by --task fixed, which has
@@ -112,6 +112,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let start = Instant::now();
     let robot = a.robot.load()?;
     let n = robot.dof();
+    let beta = a.beta.unwrap_or_else(|| default_density_beta(&robot));
     let scene = Scene::load(&a.scene).map_err(rob_err)?;
     let q0: Vec<f64> = parse_list(&a.start, "--start")?;
     let q1: Option<Vec<f64>> = a
@@ -200,7 +201,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         cross.max_evals = m;
     }
     let params = BuildParams::default()
-        .transform(density_transform(a.beta)?)
+        .transform(density_transform(beta)?)
         .cross(cross.clone())
         .fine_nodes(None);
     let mut bar = Bar::new(cross.max_sweeps);
