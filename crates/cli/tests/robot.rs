@@ -397,3 +397,24 @@ fn ik_build_is_reproducible_for_its_seed() {
     assert_ne!(read("a.ttm"), read("c.ttm"));
     assert_ne!(read("a.ttm"), read("d.ttm"));
 }
+
+/// The density's default sharpness (docs/ROBOTICS.md, first lines): `exp(-4 C^2)` for 3-D
+/// robots, the notebook's `exp(-C^2)` for planar arms; `--beta` overrides either (`tt plan
+/// train` takes the same default from `default_density_beta`). Tiny grids: this checks the
+/// transform, not the model.
+#[test]
+fn ik_train_defaults_to_the_sharper_density_on_3d_robots() {
+    let s = Scratch::new("ik-default-beta");
+    let tiny = "--grid 4,6 --max-rank 4 --seeds 0 --fine-grid 0";
+    let ur10 = format!(
+        "ik train --robot ur10 --task-box 0.2:0.8,-0.6:0.6,0.1:0.8 --orientation 1,0,0,0 {tiny}"
+    );
+    let out = s.ok(&format!("{ur10} --output {{dir}}/u.ttm"));
+    assert!(out.contains("P = exp(-4*C^2)"), "{out}");
+    let out = s.ok(&format!("{ur10} --beta 1 --output {{dir}}/u1.ttm"));
+    assert!(out.contains("P = exp(-1*C^2)"), "{out}");
+    let out = s.ok(&format!(
+        "ik train --robot planar3 --task-box=-1:1,-1:1 {tiny} --output {{dir}}/p.ttm"
+    ));
+    assert!(out.contains("P = exp(-1*C^2)"), "{out}");
+}

@@ -115,8 +115,8 @@ fn trigger(transform: &Transform, survey: &Survey, squared_now: bool) -> f64 {
         Transform::ExpNeg { beta: None } | Transform::ExpNegSquared { beta: None }
     );
     if squared_now {
-        // A negative cost breaks exp(-beta C^2) whatever beta is.
-        return 0.0;
+        // A negative cost breaks exp(-beta C^2) whatever beta is (rounding below 0 does not).
+        return super::transform::negative_floor(survey);
     }
     if !auto {
         return f64::NEG_INFINITY;

@@ -458,3 +458,30 @@ fn a_budget_that_ends_before_the_first_sweep_is_blamed_not_the_cost() {
     }
     assert!(failed > 0 && built > 0, "{failed} failed, {built} built");
 }
+
+#[test]
+fn rounding_below_zero_keeps_the_squared_transform_and_the_given_beta() {
+    // A cost whose minimum is 0 up to rounding (a straight motion's path-length excess comes
+    // out as -8e-17): exp(-beta C^2) and the user's beta stay. A cost that is negative for
+    // real (-1e-3 against a median of about 0.7) still switches to exp(-beta (C - C_min)).
+    let dom = Domain::uniform(2, -1.0, 1.0, 33).unwrap();
+    let params = BuildParams::default()
+        .fine_nodes(None)
+        .transform(Transform::ExpNegSquared { beta: Some(2.0) });
+    for (shift, switches) in [(1e-17, false), (1e-3, true)] {
+        let cost = crate::func::PointFn::new(2, move |x: &[f64]| x[0] * x[0] + x[1] * x[1] - shift);
+        let (_, report) = TtgoModel::build(&cost, &dom, &params, "bowl", None).unwrap();
+        let noted = report.notes.iter().any(|n| n.contains("negative values"));
+        assert_eq!(noted, switches, "shift {shift}: {report}");
+        assert_eq!(
+            report.transform.contains("C^2"),
+            !switches,
+            "shift {shift}: {report}"
+        );
+        if !switches {
+            // Nor does the cross start over when it meets the rounding at the bowl's bottom.
+            let restarted = report.notes.iter().any(|n| n.contains("started over"));
+            assert!(!restarted, "{report}");
+        }
+    }
+}

@@ -33,6 +33,20 @@ pub const MAX_LOG_DENSITY: f64 = 50.0;
 /// `AUTO_BETA_LOG / s^2` for `exp(-beta C^2)`, with `s` the median cost minus the lowest cost
 /// seen, so that the density at a typical point of the box is `exp(-AUTO_BETA_LOG)` of its
 /// peak whatever the units of the cost.
+/// How far below zero a cost may go and still count as zero for `exp(-beta C^2)`, relative
+/// to the survey's median `|C|` (1 where that is 0): a cost whose minimum is exactly 0 (a
+/// straight motion's path-length excess, a distance at contact) comes out as `-1e-17` or so
+/// from rounding, which must not switch the transform to `exp(-beta (C - C_min))` and
+/// override the user's `beta`.
+pub const NEGATIVE_ROUNDING: f64 = 1e-12;
+
+/// The cost below which [`Transform::ExpNegSquared`] switches to `exp(-beta (C - C_min))`:
+/// `-NEGATIVE_ROUNDING` times the survey's median `|C|` (or 1).
+pub(super) fn negative_floor(survey: &Survey) -> f64 {
+    let s = survey.median_cost.abs();
+    -NEGATIVE_ROUNDING * if s.is_finite() && s > 0.0 { s } else { 1.0 }
+}
+
 #[derive(Clone)]
 pub enum Transform {
     /// `P = exp(-beta C^2)`, the thesis's choice for the B.1 benchmarks. It needs `C >= 0`:
@@ -126,7 +140,7 @@ impl Transform {
             Transform::ExpNeg { beta } => (false, *beta),
             Transform::Custom { .. } => unreachable!("handled above"),
         };
-        if squared && min < 0.0 {
+        if squared && min < negative_floor(survey) {
             notes.push(format!(
                 "the cost takes negative values (down to {}): exp(-beta C^2) would peak where \
                  C = 0 instead of at the minimum, so the model uses exp(-beta (C - C_min)) \
