@@ -48,7 +48,8 @@ mod survey;
 mod transform;
 
 pub use transform::{
-    Density, Resolved, Transform, AUTO_BETA_LOG, MAX_LOG_DENSITY, META_BETA, META_KIND, META_OFFSET,
+    Density, Resolved, Transform, AUTO_BETA_LOG, MAX_LOG_DENSITY, META_BETA, META_KIND,
+    META_OFFSET, NEGATIVE_ROUNDING,
 };
 
 use build_types::pct;

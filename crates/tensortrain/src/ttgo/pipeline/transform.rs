@@ -26,13 +26,6 @@ pub const META_OFFSET: &str = "ttgo.offset";
 /// of `exp(MAX_LOG_DENSITY)` there, which the search and the local solver still find).
 pub const MAX_LOG_DENSITY: f64 = 50.0;
 
-/// How a cost becomes an unnormalized density (monotonically non-increasing in the cost).
-///
-/// With `beta: None` the scale is chosen from the survey of the build (the cost at
-/// uniform random points): `beta = AUTO_BETA_LOG / s` for `exp(-beta C)` and
-/// `AUTO_BETA_LOG / s^2` for `exp(-beta C^2)`, with `s` the median cost minus the lowest cost
-/// seen, so that the density at a typical point of the box is `exp(-AUTO_BETA_LOG)` of its
-/// peak whatever the units of the cost.
 /// How far below zero a cost may go and still count as zero for `exp(-beta C^2)`, relative
 /// to the survey's median `|C|` (1 where that is 0): a cost whose minimum is exactly 0 (a
 /// straight motion's path-length excess, a distance at contact) comes out as `-1e-17` or so
@@ -47,11 +40,18 @@ pub(super) fn negative_floor(survey: &Survey) -> f64 {
     -NEGATIVE_ROUNDING * if s.is_finite() && s > 0.0 { s } else { 1.0 }
 }
 
+/// How a cost becomes an unnormalized density (monotonically non-increasing in the cost).
+///
+/// With `beta: None` the scale is chosen from the survey of the build (the cost at
+/// uniform random points): `beta = AUTO_BETA_LOG / s` for `exp(-beta C)` and
+/// `AUTO_BETA_LOG / s^2` for `exp(-beta C^2)`, with `s` the median cost minus the lowest cost
+/// seen, so that the density at a typical point of the box is `exp(-AUTO_BETA_LOG)` of its
+/// peak whatever the units of the cost.
 #[derive(Clone)]
 pub enum Transform {
     /// `P = exp(-beta C^2)`, the thesis's choice for the B.1 benchmarks. It needs `C >= 0`:
-    /// for a cost that takes negative values the build switches to [`Transform::ExpNeg`] and
-    /// says so in [`super::BuildReport::notes`].
+    /// for a cost that takes negative values (beyond rounding, [`NEGATIVE_ROUNDING`]) the
+    /// build switches to [`Transform::ExpNeg`] and says so in [`super::BuildReport::notes`].
     ExpNegSquared {
         /// Scale `beta > 0`; `None`: from the cost's scale.
         beta: Option<f64>,
