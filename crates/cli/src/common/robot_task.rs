@@ -13,8 +13,13 @@ use robotics::robot::Orientation;
 pub const MAX_SEEDS: usize = 100_000;
 
 /// The cost-to-density map `P = exp(-beta C^2)` of `--beta` (`tt ik train`, `tt plan
-/// train`): a usage error unless beta is a positive number.
-pub fn density_transform(beta: f64) -> Result<tensortrain::ttgo::pipeline::Transform> {
+/// train`; without it the robot's default, [`robotics::robot::default_density_beta`]): a
+/// usage error unless beta is a positive number.
+pub fn density_transform(
+    beta: Option<f64>,
+    robot: &robotics::robot::Robot,
+) -> Result<tensortrain::ttgo::pipeline::Transform> {
+    let beta = beta.unwrap_or_else(|| robotics::robot::default_density_beta(robot));
     if !(beta.is_finite() && beta > 0.0) {
         return Err(usage(format!(
             "--beta must be a positive number, got {beta}"

@@ -106,8 +106,7 @@ pub fn train_ik(
         )));
     }
     check_seeds(seeds)?;
-    let transform =
-        density_transform(beta.unwrap_or_else(|| robotics::robot::default_density_beta(&r.robot)))?;
+    let transform = density_transform(beta, &r.robot)?;
     let PyRobot {
         robot,
         urdf,

@@ -223,8 +223,13 @@ fn parse_box(b: Vec<(f64, f64)>, want: Option<usize>, what: &str) -> PyResult<Ve
     Ok(b)
 }
 
-/// The density transform of `beta` (`P = exp(-beta C^2)`), as `--beta`.
-fn density_transform(beta: f64) -> PyResult<tensortrain::ttgo::pipeline::Transform> {
+/// The density transform of `beta` (`P = exp(-beta C^2)`), as `--beta`; `None`: the robot's
+/// default ([`robotics::robot::default_density_beta`]).
+fn density_transform(
+    beta: Option<f64>,
+    robot: &robotics::robot::Robot,
+) -> PyResult<tensortrain::ttgo::pipeline::Transform> {
+    let beta = beta.unwrap_or_else(|| robotics::robot::default_density_beta(robot));
     if !(beta.is_finite() && beta > 0.0) {
         return Err(PyValueError::new_err(format!(
             "beta must be a positive number, got {beta}"

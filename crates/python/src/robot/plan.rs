@@ -113,8 +113,7 @@ pub fn train_plan(
     let scene = parse_scene(scene)?;
     let orientation = parse_orientation(orientation, free_axis)?;
     check_seeds(seeds)?;
-    let transform =
-        density_transform(beta.unwrap_or_else(|| robotics::robot::default_density_beta(&r.robot)))?;
+    let transform = density_transform(beta, &r.robot)?;
     let PyRobot {
         robot,
         urdf,

@@ -650,7 +650,8 @@ fn tip_jacobian_matches_central_differences() {
 }
 
 /// The density's default sharpness: the authors' notebook's `exp(-C^2)` on planar arms, the
-/// sharper `exp(-4 C^2)` on every 3-D robot (built-in or URDF).
+/// sharper `exp(-4 C^2)` on the 3-D ones (the rule is `Robot::planar`, so URDF chains follow
+/// it too).
 #[test]
 fn the_default_density_is_sharper_for_3d_robots() {
     for name in ["planar2", "planar3", "planar7"] {

@@ -11,7 +11,7 @@ use crate::common::robot_task::{density_transform, parse_orientation, AxisArg, M
 use anyhow::{Context, Result};
 use clap::Args;
 use robotics::robot::pipeline::{IkGrid, IkModel, IkSpec};
-use robotics::robot::{default_density_beta, IkProblem, IkWeights, Scene};
+use robotics::robot::{IkProblem, IkWeights, Scene};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -129,7 +129,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         )));
     }
     let orientation = parse_orientation(a.orientation.as_deref(), a.free_axis)?;
-    let beta = a.beta.unwrap_or_else(|| default_density_beta(&robot));
+    let transform = density_transform(a.beta, &robot)?;
     let mut weights = IkWeights::for_robot(&robot);
     if let Some(w) = three(&a.weights, "--weights")? {
         if w[0].is_nan() || w[0] <= 0.0 {
@@ -190,7 +190,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         cross.max_evals = m;
     }
     let params = BuildParams::default()
-        .transform(density_transform(beta)?)
+        .transform(transform)
         .cross(cross.clone())
         .fine_nodes((a.fine_grid > 0).then_some(a.fine_grid));
     let mut bar = Bar::new(cross.max_sweeps);

@@ -12,7 +12,7 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use robotics::robot::pipeline::{fmt_box, IkSpec};
 use robotics::robot::plan::{PlanModel, PlanSpec};
-use robotics::robot::{default_density_beta, IkProblem, IkWeights, Scene};
+use robotics::robot::{IkProblem, IkWeights, Scene};
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -112,7 +112,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let start = Instant::now();
     let robot = a.robot.load()?;
     let n = robot.dof();
-    let beta = a.beta.unwrap_or_else(|| default_density_beta(&robot));
+    let transform = density_transform(a.beta, &robot)?;
     let scene = Scene::load(&a.scene).map_err(rob_err)?;
     let q0: Vec<f64> = parse_list(&a.start, "--start")?;
     let q1: Option<Vec<f64>> = a
@@ -201,7 +201,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         cross.max_evals = m;
     }
     let params = BuildParams::default()
-        .transform(density_transform(beta)?)
+        .transform(transform)
         .cross(cross.clone())
         .fine_nodes(None);
     let mut bar = Bar::new(cross.max_sweeps);
